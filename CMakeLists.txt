@@ -1,0 +1,45 @@
+# wheelslam: Wheel-SLAM front-end (Wu et al., RA-L 2022) with a Ceres pose-graph back-end.
+cmake_minimum_required(VERSION 3.16)
+project(wheelslam VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+if("${CMAKE_SOURCE_DIR}" STREQUAL "${CMAKE_BINARY_DIR}")
+  message(FATAL_ERROR "Build out of the source tree, e.g. cmake -S . -B build")
+endif()
+
+option(WHEELSLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(WHEELSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+# Same bytes on every platform: no fused multiply-add contraction behind our back.
+add_compile_options(-Wall -Wextra -ffp-contract=off)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(Ceres REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+add_subdirectory(common)
+foreach(module frontend backend simulation apps)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+
+if(WHEELSLAM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/tests/CMakeLists.txt)
+    add_subdirectory(tests)
+  endif()
+endif()
+if(WHEELSLAM_BUILD_BENCHMARKS AND EXISTS ${PROJECT_SOURCE_DIR}/tests/benchmarks/CMakeLists.txt)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(tests/benchmarks)
+endif()

@@ -1,0 +1,9 @@
+add_library(wheelslam_common
+  config.cc
+  dr_io.cc
+  output_set.cc
+  trajectory_io.cc
+)
+add_library(wheelslam::common ALIAS wheelslam_common)
+target_include_directories(wheelslam_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(wheelslam_common PUBLIC Eigen3::Eigen yaml-cpp)

@@ -1,0 +1,225 @@
+#include "common/config.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "common/error.h"
+
+namespace wheelslam::common {
+namespace {
+
+void SetAt(YAML::Node node, const std::vector<std::string>& keys, size_t index,
+           const YAML::Node& value, const std::string& full_key, const std::string& source) {
+  if (!node.IsMap() && !node.IsNull()) {
+    throw ConfigError(source + ": key " + full_key + ": '" + keys[index - 1] +
+                      "' is a value, not a section");
+  }
+  if (index + 1 == keys.size()) {
+    node[keys[index]] = value;
+    return;
+  }
+  SetAt(node[keys[index]], keys, index + 1, value, full_key, source);
+}
+
+void CollectLeaves(const YAML::Node& node, const std::string& prefix,
+                   std::vector<std::string>* leaves) {
+  if (node.IsMap()) {
+    if (node.size() == 0 && !prefix.empty()) leaves->push_back(prefix);
+    for (const auto& kv : node) {
+      const std::string key = kv.first.as<std::string>();
+      CollectLeaves(kv.second, prefix.empty() ? key : prefix + "." + key, leaves);
+    }
+  } else if (!prefix.empty()) {
+    leaves->push_back(prefix);
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> SplitKey(const std::string& key) {
+  std::vector<std::string> parts;
+  std::string part;
+  std::istringstream in(key);
+  while (std::getline(in, part, '.')) parts.push_back(part);
+  return parts;
+}
+
+Config::Config(std::string source) : source_(std::move(source)) {}
+
+Config Config::FromFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open config file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  Config config = FromString(buffer.str(), path);
+  config.base_dir_ = std::filesystem::path(path).parent_path().string();
+  return config;
+}
+
+Config Config::FromString(const std::string& yaml, const std::string& source) {
+  Config config(source);
+  try {
+    config.root_ = YAML::Load(yaml);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(source + ": malformed YAML at line " + std::to_string(e.mark.line + 1) +
+                      ": " + e.msg);
+  }
+  if (!config.root_.IsMap() && !config.root_.IsNull()) {
+    throw ConfigError(source + ": the top level must be a mapping of sections");
+  }
+  return config;
+}
+
+void Config::Override(const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("--set " + assignment + ": expected KEY=VALUE");
+  }
+  const std::string key = assignment.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(assignment.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("--set " + assignment + ": malformed value: " + e.msg);
+  }
+  if (value.IsNull()) value = YAML::Node(std::string());
+  if (root_.IsNull()) root_ = YAML::Node(YAML::NodeType::Map);
+  SetAt(root_, SplitKey(key), 0, value, key, "--set");
+}
+
+std::optional<YAML::Node> Config::Find(const std::string& key) const {
+  const std::vector<std::string> parts = SplitKey(key);
+  // Walk with fresh handles: assigning one yaml-cpp node to another rebinds the tree.
+  std::vector<YAML::Node> path{root_};
+  for (const std::string& part : parts) {
+    const YAML::Node& current = path.back();
+    if (!current.IsMap()) return std::nullopt;
+    const YAML::Node& const_current = current;
+    YAML::Node next = const_current[part];
+    if (!next.IsDefined()) return std::nullopt;
+    path.push_back(next);
+  }
+  return path.back();
+}
+
+bool Config::Has(const std::string& key) const { return Find(key).has_value(); }
+
+void Config::Fail(const std::string& key, const std::string& message) const {
+  throw ConfigError(source_ + ": key " + key + ": " + message);
+}
+
+YAML::Node Config::Scalar(const std::string& key, const char* expected) {
+  used_.insert(key);
+  std::optional<YAML::Node> node = Find(key);
+  if (!node) return YAML::Node();
+  if (!node->IsScalar()) Fail(key, std::string("expected ") + expected + ", got a section or list");
+  return *node;
+}
+
+void Config::RecordEffective(const std::string& key, const YAML::Node& value) {
+  if (effective_.IsNull()) effective_ = YAML::Node(YAML::NodeType::Map);
+  SetAt(effective_, SplitKey(key), 0, value, key, source_);
+}
+
+double Config::GetDouble(const std::string& key, double fallback) {
+  YAML::Node node = Scalar(key, "a number");
+  double value = fallback;
+  if (node.IsDefined() && !node.IsNull()) {
+    const std::string text = node.Scalar();
+    try {
+      size_t used = 0;
+      value = std::stod(text, &used);
+      if (used != text.size()) throw std::invalid_argument(text);
+    } catch (const std::exception&) {
+      Fail(key, "expected a number, got '" + text + "'");
+    }
+    if (!std::isfinite(value)) Fail(key, "expected a finite number, got '" + text + "'");
+  }
+  RecordEffective(key, YAML::Node(value));
+  return value;
+}
+
+int Config::GetInt(const std::string& key, int fallback) {
+  YAML::Node node = Scalar(key, "an integer");
+  long long value = fallback;
+  if (node.IsDefined() && !node.IsNull()) {
+    const std::string text = node.Scalar();
+    try {
+      size_t used = 0;
+      value = std::stoll(text, &used);
+      if (used != text.size()) throw std::invalid_argument(text);
+    } catch (const std::exception&) {
+      Fail(key, "expected an integer, got '" + text + "'");
+    }
+    if (value < -2147483647LL || value > 2147483647LL) {
+      Fail(key, "integer out of range: '" + text + "'");
+    }
+  }
+  RecordEffective(key, YAML::Node(static_cast<int>(value)));
+  return static_cast<int>(value);
+}
+
+bool Config::GetBool(const std::string& key, bool fallback) {
+  YAML::Node node = Scalar(key, "true or false");
+  bool value = fallback;
+  if (node.IsDefined() && !node.IsNull()) {
+    const std::string text = node.Scalar();
+    if (text == "true" || text == "True" || text == "yes" || text == "on") {
+      value = true;
+    } else if (text == "false" || text == "False" || text == "no" || text == "off") {
+      value = false;
+    } else {
+      Fail(key, "expected true or false, got '" + text + "'");
+    }
+  }
+  RecordEffective(key, YAML::Node(value));
+  return value;
+}
+
+std::string Config::GetString(const std::string& key, const std::string& fallback) {
+  YAML::Node node = Scalar(key, "a string");
+  std::string value = fallback;
+  if (node.IsDefined() && !node.IsNull()) value = node.Scalar();
+  RecordEffective(key, YAML::Node(value));
+  return value;
+}
+
+std::string Config::GetPath(const std::string& key, const std::string& fallback) {
+  YAML::Node node = Scalar(key, "a path");
+  std::string value = fallback;
+  if (node.IsDefined() && !node.IsNull()) value = node.Scalar();
+  if (!value.empty() && !base_dir_.empty() && std::filesystem::path(value).is_relative()) {
+    value = (std::filesystem::path(base_dir_) / value).lexically_normal().string();
+  }
+  if (!value.empty()) value = std::filesystem::absolute(value).lexically_normal().string();
+  RecordEffective(key, YAML::Node(value));
+  return value;
+}
+
+std::optional<std::string> Config::GetScalar(const std::string& key) {
+  YAML::Node node = Scalar(key, "a value");
+  if (!node.IsDefined() || node.IsNull()) return std::nullopt;
+  return node.Scalar();
+}
+
+void Config::CheckAllKeysUsed() const {
+  std::vector<std::string> leaves;
+  CollectLeaves(root_, "", &leaves);
+  for (const std::string& leaf : leaves) {
+    if (used_.count(leaf) == 0) {
+      // Name the deepest known ancestor to help with typos in section names.
+      throw ConfigError(source_ + ": unknown key " + leaf);
+    }
+  }
+}
+
+std::string Config::EffectiveYaml() const {
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << effective_;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace wheelslam::common

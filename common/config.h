@@ -1,0 +1,70 @@
+// YAML configuration read in one place: typed getters that record every key they read, dotted-path
+// overrides (--set KEY=VALUE), and a final check that every key in the file was used
+// (unknown keys are errors, as Cartographer's lua_parameter_dictionary checks).
+#pragma once
+
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+namespace wheelslam::common {
+
+class Config {
+ public:
+  /// An empty config (all defaults); `source` names it in errors.
+  explicit Config(std::string source = "<defaults>");
+  /// Throws ConfigError for a missing file or malformed YAML, naming the file (and line).
+  static Config FromFile(const std::string& path);
+  static Config FromString(const std::string& yaml, const std::string& source);
+
+  /// Applies "a.b.c=value"; the value is parsed as a YAML scalar. Throws ConfigError when the
+  /// assignment has no '=' or the path runs through a scalar. Unknown keys are caught later, by
+  /// CheckAllKeysUsed().
+  void Override(const std::string& assignment);
+
+  // Typed getters: return the value at the dotted key, or `fallback` when absent; record the
+  // key as used and its effective value. Throw ConfigError naming source and key when the value
+  // has the wrong type.
+  double GetDouble(const std::string& key, double fallback);
+  int GetInt(const std::string& key, int fallback);
+  bool GetBool(const std::string& key, bool fallback);
+  std::string GetString(const std::string& key, const std::string& fallback);
+  /// A path: relative paths are resolved against the config file's folder; "" stays "".
+  std::string GetPath(const std::string& key, const std::string& fallback);
+  /// The raw scalar text of a key (used for values that are a number or a word, e.g. "file").
+  std::optional<std::string> GetScalar(const std::string& key);
+  /// Records an effective value for a key read through GetScalar.
+  void RecordEffective(const std::string& key, const YAML::Node& value);
+
+  bool Has(const std::string& key) const;
+  /// Throws ConfigError naming the first key of the file that no getter read.
+  void CheckAllKeysUsed() const;
+
+  /// Every key read so far with its effective value: loadable again with FromFile.
+  const YAML::Node& Effective() const { return effective_; }
+  std::string EffectiveYaml() const;
+  const std::string& source() const { return source_; }
+  /// Folder of the config file ("" for a config not read from a file).
+  const std::string& base_dir() const { return base_dir_; }
+
+  /// "SOURCE: key K: MESSAGE" as a ConfigError.
+  [[noreturn]] void Fail(const std::string& key, const std::string& message) const;
+
+ private:
+  std::optional<YAML::Node> Find(const std::string& key) const;
+  YAML::Node Scalar(const std::string& key, const char* expected);
+
+  std::string source_;
+  std::string base_dir_;
+  YAML::Node root_;
+  YAML::Node effective_;
+  std::set<std::string> used_;
+};
+
+/// Splits "a.b.c" into {"a","b","c"}.
+std::vector<std::string> SplitKey(const std::string& key);
+
+}  // namespace wheelslam::common
