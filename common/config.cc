@@ -12,9 +12,9 @@ namespace {
 
 void SetAt(YAML::Node node, const std::vector<std::string>& keys, size_t index,
            const YAML::Node& value, const std::string& full_key, const std::string& source) {
-  if (!node.IsMap() && !node.IsNull()) {
-    throw ConfigError(source + ": key " + full_key + ": '" + keys[index - 1] +
-                      "' is a value, not a section");
+  if (node.IsDefined() && !node.IsMap() && !node.IsNull()) {
+    const std::string parent = index == 0 ? std::string("the top level") : "'" + keys[index - 1] + "'";
+    throw ConfigError(source + ": key " + full_key + ": " + parent + " is a value, not a section");
   }
   if (index + 1 == keys.size()) {
     node[keys[index]] = value;

@@ -1,0 +1,19 @@
+# The wheelslam executable: one source file per subcommand (each registers itself in
+# apps/command.h); the <module>_options.cc files map YAML keys to each module's options.
+set(WHEELSLAM_APP_SOURCES main.cc)
+foreach(source run_command.cc frontend_options.cc simulate_command.cc simulation_options.cc
+               posegraph_command.cc backend_options.cc)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    list(APPEND WHEELSLAM_APP_SOURCES ${source})
+  endif()
+endforeach()
+add_executable(wheelslam ${WHEELSLAM_APP_SOURCES})
+target_compile_definitions(wheelslam PRIVATE WHEELSLAM_VERSION="${PROJECT_VERSION}")
+target_link_libraries(wheelslam PRIVATE wheelslam::common CLI11::CLI11 nlohmann_json::nlohmann_json)
+foreach(module frontend backend simulation)
+  if(TARGET wheelslam_${module})
+    target_link_libraries(wheelslam PRIVATE wheelslam::${module})
+  endif()
+endforeach()
+# The executable lands at build/wheelslam.
+set_target_properties(wheelslam PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
