@@ -1,6 +1,8 @@
 #include "common/config.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -34,6 +36,19 @@ void CollectLeaves(const YAML::Node& node, const std::string& prefix,
   } else if (!prefix.empty()) {
     leaves->push_back(prefix);
   }
+}
+
+// The shortest decimal text that reads back as the same double (0.05, not 0.050000000000000003).
+std::string ShortestText(double value) {
+  char buffer[40];
+  for (int precision = 6; precision <= 17; ++precision) {
+    std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
+    if (std::strtod(buffer, nullptr) == value) break;
+  }
+  std::string text = buffer;
+  // Keep it a float in YAML's eyes (2 -> 2.0), so the effective file reads back with the same type.
+  if (text.find_first_of(".eEn") == std::string::npos) text += ".0";
+  return text;
 }
 
 }  // namespace
@@ -137,7 +152,7 @@ double Config::GetDouble(const std::string& key, double fallback) {
     }
     if (!std::isfinite(value)) Fail(key, "expected a finite number, got '" + text + "'");
   }
-  RecordEffective(key, YAML::Node(value));
+  RecordEffective(key, YAML::Node(ShortestText(value)));
   return value;
 }
 
@@ -217,7 +232,6 @@ void Config::CheckAllKeysUsed() const {
 
 std::string Config::EffectiveYaml() const {
   YAML::Emitter out;
-  out.SetDoublePrecision(17);
   out << effective_;
   return std::string(out.c_str()) + "\n";
 }

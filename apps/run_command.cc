@@ -1,0 +1,288 @@
+// `wheelslam run`: the front-end (and, when enabled, the pose-graph back-end) on a DR file,
+// writing the output folder of interfaces.md. Owns console output: progress on stderr.
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "apps/command.h"
+#include "apps/frontend_options.h"
+#include "common/config.h"
+#include "common/dead_reckoning.h"
+#include "common/dr_io.h"
+#include "common/error.h"
+#include "common/output_set.h"
+#include "common/trajectory_io.h"
+#include "frontend/draw_source.h"
+#include "frontend/particle_filter.h"
+
+namespace wheelslam::apps {
+namespace {
+
+using common::Format;
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct RunArguments {
+  std::string config_path;
+  std::string input_path;
+  std::string output_dir;
+  std::optional<int> seed;
+  std::optional<int> particles;
+  std::vector<std::string> overrides;
+  bool trace = false;
+  bool quiet = false;
+};
+
+/// Progress on stderr, throttled: a rewritten line on a terminal, 10 % steps otherwise.
+class Progress {
+ public:
+  Progress(bool enabled, int total) : enabled_(enabled), total_(total), tty_(isatty(2) != 0) {}
+  void Update(int done) {
+    if (!enabled_) return;
+    const int percent = static_cast<int>(100.0 * done / total_);
+    if (tty_) {
+      const auto now = Clock::now();
+      if (done != total_ && now - last_ < std::chrono::milliseconds(100)) return;
+      last_ = now;
+      std::fprintf(stderr, "\rwheelslam run: %3d%% (row %d/%d)", percent, done, total_);
+      if (done == total_) std::fprintf(stderr, "\n");
+    } else if (percent >= next_percent_ || done == total_) {
+      std::fprintf(stderr, "wheelslam run: %d%% (row %d/%d)\n", percent, done, total_);
+      next_percent_ = percent / 10 * 10 + 10;
+    }
+  }
+
+ private:
+  bool enabled_;
+  int total_;
+  bool tty_;
+  int next_percent_ = 10;
+  Clock::time_point last_{};
+};
+
+nlohmann::json YamlToJson(const YAML::Node& node) {
+  if (node.IsMap()) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& kv : node) j[kv.first.as<std::string>()] = YamlToJson(kv.second);
+    return j;
+  }
+  if (node.IsSequence()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& v : node) j.push_back(YamlToJson(v));
+    return j;
+  }
+  if (!node.IsScalar()) return nullptr;
+  const std::string s = node.Scalar();
+  if (s == "true") return true;
+  if (s == "false") return false;
+  char* end = nullptr;
+  const long long i = std::strtoll(s.c_str(), &end, 10);
+  if (!s.empty() && *end == '\0') return i;
+  const double d = std::strtod(s.c_str(), &end);
+  if (!s.empty() && *end == '\0') return d;
+  return s;
+}
+
+void WritePoseColumns(std::ostream& out, const common::Pose2& p) {
+  out << Format(",%.9f,%.9f,%.12f", p.north, p.east, p.heading);
+}
+
+int Run(const RunArguments& args) {
+  const auto t_start = Clock::now();
+  // Config: file, then --set in order, then the shorthands; unknown keys are errors.
+  common::Config config = common::Config::FromFile(args.config_path);
+  for (const std::string& assignment : args.overrides) config.Override(assignment);
+  if (args.particles) config.Override("frontend.particles=" + std::to_string(*args.particles));
+  if (args.seed) config.Override("frontend.seed=" + std::to_string(*args.seed));
+  RunOptions options = ReadRunOptions(config);
+  config.GetBool("backend.enabled", true);  // the back-end's own keys are read by it
+  config.CheckAllKeysUsed();
+  if (!args.input_path.empty()) {
+    options.input.path = std::filesystem::absolute(args.input_path).lexically_normal().string();
+    config.RecordEffective("input.path", YAML::Node(options.input.path));
+  }
+  if (options.input.path.empty()) {
+    throw common::ConfigError(config.source() + ": key input.path: no DR file (set it or use --input)");
+  }
+
+  // Input.
+  const auto t_read = Clock::now();
+  const common::DrSequence dr = common::ReadDrFile(options.input.path);
+  int num_rows = static_cast<int>(
+      std::floor(static_cast<double>(dr.rows.size()) * options.input.data_fraction));
+  if (options.input.max_rows > 0) num_rows = std::min(num_rows, options.input.max_rows);
+  if (num_rows < 2) {
+    throw common::DataError(dr.source + ": " + std::to_string(dr.rows.size()) +
+                            " rows with data_fraction " +
+                            std::to_string(options.input.data_fraction) + " leave " +
+                            std::to_string(num_rows) + " rows; at least 2 are needed");
+  }
+  if (options.input.heading_from_file) options.frontend.initial_heading = dr.rows[0].heading_increment;
+  std::shared_ptr<const frontend::DrawSource> draws;
+  if (!options.replay_normals.empty()) {
+    auto replay = std::make_shared<frontend::ReplayDrawSource>(
+        options.replay_normals, options.replay_uniforms, options.frontend.particles);
+    if (replay->RowsCovered() < static_cast<size_t>(num_rows)) {
+      throw common::DataError(options.replay_normals + ": covers " +
+                              std::to_string(replay->RowsCovered()) + " rows of " +
+                              std::to_string(options.frontend.particles) + " particles; " +
+                              std::to_string(num_rows) + " rows are processed");
+    }
+    draws = replay;
+  }
+  const double seconds_read = Since(t_read);
+
+  // Outputs go to temporary names until everything succeeded.
+  const std::string output_dir =
+      args.output_dir.empty()
+          ? "runs/" + std::filesystem::path(args.config_path).stem().string()
+          : args.output_dir;
+  common::OutputSet out(output_dir);
+  std::ostream* trace = nullptr;
+  if (args.trace) {
+    trace = &out.Open("loop_evaluations.csv");
+    *trace << "row,particle,revisit_row,corr,window_fill,n_above,accepted,weight\n";
+  }
+
+  frontend::ParticleFilter filter(options.frontend, draws);
+  if (trace != nullptr) {
+    filter.SetEvaluationObserver([trace](const frontend::LoopEvaluation& e) {
+      *trace << e.row << ',' << e.particle << ',' << e.revisit_row << ','
+             << Format("%.12f", e.correlation) << ',' << e.window_fill << ',' << e.n_above << ','
+             << (e.accepted ? 1 : 0) << ',' << Format("%.15g", e.weight) << '\n';
+    });
+  }
+  common::Trajectory filtered;
+  filtered.times.reserve(num_rows);
+  filtered.poses.reserve(num_rows);
+  Progress progress(!args.quiet, num_rows);
+  const auto t_filter = Clock::now();
+  for (int i = 0; i < num_rows; ++i) {
+    filter.Step(dr.rows[i]);
+    filtered.times.push_back(dr.rows[i].time);
+    filtered.poses.push_back(filter.WeightedMean());
+    progress.Update(i + 1);
+  }
+  const double seconds_filter = Since(t_filter);
+
+  // Results.
+  const auto t_write = Clock::now();
+  const int best = filter.BestParticle();
+  common::Trajectory dead_reckoning{filtered.times,
+                                    common::IntegrateDeadReckoning(dr.rows, num_rows,
+                                                                   options.frontend.initial_heading)};
+  common::Trajectory best_trajectory{filtered.times, filter.LineageTrajectory(best)};
+  const std::vector<common::LoopClosure> closures = filter.LineageClosures(best);
+
+  common::WriteTum(out.Open("trajectory_dr.tum"), dead_reckoning);
+  common::WriteTum(out.Open("trajectory_filter.tum"), filtered);
+  common::WriteTum(out.Open("trajectory_best.tum"), best_trajectory);
+  {
+    std::ostream& csv = out.Open("trajectories.csv");
+    csv << "row,time,dr_north,dr_east,dr_heading,filter_north,filter_east,filter_heading,"
+           "best_north,best_east,best_heading\n";
+    for (int i = 0; i < num_rows; ++i) {
+      csv << i << Format(",%.6f", filtered.times[i]);
+      WritePoseColumns(csv, dead_reckoning.poses[i]);
+      WritePoseColumns(csv, filtered.poses[i]);
+      WritePoseColumns(csv, best_trajectory.poses[i]);
+      csv << '\n';
+    }
+  }
+  {
+    std::ostream& csv = out.Open("loops.csv");
+    csv << "row,time,matched_row,matched_time,correlation,n_above\n";
+    for (const common::LoopClosure& c : closures) {
+      csv << c.row << Format(",%.6f,", dr.rows[c.row].time) << c.matched_row
+          << Format(",%.6f,%.12f,", dr.rows[c.matched_row].time, c.correlation) << c.n_above
+          << '\n';
+    }
+  }
+  {
+    std::ostream& csv = out.Open("terrain_map.csv");
+    csv << "cell_north,cell_east,center_north,center_east,bank,visits,first_row\n";
+    for (const frontend::TerrainCellRecord& c : filter.TerrainMapOf(best)) {
+      csv << c.cell_north << ',' << c.cell_east
+          << Format(",%.3f,%.3f,%.9f,", c.center_north, c.center_east, c.bank) << c.visits << ','
+          << c.first_row << '\n';
+    }
+  }
+  out.Write("config_effective.yaml", config.EffectiveYaml());
+  const double seconds_write = Since(t_write);
+
+  const frontend::FilterStats& stats = filter.stats();
+  nlohmann::json summary;
+  summary["version"] = Version();
+  summary["config"] = YamlToJson(config.Effective());
+  summary["input"] = {{"path", options.input.path},
+                      {"rows_in_file", dr.rows.size()},
+                      {"rows_processed", num_rows}};
+  summary["seed"] = options.frontend.seed;
+  summary["counts"] = {{"rows", num_rows},
+                       {"particles", options.frontend.particles},
+                       {"resamplings", stats.resamplings},
+                       {"evaluations", stats.evaluations},
+                       {"accepted_closures", stats.accepted},
+                       {"best_lineage_closures", closures.size()},
+                       {"loop_constraints", 0},
+                       {"optimizations", 0}};
+  summary["final_neff"] = filter.Neff();
+  summary["best_particle"] = {{"index", best},
+                              {"weight", filter.Weight(best)},
+                              {"closures", filter.ClosureCount(best)}};
+  summary["timings_s"] = {{"read_input", seconds_read},
+                          {"frontend", seconds_filter},
+                          {"frontend_particles", stats.seconds_particles},
+                          {"frontend_resampling", stats.seconds_resampling},
+                          {"frontend_output", stats.seconds_output},
+                          {"write_outputs", seconds_write},
+                          {"total", Since(t_start)}};
+  out.Write("summary.json", summary.dump(2) + "\n");
+  out.Commit();
+  if (!args.quiet) {
+    std::fprintf(stderr,
+                 "wheelslam run: %d rows, %d particles: %lld closures accepted (%zu in the best "
+                 "lineage), %d resamplings, final Neff %.1f, %.3f s; outputs in %s\n",
+                 num_rows, options.frontend.particles, stats.accepted, closures.size(),
+                 stats.resamplings, filter.Neff(), Since(t_start), output_dir.c_str());
+  }
+  return 0;
+}
+
+const CommandRegistrar kRegisterRun{Command{
+    "run",
+    "Run Wheel-SLAM on a DR file and write trajectories, closures and the terrain map",
+    [](CLI::App* sub) -> std::function<int()> {
+      auto args = std::make_shared<RunArguments>();
+      sub->add_option("--config", args->config_path, "YAML config file (see config/)")
+          ->required();
+      sub->add_option("--input", args->input_path, "DR file (overrides input.path)");
+      sub->add_option("--output", args->output_dir,
+                      "output folder (default runs/<config name>)");
+      sub->add_option("--seed", args->seed, "shorthand for --set frontend.seed=N");
+      sub->add_option("--particles", args->particles,
+                      "shorthand for --set frontend.particles=N");
+      sub->add_option("--set", args->overrides, "override a config key: KEY=VALUE (repeatable)")
+          ->take_all();
+      sub->add_flag("--trace", args->trace, "also write loop_evaluations.csv");
+      sub->add_flag("--quiet", args->quiet, "no progress on stderr");
+      return [args] { return Run(*args); };
+    },
+    10}};
+
+}  // namespace
+}  // namespace wheelslam::apps

@@ -1,0 +1,424 @@
+#include "frontend/particle_filter.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "common/angles.h"
+
+namespace wheelslam::frontend {
+
+using common::DrRow;
+using common::Pose2;
+using common::WrapOnce;
+
+struct ParticleFilter::ClosureNode {
+  common::LoopClosure closure;
+  uint64_t id = 0;
+  int32_t refs = 1;
+  ClosureNode* parent = nullptr;
+};
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+void ReleaseChain(ParticleFilter::ClosureNode* node);
+
+/// The motion model of frontend-reference.md: the midpoint heading uses the nominal increment.
+inline void MoveParticle(const DrRow& row, double z1, double z2, const MotionOptions& motion,
+                         Pose2* pose) {
+  const double phi = WrapOnce(pose->heading + row.heading_increment / 2.0);
+  const double distance = row.distance + motion.distance_std_ratio * row.distance * z1;
+  const double heading_increment = row.heading_increment + motion.heading_increment_std * z2;
+  pose->north += distance * std::cos(phi);
+  pose->east += distance * std::sin(phi);
+  pose->heading = WrapOnce(pose->heading + heading_increment);
+}
+
+/// k(v) = ceil(v/g - 0.5) for v >= 0, else -ceil(|v|/g - 0.5).
+inline int32_t CellIndex(double v, double cell_size) {
+  const double k = v >= 0.0 ? std::ceil(v / cell_size - 0.5) : -std::ceil(-v / cell_size - 0.5);
+  if (!(std::abs(k) < 1e9)) throw std::out_of_range("particle position out of the map's range");
+  return static_cast<int32_t>(k);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Closure history: a persistent singly linked list with intrusive reference counts.
+
+namespace {
+void ReleaseChain(ParticleFilter::ClosureNode* node) {
+  while (node != nullptr && --node->refs == 0) {
+    ParticleFilter::ClosureNode* parent = node->parent;
+    delete node;
+    node = parent;
+  }
+}
+}  // namespace
+
+ParticleFilter::ClosureHistory::~ClosureHistory() { ReleaseChain(head_); }
+
+ParticleFilter::ClosureHistory::ClosureHistory(const ClosureHistory& other) : head_(other.head_) {
+  if (head_ != nullptr) ++head_->refs;
+}
+
+ParticleFilter::ClosureHistory& ParticleFilter::ClosureHistory::operator=(
+    const ClosureHistory& other) {
+  if (head_ != other.head_) {
+    if (other.head_ != nullptr) ++other.head_->refs;
+    ReleaseChain(head_);
+    head_ = other.head_;
+  }
+  return *this;
+}
+
+void ParticleFilter::ClosureHistory::Push(const common::LoopClosure& closure, uint64_t id) {
+  ClosureNode* node = new ClosureNode;
+  node->closure = closure;
+  node->id = id;
+  node->parent = head_;  // takes over our reference to the old head
+  head_ = node;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+ParticleFilter::ParticleFilter(const FrontendOptions& options,
+                               std::shared_ptr<const DrawSource> draws)
+    : options_(options), draws_(std::move(draws)) {
+  options_.Validate();
+  if (!draws_) draws_ = std::make_shared<SeededDrawSource>(options_.seed);
+  particles_.resize(options_.particles);
+  windows_.assign(static_cast<size_t>(options_.particles) * options_.loop.window, -1.0);
+  scratch_u_.resize(options_.particles);
+  scratch_cumulative_.resize(options_.particles);
+}
+
+ParticleFilter::~ParticleFilter() = default;
+
+void ParticleFilter::SetEvaluationObserver(std::function<void(const LoopEvaluation&)> observer) {
+  observer_ = std::move(observer);
+}
+
+void ParticleFilter::Initialize(const DrRow& row) {
+  const double h0 = options_.initial_heading;
+  const double w0 = 1.0 / options_.particles;
+  for (Particle& p : particles_) {
+    p.pose = {0.0, 0.0, h0};
+    p.weight = w0;
+    // The origin cell exists from the start with bank 0 (not the first roll).
+    TerrainCell& origin = p.map.Mutable(0, 0);
+    origin.value = 0.0;
+    origin.count = 1;
+    origin.first_row = 0;
+    origin.entry_heading = h0;
+    origin.last_visit_time = row.time;
+  }
+  mean_ = {0.0, 0.0, h0};
+  neff_ = options_.particles;
+}
+
+void ParticleFilter::PrepareWindowStatistics(int row) {
+  const int L = options_.loop.sequence_length;
+  sequence_mean_.push_back(0.0);
+  sequence_norm_.push_back(0.0);
+  correlation_cache_.push_back(0.0);
+  correlation_cache_row_.push_back(-1);
+  if (row < L - 1) return;
+  const double* x = rolls_.data() + (row - L + 1);
+  double sum = 0.0;
+  for (int j = 0; j < L; ++j) sum += x[j];
+  const double mean = sum / L;
+  double ss = 0.0;
+  for (int j = 0; j < L; ++j) ss += (x[j] - mean) * (x[j] - mean);
+  sequence_mean_[row] = mean;
+  sequence_norm_[row] = std::sqrt(ss);
+}
+
+// Pearson correlation of roll[row-L+1 .. row] and roll[matched-L+1 .. matched]. All particles at
+// one row share the current sequence, and many revisit the same matched row: cache per row.
+double ParticleFilter::Correlation(int row, int matched_row) {
+  if (correlation_cache_row_[matched_row] == row) return correlation_cache_[matched_row];
+  const int L = options_.loop.sequence_length;
+  if (current_centered_row_ != row) {
+    current_centered_.resize(L);
+    const double* x = rolls_.data() + (row - L + 1);
+    for (int j = 0; j < L; ++j) current_centered_[j] = x[j] - sequence_mean_[row];
+    current_centered_row_ = row;
+  }
+  double r = std::numeric_limits<double>::quiet_NaN();
+  const double denominator = sequence_norm_[row] * sequence_norm_[matched_row];
+  if (denominator > 0.0) {
+    const double* xc = current_centered_.data();
+    const double* y = rolls_.data() + (matched_row - L + 1);
+    const double my = sequence_mean_[matched_row];
+    double acc[4] = {0.0, 0.0, 0.0, 0.0};
+    int j = 0;
+    for (; j + 4 <= L; j += 4) {
+      acc[0] += xc[j] * (y[j] - my);
+      acc[1] += xc[j + 1] * (y[j + 1] - my);
+      acc[2] += xc[j + 2] * (y[j + 2] - my);
+      acc[3] += xc[j + 3] * (y[j + 3] - my);
+    }
+    for (; j < L; ++j) acc[0] += xc[j] * (y[j] - my);
+    r = ((acc[0] + acc[1]) + (acc[2] + acc[3])) / denominator;
+  }
+  correlation_cache_row_[matched_row] = row;
+  correlation_cache_[matched_row] = r;
+  return r;
+}
+
+void ParticleFilter::UpdateParticle(int index, const DrRow& row) {
+  const int i = rows_;
+  const LoopOptions& loop = options_.loop;
+  const int W = loop.window;
+  Particle& p = particles_[index];
+
+  // 1. Motion model and current cell.
+  double z1, z2;
+  draws_->MotionNormals(i, index, &z1, &z2);
+  MoveParticle(row, z1, z2, options_.motion, &p.pose);
+  const int32_t cn = CellIndex(p.pose.north, options_.cell_size_m);
+  const int32_t ce = CellIndex(p.pose.east, options_.cell_size_m);
+
+  // 2. Advance the sliding correlation window; the newest slot holds "no value".
+  double* window = windows_.data() + static_cast<size_t>(index) * W;
+  if (p.window_fill < W) {
+    ++p.window_fill;
+  } else {
+    p.window_head = p.window_head + 1 == W ? 0 : p.window_head + 1;
+  }
+  const int current_slot = (p.window_head + p.window_fill - 1) % W;
+  window[current_slot] = -1.0;
+
+  const bool same_cell = cn == p.prev_cell_north && ce == p.prev_cell_east;
+  if (same_cell && p.last_revisit_row < i - 1) {
+    // 3. Still in the same cell: average the roll into it.
+    TerrainCell& cell = p.map.Mutable(cn, ce);
+    const double n = cell.count;
+    cell.value = cell.value * n / (n + 1.0) + row.roll / (n + 1.0);
+    ++cell.count;
+  } else {
+    // 4. Entering a cell (or staying right after a revisit evaluation).
+    const TerrainCell* found = p.map.Find(cn, ce);
+    if (found == nullptr) {
+      TerrainCell& cell = p.map.Mutable(cn, ce);
+      cell.value = row.roll;
+      cell.count = 1;
+      cell.first_row = i;
+      cell.entry_heading = p.pose.heading;
+      cell.last_visit_time = row.time;
+    } else if (row.time - found->last_visit_time > loop.revisit_min_interval_s &&
+               std::abs(WrapOnce(p.pose.heading - found->entry_heading)) <=
+                   loop.max_heading_difference) {
+      TerrainCell& cell = p.map.Mutable(cn, ce);
+      ++cell.count;
+      const int k = cell.first_row;
+      if (k >= loop.sequence_length - 1) {
+        p.last_revisit_row = i;
+        const double r = Correlation(i, k);
+        window[current_slot] = r;
+        int n_above = 0;
+        double sum_sq = 0.0;
+        for (int s = 0; s < W; ++s) {
+          if (window[s] > loop.correlation_threshold) {
+            ++n_above;
+            sum_sq += window[s] * window[s];
+          }
+        }
+        const bool accepted =
+            p.window_fill == W && n_above > loop.min_count_above && r > loop.correlation_threshold;
+        if (accepted) {
+          const double rms = std::sqrt(sum_sq / n_above);
+          if (options_.weight_update == WeightUpdate::kReference) {
+            p.weight *= std::exp(rms * n_above / W);
+          } else {
+            p.weight *= (static_cast<double>(n_above) / W) * std::exp(rms);
+          }
+          cell.last_visit_time = row.time;
+          ++p.closures;
+          p.history.Push({i, k, r, n_above}, next_closure_id_++);
+          ++stats_.accepted;
+        }
+        ++stats_.evaluations;
+        if (observer_) {
+          observer_({i, index, k, r, p.window_fill, n_above, accepted, p.weight});
+        }
+      }
+    }
+  }
+  // 5.
+  p.prev_cell_north = cn;
+  p.prev_cell_east = ce;
+}
+
+void ParticleFilter::Step(const DrRow& row) {
+  const int i = rows_;
+  inputs_.push_back(row);
+  rolls_.push_back(row.roll);
+  PrepareWindowStatistics(i);
+  if (i == 0) {
+    Initialize(row);
+    rows_ = 1;
+    stats_.rows = rows_;
+    return;
+  }
+  const auto t0 = Clock::now();
+  const int n = particles();
+  for (int p = 0; p < n; ++p) UpdateParticle(p, row);
+  const auto t1 = Clock::now();
+
+  double sum = 0.0;
+  for (const Particle& p : particles_) sum += p.weight;
+  double sum_sq = 0.0;
+  for (const Particle& p : particles_) {
+    const double wn = p.weight / sum;
+    sum_sq += wn * wn;
+  }
+  neff_ = 1.0 / sum_sq;
+  auto t2 = Clock::now();
+  if (neff_ < options_.resample_neff_ratio * n) {
+    Resample();
+  } else {
+    for (Particle& p : particles_) p.weight = p.weight / sum;
+  }
+  const auto t3 = Clock::now();
+  ComputeOutput();
+  const auto t4 = Clock::now();
+  ++rows_;
+  stats_.rows = rows_;
+  stats_.seconds_particles += Seconds(t0, t1);
+  stats_.seconds_resampling += Seconds(t2, t3);
+  stats_.seconds_output += Seconds(t1, t2) + Seconds(t3, t4);
+}
+
+// Stratified resampling: u_k = (k + U_k) / N; particle k copies the first particle whose
+// cumulative normalised weight exceeds u_k. Copies keep the parent's unnormalised weight unless
+// reset_weights_after_resampling.
+void ParticleFilter::Resample() {
+  const int n = particles();
+  double sum = 0.0;
+  for (const Particle& p : particles_) sum += p.weight;
+  double cumulative = 0.0;
+  for (int j = 0; j < n; ++j) {
+    cumulative += particles_[j].weight / sum;
+    scratch_cumulative_[j] = cumulative;
+  }
+  draws_->ResamplingUniforms(stats_.resamplings, n, scratch_u_.data());
+  std::vector<int32_t> parents(n);
+  int j = 0;
+  for (int k = 0; k < n; ++k) {
+    const double u = (k + scratch_u_[k]) / n;
+    while (j < n - 1 && !(scratch_cumulative_[j] > u)) ++j;
+    parents[k] = j;
+  }
+  std::vector<Particle> next;
+  next.reserve(n);
+  std::vector<double> next_windows(windows_.size());
+  const int W = options_.loop.window;
+  for (int k = 0; k < n; ++k) {
+    next.push_back(particles_[parents[k]]);  // shares map and closure history
+    std::copy_n(windows_.begin() + static_cast<size_t>(parents[k]) * W, W,
+                next_windows.begin() + static_cast<size_t>(k) * W);
+    if (options_.reset_weights_after_resampling) next.back().weight = 1.0 / n;
+  }
+  particles_.swap(next);
+  windows_.swap(next_windows);
+  next.clear();  // releases what no copy kept
+  resampling_rows_.push_back(rows_);
+  resampling_parents_.push_back(std::move(parents));
+  ++stats_.resamplings;
+}
+
+// Weighted mean; headings made continuous first: if mean(|h|) > |mean(|h|) - pi| every negative
+// heading gets +2 pi (the reference's rule), then wrapped for output.
+void ParticleFilter::ComputeOutput() {
+  const int n = particles();
+  double mean_abs = 0.0;
+  for (const Particle& p : particles_) mean_abs += std::abs(p.pose.heading);
+  mean_abs /= n;
+  const bool shift = mean_abs > std::abs(mean_abs - common::kPi);
+  double sum = 0.0;
+  for (const Particle& p : particles_) sum += p.weight;
+  Pose2 mean{0.0, 0.0, 0.0};
+  for (const Particle& p : particles_) {
+    const double wn = p.weight / sum;
+    double h = p.pose.heading;
+    if (shift && h < 0.0) h += common::kTwoPi;
+    mean.north += wn * p.pose.north;
+    mean.east += wn * p.pose.east;
+    mean.heading += wn * h;
+  }
+  mean.heading = WrapOnce(mean.heading);
+  mean_ = mean;
+}
+
+int ParticleFilter::BestParticle() const {
+  int best = 0;
+  for (int p = 1; p < particles(); ++p) {
+    if (particles_[p].weight > particles_[best].weight) best = p;
+  }
+  return best;
+}
+
+std::vector<common::LoopClosure> ParticleFilter::LineageClosures(int particle) const {
+  std::vector<common::LoopClosure> closures;
+  for (const ClosureNode* node = particles_[particle].history.head(); node != nullptr;
+       node = node->parent) {
+    closures.push_back(node->closure);
+  }
+  std::reverse(closures.begin(), closures.end());
+  return closures;
+}
+
+uint64_t ParticleFilter::ClosureHistoryId(int particle) const {
+  const ClosureNode* head = particles_[particle].history.head();
+  return head == nullptr ? 0 : head->id;
+}
+
+std::vector<Pose2> ParticleFilter::LineageTrajectory(int particle) const {
+  // Which particle moved the lineage at each row: walk the resamplings backwards.
+  std::vector<int32_t> mover(rows_, particle);
+  int index = particle;
+  int r = static_cast<int>(resampling_parents_.size()) - 1;
+  for (int row = rows_ - 1; row >= 1; --row) {
+    while (r >= 0 && resampling_rows_[r] == row) {
+      index = resampling_parents_[r][index];
+      --r;
+    }
+    mover[row] = index;
+  }
+  // Re-trace the poses with the same draws and the same arithmetic as Step.
+  std::vector<Pose2> poses(rows_);
+  Pose2 pose{0.0, 0.0, options_.initial_heading};
+  poses[0] = pose;
+  for (int row = 1; row < rows_; ++row) {
+    double z1, z2;
+    draws_->MotionNormals(row, mover[row], &z1, &z2);
+    MoveParticle(inputs_[row], z1, z2, options_.motion, &pose);
+    poses[row] = pose;
+  }
+  return poses;
+}
+
+std::vector<TerrainCellRecord> ParticleFilter::TerrainMapOf(int particle) const {
+  std::vector<TerrainCellRecord> cells;
+  const double g = options_.cell_size_m;
+  particles_[particle].map.ForEach([&](int32_t cn, int32_t ce, const TerrainCell& cell) {
+    cells.push_back({cn, ce, cn * g, ce * g, cell.value, cell.count, cell.first_row});
+  });
+  std::sort(cells.begin(), cells.end(), [](const TerrainCellRecord& a, const TerrainCellRecord& b) {
+    return a.first_row != b.first_row ? a.first_row < b.first_row
+                                      : (a.cell_north != b.cell_north ? a.cell_north < b.cell_north
+                                                                      : a.cell_east < b.cell_east);
+  });
+  return cells;
+}
+
+}  // namespace wheelslam::frontend

@@ -1,0 +1,165 @@
+// The Wheel-SLAM Rao-Blackwellized particle filter (Wu et al., RA-L 2022, Algorithm 1), exactly as
+// the reference implementation behaves (shared/docs/frontend-reference.md): per particle a
+// trajectory sampled from the DR, a grid map of bank angles and a sliding window of roll-sequence
+// correlations; accepted loop closures raise the weight; stratified resampling when Neff is low.
+//
+// Memory follows particles x rows: maps are copy-on-write tries (terrain_map.h), closure histories
+// are shared persistent lists, and trajectories are not stored per particle at all: the ancestry
+// is kept as one parent array per resampling, and a lineage's poses are re-traced from the
+// random-access draws (draw_source.h) when asked for.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "common/dr_types.h"
+#include "common/loop_closure.h"
+#include "common/pose2.h"
+#include "frontend/draw_source.h"
+#include "frontend/frontend_options.h"
+#include "frontend/terrain_map.h"
+
+namespace wheelslam::frontend {
+
+/// One correlation evaluation of one particle (the --trace record; loop_evaluations.csv).
+struct LoopEvaluation {
+  int row = 0;
+  int particle = 0;
+  int revisit_row = 0;      ///< first-visit row k of the revisited cell
+  double correlation = 0.0;  ///< Pearson r of the two roll sequences (NaN for zero variance)
+  int window_fill = 0;
+  int n_above = 0;
+  bool accepted = false;
+  double weight = 0.0;  ///< after the update, before normalisation
+};
+
+/// A cell of a particle's terrain map, for output (terrain_map.csv).
+struct TerrainCellRecord {
+  int32_t cell_north = 0;
+  int32_t cell_east = 0;
+  double center_north = 0.0;
+  double center_east = 0.0;
+  double bank = 0.0;
+  int visits = 0;
+  int first_row = 0;
+};
+
+struct FilterStats {
+  int rows = 0;
+  long long evaluations = 0;
+  long long accepted = 0;
+  int resamplings = 0;
+  double seconds_particles = 0.0;   ///< motion, mapping, loop detection
+  double seconds_resampling = 0.0;
+  double seconds_output = 0.0;      ///< normalisation, Neff, weighted mean
+};
+
+class ParticleFilter {
+ public:
+  /// `draws` defaults to a SeededDrawSource(options.seed). Throws common::ConfigError for invalid
+  /// options.
+  explicit ParticleFilter(const FrontendOptions& options,
+                          std::shared_ptr<const DrawSource> draws = nullptr);
+  ~ParticleFilter();
+  ParticleFilter(const ParticleFilter&) = delete;
+  ParticleFilter& operator=(const ParticleFilter&) = delete;
+
+  /// Processes the next DR row (row 0 first: it initialises and carries no motion).
+  void Step(const common::DrRow& row);
+
+  /// Called for every correlation evaluation when set (costs nothing when unset).
+  void SetEvaluationObserver(std::function<void(const LoopEvaluation&)> observer);
+
+  int rows() const { return rows_; }
+  int particles() const { return static_cast<int>(particles_.size()); }
+  /// The filter output of the last row: the weighted mean with the reference's heading rule.
+  const common::Pose2& WeightedMean() const { return mean_; }
+  /// Neff = 1 / sum(wn^2) of the last row, before resampling.
+  double Neff() const { return neff_; }
+  /// The first particle with the largest weight.
+  int BestParticle() const;
+  const common::Pose2& Pose(int particle) const { return particles_[particle].pose; }
+  double Weight(int particle) const { return particles_[particle].weight; }
+  int ClosureCount(int particle) const { return particles_[particle].closures; }
+
+  /// The accepted closures in the history of `particle` (its lineage), ordered by row.
+  std::vector<common::LoopClosure> LineageClosures(int particle) const;
+  /// Identifies a particle's closure history: equal ids, equal histories (0 = none yet).
+  uint64_t ClosureHistoryId(int particle) const;
+  /// The poses of rows 0..rows()-1 along the lineage of `particle`.
+  std::vector<common::Pose2> LineageTrajectory(int particle) const;
+  /// The particle's terrain map, every created cell.
+  std::vector<TerrainCellRecord> TerrainMapOf(int particle) const;
+
+  const FilterStats& stats() const { return stats_; }
+  const FrontendOptions& options() const { return options_; }
+
+  struct ClosureNode;
+  /// Shared, persistent list of accepted closures (newest first).
+  class ClosureHistory {
+   public:
+    ClosureHistory() = default;
+    ~ClosureHistory();
+    ClosureHistory(const ClosureHistory& other);
+    ClosureHistory& operator=(const ClosureHistory& other);
+    void Push(const common::LoopClosure& closure, uint64_t id);
+    const ClosureNode* head() const { return head_; }
+
+   private:
+    ClosureNode* head_ = nullptr;
+  };
+
+ private:
+  struct Particle {
+    common::Pose2 pose;
+    double weight = 0.0;
+    int32_t prev_cell_north = 0;
+    int32_t prev_cell_east = 0;
+    int last_revisit_row = -2;  ///< "none": compares < i - 1 for every row i >= 1
+    int window_fill = 0;
+    int window_head = 0;
+    int closures = 0;
+    TerrainMap map;
+    ClosureHistory history;
+  };
+
+  void Initialize(const common::DrRow& row);
+  void UpdateParticle(int p, const common::DrRow& row);
+  double Correlation(int row, int matched_row);
+  void PrepareWindowStatistics(int row);
+  void Resample();
+  void ComputeOutput();
+
+  FrontendOptions options_;
+  std::shared_ptr<const DrawSource> draws_;
+  std::function<void(const LoopEvaluation&)> observer_;
+
+  std::vector<Particle> particles_;
+  std::vector<double> windows_;  ///< W slots per particle, a ring buffer each
+  int rows_ = 0;
+  common::Pose2 mean_;
+  double neff_ = 0.0;
+  uint64_t next_closure_id_ = 1;
+
+  std::vector<common::DrRow> inputs_;  ///< the rows seen so far (motion inputs, for re-tracing)
+  // Roll history and per-row statistics of the L-sample sequence ending at each row.
+  std::vector<double> rolls_;
+  std::vector<double> sequence_mean_;
+  std::vector<double> sequence_norm_;  ///< sqrt(sum of squared deviations)
+  std::vector<double> current_centered_;
+  int current_centered_row_ = -1;
+  std::vector<double> correlation_cache_;
+  std::vector<int> correlation_cache_row_;
+
+  // Ancestry: parents of each resampling and the row it happened after.
+  std::vector<int> resampling_rows_;
+  std::vector<std::vector<int32_t>> resampling_parents_;
+
+  std::vector<double> scratch_u_;
+  std::vector<double> scratch_cumulative_;
+  FilterStats stats_;
+};
+
+}  // namespace wheelslam::frontend
