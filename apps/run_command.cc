@@ -185,7 +185,8 @@ int Run(const RunArguments& args) {
   common::Trajectory dead_reckoning{filtered.times,
                                     common::IntegrateDeadReckoning(dr.rows, num_rows,
                                                                    options.frontend.initial_heading)};
-  common::Trajectory best_trajectory{filtered.times, filter.LineageTrajectory(best)};
+  const frontend::ParticleFilter::Lineage lineage = filter.ReplayLineage(best);
+  common::Trajectory best_trajectory{filtered.times, lineage.poses};
   const std::vector<common::LoopClosure> closures = filter.LineageClosures(best);
 
   common::WriteTum(out.Open("trajectory_dr.tum"), dead_reckoning);
@@ -215,7 +216,7 @@ int Run(const RunArguments& args) {
   {
     std::ostream& csv = out.Open("terrain_map.csv");
     csv << "cell_north,cell_east,center_north,center_east,bank,visits,first_row\n";
-    for (const frontend::TerrainCellRecord& c : filter.TerrainMapOf(best)) {
+    for (const frontend::TerrainCellRecord& c : lineage.terrain) {
       csv << c.cell_north << ',' << c.cell_east
           << Format(",%.3f,%.3f,%.9f,", c.center_north, c.center_east, c.bank) << c.visits << ','
           << c.first_row << '\n';

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "common/angles.h"
 
@@ -110,12 +111,12 @@ void ParticleFilter::Initialize(const DrRow& row) {
   const double h0 = options_.initial_heading;
   const double w0 = 1.0 / options_.particles;
   for (Particle& p : particles_) {
-    p.pose = {0.0, 0.0, h0};
+    p.core.pose = {0.0, 0.0, h0};
     p.weight = w0;
-    // The origin cell exists from the start with bank 0 (not the first roll).
-    TerrainCell& origin = p.map.Mutable(0, 0);
-    origin.value = 0.0;
-    origin.count = 1;
+    // The origin cell exists from the start (with bank 0, not the first roll).
+    p.map = maps_.NewMap();
+    TerrainCell& origin = maps_.Mutable(&p.map, 0, 0);
+    origin.exists = 1;
     origin.first_row = 0;
     origin.entry_heading = h0;
     origin.last_visit_time = row.time;
@@ -143,7 +144,7 @@ void ParticleFilter::PrepareWindowStatistics(int row) {
 
 // Pearson correlation of roll[row-L+1 .. row] and roll[matched-L+1 .. matched]. All particles at
 // one row share the current sequence, and many revisit the same matched row: cache per row.
-double ParticleFilter::Correlation(int row, int matched_row) {
+double ParticleFilter::Correlation(int row, int matched_row) const {
   if (correlation_cache_row_[matched_row] == row) return correlation_cache_[matched_row];
   const int L = options_.loop.sequence_length;
   if (current_centered_row_ != row) {
@@ -174,88 +175,170 @@ double ParticleFilter::Correlation(int row, int matched_row) {
   return r;
 }
 
-void ParticleFilter::UpdateParticle(int index, const DrRow& row) {
-  const int i = rows_;
-  const LoopOptions& loop = options_.loop;
-  const int W = loop.window;
-  Particle& p = particles_[index];
+namespace {
 
+/// The filter's map: decisions only (the averaged bank value is re-traced for output).
+struct DecisionMap {
+  TerrainMapStore* store;
+  TerrainMap* map;
+  const TerrainCell* Find(int32_t cn, int32_t ce) const { return store->Find(map, cn, ce); }
+  TerrainCell& Mutable(int32_t cn, int32_t ce) { return store->Mutable(map, cn, ce); }
+  void Average(int32_t, int32_t, double) {}
+  void CountVisit(int32_t, int32_t) {}
+};
+
+/// The lineage replay's map: one particle, every field, including the averaged bank value.
+struct FullMap {
+  struct Cell {
+    TerrainCell decision;
+    double value = 0.0;
+    int count = 0;
+  };
+  std::unordered_map<uint64_t, Cell> cells;
+  static uint64_t Key(int32_t cn, int32_t ce) {
+    return (static_cast<uint64_t>(static_cast<uint32_t>(cn)) << 32) | static_cast<uint32_t>(ce);
+  }
+  const TerrainCell* Find(int32_t cn, int32_t ce) const {
+    auto it = cells.find(Key(cn, ce));
+    return it == cells.end() ? nullptr : &it->second.decision;
+  }
+  TerrainCell& Mutable(int32_t cn, int32_t ce) { return cells[Key(cn, ce)].decision; }
+  // value = value * n/(n+1) + roll/(n+1); n += 1 (the reference's running mean).
+  void Average(int32_t cn, int32_t ce, double roll) {
+    Cell& c = cells[Key(cn, ce)];
+    const double n = c.count;
+    c.value = c.value * n / (n + 1.0) + roll / (n + 1.0);
+    ++c.count;
+  }
+  void CountVisit(int32_t cn, int32_t ce) { ++cells[Key(cn, ce)].count; }
+};
+
+}  // namespace
+
+template <class Map>
+bool ParticleFilter::MoveAndAdvance(int i, const DrRow& row, double z1, double z2, Core* p,
+                                    double* window, Map* map) const {
+  const int W = options_.loop.window;
   // 1. Motion model and current cell.
-  double z1, z2;
-  draws_->MotionNormals(i, index, &z1, &z2);
-  MoveParticle(row, z1, z2, options_.motion, &p.pose);
-  const int32_t cn = CellIndex(p.pose.north, options_.cell_size_m);
-  const int32_t ce = CellIndex(p.pose.east, options_.cell_size_m);
+  MoveParticle(row, z1, z2, options_.motion, &p->pose);
+  const int32_t cn = CellIndex(p->pose.north, options_.cell_size_m);
+  const int32_t ce = CellIndex(p->pose.east, options_.cell_size_m);
 
   // 2. Advance the sliding correlation window; the newest slot holds "no value".
-  double* window = windows_.data() + static_cast<size_t>(index) * W;
-  if (p.window_fill < W) {
-    ++p.window_fill;
+  if (p->window_fill < W) {
+    ++p->window_fill;
   } else {
-    p.window_head = p.window_head + 1 == W ? 0 : p.window_head + 1;
+    p->window_head = p->window_head + 1 == W ? 0 : p->window_head + 1;
   }
-  const int current_slot = (p.window_head + p.window_fill - 1) % W;
-  window[current_slot] = -1.0;
+  window[(p->window_head + p->window_fill - 1) % W] = -1.0;
 
-  const bool same_cell = cn == p.prev_cell_north && ce == p.prev_cell_east;
-  if (same_cell && p.last_revisit_row < i - 1) {
-    // 3. Still in the same cell: average the roll into it.
-    TerrainCell& cell = p.map.Mutable(cn, ce);
-    const double n = cell.count;
-    cell.value = cell.value * n / (n + 1.0) + row.roll / (n + 1.0);
-    ++cell.count;
-  } else {
-    // 4. Entering a cell (or staying right after a revisit evaluation).
-    const TerrainCell* found = p.map.Find(cn, ce);
-    if (found == nullptr) {
-      TerrainCell& cell = p.map.Mutable(cn, ce);
-      cell.value = row.roll;
-      cell.count = 1;
-      cell.first_row = i;
-      cell.entry_heading = p.pose.heading;
-      cell.last_visit_time = row.time;
-    } else if (row.time - found->last_visit_time > loop.revisit_min_interval_s &&
-               std::abs(WrapOnce(p.pose.heading - found->entry_heading)) <=
-                   loop.max_heading_difference) {
-      TerrainCell& cell = p.map.Mutable(cn, ce);
-      ++cell.count;
-      const int k = cell.first_row;
-      if (k >= loop.sequence_length - 1) {
-        p.last_revisit_row = i;
-        const double r = Correlation(i, k);
-        window[current_slot] = r;
-        int n_above = 0;
-        double sum_sq = 0.0;
-        for (int s = 0; s < W; ++s) {
-          if (window[s] > loop.correlation_threshold) {
-            ++n_above;
-            sum_sq += window[s] * window[s];
-          }
-        }
-        const bool accepted =
-            p.window_fill == W && n_above > loop.min_count_above && r > loop.correlation_threshold;
-        if (accepted) {
-          const double rms = std::sqrt(sum_sq / n_above);
-          if (options_.weight_update == WeightUpdate::kReference) {
-            p.weight *= std::exp(rms * n_above / W);
-          } else {
-            p.weight *= (static_cast<double>(n_above) / W) * std::exp(rms);
-          }
-          cell.last_visit_time = row.time;
-          ++p.closures;
-          p.history.Push({i, k, r, n_above}, next_closure_id_++);
-          ++stats_.accepted;
-        }
-        ++stats_.evaluations;
-        if (observer_) {
-          observer_({i, index, k, r, p.window_fill, n_above, accepted, p.weight});
-        }
-      }
+  // 3. Still in the same cell: average the roll into it (step 5 comes here too: the previous
+  // cell is not read again this row).
+  const bool same_cell = cn == p->prev_cell_north && ce == p->prev_cell_east;
+  p->prev_cell_north = cn;
+  p->prev_cell_east = ce;
+  if (same_cell && p->last_revisit_row < i - 1) {
+    map->Average(cn, ce, row.roll);
+    return false;
+  }
+  return true;
+}
+
+template <class Map>
+ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Core* p,
+                                                     double* window, Map* map) const {
+  // 4. Entering a cell (or staying right after a revisit evaluation).
+  const LoopOptions& loop = options_.loop;
+  const int W = loop.window;
+  const int32_t cn = p->prev_cell_north, ce = p->prev_cell_east;
+  Evaluation result;
+  const TerrainCell* found = map->Find(cn, ce);
+  if (found == nullptr) {
+    TerrainCell& cell = map->Mutable(cn, ce);
+    cell.exists = 1;
+    cell.first_row = i;
+    cell.entry_heading = p->pose.heading;
+    cell.last_visit_time = row.time;
+    map->Average(cn, ce, row.roll);  // value = roll, count = 1
+    return result;
+  }
+  if (!(row.time - found->last_visit_time > loop.revisit_min_interval_s)) return result;
+  if (std::abs(WrapOnce(p->pose.heading - found->entry_heading)) > loop.max_heading_difference) {
+    return result;
+  }
+  map->CountVisit(cn, ce);
+  const int k = found->first_row;
+  if (k < loop.sequence_length - 1) return result;
+  p->last_revisit_row = i;
+  const double r = Correlation(i, k);
+  window[(p->window_head + p->window_fill - 1) % W] = r;
+  int n_above = 0;
+  double sum_sq = 0.0;
+  for (int s = 0; s < W; ++s) {
+    if (window[s] > loop.correlation_threshold) {
+      ++n_above;
+      sum_sq += window[s] * window[s];
     }
   }
-  // 5.
-  p.prev_cell_north = cn;
-  p.prev_cell_east = ce;
+  result.evaluated = true;
+  result.matched_row = k;
+  result.correlation = r;
+  result.n_above = n_above;
+  result.accepted =
+      p->window_fill == W && n_above > loop.min_count_above && r > loop.correlation_threshold;
+  if (result.accepted) {
+    result.rms = std::sqrt(sum_sq / n_above);
+    map->Mutable(cn, ce).last_visit_time = row.time;
+  }
+  return result;
+}
+
+void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e) {
+  Particle& p = particles_[index];
+  const int i = rows_;
+  if (e.accepted) {
+    const int W = options_.loop.window;
+    if (options_.weight_update == WeightUpdate::kReference) {
+      p.weight *= std::exp(e.rms * e.n_above / W);
+    } else {
+      p.weight *= (static_cast<double>(e.n_above) / W) * std::exp(e.rms);
+    }
+    ++p.closures;
+    p.history.Push({i, e.matched_row, e.correlation, e.n_above}, next_closure_id_++);
+    ++stats_.accepted;
+  }
+  ++stats_.evaluations;
+  if (observer_) {
+    observer_({i, index, e.matched_row, e.correlation, p.core.window_fill, e.n_above, e.accepted,
+               p.weight});
+  }
+}
+
+// Two passes over the particles: motion first (prefetching the map cells each particle is about
+// to read), then the map work. The order of evaluations (and so of the trace) is unchanged.
+void ParticleFilter::UpdateParticles(const DrRow& row) {
+  const int i = rows_;
+  const int n = particles();
+  const int W = options_.loop.window;
+  pending_.clear();
+  for (int index = 0; index < n; ++index) {
+    Particle& p = particles_[index];
+    double z1, z2;
+    draws_->MotionNormals(i, index, &z1, &z2);
+    DecisionMap map{&maps_, &p.map};
+    if (MoveAndAdvance(i, row, z1, z2, &p.core, windows_.data() + static_cast<size_t>(index) * W,
+                       &map)) {
+      maps_.Prefetch(p.map, p.core.prev_cell_north, p.core.prev_cell_east);
+      pending_.push_back(index);
+    }
+  }
+  for (const int index : pending_) {
+    Particle& p = particles_[index];
+    DecisionMap map{&maps_, &p.map};
+    const Evaluation e =
+        EnterCell(i, row, &p.core, windows_.data() + static_cast<size_t>(index) * W, &map);
+    if (e.evaluated) ApplyEvaluation(index, e);
+  }
 }
 
 void ParticleFilter::Step(const DrRow& row) {
@@ -271,7 +354,7 @@ void ParticleFilter::Step(const DrRow& row) {
   }
   const auto t0 = Clock::now();
   const int n = particles();
-  for (int p = 0; p < n; ++p) UpdateParticle(p, row);
+  UpdateParticles(row);
   const auto t1 = Clock::now();
 
   double sum = 0.0;
@@ -318,19 +401,28 @@ void ParticleFilter::Resample() {
     while (j < n - 1 && !(scratch_cumulative_[j] > u)) ++j;
     parents[k] = j;
   }
+  // A parent drawn once hands its map over as it is; one drawn several times shares it, and then
+  // no copy writes the shared nodes in place again.
+  std::vector<int32_t> draws_of_parent(n, 0);
+  for (int k = 0; k < n; ++k) ++draws_of_parent[parents[k]];
   std::vector<Particle> next;
   next.reserve(n);
   std::vector<double> next_windows(windows_.size());
   const int W = options_.loop.window;
   for (int k = 0; k < n; ++k) {
-    next.push_back(particles_[parents[k]]);  // shares map and closure history
+    Particle& parent = particles_[parents[k]];
+    next.push_back(parent);  // shares the closure history
+    if (draws_of_parent[parents[k]] > 1) next.back().map = maps_.Share(&parent.map);
     std::copy_n(windows_.begin() + static_cast<size_t>(parents[k]) * W, W,
                 next_windows.begin() + static_cast<size_t>(k) * W);
     if (options_.reset_weights_after_resampling) next.back().weight = 1.0 / n;
   }
   particles_.swap(next);
   windows_.swap(next_windows);
-  next.clear();  // releases what no copy kept
+  next.clear();  // releases the closure histories no copy kept
+  std::vector<const TerrainMap*> live(n);
+  for (int k = 0; k < n; ++k) live[k] = &particles_[k].map;
+  maps_.MaybeCollectGarbage(live);
   resampling_rows_.push_back(rows_);
   resampling_parents_.push_back(std::move(parents));
   ++stats_.resamplings;
@@ -341,7 +433,7 @@ void ParticleFilter::Resample() {
 void ParticleFilter::ComputeOutput() {
   const int n = particles();
   double mean_abs = 0.0;
-  for (const Particle& p : particles_) mean_abs += std::abs(p.pose.heading);
+  for (const Particle& p : particles_) mean_abs += std::abs(p.core.pose.heading);
   mean_abs /= n;
   const bool shift = mean_abs > std::abs(mean_abs - common::kPi);
   double sum = 0.0;
@@ -349,10 +441,10 @@ void ParticleFilter::ComputeOutput() {
   Pose2 mean{0.0, 0.0, 0.0};
   for (const Particle& p : particles_) {
     const double wn = p.weight / sum;
-    double h = p.pose.heading;
+    double h = p.core.pose.heading;
     if (shift && h < 0.0) h += common::kTwoPi;
-    mean.north += wn * p.pose.north;
-    mean.east += wn * p.pose.east;
+    mean.north += wn * p.core.pose.north;
+    mean.east += wn * p.core.pose.east;
     mean.heading += wn * h;
   }
   mean.heading = WrapOnce(mean.heading);
@@ -382,8 +474,9 @@ uint64_t ParticleFilter::ClosureHistoryId(int particle) const {
   return head == nullptr ? 0 : head->id;
 }
 
-std::vector<Pose2> ParticleFilter::LineageTrajectory(int particle) const {
-  // Which particle moved the lineage at each row: walk the resamplings backwards.
+ParticleFilter::Lineage ParticleFilter::ReplayLineage(int particle) const {
+  // Which particle moved the lineage at each row: walk the resamplings backwards (a resampling
+  // after row r means row r was moved by the parent).
   std::vector<int32_t> mover(rows_, particle);
   int index = particle;
   int r = static_cast<int>(resampling_parents_.size()) - 1;
@@ -394,31 +487,47 @@ std::vector<Pose2> ParticleFilter::LineageTrajectory(int particle) const {
     }
     mover[row] = index;
   }
-  // Re-trace the poses with the same draws and the same arithmetic as Step.
-  std::vector<Pose2> poses(rows_);
-  Pose2 pose{0.0, 0.0, options_.initial_heading};
-  poses[0] = pose;
+  // Re-trace one particle with the same draws and the same step code as the filter.
+  Lineage lineage;
+  lineage.poses.resize(rows_);
+  Core core;
+  core.pose = {0.0, 0.0, options_.initial_heading};
+  std::vector<double> window(options_.loop.window, -1.0);
+  FullMap map;
+  if (rows_ > 0) {
+    FullMap::Cell& origin = map.cells[FullMap::Key(0, 0)];
+    origin.decision.exists = 1;
+    origin.decision.first_row = 0;
+    origin.decision.entry_heading = options_.initial_heading;
+    origin.decision.last_visit_time = inputs_[0].time;
+    origin.count = 1;
+    lineage.poses[0] = core.pose;
+  }
   for (int row = 1; row < rows_; ++row) {
     double z1, z2;
     draws_->MotionNormals(row, mover[row], &z1, &z2);
-    MoveParticle(inputs_[row], z1, z2, options_.motion, &pose);
-    poses[row] = pose;
+    Evaluation e;
+    if (MoveAndAdvance(row, inputs_[row], z1, z2, &core, window.data(), &map)) {
+      e = EnterCell(row, inputs_[row], &core, window.data(), &map);
+    }
+    if (e.accepted) lineage.closures.push_back({row, e.matched_row, e.correlation, e.n_above});
+    lineage.poses[row] = core.pose;
   }
-  return poses;
-}
-
-std::vector<TerrainCellRecord> ParticleFilter::TerrainMapOf(int particle) const {
-  std::vector<TerrainCellRecord> cells;
   const double g = options_.cell_size_m;
-  particles_[particle].map.ForEach([&](int32_t cn, int32_t ce, const TerrainCell& cell) {
-    cells.push_back({cn, ce, cn * g, ce * g, cell.value, cell.count, cell.first_row});
-  });
-  std::sort(cells.begin(), cells.end(), [](const TerrainCellRecord& a, const TerrainCellRecord& b) {
-    return a.first_row != b.first_row ? a.first_row < b.first_row
-                                      : (a.cell_north != b.cell_north ? a.cell_north < b.cell_north
-                                                                      : a.cell_east < b.cell_east);
-  });
-  return cells;
+  lineage.terrain.reserve(map.cells.size());
+  for (const auto& [key, cell] : map.cells) {
+    const int32_t cn = static_cast<int32_t>(static_cast<uint32_t>(key >> 32));
+    const int32_t ce = static_cast<int32_t>(static_cast<uint32_t>(key & 0xFFFFFFFFu));
+    lineage.terrain.push_back(
+        {cn, ce, cn * g, ce * g, cell.value, cell.count, cell.decision.first_row});
+  }
+  std::sort(lineage.terrain.begin(), lineage.terrain.end(),
+            [](const TerrainCellRecord& a, const TerrainCellRecord& b) {
+              if (a.first_row != b.first_row) return a.first_row < b.first_row;
+              if (a.cell_north != b.cell_north) return a.cell_north < b.cell_north;
+              return a.cell_east < b.cell_east;
+            });
+  return lineage;
 }
 
 }  // namespace wheelslam::frontend

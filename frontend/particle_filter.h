@@ -80,7 +80,7 @@ class ParticleFilter {
   double Neff() const { return neff_; }
   /// The first particle with the largest weight.
   int BestParticle() const;
-  const common::Pose2& Pose(int particle) const { return particles_[particle].pose; }
+  const common::Pose2& Pose(int particle) const { return particles_[particle].core.pose; }
   double Weight(int particle) const { return particles_[particle].weight; }
   int ClosureCount(int particle) const { return particles_[particle].closures; }
 
@@ -88,10 +88,14 @@ class ParticleFilter {
   std::vector<common::LoopClosure> LineageClosures(int particle) const;
   /// Identifies a particle's closure history: equal ids, equal histories (0 = none yet).
   uint64_t ClosureHistoryId(int particle) const;
-  /// The poses of rows 0..rows()-1 along the lineage of `particle`.
-  std::vector<common::Pose2> LineageTrajectory(int particle) const;
-  /// The particle's terrain map, every created cell.
-  std::vector<TerrainCellRecord> TerrainMapOf(int particle) const;
+  /// The lineage of `particle` re-traced from row 0 with the same draws and arithmetic: its poses
+  /// (rows 0..rows()-1), its terrain map with averaged bank values, and its closures.
+  struct Lineage {
+    std::vector<common::Pose2> poses;
+    std::vector<TerrainCellRecord> terrain;
+    std::vector<common::LoopClosure> closures;
+  };
+  Lineage ReplayLineage(int particle) const;
 
   const FilterStats& stats() const { return stats_; }
   const FrontendOptions& options() const { return options_; }
@@ -112,22 +116,45 @@ class ParticleFilter {
   };
 
  private:
-  struct Particle {
+  /// What one particle's step reads and writes besides its map (the lineage replay has one too).
+  struct Core {
     common::Pose2 pose;
-    double weight = 0.0;
     int32_t prev_cell_north = 0;
     int32_t prev_cell_east = 0;
     int last_revisit_row = -2;  ///< "none": compares < i - 1 for every row i >= 1
     int window_fill = 0;
     int window_head = 0;
+  };
+  struct Particle {
+    Core core;
+    double weight = 0.0;
     int closures = 0;
     TerrainMap map;
     ClosureHistory history;
   };
+  /// The outcome of a step that evaluated a correlation.
+  struct Evaluation {
+    bool evaluated = false;
+    bool accepted = false;
+    int matched_row = 0;
+    double correlation = 0.0;
+    int n_above = 0;
+    double rms = 0.0;  ///< of the window values above the threshold
+  };
 
   void Initialize(const common::DrRow& row);
-  void UpdateParticle(int p, const common::DrRow& row);
-  double Correlation(int row, int matched_row);
+  void UpdateParticles(const common::DrRow& row);
+  // frontend-reference.md steps 1-3 and 5 for one particle at row i, on any map type; true when
+  // step 4 (entering a cell) follows.
+  template <class Map>
+  bool MoveAndAdvance(int i, const common::DrRow& row, double z1, double z2, Core* core,
+                      double* window, Map* map) const;
+  // Step 4.
+  template <class Map>
+  Evaluation EnterCell(int i, const common::DrRow& row, Core* core, double* window,
+                       Map* map) const;
+  void ApplyEvaluation(int index, const Evaluation& e);
+  double Correlation(int row, int matched_row) const;
   void PrepareWindowStatistics(int row);
   void Resample();
   void ComputeOutput();
@@ -136,6 +163,7 @@ class ParticleFilter {
   std::shared_ptr<const DrawSource> draws_;
   std::function<void(const LoopEvaluation&)> observer_;
 
+  TerrainMapStore maps_;
   std::vector<Particle> particles_;
   std::vector<double> windows_;  ///< W slots per particle, a ring buffer each
   int rows_ = 0;
@@ -148,15 +176,16 @@ class ParticleFilter {
   std::vector<double> rolls_;
   std::vector<double> sequence_mean_;
   std::vector<double> sequence_norm_;  ///< sqrt(sum of squared deviations)
-  std::vector<double> current_centered_;
-  int current_centered_row_ = -1;
-  std::vector<double> correlation_cache_;
-  std::vector<int> correlation_cache_row_;
+  mutable std::vector<double> current_centered_;
+  mutable int current_centered_row_ = -1;
+  mutable std::vector<double> correlation_cache_;
+  mutable std::vector<int> correlation_cache_row_;
 
   // Ancestry: parents of each resampling and the row it happened after.
   std::vector<int> resampling_rows_;
   std::vector<std::vector<int32_t>> resampling_parents_;
 
+  std::vector<int> pending_;  ///< particles entering a cell this row
   std::vector<double> scratch_u_;
   std::vector<double> scratch_cumulative_;
   FilterStats stats_;

@@ -1,5 +1,6 @@
 #include "frontend/terrain_map.h"
 
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -7,194 +8,337 @@
 namespace wheelslam::frontend {
 namespace {
 
-constexpr int kTileBits = 2;                    // 4 x 4 cells per tile
+constexpr int kTileBits = 2;  // 4 x 4 cells per tile
 constexpr int kTileSide = 1 << kTileBits;
 constexpr int kCellsPerTile = kTileSide * kTileSide;
-constexpr int kLevels = 8;                      // 8 x 4 bits of Morton code
-constexpr int32_t kTileBias = 1 << 15;          // tile coordinate offset to unsigned 16 bits
-constexpr int kFanout = 16;
+constexpr int kFanout = 16;   // 4 x 4 children per inner node
+constexpr uint32_t kChunkBits = 12;
+constexpr uint32_t kChunkSize = 1u << kChunkBits;
 
-uint32_t Spread16(uint32_t v) {  // abcd -> 0a0b0c0d
-  v &= 0xFFFF;
-  v = (v | (v << 8)) & 0x00FF00FF;
-  v = (v | (v << 4)) & 0x0F0F0F0F;
-  v = (v | (v << 2)) & 0x33333333;
-  v = (v | (v << 1)) & 0x55555555;
-  return v;
-}
-uint32_t Compact16(uint32_t v) {
-  v &= 0x55555555;
-  v = (v | (v >> 1)) & 0x33333333;
-  v = (v | (v >> 2)) & 0x0F0F0F0F;
-  v = (v | (v >> 4)) & 0x00FF00FF;
-  v = (v | (v >> 8)) & 0x0000FFFF;
-  return v;
-}
-
-}  // namespace
-
-// Inner nodes hold children; leaves (level kLevels) hold one tile of cells.
-struct TerrainMap::Node {
-  int32_t refs = 1;
-  bool leaf = false;
-  union {
-    Node* children[kFanout];
-    TerrainCell cells[kCellsPerTile];
-  };
-  explicit Node(bool is_leaf) : leaf(is_leaf) {
-    if (leaf) {
-      for (TerrainCell& c : cells) c = TerrainCell();
-    } else {
-      for (Node*& c : children) c = nullptr;
-    }
+// The region of a depth-d map, per axis: tiles [Origin(d), Origin(d) + 4^d). Growing by a level
+// puts the old region at child digit 1 of the new one: Origin(d+1) = Origin(d) - 4^d.
+constexpr int64_t Span(int depth) { return int64_t{1} << (2 * depth); }
+struct OriginTable {
+  int64_t value[TerrainMap::kMaxDepth + 1];
+  constexpr OriginTable() : value() {
+    for (int d = 1; d <= TerrainMap::kMaxDepth; ++d) value[d] = value[d - 1] - Span(d - 1);
   }
 };
+constexpr OriginTable kOrigins;
+inline int64_t Origin(int depth) { return kOrigins.value[depth]; }
 
-namespace {
-
-using Node = TerrainMap::Node;
-
-void Release(Node* node) {
-  if (node == nullptr || --node->refs > 0) return;
-  if (!node->leaf) {
-    for (Node* child : node->children) Release(child);
-  }
-  delete node;
-}
-
-Node* Clone(const Node* node) {
-  Node* copy = new Node(node->leaf);
-  if (node->leaf) {
-    std::memcpy(static_cast<void*>(copy->cells), node->cells, sizeof(node->cells));
-  } else {
-    for (int i = 0; i < kFanout; ++i) {
-      copy->children[i] = node->children[i];
-      if (copy->children[i] != nullptr) ++copy->children[i]->refs;
-    }
-  }
-  return copy;
-}
-
-uint32_t TileKey(int32_t cell_north, int32_t cell_east) {
-  const int32_t tn = (cell_north >> kTileBits) + kTileBias;  // arithmetic shift: floor
-  const int32_t te = (cell_east >> kTileBits) + kTileBias;
-  if (tn < 0 || tn >= 2 * kTileBias || te < 0 || te >= 2 * kTileBias) {
-    throw std::out_of_range("terrain map: cell (" + std::to_string(cell_north) + ", " +
-                            std::to_string(cell_east) + ") is beyond the map's range");
-  }
-  return (Spread16(static_cast<uint32_t>(tn)) << 1) | Spread16(static_cast<uint32_t>(te));
-}
-
-int CellIndex(int32_t cell_north, int32_t cell_east) {
+int CellSlot(int32_t cell_north, int32_t cell_east) {
   return (cell_north & (kTileSide - 1)) * kTileSide + (cell_east & (kTileSide - 1));
 }
 
-int Nibble(uint32_t key, int level) { return (key >> (4 * (kLevels - 1 - level))) & 0xF; }
-
 }  // namespace
 
-TerrainMap::~TerrainMap() { Release(root_); }
+struct TerrainMapStore::Inner {
+  uint32_t children[kFanout];
+  uint32_t owner;  // 0: free
+  uint32_t mark;
+};
 
-TerrainMap::TerrainMap(const TerrainMap& other) : root_(other.root_) {
-  if (root_ != nullptr) ++root_->refs;
-  other.DropCache();  // the other's path is shared from now on
-}
+struct TerrainMapStore::Leaf {
+  TerrainCell cells[kCellsPerTile];
+  uint32_t owner;  // 0: free
+  uint32_t mark;
+};
 
-TerrainMap& TerrainMap::operator=(const TerrainMap& other) {
-  if (this != &other) {
-    Node* old = root_;
-    root_ = other.root_;
-    if (root_ != nullptr) ++root_->refs;
-    Release(old);
-    other.DropCache();
-    DropCache();
+// Chunked so that references stay valid as the pool grows; index 0 is "null".
+template <class T>
+struct TerrainMapStore::Pool {
+  std::vector<std::unique_ptr<T[]>> chunks;
+  std::vector<uint32_t> free_list;
+  uint32_t used = 1;
+
+  T& operator[](uint32_t index) { return chunks[index >> kChunkBits][index & (kChunkSize - 1)]; }
+  const T& operator[](uint32_t index) const {
+    return chunks[index >> kChunkBits][index & (kChunkSize - 1)];
   }
-  return *this;
-}
-
-TerrainMap::TerrainMap(TerrainMap&& other) noexcept
-    : root_(other.root_), cache_leaf_(other.cache_leaf_), cache_key_(other.cache_key_) {
-  other.root_ = nullptr;
-  other.cache_leaf_ = nullptr;
-}
-
-TerrainMap& TerrainMap::operator=(TerrainMap&& other) noexcept {
-  if (this != &other) {
-    Release(root_);
-    root_ = other.root_;
-    cache_leaf_ = other.cache_leaf_;
-    cache_key_ = other.cache_key_;
-    other.root_ = nullptr;
-    other.cache_leaf_ = nullptr;
-  }
-  return *this;
-}
-
-const TerrainCell* TerrainMap::Find(int32_t cell_north, int32_t cell_east) const {
-  const uint32_t key = TileKey(cell_north, cell_east);
-  const Node* node = (cache_leaf_ != nullptr && cache_key_ == key) ? cache_leaf_ : nullptr;
-  if (node == nullptr) {
-    node = root_;
-    for (int level = 0; level < kLevels && node != nullptr; ++level) {
-      node = node->children[Nibble(key, level)];
+  uint32_t Allocate() {
+    if (!free_list.empty()) {
+      const uint32_t index = free_list.back();
+      free_list.pop_back();
+      return index;
     }
-    if (node == nullptr) return nullptr;
-  }
-  const TerrainCell& cell = node->cells[CellIndex(cell_north, cell_east)];
-  return cell.count > 0 ? &cell : nullptr;
-}
-
-TerrainCell& TerrainMap::Mutable(int32_t cell_north, int32_t cell_east) {
-  const uint32_t key = TileKey(cell_north, cell_east);
-  if (cache_leaf_ != nullptr && cache_key_ == key) {
-    return cache_leaf_->cells[CellIndex(cell_north, cell_east)];
-  }
-  Node** slot = &root_;
-  for (int level = 0; level <= kLevels; ++level) {
-    Node* node = *slot;
-    if (node == nullptr) {
-      node = new Node(level == kLevels);
-      *slot = node;
-    } else if (node->refs > 1) {  // shared with another particle: copy before writing
-      Node* copy = Clone(node);
-      --node->refs;
-      node = copy;
-      *slot = node;
+    if (used >= (static_cast<uint64_t>(chunks.size()) << kChunkBits)) {
+      if (chunks.size() >= (size_t{1} << (32 - kChunkBits))) {
+        throw std::length_error("terrain map store: more than 2^32 nodes");
+      }
+      chunks.push_back(std::unique_ptr<T[]>(new T[kChunkSize]));
+      if (chunks.size() == 1) (*this)[0].owner = 0;
     }
-    if (level == kLevels) break;
-    slot = &node->children[Nibble(key, level)];
+    return used++;
   }
-  cache_leaf_ = *slot;
-  cache_key_ = key;
-  return cache_leaf_->cells[CellIndex(cell_north, cell_east)];
+  size_t allocated() const { return used - 1 - free_list.size(); }
+};
+
+TerrainMapStore::TerrainMapStore()
+    : inner_(std::make_unique<Pool<Inner>>()), leaves_(std::make_unique<Pool<Leaf>>()) {}
+TerrainMapStore::~TerrainMapStore() = default;
+
+TerrainMap TerrainMapStore::NewMap() {
+  TerrainMap map;
+  map.token = next_token_++;
+  return map;
 }
 
-void TerrainMap::ForEach(
+TerrainMap TerrainMapStore::Share(TerrainMap* map) {
+  if (next_token_ > 0xFFFFFFF0u) throw std::length_error("terrain map store: tokens exhausted");
+  TerrainMap copy = *map;
+  copy.token = next_token_++;
+  copy.path_token = 0;
+  map->token = next_token_++;  // the source loses write access to what is now shared
+  map->path_token = 0;
+  return copy;
+}
+
+uint32_t TerrainMapStore::NewInner(uint32_t owner) {
+  const uint32_t index = inner_->Allocate();
+  Inner& node = (*inner_)[index];
+  std::memset(node.children, 0, sizeof node.children);
+  node.owner = owner;
+  node.mark = 0;
+  ++allocated_since_gc_;
+  return index;
+}
+
+uint32_t TerrainMapStore::NewLeaf(uint32_t owner) {
+  const uint32_t index = leaves_->Allocate();
+  Leaf& leaf = (*leaves_)[index];
+  for (TerrainCell& c : leaf.cells) c = TerrainCell();
+  leaf.owner = owner;
+  leaf.mark = 0;
+  ++allocated_since_gc_;
+  return index;
+}
+
+void TerrainMapStore::Grow(TerrainMap* map, int64_t tile_north, int64_t tile_east) {
+  for (;;) {
+    const int64_t o = Origin(map->depth), s = Span(map->depth);
+    if (tile_north >= o && tile_north < o + s && tile_east >= o && tile_east < o + s) return;
+    if (map->depth >= TerrainMap::kMaxDepth) {
+      throw std::out_of_range("terrain map: tile (" + std::to_string(tile_north) + ", " +
+                              std::to_string(tile_east) + ") is beyond the map's range");
+    }
+    const uint32_t root = NewInner(map->token);
+    (*inner_)[root].children[1 * 4 + 1] = map->root;
+    map->root = root;
+    ++map->depth;
+    map->path_token = 0;
+  }
+}
+
+const TerrainCell* TerrainMapStore::Find(TerrainMap* map, int32_t cell_north,
+                                         int32_t cell_east) const {
+  const int64_t tn = cell_north >> kTileBits, te = cell_east >> kTileBits;  // floor
+  const int slot = CellSlot(cell_north, cell_east);
+  if (map->read_leaf != 0 && map->read_tile_north == tn && map->read_tile_east == te) {
+    const TerrainCell& cell = (*leaves_)[map->read_leaf].cells[slot];
+    return cell.exists != 0 ? &cell : nullptr;
+  }
+  if (map->root == 0) return nullptr;
+  const int d = map->depth;
+  const int64_t o = Origin(d), s = Span(d);
+  if (tn < o || tn >= o + s || te < o || te >= o + s) return nullptr;
+  const uint64_t un = static_cast<uint64_t>(tn - o), ue = static_cast<uint64_t>(te - o);
+  // Start below the levels shared with the map's own last written path, when that is valid.
+  int level = 0;
+  uint32_t node = map->root;
+  if (map->path_token == map->token) {
+    const uint64_t pn = static_cast<uint64_t>(map->path_tile_north - o);
+    const uint64_t pe = static_cast<uint64_t>(map->path_tile_east - o);
+    const uint64_t diff = (un ^ pn) | (ue ^ pe);
+    level = diff == 0 ? d : d - 1 - (63 - __builtin_clzll(diff)) / 2;
+    node = map->path[level];
+  }
+  for (; level < d; ++level) {
+    const int shift = 2 * (d - 1 - level);
+    const int child = static_cast<int>(((un >> shift) & 3) * 4 + ((ue >> shift) & 3));
+    node = (*inner_)[node].children[child];
+    if (node == 0) return nullptr;
+  }
+  map->read_leaf = node;
+  map->read_tile_north = tn;
+  map->read_tile_east = te;
+  const TerrainCell& cell = (*leaves_)[node].cells[slot];
+  return cell.exists != 0 ? &cell : nullptr;
+}
+
+void TerrainMapStore::Prefetch(const TerrainMap& map, int32_t cell_north,
+                               int32_t cell_east) const {
+  const int64_t tn = cell_north >> kTileBits, te = cell_east >> kTileBits;
+  if (map.read_leaf != 0 && map.read_tile_north == tn && map.read_tile_east == te) {
+    __builtin_prefetch(&(*leaves_)[map.read_leaf].cells[CellSlot(cell_north, cell_east)]);
+  } else if (map.path_token == map.token && map.depth > 0) {
+    __builtin_prefetch(&(*inner_)[map.path[map.depth - 1]].children[0]);
+  }
+}
+
+TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32_t cell_east) {
+  const int64_t tn = cell_north >> kTileBits, te = cell_east >> kTileBits;
+  if (map->root == 0) {
+    map->root = NewInner(map->token);
+    map->depth = 1;
+    map->path_token = 0;
+  }
+  Grow(map, tn, te);
+  const int d = map->depth;
+  const int64_t o = Origin(d);
+  const uint64_t un = static_cast<uint64_t>(tn - o), ue = static_cast<uint64_t>(te - o);
+  int level = 0;
+  if (map->path_token == map->token) {
+    const uint64_t pn = static_cast<uint64_t>(map->path_tile_north - o);
+    const uint64_t pe = static_cast<uint64_t>(map->path_tile_east - o);
+    const uint64_t diff = (un ^ pn) | (ue ^ pe);
+    if (diff == 0) {
+      map->read_leaf = map->path[d];
+      map->read_tile_north = tn;
+      map->read_tile_east = te;
+      return (*leaves_)[map->path[d]].cells[CellSlot(cell_north, cell_east)];
+    }
+    level = d - 1 - (63 - __builtin_clzll(diff)) / 2;
+  } else {
+    if ((*inner_)[map->root].owner != map->token) {  // shared root: copy it first
+      const uint32_t copy = NewInner(map->token);
+      std::memcpy((*inner_)[copy].children, (*inner_)[map->root].children,
+                  sizeof(Inner::children));
+      map->root = copy;
+    }
+    map->path[0] = map->root;
+  }
+  uint32_t node = map->path[level];
+  for (; level < d; ++level) {
+    const int shift = 2 * (d - 1 - level);
+    const int slot = static_cast<int>(((un >> shift) & 3) * 4 + ((ue >> shift) & 3));
+    uint32_t child = (*inner_)[node].children[slot];
+    const bool leaf_level = level == d - 1;
+    if (child == 0) {
+      child = leaf_level ? NewLeaf(map->token) : NewInner(map->token);
+      (*inner_)[node].children[slot] = child;
+    } else if (leaf_level ? (*leaves_)[child].owner != map->token
+                          : (*inner_)[child].owner != map->token) {
+      const uint32_t copy = leaf_level ? NewLeaf(map->token) : NewInner(map->token);
+      if (leaf_level) {
+        std::memcpy(static_cast<void*>((*leaves_)[copy].cells), (*leaves_)[child].cells,
+                    sizeof(Leaf::cells));
+      } else {
+        std::memcpy((*inner_)[copy].children, (*inner_)[child].children,
+                    sizeof(Inner::children));
+      }
+      child = copy;
+      (*inner_)[node].children[slot] = child;
+    }
+    map->path[level + 1] = child;
+    node = child;
+  }
+  map->path_token = map->token;
+  map->path_tile_north = tn;
+  map->path_tile_east = te;
+  map->read_leaf = node;
+  map->read_tile_north = tn;
+  map->read_tile_east = te;
+  return (*leaves_)[node].cells[CellSlot(cell_north, cell_east)];
+}
+
+void TerrainMapStore::MaybeCollectGarbage(const std::vector<const TerrainMap*>& live) {
+  // Marking costs the live nodes, sweeping the whole pool: collect when the garbage outgrows both.
+  const size_t pool = inner_->used + leaves_->used;
+  if (allocated_since_gc_ > std::max({live_after_gc_, pool / 4, size_t{1} << 15})) {
+    CollectGarbage(live);
+  }
+}
+
+void TerrainMapStore::CollectGarbage(const std::vector<const TerrainMap*>& live) {
+  ++gc_epoch_;
+  if (gc_epoch_ == 0) gc_epoch_ = 1;
+  size_t marked = 0;
+  struct Item {
+    uint32_t node;
+    int height;  // inner levels below this node; 0 = leaf
+  };
+  std::vector<Item> stack;
+  for (const TerrainMap* map : live) {
+    if (map->root == 0) continue;
+    stack.push_back({map->root, map->depth});
+    while (!stack.empty()) {
+      const Item item = stack.back();
+      stack.pop_back();
+      if (item.height == 0) {
+        Leaf& leaf = (*leaves_)[item.node];
+        if (leaf.mark != gc_epoch_) {
+          leaf.mark = gc_epoch_;
+          ++marked;
+        }
+        continue;
+      }
+      Inner& inner = (*inner_)[item.node];
+      if (inner.mark == gc_epoch_) continue;
+      inner.mark = gc_epoch_;
+      ++marked;
+      for (uint32_t child : inner.children) {
+        if (child != 0) stack.push_back({child, item.height - 1});
+      }
+    }
+  }
+  for (uint32_t i = 1; i < inner_->used; ++i) {
+    Inner& node = (*inner_)[i];
+    if (node.owner != 0 && node.mark != gc_epoch_) {
+      node.owner = 0;
+      inner_->free_list.push_back(i);
+    }
+  }
+  for (uint32_t i = 1; i < leaves_->used; ++i) {
+    Leaf& leaf = (*leaves_)[i];
+    if (leaf.owner != 0 && leaf.mark != gc_epoch_) {
+      leaf.owner = 0;
+      leaves_->free_list.push_back(i);
+    }
+  }
+  live_after_gc_ = marked;
+  allocated_since_gc_ = 0;
+}
+
+void TerrainMapStore::ForEach(
+    const TerrainMap& map,
     const std::function<void(int32_t, int32_t, const TerrainCell&)>& f) const {
+  if (map.root == 0) return;
+  const int64_t o = Origin(map.depth);
   struct Walker {
+    const TerrainMapStore& store;
     const std::function<void(int32_t, int32_t, const TerrainCell&)>& f;
-    void Walk(const Node* node, int level, uint32_t prefix) const {
-      if (node == nullptr) return;
-      if (node->leaf) {
-        const int32_t tn = static_cast<int32_t>(Compact16(prefix >> 1)) - kTileBias;
-        const int32_t te = static_cast<int32_t>(Compact16(prefix)) - kTileBias;
+    int64_t origin;
+    void Walk(uint32_t node, int height, int64_t un, int64_t ue) const {
+      if (height == 0) {
+        const Leaf& leaf = (*store.leaves_)[node];
+        const int64_t tn = origin + un, te = origin + ue;
         for (int i = 0; i < kCellsPerTile; ++i) {
-          if (node->cells[i].count > 0) {
-            f(tn * kTileSide + i / kTileSide, te * kTileSide + i % kTileSide, node->cells[i]);
+          if (leaf.cells[i].exists != 0) {
+            f(static_cast<int32_t>(tn * kTileSide + i / kTileSide),
+              static_cast<int32_t>(te * kTileSide + i % kTileSide), leaf.cells[i]);
           }
         }
         return;
       }
-      for (int c = 0; c < kFanout; ++c) Walk(node->children[c], level + 1, (prefix << 4) | c);
+      const Inner& inner = (*store.inner_)[node];
+      for (int c = 0; c < kFanout; ++c) {
+        if (inner.children[c] != 0) {
+          Walk(inner.children[c], height - 1, un * 4 + c / 4, ue * 4 + c % 4);
+        }
+      }
     }
   };
-  Walker{f}.Walk(root_, 0, 0);
+  Walker{*this, f, o}.Walk(map.root, map.depth, 0, 0);
 }
 
-size_t TerrainMap::CellCount() const {
-  size_t n = 0;
-  ForEach([&n](int32_t, int32_t, const TerrainCell&) { ++n; });
-  return n;
+size_t TerrainMapStore::allocated_nodes() const {
+  return inner_->allocated() + leaves_->allocated();
+}
+
+size_t TerrainMapStore::bytes_reserved() const {
+  return inner_->chunks.size() * kChunkSize * sizeof(Inner) +
+         leaves_->chunks.size() * kChunkSize * sizeof(Leaf);
 }
 
 }  // namespace wheelslam::frontend

@@ -1,54 +1,101 @@
-// A particle's grid map of road bank angles (paper Sec. III-C), persistent and copy-on-write:
-// copying a map (resampling) shares every node; a write copies only the path to the written tile
-// when that path is shared. Cost follows particles x rows, not map size.
+// Particles' grid maps of road bank angles (paper Sec. III-C), persistent and copy-on-write.
 //
-// Layout: cells of g x g metres are grouped in tiles of 4 x 4 cells; tiles hang off a 16-ary trie
-// keyed by the Morton code of the tile coordinates (8 levels, 16 bits per axis: +-32768 tiles).
+// All maps of one filter live in one TerrainMapStore. A map is a small handle (root, depth, token);
+// copying it for a resampled particle is O(1) and shares every node. Cells are grouped in tiles of
+// 4 x 4 cells hanging off a 16-ary trie over the tile coordinates, whose root grows upwards as the
+// map's extent grows (depth ~ log4 of the extent, 4 levels for a few km). Each node is tagged with
+// the token of the one map that may write it in place; a write through a node with another tag
+// copies the path to the tile first (path copying). Resampling hands a parent's token to its child
+// when the parent is drawn once, and fresh tokens otherwise, which freezes the shared nodes.
+// Unreachable nodes are reclaimed by mark and sweep from the live maps. Cost follows particles x
+// rows, not the size of the map.
 #pragma once
 
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <vector>
 
 namespace wheelslam::frontend {
 
-/// One grid cell. `count == 0` marks an empty slot of a tile.
+/// What the filter's decisions read of a grid cell. The averaged bank value and the visit count
+/// never feed a decision, so the filter does not store them per particle: the terrain-map output
+/// of a lineage is re-traced (ParticleFilter::ReplayLineage). `exists == 0` marks an empty slot.
 struct TerrainCell {
-  double value = 0.0;            ///< averaged bank angle [rad]
   double entry_heading = 0.0;    ///< heading of the particle when it created the cell [rad]
   double last_visit_time = 0.0;  ///< time of creation or of the last accepted closure here [s]
-  int32_t count = 0;             ///< visits
   int32_t first_row = 0;         ///< row that created the cell
+  int32_t exists = 0;
 };
 
-class TerrainMap {
+/// A map handle. Only the store reads or changes its fields.
+struct TerrainMap {
+  uint32_t root = 0;  ///< node index, 0 = empty map
+  int depth = 0;      ///< inner levels above the tiles
+  uint32_t token = 0;
+  // The path (node per level, root first) to the last tile this map wrote, all nodes tagged with
+  // `token`: valid while path_token == token.
+  static constexpr int kMaxDepth = 15;
+  uint32_t path[kMaxDepth + 1] = {};
+  int64_t path_tile_north = 0;
+  int64_t path_tile_east = 0;
+  uint32_t path_token = 0;
+  // The tile read last (its leaf stays reachable from this map until the map writes that tile,
+  // which updates it).
+  int64_t read_tile_north = 0;
+  int64_t read_tile_east = 0;
+  uint32_t read_leaf = 0;  ///< 0: none
+};
+
+class TerrainMapStore {
  public:
-  TerrainMap() = default;
-  ~TerrainMap();
-  /// Shares all nodes with `other` (O(1)).
-  TerrainMap(const TerrainMap& other);
-  TerrainMap& operator=(const TerrainMap& other);
-  TerrainMap(TerrainMap&& other) noexcept;
-  TerrainMap& operator=(TerrainMap&& other) noexcept;
+  TerrainMapStore();
+  ~TerrainMapStore();
+  TerrainMapStore(const TerrainMapStore&) = delete;
+  TerrainMapStore& operator=(const TerrainMapStore&) = delete;
+
+  /// An empty map with a fresh token.
+  TerrainMap NewMap();
+  /// A copy sharing every node, with a fresh token: neither copy writes the shared nodes again.
+  /// (To hand a map over to a single successor, copy the handle itself.)
+  TerrainMap Share(TerrainMap* map);
 
   /// The cell, or nullptr when it was never created.
-  const TerrainCell* Find(int32_t cell_north, int32_t cell_east) const;
-  /// The cell for writing (count == 0 if new); copies shared nodes on the way.
-  /// Throws std::out_of_range beyond +-131072 cells on either axis.
-  TerrainCell& Mutable(int32_t cell_north, int32_t cell_east);
+  const TerrainCell* Find(TerrainMap* map, int32_t cell_north, int32_t cell_east) const;
+  /// Hints the processor to fetch what Find(map, cell) will read (no effect on results).
+  void Prefetch(const TerrainMap& map, int32_t cell_north, int32_t cell_east) const;
+  /// The cell for writing (exists == 0 if new), copying the path when it is not the map's own.
+  TerrainCell& Mutable(TerrainMap* map, int32_t cell_north, int32_t cell_east);
 
-  /// Calls f(cell_north, cell_east, cell) for every created cell, in trie order.
-  void ForEach(const std::function<void(int32_t, int32_t, const TerrainCell&)>& f) const;
-  size_t CellCount() const;
+  /// Frees every node that no map in `live` reaches. Cheap to call often: it runs only when the
+  /// nodes allocated since the last collection outnumber the nodes alive after it.
+  void MaybeCollectGarbage(const std::vector<const TerrainMap*>& live);
+  void CollectGarbage(const std::vector<const TerrainMap*>& live);
 
-  struct Node;
+  /// Calls f(cell_north, cell_east, cell) for every created cell of `map`.
+  void ForEach(const TerrainMap& map,
+               const std::function<void(int32_t, int32_t, const TerrainCell&)>& f) const;
+
+  size_t allocated_nodes() const;
+  size_t bytes_reserved() const;
+
+  struct Inner;
+  struct Leaf;
 
  private:
-  void DropCache() const { cache_leaf_ = nullptr; }
+  template <class T>
+  struct Pool;
 
-  Node* root_ = nullptr;
-  // The last tile written: valid while the path to it is exclusively ours.
-  mutable Node* cache_leaf_ = nullptr;
-  mutable uint32_t cache_key_ = 0;
+  uint32_t NewInner(uint32_t owner);
+  uint32_t NewLeaf(uint32_t owner);
+  void Grow(TerrainMap* map, int64_t tile_north, int64_t tile_east);
+
+  std::unique_ptr<Pool<Inner>> inner_;
+  std::unique_ptr<Pool<Leaf>> leaves_;
+  uint32_t next_token_ = 1;
+  size_t allocated_since_gc_ = 0;
+  size_t live_after_gc_ = 0;
+  uint32_t gc_epoch_ = 0;
 };
 
 }  // namespace wheelslam::frontend
