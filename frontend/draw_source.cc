@@ -41,6 +41,16 @@ void SeededDrawSource::MotionNormals(int row, int particle, double* z1, double* 
   rng.NormalPair(z1, z2);
 }
 
+void SeededDrawSource::RowNormals(int row, int n, double* out) const {
+  const uint64_t row_seed = seed_ ^ kMotionStream;
+  for (int p = 0; p < n; ++p) {
+    common::Rng rng(common::HashCombine(row_seed, static_cast<uint64_t>(row),
+                                        static_cast<uint64_t>(p)));
+    out[2 * p] = rng.Normal();
+    out[2 * p + 1] = rng.Normal();
+  }
+}
+
 void SeededDrawSource::ResamplingUniforms(int resampling, int n, double* u) const {
   common::Rng rng(common::HashCombine(seed_ ^ kResampleStream, static_cast<uint64_t>(resampling)));
   for (int k = 0; k < n; ++k) u[k] = rng.Uniform();
@@ -76,6 +86,15 @@ void ReplayDrawSource::MotionNormals(int row, int particle, double* z1, double* 
   }
   *z1 = normals_[index];
   *z2 = normals_[index + 1];
+}
+
+void ReplayDrawSource::RowNormals(int row, int n, double* out) const {
+  const size_t begin = (static_cast<size_t>(row) - 1) * 2 * particles_;
+  if (row < 1 || n != particles_ || begin + 2 * n > normals_.size()) {
+    double z1, z2;
+    MotionNormals(row, n - 1, &z1, &z2);  // throws the DataError naming the file
+  }
+  std::memcpy(out, normals_.data() + begin, sizeof(double) * 2 * n);
 }
 
 void ReplayDrawSource::ResamplingUniforms(int resampling, int n, double* u) const {

@@ -15,12 +15,6 @@ using common::DrRow;
 using common::Pose2;
 using common::WrapOnce;
 
-struct ParticleFilter::ClosureNode {
-  common::LoopClosure closure;
-  uint64_t id = 0;
-  int32_t refs = 1;
-  ClosureNode* parent = nullptr;
-};
 
 namespace {
 
@@ -29,7 +23,6 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-void ReleaseChain(ParticleFilter::ClosureNode* node);
 
 /// The motion model of frontend-reference.md: the midpoint heading uses the nominal increment.
 inline void MoveParticle(const DrRow& row, double z1, double z2, const MotionOptions& motion,
@@ -52,40 +45,47 @@ inline int32_t CellIndex(double v, double cell_size) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-// Closure history: a persistent singly linked list with intrusive reference counts.
+// Closure histories.
 
-namespace {
-void ReleaseChain(ParticleFilter::ClosureNode* node) {
-  while (node != nullptr && --node->refs == 0) {
-    ParticleFilter::ClosureNode* parent = node->parent;
-    delete node;
-    node = parent;
+uint32_t ParticleFilter::PushClosure(uint32_t parent, const common::LoopClosure& closure) {
+  uint32_t index;
+  if (!closure_free_.empty()) {
+    index = closure_free_.back();
+    closure_free_.pop_back();
+  } else {
+    if (closure_nodes_.size() >= 0xFFFFFFF0u) throw std::length_error("too many closures");
+    index = static_cast<uint32_t>(closure_nodes_.size());
+    closure_nodes_.emplace_back();
+    closure_mark_.push_back(0);
   }
-}
-}  // namespace
-
-ParticleFilter::ClosureHistory::~ClosureHistory() { ReleaseChain(head_); }
-
-ParticleFilter::ClosureHistory::ClosureHistory(const ClosureHistory& other) : head_(other.head_) {
-  if (head_ != nullptr) ++head_->refs;
+  closure_nodes_[index] = {closure, next_closure_id_++, parent};
+  closure_mark_[index] = 0;
+  ++closures_since_gc_;
+  return index;
 }
 
-ParticleFilter::ClosureHistory& ParticleFilter::ClosureHistory::operator=(
-    const ClosureHistory& other) {
-  if (head_ != other.head_) {
-    if (other.head_ != nullptr) ++other.head_->refs;
-    ReleaseChain(head_);
-    head_ = other.head_;
+void ParticleFilter::CollectClosureGarbage() {
+  if (closures_since_gc_ <=
+      std::max({closures_live_after_gc_, closure_nodes_.size() / 4, size_t{4096}})) {
+    return;
   }
-  return *this;
-}
-
-void ParticleFilter::ClosureHistory::Push(const common::LoopClosure& closure, uint64_t id) {
-  ClosureNode* node = new ClosureNode;
-  node->closure = closure;
-  node->id = id;
-  node->parent = head_;  // takes over our reference to the old head
-  head_ = node;
+  if (++closure_gc_epoch_ == 0) closure_gc_epoch_ = 1;
+  size_t live = 0;
+  for (const Particle& p : particles_) {
+    for (uint32_t node = p.history; node != 0 && closure_mark_[node] != closure_gc_epoch_;
+         node = closure_nodes_[node].parent) {
+      closure_mark_[node] = closure_gc_epoch_;
+      ++live;
+    }
+  }
+  closure_free_.clear();
+  for (uint32_t i = 1; i < closure_nodes_.size(); ++i) {
+    if (closure_mark_[i] != closure_gc_epoch_) closure_free_.push_back(i);
+  }
+  // Take the lowest indices first.
+  std::reverse(closure_free_.begin(), closure_free_.end());
+  closures_live_after_gc_ = live;
+  closures_since_gc_ = 0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -230,7 +230,9 @@ bool ParticleFilter::MoveAndAdvance(int i, const DrRow& row, double z1, double z
   } else {
     p->window_head = p->window_head + 1 == W ? 0 : p->window_head + 1;
   }
-  window[(p->window_head + p->window_fill - 1) % W] = -1.0;
+  p->window_slot = p->window_head + p->window_fill - 1;
+  if (p->window_slot >= W) p->window_slot -= W;
+  window[p->window_slot] = -1.0;
 
   // 3. Still in the same cell: average the roll into it (step 5 comes here too: the previous
   // cell is not read again this row).
@@ -271,7 +273,7 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
   if (k < loop.sequence_length - 1) return result;
   p->last_revisit_row = i;
   const double r = Correlation(i, k);
-  window[(p->window_head + p->window_fill - 1) % W] = r;
+  window[p->window_slot] = r;
   int n_above = 0;
   double sum_sq = 0.0;
   for (int s = 0; s < W; ++s) {
@@ -304,7 +306,7 @@ void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e) {
       p.weight *= (static_cast<double>(e.n_above) / W) * std::exp(e.rms);
     }
     ++p.closures;
-    p.history.Push({i, e.matched_row, e.correlation, e.n_above}, next_closure_id_++);
+    p.history = PushClosure(p.history, {i, e.matched_row, e.correlation, e.n_above});
     ++stats_.accepted;
   }
   ++stats_.evaluations;
@@ -321,13 +323,13 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
   const int n = particles();
   const int W = options_.loop.window;
   pending_.clear();
+  row_normals_.resize(2 * static_cast<size_t>(n));
+  draws_->RowNormals(i, n, row_normals_.data());
   for (int index = 0; index < n; ++index) {
     Particle& p = particles_[index];
-    double z1, z2;
-    draws_->MotionNormals(i, index, &z1, &z2);
     DecisionMap map{&maps_, &p.map};
-    if (MoveAndAdvance(i, row, z1, z2, &p.core, windows_.data() + static_cast<size_t>(index) * W,
-                       &map)) {
+    if (MoveAndAdvance(i, row, row_normals_[2 * index], row_normals_[2 * index + 1], &p.core,
+                       windows_.data() + static_cast<size_t>(index) * W, &map)) {
       maps_.Prefetch(p.map, p.core.prev_cell_north, p.core.prev_cell_east);
       pending_.push_back(index);
     }
@@ -411,7 +413,7 @@ void ParticleFilter::Resample() {
   const int W = options_.loop.window;
   for (int k = 0; k < n; ++k) {
     Particle& parent = particles_[parents[k]];
-    next.push_back(parent);  // shares the closure history
+    next.push_back(parent);  // shares the closure history (and the map, below)
     if (draws_of_parent[parents[k]] > 1) next.back().map = maps_.Share(&parent.map);
     std::copy_n(windows_.begin() + static_cast<size_t>(parents[k]) * W, W,
                 next_windows.begin() + static_cast<size_t>(k) * W);
@@ -419,10 +421,10 @@ void ParticleFilter::Resample() {
   }
   particles_.swap(next);
   windows_.swap(next_windows);
-  next.clear();  // releases the closure histories no copy kept
   std::vector<const TerrainMap*> live(n);
   for (int k = 0; k < n; ++k) live[k] = &particles_[k].map;
   maps_.MaybeCollectGarbage(live);
+  CollectClosureGarbage();
   resampling_rows_.push_back(rows_);
   resampling_parents_.push_back(std::move(parents));
   ++stats_.resamplings;
@@ -461,17 +463,17 @@ int ParticleFilter::BestParticle() const {
 
 std::vector<common::LoopClosure> ParticleFilter::LineageClosures(int particle) const {
   std::vector<common::LoopClosure> closures;
-  for (const ClosureNode* node = particles_[particle].history.head(); node != nullptr;
-       node = node->parent) {
-    closures.push_back(node->closure);
+  for (uint32_t node = particles_[particle].history; node != 0;
+       node = closure_nodes_[node].parent) {
+    closures.push_back(closure_nodes_[node].closure);
   }
   std::reverse(closures.begin(), closures.end());
   return closures;
 }
 
 uint64_t ParticleFilter::ClosureHistoryId(int particle) const {
-  const ClosureNode* head = particles_[particle].history.head();
-  return head == nullptr ? 0 : head->id;
+  const uint32_t head = particles_[particle].history;
+  return head == 0 ? 0 : closure_nodes_[head].id;
 }
 
 ParticleFilter::Lineage ParticleFilter::ReplayLineage(int particle) const {

@@ -100,21 +100,6 @@ class ParticleFilter {
   const FilterStats& stats() const { return stats_; }
   const FrontendOptions& options() const { return options_; }
 
-  struct ClosureNode;
-  /// Shared, persistent list of accepted closures (newest first).
-  class ClosureHistory {
-   public:
-    ClosureHistory() = default;
-    ~ClosureHistory();
-    ClosureHistory(const ClosureHistory& other);
-    ClosureHistory& operator=(const ClosureHistory& other);
-    void Push(const common::LoopClosure& closure, uint64_t id);
-    const ClosureNode* head() const { return head_; }
-
-   private:
-    ClosureNode* head_ = nullptr;
-  };
-
  private:
   /// What one particle's step reads and writes besides its map (the lineage replay has one too).
   struct Core {
@@ -124,14 +109,24 @@ class ParticleFilter {
     int last_revisit_row = -2;  ///< "none": compares < i - 1 for every row i >= 1
     int window_fill = 0;
     int window_head = 0;
+    int window_slot = 0;  ///< the current row's slot
   };
   struct Particle {
     Core core;
     double weight = 0.0;
     int closures = 0;
     TerrainMap map;
-    ClosureHistory history;
+    uint32_t history = 0;  ///< newest closure node of the lineage (0: none)
   };
+  /// Accepted closures of all lineages: a forest of persistent lists (each node points to the
+  /// previous closure of its lineage), shared by resampled copies, reclaimed by mark and sweep.
+  struct ClosureNode {
+    common::LoopClosure closure;
+    uint64_t id = 0;
+    uint32_t parent = 0;
+  };
+  uint32_t PushClosure(uint32_t parent, const common::LoopClosure& closure);
+  void CollectClosureGarbage();
   /// The outcome of a step that evaluated a correlation.
   struct Evaluation {
     bool evaluated = false;
@@ -170,6 +165,12 @@ class ParticleFilter {
   common::Pose2 mean_;
   double neff_ = 0.0;
   uint64_t next_closure_id_ = 1;
+  std::vector<ClosureNode> closure_nodes_{1};  ///< index 0: "none"
+  std::vector<uint32_t> closure_mark_{0};
+  std::vector<uint32_t> closure_free_;
+  size_t closures_since_gc_ = 0;
+  size_t closures_live_after_gc_ = 0;
+  uint32_t closure_gc_epoch_ = 0;
 
   std::vector<common::DrRow> inputs_;  ///< the rows seen so far (motion inputs, for re-tracing)
   // Roll history and per-row statistics of the L-sample sequence ending at each row.
@@ -185,6 +186,7 @@ class ParticleFilter {
   std::vector<int> resampling_rows_;
   std::vector<std::vector<int32_t>> resampling_parents_;
 
+  std::vector<double> row_normals_;
   std::vector<int> pending_;  ///< particles entering a cell this row
   std::vector<double> scratch_u_;
   std::vector<double> scratch_cumulative_;

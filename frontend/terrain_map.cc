@@ -35,20 +35,20 @@ int CellSlot(int32_t cell_north, int32_t cell_east) {
 
 struct TerrainMapStore::Inner {
   uint32_t children[kFanout];
-  uint32_t owner;  // 0: free
-  uint32_t mark;
 };
 
 struct TerrainMapStore::Leaf {
   TerrainCell cells[kCellsPerTile];
-  uint32_t owner;  // 0: free
-  uint32_t mark;
 };
 
-// Chunked so that references stay valid as the pool grows; index 0 is "null".
+// Chunked so that references stay valid as the pool grows; index 0 is "null". The owner token
+// (0: free) and the collector's mark live in dense arrays beside the nodes, so that a sweep reads
+// 8 bytes a node, not a whole tile.
 template <class T>
 struct TerrainMapStore::Pool {
   std::vector<std::unique_ptr<T[]>> chunks;
+  std::vector<uint32_t> owner;
+  std::vector<uint32_t> mark;
   std::vector<uint32_t> free_list;
   uint32_t used = 1;
 
@@ -67,7 +67,8 @@ struct TerrainMapStore::Pool {
         throw std::length_error("terrain map store: more than 2^32 nodes");
       }
       chunks.push_back(std::unique_ptr<T[]>(new T[kChunkSize]));
-      if (chunks.size() == 1) (*this)[0].owner = 0;
+      owner.resize(chunks.size() << kChunkBits, 0);
+      mark.resize(chunks.size() << kChunkBits, 0);
     }
     return used++;
   }
@@ -98,8 +99,8 @@ uint32_t TerrainMapStore::NewInner(uint32_t owner) {
   const uint32_t index = inner_->Allocate();
   Inner& node = (*inner_)[index];
   std::memset(node.children, 0, sizeof node.children);
-  node.owner = owner;
-  node.mark = 0;
+  inner_->owner[index] = owner;
+  inner_->mark[index] = 0;
   ++allocated_since_gc_;
   return index;
 }
@@ -108,8 +109,8 @@ uint32_t TerrainMapStore::NewLeaf(uint32_t owner) {
   const uint32_t index = leaves_->Allocate();
   Leaf& leaf = (*leaves_)[index];
   for (TerrainCell& c : leaf.cells) c = TerrainCell();
-  leaf.owner = owner;
-  leaf.mark = 0;
+  leaves_->owner[index] = owner;
+  leaves_->mark[index] = 0;
   ++allocated_since_gc_;
   return index;
 }
@@ -200,7 +201,7 @@ TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32
     }
     level = d - 1 - (63 - __builtin_clzll(diff)) / 2;
   } else {
-    if ((*inner_)[map->root].owner != map->token) {  // shared root: copy it first
+    if (inner_->owner[map->root] != map->token) {  // shared root: copy it first
       const uint32_t copy = NewInner(map->token);
       std::memcpy((*inner_)[copy].children, (*inner_)[map->root].children,
                   sizeof(Inner::children));
@@ -217,8 +218,7 @@ TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32
     if (child == 0) {
       child = leaf_level ? NewLeaf(map->token) : NewInner(map->token);
       (*inner_)[node].children[slot] = child;
-    } else if (leaf_level ? (*leaves_)[child].owner != map->token
-                          : (*inner_)[child].owner != map->token) {
+    } else if ((leaf_level ? leaves_->owner[child] : inner_->owner[child]) != map->token) {
       const uint32_t copy = leaf_level ? NewLeaf(map->token) : NewInner(map->token);
       if (leaf_level) {
         std::memcpy(static_cast<void*>((*leaves_)[copy].cells), (*leaves_)[child].cells,
@@ -266,36 +266,30 @@ void TerrainMapStore::CollectGarbage(const std::vector<const TerrainMap*>& live)
       const Item item = stack.back();
       stack.pop_back();
       if (item.height == 0) {
-        Leaf& leaf = (*leaves_)[item.node];
-        if (leaf.mark != gc_epoch_) {
-          leaf.mark = gc_epoch_;
+        if (leaves_->mark[item.node] != gc_epoch_) {
+          leaves_->mark[item.node] = gc_epoch_;
           ++marked;
         }
         continue;
       }
-      Inner& inner = (*inner_)[item.node];
-      if (inner.mark == gc_epoch_) continue;
-      inner.mark = gc_epoch_;
+      if (inner_->mark[item.node] == gc_epoch_) continue;
+      inner_->mark[item.node] = gc_epoch_;
       ++marked;
-      for (uint32_t child : inner.children) {
+      for (uint32_t child : (*inner_)[item.node].children) {
         if (child != 0) stack.push_back({child, item.height - 1});
       }
     }
   }
-  for (uint32_t i = 1; i < inner_->used; ++i) {
-    Inner& node = (*inner_)[i];
-    if (node.owner != 0 && node.mark != gc_epoch_) {
-      node.owner = 0;
-      inner_->free_list.push_back(i);
+  auto sweep = [this](auto& pool) {
+    for (uint32_t i = 1; i < pool.used; ++i) {
+      if (pool.owner[i] != 0 && pool.mark[i] != gc_epoch_) {
+        pool.owner[i] = 0;
+        pool.free_list.push_back(i);
+      }
     }
-  }
-  for (uint32_t i = 1; i < leaves_->used; ++i) {
-    Leaf& leaf = (*leaves_)[i];
-    if (leaf.owner != 0 && leaf.mark != gc_epoch_) {
-      leaf.owner = 0;
-      leaves_->free_list.push_back(i);
-    }
-  }
+  };
+  sweep(*inner_);
+  sweep(*leaves_);
   live_after_gc_ = marked;
   allocated_since_gc_ = 0;
 }

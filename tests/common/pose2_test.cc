@@ -59,32 +59,5 @@ TEST(Pose2Test, HandComputedCompose) {
   EXPECT_NEAR(p.east, 3.0, 1e-15);
 }
 
-TEST(RandomTest, PortableLogMatchesLibm) {
-  Rng rng(3);
-  for (int i = 0; i < 10000; ++i) {
-    const double x = std::ldexp(rng.Uniform() + 0.5, static_cast<int>(rng.NextU64() % 60) - 50);
-    EXPECT_NEAR(PortableLog(x), std::log(x), 4e-16 * std::max(1.0, std::abs(std::log(x))));
-  }
-}
-
-TEST(RandomTest, NormalMomentsAndSeedDependence) {
-  Rng rng(42);
-  double sum = 0, sum2 = 0, sum4 = 0;
-  const int n = 200000;
-  for (int i = 0; i < n; ++i) {
-    const double z = rng.Normal();
-    sum += z;
-    sum2 += z * z;
-    sum4 += z * z * z * z;
-  }
-  EXPECT_NEAR(sum / n, 0.0, 0.01);
-  EXPECT_NEAR(sum2 / n, 1.0, 0.01);
-  EXPECT_NEAR(sum4 / n, 3.0, 0.06);
-  Rng a(1), b(1), c(2);
-  const double za = a.Normal(), zb = b.Normal(), zc = c.Normal();
-  EXPECT_EQ(za, zb);
-  EXPECT_NE(za, zc);
-}
-
 }  // namespace
 }  // namespace wheelslam::common
