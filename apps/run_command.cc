@@ -97,8 +97,13 @@ nlohmann::json YamlToJson(const YAML::Node& node) {
   return s;
 }
 
-void WritePoseColumns(std::ostream& out, const common::Pose2& p) {
-  out << Format(",%.9f,%.9f,%.12f", p.north, p.east, p.heading);
+void AppendPoseColumns(std::string* out, const common::Pose2& p) {
+  *out += ',';
+  common::AppendFixed(out, p.north, 9);
+  *out += ',';
+  common::AppendFixed(out, p.east, 9);
+  *out += ',';
+  common::AppendFixed(out, p.heading, 12);
 }
 
 int Run(const RunArguments& args) {
@@ -161,9 +166,18 @@ int Run(const RunArguments& args) {
   frontend::ParticleFilter filter(options.frontend, draws);
   if (trace != nullptr) {
     filter.SetEvaluationObserver([trace](const frontend::LoopEvaluation& e) {
-      *trace << e.row << ',' << e.particle << ',' << e.revisit_row << ','
-             << Format("%.12f", e.correlation) << ',' << e.window_fill << ',' << e.n_above << ','
-             << (e.accepted ? 1 : 0) << ',' << Format("%.15g", e.weight) << '\n';
+      std::string line = std::to_string(e.row) + ',' + std::to_string(e.particle) + ',' +
+                         std::to_string(e.revisit_row) + ',';
+      if (std::isnan(e.correlation)) {
+        line += "nan";
+      } else {
+        common::AppendFixed(&line, e.correlation, 12);
+      }
+      line += ',' + std::to_string(e.window_fill) + ',' + std::to_string(e.n_above) + ',' +
+              (e.accepted ? '1' : '0') + ',';
+      common::AppendGeneral(&line, e.weight, 15);
+      line += '\n';
+      *trace << line;
     });
   }
   common::Trajectory filtered;
@@ -193,16 +207,20 @@ int Run(const RunArguments& args) {
   common::WriteTum(out.Open("trajectory_filter.tum"), filtered);
   common::WriteTum(out.Open("trajectory_best.tum"), best_trajectory);
   {
-    std::ostream& csv = out.Open("trajectories.csv");
-    csv << "row,time,dr_north,dr_east,dr_heading,filter_north,filter_east,filter_heading,"
-           "best_north,best_east,best_heading\n";
+    std::string csv =
+        "row,time,dr_north,dr_east,dr_heading,filter_north,filter_east,filter_heading,"
+        "best_north,best_east,best_heading\n";
+    csv.reserve(static_cast<size_t>(num_rows) * 160);
     for (int i = 0; i < num_rows; ++i) {
-      csv << i << Format(",%.6f", filtered.times[i]);
-      WritePoseColumns(csv, dead_reckoning.poses[i]);
-      WritePoseColumns(csv, filtered.poses[i]);
-      WritePoseColumns(csv, best_trajectory.poses[i]);
-      csv << '\n';
+      csv += std::to_string(i);
+      csv += ',';
+      common::AppendFixed(&csv, filtered.times[i], 6);
+      AppendPoseColumns(&csv, dead_reckoning.poses[i]);
+      AppendPoseColumns(&csv, filtered.poses[i]);
+      AppendPoseColumns(&csv, best_trajectory.poses[i]);
+      csv += '\n';
     }
+    out.Write("trajectories.csv", csv);
   }
   {
     std::ostream& csv = out.Open("loops.csv");

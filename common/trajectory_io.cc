@@ -1,7 +1,9 @@
 #include "common/trajectory_io.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdarg>
+#include <cstdint>
 #include <cstdio>
 
 namespace wheelslam::common {
@@ -21,14 +23,70 @@ std::string Format(const char* fmt, ...) {
   return big;
 }
 
+void AppendFixed(std::string* out, double value, int precision) {
+  // Fast path: the value scaled to an integer of at most 2^53 prints exactly as that integer with
+  // the point put in (rounded half away from zero, like printf up to ties of the last digit).
+  static constexpr double kPowers[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                       1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+  if (precision >= 0 && precision <= 15 && std::isfinite(value)) {
+    const double scaled = std::abs(value) * kPowers[precision];
+    if (scaled < 9.0e15) {
+      uint64_t units = static_cast<uint64_t>(scaled + 0.5);
+      char buffer[32];
+      char* end = buffer + sizeof buffer;
+      char* p = end;
+      for (int k = 0; k < precision; ++k) {
+        *--p = static_cast<char>('0' + units % 10);
+        units /= 10;
+      }
+      if (precision > 0) *--p = '.';
+      do {
+        *--p = static_cast<char>('0' + units % 10);
+        units /= 10;
+      } while (units != 0);
+      if (std::signbit(value) && scaled + 0.5 >= 1.0) *--p = '-';
+      out->append(p, end);
+      return;
+    }
+  }
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value,
+                                    std::chars_format::fixed, precision);
+  if (result.ec == std::errc()) {
+    out->append(buffer, result.ptr);
+  } else {
+    out->append(Format("%.*f", precision, value));  // |value| beyond 1e40: not in our files
+  }
+}
+
+void AppendGeneral(std::string* out, double value, int precision) {
+  char buffer[64];
+  const auto result =
+      precision > 0
+          ? std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general,
+                          precision)
+          : std::to_chars(buffer, buffer + sizeof buffer, value);
+  out->append(buffer, result.ptr);
+}
+
 void WriteTum(std::ostream& out, const Trajectory& trajectory) {
-  out << "# time x(north) y(east) z qx qy qz qw\n";
+  std::string text = "# time x(north) y(east) z qx qy qz qw\n";
+  text.reserve(trajectory.size() * 80);
   for (size_t i = 0; i < trajectory.size(); ++i) {
     const Pose2& p = trajectory.poses[i];
+    AppendFixed(&text, trajectory.times[i], 6);
+    text += ' ';
+    AppendFixed(&text, p.north, 9);
+    text += ' ';
+    AppendFixed(&text, p.east, 9);
+    text += " 0 0 0 ";
     // Rotation by the heading about z: q = (0, 0, sin(h/2), cos(h/2)).
-    out << Format("%.6f %.9f %.9f 0 0 0 %.12f %.12f\n", trajectory.times[i], p.north, p.east,
-                  std::sin(0.5 * p.heading), std::cos(0.5 * p.heading));
+    AppendFixed(&text, std::sin(0.5 * p.heading), 12);
+    text += ' ';
+    AppendFixed(&text, std::cos(0.5 * p.heading), 12);
+    text += '\n';
   }
+  out << text;
 }
 
 }  // namespace wheelslam::common
