@@ -52,6 +52,7 @@ RunOptions ReadRunOptions(common::Config& config) {
   if (seed < 0) config.Fail("frontend.seed", "must be >= 0, got " + std::to_string(seed));
   f.seed = static_cast<uint64_t>(seed);
   f.particles = config.GetInt("frontend.particles", d.particles);
+  f.threads = config.GetInt("frontend.threads", d.threads);
   f.resample_neff_ratio = config.GetDouble("frontend.resample_neff_ratio", d.resample_neff_ratio);
   f.reset_weights_after_resampling =
       config.GetBool("frontend.reset_weights_after_resampling", d.reset_weights_after_resampling);

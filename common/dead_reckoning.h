@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "common/dr_types.h"
+#include "common/portable_math.h"
 #include "common/pose2.h"
 
 namespace wheelslam::common {
@@ -11,8 +12,10 @@ namespace wheelslam::common {
 /// One DR step: phi = wrap(h + dphi/2); north += d cos(phi); east += d sin(phi); h = wrap(h + dphi).
 inline void DeadReckoningStep(double distance, double heading_increment, Pose2* pose) {
   const double phi = WrapOnce(pose->heading + 0.5 * heading_increment);
-  pose->north += distance * std::cos(phi);
-  pose->east += distance * std::sin(phi);
+  double sin_phi, cos_phi;
+  PortableSinCos(phi, &sin_phi, &cos_phi);
+  pose->north += distance * cos_phi;
+  pose->east += distance * sin_phi;
   pose->heading = WrapOnce(pose->heading + heading_increment);
 }
 

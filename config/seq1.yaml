@@ -8,6 +8,7 @@ input:
 frontend:
   seed: 1
   particles: 100
+  threads: 0                    # 0: one per core (at most 4); results do not depend on it
   resample_neff_ratio: 0.5
   reset_weights_after_resampling: false
   weight_update: reference

@@ -41,9 +41,9 @@ void SeededDrawSource::MotionNormals(int row, int particle, double* z1, double* 
   rng.NormalPair(z1, z2);
 }
 
-void SeededDrawSource::RowNormals(int row, int n, double* out) const {
+void SeededDrawSource::RowNormals(int row, int begin, int end, double* out) const {
   const uint64_t row_seed = seed_ ^ kMotionStream;
-  for (int p = 0; p < n; ++p) {
+  for (int p = begin; p < end; ++p) {
     common::Rng rng(common::HashCombine(row_seed, static_cast<uint64_t>(row),
                                         static_cast<uint64_t>(p)));
     out[2 * p] = rng.Normal();
@@ -88,13 +88,15 @@ void ReplayDrawSource::MotionNormals(int row, int particle, double* z1, double* 
   *z2 = normals_[index + 1];
 }
 
-void ReplayDrawSource::RowNormals(int row, int n, double* out) const {
-  const size_t begin = (static_cast<size_t>(row) - 1) * 2 * particles_;
-  if (row < 1 || n != particles_ || begin + 2 * n > normals_.size()) {
+void ReplayDrawSource::RowNormals(int row, int begin, int end, double* out) const {
+  if (begin >= end) return;
+  const size_t first = ((static_cast<size_t>(row) - 1) * particles_ + begin) * 2;
+  const size_t count = 2 * static_cast<size_t>(end - begin);
+  if (row < 1 || end > particles_ || first + count > normals_.size()) {
     double z1, z2;
-    MotionNormals(row, n - 1, &z1, &z2);  // throws the DataError naming the file
+    MotionNormals(row, end - 1, &z1, &z2);  // throws the DataError naming the file
   }
-  std::memcpy(out, normals_.data() + begin, sizeof(double) * 2 * n);
+  std::memcpy(out + 2 * begin, normals_.data() + first, sizeof(double) * count);
 }
 
 void ReplayDrawSource::ResamplingUniforms(int resampling, int n, double* u) const {

@@ -16,9 +16,10 @@ class DrawSource {
   /// The distance draw z1 and heading draw z2 of `particle` at `row` (row >= 1). Random access:
   /// the best particle's lineage is re-traced from these at the end.
   virtual void MotionNormals(int row, int particle, double* z1, double* z2) const = 0;
-  /// The draws of particles 0..n-1 at `row`: out[2p] = z1, out[2p + 1] = z2.
-  virtual void RowNormals(int row, int n, double* out) const {
-    for (int p = 0; p < n; ++p) MotionNormals(row, p, &out[2 * p], &out[2 * p + 1]);
+  /// The draws of particles begin..end-1 at `row`: out[2p] = z1, out[2p + 1] = z2. Safe to call
+  /// from several threads at once for disjoint ranges.
+  virtual void RowNormals(int row, int begin, int end, double* out) const {
+    for (int p = begin; p < end; ++p) MotionNormals(row, p, &out[2 * p], &out[2 * p + 1]);
   }
   /// The n uniforms U_0..U_{n-1} on [0, 1) of the `resampling`-th resampling (0-based).
   virtual void ResamplingUniforms(int resampling, int n, double* u) const = 0;
@@ -30,7 +31,7 @@ class SeededDrawSource : public DrawSource {
  public:
   explicit SeededDrawSource(uint64_t seed) : seed_(seed) {}
   void MotionNormals(int row, int particle, double* z1, double* z2) const override;
-  void RowNormals(int row, int n, double* out) const override;
+  void RowNormals(int row, int begin, int end, double* out) const override;
   void ResamplingUniforms(int resampling, int n, double* u) const override;
 
  private:
@@ -46,7 +47,7 @@ class ReplayDrawSource : public DrawSource {
                    int particles);
   ReplayDrawSource(std::vector<double> normals, std::vector<double> uniforms, int particles);
   void MotionNormals(int row, int particle, double* z1, double* z2) const override;
-  void RowNormals(int row, int n, double* out) const override;
+  void RowNormals(int row, int begin, int end, double* out) const override;
   void ResamplingUniforms(int resampling, int n, double* u) const override;
   /// Rows (including row 0) the normals cover.
   size_t RowsCovered() const;

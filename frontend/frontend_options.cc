@@ -46,6 +46,8 @@ void FrontendOptions::Validate() const {
   Check(loop.max_heading_difference > 0.0 && loop.max_heading_difference <= common::kPi,
         "frontend.loop.max_heading_difference_deg", common::RadToDeg(loop.max_heading_difference),
         "must be in (0, 180]");
+  Check(threads >= 0 && threads <= 4, "frontend.threads", threads,
+        "must be in [0, 4] (0: one per core)");
   Check(std::isfinite(initial_heading), "input.initial_heading_deg",
         common::RadToDeg(initial_heading), "must be finite");
 }

@@ -51,6 +51,9 @@ struct FrontendOptions {
   /// Grid cell size g [m], > 0.
   double cell_size_m = 1.5;
   LoopOptions loop;
+  /// Threads for the particle loop: 0 = one per core (at most 4), 1 = single-threaded. The
+  /// result does not depend on it; fewer than 256 particles per thread run single-threaded.
+  int threads = 0;
   /// Initial heading h0 of every particle [rad], finite.
   double initial_heading = 0.0;
 

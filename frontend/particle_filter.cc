@@ -5,9 +5,11 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 #include <unordered_map>
 
 #include "common/angles.h"
+#include "common/portable_math.h"
 
 namespace wheelslam::frontend {
 
@@ -30,8 +32,10 @@ inline void MoveParticle(const DrRow& row, double z1, double z2, const MotionOpt
   const double phi = WrapOnce(pose->heading + row.heading_increment / 2.0);
   const double distance = row.distance + motion.distance_std_ratio * row.distance * z1;
   const double heading_increment = row.heading_increment + motion.heading_increment_std * z2;
-  pose->north += distance * std::cos(phi);
-  pose->east += distance * std::sin(phi);
+  double sin_phi, cos_phi;
+  common::PortableSinCos(phi, &sin_phi, &cos_phi);
+  pose->north += distance * cos_phi;
+  pose->east += distance * sin_phi;
   pose->heading = WrapOnce(pose->heading + heading_increment);
 }
 
@@ -99,6 +103,15 @@ ParticleFilter::ParticleFilter(const FrontendOptions& options,
   windows_.assign(static_cast<size_t>(options_.particles) * options_.loop.window, -1.0);
   scratch_u_.resize(options_.particles);
   scratch_cumulative_.resize(options_.particles);
+  int threads = options_.threads;
+  if (threads == 0) threads = std::min(4, std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
+  threads = std::max(1, std::min(threads, options_.particles / 256));
+  if (threads > 1) workers_ = std::make_unique<WorkerPool>(threads);
+  maps_.SetArenas(threads);
+  correlation_cache_.resize(threads);
+  correlation_cache_row_.resize(threads);
+  pending_.resize(threads);
+  evaluations_.resize(threads);
 }
 
 ParticleFilter::~ParticleFilter() = default;
@@ -129,8 +142,8 @@ void ParticleFilter::PrepareWindowStatistics(int row) {
   const int L = options_.loop.sequence_length;
   sequence_mean_.push_back(0.0);
   sequence_norm_.push_back(0.0);
-  correlation_cache_.push_back(0.0);
-  correlation_cache_row_.push_back(-1);
+  for (auto& cache : correlation_cache_) cache.push_back(0.0);
+  for (auto& cache : correlation_cache_row_) cache.push_back(-1);
   if (row < L - 1) return;
   const double* x = rolls_.data() + (row - L + 1);
   double sum = 0.0;
@@ -144,15 +157,20 @@ void ParticleFilter::PrepareWindowStatistics(int row) {
 
 // Pearson correlation of roll[row-L+1 .. row] and roll[matched-L+1 .. matched]. All particles at
 // one row share the current sequence, and many revisit the same matched row: cache per row.
-double ParticleFilter::Correlation(int row, int matched_row) const {
-  if (correlation_cache_row_[matched_row] == row) return correlation_cache_[matched_row];
+void ParticleFilter::CenterCurrentSequence(int row) const {
+  if (current_centered_row_ == row) return;
   const int L = options_.loop.sequence_length;
-  if (current_centered_row_ != row) {
-    current_centered_.resize(L);
-    const double* x = rolls_.data() + (row - L + 1);
-    for (int j = 0; j < L; ++j) current_centered_[j] = x[j] - sequence_mean_[row];
-    current_centered_row_ = row;
-  }
+  current_centered_.resize(L);
+  const double* x = rolls_.data() + (row - L + 1);
+  for (int j = 0; j < L; ++j) current_centered_[j] = x[j] - sequence_mean_[row];
+  current_centered_row_ = row;
+}
+
+double ParticleFilter::Correlation(int row, int matched_row, int cache) const {
+  std::vector<int>& cache_row = correlation_cache_row_[cache];
+  if (cache_row[matched_row] == row) return correlation_cache_[cache][matched_row];
+  const int L = options_.loop.sequence_length;
+  CenterCurrentSequence(row);  // done before the threads start for the filter's own row
   double r = std::numeric_limits<double>::quiet_NaN();
   const double denominator = sequence_norm_[row] * sequence_norm_[matched_row];
   if (denominator > 0.0) {
@@ -170,8 +188,8 @@ double ParticleFilter::Correlation(int row, int matched_row) const {
     for (; j < L; ++j) acc[0] += xc[j] * (y[j] - my);
     r = ((acc[0] + acc[1]) + (acc[2] + acc[3])) / denominator;
   }
-  correlation_cache_row_[matched_row] = row;
-  correlation_cache_[matched_row] = r;
+  cache_row[matched_row] = row;
+  correlation_cache_[cache][matched_row] = r;
   return r;
 }
 
@@ -181,14 +199,16 @@ namespace {
 struct DecisionMap {
   TerrainMapStore* store;
   TerrainMap* map;
+  int thread = 0;  ///< arena and correlation cache
   const TerrainCell* Find(int32_t cn, int32_t ce) const { return store->Find(map, cn, ce); }
-  TerrainCell& Mutable(int32_t cn, int32_t ce) { return store->Mutable(map, cn, ce); }
+  TerrainCell& Mutable(int32_t cn, int32_t ce) { return store->Mutable(map, cn, ce, thread); }
   void Average(int32_t, int32_t, double) {}
   void CountVisit(int32_t, int32_t) {}
 };
 
 /// The lineage replay's map: one particle, every field, including the averaged bank value.
 struct FullMap {
+  static constexpr int thread = 0;
   struct Cell {
     TerrainCell decision;
     double value = 0.0;
@@ -272,7 +292,7 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
   const int k = found->first_row;
   if (k < loop.sequence_length - 1) return result;
   p->last_revisit_row = i;
-  const double r = Correlation(i, k);
+  const double r = Correlation(i, k, map->thread);
   window[p->window_slot] = r;
   int n_above = 0;
   double sum_sq = 0.0;
@@ -322,24 +342,43 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
   const int i = rows_;
   const int n = particles();
   const int W = options_.loop.window;
-  pending_.clear();
+  const int threads = static_cast<int>(pending_.size());
   row_normals_.resize(2 * static_cast<size_t>(n));
-  draws_->RowNormals(i, n, row_normals_.data());
-  for (int index = 0; index < n; ++index) {
-    Particle& p = particles_[index];
-    DecisionMap map{&maps_, &p.map};
-    if (MoveAndAdvance(i, row, row_normals_[2 * index], row_normals_[2 * index + 1], &p.core,
-                       windows_.data() + static_cast<size_t>(index) * W, &map)) {
-      maps_.Prefetch(p.map, p.core.prev_cell_north, p.core.prev_cell_east);
-      pending_.push_back(index);
+  if (i >= options_.loop.sequence_length - 1) CenterCurrentSequence(i);
+  auto task = [&](int t) {
+    const int begin = static_cast<int>(static_cast<int64_t>(n) * t / threads);
+    const int end = static_cast<int>(static_cast<int64_t>(n) * (t + 1) / threads);
+    draws_->RowNormals(i, begin, end, row_normals_.data());
+    std::vector<int>& pending = pending_[t];
+    std::vector<Evaluation>& evaluations = evaluations_[t];
+    pending.clear();
+    evaluations.clear();
+    for (int index = begin; index < end; ++index) {
+      Particle& p = particles_[index];
+      DecisionMap map{&maps_, &p.map, t};
+      if (MoveAndAdvance(i, row, row_normals_[2 * index], row_normals_[2 * index + 1], &p.core,
+                         windows_.data() + static_cast<size_t>(index) * W, &map)) {
+        maps_.Prefetch(p.map, p.core.prev_cell_north, p.core.prev_cell_east);
+        pending.push_back(index);
+      }
     }
+    for (const int index : pending) {
+      Particle& p = particles_[index];
+      DecisionMap map{&maps_, &p.map, t};
+      evaluations.push_back(
+          EnterCell(i, row, &p.core, windows_.data() + static_cast<size_t>(index) * W, &map));
+    }
+  };
+  if (workers_) {
+    workers_->Run(task);
+  } else {
+    task(0);
   }
-  for (const int index : pending_) {
-    Particle& p = particles_[index];
-    DecisionMap map{&maps_, &p.map};
-    const Evaluation e =
-        EnterCell(i, row, &p.core, windows_.data() + static_cast<size_t>(index) * W, &map);
-    if (e.evaluated) ApplyEvaluation(index, e);
+  // Weights, closure histories and the trace, in particle order.
+  for (int t = 0; t < threads; ++t) {
+    for (size_t k = 0; k < pending_[t].size(); ++k) {
+      if (evaluations_[t][k].evaluated) ApplyEvaluation(pending_[t][k], evaluations_[t][k]);
+    }
   }
 }
 

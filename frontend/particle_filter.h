@@ -20,6 +20,7 @@
 #include "frontend/draw_source.h"
 #include "frontend/frontend_options.h"
 #include "frontend/terrain_map.h"
+#include "frontend/worker_pool.h"
 
 namespace wheelslam::frontend {
 
@@ -149,7 +150,9 @@ class ParticleFilter {
   Evaluation EnterCell(int i, const common::DrRow& row, Core* core, double* window,
                        Map* map) const;
   void ApplyEvaluation(int index, const Evaluation& e);
-  double Correlation(int row, int matched_row) const;
+  /// Pearson r of the roll sequences ending at the two rows; `cache` is the caller's thread.
+  double Correlation(int row, int matched_row, int cache = 0) const;
+  void CenterCurrentSequence(int row) const;
   void PrepareWindowStatistics(int row);
   void Resample();
   void ComputeOutput();
@@ -179,15 +182,18 @@ class ParticleFilter {
   std::vector<double> sequence_norm_;  ///< sqrt(sum of squared deviations)
   mutable std::vector<double> current_centered_;
   mutable int current_centered_row_ = -1;
-  mutable std::vector<double> correlation_cache_;
-  mutable std::vector<int> correlation_cache_row_;
+  // One correlation cache per thread: values by matched row, valid for the row they were made at.
+  mutable std::vector<std::vector<double>> correlation_cache_;
+  mutable std::vector<std::vector<int>> correlation_cache_row_;
 
   // Ancestry: parents of each resampling and the row it happened after.
   std::vector<int> resampling_rows_;
   std::vector<std::vector<int32_t>> resampling_parents_;
 
+  std::unique_ptr<WorkerPool> workers_;
   std::vector<double> row_normals_;
-  std::vector<int> pending_;  ///< particles entering a cell this row
+  std::vector<std::vector<int>> pending_;  ///< per thread: particles entering a cell this row
+  std::vector<std::vector<Evaluation>> evaluations_;  ///< per thread, beside pending_
   std::vector<double> scratch_u_;
   std::vector<double> scratch_cumulative_;
   FilterStats stats_;

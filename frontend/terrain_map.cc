@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -41,38 +42,103 @@ struct TerrainMapStore::Leaf {
   TerrainCell cells[kCellsPerTile];
 };
 
-// Chunked so that references stay valid as the pool grows; index 0 is "null". The owner token
-// (0: free) and the collector's mark live in dense arrays beside the nodes, so that a sweep reads
-// 8 bytes a node, not a whole tile.
+// Nodes live in arenas, one per worker thread, so that threads allocate without locks; an index
+// is (arena << kArenaShift) | slot, and slot 0 of every arena is unused (index 0 is "null").
+// Within an arena, nodes come in chunks that never move. The owner token (0: free) and the
+// collector's mark sit in dense arrays of the chunk, so that a sweep reads 8 bytes a node.
+constexpr int kArenaShift = 28;
+constexpr uint32_t kSlotMask = (1u << kArenaShift) - 1;
+constexpr size_t kChunksPerArena = size_t{1} << (kArenaShift - kChunkBits);
+
 template <class T>
 struct TerrainMapStore::Pool {
-  std::vector<std::unique_ptr<T[]>> chunks;
-  std::vector<uint32_t> owner;
-  std::vector<uint32_t> mark;
-  std::vector<uint32_t> free_list;
-  uint32_t used = 1;
+  struct Chunk {
+    T nodes[kChunkSize];
+    uint32_t owner[kChunkSize];
+    uint32_t mark[kChunkSize];
+  };
+  struct Arena {
+    std::unique_ptr<std::unique_ptr<Chunk>[]> chunks{new std::unique_ptr<Chunk>[kChunksPerArena]};
+    size_t chunk_count = 0;
+    uint32_t used = 1;
+    std::vector<uint32_t> free_list;
+    size_t allocated_since_gc = 0;
+  };
+  std::unique_ptr<Arena> arenas[TerrainMapStore::kMaxArenas];
 
-  T& operator[](uint32_t index) { return chunks[index >> kChunkBits][index & (kChunkSize - 1)]; }
-  const T& operator[](uint32_t index) const {
-    return chunks[index >> kChunkBits][index & (kChunkSize - 1)];
-  }
-  uint32_t Allocate() {
-    if (!free_list.empty()) {
-      const uint32_t index = free_list.back();
-      free_list.pop_back();
-      return index;
+  Pool() { arenas[0] = std::make_unique<Arena>(); }
+  void EnsureArenas(int n) {
+    for (int a = 0; a < n; ++a) {
+      if (!arenas[a]) arenas[a] = std::make_unique<Arena>();
     }
-    if (used >= (static_cast<uint64_t>(chunks.size()) << kChunkBits)) {
-      if (chunks.size() >= (size_t{1} << (32 - kChunkBits))) {
-        throw std::length_error("terrain map store: more than 2^32 nodes");
+  }
+  Chunk& ChunkOf(uint32_t index) const {
+    return *arenas[index >> kArenaShift]->chunks[(index & kSlotMask) >> kChunkBits];
+  }
+  T& operator[](uint32_t index) const { return ChunkOf(index).nodes[index & (kChunkSize - 1)]; }
+  uint32_t& Owner(uint32_t index) const { return ChunkOf(index).owner[index & (kChunkSize - 1)]; }
+  uint32_t& Mark(uint32_t index) const { return ChunkOf(index).mark[index & (kChunkSize - 1)]; }
+
+  uint32_t Allocate(int arena_index) {
+    Arena& arena = *arenas[arena_index];
+    ++arena.allocated_since_gc;
+    const uint32_t base = static_cast<uint32_t>(arena_index) << kArenaShift;
+    if (!arena.free_list.empty()) {
+      const uint32_t slot = arena.free_list.back();
+      arena.free_list.pop_back();
+      return base | slot;
+    }
+    if (arena.used >= (arena.chunk_count << kChunkBits)) {
+      if (arena.chunk_count >= kChunksPerArena) {
+        throw std::length_error("terrain map store: an arena is full (2^28 nodes)");
       }
-      chunks.push_back(std::unique_ptr<T[]>(new T[kChunkSize]));
-      owner.resize(chunks.size() << kChunkBits, 0);
-      mark.resize(chunks.size() << kChunkBits, 0);
+      arena.chunks[arena.chunk_count++] = std::make_unique<Chunk>();
     }
-    return used++;
+    return base | arena.used++;
   }
-  size_t allocated() const { return used - 1 - free_list.size(); }
+  size_t allocated() const {
+    size_t n = 0;
+    for (const auto& arena : arenas) {
+      if (arena) n += arena->used - 1 - arena->free_list.size();
+    }
+    return n;
+  }
+  size_t pool_size() const {
+    size_t n = 0;
+    for (const auto& arena : arenas) {
+      if (arena) n += arena->used;
+    }
+    return n;
+  }
+  size_t allocated_since_gc() const {
+    size_t n = 0;
+    for (const auto& arena : arenas) {
+      if (arena) n += arena->allocated_since_gc;
+    }
+    return n;
+  }
+  size_t bytes() const {
+    size_t n = 0;
+    for (const auto& arena : arenas) {
+      if (arena) n += arena->chunk_count * sizeof(Chunk) + kChunksPerArena * sizeof(void*);
+    }
+    return n;
+  }
+  void Sweep(uint32_t epoch) {
+    for (int a = 0; a < TerrainMapStore::kMaxArenas; ++a) {
+      if (!arenas[a]) continue;
+      Arena& arena = *arenas[a];
+      const uint32_t base = static_cast<uint32_t>(a) << kArenaShift;
+      // The free list is rebuilt from the highest slot down, so the lowest come out first.
+      arena.free_list.clear();
+      for (uint32_t slot = arena.used - 1; slot >= 1; --slot) {
+        uint32_t& owner = Owner(base | slot);
+        if (owner != 0 && Mark(base | slot) != epoch) owner = 0;
+        if (owner == 0) arena.free_list.push_back(slot);
+      }
+      arena.allocated_since_gc = 0;
+    }
+  }
 };
 
 TerrainMapStore::TerrainMapStore()
@@ -95,27 +161,25 @@ TerrainMap TerrainMapStore::Share(TerrainMap* map) {
   return copy;
 }
 
-uint32_t TerrainMapStore::NewInner(uint32_t owner) {
-  const uint32_t index = inner_->Allocate();
+uint32_t TerrainMapStore::NewInner(uint32_t owner, int arena) {
+  const uint32_t index = inner_->Allocate(arena);
   Inner& node = (*inner_)[index];
   std::memset(node.children, 0, sizeof node.children);
-  inner_->owner[index] = owner;
-  inner_->mark[index] = 0;
-  ++allocated_since_gc_;
+  inner_->Owner(index) = owner;
+  inner_->Mark(index) = 0;
   return index;
 }
 
-uint32_t TerrainMapStore::NewLeaf(uint32_t owner) {
-  const uint32_t index = leaves_->Allocate();
+uint32_t TerrainMapStore::NewLeaf(uint32_t owner, int arena) {
+  const uint32_t index = leaves_->Allocate(arena);
   Leaf& leaf = (*leaves_)[index];
   for (TerrainCell& c : leaf.cells) c = TerrainCell();
-  leaves_->owner[index] = owner;
-  leaves_->mark[index] = 0;
-  ++allocated_since_gc_;
+  leaves_->Owner(index) = owner;
+  leaves_->Mark(index) = 0;
   return index;
 }
 
-void TerrainMapStore::Grow(TerrainMap* map, int64_t tile_north, int64_t tile_east) {
+void TerrainMapStore::Grow(TerrainMap* map, int64_t tile_north, int64_t tile_east, int arena) {
   for (;;) {
     const int64_t o = Origin(map->depth), s = Span(map->depth);
     if (tile_north >= o && tile_north < o + s && tile_east >= o && tile_east < o + s) return;
@@ -123,7 +187,7 @@ void TerrainMapStore::Grow(TerrainMap* map, int64_t tile_north, int64_t tile_eas
       throw std::out_of_range("terrain map: tile (" + std::to_string(tile_north) + ", " +
                               std::to_string(tile_east) + ") is beyond the map's range");
     }
-    const uint32_t root = NewInner(map->token);
+    const uint32_t root = NewInner(map->token, arena);
     (*inner_)[root].children[1 * 4 + 1] = map->root;
     map->root = root;
     ++map->depth;
@@ -177,14 +241,19 @@ void TerrainMapStore::Prefetch(const TerrainMap& map, int32_t cell_north,
   }
 }
 
-TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32_t cell_east) {
+TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32_t cell_east,
+                                      int arena) {
   const int64_t tn = cell_north >> kTileBits, te = cell_east >> kTileBits;
   if (map->root == 0) {
-    map->root = NewInner(map->token);
+    map->root = NewInner(map->token, arena);
     map->depth = 1;
     map->path_token = 0;
   }
-  Grow(map, tn, te);
+  const int d0 = map->depth;
+  if (tn < Origin(d0) || tn >= Origin(d0) + Span(d0) || te < Origin(d0) ||
+      te >= Origin(d0) + Span(d0)) {
+    Grow(map, tn, te, arena);
+  }
   const int d = map->depth;
   const int64_t o = Origin(d);
   const uint64_t un = static_cast<uint64_t>(tn - o), ue = static_cast<uint64_t>(te - o);
@@ -201,8 +270,8 @@ TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32
     }
     level = d - 1 - (63 - __builtin_clzll(diff)) / 2;
   } else {
-    if (inner_->owner[map->root] != map->token) {  // shared root: copy it first
-      const uint32_t copy = NewInner(map->token);
+    if (inner_->Owner(map->root) != map->token) {  // shared root: copy it first
+      const uint32_t copy = NewInner(map->token, arena);
       std::memcpy((*inner_)[copy].children, (*inner_)[map->root].children,
                   sizeof(Inner::children));
       map->root = copy;
@@ -216,10 +285,10 @@ TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32
     uint32_t child = (*inner_)[node].children[slot];
     const bool leaf_level = level == d - 1;
     if (child == 0) {
-      child = leaf_level ? NewLeaf(map->token) : NewInner(map->token);
+      child = leaf_level ? NewLeaf(map->token, arena) : NewInner(map->token, arena);
       (*inner_)[node].children[slot] = child;
-    } else if ((leaf_level ? leaves_->owner[child] : inner_->owner[child]) != map->token) {
-      const uint32_t copy = leaf_level ? NewLeaf(map->token) : NewInner(map->token);
+    } else if ((leaf_level ? leaves_->Owner(child) : inner_->Owner(child)) != map->token) {
+      const uint32_t copy = leaf_level ? NewLeaf(map->token, arena) : NewInner(map->token, arena);
       if (leaf_level) {
         std::memcpy(static_cast<void*>((*leaves_)[copy].cells), (*leaves_)[child].cells,
                     sizeof(Leaf::cells));
@@ -244,8 +313,9 @@ TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32
 
 void TerrainMapStore::MaybeCollectGarbage(const std::vector<const TerrainMap*>& live) {
   // Marking costs the live nodes, sweeping the whole pool: collect when the garbage outgrows both.
-  const size_t pool = inner_->used + leaves_->used;
-  if (allocated_since_gc_ > std::max({live_after_gc_, pool / 4, size_t{1} << 15})) {
+  const size_t pool = inner_->pool_size() + leaves_->pool_size();
+  const size_t since = inner_->allocated_since_gc() + leaves_->allocated_since_gc();
+  if (since > std::max({live_after_gc_, pool / 4, size_t{1} << 15})) {
     CollectGarbage(live);
   }
 }
@@ -266,32 +336,23 @@ void TerrainMapStore::CollectGarbage(const std::vector<const TerrainMap*>& live)
       const Item item = stack.back();
       stack.pop_back();
       if (item.height == 0) {
-        if (leaves_->mark[item.node] != gc_epoch_) {
-          leaves_->mark[item.node] = gc_epoch_;
+        if (leaves_->Mark(item.node) != gc_epoch_) {
+          leaves_->Mark(item.node) = gc_epoch_;
           ++marked;
         }
         continue;
       }
-      if (inner_->mark[item.node] == gc_epoch_) continue;
-      inner_->mark[item.node] = gc_epoch_;
+      if (inner_->Mark(item.node) == gc_epoch_) continue;
+      inner_->Mark(item.node) = gc_epoch_;
       ++marked;
       for (uint32_t child : (*inner_)[item.node].children) {
         if (child != 0) stack.push_back({child, item.height - 1});
       }
     }
   }
-  auto sweep = [this](auto& pool) {
-    for (uint32_t i = 1; i < pool.used; ++i) {
-      if (pool.owner[i] != 0 && pool.mark[i] != gc_epoch_) {
-        pool.owner[i] = 0;
-        pool.free_list.push_back(i);
-      }
-    }
-  };
-  sweep(*inner_);
-  sweep(*leaves_);
+  inner_->Sweep(gc_epoch_);
+  leaves_->Sweep(gc_epoch_);
   live_after_gc_ = marked;
-  allocated_since_gc_ = 0;
 }
 
 void TerrainMapStore::ForEach(
@@ -330,9 +391,12 @@ size_t TerrainMapStore::allocated_nodes() const {
   return inner_->allocated() + leaves_->allocated();
 }
 
-size_t TerrainMapStore::bytes_reserved() const {
-  return inner_->chunks.size() * kChunkSize * sizeof(Inner) +
-         leaves_->chunks.size() * kChunkSize * sizeof(Leaf);
+size_t TerrainMapStore::bytes_reserved() const { return inner_->bytes() + leaves_->bytes(); }
+
+void TerrainMapStore::SetArenas(int arenas) {
+  if (arenas < 1 || arenas > kMaxArenas) throw std::invalid_argument("terrain map store: arenas");
+  inner_->EnsureArenas(arenas);
+  leaves_->EnsureArenas(arenas);
 }
 
 }  // namespace wheelslam::frontend

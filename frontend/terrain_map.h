@@ -65,7 +65,11 @@ class TerrainMapStore {
   /// Hints the processor to fetch what Find(map, cell) will read (no effect on results).
   void Prefetch(const TerrainMap& map, int32_t cell_north, int32_t cell_east) const;
   /// The cell for writing (exists == 0 if new), copying the path when it is not the map's own.
-  TerrainCell& Mutable(TerrainMap* map, int32_t cell_north, int32_t cell_east);
+  /// Nodes are allocated from `arena` (one per thread: threads may write different maps at once).
+  TerrainCell& Mutable(TerrainMap* map, int32_t cell_north, int32_t cell_east, int arena = 0);
+  /// Prepares arenas 0..arenas-1 (before threads use them); at most kMaxArenas.
+  static constexpr int kMaxArenas = 4;
+  void SetArenas(int arenas);
 
   /// Frees every node that no map in `live` reaches. Cheap to call often: it runs only when the
   /// nodes allocated since the last collection outnumber the nodes alive after it.
@@ -86,14 +90,13 @@ class TerrainMapStore {
   template <class T>
   struct Pool;
 
-  uint32_t NewInner(uint32_t owner);
-  uint32_t NewLeaf(uint32_t owner);
-  void Grow(TerrainMap* map, int64_t tile_north, int64_t tile_east);
+  uint32_t NewInner(uint32_t owner, int arena);
+  uint32_t NewLeaf(uint32_t owner, int arena);
+  void Grow(TerrainMap* map, int64_t tile_north, int64_t tile_east, int arena);
 
   std::unique_ptr<Pool<Inner>> inner_;
   std::unique_ptr<Pool<Leaf>> leaves_;
   uint32_t next_token_ = 1;
-  size_t allocated_since_gc_ = 0;
   size_t live_after_gc_ = 0;
   uint32_t gc_epoch_ = 0;
 };

@@ -1,6 +1,8 @@
 // The portable generator: exp/log accuracy, and the ziggurat's normal distribution.
 #include "common/random.h"
 
+#include "common/portable_math.h"
+
 #include <cmath>
 #include <vector>
 
@@ -69,6 +71,23 @@ TEST(RandomTest, NormalHistogramMatchesCdf) {
   }
   // 12 degrees of freedom: the 99.9 % quantile is 32.9.
   EXPECT_LT(chi2, 32.9);
+}
+
+TEST(PortableMathTest, SinCosWithinTwoUlpOfLibm) {
+  Rng rng(9);
+  for (int i = 0; i < 200000; ++i) {
+    const double x = (rng.Uniform() - 0.5) * 16.0;
+    double s, c;
+    PortableSinCos(x, &s, &c);
+    EXPECT_NEAR(s, std::sin(x), 2.3e-16) << x;
+    EXPECT_NEAR(c, std::cos(x), 2.3e-16) << x;
+  }
+  double s, c;
+  PortableSinCos(0.0, &s, &c);
+  EXPECT_EQ(s, 0.0);
+  EXPECT_EQ(c, 1.0);
+  PortableSinCos(100.0, &s, &c);  // outside the reduced range: libm
+  EXPECT_EQ(s, std::sin(100.0));
 }
 
 }  // namespace
