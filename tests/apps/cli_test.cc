@@ -1,0 +1,230 @@
+// `wheelslam run` end to end: the golden comparison through the files of interfaces.md, identical
+// output for the same seed, every shipped config loads, and every kind of bad input gets one clear
+// line naming the file and row or key, exit 2 or 3, and no output left behind.
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/dr_io.h"
+
+namespace wheelslam {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code = -1;
+  std::string err;
+};
+
+Result RunCli(const std::string& args) {
+  const fs::path err_file = fs::temp_directory_path() / ("wheelslam_cli_err_" + std::to_string(::getpid()));
+  const std::string command =
+      std::string(WHEELSLAM_EXE_PATH) + " " + args + " 2>" + err_file.string() + " >/dev/null";
+  const int status = std::system(command.c_str());
+  Result r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.err = ss.str();
+  fs::remove(err_file);
+  return r;
+}
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("wheelslam_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+            "_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    // A valid synthetic DR file: 3 laps of a 100 m square.
+    std::vector<common::DrRow> rows;
+    double t = 10.0;
+    rows.push_back({t, 0.0, 0.2, -0.02});
+    for (int i = 1; i < 600; ++i) {
+      t += 0.1;
+      const bool corner = (i % 50) < 3;
+      rows.push_back({t, 0.5, corner ? 0.5236 : 0.0, -0.02 + 0.005 * std::sin(i * 0.37)});
+    }
+    good_rows_ = rows;
+    Write("good.bin", common::EncodeDrBinary(rows));
+    Write("config.yaml", "input:\n  path: good.bin\n  initial_heading_deg: file\nfrontend:\n  particles: 10\n");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& content) {
+    std::ofstream(dir_ / name, std::ios::binary) << content;
+    return (dir_ / name).string();
+  }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  // Bad input: the given exit code, one line naming `fragment`, no output folder.
+  void ExpectRejected(const std::string& args, int code, const std::string& fragment) {
+    const fs::path out = dir_ / "out";
+    const Result r = RunCli(args + " --output " + out.string());
+    EXPECT_EQ(r.exit_code, code) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(fragment), std::string::npos) << args << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(out)) << args << ": output left behind";
+  }
+  std::string Run(const std::string& input) const {
+    return "run --quiet --config " + Path("config.yaml") + " --input " + input;
+  }
+
+  fs::path dir_;
+  std::vector<common::DrRow> good_rows_;
+};
+
+TEST_F(CliTest, GoodRunWritesEveryOutputAndSameSeedSameBytes) {
+  const Result a = RunCli(Run(Path("good.bin")) + " --seed 4 --trace --output " + Path("a"));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  const Result b = RunCli(Run(Path("good.bin")) + " --seed 4 --trace --output " + Path("b"));
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  const Result c = RunCli(Run(Path("good.bin")) + " --seed 5 --output " + Path("c"));
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  for (const char* f : {"trajectory_dr.tum", "trajectory_filter.tum", "trajectory_best.tum",
+                        "trajectories.csv", "loops.csv", "loop_evaluations.csv",
+                        "terrain_map.csv", "summary.json", "config_effective.yaml"}) {
+    ASSERT_TRUE(fs::exists(dir_ / "a" / f)) << f;
+    if (std::string(f) != "summary.json") EXPECT_EQ(Slurp(dir_ / "a" / f), Slurp(dir_ / "b" / f)) << f;
+  }
+  EXPECT_NE(Slurp(dir_ / "a" / "trajectory_filter.tum"), Slurp(dir_ / "c" / "trajectory_filter.tum"));
+  // The effective config reproduces the run.
+  const Result d = RunCli("run --quiet --config " + Path("a/config_effective.yaml") + " --trace --output " + Path("d"));
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(Slurp(dir_ / "a" / "trajectories.csv"), Slurp(dir_ / "d" / "trajectories.csv"));
+  EXPECT_FALSE(fs::exists(dir_ / "a" / "trajectory_smoothed.tum") &&
+               Slurp(dir_ / "a" / "config_effective.yaml").find("enabled: false") != std::string::npos);
+}
+
+TEST_F(CliTest, BadDataIsExitThreeWithFileAndRow) {
+  std::string bytes = common::EncodeDrBinary(good_rows_);
+  ExpectRejected(Run(Write("trunc.bin", bytes.substr(0, bytes.size() - 9))), 3, "trunc.bin");
+  auto rows = good_rows_;
+  rows[7].roll = std::numeric_limits<double>::quiet_NaN();
+  ExpectRejected(Run(Write("nan.bin", common::EncodeDrBinary(rows))), 3, "row 7");
+  rows = good_rows_;
+  rows[9].distance = std::numeric_limits<double>::infinity();
+  ExpectRejected(Run(Write("inf.bin", common::EncodeDrBinary(rows))), 3, "row 9");
+  rows = good_rows_;
+  rows[20].time = 1.0;
+  ExpectRejected(Run(Write("back.bin", common::EncodeDrBinary(rows))), 3, "row 20: time goes backwards");
+  rows = good_rows_;
+  rows[30].distance = -0.5;
+  ExpectRejected(Run(Write("neg.bin", common::EncodeDrBinary(rows))), 3, "row 30: negative distance");
+  rows = good_rows_;
+  rows[40].heading_increment = 7.0;
+  ExpectRejected(Run(Write("turn.bin", common::EncodeDrBinary(rows))), 3, "row 40: heading increment");
+  ExpectRejected(Run(Write("three.csv", "0,0,0.2\n0.1,0.5,0\n")), 3, "expected 4 columns");
+  ExpectRejected(Run(Write("word.csv", "0,0,0.2,0\n0.1,0.5,x,0\n")), 3, "'x' is not a number");
+  ExpectRejected(Run(Write("empty.bin", "")), 3, "empty");
+  ExpectRejected(Run(Path("missing.bin")), 3, "missing.bin");
+}
+
+TEST_F(CliTest, BadConfigOrUsageIsExitTwoWithKey) {
+  const std::string input = " --input " + Path("good.bin");
+  Write("unknown.yaml", "frontend:\n  particle: 10\n");
+  ExpectRejected("run --config " + Path("unknown.yaml") + input, 2, "unknown key frontend.particle");
+  ExpectRejected("run --config " + Path("config.yaml") + input + " --particles -4", 2,
+                 "frontend.particles");
+  ExpectRejected("run --config " + Path("config.yaml") + input +
+                     " --set frontend.loop.correlation_threshold=1.7",
+                 2, "frontend.loop.correlation_threshold");
+  ExpectRejected("run --config " + Path("config.yaml") + input + " --set frontend.loop.windw=3", 2,
+                 "unknown key frontend.loop.windw");
+  Write("malformed.yaml", "frontend: [1, 2\n");
+  ExpectRejected("run --config " + Path("malformed.yaml") + input, 2, "malformed YAML");
+  ExpectRejected("run --config " + Path("nope.yaml") + input, 2, "nope.yaml");
+  ExpectRejected("run --config " + Path("config.yaml") + input + " --frobnicate", 2, "frobnicate");
+  ExpectRejected("run --config " + Path("config.yaml") + input + " --set frontend.particles=abc", 2,
+                 "frontend.particles");
+  ExpectRejected("run --config " + Path("config.yaml") + input + " --set input.data_fraction=0", 2,
+                 "input.data_fraction");
+}
+
+TEST_F(CliTest, EveryShippedConfigLoads) {
+  int configs = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(WHEELSLAM_SOURCE_DIR) / "config")) {
+    if (entry.path().extension() != ".yaml") continue;
+    ++configs;
+    // Loaded and validated on the small synthetic file (the input path is overridden).
+    const Result r = RunCli("run --quiet --config " + entry.path().string() + " --input " +
+                            Path("good.bin") + " --particles 5 --output " + Path("cfg_" + entry.path().stem().string()));
+    EXPECT_EQ(r.exit_code, 0) << entry.path() << "\n" << r.err;
+  }
+  EXPECT_GE(configs, 2);
+}
+
+std::vector<std::vector<std::string>> ReadCsv(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+
+// The golden check, literally: config/seq1.yaml, one particle, zero motion noise, --trace.
+TEST_F(CliTest, Seq1GoldenThroughTheFiles) {
+  const fs::path shared = fs::path(WHEELSLAM_SHARED_DATA) / "wheelslam-seq1";
+  if (!fs::exists(shared / "wheel-ins_DR.bin")) GTEST_SKIP() << "shared data absent: " << shared;
+  const Result r = RunCli("run --quiet --config " + std::string(WHEELSLAM_SOURCE_DIR) +
+                          "/config/seq1.yaml --input " + (shared / "wheel-ins_DR.bin").string() +
+                          " --particles 1 --set frontend.motion.distance_std_ratio=0"
+                          " --set frontend.motion.heading_increment_std_deg=0 --set backend.enabled=false"
+                          " --trace --output " + Path("seq1"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ours = ReadCsv(dir_ / "seq1" / "loop_evaluations.csv");
+  const auto ref = ReadCsv(shared / "reference_events_default.csv");
+  ASSERT_EQ(ours.size(), 581u);
+  ASSERT_EQ(ours.size(), ref.size());
+  int accepted = 0;
+  for (size_t j = 0; j < ref.size(); ++j) {
+    for (int c : {0, 1, 2, 4, 5, 6}) ASSERT_EQ(ours[j][c], ref[j][c]) << "event " << j;
+    EXPECT_NEAR(std::stod(ours[j][3]), std::stod(ref[j][3]), 1e-9);
+    EXPECT_NEAR(std::stod(ours[j][7]), std::stod(ref[j][7]), 1e-9 * std::stod(ref[j][7]));
+    accepted += ours[j][6] == "1";
+  }
+  EXPECT_EQ(accepted, 239);
+  std::ifstream tum(dir_ / "seq1" / "trajectory_filter.tum");
+  const auto traj = ReadCsv(shared / "reference_trajectory_default.csv");
+  std::string line;
+  size_t i = 0;
+  while (std::getline(tum, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    double t, x, y;
+    ss >> t >> x >> y;
+    ASSERT_LT(i, traj.size());
+    EXPECT_NEAR(x, std::stod(traj[i][2]), 1e-6) << "row " << i;
+    EXPECT_NEAR(y, std::stod(traj[i][3]), 1e-6) << "row " << i;
+    ++i;
+  }
+  EXPECT_EQ(i, traj.size());
+}
+
+}  // namespace
+}  // namespace wheelslam
