@@ -1,0 +1,424 @@
+#!/usr/bin/python3
+"""Readers for wheelslam's files (../shared/docs/interfaces.md) shared by the evaluation scripts.
+
+Everything here reads only documented files: the output folder of `wheelslam run`
+(trajectories.csv, trajectory_*.tum, loops.csv, terrain_map.csv), the ground truth written by
+`wheelslam simulate` (ground_truth.csv) and the DR file (binary or text). Every problem with a
+file raises DataFileError (exit code 3) with one line naming the file, the row and the column;
+bad command lines raise UsageError (exit code 2). `run_main` maps them to exit codes.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional, Sequence
+
+import numpy as np
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_USAGE = 2
+EXIT_DATA = 3
+
+#: The trajectories a run may hold, in the order tables list them.
+TRAJECTORY_NAMES: tuple = ("dr", "filter", "best", "smoothed")
+#: Display names for tables and plot legends.
+TRAJECTORY_LABELS: Dict[str, str] = {
+    "dr": "DR (Wheel-INS)",
+    "filter": "filter (weighted mean)",
+    "best": "best particle",
+    "smoothed": "smoothed (pose graph)",
+}
+
+
+class UsageError(Exception):
+    """A bad command line or option value (exit code 2)."""
+
+
+class DataFileError(Exception):
+    """A missing, unreadable or invalid data file (exit code 3)."""
+
+
+def _wrap_scalar(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def wrap_angle(angle):
+    """Wraps angles (rad, scalar or array) to [-pi, pi)."""
+    return np.mod(np.asarray(angle, dtype=float) + math.pi, 2.0 * math.pi) - math.pi
+
+
+@dataclass
+class Trajectory:
+    """A planar trajectory: time [s], north [m], east [m], heading [rad, from north towards east]."""
+
+    name: str
+    time: np.ndarray
+    north: np.ndarray
+    east: np.ndarray
+    heading: np.ndarray
+    source: str = ""
+    #: DR row numbers of the poses when the file has them (0-based), else None.
+    row: Optional[np.ndarray] = None
+
+    def __len__(self) -> int:
+        return int(self.time.shape[0])
+
+    def head(self, n: int) -> "Trajectory":
+        """The first n poses."""
+        return Trajectory(self.name, self.time[:n], self.north[:n], self.east[:n],
+                          self.heading[:n], self.source,
+                          None if self.row is None else self.row[:n])
+
+
+@dataclass
+class CsvTable:
+    """A numeric CSV file: its path, header and columns as float arrays."""
+
+    path: str
+    header: List[str]
+    columns: Dict[str, np.ndarray] = field(default_factory=dict)
+
+    def has(self, name: str) -> bool:
+        return name in self.columns
+
+    def get(self, name: str) -> np.ndarray:
+        if name not in self.columns:
+            raise DataFileError(f"{self.path}: missing column '{name}' "
+                                f"(header: {','.join(self.header)})")
+        return self.columns[name]
+
+
+def _check_readable(path: str) -> None:
+    if not os.path.exists(path):
+        raise DataFileError(f"{path}: file not found")
+    if os.path.isdir(path):
+        raise DataFileError(f"{path}: is a directory, expected a file")
+    if not os.access(path, os.R_OK):
+        raise DataFileError(f"{path}: not readable")
+
+
+def read_csv_table(path: str, required: Sequence[str] = (),
+                   text_columns: Sequence[str] = ()) -> CsvTable:
+    """Reads a CSV file with a header line into float columns.
+
+    `required` columns must exist. Columns named in `text_columns` are skipped (not converted);
+    any other non-numeric field is an error naming row (1-based data row, as an editor shows
+    line number - 1) and column. Empty fields read as NaN. Lines starting with '#' are comments.
+    """
+    _check_readable(path)
+    try:
+        with open(path, newline="", encoding="utf-8") as stream:
+            lines = [line for line in stream if line.strip() and not line.lstrip().startswith("#")]
+    except (OSError, UnicodeDecodeError) as error:
+        raise DataFileError(f"{path}: cannot read: {error}") from None
+    if not lines:
+        raise DataFileError(f"{path}: empty file, expected a header line")
+    reader = csv.reader(lines)
+    header = [name.strip() for name in next(reader)]
+    if len(set(header)) != len(header):
+        raise DataFileError(f"{path}: duplicate column names in header: {','.join(header)}")
+    try:
+        float(header[0])
+        raise DataFileError(f"{path}: no header line (first line is numeric: {lines[0].strip()})")
+    except ValueError:
+        pass
+    for name in required:
+        if name not in header:
+            raise DataFileError(f"{path}: missing column '{name}' (header: {','.join(header)})")
+    numeric = [i for i, name in enumerate(header) if name not in text_columns]
+    values: List[List[float]] = [[] for _ in header]
+    for row_number, fields in enumerate(reader, start=1):
+        if len(fields) != len(header):
+            raise DataFileError(f"{path}: data row {row_number} has {len(fields)} fields, "
+                                f"the header has {len(header)}")
+        for i in numeric:
+            text = fields[i].strip()
+            if text == "":
+                values[i].append(math.nan)
+                continue
+            try:
+                values[i].append(float(text))
+            except ValueError:
+                raise DataFileError(f"{path}: data row {row_number}, column '{header[i]}': "
+                                    f"not a number: '{text}'") from None
+    table = CsvTable(path, header)
+    for i in numeric:
+        table.columns[header[i]] = np.asarray(values[i], dtype=float)
+    return table
+
+
+def _check_finite(path: str, name: str, values: np.ndarray) -> None:
+    bad = np.flatnonzero(~np.isfinite(values))
+    if bad.size:
+        raise DataFileError(f"{path}: data row {bad[0] + 1}, column '{name}': "
+                            f"not a finite number ({values[bad[0]]})")
+
+
+def _check_time(path: str, time: np.ndarray, column: str = "time") -> None:
+    if time.size == 0:
+        raise DataFileError(f"{path}: no data rows")
+    _check_finite(path, column, time)
+    back = np.flatnonzero(np.diff(time) < 0.0)
+    if back.size:
+        raise DataFileError(f"{path}: data row {back[0] + 2}, column '{column}': time goes "
+                            f"backwards ({time[back[0] + 1]} after {time[back[0]]})")
+
+
+def _trajectory_from_table(table: CsvTable, name: str, prefix: str = "") -> Trajectory:
+    time = table.get("time")
+    _check_time(table.path, time)
+    north = table.get(prefix + "north")
+    east = table.get(prefix + "east")
+    heading = table.get(prefix + "heading")
+    for column, values in ((prefix + "north", north), (prefix + "east", east),
+                           (prefix + "heading", heading)):
+        _check_finite(table.path, column, values)
+    row = table.columns.get("row")
+    return Trajectory(name, time, north, east, heading, table.path,
+                      None if row is None else row.astype(np.int64))
+
+
+@dataclass
+class GroundTruth:
+    """ground_truth.csv of `wheelslam simulate`: the true trajectory plus the optional bank."""
+
+    trajectory: Trajectory
+    bank: Optional[np.ndarray] = None
+
+
+def read_ground_truth(path: str) -> GroundTruth:
+    """Reads ground_truth.csv: header with time,north,east,heading [s, m, m, rad], optional bank, row."""
+    table = read_csv_table(path, required=("time", "north", "east", "heading"))
+    trajectory = _trajectory_from_table(table, "ground truth")
+    bank = table.columns.get("bank")
+    return GroundTruth(trajectory, bank)
+
+
+def read_tum(path: str, name: str = "") -> Trajectory:
+    """Reads a TUM file `time x y z qx qy qz qw` (x = north, y = east, heading = yaw of q)."""
+    _check_readable(path)
+    times: List[float] = []
+    rows: List[List[float]] = []
+    try:
+        with open(path, encoding="utf-8") as stream:
+            for line_number, line in enumerate(stream, start=1):
+                text = line.strip()
+                if not text or text.startswith("#"):
+                    continue
+                fields = text.replace(",", " ").split()
+                if len(fields) != 8:
+                    raise DataFileError(f"{path}: line {line_number}: expected 8 fields "
+                                        f"(time x y z qx qy qz qw), found {len(fields)}")
+                try:
+                    numbers = [float(f) for f in fields]
+                except ValueError:
+                    raise DataFileError(f"{path}: line {line_number}: not a number in "
+                                        f"'{text}'") from None
+                if not all(math.isfinite(v) for v in numbers):
+                    raise DataFileError(f"{path}: line {line_number}: non-finite value")
+                times.append(numbers[0])
+                rows.append(numbers[1:])
+    except (OSError, UnicodeDecodeError) as error:
+        raise DataFileError(f"{path}: cannot read: {error}") from None
+    data = np.asarray(rows, dtype=float).reshape(-1, 7)
+    time = np.asarray(times, dtype=float)
+    _check_time(path, time)
+    qx, qy, qz, qw = data[:, 3], data[:, 4], data[:, 5], data[:, 6]
+    # Yaw of a general unit quaternion (it reduces to 2 atan2(qz, qw) for rotations about z).
+    heading = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return Trajectory(name or os.path.basename(path), time, data[:, 0], data[:, 1], heading, path)
+
+
+def read_trajectory_file(path: str) -> Dict[str, Trajectory]:
+    """Reads one trajectory file: TUM (.tum/.txt) or CSV.
+
+    A CSV either has `time,north,east,heading` (one trajectory named after the file) or
+    `<name>_north,<name>_east,<name>_heading` groups as in trajectories.csv (one per group).
+    """
+    lower = path.lower()
+    stem = os.path.splitext(os.path.basename(path))[0]
+    if not lower.endswith(".csv"):
+        return {stem: read_tum(path, stem)}
+    table = read_csv_table(path, required=("time",))
+    if all(table.has(c) for c in ("north", "east", "heading")):
+        return {stem: _trajectory_from_table(table, stem)}
+    prefixes = [c[:-len("_north")] for c in table.header if c.endswith("_north")]
+    result: Dict[str, Trajectory] = {}
+    for prefix in prefixes:
+        if table.has(prefix + "_east") and table.has(prefix + "_heading"):
+            result[prefix] = _trajectory_from_table(table, prefix, prefix + "_")
+    if not result:
+        raise DataFileError(f"{path}: missing columns: expected north,east,heading or "
+                            f"<name>_north,<name>_east,<name>_heading "
+                            f"(header: {','.join(table.header)})")
+    return result
+
+
+def read_run_trajectories(run_dir: str) -> Dict[str, Trajectory]:
+    """The trajectories of a run folder, among dr, filter, best, smoothed, in that order.
+
+    Reads trajectories.csv when it exists (a group of columns that is only partly present is an
+    error); otherwise falls back to the trajectory_<name>.tum files.
+    """
+    if not os.path.isdir(run_dir):
+        raise DataFileError(f"{run_dir}: run folder not found")
+    csv_path = os.path.join(run_dir, "trajectories.csv")
+    result: Dict[str, Trajectory] = {}
+    if os.path.exists(csv_path):
+        table = read_csv_table(csv_path, required=("time",))
+        for name in TRAJECTORY_NAMES:
+            columns = [f"{name}_{c}" for c in ("north", "east", "heading")]
+            present = [c for c in columns if table.has(c)]
+            if not present:
+                continue
+            if len(present) != 3:
+                missing = [c for c in columns if not table.has(c)][0]
+                raise DataFileError(f"{csv_path}: missing column '{missing}' "
+                                    f"(the file has {','.join(present)})")
+            result[name] = _trajectory_from_table(table, name, name + "_")
+    else:
+        for name in TRAJECTORY_NAMES:
+            tum_path = os.path.join(run_dir, f"trajectory_{name}.tum")
+            if os.path.exists(tum_path):
+                result[name] = read_tum(tum_path, name)
+    if not result:
+        raise DataFileError(f"{run_dir}: no trajectories found (expected trajectories.csv or "
+                            f"trajectory_{{dr,filter,best,smoothed}}.tum)")
+    return result
+
+
+def read_loops(path: str) -> Optional[CsvTable]:
+    """loops.csv (row,time,matched_row,matched_time,correlation,n_above,...), None when absent."""
+    if not os.path.exists(path):
+        return None
+    _check_readable(path)
+    # The back-end may add non-numeric columns (e.g. a status word); keep those as text.
+    with open(path, newline="", encoding="utf-8") as stream:
+        header = next(csv.reader(stream), [])
+        first = next(csv.reader(stream), None)
+    text_columns = []
+    if first is not None and len(first) == len(header):
+        for name, value in zip(header, first):
+            try:
+                float(value)
+            except ValueError:
+                if name.strip() not in ("row", "time", "matched_row", "matched_time"):
+                    text_columns.append(name.strip())
+    table = read_csv_table(path, required=("row", "time", "matched_row", "matched_time"),
+                           text_columns=text_columns)
+    return table
+
+
+def read_terrain_map(path: str) -> Optional[CsvTable]:
+    """terrain_map.csv (cell_north,cell_east,center_north,center_east,bank,visits,first_row)."""
+    if not os.path.exists(path):
+        return None
+    table = read_csv_table(path, required=("center_north", "center_east", "bank"))
+    return table
+
+
+def read_dr_file(path: str) -> np.ndarray:
+    """Reads a DR file into an (n, 4) array: time, distance increment, heading increment, roll.
+
+    Binary (little-endian float64, 4 per row) unless the name ends in .csv or .txt (text, comma
+    or whitespace separated, optional header line).
+    """
+    _check_readable(path)
+    if path.lower().endswith((".csv", ".txt")):
+        rows: List[List[float]] = []
+        with open(path, encoding="utf-8") as stream:
+            for line_number, line in enumerate(stream, start=1):
+                fields = line.replace(",", " ").split()
+                if not fields:
+                    continue
+                try:
+                    values = [float(f) for f in fields]
+                except ValueError:
+                    if not rows and line_number == 1:
+                        continue  # header
+                    raise DataFileError(f"{path}: line {line_number}: not a number") from None
+                if len(values) != 4:
+                    raise DataFileError(f"{path}: line {line_number}: expected 4 columns, "
+                                        f"found {len(values)}")
+                rows.append(values)
+        data = np.asarray(rows, dtype=float).reshape(-1, 4)
+    else:
+        size = os.path.getsize(path)
+        if size == 0 or size % 32:
+            raise DataFileError(f"{path}: size {size} bytes is not a positive multiple of 32 "
+                                f"(4 little-endian float64 per row)")
+        data = np.fromfile(path, dtype="<f8").reshape(-1, 4)
+    if data.shape[0] == 0:
+        raise DataFileError(f"{path}: no data rows")
+    bad = np.argwhere(~np.isfinite(data))
+    if bad.size:
+        raise DataFileError(f"{path}: row {bad[0][0]}: non-finite value in column {bad[0][1]}")
+    return data
+
+
+def integrate_dr(dr: np.ndarray, initial_heading: Optional[float] = None,
+                 name: str = "dr") -> Trajectory:
+    """Integrates DR rows into a trajectory exactly as interfaces.md and the reference do.
+
+    Row 0 sits at the origin with heading h0 (`initial_heading`, default row 0's heading column);
+    for rows i >= 1: phi = wrap(h + dphi_i / 2); north += d_i cos(phi); east += d_i sin(phi);
+    h = wrap(h + dphi_i). This is a check on the run's own DR output, not an estimator.
+    """
+    n = dr.shape[0]
+    north = np.zeros(n)
+    east = np.zeros(n)
+    heading = np.zeros(n)
+    h = float(dr[0, 2]) if initial_heading is None else float(initial_heading)
+    h = _wrap_scalar(h)
+    heading[0] = h
+    x = y = 0.0
+    distance = dr[:, 1].tolist()
+    increment = dr[:, 2].tolist()
+    for i in range(1, n):
+        phi = _wrap_scalar(h + 0.5 * increment[i])
+        x += distance[i] * math.cos(phi)
+        y += distance[i] * math.sin(phi)
+        h = _wrap_scalar(h + increment[i])
+        north[i] = x
+        east[i] = y
+        heading[i] = h
+    return Trajectory(name, dr[:, 0].copy(), north, east, heading, "")
+
+
+def data_fraction_rows(n_rows: int, fraction: float) -> int:
+    """Rows processed for a data fraction in (0, 1]: floor(n * fraction), at least 1."""
+    if not 0.0 < fraction <= 1.0:
+        raise UsageError(f"data fraction {fraction}: expected a value in (0, 1]")
+    return max(1, int(math.floor(n_rows * fraction)))
+
+
+def run_main(main: Callable[[Optional[Sequence[str]]], int],
+             argv: Optional[Sequence[str]] = None) -> int:
+    """Runs a script's main and maps errors to one line on stderr and an exit code."""
+    program = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else "evaluation"
+    try:
+        return main(argv)
+    except UsageError as error:
+        print(f"{program}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except DataFileError as error:
+        print(f"{program}: error: {error}", file=sys.stderr)
+        return EXIT_DATA
+    except KeyboardInterrupt:
+        print(f"{program}: interrupted", file=sys.stderr)
+        return EXIT_FAILURE
+
+
+def write_text_atomic(path: str, text: str) -> None:
+    """Writes a text file under a temporary name and renames it, so readers never see half."""
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    temporary = f"{path}.tmp{os.getpid()}"
+    with open(temporary, "w", encoding="utf-8") as stream:
+        stream.write(text)
+    os.replace(temporary, path)
