@@ -1,0 +1,391 @@
+#!/usr/bin/python3
+"""Evaluates a `wheelslam run` output folder against ground truth (the paper's Sec. IV metrics).
+
+For each of the DR, filter, best-particle and smoothed trajectories the run holds: horizontal
+position RMSE, heading RMSE (deg, wrap-around handled), max / final errors, final error as % of
+the distance travelled and relative errors over 50/100/200 m of travel (see metrics.py for the
+exact definitions). Prints markdown tables, writes metrics.json and PNG plots:
+  trajectories.png  estimates against ground truth (Fig. 6 a), with a zoom on the end
+  errors.png        horizontal and heading error against time (Fig. 6 b)
+  terrain_map.png   the best particle's terrain map coloured by bank angle (Fig. 7)
+  closures.png      accepted closures on the trajectory and their true separation
+
+Usage: evaluate.py --gt GT.csv --run RUN_DIR [--output DIR] [--no-plots]
+Exit codes: 0 ok, 2 usage, 3 missing or invalid data file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import metrics  # noqa: E402
+import wheelslam_io as wio  # noqa: E402
+
+COLORS: Dict[str, str] = {
+    "truth": "black",
+    "dr": "tab:red",
+    "filter": "tab:blue",
+    "best": "tab:orange",
+    "smoothed": "tab:green",
+}
+CLOSURE_TOLERANCE_M = 2.0
+
+
+def evaluate_run(gt_path: str, run_dir: str) -> Dict[str, object]:
+    """All metrics of a run folder against a ground-truth file, as a JSON-ready dict."""
+    truth = wio.read_ground_truth(gt_path).trajectory
+    trajectories = wio.read_run_trajectories(run_dir)
+    result: Dict[str, object] = {
+        "ground_truth": os.path.abspath(gt_path),
+        "run": os.path.abspath(run_dir),
+        "grid_rate_hz": metrics.GRID_RATE_HZ,
+        "relative_step_m": metrics.RELATIVE_STEP_M,
+        "trajectories": {name: metrics.trajectory_metrics(trajectory, truth)
+                         for name, trajectory in trajectories.items()},
+        "closures": closure_metrics(truth, wio.read_loops(os.path.join(run_dir, "loops.csv"))),
+    }
+    return result
+
+
+def closure_metrics(truth: wio.Trajectory, loops: Optional[wio.CsvTable]) -> Optional[dict]:
+    """How far apart, in truth, the two places of each accepted closure are."""
+    if loops is None:
+        return None
+    count = int(loops.get("time").size)
+    stats: Dict[str, object] = {"count": count, "tolerance_m": CLOSURE_TOLERANCE_M}
+    if count == 0:
+        stats.update(true_separation_median_m=None, true_separation_p95_m=None,
+                     true_separation_max_m=None, within_tolerance=0)
+        return stats
+    separation = metrics.closure_separation(truth, loops.get("time"), loops.get("matched_time"))
+    stats.update(true_separation_median_m=float(np.median(separation)),
+                 true_separation_p95_m=float(np.percentile(separation, 95.0)),
+                 true_separation_max_m=float(np.max(separation)),
+                 within_tolerance=int(np.sum(separation <= CLOSURE_TOLERANCE_M)))
+    return stats
+
+
+def _fmt(value: Optional[float], digits: int = 2) -> str:
+    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) \
+        else f"{value:.{digits}f}"
+
+
+def markdown_tables(result: Dict[str, object]) -> str:
+    """The absolute-error table (the paper's Table III layout) and the relative-error table."""
+    trajectories: Dict[str, dict] = result["trajectories"]  # type: ignore[assignment]
+    any_metrics = next(iter(trajectories.values()))
+    lines: List[str] = [
+        f"Ground truth: {result['ground_truth']}",
+        f"Run: {result['run']}",
+        f"Common {result['grid_rate_hz']:g} Hz grid: {any_metrics['samples']} samples, "
+        f"{any_metrics['duration_s']:.1f} s, {any_metrics['distance_m']:.1f} m travelled",
+        "",
+        "| trajectory | pos RMSE [m] | pos max [m] | pos final [m] | final/dist [%] "
+        "| heading RMSE [deg] | heading max [deg] | heading final [deg] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, m in trajectories.items():
+        lines.append(
+            f"| {wio.TRAJECTORY_LABELS.get(name, name)} | {_fmt(m['position_rmse_m'])} "
+            f"| {_fmt(m['position_max_m'])} | {_fmt(m['position_final_m'])} "
+            f"| {_fmt(m['final_error_percent_of_distance'])} | {_fmt(m['heading_rmse_deg'])} "
+            f"| {_fmt(m['heading_max_abs_deg'])} | {_fmt(m['heading_final_deg'])} |")
+    lengths = [r["length_m"] for r in any_metrics["relative"]]
+    lines += ["", "Relative error (RPE over segments of travelled distance): translation RMSE "
+              "[m] (% of length) / heading RMSE [deg]", "",
+              "| trajectory | " + " | ".join(f"{length:g} m" for length in lengths) + " |",
+              "|---|" + "---:|" * len(lengths)]
+    for name, m in trajectories.items():
+        cells = []
+        for r in m["relative"]:
+            if r["segments"] == 0:
+                cells.append("- (too short)")
+            else:
+                cells.append(f"{_fmt(r['translation_rmse_m'])} ({_fmt(r['translation_rmse_percent'])}"
+                             f" %) / {_fmt(r['heading_rmse_deg'])}")
+        lines.append(f"| {wio.TRAJECTORY_LABELS.get(name, name)} | " + " | ".join(cells) + " |")
+    closures = result.get("closures")
+    if closures:
+        if closures["count"]:
+            lines += ["", f"Closures (loops.csv): {closures['count']}, true separation of the "
+                      f"matched places median {_fmt(closures['true_separation_median_m'])} m, "
+                      f"95th percentile {_fmt(closures['true_separation_p95_m'])} m, max "
+                      f"{_fmt(closures['true_separation_max_m'])} m; "
+                      f"{closures['within_tolerance']} within {closures['tolerance_m']:g} m"]
+        else:
+            lines += ["", "Closures (loops.csv): none"]
+    return "\n".join(lines) + "\n"
+
+
+# ----------------------------------------------------------------------------------------------
+# Plots
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams.update({"font.size": 10, "axes.grid": True, "grid.alpha": 0.3,
+                         "savefig.dpi": 130})
+    return plt
+
+
+def plot_trajectories(path: str, truth: wio.Trajectory,
+                      trajectories: Dict[str, wio.Trajectory]) -> None:
+    """Estimates against ground truth, east to the right and north up, equal axes."""
+    plt = _pyplot()
+    fig, (full, zoom) = plt.subplots(1, 2, figsize=(14, 6.5),
+                                     gridspec_kw={"width_ratios": [1.6, 1]})
+    for ax in (full, zoom):
+        ax.plot(truth.east, truth.north, color=COLORS["truth"], lw=2.2, label="ground truth",
+                zorder=1)
+        for name, t in trajectories.items():
+            ax.plot(t.east, t.north, color=COLORS.get(name), lw=1.0,
+                    label=wio.TRAJECTORY_LABELS.get(name, name), zorder=2)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_xlabel("east [m]")
+        ax.set_ylabel("north [m]")
+    full.plot(truth.east[0], truth.north[0], "k^", ms=9, label="start")
+    full.set_title("Estimated trajectories against ground truth")
+    full.legend(loc="best", fontsize=9)
+    # Zoom on the end of the run, where the DR has drifted the most.
+    ends = [(t.east[-1], t.north[-1]) for t in trajectories.values()]
+    spread = max(math.hypot(e - truth.east[-1], n - truth.north[-1]) for e, n in ends)
+    half = max(15.0, 1.5 * spread)
+    zoom.set_xlim(truth.east[-1] - half, truth.east[-1] + half)
+    zoom.set_ylim(truth.north[-1] - half, truth.north[-1] + half)
+    zoom.set_aspect("equal", adjustable="box")
+    for (e, n), name in zip(ends, trajectories):
+        zoom.plot(e, n, "o", color=COLORS.get(name), ms=6)
+    zoom.plot(truth.east[-1], truth.north[-1], "ks", ms=7)
+    zoom.set_title("Zoom on the final poses (markers)")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_errors(path: str, truth: wio.Trajectory,
+                trajectories: Dict[str, wio.Trajectory]) -> None:
+    """Horizontal position error and heading error against time (the paper's Fig. 6 b)."""
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 7), sharex=True)
+    for name, t in trajectories.items():
+        aligned = metrics.align(t, truth)
+        elapsed = aligned.time - truth.time[0]
+        label = wio.TRAJECTORY_LABELS.get(name, name)
+        top.plot(elapsed, aligned.position_error(), color=COLORS.get(name), lw=1.1, label=label)
+        bottom.plot(elapsed, np.degrees(aligned.heading_error()), color=COLORS.get(name), lw=1.1,
+                    label=label)
+    top.set_ylabel("horizontal error [m]")
+    top.set_ylim(bottom=0.0)
+    top.set_title("Horizontal positioning and heading errors")
+    top.legend(loc="upper left", fontsize=9)
+    bottom.axhline(0.0, color="gray", lw=0.8)
+    bottom.set_ylabel("heading error [deg]")
+    bottom.set_xlabel("time since start [s]")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _map_image(table: wio.CsvTable):
+    """The terrain map as an image of square cells (NaN where no cell), with its extent."""
+    cell_n = table.get("cell_north").astype(np.int64)
+    cell_e = table.get("cell_east").astype(np.int64)
+    center_n, center_e = table.get("center_north"), table.get("center_east")
+    bank = np.degrees(table.get("bank"))
+    # center = size * cell + offset; recover size and offset from the file itself.
+    def fit(cell: np.ndarray, center: np.ndarray):
+        if np.ptp(cell) == 0:
+            return 1.0, float(center[0] - cell[0])
+        size, offset = np.polyfit(cell.astype(float), center, 1)
+        return float(size), float(offset)
+    size_n, offset_n = fit(cell_n, center_n)
+    size_e, offset_e = fit(cell_e, center_e)
+    n0, e0 = cell_n.min(), cell_e.min()
+    image = np.full((cell_n.max() - n0 + 1, cell_e.max() - e0 + 1), np.nan)
+    image[cell_n - n0, cell_e - e0] = bank
+    extent = (size_e * (e0 - 0.5) + offset_e, size_e * (cell_e.max() + 0.5) + offset_e,
+              size_n * (n0 - 0.5) + offset_n, size_n * (cell_n.max() + 0.5) + offset_n)
+    return image, extent
+
+
+def plot_terrain_map(path: str, table: wio.CsvTable, truth: Optional[wio.GroundTruth]) -> None:
+    """The best particle's terrain map coloured by bank angle (the paper's Fig. 7)."""
+    plt = _pyplot()
+    image, extent = _map_image(table)
+    bank = np.degrees(table.get("bank"))
+    low, high = np.percentile(bank, [2.0, 98.0])
+    if high <= low:
+        low, high = low - 0.5, high + 0.5
+    width = extent[1] - extent[0]
+    height = extent[3] - extent[2]
+    panels = 2 if truth is not None and truth.bank is not None else 1
+    aspect = height / max(width, 1e-9)
+    fig_w = 12.0
+    fig_h = float(np.clip(fig_w / panels * aspect + 1.5, 3.5, 10.0)) if panels == 1 else \
+        float(np.clip(fig_w / 2 * aspect + 1.5, 3.5, 10.0))
+    fig, axes = plt.subplots(1, panels, figsize=(fig_w, fig_h), squeeze=False)
+    ax = axes[0][0]
+    shown = ax.imshow(image, origin="lower", extent=extent, cmap="viridis", vmin=low, vmax=high,
+                      interpolation="nearest")
+    ax.set_title(f"Terrain map of the best particle ({table.get('bank').size} cells)")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.grid(False)
+    if panels == 2:
+        ax2 = axes[0][1]
+        t = truth.trajectory
+        ax2.scatter(t.east, t.north, c=np.degrees(truth.bank), cmap="viridis", vmin=low,
+                    vmax=high, s=3, linewidths=0)
+        ax2.set_aspect("equal", adjustable="datalim")
+        ax2.set_title("Simulated road bank along the true path")
+        ax2.set_xlabel("east [m]")
+        ax2.grid(False)
+    fig.colorbar(shown, ax=axes.ravel().tolist(), label="bank angle [deg]", shrink=0.9)
+    fig.savefig(path, bbox_inches="tight")
+    plt.close(fig)
+
+
+def _status_column(loops: wio.CsvTable) -> Optional[List[str]]:
+    """A text column of loops.csv describing each closure's fate, if the back-end wrote one."""
+    import csv
+    for name in ("status", "state", "rejected", "outlier"):
+        if name in loops.header and name not in loops.columns:
+            with open(loops.path, newline="", encoding="utf-8") as stream:
+                rows = [r for r in csv.DictReader(
+                    line for line in stream if line.strip() and not line.startswith("#"))]
+            return [str(r[name]).strip() for r in rows]
+        if name in loops.columns:
+            return ["rejected" if v else "used" for v in loops.columns[name] != 0] \
+                if name in ("rejected", "outlier") else [f"{v:g}" for v in loops.columns[name]]
+    return None
+
+
+def plot_closures(path: str, loops: wio.CsvTable, trajectories: Dict[str, wio.Trajectory],
+                  truth: Optional[wio.Trajectory]) -> None:
+    """Closures on the trajectory they belong to (best particle) and their true separation."""
+    plt = _pyplot()
+    name = "best" if "best" in trajectories else next(iter(trajectories))
+    track = trajectories[name]
+    time, matched_time = loops.get("time"), loops.get("matched_time")
+    correlation = loops.columns.get("correlation", np.full(time.size, np.nan))
+    status = _status_column(loops)
+    bad = np.array([s.lower() in ("rejected", "outlier", "false", "downweighted", "down-weighted")
+                    for s in status]) if status else np.zeros(time.size, dtype=bool)
+    panels = 2
+    fig, (ax, right) = plt.subplots(1, panels, figsize=(14, 6.2),
+                                    gridspec_kw={"width_ratios": [1.4, 1]})
+    ax.plot(track.east, track.north, color="0.6", lw=0.8,
+            label=wio.TRAJECTORY_LABELS.get(name, name))
+    e1, n1 = np.interp(time, track.time, track.east), np.interp(time, track.time, track.north)
+    e0 = np.interp(matched_time, track.time, track.east)
+    n0 = np.interp(matched_time, track.time, track.north)
+    for i in range(time.size):
+        ax.plot([e0[i], e1[i]], [n0[i], n1[i]], color="tab:red" if bad[i] else "tab:purple",
+                lw=0.8)
+    dots = ax.scatter(e1[~bad], n1[~bad], c=correlation[~bad], cmap="plasma", s=18, zorder=3,
+                      vmin=np.nanmin(correlation) if time.size else 0, vmax=1.0,
+                      label="closure (row)")
+    if bad.any():
+        ax.scatter(e1[bad], n1[bad], marker="x", color="tab:red", s=30, zorder=4,
+                   label="rejected / down-weighted")
+    fig.colorbar(dots, ax=ax, label="correlation", shrink=0.8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_title(f"{time.size} closures on the {wio.TRAJECTORY_LABELS.get(name, name)} "
+                 f"trajectory")
+    ax.legend(loc="best", fontsize=9)
+    elapsed0 = track.time[0]
+    if truth is not None:
+        separation = metrics.closure_separation(truth, time, matched_time)
+        right.scatter(time[~bad] - elapsed0, separation[~bad], s=14, color="tab:purple",
+                      label="used")
+        if bad.any():
+            right.scatter(time[bad] - elapsed0, separation[bad], marker="x", s=26,
+                          color="tab:red", label="rejected / down-weighted")
+        right.axhline(CLOSURE_TOLERANCE_M, color="gray", ls="--", lw=0.8,
+                      label=f"{CLOSURE_TOLERANCE_M:g} m")
+        right.set_ylabel("true distance between the matched places [m]")
+        right.set_ylim(bottom=0.0)
+        right.legend(loc="best", fontsize=9)
+        right.set_title("Closure correctness (from ground truth)")
+    else:
+        right.scatter(time - elapsed0, correlation, s=14, color="tab:purple")
+        right.set_ylabel("correlation")
+        right.set_title("Closure correlation")
+    right.set_xlabel("time since start [s]")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def write_plots(output: str, gt_path: str, run_dir: str) -> List[str]:
+    """Writes every plot the run's files allow; returns the paths written."""
+    truth_full = wio.read_ground_truth(gt_path)
+    truth = truth_full.trajectory
+    trajectories = wio.read_run_trajectories(run_dir)
+    written = []
+    path = os.path.join(output, "trajectories.png")
+    plot_trajectories(path, truth, trajectories)
+    written.append(path)
+    path = os.path.join(output, "errors.png")
+    plot_errors(path, truth, trajectories)
+    written.append(path)
+    terrain = wio.read_terrain_map(os.path.join(run_dir, "terrain_map.csv"))
+    if terrain is not None and terrain.get("bank").size:
+        path = os.path.join(output, "terrain_map.png")
+        plot_terrain_map(path, terrain, truth_full)
+        written.append(path)
+    loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
+    if loops is not None and loops.get("time").size:
+        path = os.path.join(output, "closures.png")
+        plot_closures(path, loops, trajectories, truth)
+        written.append(path)
+    return written
+
+
+def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        description="Evaluate a wheelslam run folder against ground truth: RMSE table, "
+                    "metrics.json and plots.")
+    parser.add_argument("--gt", required=True, metavar="GT.csv",
+                        help="ground truth (time,north,east,heading[,bank,row]), e.g. the "
+                             "ground_truth.csv of `wheelslam simulate`")
+    parser.add_argument("--run", required=True, metavar="RUN_DIR",
+                        help="output folder of `wheelslam run`")
+    parser.add_argument("--output", metavar="DIR",
+                        help="where metrics.json and the plots go (default RUN_DIR/evaluation)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    return parser.parse_args(argv)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = parse_args(argv)
+    output = args.output or os.path.join(args.run, "evaluation")
+    result = evaluate_run(args.gt, args.run)
+    if os.path.exists(output) and not os.path.isdir(output):
+        raise wio.UsageError(f"--output {output}: exists and is not a folder")
+    os.makedirs(output, exist_ok=True)
+    print(markdown_tables(result), end="")
+    wio.write_text_atomic(os.path.join(output, "metrics.json"),
+                          json.dumps(result, indent=2) + "\n")
+    written = [os.path.join(output, "metrics.json")]
+    if not args.no_plots:
+        written += write_plots(output, args.gt, args.run)
+    print("\nWrote " + ", ".join(written))
+    return wio.EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(wio.run_main(main))
