@@ -120,13 +120,15 @@ def read_csv_table(path: str, required: Sequence[str] = (),
         raise DataFileError(f"{path}: empty file, expected a header line")
     reader = csv.reader(lines)
     header = [name.strip() for name in next(reader)]
-    if len(set(header)) != len(header):
-        raise DataFileError(f"{path}: duplicate column names in header: {','.join(header)}")
     try:
         float(header[0])
-        raise DataFileError(f"{path}: no header line (first line is numeric: {lines[0].strip()})")
+        numeric_first = True
     except ValueError:
-        pass
+        numeric_first = False
+    if numeric_first:
+        raise DataFileError(f"{path}: no header line (first line is numeric: {lines[0].strip()})")
+    if len(set(header)) != len(header):
+        raise DataFileError(f"{path}: duplicate column names in header: {','.join(header)}")
     for name in required:
         if name not in header:
             raise DataFileError(f"{path}: missing column '{name}' (header: {','.join(header)})")

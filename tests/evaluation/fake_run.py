@@ -48,8 +48,8 @@ def parallel_roads(laps: int = 3, leg_m: float = 120.0, road_gap_m: float = 7.0,
     yaw[d] = -math.pi - angle
     heading = initial_heading + yaw
     # Rotate the local frame (forward along the initial heading, left = towards -90 deg).
-    north = forward * math.cos(initial_heading) + left * math.sin(initial_heading - 0.5 * math.pi)
-    east = forward * math.sin(initial_heading) + left * math.cos(initial_heading - 0.5 * math.pi)
+    north = forward * math.cos(initial_heading) + left * math.cos(initial_heading - 0.5 * math.pi)
+    east = forward * math.sin(initial_heading) + left * math.sin(initial_heading - 0.5 * math.pi)
     north -= north[0]
     east -= east[0]
     time = start_time + s / speed

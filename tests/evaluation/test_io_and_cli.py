@@ -1,0 +1,222 @@
+#!/usr/bin/python3
+"""Readers and command lines: missing columns and bad fields get one clear line and exit 3."""
+
+import json
+import math
+import os
+import shutil
+import tempfile
+import unittest
+
+import numpy as np
+
+import fake_run
+import support
+from support import run_script, trajectory, wio, write_csv, write_tum
+
+import evaluate
+import metrics
+
+
+class TempDirTest(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="wheelslam_eval_test_")
+
+    def tearDown(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def path(self, *parts):
+        return os.path.join(self.dir, *parts)
+
+    def make_fake(self, laps=2, smoothed=True, with_csv=True):
+        truth = fake_run.parallel_roads(laps=laps, leg_m=80.0)
+        os.makedirs(self.path("sim"), exist_ok=True)
+        fake_run.write_ground_truth(self.path("sim", "ground_truth.csv"), truth)
+        fake_run.write_dr_bin(self.path("sim", "dr.bin"), truth)
+        fake_run.write_run(self.path("run"), truth, seed=3, particles=100, smoothed=smoothed,
+                           with_csv=with_csv)
+        return truth
+
+
+class ReaderTest(TempDirTest):
+    def test_ground_truth_missing_heading_names_file_and_column(self):
+        gt = write_csv(self.path("gt.csv"), ["time", "north", "east"], [[0, 0, 0], [1, 1, 0]])
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_ground_truth(gt)
+        message = str(caught.exception)
+        self.assertIn(gt, message)
+        self.assertIn("'heading'", message)
+        self.assertNotIn("\n", message)
+
+    def test_non_numeric_field_names_row_and_column(self):
+        gt = write_csv(self.path("gt.csv"), ["time", "north", "east", "heading"],
+                       [[0, 0, 0, 0], [1, 1, "x1", 0]])
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_ground_truth(gt)
+        self.assertIn("data row 2, column 'east'", str(caught.exception))
+
+    def test_time_going_backwards_is_rejected(self):
+        gt = write_csv(self.path("gt.csv"), ["time", "north", "east", "heading"],
+                       [[0, 0, 0, 0], [2, 1, 0, 0], [1, 2, 0, 0]])
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_ground_truth(gt)
+        self.assertIn("data row 3, column 'time': time goes backwards", str(caught.exception))
+
+    def test_missing_file_and_empty_file(self):
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_ground_truth(self.path("absent.csv"))
+        self.assertIn("file not found", str(caught.exception))
+        open(self.path("empty.csv"), "w").close()
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_ground_truth(self.path("empty.csv"))
+        self.assertIn("empty file", str(caught.exception))
+
+    def test_header_less_file_is_rejected(self):
+        with open(self.path("gt.csv"), "w") as out:
+            out.write("0,0,0,0\n1,1,0,0\n")
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_ground_truth(self.path("gt.csv"))
+        self.assertIn("no header line", str(caught.exception))
+
+    def test_partial_trajectory_group_in_trajectories_csv(self):
+        os.makedirs(self.path("run"))
+        write_csv(self.path("run", "trajectories.csv"),
+                  ["row", "time", "dr_north", "dr_east", "dr_heading", "filter_north",
+                   "filter_east"], [[0, 0, 0, 0, 0, 0, 0], [1, 1, 1, 0, 0, 1, 0]])
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_run_trajectories(self.path("run"))
+        self.assertIn("missing column 'filter_heading'", str(caught.exception))
+
+    def test_trajectories_csv_without_time(self):
+        os.makedirs(self.path("run"))
+        write_csv(self.path("run", "trajectories.csv"), ["row", "dr_north", "dr_east",
+                                                         "dr_heading"], [[0, 0, 0, 0]])
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_run_trajectories(self.path("run"))
+        self.assertIn("missing column 'time'", str(caught.exception))
+
+    def test_empty_run_folder(self):
+        os.makedirs(self.path("run"))
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_run_trajectories(self.path("run"))
+        self.assertIn("no trajectories found", str(caught.exception))
+
+    def test_tum_heading_round_trip_near_pi(self):
+        headings = np.radians([0.0, 90.0, 179.9, -179.9, -90.0, 45.0])
+        t = trajectory(np.arange(6.0), np.arange(6.0), -np.arange(6.0), headings, "x")
+        back = wio.read_tum(write_tum(self.path("x.tum"), t))
+        np.testing.assert_allclose(wio.wrap_angle(back.heading - headings), 0.0, atol=1e-9)
+        np.testing.assert_allclose(back.north, t.north)
+
+    def test_tum_with_wrong_field_count(self):
+        with open(self.path("bad.tum"), "w") as out:
+            out.write("0 1 2 0 0 0 1\n")
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_tum(self.path("bad.tum"))
+        self.assertIn("line 1: expected 8 fields", str(caught.exception))
+
+    def test_csv_and_tum_of_a_run_agree_and_tum_is_the_fallback(self):
+        self.make_fake()
+        from_csv = wio.read_run_trajectories(self.path("run"))
+        self.assertEqual(list(from_csv), ["dr", "filter", "best", "smoothed"])
+        os.remove(self.path("run", "trajectories.csv"))
+        from_tum = wio.read_run_trajectories(self.path("run"))
+        self.assertEqual(list(from_tum), list(from_csv))
+        for name in from_csv:
+            np.testing.assert_allclose(from_tum[name].north, from_csv[name].north, atol=1e-8)
+            np.testing.assert_allclose(
+                wio.wrap_angle(from_tum[name].heading - from_csv[name].heading), 0, atol=1e-9)
+
+    def test_loops_with_a_text_status_column(self):
+        self.make_fake()
+        loops = wio.read_loops(self.path("run", "loops.csv"))
+        self.assertGreater(loops.get("time").size, 3)
+        self.assertNotIn("status", loops.columns)  # kept as text, not an error
+        status = evaluate._status_column(loops)
+        self.assertIn("rejected", status)
+        self.assertEqual(len(status), loops.get("time").size)
+
+    def test_dr_reader_and_integration(self):
+        truth = self.make_fake()
+        dr = wio.read_dr_file(self.path("sim", "dr.bin"))
+        self.assertEqual(dr.shape, (truth["time"].size, 4))
+        with open(self.path("short.bin"), "wb") as out:
+            out.write(b"\0" * 40)
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_dr_file(self.path("short.bin"))
+        self.assertIn("not a positive multiple of 32", str(caught.exception))
+        # Exact increments (no drift, no scale) integrate back to the truth (midpoint rule
+        # on arcs: small chord error only).
+        fake_run.write_dr_bin(self.path("exact.bin"), truth, heading_drift_per_m=0.0, scale=1.0)
+        integrated = wio.integrate_dr(wio.read_dr_file(self.path("exact.bin")))
+        self.assertLess(np.max(np.hypot(integrated.north - truth["north"],
+                                        integrated.east - truth["east"])), 0.05)
+        self.assertAlmostEqual(integrated.heading[0], truth["heading"][0], places=12)
+
+    def test_data_fraction_rows(self):
+        self.assertEqual(wio.data_fraction_rows(11697, 0.5), 5848)
+        self.assertEqual(wio.data_fraction_rows(10, 1.0), 10)
+        with self.assertRaises(wio.UsageError):
+            wio.data_fraction_rows(10, 0.0)
+
+
+class EvaluateCliTest(TempDirTest):
+    def test_full_run_writes_metrics_table_and_plots(self):
+        self.make_fake()
+        done = run_script("evaluate.py", ["--gt", self.path("sim", "ground_truth.csv"),
+                                          "--run", self.path("run")])
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn("| DR (Wheel-INS) |", done.stdout)
+        self.assertIn("| smoothed (pose graph) |", done.stdout)
+        out = self.path("run", "evaluation")
+        with open(os.path.join(out, "metrics.json")) as stream:
+            result = json.load(stream)
+        self.assertEqual(list(result["trajectories"]), ["dr", "filter", "best", "smoothed"])
+        for name in ("trajectories.png", "errors.png", "terrain_map.png", "closures.png"):
+            self.assertGreater(os.path.getsize(os.path.join(out, name)), 10000, name)
+        # The JSON holds the same numbers the library computes.
+        truth = wio.read_ground_truth(self.path("sim", "ground_truth.csv")).trajectory
+        dr = wio.read_run_trajectories(self.path("run"))["dr"]
+        self.assertAlmostEqual(result["trajectories"]["dr"]["position_rmse_m"],
+                               metrics.trajectory_metrics(dr, truth)["position_rmse_m"],
+                               places=12)
+        self.assertEqual(result["closures"]["count"],
+                         wio.read_loops(self.path("run", "loops.csv")).get("time").size)
+
+    def test_run_without_smoothing_and_custom_output(self):
+        self.make_fake(smoothed=False)
+        done = run_script("evaluate.py", ["--gt", self.path("sim", "ground_truth.csv"),
+                                          "--run", self.path("run"), "--output",
+                                          self.path("out"), "--no-plots"])
+        self.assertEqual(done.returncode, 0, done.stderr)
+        with open(self.path("out", "metrics.json")) as stream:
+            self.assertEqual(list(json.load(stream)["trajectories"]), ["dr", "filter", "best"])
+        self.assertNotIn("smoothed", done.stdout)
+        self.assertFalse(os.path.exists(self.path("out", "errors.png")))
+
+    def test_missing_ground_truth_column_exits_3_with_one_line(self):
+        self.make_fake()
+        gt = write_csv(self.path("gt.csv"), ["time", "north", "heading"], [[0, 0, 0]])
+        done = run_script("evaluate.py", ["--gt", gt, "--run", self.path("run")])
+        self.assertEqual(done.returncode, 3)
+        lines = done.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, done.stderr)
+        self.assertIn(gt, lines[0])
+        self.assertIn("missing column 'east'", lines[0])
+        self.assertFalse(os.path.exists(self.path("run", "evaluation", "metrics.json")))
+
+    def test_missing_run_folder_exits_3(self):
+        self.make_fake()
+        done = run_script("evaluate.py", ["--gt", self.path("sim", "ground_truth.csv"),
+                                          "--run", self.path("nothere")])
+        self.assertEqual(done.returncode, 3)
+        self.assertIn("run folder not found", done.stderr)
+
+    def test_usage_error_exits_2(self):
+        done = run_script("evaluate.py", ["--run", self.dir])
+        self.assertEqual(done.returncode, 2)
+        self.assertIn("--gt", done.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
