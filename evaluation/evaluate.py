@@ -63,10 +63,17 @@ def closure_metrics(truth: wio.Trajectory, loops: Optional[wio.CsvTable]) -> Opt
     count = int(loops.get("time").size)
     stats: Dict[str, object] = {"count": count, "tolerance_m": CLOSURE_TOLERANCE_M}
     if count == 0:
-        stats.update(true_separation_median_m=None, true_separation_p95_m=None,
+        stats.update(used=0, downweighted=0, rejected=0, used_true_separation_p95_m=None,
+                     true_separation_median_m=None, true_separation_p95_m=None,
                      true_separation_max_m=None, within_tolerance=0)
         return stats
     separation = metrics.closure_separation(truth, loops.get("time"), loops.get("matched_time"))
+    fate = closure_fates(loops)
+    stats.update(used=int(np.sum(fate == USED)), downweighted=int(np.sum(fate == DOWNWEIGHTED)),
+                 rejected=int(np.sum(fate == REJECTED)))
+    used = separation[fate == USED]
+    stats.update(used_true_separation_p95_m=float(np.percentile(used, 95.0)) if used.size
+                 else None)
     stats.update(true_separation_median_m=float(np.median(separation)),
                  true_separation_p95_m=float(np.percentile(separation, 95.0)),
                  true_separation_max_m=float(np.max(separation)),
@@ -121,6 +128,11 @@ def markdown_tables(result: Dict[str, object]) -> str:
                       f"95th percentile {_fmt(closures['true_separation_p95_m'])} m, max "
                       f"{_fmt(closures['true_separation_max_m'])} m; "
                       f"{closures['within_tolerance']} within {closures['tolerance_m']:g} m"]
+            if closures["downweighted"] or closures["rejected"]:
+                lines[-1] += (f"; back-end: {closures['used']} used, "
+                              f"{closures['downweighted']} down-weighted, "
+                              f"{closures['rejected']} rejected (95th percentile of the used: "
+                              f"{_fmt(closures['used_true_separation_p95_m'])} m)")
         else:
             lines += ["", "Closures (loops.csv): none"]
     return "\n".join(lines) + "\n"
@@ -256,72 +268,106 @@ def plot_terrain_map(path: str, table: wio.CsvTable, truth: Optional[wio.GroundT
     plt.close(fig)
 
 
-def _status_column(loops: wio.CsvTable) -> Optional[List[str]]:
-    """A text column of loops.csv describing each closure's fate, if the back-end wrote one."""
+def _text_column(loops: wio.CsvTable, name: str) -> List[str]:
+    """A non-numeric column of loops.csv, as text."""
     import csv
-    for name in ("status", "state", "rejected", "outlier"):
-        if name in loops.header and name not in loops.columns:
-            with open(loops.path, newline="", encoding="utf-8") as stream:
-                rows = [r for r in csv.DictReader(
-                    line for line in stream if line.strip() and not line.startswith("#"))]
-            return [str(r[name]).strip() for r in rows]
+    with open(loops.path, newline="", encoding="utf-8") as stream:
+        rows = list(csv.DictReader(line for line in stream
+                                   if line.strip() and not line.lstrip().startswith("#")))
+    return [str(r.get(name, "")).strip().lower() for r in rows]
+
+
+#: Fates of a closure in the back-end, as loops.csv may spell them.
+USED, DOWNWEIGHTED, REJECTED = 0, 1, 2
+DOWNWEIGHT_BELOW = 0.5
+
+
+def closure_fates(loops: wio.CsvTable) -> np.ndarray:
+    """USED / DOWNWEIGHTED / REJECTED per closure, from whatever the back-end added to loops.csv.
+
+    Understood: a `rejected` or `outlier` column (0/1 or true/false), a `status`/`state` word
+    (containing "reject", "outlier" or "down"), and a robust `weight` (< 0.5: down-weighted).
+    Without any of them every closure counts as used.
+    """
+    count = loops.get("time").size
+    fate = np.full(count, USED, dtype=int)
+    truthy = ("1", "true", "yes", "y")
+    if "weight" in loops.columns:
+        fate[loops.columns["weight"] < DOWNWEIGHT_BELOW] = DOWNWEIGHTED
+    for name in ("downweighted", "down_weighted"):
         if name in loops.columns:
-            return ["rejected" if v else "used" for v in loops.columns[name] != 0] \
-                if name in ("rejected", "outlier") else [f"{v:g}" for v in loops.columns[name]]
-    return None
+            fate[(loops.columns[name] != 0) & (fate == USED)] = DOWNWEIGHTED
+        elif name in loops.header:
+            flags = np.array([v in truthy for v in _text_column(loops, name)])
+            fate[flags & (fate == USED)] = DOWNWEIGHTED
+    for name in ("status", "state"):
+        if name in loops.header and name not in loops.columns:
+            words = _text_column(loops, name)
+            fate[np.array(["down" in w for w in words], dtype=bool)] = DOWNWEIGHTED
+            fate[np.array([("reject" in w or "outlier" in w) for w in words],
+                          dtype=bool)] = REJECTED
+    for name in ("rejected", "outlier"):
+        if name in loops.columns:
+            fate[loops.columns[name] != 0] = REJECTED
+        elif name in loops.header:
+            fate[np.array([v in truthy for v in _text_column(loops, name)], dtype=bool)] = REJECTED
+    return fate
 
 
 def plot_closures(path: str, loops: wio.CsvTable, trajectories: Dict[str, wio.Trajectory],
                   truth: Optional[wio.Trajectory]) -> None:
     """Closures on the trajectory they belong to (best particle) and their true separation."""
     plt = _pyplot()
+    from matplotlib.collections import LineCollection
     name = "best" if "best" in trajectories else next(iter(trajectories))
     track = trajectories[name]
+    label = wio.TRAJECTORY_LABELS.get(name, name)
     time, matched_time = loops.get("time"), loops.get("matched_time")
     correlation = loops.columns.get("correlation", np.full(time.size, np.nan))
-    status = _status_column(loops)
-    bad = np.array([s.lower() in ("rejected", "outlier", "false", "downweighted", "down-weighted")
-                    for s in status]) if status else np.zeros(time.size, dtype=bool)
-    panels = 2
-    fig, (ax, right) = plt.subplots(1, panels, figsize=(14, 6.2),
+    fate = closure_fates(loops)
+    fig, (ax, right) = plt.subplots(1, 2, figsize=(14, 6.2),
                                     gridspec_kw={"width_ratios": [1.4, 1]})
-    ax.plot(track.east, track.north, color="0.6", lw=0.8,
-            label=wio.TRAJECTORY_LABELS.get(name, name))
+    ax.plot(track.east, track.north, color="0.6", lw=0.8, label=label)
     e1, n1 = np.interp(time, track.time, track.east), np.interp(time, track.time, track.north)
     e0 = np.interp(matched_time, track.time, track.east)
     n0 = np.interp(matched_time, track.time, track.north)
-    for i in range(time.size):
-        ax.plot([e0[i], e1[i]], [n0[i], n1[i]], color="tab:red" if bad[i] else "tab:purple",
-                lw=0.8)
-    dots = ax.scatter(e1[~bad], n1[~bad], c=correlation[~bad], cmap="plasma", s=18, zorder=3,
-                      vmin=np.nanmin(correlation) if time.size else 0, vmax=1.0,
-                      label="closure (row)")
-    if bad.any():
-        ax.scatter(e1[bad], n1[bad], marker="x", color="tab:red", s=30, zorder=4,
-                   label="rejected / down-weighted")
+    segments = np.stack((np.column_stack((e0, n0)), np.column_stack((e1, n1))), axis=1)
+    ax.add_collection(LineCollection(segments, colors=np.where(fate == REJECTED, "tab:red",
+                                                               "tab:purple"), linewidths=0.8))
+    used = fate == USED
+    finite = correlation[np.isfinite(correlation)]
+    dots = ax.scatter(e1[used], n1[used], c=correlation[used], cmap="plasma", s=16, zorder=3,
+                      vmin=float(np.min(finite)) if finite.size else 0.0, vmax=1.0,
+                      label="closure (current row)")
+    styles = {DOWNWEIGHTED: ("^", "tab:orange", "down-weighted"),
+              REJECTED: ("x", "tab:red", "rejected")}
+    for kind, (marker, color, text) in styles.items():
+        if np.any(fate == kind):
+            ax.scatter(e1[fate == kind], n1[fate == kind], marker=marker, color=color, s=30,
+                       zorder=4, label=f"{text} ({int(np.sum(fate == kind))})")
     fig.colorbar(dots, ax=ax, label="correlation", shrink=0.8)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
-    ax.set_title(f"{time.size} closures on the {wio.TRAJECTORY_LABELS.get(name, name)} "
-                 f"trajectory")
+    ax.set_title(f"{time.size} closures (loops.csv) on the {label} trajectory")
     ax.legend(loc="best", fontsize=9)
     elapsed0 = track.time[0]
     if truth is not None:
         separation = metrics.closure_separation(truth, time, matched_time)
-        right.scatter(time[~bad] - elapsed0, separation[~bad], s=14, color="tab:purple",
-                      label="used")
-        if bad.any():
-            right.scatter(time[bad] - elapsed0, separation[bad], marker="x", s=26,
-                          color="tab:red", label="rejected / down-weighted")
+        right.scatter(time[used] - elapsed0, separation[used], s=12, color="tab:purple",
+                      label=f"used ({int(np.sum(used))})")
+        for kind, (marker, color, text) in styles.items():
+            if np.any(fate == kind):
+                right.scatter(time[fate == kind] - elapsed0, separation[fate == kind],
+                              marker=marker, s=26, color=color, label=text)
         right.axhline(CLOSURE_TOLERANCE_M, color="gray", ls="--", lw=0.8,
                       label=f"{CLOSURE_TOLERANCE_M:g} m")
-        right.set_ylabel("true distance between the matched places [m]")
+        right.set_ylabel("true distance between the two matched places [m]")
         right.set_ylim(bottom=0.0)
         right.legend(loc="best", fontsize=9)
         right.set_title("Closure correctness (from ground truth)")
     else:
-        right.scatter(time - elapsed0, correlation, s=14, color="tab:purple")
+        right.scatter(time - elapsed0, correlation, s=12, color="tab:purple")
         right.set_ylabel("correlation")
         right.set_title("Closure correlation")
     right.set_xlabel("time since start [s]")

@@ -128,7 +128,7 @@ def run_task(exe: str, config: str, seed: int, particles: int, sim_dir: str, run
         try:
             with open(summary_path, encoding="utf-8") as stream:
                 summary = json.load(stream)
-            for key in ("counts", "final_neff", "timings"):
+            for key in ("counts", "final_neff", "timings_s"):
                 if key in summary:
                     record[key] = summary[key]
         except (OSError, ValueError):

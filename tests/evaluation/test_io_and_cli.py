@@ -132,9 +132,28 @@ class ReaderTest(TempDirTest):
         loops = wio.read_loops(self.path("run", "loops.csv"))
         self.assertGreater(loops.get("time").size, 3)
         self.assertNotIn("status", loops.columns)  # kept as text, not an error
-        status = evaluate._status_column(loops)
-        self.assertIn("rejected", status)
-        self.assertEqual(len(status), loops.get("time").size)
+        fate = evaluate.closure_fates(loops)
+        self.assertEqual(fate.size, loops.get("time").size)
+        self.assertGreater(np.sum(fate == evaluate.REJECTED), 0)
+        self.assertGreater(np.sum(fate == evaluate.USED), 0)
+
+    def test_closure_fates_from_back_end_columns(self):
+        header = ["row", "time", "matched_row", "matched_time", "correlation", "n_above"]
+        base = [[10, 1.0, 2, 0.1, 0.9, 3], [11, 1.1, 3, 0.2, 0.8, 3], [12, 1.2, 4, 0.3, 0.7, 3]]
+        cases = {
+            "weight_rejected": (["weight", "rejected"], [[1.0, 0], [0.2, 0], [0.0, 1]]),
+            "text_flags": (["rejected"], [["false"], ["false"], ["true"]]),
+            "status": (["status"], [["used"], ["down-weighted"], ["rejected"]]),
+        }
+        for name, (extra, values) in cases.items():
+            path = write_csv(self.path(f"{name}.csv"), header + extra,
+                             [b + v for b, v in zip(base, values)])
+            fate = evaluate.closure_fates(wio.read_loops(path))
+            expected = [evaluate.USED, evaluate.USED, evaluate.REJECTED] if name == "text_flags" \
+                else [evaluate.USED, evaluate.DOWNWEIGHTED, evaluate.REJECTED]
+            self.assertEqual(fate.tolist(), expected, name)
+        plain = write_csv(self.path("plain.csv"), header, base)
+        self.assertEqual(evaluate.closure_fates(wio.read_loops(plain)).tolist(), [0, 0, 0])
 
     def test_dr_reader_and_integration(self):
         truth = self.make_fake()
