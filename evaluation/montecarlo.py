@@ -163,6 +163,47 @@ def aggregate(records: Sequence[Dict[str, object]]) -> Dict[int, Dict[str, Dict[
     return table
 
 
+#: summary.json counts averaged per particle count when the runs report them.
+COUNT_KEYS = ("accepted_closures", "best_lineage_closures", "resamplings", "loop_constraints",
+              "optimizations")
+
+
+def aggregate_counts(records: Sequence[Dict[str, object]]) -> Dict[int, Dict[str, dict]]:
+    """{particles: {count name: stats}} for summary.json counts, final Neff and run time."""
+    result: Dict[int, Dict[str, dict]] = {}
+    for particles in sorted({int(r["particles"]) for r in records}):
+        group = [r for r in records if int(r["particles"]) == particles and not r.get("error")]
+        row: Dict[str, dict] = {}
+        for key in COUNT_KEYS:
+            values = [float(r["counts"][key]) for r in group
+                      if isinstance(r.get("counts"), dict) and key in r["counts"]]
+            if values:
+                row[key] = _mean_std(values)
+        neff = [float(r["final_neff"]) for r in group if r.get("final_neff") is not None]
+        if neff:
+            row["final_neff"] = _mean_std(neff)
+        wall = [float(r["run_wall_time_s"]) for r in group if r.get("run_wall_time_s")]
+        if wall:
+            row["run_wall_time_s"] = _mean_std(wall)
+        result[particles] = row
+    return result
+
+
+def counts_table(table: Dict[int, Dict[str, dict]]) -> str:
+    """Mean counts per particle count (only the columns some run reported)."""
+    keys = [k for k in COUNT_KEYS + ("final_neff", "run_wall_time_s")
+            if any(k in row for row in table.values())]
+    if not keys:
+        return ""
+    lines = ["| particles | " + " | ".join(k.replace("_", " ") for k in keys) + " |",
+             "|---:|" + "---:|" * len(keys)]
+    for particles, row in table.items():
+        cells = [f"{row[k]['mean']:.{2 if k == 'run_wall_time_s' else 1}f}" if k in row else "-"
+                 for k in keys]
+        lines.append(f"| {particles} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def _cell(stats: dict) -> str:
     if not stats or stats["n"] == 0:
         return "-"
@@ -370,6 +411,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             f"config {config}: mean ± sample std of the RMSE over the seeds "
             f"({good} of {total} runs succeeded)\n\n"
             + (markdown_table(table) if good else "(no successful runs)\n"))
+    count_table = aggregate_counts(records)
+    counts_text = counts_table(count_table) if good else ""
+    if counts_text:
+        text += "\nMean over the seeds of the run's counts (summary.json) and wall time [s]\n\n" \
+            + counts_text
     print(text, end="")
     wio.write_text_atomic(os.path.join(output, "table.md"), text)
     wio.write_text_atomic(os.path.join(output, "results.csv"), results_csv(records))
@@ -378,6 +424,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "exe": exe, "config": config, "run_sets": args.run_sets, "sim_sets": args.sim_sets,
         "wall_time_s": time.monotonic() - started,
         "aggregate": {str(p): row for p, row in table.items()},
+        "aggregate_counts": {str(p): row for p, row in count_table.items()},
         "runs": sorted(records, key=lambda r: (int(r["seed"]), int(r["particles"]))),
     }
     wio.write_text_atomic(os.path.join(output, "results.json"),

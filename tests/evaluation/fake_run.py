@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import os
 import struct
-from typing import Dict, Optional
+from typing import Dict
 
 import numpy as np
 

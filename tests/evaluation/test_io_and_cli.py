@@ -2,7 +2,6 @@
 """Readers and command lines: missing columns and bad fields get one clear line and exit 3."""
 
 import json
-import math
 import os
 import shutil
 import tempfile
@@ -11,7 +10,7 @@ import unittest
 import numpy as np
 
 import fake_run
-import support
+import support  # noqa: F401  (sets sys.path to evaluation/)
 from support import run_script, trajectory, wio, write_csv, write_tum
 
 import evaluate

@@ -11,7 +11,7 @@ import unittest
 import numpy as np
 
 import fake_run
-import support
+import support  # noqa: F401  (sets sys.path to evaluation/)
 from support import run_script, trajectory, wio, write_tum
 
 import metrics

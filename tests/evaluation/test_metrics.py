@@ -6,7 +6,7 @@ import unittest
 
 import numpy as np
 
-import support
+import support  # noqa: F401  (sets sys.path to evaluation/)
 from support import trajectory, wio
 
 import metrics

@@ -5,7 +5,6 @@ end to end with a stand-in executable (tests/evaluation/fake_wheelslam.py)."""
 import csv
 import io
 import json
-import math
 import os
 import shutil
 import tempfile
@@ -78,6 +77,19 @@ class AggregateTest(unittest.TestCase):
         self.assertEqual((first["seed"], first["particles"], first["trajectory"]),
                          ("1", "100", "dr"))
         self.assertAlmostEqual(float(first["position_rmse_m"]), 5.0)
+
+    def test_counts_are_averaged_when_reported(self):
+        self.records[0]["counts"] = {"resamplings": 10, "accepted_closures": 100}
+        self.records[1]["counts"] = {"resamplings": 20, "accepted_closures": 300}
+        self.records[0]["final_neff"] = 40.0
+        table = montecarlo.aggregate_counts(self.records)
+        self.assertAlmostEqual(table[100]["resamplings"]["mean"], 15.0)
+        self.assertEqual(table[100]["resamplings"]["n"], 2)
+        self.assertAlmostEqual(table[100]["final_neff"]["mean"], 40.0)
+        self.assertNotIn("resamplings", table[500])
+        text = montecarlo.counts_table(table)
+        self.assertIn("| particles | accepted closures | resamplings | final neff |", text)
+        self.assertIn("| 100 | 200.0 | 15.0 | 40.0 | 1.00 |", text)
 
     def test_particle_list_parsing(self):
         self.assertEqual(montecarlo.parse_particles("2000,100,500,100"), [100, 500, 2000])
