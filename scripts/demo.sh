@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's main pipeline, after the build: simulate the `default` scenario (seed 1), run
+# The README's main command: set up (packages, build: scripts/setup.sh), then simulate the `default` scenario (seed 1), run
 # wheelslam on its DR with config/default.yaml, evaluate against the ground truth (prints the
 # RMSE table, writes metrics.json and plots) and report the lap consistency.
 #
@@ -20,6 +20,9 @@ seed=1
 
 fail() { echo "demo.sh: error: $*" >&2; exit 2; }
 [[ $# -le 1 ]] || fail "usage: scripts/demo.sh [OUTPUT_DIR]"
+if [[ -z "${WHEELSLAM_EXE:-}" ]]; then
+  "$root/scripts/setup.sh" || fail "set-up failed"
+fi
 [[ -x "$exe" ]] || fail "$exe not found or not executable: build first (the set-up script, or cmake -S . -B build && cmake --build build)"
 [[ -f "$config" ]] || fail "$config not found"
 "$python" -c 'import numpy, scipy, matplotlib' 2>/dev/null ||
