@@ -406,6 +406,7 @@ void ParticleFilter::Step(const DrRow& row) {
     sum_sq += wn * wn;
   }
   neff_ = 1.0 / sum_sq;
+  if (!std::isfinite(sum) || !(sum > 0.0) || !std::isfinite(neff_)) ++stats_.degenerate_weight_rows;
   auto t2 = Clock::now();
   if (neff_ < options_.resample_neff_ratio * n) {
     Resample();

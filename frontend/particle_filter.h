@@ -52,6 +52,9 @@ struct FilterStats {
   long long evaluations = 0;
   long long accepted = 0;
   int resamplings = 0;
+  /// Rows whose weights summed to zero or overflowed (the run goes on as the reference would;
+  /// the summary warns).
+  int degenerate_weight_rows = 0;
   double seconds_particles = 0.0;   ///< motion, mapping, loop detection
   double seconds_resampling = 0.0;
   double seconds_output = 0.0;      ///< normalisation, Neff, weighted mean
