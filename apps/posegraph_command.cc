@@ -1,0 +1,144 @@
+// `wheelslam posegraph`: solves a 2D g2o pose graph with the back-end's PoseGraph (the same
+// residuals, manifold, robust loop treatment and solver as `wheelslam run`). Edges between
+// non-consecutive vertex ids are loop closures and get the robust treatment.
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/command.h"
+#include "backend/false_loops.h"
+#include "backend/g2o_io.h"
+#include "backend/pose_graph.h"
+#include "backend/trajectory_metrics.h"
+#include "common/angles.h"
+#include "common/error.h"
+#include "common/output_set.h"
+#include "common/trajectory_io.h"
+
+namespace wheelslam::apps {
+namespace {
+
+struct PosegraphArgs {
+  std::string input;
+  std::string output;
+  std::string loss = "dcs";
+  double scale = 1.0;
+  bool no_reject = false;
+  bool no_graduated = false;
+  double gnc_quantile = 0.5;
+  double rejection_chi2 = 16.27;
+  int max_iterations = 100;
+  std::string ground_truth;
+  int false_loops = 0;
+  uint64_t seed = 1;
+  bool quiet = false;
+};
+
+int RunPosegraph(const PosegraphArgs& args) {
+  backend::PoseGraphOptions options;
+  if (!backend::ParseLossKind(args.loss, &options.loop_loss)) {
+    throw common::ConfigError("--loss " + args.loss + ": expected none, huber, cauchy or dcs");
+  }
+  options.loop_loss_scale = args.scale;
+  options.reject_outliers = !args.no_reject;
+  options.graduated = !args.no_graduated;
+  options.gnc_quantile = args.gnc_quantile;
+  options.rejection_chi2 = args.rejection_chi2;
+  options.max_iterations = args.max_iterations;
+  options.Validate();
+
+  backend::G2oGraph graph = backend::ReadG2oFile(args.input);
+  std::vector<common::Pose2> truth;
+  if (!args.ground_truth.empty()) truth = backend::ReadGroundTruthPoses(args.ground_truth, graph);
+  const int added = backend::AddRandomFalseLoops(&graph, args.false_loops, args.seed);
+
+  backend::PoseGraph pose_graph(options);
+  for (size_t i = 0; i < graph.poses.size(); ++i) {
+    pose_graph.AddNode(graph.poses[i]);
+    if (graph.fixed[i]) pose_graph.SetFixed(static_cast<int>(i), true);
+  }
+  // With FIX lines the file chooses the gauge; otherwise the first node stays fixed.
+  const bool any_fixed = std::find(graph.fixed.begin(), graph.fixed.end(), true) != graph.fixed.end();
+  if (any_fixed && !graph.fixed[0]) pose_graph.SetFixed(0, false);
+  for (const auto& edge : graph.edges) pose_graph.AddConstraint(edge);
+
+  const backend::PoseGraphSummary summary = pose_graph.Solve();
+  const std::vector<common::Pose2> solution = pose_graph.poses();
+
+  std::filesystem::path out_path(args.output);
+  common::OutputSet outputs(out_path.has_parent_path() ? out_path.parent_path().string() : ".");
+  backend::WriteG2o(outputs.Open(out_path.filename().string()), graph, solution);
+  outputs.Commit();
+
+  if (!args.quiet) {
+    std::cout << common::Format(
+        "posegraph: %s: %zu nodes, %zu edges (%d loops%s), loss %s\n", args.input.c_str(),
+        graph.ids.size(), graph.edges.size(), graph.num_loops(),
+        added > 0 ? common::Format(", %d of them random false loops", added).c_str() : "",
+        backend::LossKindName(options.loop_loss).c_str());
+    std::cout << common::Format(
+        "solved: %d iterations in %d stage(s) + %d round(s), %.3f s, cost %.6g -> %.6g, %s; %d loops "
+        "rejected\n",
+        summary.iterations, summary.stages - 1, summary.rounds, summary.seconds, summary.initial_cost,
+        summary.final_cost, summary.converged ? "converged" : "NOT converged",
+        summary.num_rejected);
+    if (!summary.converged) std::cout << "warning: " << summary.message << "\n";
+    if (!truth.empty()) {
+      const backend::TrajectoryError raw = backend::CompareTrajectories(solution, truth);
+      const backend::TrajectoryError aligned = backend::CompareTrajectories(
+          solution, truth, backend::AlignSE2(solution, truth));
+      std::cout << common::Format(
+          "ground truth: position RMSE %.3f m (after SE(2) alignment %.3f m), heading RMSE "
+          "%.3f deg (aligned %.3f deg)\n",
+          raw.position_rmse, aligned.position_rmse, common::RadToDeg(raw.heading_rmse),
+          common::RadToDeg(aligned.heading_rmse));
+    }
+    std::cout << "wrote " << args.output << "\n";
+  }
+  return 0;
+}
+
+const CommandRegistrar kRegistrar({
+    "posegraph",
+    "Solve a 2D g2o pose graph (VERTEX_SE2 / EDGE_SE2) with the Ceres back-end",
+    [](CLI::App* sub) -> std::function<int()> {
+      auto args = std::make_shared<PosegraphArgs>();
+      sub->add_option("--input", args->input, "g2o file to solve")->required();
+      sub->add_option("--output", args->output, "g2o file for the solution")->required();
+      sub->add_option("--loss", args->loss, "loss on loop edges: none, huber, cauchy or dcs")
+          ->check(CLI::IsMember({"none", "huber", "cauchy", "dcs"}))
+          ->capture_default_str();
+      sub->add_option("--scale", args->scale,
+                      "loss scale: Huber/Cauchy a (whitened residual), DCS Phi (squared)")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+      sub->add_flag("--no-reject", args->no_reject,
+                    "keep every loop (no chi-square gate after the robust solve)");
+      sub->add_flag("--no-graduated", args->no_graduated,
+                    "no graduated non-convexity: apply the loss at its scale from the start");
+      sub->add_option("--gnc-quantile", args->gnc_quantile,
+                      "quantile of the initial loop residuals the first graduated stage admits")
+          ->check(CLI::Range(0.0, 1.0))
+          ->capture_default_str();
+      sub->add_option("--reject-chi2", args->rejection_chi2,
+                      "drop loops with r^T r above this after the solve")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+      sub->add_option("--max-iterations", args->max_iterations, "Levenberg-Marquardt iterations")
+          ->check(CLI::PositiveNumber)
+          ->capture_default_str();
+      sub->add_option("--ground-truth", args->ground_truth,
+                      "true poses ('x y theta' per node or 'id x y theta'): report RMSE");
+      sub->add_option("--add-false-loops", args->false_loops,
+                      "add this many random false loop closures (robustness experiments)")
+          ->check(CLI::NonNegativeNumber);
+      sub->add_option("--seed", args->seed, "seed of --add-false-loops")->capture_default_str();
+      sub->add_flag("--quiet", args->quiet, "print nothing on success");
+      return [args] { return RunPosegraph(*args); };
+    },
+    30,
+});
+
+}  // namespace
+}  // namespace wheelslam::apps

@@ -1,0 +1,51 @@
+#include "backend/odometry.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/angles.h"
+
+namespace wheelslam::backend {
+
+std::vector<common::Pose2> DeadReckon(const std::vector<common::DrRow>& rows, int num_rows,
+                                      double initial_heading_rad) {
+  std::vector<common::Pose2> poses(num_rows);
+  if (num_rows == 0) return poses;
+  double north = 0.0, east = 0.0, h = common::WrapAngle(initial_heading_rad);
+  poses[0] = {north, east, h};
+  for (int i = 1; i < num_rows; ++i) {
+    const common::DrRow& r = rows[i];
+    const double phi = common::WrapOnce(h + 0.5 * r.heading_increment);
+    north += r.distance * std::cos(phi);
+    east += r.distance * std::sin(phi);
+    h = common::WrapOnce(h + r.heading_increment);
+    poses[i] = {north, east, h};
+  }
+  return poses;
+}
+
+UncertainPose2 RowIncrement(const common::DrRow& row, const OdometryNoise& noise) {
+  const double half = 0.5 * row.heading_increment;
+  const double c = std::cos(half), s = std::sin(half);
+  UncertainPose2 inc;
+  inc.pose = {row.distance * c, row.distance * s, row.heading_increment};
+  const double sd = std::max(noise.distance_std_ratio * row.distance, noise.min_distance_std_m);
+  const double sh = std::max(noise.heading_increment_std_rad, noise.min_heading_increment_std_rad);
+  const double vd = sd * sd, vl = noise.lateral_std_m * noise.lateral_std_m;
+  inc.covariance << c * c * vd, c * s * vd, 0.0, c * s * vd, s * s * vd + vl, 0.0, 0.0, 0.0,
+      sh * sh;
+  return inc;
+}
+
+UncertainPose2 ChainIncrements(const std::vector<UncertainPose2>& increments, int from, int to) {
+  UncertainPose2 chain;
+  for (int i = from + 1; i <= to; ++i) chain = ComposeUncertain(chain, increments[i]);
+  return chain;
+}
+
+UncertainPose2 RelativeOdometry(const std::vector<UncertainPose2>& increments, int from, int to) {
+  if (from <= to) return ChainIncrements(increments, from, to);
+  return InverseUncertain(ChainIncrements(increments, to, from));
+}
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,273 @@
+#include "backend/pose_graph.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <sstream>
+#include <utility>
+
+#include <ceres/ceres.h>
+
+#include "backend/angle_manifold.h"
+#include "backend/relative_pose_cost.h"
+#include "common/error.h"
+
+namespace wheelslam::backend {
+namespace {
+
+[[noreturn]] void Invalid(const std::string& key, double value, const std::string& constraint) {
+  std::ostringstream out;
+  out << "key " << key << ": " << value << " " << constraint;
+  throw common::ConfigError(out.str());
+}
+
+}  // namespace
+
+void PoseGraphOptions::Validate() const {
+  if (!(loop_loss_scale > 0.0)) Invalid("backend.robust.scale", loop_loss_scale, "must be > 0");
+  if (!(rejection_chi2 > 0.0)) {
+    Invalid("backend.robust.rejection_chi2", rejection_chi2, "must be > 0");
+  }
+  if (max_rejection_rounds < 1) {
+    Invalid("backend.robust.max_rejection_rounds", max_rejection_rounds, "must be >= 1");
+  }
+  if (!(gnc_quantile > 0.0 && gnc_quantile <= 1.0)) {
+    Invalid("backend.robust.gnc_quantile", gnc_quantile, "must be in (0, 1]");
+  }
+  if (!(gnc_factor > 1.0)) Invalid("backend.robust.gnc_factor", gnc_factor, "must be > 1");
+  if (gnc_stage_iterations < 1) {
+    Invalid("backend.robust.gnc_stage_iterations", gnc_stage_iterations, "must be >= 1");
+  }
+  if (max_iterations < 1) Invalid("backend.solver.max_iterations", max_iterations, "must be >= 1");
+  if (!(function_tolerance > 0.0)) {
+    Invalid("backend.solver.function_tolerance", function_tolerance, "must be > 0");
+  }
+  if (!(gradient_tolerance > 0.0)) {
+    Invalid("backend.solver.gradient_tolerance", gradient_tolerance, "must be > 0");
+  }
+  if (!(parameter_tolerance > 0.0)) {
+    Invalid("backend.solver.parameter_tolerance", parameter_tolerance, "must be > 0");
+  }
+  if (num_threads < 1) Invalid("backend.solver.num_threads", num_threads, "must be >= 1");
+}
+
+PoseGraph::PoseGraph(const PoseGraphOptions& options) : options_(options) { options_.Validate(); }
+
+int PoseGraph::AddNode(const common::Pose2& initial_guess) {
+  positions_.emplace_back(initial_guess.north, initial_guess.east);
+  headings_.push_back(common::WrapAngle(initial_guess.heading));
+  fixed_.push_back(headings_.size() == 1);
+  return num_nodes() - 1;
+}
+
+void PoseGraph::SetFixed(int node, bool fixed) { fixed_.at(node) = fixed; }
+
+void PoseGraph::SetPose(int node, const common::Pose2& pose) {
+  positions_.at(node) = {pose.north, pose.east};
+  headings_[node] = common::WrapAngle(pose.heading);
+}
+
+common::Pose2 PoseGraph::pose(int node) const {
+  return {positions_[node].x(), positions_[node].y(), headings_[node]};
+}
+
+std::vector<common::Pose2> PoseGraph::poses() const {
+  std::vector<common::Pose2> out(num_nodes());
+  for (int i = 0; i < num_nodes(); ++i) out[i] = pose(i);
+  return out;
+}
+
+int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c) {
+  const auto describe = [&c] {
+    return "constraint " + std::to_string(c.from) + " -> " + std::to_string(c.to) + ": ";
+  };
+  if (c.from < 0 || c.from >= num_nodes() || c.to < 0 || c.to >= num_nodes()) {
+    throw common::DataError(describe() + "unknown node (the graph has " +
+                            std::to_string(num_nodes()) + ")");
+  }
+  if (c.from == c.to) throw common::DataError(describe() + "a constraint needs two nodes");
+  const common::Pose2& z = c.measurement;
+  if (!std::isfinite(z.north) || !std::isfinite(z.east) || !std::isfinite(z.heading)) {
+    throw common::DataError(describe() + "non-finite measurement");
+  }
+  Eigen::Matrix3d upper;
+  if (!UpperCholesky(c.information, &upper)) {
+    throw common::DataError(describe() + "information matrix is not symmetric positive definite");
+  }
+  constraints_.push_back(c);
+  sqrt_information_.push_back(upper);
+  results_.emplace_back();
+  return num_constraints() - 1;
+}
+
+PoseGraphSummary PoseGraph::Solve() {
+  const auto start = std::chrono::steady_clock::now();
+  PoseGraphSummary summary;
+
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_options.enable_fast_removal = options_.reject_outliers;
+  ceres::Problem problem(problem_options);
+  AngleManifold angle_manifold;
+  // The wrapper lets the graduated stages change the loss's scale between solves.
+  ceres::LossFunctionWrapper loop_loss(MakeLoss(options_.loop_loss, options_.loop_loss_scale).release(),
+                                       ceres::TAKE_OWNERSHIP);
+  const bool has_loss = options_.loop_loss != LossKind::kNone;
+
+  for (int i = 0; i < num_nodes(); ++i) {
+    problem.AddParameterBlock(positions_[i].data(), 2);
+    problem.AddParameterBlock(&headings_[i], 1, &angle_manifold);
+    if (fixed_[i]) {
+      problem.SetParameterBlockConstant(positions_[i].data());
+      problem.SetParameterBlockConstant(&headings_[i]);
+    }
+  }
+  std::vector<ceres::ResidualBlockId> blocks(num_constraints());
+  for (int k = 0; k < num_constraints(); ++k) {
+    const common::RelativePoseConstraint& c = constraints_[k];
+    results_[k] = ConstraintResult();
+    blocks[k] = problem.AddResidualBlock(
+        new RelativePoseCost(c.measurement, sqrt_information_[k]),
+        c.is_loop && has_loss ? &loop_loss : nullptr, positions_[c.from].data(), &headings_[c.from],
+        positions_[c.to].data(), &headings_[c.to]);
+  }
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  solver_options.max_num_iterations = options_.max_iterations;
+  solver_options.function_tolerance = options_.function_tolerance;
+  solver_options.gradient_tolerance = options_.gradient_tolerance;
+  solver_options.parameter_tolerance = options_.parameter_tolerance;
+  solver_options.num_threads = options_.num_threads;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+
+  const auto chi2_of = [&](int k) {
+    const common::RelativePoseConstraint& c = constraints_[k];
+    const Eigen::Vector3d e =
+        RelativePoseCost::Error(positions_[c.from].data(), headings_[c.from],
+                                positions_[c.to].data(), headings_[c.to], c.measurement);
+    return (sqrt_information_[k] * e).squaredNorm();
+  };
+
+  // Graduated stages: scale * mu with mu from max initial chi2 / scale down to 1. The scale
+  // enters the loss as Phi (dcs) or a^2 (cauchy), so both widen by mu on the r^T r axis.
+  const bool graduated = options_.graduated && (options_.loop_loss == LossKind::kDcs ||
+                                                options_.loop_loss == LossKind::kCauchy);
+  double mu = 1.0;
+  if (graduated) {
+    const double scale2 = options_.loop_loss == LossKind::kDcs
+                              ? options_.loop_loss_scale
+                              : options_.loop_loss_scale * options_.loop_loss_scale;
+    std::vector<double> chi2;
+    for (int k = 0; k < num_constraints(); ++k) {
+      if (constraints_[k].is_loop) chi2.push_back(chi2_of(k));
+    }
+    if (!chi2.empty()) {
+      const size_t q = std::min(
+          chi2.size() - 1, static_cast<size_t>(std::ceil(options_.gnc_quantile * chi2.size())) - 1);
+      std::nth_element(chi2.begin(), chi2.begin() + q, chi2.end());
+      mu = std::max(1.0, chi2[q] / scale2);
+    }
+  }
+  const auto set_scale = [&](double m) {
+    const double scale = options_.loop_loss == LossKind::kDcs
+                             ? options_.loop_loss_scale * m
+                             : options_.loop_loss_scale * std::sqrt(m);
+    loop_loss.Reset(MakeLoss(options_.loop_loss, scale).release(), ceres::TAKE_OWNERSHIP);
+  };
+  {
+    double cost = 0.0;
+    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    summary.initial_cost = cost;  // under the final loss, whatever the stages do
+  }
+  while (mu > 1.0) {
+    set_scale(mu);
+    ceres::Solver::Options stage_options = solver_options;
+    stage_options.max_num_iterations = options_.gnc_stage_iterations;
+    ceres::Solver::Summary ceres_summary;
+    ceres::Solve(stage_options, &problem, &ceres_summary);
+    summary.iterations +=
+        ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
+    ++summary.stages;
+    mu = std::max(1.0, mu / options_.gnc_factor);
+  }
+  if (graduated) set_scale(1.0);
+  ++summary.stages;
+
+  const int rounds = options_.reject_outliers ? options_.max_rejection_rounds : 1;
+  for (int round = 0; round < rounds; ++round) {
+    ceres::Solver::Summary ceres_summary;
+    ceres::Solve(solver_options, &problem, &ceres_summary);
+    summary.final_cost = ceres_summary.final_cost;
+    summary.iterations +=
+        ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
+    summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
+    summary.message = ceres_summary.message;
+    summary.rounds = round + 1;
+    if (!options_.reject_outliers) break;
+    int newly_rejected = 0;
+    for (int k = 0; k < num_constraints(); ++k) {
+      if (!constraints_[k].is_loop || results_[k].rejected) continue;
+      if (chi2_of(k) > options_.rejection_chi2) {
+        results_[k].rejected = true;
+        problem.RemoveResidualBlock(blocks[k]);
+        ++newly_rejected;
+      }
+    }
+    summary.num_rejected += newly_rejected;
+    if (newly_rejected == 0) break;
+    if (round + 1 == rounds) {
+      // The last round rejected loops without re-solving: report the cost of what is left.
+      double cost = 0.0;
+      problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+      summary.final_cost = cost;
+    }
+  }
+
+  for (int k = 0; k < num_constraints(); ++k) {
+    ConstraintResult& r = results_[k];
+    r.chi2 = chi2_of(k);
+    r.weight = r.rejected ? 0.0
+               : constraints_[k].is_loop
+                   ? LossWeight(options_.loop_loss, options_.loop_loss_scale, r.chi2)
+                   : 1.0;
+  }
+
+  covariances_.clear();
+  if (options_.compute_covariance) {
+    ceres::Covariance::Options covariance_options;
+    covariance_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    covariance_options.algorithm_type = ceres::SPARSE_QR;
+    covariance_options.num_threads = options_.num_threads;
+    ceres::Covariance covariance(covariance_options);
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (int i = 0; i < num_nodes(); ++i) {
+      pairs.emplace_back(positions_[i].data(), positions_[i].data());
+      pairs.emplace_back(positions_[i].data(), &headings_[i]);
+      pairs.emplace_back(&headings_[i], &headings_[i]);
+    }
+    summary.covariance_ok = covariance.Compute(pairs, &problem);
+    covariances_.assign(num_nodes(), Eigen::Matrix3d::Zero());
+    if (summary.covariance_ok) {
+      for (int i = 0; i < num_nodes(); ++i) {
+        double pp[4], ph[2], hh[1];
+        covariance.GetCovarianceBlock(positions_[i].data(), positions_[i].data(), pp);
+        covariance.GetCovarianceBlock(positions_[i].data(), &headings_[i], ph);
+        covariance.GetCovarianceBlock(&headings_[i], &headings_[i], hh);
+        Eigen::Matrix3d& m = covariances_[i];
+        m << pp[0], pp[1], ph[0], pp[2], pp[3], ph[1], ph[0], ph[1], hh[0];
+      }
+    }
+  }
+
+  summary.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+}  // namespace wheelslam::backend

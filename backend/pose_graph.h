@@ -1,0 +1,121 @@
+// An SE(2) pose graph solved with Ceres (SPARSE_NORMAL_CHOLESKY on SuiteSparse): nodes hold
+// T_world_node, constraints are relative poses with an information matrix (odometry and loop
+// closures, common::RelativePoseConstraint). The first node is held fixed (gauge freedom). Loop
+// constraints get a robust loss (DCS by default) and, optionally, outlier rejection: after the
+// robust solve every loop whose Mahalanobis distance still exceeds a chi-square gate is dropped
+// and the graph re-solved, until no loop is dropped.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "backend/robust_loss.h"
+#include "common/loop_closure.h"
+#include "common/pose2.h"
+
+namespace wheelslam::backend {
+
+/// Robust treatment of loop constraints and solver limits. The config keys named in Validate()
+/// are those of apps/backend_options.cc (backend.robust.*, backend.solver.*).
+struct PoseGraphOptions {
+  /// Loss on loop constraints: none | huber | cauchy | dcs. Odometry never gets a loss.
+  LossKind loop_loss = LossKind::kDcs;
+  /// Huber/Cauchy: scale a on the whitened residual norm (> 0); DCS: Phi on the squared
+  /// whitened residual (> 0). 1 is the value DCS's authors recommend.
+  double loop_loss_scale = 1.0;
+  /// Graduated non-convexity (after Yang et al., RA-L 2020) for the dcs and cauchy losses: solve
+  /// first with the loss's scale widened by mu until the `gnc_quantile` quantile of the loops'
+  /// initial r^T r is in its quadratic zone (mu = that quantile / scale), then shrink mu by
+  /// `gnc_factor` per stage down to 1, each stage warm-started from the last. Without it a
+  /// bounded loss trusts the initial guess: true loops far from it (large drift) are switched
+  /// off from the start. With a quantile rather than the maximum, far-off false loops (a
+  /// minority) do not widen the loss for everyone.
+  bool graduated = true;
+  /// Quantile of the initial loop r^T r that sets mu (0 < q <= 1; 1 = the maximum).
+  double gnc_quantile = 0.5;
+  /// mu's divisor per stage (> 1).
+  double gnc_factor = 4.0;
+  /// Iteration cap of each intermediate stage (>= 1); the last stage uses max_iterations.
+  int gnc_stage_iterations = 5;
+  /// Drop loops whose squared Mahalanobis distance stays above `rejection_chi2` after the solve.
+  bool reject_outliers = true;
+  /// Gate on r^T r for 3 degrees of freedom (> 0); 16.27 is the 99.9 % chi-square quantile.
+  double rejection_chi2 = 16.27;
+  /// At most this many solve-and-reject rounds per Solve() (>= 1).
+  int max_rejection_rounds = 4;
+  /// Levenberg-Marquardt iterations per round (>= 1).
+  int max_iterations = 100;
+  /// Ceres convergence tolerances (> 0): relative cost decrease, gradient, step.
+  double function_tolerance = 1e-6;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;
+  /// Threads for Jacobian evaluation (>= 1).
+  int num_threads = 1;
+  /// Also compute each node's marginal covariance (ceres::Covariance) after the solve.
+  bool compute_covariance = false;
+
+  /// Throws common::ConfigError naming the key (backend.robust.* / backend.solver.*).
+  void Validate() const;
+};
+
+struct PoseGraphSummary {
+  int iterations = 0;          ///< LM iterations, all rounds
+  int rounds = 0;              ///< solve-and-reject rounds
+  int stages = 0;              ///< graduated stages (1 without graduation)
+  double seconds = 0.0;        ///< wall time of Solve(), including problem construction
+  double initial_cost = 0.0;   ///< Ceres cost (1/2 sum rho(r^T r)) of the initial guess
+  double final_cost = 0.0;     ///< after the last round (rejected loops excluded)
+  bool converged = false;      ///< Ceres reported convergence in the last round
+  bool covariance_ok = false;  ///< covariances were requested and computed
+  int num_rejected = 0;        ///< loops dropped
+  std::string message;         ///< Ceres's termination message of the last round
+};
+
+/// The state of one constraint after Solve().
+struct ConstraintResult {
+  double chi2 = 0.0;     ///< r^T r = e^T I e at the solution
+  double weight = 1.0;   ///< the robust loss's weight rho'(chi2) (1 for odometry); 0 if rejected
+  bool rejected = false;
+};
+
+class PoseGraph {
+ public:
+  explicit PoseGraph(const PoseGraphOptions& options);
+
+  /// Adds a node with its initial guess (the warm start); returns its index (0, 1, ...).
+  int AddNode(const common::Pose2& initial_guess);
+  /// Node 0 is fixed by default; any node can be fixed or freed.
+  void SetFixed(int node, bool fixed);
+  void SetPose(int node, const common::Pose2& pose);
+  /// Throws common::DataError for unknown nodes, from == to, or an information matrix that is
+  /// not symmetric positive definite. Returns the constraint's index.
+  int AddConstraint(const common::RelativePoseConstraint& constraint);
+
+  /// Solves from the current node values and leaves the solution in them.
+  PoseGraphSummary Solve();
+
+  int num_nodes() const { return static_cast<int>(headings_.size()); }
+  int num_constraints() const { return static_cast<int>(constraints_.size()); }
+  common::Pose2 pose(int node) const;
+  std::vector<common::Pose2> poses() const;
+  const common::RelativePoseConstraint& constraint(int index) const { return constraints_[index]; }
+  const std::vector<ConstraintResult>& results() const { return results_; }
+  /// Marginal covariance of node i (order north, east, heading) from the last Solve() with
+  /// compute_covariance; zero for fixed nodes.
+  const std::vector<Eigen::Matrix3d>& covariances() const { return covariances_; }
+  const PoseGraphOptions& options() const { return options_; }
+
+ private:
+  PoseGraphOptions options_;
+  std::vector<Eigen::Vector2d> positions_;
+  std::vector<double> headings_;
+  std::vector<bool> fixed_;
+  std::vector<common::RelativePoseConstraint> constraints_;
+  std::vector<Eigen::Matrix3d> sqrt_information_;
+  std::vector<ConstraintResult> results_;
+  std::vector<Eigen::Matrix3d> covariances_;
+};
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,44 @@
+// The residual of one relative-pose constraint between two SE(2) nodes, with analytic Jacobians.
+//
+// Parameter blocks: p_a = (north, east) of node a [m], theta_a [rad], p_b, theta_b.
+// Measurement z = (z_p, z_theta): the pose of b in a's frame. Error
+//   e_p     = R(theta_a)^T (p_b - p_a) - z_p
+//   e_theta = Wrap(theta_b - theta_a - z_theta)
+// whitened by the upper Cholesky factor U of the information I = U^T U:
+//   r = U e,  so r^T r = e^T I e  (the Mahalanobis distance, right for any information matrix;
+// Ceres's pose_graph_2d multiplies by the lower factor L of I = L L^T, which gives e^T L L^T e
+// only by accident when I is diagonal).
+#pragma once
+
+#include <Eigen/Core>
+#include <ceres/sized_cost_function.h>
+
+#include "common/pose2.h"
+
+namespace wheelslam::backend {
+
+class RelativePoseCost final : public ceres::SizedCostFunction<3, 2, 1, 2, 1> {
+ public:
+  /// `sqrt_information` must be the upper Cholesky factor U of the information (I = U^T U).
+  RelativePoseCost(const common::Pose2& measurement, const Eigen::Matrix3d& sqrt_information);
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+  /// The unwhitened error e for given node values (for reports and tests).
+  static Eigen::Vector3d Error(const double* p_a, double theta_a, const double* p_b,
+                               double theta_b, const common::Pose2& measurement);
+
+  const common::Pose2& measurement() const { return measurement_; }
+  const Eigen::Matrix3d& sqrt_information() const { return sqrt_information_; }
+
+ private:
+  common::Pose2 measurement_;
+  Eigen::Matrix3d sqrt_information_;
+};
+
+/// The upper Cholesky factor U of a symmetric positive-definite information matrix (I = U^T U).
+/// Returns false when `information` is not symmetric positive definite.
+bool UpperCholesky(const Eigen::Matrix3d& information, Eigen::Matrix3d* upper);
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,25 @@
+// First-order propagation of uncertainty through SE(2) composition and inversion (Smith, Self
+// and Cheeseman 1990), in the (north, east, heading) coordinates of the relative pose that the
+// pose-graph residual uses (backend/relative_pose_cost.h).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "common/pose2.h"
+
+namespace wheelslam::backend {
+
+/// A pose with its covariance (order north, east, heading).
+struct UncertainPose2 {
+  common::Pose2 pose;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+};
+
+/// a * b with independent errors: Sigma = Ja Sa Ja^T + Jb Sb Jb^T, where
+/// Ja = [1 0 -(y_ab - y_a); 0 1 (x_ab - x_a); 0 0 1] and Jb = [R(theta_a) 0; 0 1].
+UncertainPose2 ComposeUncertain(const UncertainPose2& a, const UncertainPose2& b);
+
+/// a^-1: Sigma = J Sa J^T with J = [-R^T  (y', -x')^T; 0 0 -1], (x', y') the inverse's position.
+UncertainPose2 InverseUncertain(const UncertainPose2& a);
+
+}  // namespace wheelslam::backend

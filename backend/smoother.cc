@@ -1,0 +1,293 @@
+#include "backend/smoother.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/angles.h"
+#include "common/error.h"
+
+namespace wheelslam::backend {
+namespace {
+
+[[noreturn]] void Invalid(const std::string& key, double value, const std::string& constraint) {
+  std::ostringstream out;
+  out << "key " << key << ": " << value << " " << constraint;
+  throw common::ConfigError(out.str());
+}
+
+Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
+  const Eigen::Matrix3d inv = m.inverse();
+  return 0.5 * (inv + inv.transpose());
+}
+
+}  // namespace
+
+void BackendOptions::Validate() const {
+  if (keyframe_spacing_rows < 1) {
+    Invalid("backend.keyframe_spacing_rows", keyframe_spacing_rows, "must be >= 1");
+  }
+  if (!(min_distance_std_m > 0.0)) {
+    Invalid("backend.odometry.min_distance_std_m", min_distance_std_m, "must be > 0");
+  }
+  if (!(min_heading_increment_std_rad > 0.0)) {
+    Invalid("backend.odometry.min_heading_increment_std_deg",
+            common::RadToDeg(min_heading_increment_std_rad), "must be > 0");
+  }
+  if (!(lateral_std_m > 0.0)) Invalid("backend.odometry.lateral_std_m", lateral_std_m, "must be > 0");
+  const ConstraintModelOptions& c = constraint;
+  if (c.sequence_length < 3) {
+    Invalid("backend.constraint.sequence_length", c.sequence_length, "must be >= 3");
+  }
+  if (c.max_lag_rows < 0) Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be >= 0");
+  if (c.pairs < 1) Invalid("backend.constraint.pairs", c.pairs, "must be >= 1");
+  if (c.pair_spacing_rows < 1) {
+    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows, "must be >= 1");
+  }
+  if ((c.pairs - 1) * c.pair_spacing_rows >= c.sequence_length) {
+    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows,
+            "must keep (pairs - 1) * spacing below backend.constraint.sequence_length (" +
+                std::to_string(c.sequence_length) + ") with " + std::to_string(c.pairs) +
+                " pairs");
+  }
+  if (!(c.along_track_std_m > 0.0)) {
+    Invalid("backend.constraint.along_track_std_m", c.along_track_std_m, "must be > 0");
+  }
+  if (!(c.cross_track_std_m > 0.0)) {
+    Invalid("backend.constraint.cross_track_std_m", c.cross_track_std_m, "must be > 0");
+  }
+  if (!(c.heading_std_rad > 0.0)) {
+    Invalid("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad),
+            "must be > 0");
+  }
+  graph.Validate();
+  if (incremental_max_iterations < 1) {
+    Invalid("backend.solver.incremental_max_iterations", incremental_max_iterations,
+            "must be >= 1");
+  }
+}
+
+Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRow>& rows,
+                   int num_rows, double initial_heading_rad, double distance_std_ratio,
+                   double heading_increment_std_rad)
+    : options_(options), num_rows_(num_rows) {
+  options_.Validate();
+  if (num_rows < 1 || num_rows > static_cast<int>(rows.size())) {
+    throw std::invalid_argument("Smoother: num_rows " + std::to_string(num_rows) +
+                                " outside [1, " + std::to_string(rows.size()) + "]");
+  }
+  if (!(distance_std_ratio >= 0.0) || !(heading_increment_std_rad >= 0.0) ||
+      !std::isfinite(distance_std_ratio) || !std::isfinite(heading_increment_std_rad) ||
+      !std::isfinite(initial_heading_rad)) {
+    throw std::invalid_argument("Smoother: motion noise must be finite and >= 0");
+  }
+  rows_.assign(rows.begin(), rows.begin() + num_rows);
+  dr_ = DeadReckon(rows_, num_rows, initial_heading_rad);
+  OdometryNoise noise;
+  noise.distance_std_ratio = distance_std_ratio;
+  noise.heading_increment_std_rad = heading_increment_std_rad;
+  noise.min_distance_std_m = options_.min_distance_std_m;
+  noise.min_heading_increment_std_rad = options_.min_heading_increment_std_rad;
+  noise.lateral_std_m = options_.lateral_std_m;
+  increments_.resize(num_rows);
+  travelled_.assign(num_rows, 0.0);
+  for (int i = 1; i < num_rows; ++i) {
+    increments_[i] = RowIncrement(rows_[i], noise);
+    travelled_[i] = travelled_[i - 1] + rows_[i].distance;
+  }
+}
+
+const Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closure) {
+  const ClosureKey key(closure.row, closure.matched_row);
+  auto it = cache_.find(key);
+  if (it == cache_.end()) {
+    CachedClosure cached;
+    cached.refined = RefineClosure(closure, rows_, options_.constraint);
+    cached.constraints = ClosureConstraints(cached.refined, rows_, options_.constraint);
+    it = cache_.emplace(key, std::move(cached)).first;
+  }
+  return it->second;
+}
+
+std::vector<int> Smoother::NodeRows(int last_row) const {
+  std::vector<int> nodes;
+  const int k = options_.keyframe_spacing_rows;
+  nodes.reserve(last_row / k + 2);
+  for (int r = 0; r <= last_row; r += k) nodes.push_back(r);
+  if (nodes.back() != last_row) nodes.push_back(last_row);
+  return nodes;
+}
+
+common::Pose2 Smoother::WarmStart(int row) const {
+  if (solved_rows_.empty()) return dr_[row];
+  // The last solved node at or before `row`, then along the odometry.
+  const auto it = std::upper_bound(solved_rows_.begin(), solved_rows_.end(), row);
+  const size_t j = static_cast<size_t>(it - solved_rows_.begin()) - 1;
+  const int base = solved_rows_[j];
+  if (base == row) return solved_poses_[j];
+  return common::Compose(solved_poses_[j], common::Between(dr_[base], dr_[row]));
+}
+
+bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures) {
+  if (row < 0 || row >= num_rows_) {
+    throw std::invalid_argument("Smoother::Update: row " + std::to_string(row) +
+                                " outside [0, " + std::to_string(num_rows_) + ")");
+  }
+  std::vector<ClosureKey> keys;
+  keys.reserve(closures.size());
+  for (const common::LoopClosure& c : closures) keys.emplace_back(c.row, c.matched_row);
+  if (has_update_ && keys == last_keys_) return false;
+  has_update_ = true;
+  last_keys_ = std::move(keys);
+  if (!options_.solve_every_update) return false;
+  if (closures.empty()) {
+    // A lineage without closures: the smoothed trajectory is the dead reckoning.
+    solved_rows_.clear();
+    solved_poses_.clear();
+    return false;
+  }
+  Solve(row, closures, /*final=*/false);
+  return true;
+}
+
+void Smoother::Finish(const std::vector<common::LoopClosure>& closures) {
+  Solve(num_rows_ - 1, closures, /*final=*/true);
+}
+
+void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final) {
+  for (const common::LoopClosure& c : closures) {
+    if (c.row > last_row || c.matched_row < 0 || c.matched_row >= c.row) {
+      throw std::invalid_argument("Smoother: closure (row " + std::to_string(c.row) +
+                                  ", matched row " + std::to_string(c.matched_row) +
+                                  ") outside the rows processed so far (0.." +
+                                  std::to_string(last_row) + ")");
+    }
+  }
+  const std::vector<int> node_rows = NodeRows(last_row);
+  const int num_nodes = static_cast<int>(node_rows.size());
+  PoseGraphOptions graph_options = options_.graph;
+  graph_options.max_iterations =
+      final ? options_.graph.max_iterations : options_.incremental_max_iterations;
+  graph_options.compute_covariance = final && options_.compute_covariance;
+  PoseGraph graph(graph_options);
+  for (int r : node_rows) graph.AddNode(WarmStart(r));
+
+  for (int j = 0; j + 1 < num_nodes; ++j) {
+    const UncertainPose2 odo = ChainIncrements(increments_, node_rows[j], node_rows[j + 1]);
+    common::RelativePoseConstraint c;
+    c.from = j;
+    c.to = j + 1;
+    c.measurement = odo.pose;
+    c.information = SymmetricInverse(odo.covariance);
+    graph.AddConstraint(c);
+  }
+
+  const auto nearest_node = [&](int row) {
+    const auto it = std::lower_bound(node_rows.begin(), node_rows.end(), row);
+    int j = static_cast<int>(it - node_rows.begin());
+    if (j == num_nodes || (j > 0 && row - node_rows[j - 1] < node_rows[j] - row)) --j;
+    return j;
+  };
+  struct LoopSource {
+    const common::LoopClosure* closure;
+    const CachedClosure* cached;
+    int pair;
+    int graph_index;
+  };
+  std::vector<LoopSource> sources;
+  for (const common::LoopClosure& closure : closures) {
+    const CachedClosure& cached = Constraints(closure);
+    for (size_t p = 0; p < cached.constraints.size(); ++p) {
+      const common::RelativePoseConstraint& c = cached.constraints[p];
+      const int na = nearest_node(c.from), nb = nearest_node(c.to);
+      if (na == nb) continue;
+      // T_na_nb = T_na_a * T_a_b * T_b_nb, each with its covariance.
+      UncertainPose2 z;
+      z.pose = c.measurement;
+      z.covariance = SymmetricInverse(c.information);
+      const UncertainPose2 snapped = ComposeUncertain(
+          ComposeUncertain(RelativeOdometry(increments_, node_rows[na], c.from), z),
+          RelativeOdometry(increments_, c.to, node_rows[nb]));
+      common::RelativePoseConstraint g;
+      g.from = na;
+      g.to = nb;
+      g.measurement = snapped.pose;
+      g.information = SymmetricInverse(snapped.covariance);
+      g.is_loop = true;
+      sources.push_back({&closure, &cached, static_cast<int>(p), graph.AddConstraint(g)});
+    }
+  }
+
+  const PoseGraphSummary summary = graph.Solve();
+  solved_rows_ = node_rows;
+  solved_poses_ = graph.poses();
+
+  SolveReport report;
+  report.row = last_row;
+  report.iterations = summary.iterations;
+  report.seconds = summary.seconds;
+  report.initial_cost = summary.initial_cost;
+  report.final_cost = summary.final_cost;
+  report.num_nodes = num_nodes;
+  report.num_loops = static_cast<int>(sources.size());
+  report.num_rejected = summary.num_rejected;
+  report.converged = summary.converged;
+  report.final = final;
+  solves_.push_back(report);
+
+  if (!final) return;
+  loops_.clear();
+  for (const LoopSource& s : sources) {
+    const ConstraintResult& result = graph.results()[s.graph_index];
+    const common::RelativePoseConstraint& c = s.cached->constraints[s.pair];
+    LoopReport loop;
+    loop.closure = *s.closure;
+    loop.matched_row = s.cached->refined.matched_row;
+    loop.refined_correlation = s.cached->refined.correlation;
+    loop.from_row = c.from;
+    loop.to_row = c.to;
+    loop.residual = std::sqrt(result.chi2);
+    loop.weight = result.weight;
+    loop.rejected = result.rejected;
+    loops_.push_back(loop);
+  }
+  RecoverRows(node_rows, solved_poses_,
+              graph_options.compute_covariance && summary.covariance_ok ? &graph.covariances()
+                                                                        : nullptr);
+}
+
+void Smoother::RecoverRows(const std::vector<int>& node_rows,
+                           const std::vector<common::Pose2>& nodes,
+                           const std::vector<Eigen::Matrix3d>* node_covariances) {
+  poses_.assign(num_rows_, common::Pose2());
+  covariances_.clear();
+  if (node_covariances != nullptr) covariances_.assign(num_rows_, Eigen::Matrix3d::Zero());
+  poses_[node_rows[0]] = nodes[0];
+  if (node_covariances != nullptr) covariances_[node_rows[0]] = (*node_covariances)[0];
+  for (size_t j = 0; j + 1 < node_rows.size(); ++j) {
+    const int r0 = node_rows[j], r1 = node_rows[j + 1];
+    const double span = travelled_[r1] - travelled_[r0];
+    for (int r = r0 + 1; r <= r1; ++r) {
+      const common::Pose2 forward = common::Compose(nodes[j], common::Between(dr_[r0], dr_[r]));
+      const common::Pose2 backward =
+          common::Compose(nodes[j + 1], common::Between(dr_[r1], dr_[r]));
+      const double alpha =
+          span > 0.0 ? (travelled_[r] - travelled_[r0]) / span
+                     : static_cast<double>(r - r0) / static_cast<double>(r1 - r0);
+      poses_[r] = {(1.0 - alpha) * forward.north + alpha * backward.north,
+                   (1.0 - alpha) * forward.east + alpha * backward.east,
+                   common::WrapAngle(forward.heading +
+                                     alpha * common::WrapAngle(backward.heading - forward.heading))};
+      if (node_covariances != nullptr) {
+        const bool nearer_start = alpha <= 0.5;
+        const size_t n = nearer_start ? j : j + 1;
+        const UncertainPose2 node{nodes[n], (*node_covariances)[n]};
+        covariances_[r] =
+            ComposeUncertain(node, RelativeOdometry(increments_, node_rows[n], r)).covariance;
+      }
+    }
+  }
+}
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,150 @@
+// The run-time back-end: smooths the whole trajectory with a pose graph each time the best
+// particle's lineage gains (or changes) loop closures, warm-started from the previous solution.
+//
+// Graph: keyframe nodes at rows 0, K, 2K, ... (K = keyframe_spacing_rows) plus the newest row;
+// odometry factors between consecutive nodes from the DR increments (backend/odometry.h); loop
+// factors from each closure (backend/loop_constraints.h), each endpoint snapped to its nearest
+// node by composing the odometry between them (its covariance added). The rows between nodes
+// are recovered along the odometry: the forward prediction from the node before and the
+// backward prediction from the node after, blended by travelled distance, so the smoothed
+// trajectory is continuous and equals DR's shape between nodes.
+#pragma once
+
+#include <map>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "backend/loop_constraints.h"
+#include "backend/odometry.h"
+#include "backend/pose_graph.h"
+#include "common/dr_types.h"
+#include "common/loop_closure.h"
+#include "common/pose2.h"
+
+namespace wheelslam::backend {
+
+/// Options of the back-end (config keys backend.*, apps/backend_options.cc).
+struct BackendOptions {
+  /// backend.enabled: run the back-end at all.
+  bool enabled = true;
+  /// backend.keyframe_spacing_rows: rows between graph nodes (>= 1; 1 = a node per row).
+  int keyframe_spacing_rows = 10;
+  /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
+  double min_distance_std_m = 0.01;              ///< floor of the distance std per row [m], > 0
+  double min_heading_increment_std_rad = 3.5e-4;  ///< floor of the heading std per row [rad], > 0
+  double lateral_std_m = 0.002;                   ///< lateral std per row [m], > 0
+  /// backend.constraint.*: closure to constraint.
+  ConstraintModelOptions constraint;
+  /// backend.robust.* and backend.solver.*: loss, rejection and limits (for the final solve).
+  PoseGraphOptions graph;
+  /// backend.solver.incremental_max_iterations: LM iteration cap of each re-solve during the
+  /// run (>= 1); the final solve uses graph.max_iterations.
+  int incremental_max_iterations = 10;
+  /// backend.solve_every_update: re-solve after every row that changes the closure set; false
+  /// solves only at Finish().
+  bool solve_every_update = true;
+  /// backend.compute_covariance: per-pose marginal covariance after the final solve
+  /// (graph.compute_covariance is ignored; this flag decides).
+  bool compute_covariance = false;
+
+  /// Throws common::ConfigError naming the backend.* key, the value and the constraint.
+  void Validate() const;
+};
+
+struct SolveReport {
+  int row = 0;               ///< the newest row in the graph
+  int iterations = 0;
+  double seconds = 0.0;      ///< wall time of the whole re-solve (graph construction included)
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  int num_nodes = 0;
+  int num_loops = 0;         ///< loop constraints in the graph (pairs of all closures)
+  int num_rejected = 0;
+  bool converged = false;
+  bool final = false;        ///< the solve of Finish()
+};
+
+/// One loop constraint as used in the final solve.
+struct LoopReport {
+  common::LoopClosure closure;  ///< as the front-end accepted it
+  int matched_row = 0;          ///< k' after the lag refinement
+  double refined_correlation = 0.0;
+  int from_row = 0;             ///< older row of this pair (k' - m)
+  int to_row = 0;               ///< newer row of this pair (i - m)
+  double residual = 0.0;        ///< whitened residual norm sqrt(r^T r) after the final solve
+  double weight = 1.0;          ///< robust weight rho'(r^T r); 0 when rejected
+  bool rejected = false;
+};
+
+class Smoother {
+ public:
+  /// `rows`: the whole DR file; `num_rows`: how many the front-end processes (data_fraction);
+  /// `initial_heading_rad` and the front-end's motion noise (distance std = ratio * d;
+  /// heading-increment std [rad]) give the dead reckoning and the odometry covariance.
+  /// Throws common::ConfigError for invalid options, std::invalid_argument for bad sizes.
+  Smoother(const BackendOptions& options, const std::vector<common::DrRow>& rows, int num_rows,
+           double initial_heading_rad, double distance_std_ratio,
+           double heading_increment_std_rad);
+
+  /// Called after the front-end processed `row`, with ALL accepted closures in the lineage of
+  /// the current best particle, ordered by row. If the set differs from the previous call (new
+  /// closures or a lineage switch) the loop set is rebuilt and the graph over rows [0, row]
+  /// re-solved, warm-started from the previous solution. Returns true if it solved.
+  bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures);
+
+  /// The final solve over all num_rows rows; fills poses(), loops() and covariances().
+  void Finish(const std::vector<common::LoopClosure>& best_lineage_closures);
+
+  /// One smoothed pose per processed row (valid after Finish()).
+  const std::vector<common::Pose2>& poses() const { return poses_; }
+  /// Each loop constraint as used in the final solve, ordered by closure row.
+  const std::vector<LoopReport>& loops() const { return loops_; }
+  /// Every solve: re-solves during the run, then the final one.
+  const std::vector<SolveReport>& solves() const { return solves_; }
+  /// Per-row marginal covariance (north, east, heading) when compute_covariance (after Finish);
+  /// rows between nodes take their nearer node's covariance plus the odometry's.
+  const std::vector<Eigen::Matrix3d>& covariances() const { return covariances_; }
+  /// The dead reckoning the graph starts from (one pose per processed row).
+  const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
+  int num_rows() const { return num_rows_; }
+
+ private:
+  struct CachedClosure {
+    RefinedClosure refined;
+    std::vector<common::RelativePoseConstraint> constraints;  // between rows
+  };
+  using ClosureKey = std::pair<int, int>;  // (row, matched_row)
+
+  const CachedClosure& Constraints(const common::LoopClosure& closure);
+  /// Node rows of a graph over [0, last_row].
+  std::vector<int> NodeRows(int last_row) const;
+  /// Solves the graph over [0, last_row] with the given closures.
+  void Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final);
+  /// Current estimate of a row's pose for the warm start.
+  common::Pose2 WarmStart(int row) const;
+  void RecoverRows(const std::vector<int>& node_rows, const std::vector<common::Pose2>& nodes,
+                   const std::vector<Eigen::Matrix3d>* node_covariances);
+
+  BackendOptions options_;
+  int num_rows_;
+  std::vector<common::DrRow> rows_;
+  std::vector<common::Pose2> dr_;
+  std::vector<UncertainPose2> increments_;  // [i]: row i in row i-1's frame (i >= 1)
+  std::vector<double> travelled_;           // cumulative distance per row [m]
+  std::map<ClosureKey, CachedClosure> cache_;
+  std::vector<ClosureKey> last_keys_;
+  bool has_update_ = false;
+
+  // The last solution: node rows and their poses.
+  std::vector<int> solved_rows_;
+  std::vector<common::Pose2> solved_poses_;
+
+  std::vector<common::Pose2> poses_;
+  std::vector<LoopReport> loops_;
+  std::vector<SolveReport> solves_;
+  std::vector<Eigen::Matrix3d> covariances_;
+};
+
+}  // namespace wheelslam::backend
