@@ -8,6 +8,7 @@
 #pragma once
 
 #include <ceres/manifold.h>
+#include <ceres/product_manifold.h>
 
 #include "common/angles.h"
 
@@ -39,5 +40,8 @@ class AngleManifold final : public ceres::Manifold {
     return true;
   }
 };
+
+/// A pose (north, east, heading) as one parameter block: R^2 x the circle.
+using Pose2Manifold = ceres::ProductManifold<ceres::EuclideanManifold<2>, AngleManifold>;
 
 }  // namespace wheelslam::backend

@@ -28,18 +28,22 @@ namespace wheelslam::backend {
 struct ConstraintModelOptions {
   /// Rows of roll compared, L (>= 3); use the front-end's frontend.loop.sequence_length.
   int sequence_length = 100;
-  /// Search the matched row within +- this many rows (>= 0; 0 disables the refinement).
-  int max_lag_rows = 10;
+  /// Search the matched row within +- this many rows (>= 0; 0, the default, disables the
+  /// refinement: on Seq. 1 the roll correlation is too flat along the track to locate the
+  /// match, and any lag made the smoothed laps less consistent, see backend/README.md).
+  int max_lag_rows = 0;
   /// Interpolate the correlation peak for a fractional offset.
   bool subsample = true;
   /// Row pairs per closure across the matched sequences (>= 1).
-  int pairs = 3;
+  int pairs = 2;
   /// Rows between consecutive pairs (>= 1); (pairs - 1) * spacing must be < sequence_length.
-  int pair_spacing_rows = 45;
-  /// Stds of the relative pose (> 0): along-track [m], cross-track [m], heading [rad].
-  double along_track_std_m = 0.25;
+  int pair_spacing_rows = 90;
+  /// Stds of the relative pose (> 0). Along-track: two points in one 1.5 m cell differ by
+  /// 1.5 / sqrt(6) = 0.61 m (uniform in the cell); cross-track: that and +-0.4 m of lateral
+  /// position in one lane; heading: 2 deg of road straightness and steering.
+  double along_track_std_m = 0.6;
   double cross_track_std_m = 0.75;
-  double heading_std_rad = 0.035;
+  double heading_std_rad = 0.0349065850398866;  // 2 deg
   /// Give each pair 1 / pairs of the information (they share one alignment).
   bool split_information = true;
 };

@@ -55,21 +55,19 @@ void PoseGraphOptions::Validate() const {
 PoseGraph::PoseGraph(const PoseGraphOptions& options) : options_(options) { options_.Validate(); }
 
 int PoseGraph::AddNode(const common::Pose2& initial_guess) {
-  positions_.emplace_back(initial_guess.north, initial_guess.east);
-  headings_.push_back(common::WrapAngle(initial_guess.heading));
-  fixed_.push_back(headings_.size() == 1);
+  poses_.push_back({initial_guess.north, initial_guess.east, common::WrapAngle(initial_guess.heading)});
+  fixed_.push_back(poses_.size() == 1);
   return num_nodes() - 1;
 }
 
 void PoseGraph::SetFixed(int node, bool fixed) { fixed_.at(node) = fixed; }
 
 void PoseGraph::SetPose(int node, const common::Pose2& pose) {
-  positions_.at(node) = {pose.north, pose.east};
-  headings_[node] = common::WrapAngle(pose.heading);
+  poses_.at(node) = {pose.north, pose.east, common::WrapAngle(pose.heading)};
 }
 
 common::Pose2 PoseGraph::pose(int node) const {
-  return {positions_[node].x(), positions_[node].y(), headings_[node]};
+  return {poses_[node][0], poses_[node][1], poses_[node][2]};
 }
 
 std::vector<common::Pose2> PoseGraph::poses() const {
@@ -78,7 +76,7 @@ std::vector<common::Pose2> PoseGraph::poses() const {
   return out;
 }
 
-int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c) {
+int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c, bool rejected) {
   const auto describe = [&c] {
     return "constraint " + std::to_string(c.from) + " -> " + std::to_string(c.to) + ": ";
   };
@@ -98,6 +96,7 @@ int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c) {
   constraints_.push_back(c);
   sqrt_information_.push_back(upper);
   results_.emplace_back();
+  initially_rejected_.push_back(rejected && c.is_loop);
   return num_constraints() - 1;
 }
 
@@ -111,28 +110,27 @@ PoseGraphSummary PoseGraph::Solve() {
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   problem_options.enable_fast_removal = options_.reject_outliers;
   ceres::Problem problem(problem_options);
-  AngleManifold angle_manifold;
+  Pose2Manifold pose_manifold;
   // The wrapper lets the graduated stages change the loss's scale between solves.
   ceres::LossFunctionWrapper loop_loss(MakeLoss(options_.loop_loss, options_.loop_loss_scale).release(),
                                        ceres::TAKE_OWNERSHIP);
   const bool has_loss = options_.loop_loss != LossKind::kNone;
 
   for (int i = 0; i < num_nodes(); ++i) {
-    problem.AddParameterBlock(positions_[i].data(), 2);
-    problem.AddParameterBlock(&headings_[i], 1, &angle_manifold);
-    if (fixed_[i]) {
-      problem.SetParameterBlockConstant(positions_[i].data());
-      problem.SetParameterBlockConstant(&headings_[i]);
-    }
+    problem.AddParameterBlock(poses_[i].data(), 3, &pose_manifold);
+    if (fixed_[i]) problem.SetParameterBlockConstant(poses_[i].data());
   }
-  std::vector<ceres::ResidualBlockId> blocks(num_constraints());
-  for (int k = 0; k < num_constraints(); ++k) {
+  std::vector<ceres::ResidualBlockId> blocks(num_constraints(), nullptr);
+  const auto add_block = [&](int k) {
     const common::RelativePoseConstraint& c = constraints_[k];
-    results_[k] = ConstraintResult();
     blocks[k] = problem.AddResidualBlock(
         new RelativePoseCost(c.measurement, sqrt_information_[k]),
-        c.is_loop && has_loss ? &loop_loss : nullptr, positions_[c.from].data(), &headings_[c.from],
-        positions_[c.to].data(), &headings_[c.to]);
+        c.is_loop && has_loss ? &loop_loss : nullptr, poses_[c.from].data(), poses_[c.to].data());
+  };
+  for (int k = 0; k < num_constraints(); ++k) {
+    results_[k] = ConstraintResult();
+    results_[k].rejected = options_.reject_outliers && initially_rejected_[k];
+    if (!results_[k].rejected) add_block(k);
   }
 
   ceres::Solver::Options solver_options;
@@ -149,8 +147,7 @@ PoseGraphSummary PoseGraph::Solve() {
   const auto chi2_of = [&](int k) {
     const common::RelativePoseConstraint& c = constraints_[k];
     const Eigen::Vector3d e =
-        RelativePoseCost::Error(positions_[c.from].data(), headings_[c.from],
-                                positions_[c.to].data(), headings_[c.to], c.measurement);
+        RelativePoseCost::Error(poses_[c.from].data(), poses_[c.to].data(), c.measurement);
     return (sqrt_information_[k] * e).squaredNorm();
   };
 
@@ -210,19 +207,28 @@ PoseGraphSummary PoseGraph::Solve() {
     summary.message = ceres_summary.message;
     summary.rounds = round + 1;
     if (!options_.reject_outliers) break;
-    int newly_rejected = 0;
+    // Reject what disagrees; take back loops rejected before this Solve() that now agree (a
+    // loop rejected in this Solve() stays out, so the rounds cannot oscillate).
+    int changes = 0;
     for (int k = 0; k < num_constraints(); ++k) {
-      if (!constraints_[k].is_loop || results_[k].rejected) continue;
-      if (chi2_of(k) > options_.rejection_chi2) {
+      if (!constraints_[k].is_loop) continue;
+      const double chi2 = chi2_of(k);
+      if (!results_[k].rejected && chi2 > options_.rejection_chi2) {
         results_[k].rejected = true;
         problem.RemoveResidualBlock(blocks[k]);
-        ++newly_rejected;
+        blocks[k] = nullptr;
+        ++changes;
+      } else if (results_[k].rejected && initially_rejected_[k] &&
+                 chi2 <= options_.rejection_chi2) {
+        results_[k].rejected = false;
+        initially_rejected_[k] = false;
+        add_block(k);
+        ++changes;
       }
     }
-    summary.num_rejected += newly_rejected;
-    if (newly_rejected == 0) break;
+    if (changes == 0) break;
     if (round + 1 == rounds) {
-      // The last round rejected loops without re-solving: report the cost of what is left.
+      // The last round changed the loop set without re-solving: report the cost of what is in.
       double cost = 0.0;
       problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
       summary.final_cost = cost;
@@ -231,6 +237,7 @@ PoseGraphSummary PoseGraph::Solve() {
 
   for (int k = 0; k < num_constraints(); ++k) {
     ConstraintResult& r = results_[k];
+    summary.num_rejected += r.rejected ? 1 : 0;
     r.chi2 = chi2_of(k);
     r.weight = r.rejected ? 0.0
                : constraints_[k].is_loop
@@ -246,21 +253,14 @@ PoseGraphSummary PoseGraph::Solve() {
     covariance_options.num_threads = options_.num_threads;
     ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> pairs;
-    for (int i = 0; i < num_nodes(); ++i) {
-      pairs.emplace_back(positions_[i].data(), positions_[i].data());
-      pairs.emplace_back(positions_[i].data(), &headings_[i]);
-      pairs.emplace_back(&headings_[i], &headings_[i]);
-    }
+    for (int i = 0; i < num_nodes(); ++i) pairs.emplace_back(poses_[i].data(), poses_[i].data());
     summary.covariance_ok = covariance.Compute(pairs, &problem);
     covariances_.assign(num_nodes(), Eigen::Matrix3d::Zero());
     if (summary.covariance_ok) {
       for (int i = 0; i < num_nodes(); ++i) {
-        double pp[4], ph[2], hh[1];
-        covariance.GetCovarianceBlock(positions_[i].data(), positions_[i].data(), pp);
-        covariance.GetCovarianceBlock(positions_[i].data(), &headings_[i], ph);
-        covariance.GetCovarianceBlock(&headings_[i], &headings_[i], hh);
-        Eigen::Matrix3d& m = covariances_[i];
-        m << pp[0], pp[1], ph[0], pp[2], pp[3], ph[1], ph[0], ph[1], hh[0];
+        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m;
+        covariance.GetCovarianceBlock(poses_[i].data(), poses_[i].data(), m.data());
+        covariances_[i] = m;
       }
     }
   }

@@ -6,6 +6,7 @@
 // and the graph re-solved, until no loop is dropped.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -39,7 +40,8 @@ struct PoseGraphOptions {
   double gnc_factor = 4.0;
   /// Iteration cap of each intermediate stage (>= 1); the last stage uses max_iterations.
   int gnc_stage_iterations = 5;
-  /// Drop loops whose squared Mahalanobis distance stays above `rejection_chi2` after the solve.
+  /// Drop loops whose squared Mahalanobis distance stays above `rejection_chi2` after the solve
+  /// (and take back loops added as rejected that come within it).
   bool reject_outliers = true;
   /// Gate on r^T r for 3 degrees of freedom (> 0); 16.27 is the 99.9 % chi-square quantile.
   double rejection_chi2 = 16.27;
@@ -69,7 +71,7 @@ struct PoseGraphSummary {
   double final_cost = 0.0;     ///< after the last round (rejected loops excluded)
   bool converged = false;      ///< Ceres reported convergence in the last round
   bool covariance_ok = false;  ///< covariances were requested and computed
-  int num_rejected = 0;        ///< loops dropped
+  int num_rejected = 0;        ///< loops left out of the solution
   std::string message;         ///< Ceres's termination message of the last round
 };
 
@@ -90,13 +92,15 @@ class PoseGraph {
   void SetFixed(int node, bool fixed);
   void SetPose(int node, const common::Pose2& pose);
   /// Throws common::DataError for unknown nodes, from == to, or an information matrix that is
-  /// not symmetric positive definite. Returns the constraint's index.
-  int AddConstraint(const common::RelativePoseConstraint& constraint);
+  /// not symmetric positive definite. Returns the constraint's index. A loop added as
+  /// `rejected` (e.g. rejected by an earlier solve of the same loop) starts outside the graph
+  /// and is taken back in when the solution agrees with it (r^T r within the gate).
+  int AddConstraint(const common::RelativePoseConstraint& constraint, bool rejected = false);
 
   /// Solves from the current node values and leaves the solution in them.
   PoseGraphSummary Solve();
 
-  int num_nodes() const { return static_cast<int>(headings_.size()); }
+  int num_nodes() const { return static_cast<int>(poses_.size()); }
   int num_constraints() const { return static_cast<int>(constraints_.size()); }
   common::Pose2 pose(int node) const;
   std::vector<common::Pose2> poses() const;
@@ -109,12 +113,12 @@ class PoseGraph {
 
  private:
   PoseGraphOptions options_;
-  std::vector<Eigen::Vector2d> positions_;
-  std::vector<double> headings_;
+  std::vector<std::array<double, 3>> poses_;  // (north, east, heading): one block per node
   std::vector<bool> fixed_;
   std::vector<common::RelativePoseConstraint> constraints_;
   std::vector<Eigen::Matrix3d> sqrt_information_;
   std::vector<ConstraintResult> results_;
+  std::vector<bool> initially_rejected_;
   std::vector<Eigen::Matrix3d> covariances_;
 };
 

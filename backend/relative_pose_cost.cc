@@ -12,51 +12,42 @@ RelativePoseCost::RelativePoseCost(const common::Pose2& measurement,
                                    const Eigen::Matrix3d& sqrt_information)
     : measurement_(measurement), sqrt_information_(sqrt_information) {}
 
-Eigen::Vector3d RelativePoseCost::Error(const double* p_a, double theta_a, const double* p_b,
-                                        double theta_b, const common::Pose2& z) {
-  const double c = std::cos(theta_a), s = std::sin(theta_a);
-  const double dn = p_b[0] - p_a[0], de = p_b[1] - p_a[1];
+Eigen::Vector3d RelativePoseCost::Error(const double* x_a, const double* x_b,
+                                        const common::Pose2& z) {
+  const double c = std::cos(x_a[2]), s = std::sin(x_a[2]);
+  const double dn = x_b[0] - x_a[0], de = x_b[1] - x_a[1];
   return {c * dn + s * de - z.north, -s * dn + c * de - z.east,
-          common::WrapAngle(theta_b - theta_a - z.heading)};
+          common::WrapAngle(x_b[2] - x_a[2] - z.heading)};
 }
 
 bool RelativePoseCost::Evaluate(double const* const* parameters, double* residuals,
                                 double** jacobians) const {
-  const double* p_a = parameters[0];
-  const double theta_a = parameters[1][0];
-  const double* p_b = parameters[2];
-  const double theta_b = parameters[3][0];
-  const double c = std::cos(theta_a), s = std::sin(theta_a);
-  const double dn = p_b[0] - p_a[0], de = p_b[1] - p_a[1];
+  const double* x_a = parameters[0];
+  const double* x_b = parameters[1];
+  const double c = std::cos(x_a[2]), s = std::sin(x_a[2]);
+  const double dn = x_b[0] - x_a[0], de = x_b[1] - x_a[1];
   const Eigen::Vector3d e(c * dn + s * de - measurement_.north,
                           -s * dn + c * de - measurement_.east,
-                          common::WrapAngle(theta_b - theta_a - measurement_.heading));
+                          common::WrapAngle(x_b[2] - x_a[2] - measurement_.heading));
   const Eigen::Matrix3d& u = sqrt_information_;
   Eigen::Map<Eigen::Vector3d> r(residuals);
   r = u * e;
   if (jacobians == nullptr) return true;
 
-  // de/dp_b = [R^T; 0], de/dp_a = -de/dp_b; de/dtheta_a = [dR^T/dtheta (p_b - p_a); -1];
-  // de/dtheta_b = [0; 0; 1]. Each whitened by U (row-major blocks, as Ceres expects).
-  using Mat32 = Eigen::Matrix<double, 3, 2, Eigen::RowMajor>;
-  Mat32 de_dpb;
-  de_dpb << c, s, -s, c, 0.0, 0.0;
+  // de/dx_b = [R^T 0; 0 1]; de/dx_a = [-R^T  dR^T/dtheta (p_b - p_a); 0 -1]. Each whitened by U
+  // (row-major blocks, as Ceres expects).
+  using Mat33 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
   if (jacobians[0] != nullptr) {
-    Eigen::Map<Mat32> j(jacobians[0]);
-    j = -(u * de_dpb);
+    Mat33 de_dxa;
+    de_dxa << -c, -s, -s * dn + c * de, s, -c, -c * dn - s * de, 0.0, 0.0, -1.0;
+    Eigen::Map<Mat33> j(jacobians[0]);
+    j = u * de_dxa;
   }
   if (jacobians[1] != nullptr) {
-    const Eigen::Vector3d de_dtheta_a(-s * dn + c * de, -c * dn - s * de, -1.0);
-    Eigen::Map<Eigen::Vector3d> j(jacobians[1]);
-    j = u * de_dtheta_a;
-  }
-  if (jacobians[2] != nullptr) {
-    Eigen::Map<Mat32> j(jacobians[2]);
-    j = u * de_dpb;
-  }
-  if (jacobians[3] != nullptr) {
-    Eigen::Map<Eigen::Vector3d> j(jacobians[3]);
-    j = u.col(2);
+    Mat33 de_dxb;
+    de_dxb << c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0;
+    Eigen::Map<Mat33> j(jacobians[1]);
+    j = u * de_dxb;
   }
   return true;
 }

@@ -1,6 +1,6 @@
 // The residual of one relative-pose constraint between two SE(2) nodes, with analytic Jacobians.
 //
-// Parameter blocks: p_a = (north, east) of node a [m], theta_a [rad], p_b, theta_b.
+// Parameter blocks: x_a = (north_a, east_a, theta_a) = (p_a, theta_a) [m, m, rad], x_b.
 // Measurement z = (z_p, z_theta): the pose of b in a's frame. Error
 //   e_p     = R(theta_a)^T (p_b - p_a) - z_p
 //   e_theta = Wrap(theta_b - theta_a - z_theta)
@@ -17,7 +17,7 @@
 
 namespace wheelslam::backend {
 
-class RelativePoseCost final : public ceres::SizedCostFunction<3, 2, 1, 2, 1> {
+class RelativePoseCost final : public ceres::SizedCostFunction<3, 3, 3> {
  public:
   /// `sqrt_information` must be the upper Cholesky factor U of the information (I = U^T U).
   RelativePoseCost(const common::Pose2& measurement, const Eigen::Matrix3d& sqrt_information);
@@ -26,8 +26,8 @@ class RelativePoseCost final : public ceres::SizedCostFunction<3, 2, 1, 2, 1> {
                 double** jacobians) const override;
 
   /// The unwhitened error e for given node values (for reports and tests).
-  static Eigen::Vector3d Error(const double* p_a, double theta_a, const double* p_b,
-                               double theta_b, const common::Pose2& measurement);
+  static Eigen::Vector3d Error(const double* x_a, const double* x_b,
+                               const common::Pose2& measurement);
 
   const common::Pose2& measurement() const { return measurement_; }
   const Eigen::Matrix3d& sqrt_information() const { return sqrt_information_; }

@@ -5,6 +5,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/LU>
+
 #include "common/angles.h"
 #include "common/error.h"
 
@@ -36,6 +38,9 @@ void BackendOptions::Validate() const {
             common::RadToDeg(min_heading_increment_std_rad), "must be > 0");
   }
   if (!(lateral_std_m > 0.0)) Invalid("backend.odometry.lateral_std_m", lateral_std_m, "must be > 0");
+  if (!(heading_scale_std_ratio >= 0.0)) {
+    Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio, "must be >= 0");
+  }
   const ConstraintModelOptions& c = constraint;
   if (c.sequence_length < 3) {
     Invalid("backend.constraint.sequence_length", c.sequence_length, "must be >= 3");
@@ -90,6 +95,7 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
   noise.min_distance_std_m = options_.min_distance_std_m;
   noise.min_heading_increment_std_rad = options_.min_heading_increment_std_rad;
   noise.lateral_std_m = options_.lateral_std_m;
+  noise.heading_scale_std_ratio = options_.heading_scale_std_ratio;
   increments_.resize(num_rows);
   travelled_.assign(num_rows, 0.0);
   for (int i = 1; i < num_rows; ++i) {
@@ -98,13 +104,14 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
   }
 }
 
-const Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closure) {
+Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closure) {
   const ClosureKey key(closure.row, closure.matched_row);
   auto it = cache_.find(key);
   if (it == cache_.end()) {
     CachedClosure cached;
     cached.refined = RefineClosure(closure, rows_, options_.constraint);
     cached.constraints = ClosureConstraints(cached.refined, rows_, options_.constraint);
+    cached.snapped.resize(cached.constraints.size());
     it = cache_.emplace(key, std::move(cached)).first;
   }
   return it->second;
@@ -173,8 +180,15 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   PoseGraph graph(graph_options);
   for (int r : node_rows) graph.AddNode(WarmStart(r));
 
+  const int spacing = options_.keyframe_spacing_rows;
   for (int j = 0; j + 1 < num_nodes; ++j) {
-    const UncertainPose2 odo = ChainIncrements(increments_, node_rows[j], node_rows[j + 1]);
+    const bool between_keyframes = node_rows[j + 1] % spacing == 0;
+    if (between_keyframes && j >= static_cast<int>(keyframe_odometry_.size())) {
+      keyframe_odometry_.push_back(ChainIncrements(increments_, node_rows[j], node_rows[j + 1]));
+    }
+    const UncertainPose2 odo = between_keyframes
+                                   ? keyframe_odometry_[j]
+                                   : ChainIncrements(increments_, node_rows[j], node_rows[j + 1]);
     common::RelativePoseConstraint c;
     c.from = j;
     c.to = j + 1;
@@ -183,11 +197,20 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     graph.AddConstraint(c);
   }
 
-  const auto nearest_node = [&](int row) {
-    const auto it = std::lower_bound(node_rows.begin(), node_rows.end(), row);
-    int j = static_cast<int>(it - node_rows.begin());
-    if (j == num_nodes || (j > 0 && row - node_rows[j - 1] < node_rows[j] - row)) --j;
-    return j;
+  // Nodes sit at multiples of the spacing plus the newest row: the nearest node of a row.
+  const int last_keyframe = node_rows[num_nodes - 1] == last_row && last_row % spacing != 0
+                                ? node_rows[num_nodes - 2]
+                                : last_row;
+  const auto nearest_node_row = [&](int row) {
+    const int below = row - row % spacing;
+    const int above = below + spacing;
+    if (above > last_keyframe) {
+      return last_row - row < row - below ? last_row : below;
+    }
+    return above - row < row - below ? above : below;
+  };
+  const auto node_index = [spacing, last_row, num_nodes](int node_row) {
+    return node_row == last_row ? num_nodes - 1 : node_row / spacing;
   };
   struct LoopSource {
     const common::LoopClosure* closure;
@@ -197,29 +220,47 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   };
   std::vector<LoopSource> sources;
   for (const common::LoopClosure& closure : closures) {
-    const CachedClosure& cached = Constraints(closure);
+    CachedClosure& cached = Constraints(closure);
     for (size_t p = 0; p < cached.constraints.size(); ++p) {
       const common::RelativePoseConstraint& c = cached.constraints[p];
-      const int na = nearest_node(c.from), nb = nearest_node(c.to);
-      if (na == nb) continue;
-      // T_na_nb = T_na_a * T_a_b * T_b_nb, each with its covariance.
-      UncertainPose2 z;
-      z.pose = c.measurement;
-      z.covariance = SymmetricInverse(c.information);
-      const UncertainPose2 snapped = ComposeUncertain(
-          ComposeUncertain(RelativeOdometry(increments_, node_rows[na], c.from), z),
-          RelativeOdometry(increments_, c.to, node_rows[nb]));
+      const int na_row = nearest_node_row(c.from), nb_row = nearest_node_row(c.to);
+      if (na_row == nb_row) continue;
+      Snapped& snapped = cached.snapped[p];
+      if (snapped.from_node_row != na_row || snapped.to_node_row != nb_row) {
+        // T_na_nb = T_na_a * T_a_b * T_b_nb, each with its covariance.
+        UncertainPose2 z;
+        z.pose = c.measurement;
+        z.covariance = SymmetricInverse(c.information);
+        const UncertainPose2 moved =
+            ComposeUncertain(ComposeUncertain(RelativeOdometry(increments_, na_row, c.from), z),
+                             RelativeOdometry(increments_, c.to, nb_row));
+        snapped.from_node_row = na_row;
+        snapped.to_node_row = nb_row;
+        snapped.measurement = moved.pose;
+        snapped.information = SymmetricInverse(moved.covariance);
+      }
       common::RelativePoseConstraint g;
-      g.from = na;
-      g.to = nb;
-      g.measurement = snapped.pose;
-      g.information = SymmetricInverse(snapped.covariance);
+      g.from = node_index(na_row);
+      g.to = node_index(nb_row);
+      g.measurement = snapped.measurement;
+      g.information = snapped.information;
       g.is_loop = true;
-      sources.push_back({&closure, &cached, static_cast<int>(p), graph.AddConstraint(g)});
+      const bool was_rejected =
+          rejected_.count({closure.row, closure.matched_row, static_cast<int>(p)}) > 0;
+      sources.push_back(
+          {&closure, &cached, static_cast<int>(p), graph.AddConstraint(g, was_rejected)});
     }
   }
 
   const PoseGraphSummary summary = graph.Solve();
+  for (const LoopSource& s : sources) {
+    const std::tuple<int, int, int> key(s.closure->row, s.closure->matched_row, s.pair);
+    if (graph.results()[s.graph_index].rejected) {
+      rejected_.insert(key);
+    } else {
+      rejected_.erase(key);
+    }
+  }
   solved_rows_ = node_rows;
   solved_poses_ = graph.poses();
 

@@ -11,6 +11,8 @@
 #pragma once
 
 #include <map>
+#include <set>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -30,11 +32,13 @@ struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
   /// backend.keyframe_spacing_rows: rows between graph nodes (>= 1; 1 = a node per row).
-  int keyframe_spacing_rows = 10;
+  int keyframe_spacing_rows = 20;
   /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
   double min_distance_std_m = 0.01;              ///< floor of the distance std per row [m], > 0
   double min_heading_increment_std_rad = 3.5e-4;  ///< floor of the heading std per row [rad], > 0
   double lateral_std_m = 0.002;                   ///< lateral std per row [m], > 0
+  /// Extra heading std per row in proportion to the row's turn |dphi| [-], >= 0 (gyro scale).
+  double heading_scale_std_ratio = 0.0;
   /// backend.constraint.*: closure to constraint.
   ConstraintModelOptions constraint;
   /// backend.robust.* and backend.solver.*: loss, rejection and limits (for the final solve).
@@ -111,13 +115,20 @@ class Smoother {
   int num_rows() const { return num_rows_; }
 
  private:
+  /// A row constraint moved onto its nearest nodes (cached while those nodes stay the same).
+  struct Snapped {
+    int from_node_row = -1, to_node_row = -1;
+    common::Pose2 measurement;
+    Eigen::Matrix3d information;
+  };
   struct CachedClosure {
     RefinedClosure refined;
     std::vector<common::RelativePoseConstraint> constraints;  // between rows
+    std::vector<Snapped> snapped;                             // one per constraint
   };
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
-  const CachedClosure& Constraints(const common::LoopClosure& closure);
+  CachedClosure& Constraints(const common::LoopClosure& closure);
   /// Node rows of a graph over [0, last_row].
   std::vector<int> NodeRows(int last_row) const;
   /// Solves the graph over [0, last_row] with the given closures.
@@ -133,8 +144,12 @@ class Smoother {
   std::vector<common::Pose2> dr_;
   std::vector<UncertainPose2> increments_;  // [i]: row i in row i-1's frame (i >= 1)
   std::vector<double> travelled_;           // cumulative distance per row [m]
+  std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
   std::map<ClosureKey, CachedClosure> cache_;
   std::vector<ClosureKey> last_keys_;
+  /// Loop constraints (row, matched_row, pair) the last solve that saw them rejected: they start
+  /// the next solve outside the graph and come back in when the solution agrees with them.
+  std::set<std::tuple<int, int, int>> rejected_;
   bool has_update_ = false;
 
   // The last solution: node rows and their poses.

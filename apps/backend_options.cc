@@ -1,0 +1,74 @@
+#include "apps/backend_options.h"
+
+#include "common/angles.h"
+#include "common/error.h"
+
+namespace wheelslam::apps {
+
+backend::BackendOptions ReadBackendOptions(common::Config& config) {
+  backend::BackendOptions o;
+  o.enabled = config.GetBool("backend.enabled", o.enabled);
+  o.keyframe_spacing_rows = config.GetInt("backend.keyframe_spacing_rows", o.keyframe_spacing_rows);
+  o.solve_every_update = config.GetBool("backend.solve_every_update", o.solve_every_update);
+  o.compute_covariance = config.GetBool("backend.compute_covariance", o.compute_covariance);
+
+  o.min_distance_std_m = config.GetDouble("backend.odometry.min_distance_std_m",
+                                          o.min_distance_std_m);
+  o.min_heading_increment_std_rad = common::DegToRad(
+      config.GetDouble("backend.odometry.min_heading_increment_std_deg",
+                       common::RadToDeg(o.min_heading_increment_std_rad)));
+  o.lateral_std_m = config.GetDouble("backend.odometry.lateral_std_m", o.lateral_std_m);
+  o.heading_scale_std_ratio = config.GetDouble("backend.odometry.heading_scale_std_ratio",
+                                               o.heading_scale_std_ratio);
+
+  backend::ConstraintModelOptions& c = o.constraint;
+  c.sequence_length = config.GetInt("backend.constraint.sequence_length", c.sequence_length);
+  c.max_lag_rows = config.GetInt("backend.constraint.max_lag_rows", c.max_lag_rows);
+  c.subsample = config.GetBool("backend.constraint.subsample", c.subsample);
+  c.pairs = config.GetInt("backend.constraint.pairs", c.pairs);
+  c.pair_spacing_rows = config.GetInt("backend.constraint.pair_spacing_rows", c.pair_spacing_rows);
+  c.along_track_std_m = config.GetDouble("backend.constraint.along_track_std_m",
+                                         c.along_track_std_m);
+  c.cross_track_std_m = config.GetDouble("backend.constraint.cross_track_std_m",
+                                         c.cross_track_std_m);
+  c.heading_std_rad = common::DegToRad(config.GetDouble(
+      "backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad)));
+  c.split_information = config.GetBool("backend.constraint.split_information",
+                                       c.split_information);
+
+  backend::PoseGraphOptions& g = o.graph;
+  const std::string loss =
+      config.GetString("backend.robust.loss", backend::LossKindName(g.loop_loss));
+  if (!backend::ParseLossKind(loss, &g.loop_loss)) {
+    config.Fail("backend.robust.loss", "expected none, huber, cauchy or dcs, got '" + loss + "'");
+  }
+  g.loop_loss_scale = config.GetDouble("backend.robust.scale", g.loop_loss_scale);
+  g.graduated = config.GetBool("backend.robust.graduated", g.graduated);
+  g.gnc_quantile = config.GetDouble("backend.robust.gnc_quantile", g.gnc_quantile);
+  g.gnc_factor = config.GetDouble("backend.robust.gnc_factor", g.gnc_factor);
+  g.gnc_stage_iterations =
+      config.GetInt("backend.robust.gnc_stage_iterations", g.gnc_stage_iterations);
+  g.reject_outliers = config.GetBool("backend.robust.reject_outliers", g.reject_outliers);
+  g.rejection_chi2 = config.GetDouble("backend.robust.rejection_chi2", g.rejection_chi2);
+  g.max_rejection_rounds =
+      config.GetInt("backend.robust.max_rejection_rounds", g.max_rejection_rounds);
+  g.max_iterations = config.GetInt("backend.solver.max_iterations", g.max_iterations);
+  o.incremental_max_iterations =
+      config.GetInt("backend.solver.incremental_max_iterations", o.incremental_max_iterations);
+  g.function_tolerance = config.GetDouble("backend.solver.function_tolerance",
+                                          g.function_tolerance);
+  g.gradient_tolerance = config.GetDouble("backend.solver.gradient_tolerance",
+                                          g.gradient_tolerance);
+  g.parameter_tolerance = config.GetDouble("backend.solver.parameter_tolerance",
+                                           g.parameter_tolerance);
+  g.num_threads = config.GetInt("backend.solver.num_threads", g.num_threads);
+
+  try {
+    o.Validate();
+  } catch (const common::ConfigError& e) {
+    throw common::ConfigError(config.source() + ": " + e.what());
+  }
+  return o;
+}
+
+}  // namespace wheelslam::apps
