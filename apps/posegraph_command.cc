@@ -22,13 +22,13 @@ namespace {
 struct PosegraphArgs {
   std::string input;
   std::string output;
-  std::string loss = "dcs";
-  double scale = 1.0;
+  std::string loss = backend::LossKindName(backend::PoseGraphOptions().loop_loss);
+  double scale = backend::PoseGraphOptions().loop_loss_scale;
   bool no_reject = false;
   bool no_graduated = false;
-  double gnc_quantile = 0.5;
-  double rejection_chi2 = 16.27;
-  int max_iterations = 100;
+  double gnc_quantile = backend::PoseGraphOptions().gnc_quantile;
+  double rejection_chi2 = backend::PoseGraphOptions().rejection_chi2;
+  int max_iterations = backend::PoseGraphOptions().max_iterations;
   std::string ground_truth;
   int false_loops = 0;
   uint64_t seed = 1;

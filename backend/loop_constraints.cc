@@ -26,7 +26,11 @@ double RollCorrelation(const std::vector<common::DrRow>& rows, int a, int b, int
     sbb += db * db;
     sab += da * db;
   }
-  if (!(saa > 0.0) || !(sbb > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  // A flat profile (std below 1e-10 rad, rounding of a constant) has no correlation.
+  constexpr double kMinVariance = 1e-20;
+  if (!(saa > kMinVariance * length) || !(sbb > kMinVariance * length)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
   return sab / std::sqrt(saa * sbb);
 }
 

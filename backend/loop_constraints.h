@@ -20,6 +20,7 @@
 
 #include <vector>
 
+#include "common/angles.h"
 #include "common/dr_types.h"
 #include "common/loop_closure.h"
 
@@ -43,7 +44,7 @@ struct ConstraintModelOptions {
   /// position in one lane; heading: 2 deg of road straightness and steering.
   double along_track_std_m = 0.6;
   double cross_track_std_m = 0.75;
-  double heading_std_rad = 0.0349065850398866;  // 2 deg
+  double heading_std_rad = common::DegToRad(2.0);
   /// Give each pair 1 / pairs of the information (they share one alignment).
   bool split_information = true;
 };
@@ -57,7 +58,7 @@ struct RefinedClosure {
 };
 
 /// Pearson correlation of rows[a-L+1 .. a] and rows[b-L+1 .. b] (roll); NaN when either
-/// sequence has zero variance or reaches before row 0.
+/// sequence is flat (std below 1e-10 rad) or reaches before row 0.
 double RollCorrelation(const std::vector<common::DrRow>& rows, int a, int b, int length);
 
 /// Step 1 above. Rows searched stay in [L - 1, i - 1].

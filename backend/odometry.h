@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "backend/se2_covariance.h"
+#include "common/angles.h"
 #include "common/dr_types.h"
 #include "common/pose2.h"
 
@@ -22,9 +23,9 @@ namespace wheelslam::backend {
 
 struct OdometryNoise {
   double distance_std_ratio = 0.05;           ///< sigma_d = ratio * d [-], >= 0
-  double heading_increment_std_rad = 8.7e-4;  ///< sigma_h per row [rad], >= 0
+  double heading_increment_std_rad = common::DegToRad(0.05);  ///< sigma_h per row [rad], >= 0
   double min_distance_std_m = 0.01;           ///< floor of sigma_d [m], > 0
-  double min_heading_increment_std_rad = 3.5e-4;  ///< floor of sigma_h [rad], > 0
+  double min_heading_increment_std_rad = common::DegToRad(0.02);  ///< floor of sigma_h [rad], > 0
   double lateral_std_m = 0.002;               ///< sigma_l per row [m], > 0
   /// Heading-increment std proportional to the turn, sigma_h^2 += (ratio * dphi)^2 [-], >= 0:
   /// a gyro scale-factor error, which the front-end's motion model does not have.

@@ -24,8 +24,11 @@ struct PoseGraphOptions {
   /// Loss on loop constraints: none | huber | cauchy | dcs. Odometry never gets a loss.
   LossKind loop_loss = LossKind::kDcs;
   /// Huber/Cauchy: scale a on the whitened residual norm (> 0); DCS: Phi on the squared
-  /// whitened residual (> 0). 1 is the value DCS's authors recommend.
-  double loop_loss_scale = 1.0;
+  /// whitened residual (> 0). 7.81, the 95 % chi-square quantile for 3 degrees of freedom,
+  /// keeps loops that agree with the graph at full weight when their information is honest
+  /// (DCS's authors use 1 on graphs whose information is conservative; with calibrated
+  /// information 1 down-weights true loops, see backend/README.md).
+  double loop_loss_scale = 7.81;
   /// Graduated non-convexity (after Yang et al., RA-L 2020) for the dcs and cauchy losses: solve
   /// first with the loss's scale widened by mu until the `gnc_quantile` quantile of the loops'
   /// initial r^T r is in its quadratic zone (mu = that quantile / scale), then shrink mu by

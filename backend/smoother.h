@@ -21,6 +21,7 @@
 #include "backend/loop_constraints.h"
 #include "backend/odometry.h"
 #include "backend/pose_graph.h"
+#include "common/angles.h"
 #include "common/dr_types.h"
 #include "common/loop_closure.h"
 #include "common/pose2.h"
@@ -35,7 +36,8 @@ struct BackendOptions {
   int keyframe_spacing_rows = 20;
   /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
   double min_distance_std_m = 0.01;              ///< floor of the distance std per row [m], > 0
-  double min_heading_increment_std_rad = 3.5e-4;  ///< floor of the heading std per row [rad], > 0
+  /// floor of the heading std per row [rad], > 0 (0.02 deg)
+  double min_heading_increment_std_rad = common::DegToRad(0.02);
   double lateral_std_m = 0.002;                   ///< lateral std per row [m], > 0
   /// Extra heading std per row in proportion to the row's turn |dphi| [-], >= 0 (gyro scale).
   double heading_scale_std_ratio = 0.0;

@@ -1,0 +1,187 @@
+// The Smoother on a synthetic circuit with ground truth: the dead reckoning it starts from, the
+// accuracy gain from closures, a false closure rejected, the update protocol (re-solve only
+// when the closure set changes, lineage switches), covariances and argument checks.
+#include "backend/smoother.h"
+
+#include <cmath>
+#include <algorithm>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "backend/trajectory_metrics.h"
+#include "common/angles.h"
+#include "common/error.h"
+#include "tests/backend/synthetic_circuit.h"
+
+namespace wheelslam::backend {
+namespace {
+
+using testing::SyntheticCircuit;
+
+TEST(SmootherTest, DeadReckoningIsTheReferenceIntegration) {
+  const SyntheticCircuit world(2, 1);
+  const int n = static_cast<int>(world.rows.size()) - 7;
+  const Smoother smoother(BackendOptions(), world.rows, n, world.initial_heading, 0.05,
+                          common::DegToRad(0.05));
+  ASSERT_EQ(static_cast<int>(smoother.dead_reckoning().size()), n);
+  // frontend-reference.md, "Reference dead reckoning", written out once more.
+  double north = 0, east = 0, h = world.initial_heading;
+  for (int i = 0; i < n; ++i) {
+    if (i > 0) {
+      const common::DrRow& r = world.rows[i];
+      const double phi = common::WrapOnce(h + r.heading_increment / 2);
+      north += r.distance * std::cos(phi);
+      east += r.distance * std::sin(phi);
+      h = common::WrapOnce(h + r.heading_increment);
+    }
+    ASSERT_EQ(smoother.dead_reckoning()[i].north, north) << "row " << i;
+    ASSERT_EQ(smoother.dead_reckoning()[i].east, east) << "row " << i;
+    ASSERT_EQ(smoother.dead_reckoning()[i].heading, h) << "row " << i;
+  }
+}
+
+/// Feeds the closures row by row as the front-end would (all closures up to the row).
+Smoother RunOnline(const SyntheticCircuit& world, const BackendOptions& options,
+                   const std::vector<common::LoopClosure>& closures, int* solves = nullptr) {
+  const int n = static_cast<int>(world.rows.size());
+  Smoother smoother(options, world.rows, n, world.initial_heading, 0.0, 0.0);
+  std::vector<common::LoopClosure> lineage;
+  size_t next = 0;
+  int count = 0;
+  for (int row = 0; row < n; ++row) {
+    while (next < closures.size() && closures[next].row <= row) lineage.push_back(closures[next++]);
+    count += smoother.Update(row, lineage) ? 1 : 0;
+  }
+  smoother.Finish(lineage);
+  if (solves != nullptr) *solves = count;
+  return smoother;
+}
+
+TEST(SmootherTest, ClosuresMakeTheTrajectoryMuchMoreAccurate) {
+  for (uint64_t seed : {1, 2}) {
+    const SyntheticCircuit world(4, seed);
+    int solves = 0;
+    const Smoother smoother = RunOnline(world, BackendOptions(), world.closures, &solves);
+    ASSERT_EQ(smoother.poses().size(), world.truth.size());
+    const TrajectoryError dr = CompareTrajectories(smoother.dead_reckoning(), world.truth);
+    const TrajectoryError smoothed = CompareTrajectories(smoother.poses(), world.truth);
+    EXPECT_GT(dr.position_rmse, 5.0) << "the test needs a drifting dead reckoning";
+    EXPECT_LT(smoothed.position_rmse, 0.2 * dr.position_rmse) << "seed " << seed;
+    EXPECT_LT(smoothed.heading_rmse, 0.5 * dr.heading_rmse) << "seed " << seed;
+    // One re-solve per row that added a closure, then the final one.
+    EXPECT_EQ(solves, static_cast<int>(world.closures.size()));
+    EXPECT_EQ(smoother.solves().size(), world.closures.size() + 1);
+    EXPECT_TRUE(smoother.solves().back().final);
+    EXPECT_TRUE(smoother.solves().back().converged);
+    for (const LoopReport& loop : smoother.loops()) EXPECT_FALSE(loop.rejected);
+  }
+}
+
+TEST(SmootherTest, SmoothedTrajectoryHasNoJumps) {
+  const SyntheticCircuit world(3, 3);
+  const Smoother smoother = RunOnline(world, BackendOptions(), world.closures);
+  const auto& p = smoother.poses();
+  for (size_t i = 1; i < p.size(); ++i) {
+    const double step = std::hypot(p[i].north - p[i - 1].north, p[i].east - p[i - 1].east);
+    ASSERT_NEAR(step, world.rows[i].distance, 0.05) << "row " << i;
+    ASSERT_LT(std::abs(common::WrapAngle(p[i].heading - p[i - 1].heading -
+                                         world.rows[i].heading_increment)),
+              0.01)
+        << "row " << i;
+  }
+}
+
+TEST(SmootherTest, FalseClosureIsRejected) {
+  const SyntheticCircuit world(4, 4);
+  std::vector<common::LoopClosure> closures = world.closures;
+  // Row 1500 (third lap) claimed to be at the first lap's row 150 + half a lap: the far side.
+  const common::LoopClosure wrong{1500, 150 + world.rows_per_lap / 2, 0.5, 3};
+  closures.push_back(wrong);
+  std::sort(closures.begin(), closures.end(),
+            [](const auto& a, const auto& b) { return a.row < b.row; });
+  const Smoother smoother = RunOnline(world, BackendOptions(), closures);
+  int false_pairs = 0;
+  for (const LoopReport& loop : smoother.loops()) {
+    const bool is_false = loop.closure.row == wrong.row && loop.closure.matched_row == wrong.matched_row;
+    if (is_false) {
+      ++false_pairs;
+      EXPECT_TRUE(loop.rejected);
+      EXPECT_EQ(loop.weight, 0.0);
+      EXPECT_GT(loop.residual, 10.0);
+    } else {
+      EXPECT_FALSE(loop.rejected) << loop.closure.row;
+    }
+  }
+  EXPECT_GT(false_pairs, 0);
+  const Smoother clean = RunOnline(world, BackendOptions(), world.closures);
+  EXPECT_NEAR(CompareTrajectories(smoother.poses(), world.truth).position_rmse,
+              CompareTrajectories(clean.poses(), world.truth).position_rmse, 0.05);
+}
+
+TEST(SmootherTest, ResolvesOnlyWhenTheClosureSetChanges) {
+  const SyntheticCircuit world(3, 5);
+  Smoother smoother(BackendOptions(), world.rows, static_cast<int>(world.rows.size()),
+                    world.initial_heading, 0.05, common::DegToRad(0.05));
+  const std::vector<common::LoopClosure> a(world.closures.begin(), world.closures.begin() + 5);
+  std::vector<common::LoopClosure> b(world.closures.begin(), world.closures.begin() + 3);
+  const int row = world.closures[8].row;
+  EXPECT_FALSE(smoother.Update(row - 3, {}));     // nothing to smooth
+  EXPECT_TRUE(smoother.Update(row - 2, a));       // new closures
+  EXPECT_FALSE(smoother.Update(row - 1, a));      // same set
+  EXPECT_TRUE(smoother.Update(row, b));           // lineage switch: fewer closures
+  b.push_back(world.closures[7]);
+  EXPECT_TRUE(smoother.Update(row + 1, b));       // another lineage
+  EXPECT_EQ(smoother.solves().size(), 3u);
+  EXPECT_EQ(smoother.solves()[1].row, row);
+  EXPECT_EQ(smoother.solves()[1].num_loops, 3 * BackendOptions().constraint.pairs);
+  smoother.Finish(b);
+  EXPECT_EQ(smoother.loops().size(), 4u * BackendOptions().constraint.pairs);
+  EXPECT_EQ(smoother.poses().size(), world.rows.size());
+}
+
+TEST(SmootherTest, NodePerRowAndKeyframesAgree) {
+  const SyntheticCircuit world(3, 6);
+  BackendOptions per_row;
+  per_row.keyframe_spacing_rows = 1;
+  per_row.solve_every_update = false;
+  BackendOptions keyframes;
+  keyframes.solve_every_update = false;
+  const Smoother a = RunOnline(world, per_row, world.closures);
+  const Smoother b = RunOnline(world, keyframes, world.closures);
+  ASSERT_EQ(a.solves().size(), 1u);  // only the final solve
+  EXPECT_LT(CompareTrajectories(b.poses(), a.poses()).position_rmse, 0.1);
+}
+
+TEST(SmootherTest, PerRowCovariances) {
+  const SyntheticCircuit world(2, 7);
+  BackendOptions options;
+  options.compute_covariance = true;
+  const Smoother smoother = RunOnline(world, options, world.closures);
+  const auto& cov = smoother.covariances();
+  ASSERT_EQ(cov.size(), world.rows.size());
+  EXPECT_NEAR(cov[0].norm(), 0.0, 1e-12);
+  for (size_t i = 1; i < cov.size(); ++i) {
+    ASSERT_GT(cov[i](0, 0), 0.0) << i;
+    ASSERT_GT(cov[i](2, 2), 0.0) << i;
+    ASSERT_LT(cov[i].trace(), 100.0) << i;
+  }
+}
+
+TEST(SmootherTest, BadArguments) {
+  const SyntheticCircuit world(2, 8);
+  const int n = static_cast<int>(world.rows.size());
+  EXPECT_THROW(Smoother(BackendOptions(), world.rows, n + 1, 0.0, 0.0, 0.0),
+               std::invalid_argument);
+  EXPECT_THROW(Smoother(BackendOptions(), world.rows, n, 0.0, -0.1, 0.0), std::invalid_argument);
+  BackendOptions bad;
+  bad.keyframe_spacing_rows = 0;
+  EXPECT_THROW(Smoother(bad, world.rows, n, 0.0, 0.0, 0.0), common::ConfigError);
+  Smoother smoother(BackendOptions(), world.rows, n, 0.0, 0.0, 0.0);
+  EXPECT_THROW(smoother.Update(n, {}), std::invalid_argument);
+  EXPECT_THROW(smoother.Update(500, {{600, 200, 0.5, 3}}), std::invalid_argument);  // future row
+  EXPECT_THROW(smoother.Update(500, {{400, 450, 0.5, 3}}), std::invalid_argument);  // k >= i
+}
+
+}  // namespace
+}  // namespace wheelslam::backend
