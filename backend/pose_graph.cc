@@ -108,7 +108,8 @@ PoseGraphSummary PoseGraph::Solve() {
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-  problem_options.enable_fast_removal = options_.reject_outliers;
+  // Rejections are rare: linear-time removal beats maintaining a hash set on every solve.
+  problem_options.enable_fast_removal = false;
   ceres::Problem problem(problem_options);
   Pose2Manifold pose_manifold;
   // The wrapper lets the graduated stages change the loss's scale between solves.

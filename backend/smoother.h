@@ -33,7 +33,7 @@ struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
   /// backend.keyframe_spacing_rows: rows between graph nodes (>= 1; 1 = a node per row).
-  int keyframe_spacing_rows = 20;
+  int keyframe_spacing_rows = 40;
   /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
   double min_distance_std_m = 0.01;              ///< floor of the distance std per row [m], > 0
   /// floor of the heading std per row [rad], > 0 (0.02 deg)
