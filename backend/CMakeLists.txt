@@ -10,6 +10,7 @@ add_library(wheelslam_backend
   robust_loss.cc
   se2_covariance.cc
   smoother.cc
+  smoother_io.cc
   trajectory_metrics.cc
 )
 add_library(wheelslam::backend ALIAS wheelslam_backend)

@@ -4,11 +4,13 @@
 #include "backend/smoother.h"
 
 #include <cmath>
+#include <sstream>
 #include <algorithm>
 #include <stdexcept>
 
 #include <gtest/gtest.h>
 
+#include "backend/smoother_io.h"
 #include "backend/trajectory_metrics.h"
 #include "common/angles.h"
 #include "common/error.h"
@@ -114,6 +116,24 @@ TEST(SmootherTest, FalseClosureIsRejected) {
     }
   }
   EXPECT_GT(false_pairs, 0);
+  // loops.csv: a header and one line per constraint; the false one flagged.
+  std::ostringstream csv;
+  WriteLoopsCsv(csv, smoother.loops(), world.rows);
+  std::istringstream lines(csv.str());
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line.rfind("row,time,matched_row,matched_time,correlation,n_above,", 0), 0u);
+  size_t count = 0, flagged = 0;
+  while (std::getline(lines, line)) {
+    ++count;
+    if (line.rfind("1500,", 0) == 0) flagged += line.back() == '1' ? 1 : 0;
+  }
+  EXPECT_EQ(count, smoother.loops().size());
+  EXPECT_EQ(flagged, static_cast<size_t>(false_pairs));
+  const SolveStatistics stats = SummarizeSolves(smoother.solves());
+  EXPECT_EQ(stats.solves, static_cast<int>(smoother.solves().size()));
+  EXPECT_EQ(stats.num_rejected, false_pairs);
+  EXPECT_EQ(stats.num_loops, static_cast<int>(smoother.loops().size()));
   const Smoother clean = RunOnline(world, BackendOptions(), world.closures);
   EXPECT_NEAR(CompareTrajectories(smoother.poses(), world.truth).position_rmse,
               CompareTrajectories(clean.poses(), world.truth).position_rmse, 0.05);
@@ -165,6 +185,20 @@ TEST(SmootherTest, PerRowCovariances) {
     ASSERT_GT(cov[i](0, 0), 0.0) << i;
     ASSERT_GT(cov[i](2, 2), 0.0) << i;
     ASSERT_LT(cov[i].trace(), 100.0) << i;
+  }
+}
+
+TEST(SmootherTest, TinyInputsWithoutClosuresGiveTheDeadReckoning) {
+  const SyntheticCircuit world(1, 9);
+  for (int n : {1, 2, 41, 100}) {
+    Smoother smoother(BackendOptions(), world.rows, n, world.initial_heading, 0.0, 0.0);
+    for (int row = 0; row < n; ++row) EXPECT_FALSE(smoother.Update(row, {}));
+    smoother.Finish({});
+    ASSERT_EQ(static_cast<int>(smoother.poses().size()), n);
+    EXPECT_LT(CompareTrajectories(smoother.poses(), smoother.dead_reckoning()).position_rmse,
+              1e-9)
+        << n;
+    EXPECT_TRUE(smoother.loops().empty());
   }
 }
 
