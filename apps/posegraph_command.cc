@@ -78,7 +78,7 @@ int RunPosegraph(const PosegraphArgs& args) {
         added > 0 ? common::Format(", %d of them random false loops", added).c_str() : "",
         backend::LossKindName(options.loop_loss).c_str());
     std::cout << common::Format(
-        "solved: %d iterations in %d stage(s) + %d round(s), %.3f s, cost %.6g -> %.6g, %s; %d loops "
+        "solved: %d iterations (%d graduated stage(s), %d round(s)), %.3f s, cost %.6g -> %.6g, %s; %d loops "
         "rejected\n",
         summary.iterations, summary.stages - 1, summary.rounds, summary.seconds, summary.initial_cost,
         summary.final_cost, summary.converged ? "converged" : "NOT converged",
