@@ -12,14 +12,14 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   o.solve_every_update = config.GetBool("backend.solve_every_update", o.solve_every_update);
   o.compute_covariance = config.GetBool("backend.compute_covariance", o.compute_covariance);
 
-  o.min_distance_std_m = config.GetDouble("backend.odometry.min_distance_std_m",
-                                          o.min_distance_std_m);
-  o.min_heading_increment_std_rad = common::DegToRad(
-      config.GetDouble("backend.odometry.min_heading_increment_std_deg",
-                       common::RadToDeg(o.min_heading_increment_std_rad)));
+  o.min_distance_std_m =
+      config.GetDouble("backend.odometry.min_distance_std_m", o.min_distance_std_m);
+  o.min_heading_increment_std_rad =
+      common::DegToRad(config.GetDouble("backend.odometry.min_heading_increment_std_deg",
+                                        common::RadToDeg(o.min_heading_increment_std_rad)));
   o.lateral_std_m = config.GetDouble("backend.odometry.lateral_std_m", o.lateral_std_m);
-  o.heading_scale_std_ratio = config.GetDouble("backend.odometry.heading_scale_std_ratio",
-                                               o.heading_scale_std_ratio);
+  o.heading_scale_std_ratio =
+      config.GetDouble("backend.odometry.heading_scale_std_ratio", o.heading_scale_std_ratio);
 
   backend::ConstraintModelOptions& c = o.constraint;
   c.sequence_length = config.GetInt("backend.constraint.sequence_length", c.sequence_length);
@@ -27,14 +27,13 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   c.subsample = config.GetBool("backend.constraint.subsample", c.subsample);
   c.pairs = config.GetInt("backend.constraint.pairs", c.pairs);
   c.pair_spacing_rows = config.GetInt("backend.constraint.pair_spacing_rows", c.pair_spacing_rows);
-  c.along_track_std_m = config.GetDouble("backend.constraint.along_track_std_m",
-                                         c.along_track_std_m);
-  c.cross_track_std_m = config.GetDouble("backend.constraint.cross_track_std_m",
-                                         c.cross_track_std_m);
-  c.heading_std_rad = common::DegToRad(config.GetDouble(
-      "backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad)));
-  c.split_information = config.GetBool("backend.constraint.split_information",
-                                       c.split_information);
+  c.along_track_std_m =
+      config.GetDouble("backend.constraint.along_track_std_m", c.along_track_std_m);
+  c.cross_track_std_m =
+      config.GetDouble("backend.constraint.cross_track_std_m", c.cross_track_std_m);
+  c.heading_std_rad = common::DegToRad(
+      config.GetDouble("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad)));
+  c.split_information = config.GetBool("backend.constraint.split_information", c.split_information);
 
   backend::PoseGraphOptions& g = o.graph;
   const std::string loss =
@@ -55,12 +54,12 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   g.max_iterations = config.GetInt("backend.solver.max_iterations", g.max_iterations);
   o.incremental_max_iterations =
       config.GetInt("backend.solver.incremental_max_iterations", o.incremental_max_iterations);
-  g.function_tolerance = config.GetDouble("backend.solver.function_tolerance",
-                                          g.function_tolerance);
-  g.gradient_tolerance = config.GetDouble("backend.solver.gradient_tolerance",
-                                          g.gradient_tolerance);
-  g.parameter_tolerance = config.GetDouble("backend.solver.parameter_tolerance",
-                                           g.parameter_tolerance);
+  g.function_tolerance =
+      config.GetDouble("backend.solver.function_tolerance", g.function_tolerance);
+  g.gradient_tolerance =
+      config.GetDouble("backend.solver.gradient_tolerance", g.gradient_tolerance);
+  g.parameter_tolerance =
+      config.GetDouble("backend.solver.parameter_tolerance", g.parameter_tolerance);
   g.num_threads = config.GetInt("backend.solver.num_threads", g.num_threads);
 
   try {

@@ -1,10 +1,9 @@
 // `wheelslam posegraph`: solves a 2D g2o pose graph with the back-end's PoseGraph (the same
 // residuals, manifold, robust loop treatment and solver as `wheelslam run`). Edges between
 // non-consecutive vertex ids are loop closures and get the robust treatment.
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <iostream>
-
-#include <CLI/CLI.hpp>
 
 #include "apps/command.h"
 #include "backend/false_loops.h"
@@ -59,7 +58,8 @@ int RunPosegraph(const PosegraphArgs& args) {
     if (graph.fixed[i]) pose_graph.SetFixed(static_cast<int>(i), true);
   }
   // With FIX lines the file chooses the gauge; otherwise the first node stays fixed.
-  const bool any_fixed = std::find(graph.fixed.begin(), graph.fixed.end(), true) != graph.fixed.end();
+  const bool any_fixed =
+      std::find(graph.fixed.begin(), graph.fixed.end(), true) != graph.fixed.end();
   if (any_fixed && !graph.fixed[0]) pose_graph.SetFixed(0, false);
   for (const auto& edge : graph.edges) pose_graph.AddConstraint(edge);
 
@@ -78,16 +78,17 @@ int RunPosegraph(const PosegraphArgs& args) {
         added > 0 ? common::Format(", %d of them random false loops", added).c_str() : "",
         backend::LossKindName(options.loop_loss).c_str());
     std::cout << common::Format(
-        "solved: %d iterations (%d graduated stage(s), %d round(s)), %.3f s, cost %.6g -> %.6g, %s; %d loops "
+        "solved: %d iterations (%d graduated stage(s), %d round(s)), %.3f s, cost %.6g -> %.6g, "
+        "%s; %d loops "
         "rejected\n",
-        summary.iterations, summary.stages - 1, summary.rounds, summary.seconds, summary.initial_cost,
-        summary.final_cost, summary.converged ? "converged" : "NOT converged",
+        summary.iterations, summary.stages - 1, summary.rounds, summary.seconds,
+        summary.initial_cost, summary.final_cost, summary.converged ? "converged" : "NOT converged",
         summary.num_rejected);
     if (!summary.converged) std::cout << "warning: " << summary.message << "\n";
     if (!truth.empty()) {
       const backend::TrajectoryError raw = backend::CompareTrajectories(solution, truth);
-      const backend::TrajectoryError aligned = backend::CompareTrajectories(
-          solution, truth, backend::AlignSE2(solution, truth));
+      const backend::TrajectoryError aligned =
+          backend::CompareTrajectories(solution, truth, backend::AlignSE2(solution, truth));
       std::cout << common::Format(
           "ground truth: position RMSE %.3f m (after SE(2) alignment %.3f m), heading RMSE "
           "%.3f deg (aligned %.3f deg)\n",

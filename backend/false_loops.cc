@@ -18,9 +18,7 @@ int AddRandomFalseLoops(G2oGraph* graph, int count, uint64_t seed) {
     }
   }
   common::Rng rng(common::HashCombine(seed, 0xfa15e100ULL));
-  const auto draw_node = [&rng, n] {
-    return std::min(n - 1, static_cast<int>(rng.Uniform() * n));
-  };
+  const auto draw_node = [&rng, n] { return std::min(n - 1, static_cast<int>(rng.Uniform() * n)); };
   for (int k = 0; k < count; ++k) {
     int a = 0, b = 0;
     while (std::abs(a - b) < 2) {

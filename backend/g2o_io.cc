@@ -62,13 +62,6 @@ std::ifstream OpenOrFail(const std::string& path) {
 
 }  // namespace
 
-int G2oGraph::IndexOf(int id) const {
-  for (size_t i = 0; i < ids.size(); ++i) {
-    if (ids[i] == id) return static_cast<int>(i);
-  }
-  return -1;
-}
-
 int G2oGraph::num_loops() const {
   int n = 0;
   for (const auto& e : edges) n += e.is_loop ? 1 : 0;
@@ -94,8 +87,8 @@ G2oGraph ReadG2o(std::istream& in, const std::string& source) {
     const std::string& tag = t[0];
     if (tag == "VERTEX_SE2") {
       if (t.size() != 5) {
-        Fail(source, line, "VERTEX_SE2 needs 4 fields (id x y theta), got " +
-                               std::to_string(t.size() - 1));
+        Fail(source, line,
+             "VERTEX_SE2 needs 4 fields (id x y theta), got " + std::to_string(t.size() - 1));
       }
       const int id = ParseId(t[1], source, line, "vertex id");
       if (index_of.count(id)) Fail(source, line, "duplicate vertex id " + std::to_string(id));
@@ -156,7 +149,8 @@ G2oGraph ReadG2o(std::istream& in, const std::string& source) {
   }
   for (const auto& [fix_line, id] : fixes) {
     const auto it = index_of.find(id);
-    if (it == index_of.end()) Fail(source, fix_line, "FIX of unknown vertex id " + std::to_string(id));
+    if (it == index_of.end())
+      Fail(source, fix_line, "FIX of unknown vertex id " + std::to_string(id));
     graph.fixed[it->second] = true;
   }
   return graph;
@@ -197,13 +191,14 @@ std::vector<common::Pose2> ReadGroundTruthPoses(const std::string& path, const G
     if (columns == 0) {
       columns = static_cast<int>(t.size());
       if (columns != 3 && columns != 4) {
-        Fail(path, line, "expected 'x y theta' or 'id x y theta', got " +
-                             std::to_string(columns) + " fields");
+        Fail(path, line,
+             "expected 'x y theta' or 'id x y theta', got " + std::to_string(columns) + " fields");
       }
     }
     if (static_cast<int>(t.size()) != columns) {
-      Fail(path, line, "expected " + std::to_string(columns) + " fields like the first line, got " +
-                           std::to_string(t.size()));
+      Fail(path, line,
+           "expected " + std::to_string(columns) + " fields like the first line, got " +
+               std::to_string(t.size()));
     }
     const int off = columns - 3;
     const int id = columns == 4 ? ParseId(t[0], path, line, "id") : data_lines;

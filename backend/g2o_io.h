@@ -18,13 +18,11 @@
 namespace wheelslam::backend {
 
 struct G2oGraph {
-  std::vector<int> ids;                    ///< g2o vertex id of each node, in file order
-  std::vector<common::Pose2> poses;        ///< initial guess of each node
-  std::vector<bool> fixed;                 ///< FIX lines
+  std::vector<int> ids;              ///< g2o vertex id of each node, in file order
+  std::vector<common::Pose2> poses;  ///< initial guess of each node
+  std::vector<bool> fixed;           ///< FIX lines
   /// from/to are node indices (positions in `ids`); is_loop = the ids are not consecutive.
   std::vector<common::RelativePoseConstraint> edges;
-  /// node index of the g2o id, or -1.
-  int IndexOf(int id) const;
   int num_loops() const;
 };
 

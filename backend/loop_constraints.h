@@ -52,9 +52,9 @@ struct ConstraintModelOptions {
 /// A closure after the lag refinement.
 struct RefinedClosure {
   common::LoopClosure closure;
-  int matched_row = 0;             ///< k' (the refined matched row)
-  double fraction = 0.0;           ///< f: row i lies f rows past row k' (|f| <= 0.5)
-  double correlation = 0.0;        ///< Pearson correlation at k' (NaN if undefined)
+  int matched_row = 0;       ///< k' (the refined matched row)
+  double fraction = 0.0;     ///< f: row i lies f rows past row k' (|f| <= 0.5)
+  double correlation = 0.0;  ///< Pearson correlation at k' (NaN if undefined)
 };
 
 /// Pearson correlation of rows[a-L+1 .. a] and rows[b-L+1 .. b] (roll); NaN when either

@@ -22,11 +22,11 @@
 namespace wheelslam::backend {
 
 struct OdometryNoise {
-  double distance_std_ratio = 0.05;           ///< sigma_d = ratio * d [-], >= 0
-  double heading_increment_std_rad = common::DegToRad(0.05);  ///< sigma_h per row [rad], >= 0
-  double min_distance_std_m = 0.01;           ///< floor of sigma_d [m], > 0
+  double distance_std_ratio = 0.05;                               ///< sigma_d = ratio * d [-], >= 0
+  double heading_increment_std_rad = common::DegToRad(0.05);      ///< sigma_h per row [rad], >= 0
+  double min_distance_std_m = 0.01;                               ///< floor of sigma_d [m], > 0
   double min_heading_increment_std_rad = common::DegToRad(0.02);  ///< floor of sigma_h [rad], > 0
-  double lateral_std_m = 0.002;               ///< sigma_l per row [m], > 0
+  double lateral_std_m = 0.002;                                   ///< sigma_l per row [m], > 0
   /// Heading-increment std proportional to the turn, sigma_h^2 += (ratio * dphi)^2 [-], >= 0:
   /// a gyro scale-factor error, which the front-end's motion model does not have.
   double heading_scale_std_ratio = 0.0;
@@ -43,7 +43,8 @@ UncertainPose2 RowIncrement(const common::DrRow& row, const OdometryNoise& noise
 /// with the propagated covariance (zero when from == to).
 UncertainPose2 ChainIncrements(const std::vector<UncertainPose2>& increments, int from, int to);
 
-/// Pose of row `to` in the frame of row `from`, for either order (inverting the chain if to < from).
+/// Pose of row `to` in the frame of row `from`, for either order (inverting the chain if to <
+/// from).
 UncertainPose2 RelativeOdometry(const std::vector<UncertainPose2>& increments, int from, int to);
 
 }  // namespace wheelslam::backend

@@ -1,13 +1,13 @@
 #include "backend/pose_graph.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <sstream>
 #include <utility>
-
-#include <ceres/ceres.h>
 
 #include "backend/angle_manifold.h"
 #include "backend/relative_pose_cost.h"
@@ -55,7 +55,8 @@ void PoseGraphOptions::Validate() const {
 PoseGraph::PoseGraph(const PoseGraphOptions& options) : options_(options) { options_.Validate(); }
 
 int PoseGraph::AddNode(const common::Pose2& initial_guess) {
-  poses_.push_back({initial_guess.north, initial_guess.east, common::WrapAngle(initial_guess.heading)});
+  poses_.push_back(
+      {initial_guess.north, initial_guess.east, common::WrapAngle(initial_guess.heading)});
   fixed_.push_back(poses_.size() == 1);
   return num_nodes() - 1;
 }
@@ -113,8 +114,8 @@ PoseGraphSummary PoseGraph::Solve() {
   ceres::Problem problem(problem_options);
   Pose2Manifold pose_manifold;
   // The wrapper lets the graduated stages change the loss's scale between solves.
-  ceres::LossFunctionWrapper loop_loss(MakeLoss(options_.loop_loss, options_.loop_loss_scale).release(),
-                                       ceres::TAKE_OWNERSHIP);
+  ceres::LossFunctionWrapper loop_loss(
+      MakeLoss(options_.loop_loss, options_.loop_loss_scale).release(), ceres::TAKE_OWNERSHIP);
   const bool has_loss = options_.loop_loss != LossKind::kNone;
 
   for (int i = 0; i < num_nodes(); ++i) {
@@ -124,9 +125,9 @@ PoseGraphSummary PoseGraph::Solve() {
   std::vector<ceres::ResidualBlockId> blocks(num_constraints(), nullptr);
   const auto add_block = [&](int k) {
     const common::RelativePoseConstraint& c = constraints_[k];
-    blocks[k] = problem.AddResidualBlock(
-        new RelativePoseCost(c.measurement, sqrt_information_[k]),
-        c.is_loop && has_loss ? &loop_loss : nullptr, poses_[c.from].data(), poses_[c.to].data());
+    blocks[k] = problem.AddResidualBlock(new RelativePoseCost(c.measurement, sqrt_information_[k]),
+                                         c.is_loop && has_loss ? &loop_loss : nullptr,
+                                         poses_[c.from].data(), poses_[c.to].data());
   };
   for (int k = 0; k < num_constraints(); ++k) {
     results_[k] = ConstraintResult();
@@ -189,8 +190,7 @@ PoseGraphSummary PoseGraph::Solve() {
     stage_options.max_num_iterations = options_.gnc_stage_iterations;
     ceres::Solver::Summary ceres_summary;
     ceres::Solve(stage_options, &problem, &ceres_summary);
-    summary.iterations +=
-        ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
+    summary.iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
     ++summary.stages;
     mu = std::max(1.0, mu / options_.gnc_factor);
   }
@@ -202,8 +202,7 @@ PoseGraphSummary PoseGraph::Solve() {
     ceres::Solver::Summary ceres_summary;
     ceres::Solve(solver_options, &problem, &ceres_summary);
     summary.final_cost = ceres_summary.final_cost;
-    summary.iterations +=
-        ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
+    summary.iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
     summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
     summary.message = ceres_summary.message;
     summary.rounds = round + 1;
@@ -266,8 +265,7 @@ PoseGraphSummary PoseGraph::Solve() {
     }
   }
 
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 

@@ -6,11 +6,10 @@
 // and the graph re-solved, until no loop is dropped.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "backend/robust_loss.h"
 #include "common/loop_closure.h"
@@ -80,8 +79,8 @@ struct PoseGraphSummary {
 
 /// The state of one constraint after Solve().
 struct ConstraintResult {
-  double chi2 = 0.0;     ///< r^T r = e^T I e at the solution
-  double weight = 1.0;   ///< the robust loss's weight rho'(chi2) (1 for odometry); 0 if rejected
+  double chi2 = 0.0;    ///< r^T r = e^T I e at the solution
+  double weight = 1.0;  ///< the robust loss's weight rho'(chi2) (1 for odometry); 0 if rejected
   bool rejected = false;
 };
 

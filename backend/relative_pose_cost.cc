@@ -1,8 +1,7 @@
 #include "backend/relative_pose_cost.h"
 
-#include <cmath>
-
 #include <Eigen/Cholesky>
+#include <cmath>
 
 #include "common/angles.h"
 

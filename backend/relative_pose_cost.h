@@ -10,8 +10,9 @@
 // only by accident when I is diagonal).
 #pragma once
 
-#include <Eigen/Core>
 #include <ceres/sized_cost_function.h>
+
+#include <Eigen/Core>
 
 #include "common/pose2.h"
 

@@ -11,10 +11,10 @@
 //           rho is bounded (by 3 Phi): a false closure far from consistent costs a constant.
 #pragma once
 
+#include <ceres/loss_function.h>
+
 #include <memory>
 #include <string>
-
-#include <ceres/loss_function.h>
 
 namespace wheelslam::backend {
 

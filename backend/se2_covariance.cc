@@ -9,8 +9,8 @@ UncertainPose2 ComposeUncertain(const UncertainPose2& a, const UncertainPose2& b
   out.pose = common::Compose(a.pose, b.pose);
   const double c = std::cos(a.pose.heading), s = std::sin(a.pose.heading);
   Eigen::Matrix3d ja;
-  ja << 1.0, 0.0, -(out.pose.east - a.pose.east), 0.0, 1.0, out.pose.north - a.pose.north, 0.0,
-      0.0, 1.0;
+  ja << 1.0, 0.0, -(out.pose.east - a.pose.east), 0.0, 1.0, out.pose.north - a.pose.north, 0.0, 0.0,
+      1.0;
   Eigen::Matrix3d jb;
   jb << c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0;
   out.covariance = ja * a.covariance * ja.transpose() + jb * b.covariance * jb.transpose();

@@ -1,11 +1,10 @@
 #include "backend/smoother.h"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
-
-#include <Eigen/LU>
 
 #include "common/angles.h"
 #include "common/error.h"
@@ -37,7 +36,8 @@ void BackendOptions::Validate() const {
     Invalid("backend.odometry.min_heading_increment_std_deg",
             common::RadToDeg(min_heading_increment_std_rad), "must be > 0");
   }
-  if (!(lateral_std_m > 0.0)) Invalid("backend.odometry.lateral_std_m", lateral_std_m, "must be > 0");
+  if (!(lateral_std_m > 0.0))
+    Invalid("backend.odometry.lateral_std_m", lateral_std_m, "must be > 0");
   if (!(heading_scale_std_ratio >= 0.0)) {
     Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio, "must be >= 0");
   }
@@ -45,7 +45,8 @@ void BackendOptions::Validate() const {
   if (c.sequence_length < 3) {
     Invalid("backend.constraint.sequence_length", c.sequence_length, "must be >= 3");
   }
-  if (c.max_lag_rows < 0) Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be >= 0");
+  if (c.max_lag_rows < 0)
+    Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be >= 0");
   if (c.pairs < 1) Invalid("backend.constraint.pairs", c.pairs, "must be >= 1");
   if (c.pair_spacing_rows < 1) {
     Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows, "must be >= 1");
@@ -53,8 +54,7 @@ void BackendOptions::Validate() const {
   if ((c.pairs - 1) * c.pair_spacing_rows >= c.sequence_length) {
     Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows,
             "must keep (pairs - 1) * spacing below backend.constraint.sequence_length (" +
-                std::to_string(c.sequence_length) + ") with " + std::to_string(c.pairs) +
-                " pairs");
+                std::to_string(c.sequence_length) + ") with " + std::to_string(c.pairs) + " pairs");
   }
   if (!(c.along_track_std_m > 0.0)) {
     Invalid("backend.constraint.along_track_std_m", c.along_track_std_m, "must be > 0");
@@ -79,8 +79,8 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
     : options_(options), num_rows_(num_rows) {
   options_.Validate();
   if (num_rows < 1 || num_rows > static_cast<int>(rows.size())) {
-    throw std::invalid_argument("Smoother: num_rows " + std::to_string(num_rows) +
-                                " outside [1, " + std::to_string(rows.size()) + "]");
+    throw std::invalid_argument("Smoother: num_rows " + std::to_string(num_rows) + " outside [1, " +
+                                std::to_string(rows.size()) + "]");
   }
   if (!(distance_std_ratio >= 0.0) || !(heading_increment_std_rad >= 0.0) ||
       !std::isfinite(distance_std_ratio) || !std::isfinite(heading_increment_std_rad) ||
@@ -138,8 +138,8 @@ common::Pose2 Smoother::WarmStart(int row) const {
 
 bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures) {
   if (row < 0 || row >= num_rows_) {
-    throw std::invalid_argument("Smoother::Update: row " + std::to_string(row) +
-                                " outside [0, " + std::to_string(num_rows_) + ")");
+    throw std::invalid_argument("Smoother::Update: row " + std::to_string(row) + " outside [0, " +
+                                std::to_string(num_rows_) + ")");
   }
   std::vector<ClosureKey> keys;
   keys.reserve(closures.size());
@@ -293,9 +293,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     loop.rejected = result.rejected;
     loops_.push_back(loop);
   }
-  RecoverRows(node_rows, solved_poses_,
-              graph_options.compute_covariance && summary.covariance_ok ? &graph.covariances()
-                                                                        : nullptr);
+  RecoverRows(
+      node_rows, solved_poses_,
+      graph_options.compute_covariance && summary.covariance_ok ? &graph.covariances() : nullptr);
 }
 
 void Smoother::RecoverRows(const std::vector<int>& node_rows,
@@ -313,13 +313,12 @@ void Smoother::RecoverRows(const std::vector<int>& node_rows,
       const common::Pose2 forward = common::Compose(nodes[j], common::Between(dr_[r0], dr_[r]));
       const common::Pose2 backward =
           common::Compose(nodes[j + 1], common::Between(dr_[r1], dr_[r]));
-      const double alpha =
-          span > 0.0 ? (travelled_[r] - travelled_[r0]) / span
-                     : static_cast<double>(r - r0) / static_cast<double>(r1 - r0);
+      const double alpha = span > 0.0 ? (travelled_[r] - travelled_[r0]) / span
+                                      : static_cast<double>(r - r0) / static_cast<double>(r1 - r0);
       poses_[r] = {(1.0 - alpha) * forward.north + alpha * backward.north,
                    (1.0 - alpha) * forward.east + alpha * backward.east,
-                   common::WrapAngle(forward.heading +
-                                     alpha * common::WrapAngle(backward.heading - forward.heading))};
+                   common::WrapAngle(forward.heading + alpha * common::WrapAngle(backward.heading -
+                                                                                 forward.heading))};
       if (node_covariances != nullptr) {
         const bool nearer_start = alpha <= 0.5;
         const size_t n = nearer_start ? j : j + 1;

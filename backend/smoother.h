@@ -10,13 +10,12 @@
 // trajectory is continuous and equals DR's shape between nodes.
 #pragma once
 
+#include <Eigen/Core>
 #include <map>
 #include <set>
 #include <tuple>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "backend/loop_constraints.h"
 #include "backend/odometry.h"
@@ -35,10 +34,10 @@ struct BackendOptions {
   /// backend.keyframe_spacing_rows: rows between graph nodes (>= 1; 1 = a node per row).
   int keyframe_spacing_rows = 40;
   /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
-  double min_distance_std_m = 0.01;              ///< floor of the distance std per row [m], > 0
+  double min_distance_std_m = 0.01;  ///< floor of the distance std per row [m], > 0
   /// floor of the heading std per row [rad], > 0 (0.02 deg)
   double min_heading_increment_std_rad = common::DegToRad(0.02);
-  double lateral_std_m = 0.002;                   ///< lateral std per row [m], > 0
+  double lateral_std_m = 0.002;  ///< lateral std per row [m], > 0
   /// Extra heading std per row in proportion to the row's turn |dphi| [-], >= 0 (gyro scale).
   double heading_scale_std_ratio = 0.0;
   /// backend.constraint.*: closure to constraint.
@@ -60,16 +59,16 @@ struct BackendOptions {
 };
 
 struct SolveReport {
-  int row = 0;               ///< the newest row in the graph
+  int row = 0;  ///< the newest row in the graph
   int iterations = 0;
-  double seconds = 0.0;      ///< wall time of the whole re-solve (graph construction included)
+  double seconds = 0.0;  ///< wall time of the whole re-solve (graph construction included)
   double initial_cost = 0.0;
   double final_cost = 0.0;
   int num_nodes = 0;
-  int num_loops = 0;         ///< loop constraints in the graph (pairs of all closures)
+  int num_loops = 0;  ///< loop constraints in the graph (pairs of all closures)
   int num_rejected = 0;
   bool converged = false;
-  bool final = false;        ///< the solve of Finish()
+  bool final = false;  ///< the solve of Finish()
 };
 
 /// One loop constraint as used in the final solve.
@@ -77,10 +76,10 @@ struct LoopReport {
   common::LoopClosure closure;  ///< as the front-end accepted it
   int matched_row = 0;          ///< k' after the lag refinement
   double refined_correlation = 0.0;
-  int from_row = 0;             ///< older row of this pair (k' - m)
-  int to_row = 0;               ///< newer row of this pair (i - m)
-  double residual = 0.0;        ///< whitened residual norm sqrt(r^T r) after the final solve
-  double weight = 1.0;          ///< robust weight rho'(r^T r); 0 when rejected
+  int from_row = 0;       ///< older row of this pair (k' - m)
+  int to_row = 0;         ///< newer row of this pair (i - m)
+  double residual = 0.0;  ///< whitened residual norm sqrt(r^T r) after the final solve
+  double weight = 1.0;    ///< robust weight rho'(r^T r); 0 when rejected
   bool rejected = false;
 };
 
@@ -91,8 +90,7 @@ class Smoother {
   /// heading-increment std [rad]) give the dead reckoning and the odometry covariance.
   /// Throws common::ConfigError for invalid options, std::invalid_argument for bad sizes.
   Smoother(const BackendOptions& options, const std::vector<common::DrRow>& rows, int num_rows,
-           double initial_heading_rad, double distance_std_ratio,
-           double heading_increment_std_rad);
+           double initial_heading_rad, double distance_std_ratio, double heading_increment_std_rad);
 
   /// Called after the front-end processed `row`, with ALL accepted closures in the lineage of
   /// the current best particle, ordered by row. If the set differs from the previous call (new
@@ -144,8 +142,8 @@ class Smoother {
   int num_rows_;
   std::vector<common::DrRow> rows_;
   std::vector<common::Pose2> dr_;
-  std::vector<UncertainPose2> increments_;  // [i]: row i in row i-1's frame (i >= 1)
-  std::vector<double> travelled_;           // cumulative distance per row [m]
+  std::vector<UncertainPose2> increments_;         // [i]: row i in row i-1's frame (i >= 1)
+  std::vector<double> travelled_;                  // cumulative distance per row [m]
   std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
   std::map<ClosureKey, CachedClosure> cache_;
   std::vector<ClosureKey> last_keys_;

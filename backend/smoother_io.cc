@@ -13,9 +13,9 @@ void WriteLoopsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
   for (const LoopReport& l : loops) {
     const common::LoopClosure& c = l.closure;
     out << common::Format("%d,%.6f,%d,%.6f,%.12g,%d,%d,%.12g,%d,%d,%.6g,%.6g,%d\n", c.row,
-                          rows[c.row].time, c.matched_row, rows[c.matched_row].time,
-                          c.correlation, c.n_above, l.matched_row, l.refined_correlation,
-                          l.from_row, l.to_row, l.residual, l.weight, l.rejected ? 1 : 0);
+                          rows[c.row].time, c.matched_row, rows[c.matched_row].time, c.correlation,
+                          c.n_above, l.matched_row, l.refined_correlation, l.from_row, l.to_row,
+                          l.residual, l.weight, l.rejected ? 1 : 0);
   }
 }
 

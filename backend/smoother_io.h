@@ -19,17 +19,17 @@ void WriteLoopsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
 
 /// Totals over Smoother::solves() (the re-solves during the run and the final one).
 struct SolveStatistics {
-  int solves = 0;             ///< all solves, the final one included
-  int iterations = 0;         ///< LM iterations, all solves
-  int max_iterations = 0;     ///< of one solve
-  int not_converged = 0;      ///< solves that hit their iteration cap
-  double seconds = 0.0;       ///< wall time of all solves
-  double max_seconds = 0.0;   ///< of one solve
+  int solves = 0;            ///< all solves, the final one included
+  int iterations = 0;        ///< LM iterations, all solves
+  int max_iterations = 0;    ///< of one solve
+  int not_converged = 0;     ///< solves that hit their iteration cap
+  double seconds = 0.0;      ///< wall time of all solves
+  double max_seconds = 0.0;  ///< of one solve
   double final_seconds = 0.0;
   int final_iterations = 0;
-  int num_nodes = 0;          ///< of the final graph
-  int num_loops = 0;          ///< loop constraints in the final graph
-  int num_rejected = 0;       ///< of them rejected
+  int num_nodes = 0;     ///< of the final graph
+  int num_loops = 0;     ///< loop constraints in the final graph
+  int num_rejected = 0;  ///< of them rejected
 };
 SolveStatistics SummarizeSolves(const std::vector<SolveReport>& solves);
 

@@ -2,10 +2,10 @@
 // loads with every key used, degrees are converted, and each bad value names its key.
 #include "apps/backend_options.h"
 
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "common/angles.h"
 #include "common/error.h"
@@ -79,8 +79,7 @@ TEST(BackendOptionsTest, BadValuesNameTheKey) {
       {"backend.odometry.min_distance_std_m=0", "backend.odometry.min_distance_std_m"},
       {"backend.odometry.min_heading_increment_std_deg=-1",
        "backend.odometry.min_heading_increment_std_deg"},
-      {"backend.odometry.heading_scale_std_ratio=-0.1",
-       "backend.odometry.heading_scale_std_ratio"},
+      {"backend.odometry.heading_scale_std_ratio=-0.1", "backend.odometry.heading_scale_std_ratio"},
       {"backend.constraint.pairs=0", "backend.constraint.pairs"},
       {"backend.constraint.pair_spacing_rows=200", "backend.constraint.pair_spacing_rows"},
       {"backend.constraint.cross_track_std_m=-1", "backend.constraint.cross_track_std_m"},

@@ -2,9 +2,9 @@
 // DataError that names file and line.
 #include "backend/g2o_io.h"
 
-#include <sstream>
-
 #include <gtest/gtest.h>
+
+#include <sstream>
 
 #include "common/error.h"
 

@@ -28,11 +28,10 @@ inline double Percentile(std::vector<double> v, double q) {
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
-inline LapConsistency ComputeLapConsistency(const std::vector<double>& times,
-                                            const std::vector<common::Pose2>& poses,
-                                            double warmup_s = 160.0, double min_age_s = 60.0,
-                                            double max_heading_difference_rad =
-                                                common::DegToRad(30.0)) {
+inline LapConsistency ComputeLapConsistency(
+    const std::vector<double>& times, const std::vector<common::Pose2>& poses,
+    double warmup_s = 160.0, double min_age_s = 60.0,
+    double max_heading_difference_rad = common::DegToRad(30.0)) {
   std::vector<double> d;
   const double t0 = times.front();
   for (size_t i = 0; i < poses.size(); ++i) {
@@ -43,8 +42,8 @@ inline LapConsistency ComputeLapConsistency(const std::vector<double>& times,
           max_heading_difference_rad) {
         continue;
       }
-      best = std::min(best, std::hypot(poses[i].north - poses[j].north,
-                                       poses[i].east - poses[j].east));
+      best = std::min(best,
+                      std::hypot(poses[i].north - poses[j].north, poses[i].east - poses[j].east));
     }
     if (std::isfinite(best)) d.push_back(best);
   }

@@ -1,9 +1,9 @@
 // From closure to constraint: the roll correlation, the lag refinement and the constraint pairs.
 #include "backend/loop_constraints.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/random.h"
 

@@ -2,10 +2,10 @@
 // by correct loop closures; a false closure rejected or down-weighted; covariances; bad input.
 #include "backend/pose_graph.h"
 
-#include <cmath>
+#include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
-#include <gtest/gtest.h>
+#include <cmath>
 
 #include "backend/trajectory_metrics.h"
 #include "common/angles.h"
@@ -197,8 +197,7 @@ TEST(PoseGraphTest, MarginalCovariances) {
   // Along an odometry chain the heading variance adds up: node i has i * sigma_theta^2.
   for (size_t i = 1; i < cov.size(); ++i) {
     EXPECT_NEAR(cov[i](2, 2), i * 0.02 * 0.02, 1e-9) << i;
-    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov[i]).eigenvalues().minCoeff(),
-              0.0);
+    EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov[i]).eigenvalues().minCoeff(), 0.0);
   }
   EXPECT_GT(cov.back().trace(), 10 * cov[5].trace());
   PoseGraph closed = world.Build(options, true);

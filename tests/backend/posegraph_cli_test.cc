@@ -1,11 +1,11 @@
 // `wheelslam posegraph` end to end on a tiny graph: exit codes, output, no partial files.
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "backend/g2o_io.h"
 
@@ -18,9 +18,8 @@ class PosegraphCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::path(::testing::TempDir()) /
-           ("posegraph_cli_" + std::string(::testing::UnitTest::GetInstance()
-                                                ->current_test_info()
-                                                ->name()));
+           ("posegraph_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     // A square of 4 poses with drifting initial guesses and one loop edge (3 -> 0).
@@ -43,8 +42,8 @@ class PosegraphCliTest : public ::testing::Test {
   /// Runs the executable; returns its exit code, stdout+stderr in *output.
   int Run(const std::string& args, std::string* output = nullptr) {
     const std::string log = Path("log.txt");
-    const std::string command = std::string(WHEELSLAM_EXE_PATH) + " posegraph " + args + " > " +
-                                log + " 2>&1";
+    const std::string command =
+        std::string(WHEELSLAM_EXE_PATH) + " posegraph " + args + " > " + log + " 2>&1";
     const int status = std::system(command.c_str());
     std::ifstream in(log);
     std::stringstream text;
@@ -73,7 +72,8 @@ TEST_F(PosegraphCliTest, SolvesAndReports) {
   EXPECT_EQ(solved.edges.size(), 4u);
   for (const char* loss : {"none", "huber", "cauchy"}) {
     EXPECT_EQ(Run("--input " + Path("square.g2o") + " --output " + Path("solved.g2o") +
-                  " --quiet --loss " + loss, &out),
+                      " --quiet --loss " + loss,
+                  &out),
               0)
         << out;
     EXPECT_TRUE(out.empty()) << out;
@@ -83,13 +83,12 @@ TEST_F(PosegraphCliTest, SolvesAndReports) {
 TEST_F(PosegraphCliTest, UsageErrorsExitTwo) {
   std::string out;
   EXPECT_EQ(Run("--output " + Path("x.g2o"), &out), 2) << out;  // --input missing
-  EXPECT_EQ(Run("--input " + Path("square.g2o") + " --output " + Path("x.g2o") + " --loss tukey",
-                &out),
-            2)
+  EXPECT_EQ(
+      Run("--input " + Path("square.g2o") + " --output " + Path("x.g2o") + " --loss tukey", &out),
+      2)
       << out;
-  EXPECT_EQ(Run("--input " + Path("square.g2o") + " --output " + Path("x.g2o") + " --scale -1",
-                &out),
-            2)
+  EXPECT_EQ(
+      Run("--input " + Path("square.g2o") + " --output " + Path("x.g2o") + " --scale -1", &out), 2)
       << out;
   EXPECT_FALSE(fs::exists(Path("x.g2o")));
 }

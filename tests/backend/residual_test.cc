@@ -1,12 +1,12 @@
 // The pose-graph residual: hand-computed values, whitening by the upper Cholesky factor for a
 // non-diagonal information, analytic Jacobians against numeric differentiation, and the angle
 // manifold's identities near +-pi.
-#include <cmath>
-
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold_test_utils.h>
 #include <ceres/numeric_diff_cost_function.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "backend/angle_manifold.h"
 #include "backend/relative_pose_cost.h"

@@ -30,7 +30,8 @@ TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistent) {
   smoother.Finish(lineage);
   std::vector<double> times(n);
   for (int i = 0; i < n; ++i) times[i] = seq.rows[i].time;
-  const testing::LapConsistency dr = testing::ComputeLapConsistency(times, smoother.dead_reckoning());
+  const testing::LapConsistency dr =
+      testing::ComputeLapConsistency(times, smoother.dead_reckoning());
   const testing::LapConsistency smoothed = testing::ComputeLapConsistency(times, smoother.poses());
   RecordProperty("dr_rms", std::to_string(dr.rms));
   RecordProperty("smoothed_rms", std::to_string(smoothed.rms));

@@ -3,12 +3,12 @@
 // when the closure set changes, lineage switches), covariances and argument checks.
 #include "backend/smoother.h"
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <cmath>
 #include <sstream>
-#include <algorithm>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 #include "backend/smoother_io.h"
 #include "backend/trajectory_metrics.h"
@@ -105,7 +105,8 @@ TEST(SmootherTest, FalseClosureIsRejected) {
   const Smoother smoother = RunOnline(world, BackendOptions(), closures);
   int false_pairs = 0;
   for (const LoopReport& loop : smoother.loops()) {
-    const bool is_false = loop.closure.row == wrong.row && loop.closure.matched_row == wrong.matched_row;
+    const bool is_false =
+        loop.closure.row == wrong.row && loop.closure.matched_row == wrong.matched_row;
     if (is_false) {
       ++false_pairs;
       EXPECT_TRUE(loop.rejected);
@@ -146,12 +147,12 @@ TEST(SmootherTest, ResolvesOnlyWhenTheClosureSetChanges) {
   const std::vector<common::LoopClosure> a(world.closures.begin(), world.closures.begin() + 5);
   std::vector<common::LoopClosure> b(world.closures.begin(), world.closures.begin() + 3);
   const int row = world.closures[8].row;
-  EXPECT_FALSE(smoother.Update(row - 3, {}));     // nothing to smooth
-  EXPECT_TRUE(smoother.Update(row - 2, a));       // new closures
-  EXPECT_FALSE(smoother.Update(row - 1, a));      // same set
-  EXPECT_TRUE(smoother.Update(row, b));           // lineage switch: fewer closures
+  EXPECT_FALSE(smoother.Update(row - 3, {}));  // nothing to smooth
+  EXPECT_TRUE(smoother.Update(row - 2, a));    // new closures
+  EXPECT_FALSE(smoother.Update(row - 1, a));   // same set
+  EXPECT_TRUE(smoother.Update(row, b));        // lineage switch: fewer closures
   b.push_back(world.closures[7]);
-  EXPECT_TRUE(smoother.Update(row + 1, b));       // another lineage
+  EXPECT_TRUE(smoother.Update(row + 1, b));  // another lineage
   EXPECT_EQ(smoother.solves().size(), 3u);
   EXPECT_EQ(smoother.solves()[1].row, row);
   EXPECT_EQ(smoother.solves()[1].num_loops, 3 * BackendOptions().constraint.pairs);
@@ -195,8 +196,7 @@ TEST(SmootherTest, TinyInputsWithoutClosuresGiveTheDeadReckoning) {
     for (int row = 0; row < n; ++row) EXPECT_FALSE(smoother.Update(row, {}));
     smoother.Finish({});
     ASSERT_EQ(static_cast<int>(smoother.poses().size()), n);
-    EXPECT_LT(CompareTrajectories(smoother.poses(), smoother.dead_reckoning()).position_rmse,
-              1e-9)
+    EXPECT_LT(CompareTrajectories(smoother.poses(), smoother.dead_reckoning()).position_rmse, 1e-9)
         << n;
     EXPECT_TRUE(smoother.loops().empty());
   }
@@ -205,8 +205,7 @@ TEST(SmootherTest, TinyInputsWithoutClosuresGiveTheDeadReckoning) {
 TEST(SmootherTest, BadArguments) {
   const SyntheticCircuit world(2, 8);
   const int n = static_cast<int>(world.rows.size());
-  EXPECT_THROW(Smoother(BackendOptions(), world.rows, n + 1, 0.0, 0.0, 0.0),
-               std::invalid_argument);
+  EXPECT_THROW(Smoother(BackendOptions(), world.rows, n + 1, 0.0, 0.0, 0.0), std::invalid_argument);
   EXPECT_THROW(Smoother(BackendOptions(), world.rows, n, 0.0, -0.1, 0.0), std::invalid_argument);
   BackendOptions bad;
   bad.keyframe_spacing_rows = 0;

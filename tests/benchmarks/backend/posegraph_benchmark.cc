@@ -3,10 +3,10 @@
 // pose fixed, as the file's frame and the ground truth share it) and after a rigid SE(2)
 // alignment. Manhattan is also spoiled with 10 and 100 random false loops (Vertigo's recipe,
 // seeded) and solved with the defaults, plain least squares and Cauchy.
+#include <benchmark/benchmark.h>
+
 #include <fstream>
 #include <string>
-
-#include <benchmark/benchmark.h>
 
 #include "backend/false_loops.h"
 #include "backend/g2o_io.h"

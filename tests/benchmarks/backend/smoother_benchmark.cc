@@ -4,12 +4,11 @@
 // consistency of DR and smoothed trajectories. A second load emulates a 100-particle run's best
 // lineage switching: every 50 rows (seeded) the lineage drops a random part of its last 30
 // closures and takes them back 25 rows later, so the closure set changes far more often.
+#include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
-
-#include <benchmark/benchmark.h>
 
 #include "backend/smoother.h"
 #include "common/angles.h"
@@ -73,8 +72,8 @@ void BM_SmootherSeq1(benchmark::State& state) {
   std::vector<common::Pose2> dr;
   std::vector<SolveReport> reports;
   for (auto _ : state) {
-    Smoother smoother(BackendOptions(), seq.rows, n, common::DegToRad(27.58),
-                      noise ? 0.05 : 0.0, noise ? common::DegToRad(0.05) : 0.0);
+    Smoother smoother(BackendOptions(), seq.rows, n, common::DegToRad(27.58), noise ? 0.05 : 0.0,
+                      noise ? common::DegToRad(0.05) : 0.0);
     solves = 0;
     for (int row = 0; row < n; ++row) solves += smoother.Update(row, lineage_at[row]) ? 1 : 0;
     smoother.Finish(lineage_at[n - 1]);
