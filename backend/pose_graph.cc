@@ -153,8 +153,9 @@ PoseGraphSummary PoseGraph::Solve() {
     return (sqrt_information_[k] * e).squaredNorm();
   };
 
-  // Graduated stages: scale * mu with mu from max initial chi2 / scale down to 1. The scale
-  // enters the loss as Phi (dcs) or a^2 (cauchy), so both widen by mu on the r^T r axis.
+  // Graduated stages: scale * mu with mu from (quantile of the initial loop chi2) / scale down
+  // to 1. The scale enters the loss as Phi (dcs) or a^2 (cauchy), so both widen by mu on the
+  // r^T r axis.
   const bool graduated = options_.graduated && (options_.loop_loss == LossKind::kDcs ||
                                                 options_.loop_loss == LossKind::kCauchy);
   double mu = 1.0;
@@ -164,7 +165,7 @@ PoseGraphSummary PoseGraph::Solve() {
                               : options_.loop_loss_scale * options_.loop_loss_scale;
     std::vector<double> chi2;
     for (int k = 0; k < num_constraints(); ++k) {
-      if (constraints_[k].is_loop) chi2.push_back(chi2_of(k));
+      if (constraints_[k].is_loop && !results_[k].rejected) chi2.push_back(chi2_of(k));
     }
     if (!chi2.empty()) {
       const size_t q = std::min(
