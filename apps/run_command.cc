@@ -15,8 +15,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/backend_options.h"
 #include "apps/command.h"
 #include "apps/frontend_options.h"
+#include "backend/smoother.h"
+#include "backend/smoother_io.h"
 #include "common/config.h"
 #include "common/dead_reckoning.h"
 #include "common/dr_io.h"
@@ -114,7 +117,7 @@ int Run(const RunArguments& args) {
   if (args.particles) config.Override("frontend.particles=" + std::to_string(*args.particles));
   if (args.seed) config.Override("frontend.seed=" + std::to_string(*args.seed));
   RunOptions options = ReadRunOptions(config);
-  config.GetBool("backend.enabled", true);  // the back-end's own keys are read by it
+  const backend::BackendOptions backend_options = ReadBackendOptions(config);
   config.CheckAllKeysUsed();
   if (!args.input_path.empty()) {
     options.input.path = std::filesystem::absolute(args.input_path).lexically_normal().string();
@@ -183,15 +186,39 @@ int Run(const RunArguments& args) {
   common::Trajectory filtered;
   filtered.times.reserve(num_rows);
   filtered.poses.reserve(num_rows);
+  // The back-end smooths the whole history each time the best lineage's closures change.
+  std::unique_ptr<backend::Smoother> smoother;
+  if (backend_options.enabled) {
+    smoother = std::make_unique<backend::Smoother>(
+        backend_options, dr.rows, num_rows, options.frontend.initial_heading,
+        options.frontend.motion.distance_std_ratio, options.frontend.motion.heading_increment_std);
+  }
+  uint64_t smoothed_history = 0;
+  double seconds_backend = 0.0;
   Progress progress(!args.quiet, num_rows);
   const auto t_filter = Clock::now();
   for (int i = 0; i < num_rows; ++i) {
     filter.Step(dr.rows[i]);
     filtered.times.push_back(dr.rows[i].time);
     filtered.poses.push_back(filter.WeightedMean());
+    if (smoother) {
+      const int best_now = filter.BestParticle();
+      const uint64_t history = filter.ClosureHistoryId(best_now);
+      if (history != smoothed_history) {  // new closures or another lineage
+        const auto t_backend = Clock::now();
+        smoother->Update(i, filter.LineageClosures(best_now));
+        seconds_backend += Since(t_backend);
+        smoothed_history = history;
+      }
+    }
     progress.Update(i + 1);
   }
-  const double seconds_filter = Since(t_filter);
+  if (smoother) {
+    const auto t_backend = Clock::now();
+    smoother->Finish(filter.LineageClosures(filter.BestParticle()));
+    seconds_backend += Since(t_backend);
+  }
+  const double seconds_filter = Since(t_filter) - seconds_backend;
 
   // Results.
   const auto t_write = Clock::now();
@@ -206,11 +233,17 @@ int Run(const RunArguments& args) {
   common::WriteTum(out.Open("trajectory_dr.tum"), dead_reckoning);
   common::WriteTum(out.Open("trajectory_filter.tum"), filtered);
   common::WriteTum(out.Open("trajectory_best.tum"), best_trajectory);
+  common::Trajectory smoothed;
+  if (smoother) {
+    smoothed = {filtered.times, smoother->poses()};
+    common::WriteTum(out.Open("trajectory_smoothed.tum"), smoothed);
+  }
   {
     std::string csv =
         "row,time,dr_north,dr_east,dr_heading,filter_north,filter_east,filter_heading,"
-        "best_north,best_east,best_heading\n";
-    csv.reserve(static_cast<size_t>(num_rows) * 160);
+        "best_north,best_east,best_heading";
+    csv += smoother ? ",smoothed_north,smoothed_east,smoothed_heading\n" : "\n";
+    csv.reserve(static_cast<size_t>(num_rows) * 200);
     for (int i = 0; i < num_rows; ++i) {
       csv += std::to_string(i);
       csv += ',';
@@ -218,11 +251,14 @@ int Run(const RunArguments& args) {
       AppendPoseColumns(&csv, dead_reckoning.poses[i]);
       AppendPoseColumns(&csv, filtered.poses[i]);
       AppendPoseColumns(&csv, best_trajectory.poses[i]);
+      if (smoother) AppendPoseColumns(&csv, smoothed.poses[i]);
       csv += '\n';
     }
     out.Write("trajectories.csv", csv);
   }
-  {
+  if (smoother) {
+    backend::WriteLoopsCsv(out.Open("loops.csv"), smoother->loops(), dr.rows);
+  } else {
     std::ostream& csv = out.Open("loops.csv");
     csv << "row,time,matched_row,matched_time,correlation,n_above\n";
     for (const common::LoopClosure& c : closures) {
@@ -230,6 +266,21 @@ int Run(const RunArguments& args) {
           << Format(",%.6f,%.12f,", dr.rows[c.matched_row].time, c.correlation) << c.n_above
           << '\n';
     }
+  }
+  if (smoother && backend_options.compute_covariance && !smoother->covariances().empty()) {
+    std::string csv = "row,time,cov_nn,cov_ne,cov_nh,cov_ee,cov_eh,cov_hh\n";
+    const auto& covariances = smoother->covariances();
+    for (int i = 0; i < num_rows && i < static_cast<int>(covariances.size()); ++i) {
+      const Eigen::Matrix3d& c = covariances[i];
+      csv += std::to_string(i) + ',';
+      common::AppendFixed(&csv, filtered.times[i], 6);
+      for (const double v : {c(0, 0), c(0, 1), c(0, 2), c(1, 1), c(1, 2), c(2, 2)}) {
+        csv += ',';
+        common::AppendGeneral(&csv, v, 9);
+      }
+      csv += '\n';
+    }
+    out.Write("covariance_smoothed.csv", csv);
   }
   {
     std::ostream& csv = out.Open("terrain_map.csv");
@@ -258,7 +309,43 @@ int Run(const RunArguments& args) {
                        {"accepted_closures", stats.accepted},
                        {"best_lineage_closures", closures.size()},
                        {"loop_constraints", 0},
+                       {"loop_constraints_rejected", 0},
                        {"optimizations", 0}};
+  nlohmann::json warnings = nlohmann::json::array();
+  if (stats.degenerate_weight_rows > 0) {
+    warnings.push_back(std::to_string(stats.degenerate_weight_rows) +
+                       " rows with weights summing to zero or overflowing");
+  }
+  if (smoother) {
+    const backend::SolveStatistics solve = backend::SummarizeSolves(smoother->solves());
+    summary["counts"]["loop_constraints"] = solve.num_loops;
+    summary["counts"]["loop_constraints_rejected"] = solve.num_rejected;
+    summary["counts"]["optimizations"] = solve.solves;
+    nlohmann::json rows_json = nlohmann::json::array(), iterations = nlohmann::json::array(),
+                   seconds = nlohmann::json::array();
+    for (const backend::SolveReport& r : smoother->solves()) {
+      rows_json.push_back(r.row);
+      iterations.push_back(r.iterations);
+      seconds.push_back(r.seconds);
+    }
+    summary["backend"] = {{"solves", solve.solves},
+                          {"iterations", solve.iterations},
+                          {"max_iterations_per_solve", solve.max_iterations},
+                          {"not_converged", solve.not_converged},
+                          {"seconds", solve.seconds},
+                          {"max_solve_seconds", solve.max_seconds},
+                          {"final_solve_seconds", solve.final_seconds},
+                          {"final_iterations", solve.final_iterations},
+                          {"num_nodes", solve.num_nodes},
+                          {"solve_rows", rows_json},
+                          {"solve_iterations", iterations},
+                          {"solve_seconds", seconds}};
+    if (solve.not_converged > 0) {
+      warnings.push_back(std::to_string(solve.not_converged) +
+                         " back-end solves stopped at their iteration cap");
+    }
+  }
+  summary["warnings"] = warnings;
   summary["final_neff"] = filter.Neff();
   summary["best_particle"] = {{"index", best},
                               {"weight", filter.Weight(best)},
@@ -268,6 +355,7 @@ int Run(const RunArguments& args) {
                           {"frontend_particles", stats.seconds_particles},
                           {"frontend_resampling", stats.seconds_resampling},
                           {"frontend_output", stats.seconds_output},
+                          {"backend", seconds_backend},
                           {"write_outputs", seconds_write},
                           {"total", Since(t_start)}};
   out.Write("summary.json", summary.dump(2) + "\n");
@@ -275,9 +363,11 @@ int Run(const RunArguments& args) {
   if (!args.quiet) {
     std::fprintf(stderr,
                  "wheelslam run: %d rows, %d particles: %lld closures accepted (%zu in the best "
-                 "lineage), %d resamplings, final Neff %.1f, %.3f s; outputs in %s\n",
+                 "lineage), %d resamplings, final Neff %.1f%s, %.3f s; outputs in %s\n",
                  num_rows, options.frontend.particles, stats.accepted, closures.size(),
-                 stats.resamplings, filter.Neff(), Since(t_start), output_dir.c_str());
+                 stats.resamplings, filter.Neff(),
+                 smoother ? Format(", %d back-end solves", static_cast<int>(smoother->solves().size())).c_str() : "",
+                 Since(t_start), output_dir.c_str());
   }
   return 0;
 }
