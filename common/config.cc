@@ -204,6 +204,23 @@ std::optional<std::string> Config::GetScalar(const std::string& key) {
   return node.Scalar();
 }
 
+std::optional<YAML::Node> Config::GetList(const std::string& key) {
+  used_.insert(key);
+  std::optional<YAML::Node> node = Find(key);
+  if (!node || node->IsNull()) return std::nullopt;
+  if (!node->IsSequence()) Fail(key, "expected a list, e.g. [1, 2]");
+  RecordEffective(key, YAML::Clone(*node));
+  return *node;
+}
+
+std::vector<std::string> Config::SectionKeys(const std::string& key) const {
+  std::vector<std::string> keys;
+  std::optional<YAML::Node> node = key.empty() ? std::optional<YAML::Node>(root_) : Find(key);
+  if (!node || !node->IsMap()) return keys;
+  for (const auto& kv : *node) keys.push_back(kv.first.as<std::string>());
+  return keys;
+}
+
 void Config::CheckAllKeysUsed() const {
   std::vector<std::string> leaves;
   CollectLeaves(root_, "", &leaves);

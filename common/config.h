@@ -38,6 +38,14 @@ class Config {
   std::optional<std::string> GetScalar(const std::string& key);
   /// Records an effective value for a key read through GetScalar.
   void RecordEffective(const std::string& key, const YAML::Node& value);
+  /// A list value (a YAML sequence, e.g. `points: [[0, 0], [330, 0]]`): recorded as used and as
+  /// its effective value; nullopt when absent. Throws ConfigError when the key holds a scalar or a
+  /// section. The caller checks the elements (naming the key and the element index in errors).
+  std::optional<YAML::Node> GetList(const std::string& key);
+  /// Names of the children of the section at `key`, in file order (for named collections such
+  /// as `roads: {north: {...}, south: {...}}`); empty when absent. Records nothing: the caller
+  /// reads each child's keys through the getters, so unknown children are still caught.
+  std::vector<std::string> SectionKeys(const std::string& key) const;
 
   bool Has(const std::string& key) const;
   /// Throws ConfigError naming the first key of the file that no getter read.
