@@ -1,0 +1,46 @@
+// The road surface as the wheel feels it (TerrainOptions):
+//   roll = crown cross-fall (sign kept on either side of the crown)
+//        + superelevation (curves banked towards their inside)
+//        + direction * (road profile + lane profile)   (fixed-amplitude harmonic profiles)
+//        + world bank field projected on the vehicle's right.
+// The roll thus depends on the position and on the direction of travel: the same road driven the
+// other way reads its profile negated and in another lane, a bend banked the other way round,
+// and the same -1.6 deg cross-fall (real roads read about that in both directions).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "simulation/random_field.h"
+#include "simulation/road_geometry.h"
+#include "simulation/route.h"
+#include "simulation/scenario.h"
+
+namespace wheelslam::simulation {
+
+class Terrain {
+ public:
+  /// `seed` fixes the whole surface (see TerrainOptions::seed).
+  Terrain(const Scenario& scenario, const std::vector<RoadGeometry>& roads, uint64_t seed);
+
+  /// World field: the lateral-slope vector field at `p` projected on the right of heading `psi`
+  /// [rad]; negated when psi turns by pi.
+  double World(const Eigen::Vector2d& p, double psi) const;
+  /// Road terms at a place on a road: crown, superelevation and the road and lane profiles.
+  double RoadTerms(const RoadPlace& place) const;
+  /// The roll at a sample of the route (connectors blend the road terms of their two ends).
+  double Roll(const Route& route, const PathSample& sample) const;
+
+ private:
+  double Superelevation(const RoadPlace& place) const;
+
+  const Scenario& scenario_;
+  const std::vector<RoadGeometry>& roads_;
+  RandomField2d north_, east_;
+  std::vector<HarmonicProfile> road_profiles_;              // per road
+  std::vector<std::vector<HarmonicProfile>> lane_profiles_;  // per road, per lane
+};
+
+}  // namespace wheelslam::simulation
