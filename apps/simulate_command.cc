@@ -1,0 +1,103 @@
+// `wheelslam simulate`: a scenario (config/scenarios/NAME.yaml or a file) to a simulated Wheel-INS
+// DR file with its ground truth: dr.bin, ground_truth.csv, scenario_effective.yaml.
+#include <climits>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/command.h"
+#include "apps/simulation_options.h"
+#include "common/config.h"
+#include "common/dr_io.h"
+#include "common/error.h"
+#include "common/output_set.h"
+#include "common/trajectory_io.h"
+#include "simulation/scenario_paths.h"
+#include "simulation/simulator.h"
+
+namespace wheelslam::apps {
+namespace {
+
+struct SimulateArgs {
+  std::string scenario;
+  std::string output;
+  int seed = -1;
+  std::vector<std::string> overrides;
+};
+
+std::string GroundTruthCsv(const simulation::SimulationResult& result) {
+  std::string out = "time,north,east,heading,bank,row\n";
+  out.reserve(out.size() + result.truth.size() * 64);
+  for (size_t i = 0; i < result.truth.size(); ++i) {
+    const simulation::TruthRow& t = result.truth[i];
+    out += common::Format("%.6f,%.6f,%.6f,%.9f,%.9f,%zu\n", t.time, t.north, t.east, t.heading,
+                          t.bank, i);
+  }
+  return out;
+}
+
+int RunSimulate(const SimulateArgs& args) {
+  const std::string path =
+      simulation::ResolveScenario(args.scenario, simulation::CurrentExecutablePath());
+  common::Config config = common::Config::FromFile(path);
+  for (const std::string& assignment : args.overrides) config.Override(assignment);
+  if (args.seed >= 0) config.Override("simulation.seed=" + std::to_string(args.seed));
+  const simulation::Scenario scenario =
+      ReadScenario(&config, std::filesystem::path(path).stem().string());
+  config.CheckAllKeysUsed();
+
+  simulation::SimulationResult result;
+  try {
+    result = simulation::Simulate(scenario);
+  } catch (const common::ConfigError& e) {
+    throw common::ConfigError(path + ": " + e.what());
+  }
+
+  common::OutputSet output(args.output);
+  output.Write("dr.bin", common::EncodeDrBinary(result.dr));
+  output.Write("ground_truth.csv", GroundTruthCsv(result));
+  output.Write("scenario_effective.yaml",
+               "# wheelslam simulate: the scenario after defaults, --set and --seed; loadable with\n"
+               "# --scenario FILE to reproduce the same files.\n" +
+                   config.EffectiveYaml());
+  output.Commit();
+
+  std::cerr << common::Format(
+      "wheelslam simulate: %s (seed %llu): %.2f km, %d lap%s of %.0f m, %zu rows, %.0f s "
+      "(mean %.2f m/s), %d stop%s, %d lane change%s, distance scale error %+.3f %% -> %s\n",
+      scenario.name.c_str(), static_cast<unsigned long long>(scenario.seed),
+      result.true_length_m / 1000.0, result.laps, result.laps == 1 ? "" : "s", result.lap_length_m,
+      result.dr.size(), result.duration_s, result.true_length_m / result.duration_s, result.stops,
+      result.stops == 1 ? "" : "s", result.lane_changes, result.lane_changes == 1 ? "" : "s",
+      100.0 * result.distance_scale_error, args.output.c_str());
+  return 0;
+}
+
+const CommandRegistrar kSimulate({
+    "simulate",
+    "Simulate a Wheel-INS run on a scenario: writes dr.bin, ground_truth.csv and "
+    "scenario_effective.yaml",
+    [](CLI::App* sub) -> std::function<int()> {
+      auto args = std::make_shared<SimulateArgs>();
+      sub->add_option("--scenario", args->scenario,
+                      "scenario NAME (config/scenarios/NAME.yaml: default, parallel_roads, circuit, "
+                      "campus, robot) or a scenario FILE")
+          ->required();
+      sub->add_option("--output", args->output, "output folder (created if needed)")->required();
+      sub->add_option("--seed", args->seed, "simulation seed (simulation.seed), independent of the "
+                                             "filter's seed")
+          ->check(CLI::Range(0, INT_MAX));
+      sub->add_option("--set", args->overrides,
+                      "override a scenario key by its dotted path, e.g. --set plan.laps=3 "
+                      "(repeatable; applied in order)")
+          ->type_name("KEY=VALUE");
+      return [args] { return RunSimulate(*args); };
+    },
+    20,
+});
+
+}  // namespace
+}  // namespace wheelslam::apps
