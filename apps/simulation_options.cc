@@ -162,8 +162,8 @@ Scenario ReadScenario(common::Config* c, const std::string& default_name) {
 
   simulation::TerrainOptions& t = s.terrain;
   t.seed = c->GetInt("terrain.seed", static_cast<int>(t.seed));
-  t.road_std_deg = c->GetDouble("terrain.road_std_deg", t.road_std_deg);
-  t.road_correlation_m = c->GetDouble("terrain.road_correlation_m", t.road_correlation_m);
+  t.crossfall_std_deg = c->GetDouble("terrain.crossfall_std_deg", t.crossfall_std_deg);
+  t.crossfall_correlation_m = c->GetDouble("terrain.crossfall_correlation_m", t.crossfall_correlation_m);
   t.lane_std_deg = c->GetDouble("terrain.lane_std_deg", t.lane_std_deg);
   t.lane_correlation_m = c->GetDouble("terrain.lane_correlation_m", t.lane_correlation_m);
   t.bank_std_deg = c->GetDouble("terrain.bank_std_deg", t.bank_std_deg);

@@ -246,6 +246,31 @@ def revisits_from_roll(run: Run, radius: float = 25.0, half_window: int = 100,
     return np.array(pairs_i, dtype=int), np.array(pairs_j, dtype=int)
 
 
+def opposite_direction_correlation(run: Run) -> Tuple[float, int]:
+    """Correlation of the roll read at the same place in opposite directions (heading > 150 deg
+    apart, within 10 m; from the DR within 15 m and 200 s when there is no ground truth)."""
+    if run.gt is not None:
+        points = np.column_stack([run.gt["north"], run.gt["east"]])
+        heading, radius, max_gap = run.gt["heading"], 10.0, float("inf")
+    else:
+        points = np.column_stack([run.north, run.east])
+        heading, radius, max_gap = run.heading, 15.0, 200.0
+    tree = cKDTree(points)
+    a, b = [], []
+    for j, near in enumerate(tree.query_ball_point(points, radius)):
+        near = np.asarray(near, dtype=int)
+        near = near[np.abs(wrap(heading[near] - heading[j])) > math.radians(150.0)]
+        near = near[np.abs(run.time[near] - run.time[j]) < max_gap]
+        if len(near) == 0:
+            continue
+        d = np.hypot(points[near, 0] - points[j, 0], points[near, 1] - points[j, 1])
+        a.append(j)
+        b.append(int(near[np.argmin(d)]))
+    if len(a) < 50:
+        return float("nan"), len(a)
+    return float(np.corrcoef(run.roll[a], run.roll[b])[0, 1]), len(a)
+
+
 def statistics(run: Run) -> Dict[str, float]:
     step = float(np.mean(run.distance[1:]))
     out: Dict[str, float] = {
@@ -258,6 +283,7 @@ def statistics(run: Run) -> Dict[str, float]:
     acf = autocorrelation(run.roll, min(len(run.roll) // 2, int(400.0 / step)))
     for label, level in (("acf_0.9_m", 0.9), ("acf_0.5_m", 0.5), ("acf_1e_m", 1.0 / math.e)):
         out[label] = crossing_lag(acf, level, step)
+    out["opposite_direction_corr"], out["opposite_direction_pairs"] = opposite_direction_correlation(run)
     if run.gt is not None:
         pairs_i, pairs_j = revisits_from_truth(run)
         out["revisit_method"] = "truth"
@@ -318,6 +344,7 @@ COLUMNS: Sequence[Tuple[str, str, str]] = (
     ("ACF 0.9 [m]", "acf_0.9_m", "{:.1f}"),
     ("ACF 0.5 [m]", "acf_0.5_m", "{:.1f}"),
     ("ACF 1/e [m]", "acf_1e_m", "{:.1f}"),
+    ("opposite dir. corr", "opposite_direction_corr", "{:+.2f}"),
     ("lap diff std [deg]", "lap_diff_std_deg", "{:.3f}"),
     ("slow part [deg]", "lap_diff_slow_std_deg", "{:.3f}"),
     ("heading drift [deg/100 m]", "heading_drift_deg_per_100m", "{:+.3f}"),

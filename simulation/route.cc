@@ -49,7 +49,9 @@ struct LegInstance {
     double tau, dy;
   };
   std::vector<Change> changes;
-  double offset_prev = 0.0, offset = 0.0;
+  double offset = 0.0;   // this leg's offset within its lane
+  double start_y = 0.0;  // lateral position at the leg's start, blended into lane_y + offset
+  int end_lane = 0;
   double tau_global = 0.0;  // travel of all legs before this one
   double cruise = 0.0;
 };
@@ -123,7 +125,10 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
 
   // Junction turns: where a leg ends close to where the next starts but with another heading,
   // trim both so that the connector can turn with plan.junction_radius_m (like a corner fillet).
+  // Where the next leg simply continues the previous one (laps of a closed road, straight on
+  // through a junction), it starts from the previous leg's lane and lateral offset instead.
   std::vector<double> trim_end(n, 0.0), trim_start(n, 0.0);
+  std::vector<bool> continues(n, false);  // leg k continues leg k-1 (cyclically)
   for (int k = 0; k < n; ++k) {
     const int next = (k + 1) % n;
     const RoadGeometry& ga = roads[leg_road[k]];
@@ -132,12 +137,15 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
     const Pose b = CentrePose(gb, leg_from[next], leg_dir[next]);
     const double turn = std::abs(common::WrapAngle(b.heading - a.heading));
     const double tangent = plan.junction_radius_m * std::tan(0.5 * turn);
-    if (turn > common::DegToRad(1.0) && turn < common::DegToRad(150.0) &&
-        (b.p - a.p).norm() < tangent) {
+    const double gap = (b.p - a.p).norm();
+    if (turn > common::DegToRad(0.01) && turn < common::DegToRad(150.0) && gap < tangent) {
       const double trim = std::min({tangent, 0.4 * leg_travel[k], 0.4 * leg_travel[next]});
       trim_end[k] = trim;
       trim_start[next] = trim;
     }
+    // Nearly straight on: the next leg takes over the lateral position (a lane change or an
+    // offset would otherwise have to happen within the few centimetres of the connector).
+    if (turn < common::DegToRad(30.0) && gap < std::max(1.0, tangent)) continues[next] = true;
   }
 
   // Expand the laps and draw each leg's lateral schedule.
@@ -145,11 +153,10 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
   common::Rng change_rng(common::HashCombine(seed, kLaneChange));
   common::Rng wander_rng(common::HashCombine(seed, kWander));
   common::Rng speed_rng(common::HashCombine(seed, kSpeed));
-  const RandomField1d wander(&wander_rng, Correlation::kGaussian, plan.lane_wander_std_m,
-                             plan.lane_wander_correlation_m, 1.0, 64);
-  const RandomField1d speed_variation(&speed_rng, Correlation::kGaussian,
-                                      sc.vehicle.speed_variation,
-                                      sc.vehicle.speed_variation_correlation_m, 1.0, 64);
+  const RandomField1d wander_field(&wander_rng, Correlation::kGaussian, plan.lane_wander_std_m,
+                                   plan.lane_wander_correlation_m, 1.0, 24);
+  const RandomField1d speed_field(&speed_rng, Correlation::kGaussian, sc.vehicle.speed_variation,
+                                  sc.vehicle.speed_variation_correlation_m, 1.0, 24);
   const double lc = plan.lane_change_length_m;
   Route route;
   std::vector<LegInstance> legs;
@@ -169,8 +176,14 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
       const RoadOptions& road = sc.roads[li.road];
       const RoadGeometry& geo = roads[li.road];
       const std::vector<int> legal = LegalLanes(road, li.direction);
+      const LegInstance* prev = legs.empty() ? nullptr : &legs.back();
+      const bool continuation = prev != nullptr && continues[k];
       int lane = plan.legs[k].lane >= 0 ? plan.legs[k].lane
                                         : (li.direction > 0 ? legal.back() : legal.front());
+      if (continuation && plan.legs[k].lane < 0 && prev->road == li.road &&
+          prev->direction == li.direction) {
+        lane = prev->end_lane;  // keep the lane round a closed road
+      }
       li.lane_y = geo.LaneCentre(lane);
       if (legal.size() >= 2 && plan.lane_changes_per_km > 0.0) {
         const double rate = plan.lane_changes_per_km / 1000.0;
@@ -187,8 +200,17 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
           tau += 2.0 * lc - common::PortableLog(1.0 - change_rng.Uniform()) / rate;
         }
       }
+      li.end_lane = lane;
       li.offset = plan.lane_offset_std_m * offset_rng.Normal();
-      li.offset_prev = std::isnan(previous_offset) ? li.offset : previous_offset;
+      if (continuation) {
+        // Start where the previous leg ended (lateral positions to the right of travel).
+        const double prev_end = prev->lane_y + prev->offset;
+        double prev_end_y = prev_end;
+        for (const LegInstance::Change& c : prev->changes) prev_end_y += c.dy;
+        li.start_y = li.direction * prev->direction * prev_end_y;
+      } else {
+        li.start_y = li.lane_y + (std::isnan(previous_offset) ? li.offset : previous_offset);
+      }
       previous_offset = li.offset;
       li.tau_global = tau_global;
       tau_global += li.travel;
@@ -197,6 +219,22 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
     }
   }
 
+  // The wander and the speed variation are smooth (Gaussian correlation over ~100 m): tabulate
+  // them every 0.5 m of travel and interpolate, instead of summing modes at every 5 cm sample.
+  constexpr double kTable = 0.5;
+  const int table_size = static_cast<int>(std::ceil(tau_global / kTable)) + 2;
+  std::vector<double> wander_value(table_size), wander_slope(table_size), speed_factor(table_size);
+  for (int i = 0; i < table_size; ++i) {
+    wander_value[i] = wander_field.Value(i * kTable);
+    wander_slope[i] = wander_field.Derivative(i * kTable);
+    speed_factor[i] = std::clamp(1.0 + speed_field.Value(i * kTable), 0.5, 1.5);
+  }
+  auto table = [&](const std::vector<double>& t, double x) {
+    const double f = std::clamp(x / kTable, 0.0, static_cast<double>(table_size - 1) - 1e-9);
+    const int i = static_cast<int>(f);
+    return t[i] + (f - i) * (t[i + 1] - t[i]);
+  };
+  route.samples.reserve(static_cast<size_t>(1.2 * tau_global / kStep) + 1000);
   const double max_curvature = 1.0 / sc.vehicle.min_turn_radius_m;
   auto push = [&route](PathSample sample) {
     if (route.samples.empty()) {
@@ -212,8 +250,7 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
     route.samples.push_back(sample);
   };
   auto cruise_at = [&](const LegInstance& li, double tau) {
-    const double factor = std::clamp(1.0 + speed_variation.Value(li.tau_global + tau), 0.5, 1.5);
-    return li.cruise * factor;
+    return li.cruise * table(speed_factor, li.tau_global + tau);
   };
 
   for (size_t i = 0; i < legs.size(); ++i) {
@@ -221,15 +258,17 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
     const RoadGeometry& geo = roads[li.road];
     const int d = li.direction;
     auto lateral = [&](double tau, double* slope) {
-      double y = li.lane_y + li.offset_prev +
-                 (li.offset - li.offset_prev) * SmoothStep((tau - li.trim_start) / lc);
-      double dy = (li.offset - li.offset_prev) * SmoothStepSlope((tau - li.trim_start) / lc) / lc;
+      // From start_y to lane_y + offset over the first lane_change_length_m, then lane changes.
+      const double jump = li.start_y - (li.lane_y + li.offset);
+      const double x = (tau - li.trim_start) / lc;
+      double y = li.lane_y + li.offset + jump * (1.0 - SmoothStep(x));
+      double dy = -jump * SmoothStepSlope(x) / lc;
       for (const LegInstance::Change& c : li.changes) {
         y += c.dy * SmoothStep((tau - c.tau) / lc);
         dy += c.dy * SmoothStepSlope((tau - c.tau) / lc) / lc;
       }
-      y += wander.Value(li.tau_global + tau);
-      dy += wander.Derivative(li.tau_global + tau);
+      y += table(wander_value, li.tau_global + tau);
+      dy += table(wander_slope, li.tau_global + tau);
       *slope = dy;
       return y;
     };

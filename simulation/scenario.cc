@@ -106,6 +106,16 @@ void Scenario::Validate() const {
                                 std::to_string(leg.lane) + " out of range, road '" + road.name +
                                 "' has lanes 0.." + std::to_string(road.lanes - 1));
     }
+    if (leg.lane >= 0 && !road.one_way) {
+      const double y = (leg.lane - 0.5 * (road.lanes - 1)) * road.lane_width_m;
+      if ((leg.reverse && y > 1e-9) || (!leg.reverse && y < -1e-9)) {
+        throw common::ConfigError("key " + key + ": '" + leg.text + "': lane " +
+                                  std::to_string(leg.lane) + " of two-way road '" + road.name +
+                                  "' is driven " + (leg.reverse ? "forward" : "in reverse") +
+                                  " (lanes right of the centre line go forward, left of it in "
+                                  "reverse)");
+      }
+    }
     if (!std::isnan(leg.speed_mps)) CheckRange(key + " speed", leg.speed_mps, 0.0, 50.0, true, false);
   }
   CheckPositive("plan.junction_radius_m", plan.junction_radius_m, 1000.0);
@@ -129,8 +139,8 @@ void Scenario::Validate() const {
   CheckRange("vehicle.stop_max_s", vehicle.stop_max_s, vehicle.stop_min_s, 3600.0, false, false);
 
   Check(terrain.seed >= 0, "terrain.seed", static_cast<double>(terrain.seed), ">= 0 (0 = from the simulation seed)");
-  CheckNonNegative("terrain.road_std_deg", terrain.road_std_deg, 20.0);
-  CheckPositive("terrain.road_correlation_m", terrain.road_correlation_m, 1e6);
+  CheckNonNegative("terrain.crossfall_std_deg", terrain.crossfall_std_deg, 20.0);
+  CheckPositive("terrain.crossfall_correlation_m", terrain.crossfall_correlation_m, 1e6);
   CheckNonNegative("terrain.lane_std_deg", terrain.lane_std_deg, 20.0);
   CheckPositive("terrain.lane_correlation_m", terrain.lane_correlation_m, 1e6);
   CheckNonNegative("terrain.bank_std_deg", terrain.bank_std_deg, 20.0);

@@ -93,20 +93,23 @@ struct VehicleOptions {
   double stop_max_s = 30.0;
 };
 
-/// The road surface's bank (what the wheel's roll reads besides the crown's cross-fall).
-/// roll = crown(lateral, direction) + superelevation(curvature) + direction * (road profile +
-/// lane profile) + world field along the vehicle's right. Every term flips or keeps its sign with
-/// the direction of travel as a real surface does.
+/// The road surface's bank (what the wheel's roll reads besides the sensor errors):
+///   roll = (crown_roll_deg + cross-fall profile(station)) * sign of the side of the crown
+///        + superelevation(curvature) + direction * lane profile + world field on the right.
+/// The cross-fall keeps its sign when a road is driven the other way in the other lane (both
+/// carriageways fall away from the crown), the other terms flip: in the real Seq. 1 file the part
+/// the two directions share has a std of 0.52 deg and the opposite part 0.34 deg.
 struct TerrainOptions {
   /// Seed of the terrain; 0 = derived from the simulation seed (a new world per seed).
   int64_t seed = 0;
-  /// Road profile: one bank profile along each road, shared by its lanes, exponential correlation
-  /// along the road [deg, m]: std >= 0, length > 0. Fixed-amplitude harmonics (HarmonicProfile).
-  double road_std_deg = 0.28;
-  double road_correlation_m = 25.0;
-  /// Lane profile: one more profile per lane (interpolated across lanes), so neighbouring lanes
-  /// and the two directions of a road read differently [deg, m].
-  double lane_std_deg = 0.15;
+  /// Cross-fall profile: how the cross-fall varies along each road (shared by its lanes, read
+  /// with the same sign from both directions), exponential correlation along the road [deg, m]:
+  /// std >= 0, length > 0. Fixed-amplitude harmonics (HarmonicProfile).
+  double crossfall_std_deg = 0.5;
+  double crossfall_correlation_m = 500.0;
+  /// Lane profile: the bank irregularities of each lane (interpolated across lanes), read with
+  /// the opposite sign from the other direction [deg, m].
+  double lane_std_deg = 0.17;
   double lane_correlation_m = 25.0;
   /// World field: a lateral-slope vector field over the plane (consistent where roads cross),
   /// exponential correlation along any line [deg, m].
@@ -116,15 +119,16 @@ struct TerrainOptions {
   /// Superelevation: curves are banked towards their inside, superelevation_deg at
   /// superelevation_radius_m, proportional to the curvature, capped at superelevation_max_deg,
   /// with the curvature averaged over superelevation_runoff_m of road (the run-off).
-  /// (The real Seq. 1 file reads about 1 deg extra, towards the inside, in its bends of ~120 m
-  /// radius; the defaults reproduce its roll autocorrelation out to 200 m.)
-  double superelevation_deg = 1.25;         ///< [deg], [0, 10]
+  /// (In the real Seq. 1 file the part of the roll that flips with the direction is about
+  /// +-0.4 deg in its bends of ~120-170 m radius; with the other defaults this reproduces the
+  /// file's roll std, autocorrelation and opposite-direction correlation.)
+  double superelevation_deg = 0.75;         ///< [deg], [0, 10]
   double superelevation_radius_m = 120.0;  ///< [m], > 0
   double superelevation_max_deg = 3.0;     ///< [deg], [0, 10]
   double superelevation_runoff_m = 100.0;   ///< [m], > 0
   double min_wavelength_m = 4.0;    ///< shortest wavelength of the profiles and field [m], > 0
-  /// Longest wavelength of the road and lane profiles [m], > min_wavelength_m: bank changes over
-  /// longer distances come from the geometry (superelevation), not from the profiles.
+  /// Longest wavelength of the lane profiles [m], > min_wavelength_m (the cross-fall profile
+  /// spans the whole road: its slow changes are what both directions share).
   double max_wavelength_m = 200.0;
 };
 

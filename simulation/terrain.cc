@@ -25,8 +25,11 @@ Terrain::Terrain(const Scenario& scenario, const std::vector<RoadGeometry>& road
     const uint64_t name = HashName(scenario.roads[r].name);
     const double period = roads[r].length();
     common::Rng road_rng(common::HashCombine(seed, kRoad, name));
-    road_profiles_.emplace_back(&road_rng, common::DegToRad(t.road_std_deg), t.road_correlation_m,
-                                t.min_wavelength_m, t.max_wavelength_m, period);
+    // The cross-fall varies over the whole road (down to its first harmonic); the lane
+    // irregularities only up to max_wavelength_m.
+    crossfall_profiles_.emplace_back(&road_rng, common::DegToRad(t.crossfall_std_deg),
+                                     t.crossfall_correlation_m, t.min_wavelength_m, period,
+                                     period);
     std::vector<HarmonicProfile> lanes;
     for (int l = 0; l < scenario.roads[r].lanes; ++l) {
       common::Rng lane_rng(common::HashCombine(seed, kLane + static_cast<uint64_t>(l), name));
@@ -65,8 +68,11 @@ double Terrain::RoadTerms(const RoadPlace& place) const {
   if (place.road < 0) return 0.0;
   const RoadOptions& road = scenario_.roads[place.road];
   const double d = place.direction;
-  const double crown = common::DegToRad(road.crown_roll_deg) *
-                       std::tanh(d * (place.lateral - road.crown_offset_m) / road.crown_width_m);
+  // Cross-fall: falls away from the crown on both sides, steeper or flatter along the road.
+  const double crossfall = common::DegToRad(road.crown_roll_deg) +
+                           crossfall_profiles_[place.road].Value(place.station);
+  const double crown =
+      crossfall * std::tanh(d * (place.lateral - road.crown_offset_m) / road.crown_width_m);
   // The lane profiles sit at the lane centres; between them the surface is interpolated.
   const std::vector<HarmonicProfile>& lanes = lane_profiles_[place.road];
   const double f = std::clamp(place.lateral / road.lane_width_m + 0.5 * (road.lanes - 1), 0.0,
@@ -75,8 +81,7 @@ double Terrain::RoadTerms(const RoadPlace& place) const {
   const double w = f - l0;
   double lane = lanes[l0].Value(place.station);
   if (w > 0.0 && l0 + 1 < road.lanes) lane = (1.0 - w) * lane + w * lanes[l0 + 1].Value(place.station);
-  const double profile = road_profiles_[place.road].Value(place.station) + lane;
-  return crown + Superelevation(place) + d * profile;
+  return crown + Superelevation(place) + d * lane;
 }
 
 double Terrain::Roll(const Route& route, const PathSample& sample) const {

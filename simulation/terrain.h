@@ -1,11 +1,11 @@
 // The road surface as the wheel feels it (TerrainOptions):
-//   roll = crown cross-fall (sign kept on either side of the crown)
+//   roll = (crown roll + cross-fall profile) * side of the crown   (fixed-amplitude harmonics)
 //        + superelevation (curves banked towards their inside)
-//        + direction * (road profile + lane profile)   (fixed-amplitude harmonic profiles)
+//        + direction * lane profile                              (fixed-amplitude harmonics)
 //        + world bank field projected on the vehicle's right.
 // The roll thus depends on the position and on the direction of travel: the same road driven the
-// other way reads its profile negated and in another lane, a bend banked the other way round,
-// and the same -1.6 deg cross-fall (real roads read about that in both directions).
+// other way, in the other carriageway, shares the cross-fall (both fall away from the crown) but
+// reads the lane irregularities and the bends' banking with the opposite sign.
 #pragma once
 
 #include <cstdint>
@@ -28,7 +28,7 @@ class Terrain {
   /// World field: the lateral-slope vector field at `p` projected on the right of heading `psi`
   /// [rad]; negated when psi turns by pi.
   double World(const Eigen::Vector2d& p, double psi) const;
-  /// Road terms at a place on a road: crown, superelevation and the road and lane profiles.
+  /// Road terms at a place on a road: cross-fall, superelevation and the lane profile.
   double RoadTerms(const RoadPlace& place) const;
   /// The roll at a sample of the route (connectors blend the road terms of their two ends).
   double Roll(const Route& route, const PathSample& sample) const;
@@ -39,7 +39,7 @@ class Terrain {
   const Scenario& scenario_;
   const std::vector<RoadGeometry>& roads_;
   RandomField2d north_, east_;
-  std::vector<HarmonicProfile> road_profiles_;              // per road
+  std::vector<HarmonicProfile> crossfall_profiles_;         // per road
   std::vector<std::vector<HarmonicProfile>> lane_profiles_;  // per road, per lane
 };
 

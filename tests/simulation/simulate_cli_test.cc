@@ -1,0 +1,117 @@
+// `wheelslam simulate` as a user runs it: the files, same seed same bytes, and one clear error line
+// with exit code 2 and no output left for every kind of bad scenario or option.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class SimulateCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    static std::atomic<int> counter{0};
+    dir_ = fs::temp_directory_path() /
+           ("wheelslam_simulate_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  // Runs `wheelslam simulate ARGS`; returns the exit code, stderr in *err.
+  int Run(const std::string& args, std::string* err = nullptr) {
+    const fs::path err_file = dir_ / "stderr.txt";
+    const std::string cmd = std::string(WHEELSLAM_EXE_PATH) + " simulate " + args + " 2> '" +
+                            err_file.string() + "' > /dev/null";
+    const int status = std::system(cmd.c_str());
+    if (err) *err = Slurp(err_file);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string Write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p.string();
+  }
+  fs::path dir_;
+};
+
+TEST_F(SimulateCliTest, WritesTheThreeFilesSameSeedSameBytes) {
+  const fs::path a = dir_ / "a", b = dir_ / "b", c = dir_ / "c";
+  ASSERT_EQ(Run("--scenario default --output " + a.string() + " --seed 4"), 0);
+  ASSERT_EQ(Run("--scenario default --output " + b.string() + " --seed 4"), 0);
+  ASSERT_EQ(Run("--scenario default --output " + c.string() + " --seed 5"), 0);
+  for (const char* f : {"dr.bin", "ground_truth.csv", "scenario_effective.yaml"}) {
+    ASSERT_TRUE(fs::exists(a / f)) << f;
+    EXPECT_EQ(Slurp(a / f), Slurp(b / f)) << f;
+  }
+  EXPECT_NE(Slurp(a / "dr.bin"), Slurp(c / "dr.bin"));
+  const std::string gt = Slurp(a / "ground_truth.csv");
+  EXPECT_EQ(gt.substr(0, gt.find('\n')), "time,north,east,heading,bank,row");
+  const size_t rows = std::count(gt.begin(), gt.end(), '\n') - 1;
+  EXPECT_EQ(rows * 32, fs::file_size(a / "dr.bin"));
+  // Only the three files: no temporary left behind.
+  EXPECT_EQ(std::distance(fs::directory_iterator(a), fs::directory_iterator()), 3);
+}
+
+TEST_F(SimulateCliTest, EffectiveScenarioIsLoadableAndReproducesTheRun) {
+  const fs::path a = dir_ / "a", b = dir_ / "b";
+  ASSERT_EQ(Run("--scenario default --output " + a.string() +
+                " --seed 3 --set plan.laps=2 --set vehicle.speed_mps=5.5"), 0);
+  ASSERT_EQ(Run("--scenario " + (a / "scenario_effective.yaml").string() + " --output " + b.string()), 0);
+  EXPECT_EQ(Slurp(a / "dr.bin"), Slurp(b / "dr.bin"));
+  EXPECT_EQ(Slurp(a / "ground_truth.csv"), Slurp(b / "ground_truth.csv"));
+}
+
+TEST_F(SimulateCliTest, BadScenariosGiveOneLineExitTwoAndNoOutput) {
+  const std::string good = Slurp(std::string(WHEELSLAM_SOURCE_DIR) + "/config/scenarios/default.yaml");
+  struct Case {
+    std::string what, args, must_name;
+  };
+  std::string unknown = good + "vehicle:\n  sped_mps: 3\n";
+  unknown = good;
+  unknown.replace(unknown.find("vehicle:\n"), 9, "vehicle:\n  sped_mps: 3\n");
+  std::string bad_value = good;
+  bad_value.replace(bad_value.find("speed_mps: 6.6"), 14, "speed_mps: -6");
+  std::string bad_leg = good;
+  bad_leg.replace(bad_leg.find("\"avenue reverse\""), 16, "\"avenue backwards\"");
+  const std::vector<Case> cases = {
+      {"unknown key", "--scenario " + Write("unknown.yaml", unknown), "vehicle.sped_mps"},
+      {"malformed YAML", "--scenario " + Write("malformed.yaml", "plan:\n  laps: [3\n"), "malformed.yaml"},
+      {"bad value", "--scenario " + Write("bad_value.yaml", bad_value), "vehicle.speed_mps"},
+      {"bad leg", "--scenario " + Write("bad_leg.yaml", bad_leg), "plan.legs[1]"},
+      {"missing file", "--scenario " + (dir_ / "missing.yaml").string(), "missing.yaml"},
+      {"unknown name", "--scenario no_such_scenario", "no_such_scenario"},
+      {"unknown --set key", "--scenario default --set plan.lapz=3", "plan.lapz"},
+      {"bad --set value", "--scenario default --set plan.laps=many", "plan.laps"},
+      {"--set without =", "--scenario default --set plan.laps", "plan.laps"},
+      {"negative seed", "--scenario default --seed -3", "--seed"},
+      {"unknown option", "--scenario default --sede 3", "--sede"},
+      {"impossible plan", "--scenario default --set network.roads.avenue.lane_width_m=0.5",
+       "vehicle.min_turn_radius_m"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    const fs::path out = dir_ / ("out_" + std::to_string(&c - &cases[0]));
+    std::string err;
+    EXPECT_EQ(Run(c.args + " --output " + out.string(), &err), 2) << err;
+    EXPECT_NE(err.find(c.must_name), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(fs::exists(out)) << "output left behind";
+  }
+}
+
+}  // namespace

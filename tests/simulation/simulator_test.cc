@@ -1,0 +1,174 @@
+// The simulator end to end: determinism, the DR format, ground truth consistent with the DR, and
+// the statistics the scenarios are tuned to (roll of the real Seq. 1 file, DR drift of Wheel-INS).
+#include "simulation/simulator.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "common/angles.h"
+#include "common/dr_io.h"
+#include "common/error.h"
+#include "dr_statistics.h"
+#include "test_scenarios.h"
+
+namespace wheelslam::simulation {
+namespace {
+
+using testing::LoadScenario;
+
+TEST(SimulatorTest, SameSeedSameBytesOtherSeedOtherRun) {
+  Scenario sc = LoadScenario("default");
+  const SimulationResult a = Simulate(sc);
+  const SimulationResult b = Simulate(sc);
+  EXPECT_EQ(common::EncodeDrBinary(a.dr), common::EncodeDrBinary(b.dr));
+  ASSERT_EQ(a.truth.size(), b.truth.size());
+  for (size_t i = 0; i < a.truth.size(); ++i) {
+    ASSERT_EQ(a.truth[i].north, b.truth[i].north);
+    ASSERT_EQ(a.truth[i].bank, b.truth[i].bank);
+  }
+  sc.seed = 2;
+  const SimulationResult c = Simulate(sc);
+  EXPECT_NE(common::EncodeDrBinary(a.dr), common::EncodeDrBinary(c.dr));
+  // The terrain seed alone fixes the surface: same world, other errors and driving.
+  Scenario fixed1 = LoadScenario("default", {"terrain.seed=9"});
+  Scenario fixed2 = LoadScenario("default", {"terrain.seed=9", "simulation.seed=5"});
+  const SimulationResult f1 = Simulate(fixed1), f2 = Simulate(fixed2);
+  EXPECT_NEAR(f1.truth[1000].bank, f2.truth[1000].bank, common::DegToRad(0.3));
+  EXPECT_NE(common::EncodeDrBinary(f1.dr), common::EncodeDrBinary(f2.dr));
+}
+
+TEST(SimulatorTest, RowsFollowTheDrFormat) {
+  const SimulationResult r = Simulate(LoadScenario("default"));
+  ASSERT_GT(r.dr.size(), 4000u);
+  EXPECT_NO_THROW(common::ValidateDrRows(r.dr, "sim"));
+  EXPECT_EQ(r.dr[0].distance, 0.0);
+  // Row 0 holds the absolute initial heading (the avenue starts heading about 51 deg).
+  EXPECT_NEAR(common::RadToDeg(r.dr[0].heading_increment), 51.0, 2.0);
+  for (size_t i = 1; i < r.dr.size(); ++i) {
+    ASSERT_EQ(r.dr[i].distance, 0.5) << "rows every 0.5 m of measured distance";
+    ASSERT_GE(r.dr[i].time, r.dr[i - 1].time);
+    ASSERT_EQ(r.dr[i].time, r.truth[i].time);
+  }
+  // Measured distance = true distance * (1 + scale error).
+  double true_length = 0.0;
+  for (const TruthRow& t : r.truth) true_length += t.distance;
+  EXPECT_NEAR(0.5 * (r.dr.size() - 1), true_length * (1.0 + r.distance_scale_error), 1e-6);
+  EXPECT_EQ(r.truth[0].north, 0.0);
+  EXPECT_EQ(r.truth[0].east, 0.0);
+}
+
+TEST(SimulatorTest, TrueIncrementsIntegrateToTheTruth) {
+  const SimulationResult r = Simulate(LoadScenario("parallel_roads"));
+  // The reference DR rule on the true increments (true distance, true heading change).
+  double n = 0.0, e = 0.0, h = r.truth[0].heading, worst = 0.0, travelled = 0.0;
+  for (size_t i = 1; i < r.truth.size(); ++i) {
+    const double dphi = common::WrapAngle(r.truth[i].heading - r.truth[i - 1].heading);
+    const double phi = h + dphi / 2.0;
+    n += r.truth[i].distance * std::cos(phi);
+    e += r.truth[i].distance * std::sin(phi);
+    h += dphi;
+    travelled += r.truth[i].distance;
+    worst = std::max(worst, std::hypot(n - r.truth[i].north, e - r.truth[i].east));
+    ASSERT_NEAR(r.truth[i].distance, std::hypot(r.truth[i].north - r.truth[i - 1].north,
+                                                r.truth[i].east - r.truth[i - 1].east), 2e-3);
+  }
+  // Only the chord-versus-arc error of the midpoint rule remains (mm per U-turn).
+  EXPECT_LT(worst, 0.2) << "over " << travelled << " m";
+}
+
+TEST(SimulatorTest, WithoutErrorsTheDrIsTheTruth) {
+  const SimulationResult r = Simulate(LoadScenario(
+      "default", {"errors.distance_scale_std=0", "errors.heading_drift_deg_per_100m=0",
+                  "errors.heading_bias_std_deg_per_100m=0", "errors.angle_random_walk_deg_per_sqrt_h=0",
+                  "errors.heading_jitter_deg=0", "errors.roll_slow_std_deg=0",
+                  "errors.roll_fast_std_deg=0", "errors.roll_white_std_deg=0",
+                  "errors.roll_lowpass_order=0"}));
+  const testing::DeadReckoning dr = testing::Integrate(r.dr);
+  double worst = 0.0;
+  for (size_t i = 0; i < r.dr.size(); ++i) {
+    worst = std::max(worst, std::hypot(dr.north[i] - r.truth[i].north, dr.east[i] - r.truth[i].east));
+    ASSERT_NEAR(common::WrapAngle(dr.heading[i] - r.truth[i].heading), 0.0, 1e-9);
+    ASSERT_EQ(r.dr[i].roll, r.truth[i].bank);
+  }
+  EXPECT_LT(worst, 0.1);
+  // With the default errors the same scenario drifts by metres.
+  const SimulationResult noisy = Simulate(LoadScenario("default"));
+  const testing::DeadReckoning d2 = testing::Integrate(noisy.dr);
+  const size_t last = noisy.dr.size() - 1;
+  EXPECT_GT(std::hypot(d2.north[last] - noisy.truth[last].north, d2.east[last] - noisy.truth[last].east), 2.0);
+}
+
+// The real file (../shared/data/wheelslam-seq1/wheel-ins_DR.bin, measured with
+// evaluation/sim_statistics.py): roll mean -1.58 deg, std 0.63 deg, autocorrelation 0.9 at 8.8 m,
+// 0.5 at 37.7 m, 1/e at 52.6 m, lap-to-lap difference std 0.215 deg, heading drift -0.24 deg per
+// 100 m. The Seq. 1-like scenario must reproduce them (averaged over three seeds: one 700 m road
+// gives one sample of each statistic).
+TEST(SimulatorTest, ParallelRoadsRollMatchesTheRealFile) {
+  double mean = 0, std = 0, l09 = 0, l05 = 0, l1e = 0, lap = 0, drift = 0;
+  const int seeds = 3;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    const SimulationResult r = Simulate(LoadScenario("parallel_roads", {"simulation.seed=" + std::to_string(seed)}));
+    const testing::RollStatistics s = testing::ComputeRollStatistics(r.dr);
+    const testing::RevisitStatistics v = testing::ComputeRevisitStatistics(r);
+    mean += s.mean_deg / seeds;
+    std += s.std_deg / seeds;
+    l09 += s.lag_09_m / seeds;
+    l05 += s.lag_05_m / seeds;
+    l1e += s.lag_1e_m / seeds;
+    lap += v.lap_diff_std_deg / seeds;
+    drift += v.heading_drift_deg_per_100m / seeds;
+  }
+  EXPECT_NEAR(mean, -1.6, 0.1);
+  EXPECT_NEAR(std, 0.63, 0.06);
+  EXPECT_NEAR(l09, 9.0, 2.0);
+  EXPECT_NEAR(l05, 37.7, 9.0);
+  EXPECT_NEAR(l1e, 52.6, 9.0);
+  EXPECT_NEAR(lap, 0.215, 0.05);
+  EXPECT_GT(drift, -0.45);
+  EXPECT_LT(drift, -0.15);
+}
+
+// Wheel-INS drifts by less than 1.8 % of the distance travelled: on every scenario the DR error at
+// a revisit reaches 1-1.8 % of the distance since the previous visit (95th percentile over all
+// revisits, averaged over three seeds).
+TEST(SimulatorTest, DrDriftAtRevisitsIsWheelInsLike) {
+  for (const char* name : {"default", "parallel_roads", "circuit", "campus", "robot"}) {
+    double p95 = 0.0;
+    const int seeds = 3;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const SimulationResult r = Simulate(LoadScenario(name, {"simulation.seed=" + std::to_string(seed)}));
+      const testing::RevisitStatistics v = testing::ComputeRevisitStatistics(r);
+      ASSERT_GT(v.pairs, 500) << name;
+      p95 += v.error_p95_pct / seeds;
+    }
+    EXPECT_GE(p95, 1.0) << name;
+    EXPECT_LE(p95, 1.8) << name;
+  }
+}
+
+TEST(SimulatorTest, InvalidScenariosThrowConfigErrorsNamingTheKey) {
+  Scenario sc = LoadScenario("default");
+  sc.vehicle.speed_mps = -1.0;
+  try {
+    Simulate(sc);
+    FAIL();
+  } catch (const common::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("vehicle.speed_mps"), std::string::npos) << e.what();
+  }
+  sc = LoadScenario("default");
+  sc.errors.roll_lowpass_order = 3;
+  EXPECT_THROW(Simulate(sc), common::ConfigError);
+  sc = LoadScenario("default");
+  sc.plan.legs[0].road = "nowhere";
+  try {
+    Simulate(sc);
+    FAIL();
+  } catch (const common::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("plan.legs[0]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("nowhere"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace wheelslam::simulation
