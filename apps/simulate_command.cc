@@ -1,12 +1,13 @@
 // `wheelslam simulate`: a scenario (config/scenarios/NAME.yaml or a file) to a simulated Wheel-INS
 // DR file with its ground truth: dr.bin, ground_truth.csv, scenario_effective.yaml.
+#include <CLI/CLI.hpp>
 #include <climits>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "apps/command.h"
 #include "apps/simulation_options.h"
@@ -56,13 +57,20 @@ int RunSimulate(const SimulateArgs& args) {
     throw common::ConfigError(path + ": " + e.what());
   }
 
-  common::OutputSet output(args.output);
+  std::unique_ptr<common::OutputSet> output_set;
+  try {
+    output_set = std::make_unique<common::OutputSet>(args.output);
+  } catch (const std::runtime_error& e) {
+    throw common::ConfigError(std::string("--output: ") + e.what());  // a usage error: exit 2
+  }
+  common::OutputSet& output = *output_set;
   output.Write("dr.bin", common::EncodeDrBinary(result.dr));
   output.Write("ground_truth.csv", GroundTruthCsv(result));
-  output.Write("scenario_effective.yaml",
-               "# wheelslam simulate: the scenario after defaults, --set and --seed; loadable with\n"
-               "# --scenario FILE to reproduce the same files.\n" +
-                   config.EffectiveYaml());
+  output.Write(
+      "scenario_effective.yaml",
+      "# wheelslam simulate: the scenario after defaults, --set and --seed; loadable with\n"
+      "# --scenario FILE to reproduce the same files.\n" +
+          config.EffectiveYaml());
   output.Commit();
 
   std::cerr << common::Format(
@@ -82,13 +90,15 @@ const CommandRegistrar kSimulate({
     "scenario_effective.yaml",
     [](CLI::App* sub) -> std::function<int()> {
       auto args = std::make_shared<SimulateArgs>();
-      sub->add_option("--scenario", args->scenario,
-                      "scenario NAME (config/scenarios/NAME.yaml: default, parallel_roads, circuit, "
-                      "campus, robot) or a scenario FILE")
+      sub->add_option(
+             "--scenario", args->scenario,
+             "scenario NAME (config/scenarios/NAME.yaml: default, parallel_roads, circuit, "
+             "campus, robot) or a scenario FILE")
           ->required();
       sub->add_option("--output", args->output, "output folder (created if needed)")->required();
-      sub->add_option("--seed", args->seed, "simulation seed (simulation.seed), independent of the "
-                                             "filter's seed")
+      sub->add_option("--seed", args->seed,
+                      "simulation seed (simulation.seed), independent of the "
+                      "filter's seed")
           ->check(CLI::Range(0, INT_MAX));
       sub->add_option("--set", args->overrides,
                       "override a scenario key by its dotted path, e.g. --set plan.laps=3 "

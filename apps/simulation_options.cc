@@ -35,7 +35,8 @@ std::vector<Eigen::Vector2d> ReadPoints(common::Config* config, const std::strin
       }
     }
     if (!ok) {
-      config->Fail(key, "point " + std::to_string(i) + ": expected a pair [north, east] of numbers in metres");
+      config->Fail(key, "point " + std::to_string(i) +
+                            ": expected a pair [north, east] of numbers in metres");
     }
     points.push_back(p);
   }
@@ -57,7 +58,9 @@ LegOptions ParseLeg(const common::Config& config, const std::string& key, const 
     }
     config.Fail(key, "'" + text + "': " + name + "=" + value + " is not a number");
   };
-  if (!(in >> leg.road)) config.Fail(key, "empty leg, expected \"ROAD [forward|reverse] [lane=N] [from=M] [to=M] [speed=V]\"");
+  if (!(in >> leg.road))
+    config.Fail(
+        key, "empty leg, expected \"ROAD [forward|reverse] [lane=N] [from=M] [to=M] [speed=V]\"");
   while (in >> token) {
     const auto eq = token.find('=');
     const std::string name = token.substr(0, eq);
@@ -68,7 +71,8 @@ LegOptions ParseLeg(const common::Config& config, const std::string& key, const 
       leg.reverse = true;
     } else if (name == "lane" && eq != std::string::npos) {
       const double v = number(name, value);
-      if (v != std::floor(v) || v < 0 || v > 64) config.Fail(key, "'" + text + "': lane=" + value + " is not a lane index 0, 1, ...");
+      if (v != std::floor(v) || v < 0 || v > 64)
+        config.Fail(key, "'" + text + "': lane=" + value + " is not a lane index 0, 1, ...");
       leg.lane = static_cast<int>(v);
     } else if (name == "from" && eq != std::string::npos) {
       leg.from_m = number(name, value);
@@ -124,9 +128,11 @@ Scenario ReadScenario(common::Config* c, const std::string& default_name) {
   s.row_spacing_m = c->GetDouble("simulation.row_spacing_m", s.row_spacing_m);
 
   if (c->Has("network.roads") && c->SectionKeys("network.roads").empty()) {
-    c->Fail("network.roads", "expected a section of named roads, e.g. roads: {main: {points: ...}}");
+    c->Fail("network.roads",
+            "expected a section of named roads, e.g. roads: {main: {points: ...}}");
   }
-  for (const std::string& name : c->SectionKeys("network.roads")) s.roads.push_back(ReadRoad(c, name));
+  for (const std::string& name : c->SectionKeys("network.roads"))
+    s.roads.push_back(ReadRoad(c, name));
   // network.road_defaults keys are read by ReadRoad where present; a misspelt one is never read
   // and so is reported by CheckAllKeysUsed().
 
@@ -143,15 +149,18 @@ Scenario ReadScenario(common::Config* c, const std::string& default_name) {
   plan.max_connector_m = c->GetDouble("plan.max_connector_m", plan.max_connector_m);
   plan.lane_offset_std_m = c->GetDouble("plan.lane_offset_std_m", plan.lane_offset_std_m);
   plan.lane_wander_std_m = c->GetDouble("plan.lane_wander_std_m", plan.lane_wander_std_m);
-  plan.lane_wander_correlation_m = c->GetDouble("plan.lane_wander_correlation_m", plan.lane_wander_correlation_m);
+  plan.lane_wander_correlation_m =
+      c->GetDouble("plan.lane_wander_correlation_m", plan.lane_wander_correlation_m);
   plan.lane_change_length_m = c->GetDouble("plan.lane_change_length_m", plan.lane_change_length_m);
   plan.lane_changes_per_km = c->GetDouble("plan.lane_changes_per_km", plan.lane_changes_per_km);
 
   simulation::VehicleOptions& v = s.vehicle;
   v.speed_mps = c->GetDouble("vehicle.speed_mps", v.speed_mps);
   v.speed_variation = c->GetDouble("vehicle.speed_variation", v.speed_variation);
-  v.speed_variation_correlation_m = c->GetDouble("vehicle.speed_variation_correlation_m", v.speed_variation_correlation_m);
-  v.max_lateral_accel_mps2 = c->GetDouble("vehicle.max_lateral_accel_mps2", v.max_lateral_accel_mps2);
+  v.speed_variation_correlation_m =
+      c->GetDouble("vehicle.speed_variation_correlation_m", v.speed_variation_correlation_m);
+  v.max_lateral_accel_mps2 =
+      c->GetDouble("vehicle.max_lateral_accel_mps2", v.max_lateral_accel_mps2);
   v.max_accel_mps2 = c->GetDouble("vehicle.max_accel_mps2", v.max_accel_mps2);
   v.max_decel_mps2 = c->GetDouble("vehicle.max_decel_mps2", v.max_decel_mps2);
   v.min_turn_radius_m = c->GetDouble("vehicle.min_turn_radius_m", v.min_turn_radius_m);
@@ -163,32 +172,43 @@ Scenario ReadScenario(common::Config* c, const std::string& default_name) {
   simulation::TerrainOptions& t = s.terrain;
   t.seed = c->GetInt("terrain.seed", static_cast<int>(t.seed));
   t.crossfall_std_deg = c->GetDouble("terrain.crossfall_std_deg", t.crossfall_std_deg);
-  t.crossfall_correlation_m = c->GetDouble("terrain.crossfall_correlation_m", t.crossfall_correlation_m);
+  t.crossfall_correlation_m =
+      c->GetDouble("terrain.crossfall_correlation_m", t.crossfall_correlation_m);
   t.lane_std_deg = c->GetDouble("terrain.lane_std_deg", t.lane_std_deg);
   t.lane_correlation_m = c->GetDouble("terrain.lane_correlation_m", t.lane_correlation_m);
   t.bank_std_deg = c->GetDouble("terrain.bank_std_deg", t.bank_std_deg);
   t.bank_correlation_m = c->GetDouble("terrain.bank_correlation_m", t.bank_correlation_m);
   t.modes = c->GetInt("terrain.modes", t.modes);
   t.superelevation_deg = c->GetDouble("terrain.superelevation_deg", t.superelevation_deg);
-  t.superelevation_radius_m = c->GetDouble("terrain.superelevation_radius_m", t.superelevation_radius_m);
-  t.superelevation_max_deg = c->GetDouble("terrain.superelevation_max_deg", t.superelevation_max_deg);
-  t.superelevation_runoff_m = c->GetDouble("terrain.superelevation_runoff_m", t.superelevation_runoff_m);
+  t.superelevation_radius_m =
+      c->GetDouble("terrain.superelevation_radius_m", t.superelevation_radius_m);
+  t.superelevation_max_deg =
+      c->GetDouble("terrain.superelevation_max_deg", t.superelevation_max_deg);
+  t.superelevation_runoff_m =
+      c->GetDouble("terrain.superelevation_runoff_m", t.superelevation_runoff_m);
   t.min_wavelength_m = c->GetDouble("terrain.min_wavelength_m", t.min_wavelength_m);
   t.max_wavelength_m = c->GetDouble("terrain.max_wavelength_m", t.max_wavelength_m);
 
   simulation::ErrorModelOptions& e = s.errors;
   e.distance_scale_mean = c->GetDouble("errors.distance_scale_mean", e.distance_scale_mean);
   e.distance_scale_std = c->GetDouble("errors.distance_scale_std", e.distance_scale_std);
-  e.heading_drift_deg_per_100m = c->GetDouble("errors.heading_drift_deg_per_100m", e.heading_drift_deg_per_100m);
-  e.heading_bias_std_deg_per_100m = c->GetDouble("errors.heading_bias_std_deg_per_100m", e.heading_bias_std_deg_per_100m);
-  e.heading_bias_correlation_m = c->GetDouble("errors.heading_bias_correlation_m", e.heading_bias_correlation_m);
-  e.angle_random_walk_deg_per_sqrt_h = c->GetDouble("errors.angle_random_walk_deg_per_sqrt_h", e.angle_random_walk_deg_per_sqrt_h);
+  e.heading_drift_deg_per_100m =
+      c->GetDouble("errors.heading_drift_deg_per_100m", e.heading_drift_deg_per_100m);
+  e.heading_bias_std_deg_per_100m =
+      c->GetDouble("errors.heading_bias_std_deg_per_100m", e.heading_bias_std_deg_per_100m);
+  e.heading_bias_correlation_m =
+      c->GetDouble("errors.heading_bias_correlation_m", e.heading_bias_correlation_m);
+  e.angle_random_walk_deg_per_sqrt_h =
+      c->GetDouble("errors.angle_random_walk_deg_per_sqrt_h", e.angle_random_walk_deg_per_sqrt_h);
   e.heading_jitter_deg = c->GetDouble("errors.heading_jitter_deg", e.heading_jitter_deg);
-  e.initial_heading_std_deg = c->GetDouble("errors.initial_heading_std_deg", e.initial_heading_std_deg);
+  e.initial_heading_std_deg =
+      c->GetDouble("errors.initial_heading_std_deg", e.initial_heading_std_deg);
   e.roll_slow_std_deg = c->GetDouble("errors.roll_slow_std_deg", e.roll_slow_std_deg);
-  e.roll_slow_correlation_m = c->GetDouble("errors.roll_slow_correlation_m", e.roll_slow_correlation_m);
+  e.roll_slow_correlation_m =
+      c->GetDouble("errors.roll_slow_correlation_m", e.roll_slow_correlation_m);
   e.roll_fast_std_deg = c->GetDouble("errors.roll_fast_std_deg", e.roll_fast_std_deg);
-  e.roll_fast_correlation_m = c->GetDouble("errors.roll_fast_correlation_m", e.roll_fast_correlation_m);
+  e.roll_fast_correlation_m =
+      c->GetDouble("errors.roll_fast_correlation_m", e.roll_fast_correlation_m);
   e.roll_white_std_deg = c->GetDouble("errors.roll_white_std_deg", e.roll_white_std_deg);
   e.roll_lowpass_order = c->GetInt("errors.roll_lowpass_order", e.roll_lowpass_order);
   e.roll_lowpass_cutoff_m = c->GetDouble("errors.roll_lowpass_cutoff_m", e.roll_lowpass_cutoff_m);

@@ -23,7 +23,8 @@ std::vector<Biquad> ButterworthLowPass(int order, double normalized_cutoff) {
   std::vector<Biquad> sections;
   for (int k = 0; k < order / 2; ++k) {
     const double theta = common::kPi * (2.0 * k + order + 1.0) / (2.0 * order);
-    const std::complex<double> pole = warped * std::complex<double>(std::cos(theta), std::sin(theta));
+    const std::complex<double> pole =
+        warped * std::complex<double>(std::cos(theta), std::sin(theta));
     const std::complex<double> z = (2.0 * fs + pole) / (2.0 * fs - pole);
     Biquad s;
     s.a = {-2.0 * z.real(), std::norm(z)};

@@ -67,7 +67,8 @@ HarmonicProfile::HarmonicProfile(common::Rng* rng, double sigma, double length,
   grid_ = period / points;
   table_.assign(points + 1, 0.0);
   const int harmonics = std::max(1, static_cast<int>(std::floor(period / min_wavelength)));
-  const int first = std::min(harmonics, std::max(1, static_cast<int>(std::ceil(period / max_wavelength))));
+  const int first =
+      std::min(harmonics, std::max(1, static_cast<int>(std::ceil(period / max_wavelength))));
   std::vector<double> amplitude(harmonics, 0.0), phase(harmonics);
   double total = 0.0;
   for (int j = 0; j < harmonics; ++j) {
@@ -130,7 +131,8 @@ RandomField2d::RandomField2d(common::Rng* rng, double sigma, double length, doub
 
 double RandomField2d::Value(const Eigen::Vector2d& p) const {
   double sum = 0.0;
-  for (size_t m = 0; m < kn_.size(); ++m) sum += std::cos(kn_[m] * p.x() + ke_[m] * p.y() + phase_[m]);
+  for (size_t m = 0; m < kn_.size(); ++m)
+    sum += std::cos(kn_[m] * p.x() + ke_[m] * p.y() + phase_[m]);
   return amplitude_ * sum;
 }
 

@@ -4,11 +4,10 @@
 // Every draw comes from common::Rng, so a seed fixes every value.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "common/random.h"
 
@@ -44,11 +43,11 @@ class RandomField1d {
 };
 
 /// A periodic profile along a road: the harmonics of `period` with wavelengths in
-/// [min_wavelength, max_wavelength], with FIXED amplitudes following the exponential correlation exp(-d / L) (its
-/// Lorentzian spectrum) and random phases, scaled to std `sigma` exactly. Fixed amplitudes make
-/// every realisation's sample statistics over the road equal the model's (random amplitudes
-/// would scatter the roll std and autocorrelation of a 700 m road by +-30 %). Tabulated every
-/// `grid` metres and interpolated linearly.
+/// [min_wavelength, max_wavelength], with FIXED amplitudes following the exponential correlation
+/// exp(-d / L) (its Lorentzian spectrum) and random phases, scaled to std `sigma` exactly. Fixed
+/// amplitudes make every realisation's sample statistics over the road equal the model's (random
+/// amplitudes would scatter the roll std and autocorrelation of a 700 m road by +-30 %). Tabulated
+/// every `grid` metres and interpolated linearly.
 class HarmonicProfile {
  public:
   HarmonicProfile() = default;

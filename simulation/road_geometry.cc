@@ -82,8 +82,9 @@ double RoadGeometry::WrapStation(double station) const {
 
 CentreLinePoint RoadGeometry::At(double station) const {
   const double s = WrapStation(station);
-  auto it = std::upper_bound(pieces_.begin(), pieces_.end(), s,
-                             [](double value, const Piece& piece) { return value < piece.station; });
+  auto it =
+      std::upper_bound(pieces_.begin(), pieces_.end(), s,
+                       [](double value, const Piece& piece) { return value < piece.station; });
   const Piece& piece = it == pieces_.begin() ? pieces_.front() : *(it - 1);
   const double u = std::min(s - piece.station, piece.length);
   CentreLinePoint out;
@@ -95,7 +96,8 @@ CentreLinePoint RoadGeometry::At(double station) const {
     const double k = piece.curvature;
     out.heading = piece.heading + k * u;
     out.position = piece.start + Eigen::Vector2d(std::sin(out.heading) - std::sin(piece.heading),
-                                                 std::cos(piece.heading) - std::cos(out.heading)) / k;
+                                                 std::cos(piece.heading) - std::cos(out.heading)) /
+                                     k;
   }
   return out;
 }

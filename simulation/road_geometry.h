@@ -3,10 +3,9 @@
 // Frame: x = north, y = east; heading from north towards east; curvature > 0 turns right.
 #pragma once
 
+#include <Eigen/Core>
 #include <cmath>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "simulation/scenario.h"
 

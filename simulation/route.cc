@@ -73,9 +73,10 @@ void LegStations(const Scenario& sc, const RoadGeometry& geo, int leg_index, dou
   double d = leg.reverse ? a - b : b - a;
   if (geo.closed() && d <= 0.0) d += length;  // a closed road wraps round
   if (d < 1.0) {
-    throw common::ConfigError("key " + LegName(sc, leg_index) + ": drives " + Fmt(d) +
-                              " m, expected at least 1 m (forward legs need from < to, reverse legs "
-                              "from > to, except on closed roads)");
+    throw common::ConfigError(
+        "key " + LegName(sc, leg_index) + ": drives " + Fmt(d) +
+        " m, expected at least 1 m (forward legs need from < to, reverse legs "
+        "from > to, except on closed roads)");
   }
   *from = a;
   *travel = d;
@@ -97,8 +98,7 @@ std::vector<int> LegalLanes(const RoadOptions& road, int direction) {
   std::vector<int> lanes;
   for (int lane = 0; lane < road.lanes; ++lane) {
     const double y = (lane - 0.5 * (road.lanes - 1)) * road.lane_width_m;
-    const bool ok = road.one_way ? direction > 0
-                                 : (direction > 0 ? y >= -1e-9 : y <= 1e-9);
+    const bool ok = road.one_way ? direction > 0 : (direction > 0 ? y >= -1e-9 : y <= 1e-9);
     if (ok) lanes.push_back(lane);
   }
   return lanes;
@@ -115,7 +115,8 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
     LegStations(sc, roads[leg_road[k]], k, &leg_from[k], &leg_travel[k]);
     const std::vector<int> legal = LegalLanes(sc.roads[leg_road[k]], leg_dir[k]);
     const int lane = plan.legs[k].lane;
-    if (legal.empty() || (lane >= 0 && std::find(legal.begin(), legal.end(), lane) == legal.end())) {
+    if (legal.empty() ||
+        (lane >= 0 && std::find(legal.begin(), legal.end(), lane) == legal.end())) {
       throw common::ConfigError(
           "key " + LegName(sc, k) + ": lane " + std::to_string(lane) + " of two-way road '" +
           plan.legs[k].road + "' is driven " + (leg_dir[k] > 0 ? "in reverse" : "forward") +
@@ -191,8 +192,10 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
         while (tau < li.travel - li.trim_end - lc) {
           const auto it = std::find(legal.begin(), legal.end(), lane);
           const int pos = static_cast<int>(it - legal.begin());
-          int next_pos = pos == 0 ? 1 : (pos + 1 == static_cast<int>(legal.size()) ? pos - 1
-                                          : (change_rng.Uniform() < 0.5 ? pos - 1 : pos + 1));
+          int next_pos = pos == 0 ? 1
+                                  : (pos + 1 == static_cast<int>(legal.size())
+                                         ? pos - 1
+                                         : (change_rng.Uniform() < 0.5 ? pos - 1 : pos + 1));
           const int next_lane = legal[next_pos];
           li.changes.push_back({tau, geo.LaneCentre(next_lane) - geo.LaneCentre(lane)});
           lane = next_lane;
@@ -214,7 +217,8 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
       previous_offset = li.offset;
       li.tau_global = tau_global;
       tau_global += li.travel;
-      li.cruise = std::isnan(plan.legs[k].speed_mps) ? sc.vehicle.speed_mps : plan.legs[k].speed_mps;
+      li.cruise =
+          std::isnan(plan.legs[k].speed_mps) ? sc.vehicle.speed_mps : plan.legs[k].speed_mps;
       legs.push_back(std::move(li));
     }
   }
@@ -315,11 +319,13 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
                               p2 = pb - handle * Forward(first.heading), p3 = pb;
         auto point = [&](double t) {
           const double u = 1.0 - t;
-          return Eigen::Vector2d(u * u * u * p0 + 3 * u * u * t * p1 + 3 * u * t * t * p2 + t * t * t * p3);
+          return Eigen::Vector2d(u * u * u * p0 + 3 * u * u * t * p1 + 3 * u * t * t * p2 +
+                                 t * t * t * p3);
         };
         auto d1 = [&](double t) {
           const double u = 1.0 - t;
-          return Eigen::Vector2d(3 * u * u * (p1 - p0) + 6 * u * t * (p2 - p1) + 3 * t * t * (p3 - p2));
+          return Eigen::Vector2d(3 * u * u * (p1 - p0) + 6 * u * t * (p2 - p1) +
+                                 3 * t * t * (p3 - p2));
         };
         auto d2 = [&](double t) {
           return Eigen::Vector2d(6 * (1 - t) * (p2 - 2 * p1 + p0) + 6 * t * (p3 - 2 * p2 + p1));
@@ -332,16 +338,18 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
           const double t = static_cast<double>(j) / steps;
           const Eigen::Vector2d v = d1(t), w = d2(t);
           const double speed = v.norm();
-          const double kappa = speed < 1e-12 ? 1e12 : std::abs(v.x() * w.y() - v.y() * w.x()) /
-                                                          (speed * speed * speed);
+          const double kappa =
+              speed < 1e-12 ? 1e12
+                            : std::abs(v.x() * w.y() - v.y() * w.x()) / (speed * speed * speed);
           worst = std::max(worst, kappa);
         }
         if (worst > max_curvature * (1.0 + 1e-9)) {
           throw common::ConfigError(
-              "key plan.legs: " + between + ": the connecting turn has radius " + Fmt(1.0 / worst) +
+              "key plan.legs: " + between + ": the connecting turn (" + Fmt(chord) + " m, " +
+              Fmt(std::abs(common::RadToDeg(turn))) + " deg) has radius " + Fmt(1.0 / worst) +
               " m, tighter than vehicle.min_turn_radius_m = " + Fmt(sc.vehicle.min_turn_radius_m) +
               " m (U-turns need lanes further apart; junction turns a larger "
-              "plan.junction_radius_m)");
+              "plan.junction_radius_m; a leg must start ahead of where the previous one ends)");
         }
         RoutePiece piece;
         piece.connector = true;

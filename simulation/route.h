@@ -4,10 +4,9 @@
 // sampled densely (about every 5 cm of travel) with the road context the terrain needs.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "simulation/road_geometry.h"
 #include "simulation/scenario.h"
@@ -16,16 +15,16 @@ namespace wheelslam::simulation {
 
 /// Where on the network a path point lies (what the terrain's road terms need).
 struct RoadPlace {
-  int road = -1;        ///< road index
-  double station = 0.0; ///< [m] along the reference direction
-  double lateral = 0.0; ///< [m] right of the centre line
-  int direction = 1;    ///< +1 forward, -1 reverse
+  int road = -1;         ///< road index
+  double station = 0.0;  ///< [m] along the reference direction
+  double lateral = 0.0;  ///< [m] right of the centre line
+  int direction = 1;     ///< +1 forward, -1 reverse
 };
 
 /// A stretch of the path: a leg on a road, or a connector between two legs.
 struct RoutePiece {
   bool connector = false;
-  int leg = 0;    ///< index in plan.legs (connectors: the leg before)
+  int leg = 0;  ///< index in plan.legs (connectors: the leg before)
   int lap = 0;
   int road = -1;  ///< legs only
   int direction = 1;

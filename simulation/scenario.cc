@@ -51,9 +51,9 @@ void ValidateRoad(const RoadOptions& road) {
     }
     const size_t next = i + 1 < road.points.size() ? i + 1 : (road.closed ? 0 : i);
     if (next != i && (road.points[next] - p).norm() < 1.0) {
-      throw common::ConfigError("key " + prefix + "points: points " + std::to_string(i) + " and " +
-                                std::to_string(next) + " are " + Text((road.points[next] - p).norm()) +
-                                " m apart, expected at least 1 m");
+      throw common::ConfigError(
+          "key " + prefix + "points: points " + std::to_string(i) + " and " + std::to_string(next) +
+          " are " + Text((road.points[next] - p).norm()) + " m apart, expected at least 1 m");
     }
   }
   CheckPositive(prefix + "corner_radius_m", road.corner_radius_m, 1e5);
@@ -116,7 +116,8 @@ void Scenario::Validate() const {
                                   "reverse)");
       }
     }
-    if (!std::isnan(leg.speed_mps)) CheckRange(key + " speed", leg.speed_mps, 0.0, 50.0, true, false);
+    if (!std::isnan(leg.speed_mps))
+      CheckRange(key + " speed", leg.speed_mps, 0.0, 50.0, true, false);
   }
   CheckPositive("plan.junction_radius_m", plan.junction_radius_m, 1000.0);
   CheckPositive("plan.max_connector_m", plan.max_connector_m, 10000.0);
@@ -128,7 +129,8 @@ void Scenario::Validate() const {
 
   CheckPositive("vehicle.speed_mps", vehicle.speed_mps, 50.0);
   CheckRange("vehicle.speed_variation", vehicle.speed_variation, 0.0, 0.5, false, true);
-  CheckPositive("vehicle.speed_variation_correlation_m", vehicle.speed_variation_correlation_m, 1e6);
+  CheckPositive("vehicle.speed_variation_correlation_m", vehicle.speed_variation_correlation_m,
+                1e6);
   CheckPositive("vehicle.max_lateral_accel_mps2", vehicle.max_lateral_accel_mps2, 20.0);
   CheckPositive("vehicle.max_accel_mps2", vehicle.max_accel_mps2, 20.0);
   CheckPositive("vehicle.max_decel_mps2", vehicle.max_decel_mps2, 20.0);
@@ -138,7 +140,8 @@ void Scenario::Validate() const {
   CheckNonNegative("vehicle.stop_min_s", vehicle.stop_min_s, 3600.0);
   CheckRange("vehicle.stop_max_s", vehicle.stop_max_s, vehicle.stop_min_s, 3600.0, false, false);
 
-  Check(terrain.seed >= 0, "terrain.seed", static_cast<double>(terrain.seed), ">= 0 (0 = from the simulation seed)");
+  Check(terrain.seed >= 0, "terrain.seed", static_cast<double>(terrain.seed),
+        ">= 0 (0 = from the simulation seed)");
   CheckNonNegative("terrain.crossfall_std_deg", terrain.crossfall_std_deg, 20.0);
   CheckPositive("terrain.crossfall_correlation_m", terrain.crossfall_correlation_m, 1e6);
   CheckNonNegative("terrain.lane_std_deg", terrain.lane_std_deg, 20.0);
@@ -148,18 +151,23 @@ void Scenario::Validate() const {
   CheckRange("terrain.modes", terrain.modes, 16, 4096, false, false);
   CheckRange("terrain.superelevation_deg", terrain.superelevation_deg, 0.0, 10.0, false, false);
   CheckPositive("terrain.superelevation_radius_m", terrain.superelevation_radius_m, 1e6);
-  CheckRange("terrain.superelevation_max_deg", terrain.superelevation_max_deg, 0.0, 10.0, false, false);
+  CheckRange("terrain.superelevation_max_deg", terrain.superelevation_max_deg, 0.0, 10.0, false,
+             false);
   CheckPositive("terrain.superelevation_runoff_m", terrain.superelevation_runoff_m, 1e4);
-  CheckRange("terrain.min_wavelength_m", terrain.min_wavelength_m, 2.0 * row_spacing_m, 1e6, false, false);
-  CheckRange("terrain.max_wavelength_m", terrain.max_wavelength_m, terrain.min_wavelength_m, 1e7, true, false);
+  CheckRange("terrain.min_wavelength_m", terrain.min_wavelength_m, 2.0 * row_spacing_m, 1e6, false,
+             false);
+  CheckRange("terrain.max_wavelength_m", terrain.max_wavelength_m, terrain.min_wavelength_m, 1e7,
+             true, false);
 
   CheckRange("errors.distance_scale_mean", errors.distance_scale_mean, -0.1, 0.1, true, true);
   CheckRange("errors.distance_scale_std", errors.distance_scale_std, 0.0, 0.05, false, false);
   CheckRange("errors.heading_drift_deg_per_100m", errors.heading_drift_deg_per_100m, -10.0, 10.0,
              false, false);
-  CheckNonNegative("errors.heading_bias_std_deg_per_100m", errors.heading_bias_std_deg_per_100m, 10.0);
+  CheckNonNegative("errors.heading_bias_std_deg_per_100m", errors.heading_bias_std_deg_per_100m,
+                   10.0);
   CheckPositive("errors.heading_bias_correlation_m", errors.heading_bias_correlation_m, 1e7);
-  CheckNonNegative("errors.angle_random_walk_deg_per_sqrt_h", errors.angle_random_walk_deg_per_sqrt_h, 100.0);
+  CheckNonNegative("errors.angle_random_walk_deg_per_sqrt_h",
+                   errors.angle_random_walk_deg_per_sqrt_h, 100.0);
   CheckNonNegative("errors.heading_jitter_deg", errors.heading_jitter_deg, 5.0);
   CheckNonNegative("errors.initial_heading_std_deg", errors.initial_heading_std_deg, 30.0);
   CheckNonNegative("errors.roll_slow_std_deg", errors.roll_slow_std_deg, 10.0);
@@ -170,8 +178,8 @@ void Scenario::Validate() const {
   const int order = errors.roll_lowpass_order;
   Check(order == 0 || (order >= 2 && order <= 8 && order % 2 == 0), "errors.roll_lowpass_order",
         order, "0 (no low-pass) or an even order 2..8");
-  CheckRange("errors.roll_lowpass_cutoff_m", errors.roll_lowpass_cutoff_m, 2.0 * row_spacing_m,
-             1e6, true, false);
+  CheckRange("errors.roll_lowpass_cutoff_m", errors.roll_lowpass_cutoff_m, 2.0 * row_spacing_m, 1e6,
+             true, false);
 }
 
 }  // namespace wheelslam::simulation

@@ -4,12 +4,11 @@
 // Validate() throws common::ConfigError naming the dotted scenario key, the value and the rule.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace wheelslam::simulation {
 
@@ -44,22 +43,23 @@ struct RoadOptions {
 
 /// One leg of the lap plan: drive `road` from station `from_m` to `to_m` in one direction.
 struct LegOptions {
-  std::string text;    ///< the leg as written, for error messages
-  std::string road;    ///< a road name of the network
+  std::string text;      ///< the leg as written, for error messages
+  std::string road;      ///< a road name of the network
   bool reverse = false;  ///< drive against the road's reference direction
-  int lane = -1;       ///< starting lane (0 = leftmost); -1 = the rightmost lane legal for the direction
+  int lane = -1;  ///< starting lane (0 = leftmost); -1 = the rightmost lane legal for the direction
   /// Start and end stations along the road's reference direction [m], NaN = the road's end
   /// (forward: 0 .. length; reverse: length .. 0). On a closed road a forward leg may wrap.
   double from_m = std::numeric_limits<double>::quiet_NaN();
   double to_m = std::numeric_limits<double>::quiet_NaN();
-  double speed_mps = std::numeric_limits<double>::quiet_NaN();  ///< cruise speed here, NaN = vehicle's
+  double speed_mps =
+      std::numeric_limits<double>::quiet_NaN();  ///< cruise speed here, NaN = vehicle's
 };
 
 /// The lap plan: the legs of one lap, driven `laps` times; consecutive legs (and the last leg and
 /// the first of the next lap) are joined by generated connectors (U-turns, junction turns).
 struct PlanOptions {
-  int laps = 1;                       ///< number of laps, 1..1000
-  std::vector<LegOptions> legs;       ///< legs of one lap, at least 1
+  int laps = 1;                  ///< number of laps, 1..1000
+  std::vector<LegOptions> legs;  ///< legs of one lap, at least 1
   /// Radius of the turn at a junction where one leg ends where the next starts with another
   /// heading [m], > 0: both legs are trimmed so that a rounded turn joins them.
   double junction_radius_m = 8.0;
@@ -78,7 +78,7 @@ struct PlanOptions {
 
 /// The vehicle: speed profile and wheel.
 struct VehicleOptions {
-  double speed_mps = 6.0;          ///< cruise speed [m/s], (0, 50]
+  double speed_mps = 6.0;  ///< cruise speed [m/s], (0, 50]
   /// Relative variation of the cruise speed (Gauss-Markov along distance), std in [0, 0.5).
   double speed_variation = 0.08;
   double speed_variation_correlation_m = 150.0;  ///< [m], > 0
@@ -87,9 +87,9 @@ struct VehicleOptions {
   double max_decel_mps2 = 1.5;          ///< [m/s^2], > 0
   /// Smallest turning radius the path may have [m], > 0 (a tighter connector is a plan error).
   double min_turn_radius_m = 3.0;
-  double wheel_radius_m = 0.32;     ///< radius of the wheel carrying the IMU [m], (0, 2]
-  double stops_per_km = 0.0;        ///< occasional stops, mean rate [1/km], >= 0
-  double stop_min_s = 5.0;          ///< stop duration drawn uniformly in [min, max] [s], >= 0
+  double wheel_radius_m = 0.32;  ///< radius of the wheel carrying the IMU [m], (0, 2]
+  double stops_per_km = 0.0;     ///< occasional stops, mean rate [1/km], >= 0
+  double stop_min_s = 5.0;       ///< stop duration drawn uniformly in [min, max] [s], >= 0
   double stop_max_s = 30.0;
 };
 
@@ -115,18 +115,18 @@ struct TerrainOptions {
   /// exponential correlation along any line [deg, m].
   double bank_std_deg = 0.1;
   double bank_correlation_m = 50.0;
-  int modes = 256;                  ///< random Fourier modes per world-field component, 16..4096
+  int modes = 256;  ///< random Fourier modes per world-field component, 16..4096
   /// Superelevation: curves are banked towards their inside, superelevation_deg at
   /// superelevation_radius_m, proportional to the curvature, capped at superelevation_max_deg,
   /// with the curvature averaged over superelevation_runoff_m of road (the run-off).
   /// (In the real Seq. 1 file the part of the roll that flips with the direction is about
   /// +-0.4 deg in its bends of ~120-170 m radius; with the other defaults this reproduces the
   /// file's roll std, autocorrelation and opposite-direction correlation.)
-  double superelevation_deg = 0.75;         ///< [deg], [0, 10]
+  double superelevation_deg = 0.75;        ///< [deg], [0, 10]
   double superelevation_radius_m = 120.0;  ///< [m], > 0
   double superelevation_max_deg = 3.0;     ///< [deg], [0, 10]
-  double superelevation_runoff_m = 100.0;   ///< [m], > 0
-  double min_wavelength_m = 4.0;    ///< shortest wavelength of the profiles and field [m], > 0
+  double superelevation_runoff_m = 100.0;  ///< [m], > 0
+  double min_wavelength_m = 4.0;  ///< shortest wavelength of the profiles and field [m], > 0
   /// Longest wavelength of the lane profiles [m], > min_wavelength_m (the cross-fall profile
   /// spans the whole road: its slow changes are what both directions share).
   double max_wavelength_m = 200.0;
@@ -162,9 +162,9 @@ struct ErrorModelOptions {
 struct Scenario {
   std::string name = "scenario";
   std::string description;
-  uint64_t seed = 1;            ///< simulation seed (independent of the filter's seed)
-  double start_time_s = 0.0;    ///< time of row 0 [s], finite
-  double row_spacing_m = 0.5;   ///< measured distance between DR rows [m], [0.05, 5]
+  uint64_t seed = 1;           ///< simulation seed (independent of the filter's seed)
+  double start_time_s = 0.0;   ///< time of row 0 [s], finite
+  double row_spacing_m = 0.5;  ///< measured distance between DR rows [m], [0.05, 5]
   std::vector<RoadOptions> roads;
   PlanOptions plan;
   VehicleOptions vehicle;

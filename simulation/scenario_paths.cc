@@ -54,8 +54,8 @@ std::string ResolveScenario(const std::string& name_or_path, const std::string& 
   std::error_code ec;
   const fs::path given(name_or_path);
   const std::string ext = given.extension().string();
-  const bool looks_like_path = name_or_path.find('/') != std::string::npos || ext == ".yaml" ||
-                               ext == ".yml";
+  const bool looks_like_path =
+      name_or_path.find('/') != std::string::npos || ext == ".yaml" || ext == ".yml";
   if (fs::is_regular_file(given, ec) || looks_like_path) {
     if (!fs::is_regular_file(given, ec)) {
       throw common::ConfigError(name_or_path + ": cannot open scenario file");
@@ -72,10 +72,9 @@ std::string ResolveScenario(const std::string& name_or_path, const std::string& 
   for (const std::string& name : ListScenarios(executable_path)) {
     known += (known.empty() ? "" : ", ") + name;
   }
-  throw common::ConfigError("--scenario " + name_or_path + ": no scenario file " + name_or_path +
-                            ".yaml in " + searched +
-                            (known.empty() ? std::string() : "; known scenarios: " + known) +
-                            " (or give a file path)");
+  throw common::ConfigError(
+      "--scenario " + name_or_path + ": no scenario file " + name_or_path + ".yaml in " + searched +
+      (known.empty() ? std::string() : "; known scenarios: " + known) + " (or give a file path)");
 }
 
 }  // namespace wheelslam::simulation

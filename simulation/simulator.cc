@@ -113,15 +113,18 @@ SimulationResult Simulate(const Scenario& sc) {
   {
     const double per_m = common::DegToRad(1.0) / 100.0;
     common::Rng bias_rng(common::HashCombine(sc.seed, kHeadingBias));
-    const std::vector<double> bias = GaussMarkovSequence(
-        &bias_rng, rows, true_step, e.heading_bias_std_deg_per_100m * per_m, e.heading_bias_correlation_m);
+    const std::vector<double> bias =
+        GaussMarkovSequence(&bias_rng, rows, true_step, e.heading_bias_std_deg_per_100m * per_m,
+                            e.heading_bias_correlation_m);
     common::Rng arw_rng(common::HashCombine(sc.seed, kAngleRandomWalk));
     const double arw = common::DegToRad(e.angle_random_walk_deg_per_sqrt_h) / 60.0;  // rad/sqrt(s)
     common::Rng jitter_rng(common::HashCombine(sc.seed, kJitter));
     const double jitter_phase = common::kTwoPi * jitter_rng.Uniform();
     const double circumference = common::kTwoPi * sc.vehicle.wheel_radius_m;
     const double jitter = common::DegToRad(e.heading_jitter_deg);
-    auto jitter_at = [&](double s) { return jitter * std::sin(common::kTwoPi * s / circumference + jitter_phase); };
+    auto jitter_at = [&](double s) {
+      return jitter * std::sin(common::kTwoPi * s / circumference + jitter_phase);
+    };
     common::Rng initial_rng(common::HashCombine(sc.seed, kInitialHeading));
     double accumulated = common::DegToRad(e.initial_heading_std_deg) * initial_rng.Normal();
     heading_error[0] = accumulated + jitter_at(0.0);
@@ -138,12 +141,15 @@ SimulationResult Simulate(const Scenario& sc) {
     common::Rng slow_rng(common::HashCombine(sc.seed, kRollSlow));
     common::Rng fast_rng(common::HashCombine(sc.seed, kRollFast));
     common::Rng white_rng(common::HashCombine(sc.seed, kRollWhite));
-    const std::vector<double> slow = GaussMarkovSequence(
-        &slow_rng, rows, true_step, common::DegToRad(e.roll_slow_std_deg), e.roll_slow_correlation_m);
-    const std::vector<double> fast = GaussMarkovSequence(
-        &fast_rng, rows, true_step, common::DegToRad(e.roll_fast_std_deg), e.roll_fast_correlation_m);
+    const std::vector<double> slow =
+        GaussMarkovSequence(&slow_rng, rows, true_step, common::DegToRad(e.roll_slow_std_deg),
+                            e.roll_slow_correlation_m);
+    const std::vector<double> fast =
+        GaussMarkovSequence(&fast_rng, rows, true_step, common::DegToRad(e.roll_fast_std_deg),
+                            e.roll_fast_correlation_m);
     const double white = common::DegToRad(e.roll_white_std_deg);
-    for (int i = 0; i < rows; ++i) roll[i] = bank[i] + slow[i] + fast[i] + white * white_rng.Normal();
+    for (int i = 0; i < rows; ++i)
+      roll[i] = bank[i] + slow[i] + fast[i] + white * white_rng.Normal();
     if (e.roll_lowpass_order > 0) {
       // Rows are spaced by measured distance; the cutoff is a wavelength of that distance.
       const double cutoff = 2.0 * spacing / e.roll_lowpass_cutoff_m;  // fraction of Nyquist
@@ -158,10 +164,12 @@ SimulationResult Simulate(const Scenario& sc) {
     r.roll = roll[i];
     if (i == 0) {
       r.distance = 0.0;
-      r.heading_increment = common::WrapAngle(heading[0] + heading_error[0]);  // absolute, as the real file
+      r.heading_increment =
+          common::WrapAngle(heading[0] + heading_error[0]);  // absolute, as the real file
     } else {
       r.distance = spacing;
-      r.heading_increment = (heading[i] - heading[i - 1]) + (heading_error[i] - heading_error[i - 1]);
+      r.heading_increment =
+          (heading[i] - heading[i - 1]) + (heading_error[i] - heading_error[i - 1]);
     }
   }
   common::ValidateDrRows(result.dr, "simulated scenario " + sc.name);

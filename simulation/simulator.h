@@ -14,12 +14,12 @@ namespace wheelslam::simulation {
 
 /// The true state at the time of one DR row (network frame shifted to the start point).
 struct TruthRow {
-  double time = 0.0;     ///< [s], equals the DR row's time
-  double north = 0.0;    ///< [m] from the start point
-  double east = 0.0;     ///< [m]
-  double heading = 0.0;  ///< [rad] in [-pi, pi], from north towards east
-  double bank = 0.0;     ///< [rad] roll of the surface the wheel feels, before any sensor error
-  double distance = 0.0; ///< true distance travelled since the previous row [m] (row 0: 0)
+  double time = 0.0;      ///< [s], equals the DR row's time
+  double north = 0.0;     ///< [m] from the start point
+  double east = 0.0;      ///< [m]
+  double heading = 0.0;   ///< [rad] in [-pi, pi], from north towards east
+  double bank = 0.0;      ///< [rad] roll of the surface the wheel feels, before any sensor error
+  double distance = 0.0;  ///< true distance travelled since the previous row [m] (row 0: 0)
 };
 
 struct SimulationResult {
@@ -32,7 +32,7 @@ struct SimulationResult {
   int stops = 0;
   int lane_changes = 0;
   int laps = 0;
-  double lap_length_m = 0.0;          ///< true length of the first lap (with its connectors)
+  double lap_length_m = 0.0;  ///< true length of the first lap (with its connectors)
 };
 
 /// Runs the scenario (validating it first). Throws ConfigError ("key K: ...") for scenarios that

@@ -34,7 +34,8 @@ RouteTiming TimeRoute(const Route& route, const VehicleOptions& vehicle, double 
     while (hi + 1 < n && p[hi + 1].s - p[j].s <= 0.5) ++hi;
     const double ds = p[hi].s - p[lo].s;
     const double kappa = ds > 0.0 ? std::abs(p[hi].heading - p[lo].heading) / ds : 0.0;
-    limit[j] = std::min(p[j].cruise_mps, std::sqrt(vehicle.max_lateral_accel_mps2 / std::max(kappa, 1e-9)));
+    limit[j] = std::min(p[j].cruise_mps,
+                        std::sqrt(vehicle.max_lateral_accel_mps2 / std::max(kappa, 1e-9)));
   }
   // Occasional stops: exponential gaps along the route, none in the first or last 50 m.
   if (vehicle.stops_per_km > 0.0 && n > 2) {
@@ -46,7 +47,8 @@ RouteTiming TimeRoute(const Route& route, const VehicleOptions& vehicle, double 
     while (s < end) {
       while (j + 1 < n && p[j].s < s) ++j;
       limit[j] = 0.0;
-      const double duration = vehicle.stop_min_s + (vehicle.stop_max_s - vehicle.stop_min_s) * rng.Uniform();
+      const double duration =
+          vehicle.stop_min_s + (vehicle.stop_max_s - vehicle.stop_min_s) * rng.Uniform();
       dwell[j] += duration;
       timing.stopped_s += duration;
       ++timing.stops;

@@ -12,9 +12,9 @@
 namespace wheelslam::simulation {
 
 struct RouteTiming {
-  std::vector<double> arrive_s;  ///< time the vehicle reaches each route sample [s]
-  std::vector<double> depart_s;  ///< time it leaves it (later only at stops) [s]
-  std::vector<double> speed_mps; ///< speed at each sample [m/s]
+  std::vector<double> arrive_s;   ///< time the vehicle reaches each route sample [s]
+  std::vector<double> depart_s;   ///< time it leaves it (later only at stops) [s]
+  std::vector<double> speed_mps;  ///< speed at each sample [m/s]
   int stops = 0;
   double stopped_s = 0.0;
   /// Time at arc length s [s] (linear between samples; a stop's dwell lies at its sample).

@@ -28,8 +28,7 @@ Terrain::Terrain(const Scenario& scenario, const std::vector<RoadGeometry>& road
     // The cross-fall varies over the whole road (down to its first harmonic); the lane
     // irregularities only up to max_wavelength_m.
     crossfall_profiles_.emplace_back(&road_rng, common::DegToRad(t.crossfall_std_deg),
-                                     t.crossfall_correlation_m, t.min_wavelength_m, period,
-                                     period);
+                                     t.crossfall_correlation_m, t.min_wavelength_m, period, period);
     std::vector<HarmonicProfile> lanes;
     for (int l = 0; l < scenario.roads[r].lanes; ++l) {
       common::Rng lane_rng(common::HashCombine(seed, kLane + static_cast<uint64_t>(l), name));
@@ -69,8 +68,8 @@ double Terrain::RoadTerms(const RoadPlace& place) const {
   const RoadOptions& road = scenario_.roads[place.road];
   const double d = place.direction;
   // Cross-fall: falls away from the crown on both sides, steeper or flatter along the road.
-  const double crossfall = common::DegToRad(road.crown_roll_deg) +
-                           crossfall_profiles_[place.road].Value(place.station);
+  const double crossfall =
+      common::DegToRad(road.crown_roll_deg) + crossfall_profiles_[place.road].Value(place.station);
   const double crown =
       crossfall * std::tanh(d * (place.lateral - road.crown_offset_m) / road.crown_width_m);
   // The lane profiles sit at the lane centres; between them the surface is interpolated.
@@ -80,7 +79,8 @@ double Terrain::RoadTerms(const RoadPlace& place) const {
   const int l0 = std::min(static_cast<int>(f), road.lanes - 1);
   const double w = f - l0;
   double lane = lanes[l0].Value(place.station);
-  if (w > 0.0 && l0 + 1 < road.lanes) lane = (1.0 - w) * lane + w * lanes[l0 + 1].Value(place.station);
+  if (w > 0.0 && l0 + 1 < road.lanes)
+    lane = (1.0 - w) * lane + w * lanes[l0 + 1].Value(place.station);
   return crown + Superelevation(place) + d * lane;
 }
 

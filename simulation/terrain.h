@@ -8,10 +8,9 @@
 // reads the lane irregularities and the bends' banking with the opposite sign.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "simulation/random_field.h"
 #include "simulation/road_geometry.h"
@@ -39,7 +38,7 @@ class Terrain {
   const Scenario& scenario_;
   const std::vector<RoadGeometry>& roads_;
   RandomField2d north_, east_;
-  std::vector<HarmonicProfile> crossfall_profiles_;         // per road
+  std::vector<HarmonicProfile> crossfall_profiles_;          // per road
   std::vector<std::vector<HarmonicProfile>> lane_profiles_;  // per road, per lane
 };
 

@@ -1,10 +1,10 @@
 // The roll low-pass against SciPy: scipy.signal.butter(4, 0.04, output='sos') and sosfiltfilt.
 #include "simulation/butterworth.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 namespace wheelslam::simulation {
 namespace {
@@ -26,7 +26,8 @@ TEST(ButterworthTest, SectionsMatchScipy) {
 
 TEST(ButterworthTest, FiltFiltMatchesScipy) {
   std::vector<double> x(300);
-  for (int i = 0; i < 300; ++i) x[i] = std::sin(0.05 * i) + 0.3 * std::cos(0.9 * i) + 0.001 * i * i / 300.0;
+  for (int i = 0; i < 300; ++i)
+    x[i] = std::sin(0.05 * i) + 0.3 * std::cos(0.9 * i) + 0.001 * i * i / 300.0;
   const std::vector<double> y = SosFiltFilt(ButterworthLowPass(4, 0.04), x);
   // scipy.signal.sosfiltfilt(scipy.signal.butter(4, 0.04, output='sos'), x) at these indices.
   const std::vector<std::pair<int, double>> expected = {

@@ -101,7 +101,8 @@ RevisitStatistics ComputeRevisitStatistics(const SimulationResult& result) {
         for (int i : it->second) {
           const double d = std::hypot(t[i].north - t[j].north, t[i].east - t[j].east);
           if (d > kRadius || t[j].time - t[i].time <= 60.0) continue;
-          if (std::abs(common::WrapAngle(t[i].heading - t[j].heading)) >= common::DegToRad(30.0)) continue;
+          if (std::abs(common::WrapAngle(t[i].heading - t[j].heading)) >= common::DegToRad(30.0))
+            continue;
           near.push_back({i, d});
         }
       }

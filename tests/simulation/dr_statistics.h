@@ -24,8 +24,8 @@ DeadReckoning Integrate(const std::vector<common::DrRow>& rows);
 
 struct RevisitStatistics {
   int pairs = 0;
-  double lap_diff_std_deg = 0.0;        ///< std of roll(j) - roll(i) over revisit pairs
-  double error_median_pct = 0.0;        ///< DR error at revisits / distance between visits
+  double lap_diff_std_deg = 0.0;  ///< std of roll(j) - roll(i) over revisit pairs
+  double error_median_pct = 0.0;  ///< DR error at revisits / distance between visits
   double error_p95_pct = 0.0;
   double heading_drift_deg_per_100m = 0.0;  ///< median of heading error growth per distance
 };

@@ -1,7 +1,7 @@
 // Road centre lines (filleted polylines) and the route built on them.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/angles.h"
 #include "common/error.h"
@@ -97,7 +97,8 @@ TEST(RouteTest, UTurnsAndLapsOfParallelRoads) {
   }
   EXPECT_GT(1.0 / max_turn_rate, sc.vehicle.min_turn_radius_m);
   EXPECT_LT(1.0 / max_turn_rate, 3.6);
-  EXPECT_NEAR(route.samples.back().heading - route.samples.front().heading, -5.0 * common::kPi, 0.3);
+  EXPECT_NEAR(route.samples.back().heading - route.samples.front().heading, -5.0 * common::kPi,
+              0.3);
 }
 
 TEST(RouteTest, PlansThatDoNotConnectAreNamed) {
@@ -115,9 +116,11 @@ TEST(RouteTest, PlansThatDoNotConnectAreNamed) {
     BuildRoute(sc, roads, 1);
     FAIL() << "a U-turn of 0.5 m radius was accepted";
   } catch (const common::ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("vehicle.min_turn_radius_m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("vehicle.min_turn_radius_m"), std::string::npos)
+        << e.what();
   }
-  sc = testing::LoadScenario("default", {"plan.legs=[avenue forward to=100, avenue forward from=200]"});
+  sc = testing::LoadScenario("default",
+                             {"plan.legs=[avenue forward to=100, avenue forward from=200]"});
   roads.clear();
   for (const RoadOptions& r : sc.roads) roads.emplace_back(r);
   try {

@@ -1,8 +1,8 @@
 // Every shipped scenario file loads with no unknown key and validates; the effective scenario
 // written next to the output reproduces the run.
-#include <filesystem>
-
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "apps/simulation_options.h"
 #include "common/config.h"
@@ -41,9 +41,10 @@ TEST(ScenarioFilesTest, ScenarioLengthsAreThoseOfThePapersSequences) {
     const char* name;
     double min_km, max_km, min_speed, max_speed;
   };
-  for (const Expect& e : {Expect{"parallel_roads", 5.4, 6.0, 5.6, 6.2},
-                          Expect{"circuit", 2.8, 3.8, 4.8, 6.0}, Expect{"campus", 7.0, 9.0, 4.5, 6.0},
-                          Expect{"robot", 1.2, 1.4, 1.2, 1.45}, Expect{"default", 1.5, 3.0, 5.6, 6.3}}) {
+  for (const Expect& e :
+       {Expect{"parallel_roads", 5.4, 6.0, 5.6, 6.2}, Expect{"circuit", 2.8, 3.8, 4.8, 6.0},
+        Expect{"campus", 7.0, 9.0, 4.5, 6.0}, Expect{"robot", 1.2, 1.4, 1.2, 1.45},
+        Expect{"default", 1.5, 3.0, 5.6, 6.3}}) {
     const SimulationResult r = Simulate(testing::LoadScenario(e.name));
     const double km = r.true_length_m / 1000.0, speed = r.true_length_m / r.duration_s;
     EXPECT_GE(km, e.min_km) << e.name;
@@ -65,7 +66,8 @@ TEST(ScenarioFilesTest, EffectiveScenarioReproducesTheRun) {
   again.CheckAllKeysUsed();
   EXPECT_EQ(second.seed, 17u);
   EXPECT_EQ(second.plan.laps, 2);
-  EXPECT_EQ(common::EncodeDrBinary(Simulate(first).dr), common::EncodeDrBinary(Simulate(second).dr));
+  EXPECT_EQ(common::EncodeDrBinary(Simulate(first).dr),
+            common::EncodeDrBinary(Simulate(second).dr));
 }
 
 TEST(ScenarioFilesTest, BadValuesAreNamed) {
@@ -83,12 +85,14 @@ TEST(ScenarioFilesTest, BadValuesAreNamed) {
   EXPECT_NE(message({"plan.legs=avenue"}).find("plan.legs"), std::string::npos);
   EXPECT_NE(message({"network.roads.avenue.points=[[0, 0]]"}).find("network.roads.avenue.points"),
             std::string::npos);
-  EXPECT_NE(message({"network.roads.avenue.points=[[0, 0], [1, x]]"}).find("point 1"), std::string::npos);
+  EXPECT_NE(message({"network.roads.avenue.points=[[0, 0], [1, x]]"}).find("point 1"),
+            std::string::npos);
   EXPECT_NE(message({"errors.roll_lowpass_cutoff_m=0.5"}).find("errors.roll_lowpass_cutoff_m"),
             std::string::npos);
   EXPECT_NE(message({"terrain.modes=3"}).find("terrain.modes"), std::string::npos);
-  EXPECT_NE(message({"network.roads.avenue.lane_widht_m=3"}).find("network.roads.avenue.lane_widht_m"),
-            std::string::npos);
+  EXPECT_NE(
+      message({"network.roads.avenue.lane_widht_m=3"}).find("network.roads.avenue.lane_widht_m"),
+      std::string::npos);
   EXPECT_NE(message({"plan.legs=[avenue reverse lane=1]"}).find("lane 1"), std::string::npos);
   const std::string file = message({"vehicle.max_accel_mps2=-2"});
   EXPECT_NE(file.find("default.yaml"), std::string::npos) << file;

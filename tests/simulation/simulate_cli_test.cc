@@ -1,5 +1,6 @@
 // `wheelslam simulate` as a user runs it: the files, same seed same bytes, and one clear error line
 // with exit code 2 and no output left for every kind of bad scenario or option.
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,8 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 namespace {
 
@@ -26,8 +25,8 @@ class SimulateCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
     static std::atomic<int> counter{0};
-    dir_ = fs::temp_directory_path() /
-           ("wheelslam_simulate_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    dir_ = fs::temp_directory_path() / ("wheelslam_simulate_test_" + std::to_string(::getpid()) +
+                                        "_" + std::to_string(counter++));
     fs::create_directories(dir_);
   }
   void TearDown() override { fs::remove_all(dir_); }
@@ -70,14 +69,17 @@ TEST_F(SimulateCliTest, WritesTheThreeFilesSameSeedSameBytes) {
 TEST_F(SimulateCliTest, EffectiveScenarioIsLoadableAndReproducesTheRun) {
   const fs::path a = dir_ / "a", b = dir_ / "b";
   ASSERT_EQ(Run("--scenario default --output " + a.string() +
-                " --seed 3 --set plan.laps=2 --set vehicle.speed_mps=5.5"), 0);
-  ASSERT_EQ(Run("--scenario " + (a / "scenario_effective.yaml").string() + " --output " + b.string()), 0);
+                " --seed 3 --set plan.laps=2 --set vehicle.speed_mps=5.5"),
+            0);
+  ASSERT_EQ(
+      Run("--scenario " + (a / "scenario_effective.yaml").string() + " --output " + b.string()), 0);
   EXPECT_EQ(Slurp(a / "dr.bin"), Slurp(b / "dr.bin"));
   EXPECT_EQ(Slurp(a / "ground_truth.csv"), Slurp(b / "ground_truth.csv"));
 }
 
 TEST_F(SimulateCliTest, BadScenariosGiveOneLineExitTwoAndNoOutput) {
-  const std::string good = Slurp(std::string(WHEELSLAM_SOURCE_DIR) + "/config/scenarios/default.yaml");
+  const std::string good =
+      Slurp(std::string(WHEELSLAM_SOURCE_DIR) + "/config/scenarios/default.yaml");
   struct Case {
     std::string what, args, must_name;
   };
@@ -90,7 +92,8 @@ TEST_F(SimulateCliTest, BadScenariosGiveOneLineExitTwoAndNoOutput) {
   bad_leg.replace(bad_leg.find("\"avenue reverse\""), 16, "\"avenue backwards\"");
   const std::vector<Case> cases = {
       {"unknown key", "--scenario " + Write("unknown.yaml", unknown), "vehicle.sped_mps"},
-      {"malformed YAML", "--scenario " + Write("malformed.yaml", "plan:\n  laps: [3\n"), "malformed.yaml"},
+      {"malformed YAML", "--scenario " + Write("malformed.yaml", "plan:\n  laps: [3\n"),
+       "malformed.yaml"},
       {"bad value", "--scenario " + Write("bad_value.yaml", bad_value), "vehicle.speed_mps"},
       {"bad leg", "--scenario " + Write("bad_leg.yaml", bad_leg), "plan.legs[1]"},
       {"missing file", "--scenario " + (dir_ / "missing.yaml").string(), "missing.yaml"},

@@ -2,9 +2,9 @@
 // the statistics the scenarios are tuned to (roll of the real Seq. 1 file, DR drift of Wheel-INS).
 #include "simulation/simulator.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/angles.h"
 #include "common/dr_io.h"
@@ -70,8 +70,10 @@ TEST(SimulatorTest, TrueIncrementsIntegrateToTheTruth) {
     h += dphi;
     travelled += r.truth[i].distance;
     worst = std::max(worst, std::hypot(n - r.truth[i].north, e - r.truth[i].east));
-    ASSERT_NEAR(r.truth[i].distance, std::hypot(r.truth[i].north - r.truth[i - 1].north,
-                                                r.truth[i].east - r.truth[i - 1].east), 2e-3);
+    ASSERT_NEAR(
+        r.truth[i].distance,
+        std::hypot(r.truth[i].north - r.truth[i - 1].north, r.truth[i].east - r.truth[i - 1].east),
+        2e-3);
   }
   // Only the chord-versus-arc error of the midpoint rule remains (mm per U-turn).
   EXPECT_LT(worst, 0.2) << "over " << travelled << " m";
@@ -79,15 +81,16 @@ TEST(SimulatorTest, TrueIncrementsIntegrateToTheTruth) {
 
 TEST(SimulatorTest, WithoutErrorsTheDrIsTheTruth) {
   const SimulationResult r = Simulate(LoadScenario(
-      "default", {"errors.distance_scale_std=0", "errors.heading_drift_deg_per_100m=0",
-                  "errors.heading_bias_std_deg_per_100m=0", "errors.angle_random_walk_deg_per_sqrt_h=0",
-                  "errors.heading_jitter_deg=0", "errors.roll_slow_std_deg=0",
-                  "errors.roll_fast_std_deg=0", "errors.roll_white_std_deg=0",
-                  "errors.roll_lowpass_order=0"}));
+      "default",
+      {"errors.distance_scale_std=0", "errors.heading_drift_deg_per_100m=0",
+       "errors.heading_bias_std_deg_per_100m=0", "errors.angle_random_walk_deg_per_sqrt_h=0",
+       "errors.heading_jitter_deg=0", "errors.roll_slow_std_deg=0", "errors.roll_fast_std_deg=0",
+       "errors.roll_white_std_deg=0", "errors.roll_lowpass_order=0"}));
   const testing::DeadReckoning dr = testing::Integrate(r.dr);
   double worst = 0.0;
   for (size_t i = 0; i < r.dr.size(); ++i) {
-    worst = std::max(worst, std::hypot(dr.north[i] - r.truth[i].north, dr.east[i] - r.truth[i].east));
+    worst =
+        std::max(worst, std::hypot(dr.north[i] - r.truth[i].north, dr.east[i] - r.truth[i].east));
     ASSERT_NEAR(common::WrapAngle(dr.heading[i] - r.truth[i].heading), 0.0, 1e-9);
     ASSERT_EQ(r.dr[i].roll, r.truth[i].bank);
   }
@@ -96,7 +99,9 @@ TEST(SimulatorTest, WithoutErrorsTheDrIsTheTruth) {
   const SimulationResult noisy = Simulate(LoadScenario("default"));
   const testing::DeadReckoning d2 = testing::Integrate(noisy.dr);
   const size_t last = noisy.dr.size() - 1;
-  EXPECT_GT(std::hypot(d2.north[last] - noisy.truth[last].north, d2.east[last] - noisy.truth[last].east), 2.0);
+  EXPECT_GT(
+      std::hypot(d2.north[last] - noisy.truth[last].north, d2.east[last] - noisy.truth[last].east),
+      2.0);
 }
 
 // The real file (../shared/data/wheelslam-seq1/wheel-ins_DR.bin, measured with
@@ -108,7 +113,8 @@ TEST(SimulatorTest, ParallelRoadsRollMatchesTheRealFile) {
   double mean = 0, std = 0, l09 = 0, l05 = 0, l1e = 0, lap = 0, drift = 0;
   const int seeds = 3;
   for (int seed = 1; seed <= seeds; ++seed) {
-    const SimulationResult r = Simulate(LoadScenario("parallel_roads", {"simulation.seed=" + std::to_string(seed)}));
+    const SimulationResult r =
+        Simulate(LoadScenario("parallel_roads", {"simulation.seed=" + std::to_string(seed)}));
     const testing::RollStatistics s = testing::ComputeRollStatistics(r.dr);
     const testing::RevisitStatistics v = testing::ComputeRevisitStatistics(r);
     mean += s.mean_deg / seeds;
@@ -137,7 +143,8 @@ TEST(SimulatorTest, DrDriftAtRevisitsIsWheelInsLike) {
     double p95 = 0.0;
     const int seeds = 3;
     for (int seed = 1; seed <= seeds; ++seed) {
-      const SimulationResult r = Simulate(LoadScenario(name, {"simulation.seed=" + std::to_string(seed)}));
+      const SimulationResult r =
+          Simulate(LoadScenario(name, {"simulation.seed=" + std::to_string(seed)}));
       const testing::RevisitStatistics v = testing::ComputeRevisitStatistics(r);
       ASSERT_GT(v.pairs, 500) << name;
       p95 += v.error_p95_pct / seeds;

@@ -1,9 +1,9 @@
 // The terrain: the roll depends on position and direction like a real surface's lateral slope.
 #include "simulation/terrain.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "common/angles.h"
 #include "simulation/road_geometry.h"
@@ -30,7 +30,8 @@ TEST_F(TerrainTest, SamePlaceOtherDirectionReadsTheOppositeSlope) {
       const CentreLinePoint c = g.At(u);
       const Eigen::Vector2d p = c.position + y * Right(c.heading);
       const double forward = terrain.World(p, c.heading) + terrain.RoadTerms({0, u, y, 1});
-      const double reverse = terrain.World(p, c.heading + common::kPi) + terrain.RoadTerms({0, u, y, -1});
+      const double reverse =
+          terrain.World(p, c.heading + common::kPi) + terrain.RoadTerms({0, u, y, -1});
       ASSERT_NEAR(forward, -reverse, 1e-12) << "station " << u << " lateral " << y;
     }
   }
@@ -45,7 +46,8 @@ TEST_F(TerrainTest, TheTwoCarriagewaysReadDifferentProfilesWithTheSameCrown) {
   double mean_f = 0.0, mean_r = 0.0;
   for (double u = 0.0; u < g.length(); u += 0.5) {
     const CentreLinePoint c = g.At(u);
-    f.push_back(terrain.World(c.position + 3.5 * Right(c.heading), c.heading) + terrain.RoadTerms({0, u, 3.5, 1}));
+    f.push_back(terrain.World(c.position + 3.5 * Right(c.heading), c.heading) +
+                terrain.RoadTerms({0, u, 3.5, 1}));
     r.push_back(terrain.World(c.position - 3.5 * Right(c.heading), c.heading + common::kPi) +
                 terrain.RoadTerms({0, u, -3.5, -1}));
     mean_f += f.back();

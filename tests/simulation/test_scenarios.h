@@ -14,7 +14,8 @@ inline std::string ScenarioPath(const std::string& name) {
   return std::string(WHEELSLAM_SOURCE_DIR) + "/config/scenarios/" + name + ".yaml";
 }
 
-inline Scenario LoadScenario(const std::string& name, const std::vector<std::string>& overrides = {}) {
+inline Scenario LoadScenario(const std::string& name,
+                             const std::vector<std::string>& overrides = {}) {
   common::Config config = common::Config::FromFile(ScenarioPath(name));
   for (const std::string& o : overrides) config.Override(o);
   Scenario s = apps::ReadScenario(&config, name);
