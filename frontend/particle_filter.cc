@@ -21,6 +21,10 @@ using common::WrapOnce;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Below this many particles per thread the fork-join overhead (a few microseconds a row)
+// outweighs the parallel work.
+constexpr int kMinParticlesPerThread = 256;
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
@@ -105,7 +109,7 @@ ParticleFilter::ParticleFilter(const FrontendOptions& options,
   scratch_cumulative_.resize(options_.particles);
   int threads = options_.threads;
   if (threads == 0) threads = std::min(4, std::max(1, static_cast<int>(std::thread::hardware_concurrency())));
-  threads = std::max(1, std::min(threads, options_.particles / 256));
+  threads = std::max(1, std::min(threads, options_.particles / kMinParticlesPerThread));
   if (threads > 1) workers_ = std::make_unique<WorkerPool>(threads);
   maps_.SetArenas(threads);
   correlation_cache_.resize(threads);
