@@ -126,7 +126,8 @@ struct TerrainOptions {
   double superelevation_radius_m = 120.0;  ///< [m], > 0
   double superelevation_max_deg = 3.0;     ///< [deg], [0, 10]
   double superelevation_runoff_m = 100.0;  ///< [m], > 0
-  double min_wavelength_m = 4.0;  ///< shortest wavelength of the profiles and field [m], > 0
+  /// Shortest wavelength of the profiles and the world field [m], >= 2 row spacings.
+  double min_wavelength_m = 4.0;
   /// Longest wavelength of the lane profiles [m], > min_wavelength_m (the cross-fall profile
   /// spans the whole road: its slow changes are what both directions share).
   double max_wavelength_m = 200.0;
@@ -147,7 +148,8 @@ struct ErrorModelOptions {
   /// [deg], >= 0.
   double heading_jitter_deg = 0.07;
   double initial_heading_std_deg = 0.0;  ///< error of row 0's absolute heading, std [deg], >= 0
-  /// Roll errors: slow and fast Gauss-Markov along distance [deg, m], and white [deg].
+  /// Roll errors: slow and fast Gauss-Markov along distance [deg, m], and white [deg]. The real
+  /// file's consecutive laps differ by 0.215 deg (slow part 0.14 deg), which 0.12 / 0.10 give.
   double roll_slow_std_deg = 0.12;
   double roll_slow_correlation_m = 150.0;
   double roll_fast_std_deg = 0.10;

@@ -1,7 +1,7 @@
 # Like the Wheel-INS robot experiment (../shared/data/routes/wheel-ins_robot_GINS.kml, a Pioneer
 # 3DX): a T-shaped route of ~260 m driven 5 times (1.3 km) at 1.4 m/s, wheel radius 0.097 m. The
-# robot keeps to the right of the 2.4 m wide paths, turns on the spot-sized U-turns at the ends
-# and rounds the junction. Keys and defaults: simulation/README.md.
+# robot keeps to the right of the 2.4 m wide crowned paths, makes U-turns of 0.6 m radius at the
+# ends and rounds the junction. Keys and defaults: simulation/README.md.
 simulation:
   name: robot
   description: "Wheel-INS robot-like: T-shaped route driven 5 times, 1.4 m/s"
@@ -10,8 +10,9 @@ network:
   road_defaults:
     lanes: 2
     lane_width_m: 1.2
-    crown_offset_m: -3.0         # the paths fall one way: the two directions read opposite signs
+    crown_offset_m: 0.0          # crowned paths: both directions read the cross-fall alike
     crown_roll_deg: -1.0
+    crown_width_m: 0.3
   roads:
     stem:
       points: [[0, 0], [55, 0]]
