@@ -1,6 +1,7 @@
 #include "apps/simulation_options.h"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "common/error.h"
@@ -12,23 +13,26 @@ using simulation::LegOptions;
 using simulation::RoadOptions;
 using simulation::Scenario;
 
-std::vector<Eigen::Vector2d> ReadPoints(common::Config* config, const std::string& key) {
+// points: [[north, east], ...] or [[north, east, corner radius], ...] (a radius per vertex).
+std::vector<Eigen::Vector2d> ReadPoints(common::Config* config, const std::string& key,
+                                        std::vector<double>* radii) {
   std::vector<Eigen::Vector2d> points;
   const std::optional<YAML::Node> list = config->GetList(key);
   if (!list) config->Fail(key, "missing: a road needs points: [[north, east], ...] in metres");
+  bool any_radius = false;
   for (size_t i = 0; i < list->size(); ++i) {
     const YAML::Node item = (*list)[i];
-    bool ok = item.IsSequence() && item.size() == 2;
-    Eigen::Vector2d p;
-    for (int c = 0; ok && c < 2; ++c) {
-      const YAML::Node v = item[c];
-      ok = v.IsScalar();
+    bool ok = item.IsSequence() && (item.size() == 2 || item.size() == 3);
+    double v[3] = {0.0, 0.0, std::numeric_limits<double>::quiet_NaN()};
+    for (size_t c = 0; ok && c < item.size(); ++c) {
+      const YAML::Node value = item[c];
+      ok = value.IsScalar();
       if (ok) {
         try {
           size_t used = 0;
-          const std::string text = v.Scalar();
-          p[c] = std::stod(text, &used);
-          ok = used == text.size() && std::isfinite(p[c]);
+          const std::string text = value.Scalar();
+          v[c] = std::stod(text, &used);
+          ok = used == text.size() && std::isfinite(v[c]);
         } catch (const std::exception&) {
           ok = false;
         }
@@ -36,10 +40,13 @@ std::vector<Eigen::Vector2d> ReadPoints(common::Config* config, const std::strin
     }
     if (!ok) {
       config->Fail(key, "point " + std::to_string(i) +
-                            ": expected a pair [north, east] of numbers in metres");
+                            ": expected [north, east] or [north, east, corner radius] in metres");
     }
-    points.push_back(p);
+    points.emplace_back(v[0], v[1]);
+    radii->push_back(v[2]);
+    any_radius = any_radius || !std::isnan(v[2]);
   }
+  if (!any_radius) radii->clear();
   return points;
 }
 
@@ -93,7 +100,7 @@ RoadOptions ReadRoad(common::Config* c, const std::string& name) {
   road.name = name;
   const std::string p = "network.roads." + name + ".";
   const std::string d = "network.road_defaults.";
-  road.points = ReadPoints(c, p + "points");
+  road.points = ReadPoints(c, p + "points", &road.point_radii);
   // Each key: the road's own value, else network.road_defaults, else the built-in default.
   auto real = [&](const std::string& key, double fallback) {
     return c->GetDouble(p + key, c->Has(d + key) ? c->GetDouble(d + key, fallback) : fallback);

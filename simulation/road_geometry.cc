@@ -33,7 +33,11 @@ RoadGeometry::RoadGeometry(const RoadOptions& road)
     const double half_tan = std::tan(0.5 * std::abs(turn[v]));
     const double avail_in = seg_length[in] * (has_corner((v - 1 + n) % n) ? 0.5 : 1.0);
     const double avail_out = seg_length[out] * (has_corner((v + 1) % n) ? 0.5 : 1.0);
-    radius[v] = std::min(road.corner_radius_m, std::min(avail_in, avail_out) / half_tan);
+    const double wanted =
+        v < static_cast<int>(road.point_radii.size()) && !std::isnan(road.point_radii[v])
+            ? road.point_radii[v]
+            : road.corner_radius_m;
+    radius[v] = std::min(wanted, std::min(avail_in, avail_out) / half_tan);
     tangent[v] = radius[v] * half_tan;
     if (radius[v] < outer_lane + 1.0) {
       std::ostringstream msg;

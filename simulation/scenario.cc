@@ -57,6 +57,13 @@ void ValidateRoad(const RoadOptions& road) {
     }
   }
   CheckPositive(prefix + "corner_radius_m", road.corner_radius_m, 1e5);
+  for (size_t i = 0; i < road.point_radii.size(); ++i) {
+    const double r = road.point_radii[i];
+    if (!std::isnan(r) && !(r > 0.0 && r <= 1e5)) {
+      throw common::ConfigError("key " + prefix + "points: point " + std::to_string(i) +
+                                ": corner radius " + Text(r) + ", expected (0, 100000] m");
+    }
+  }
   CheckRange(prefix + "lanes", road.lanes, 1, 8, false, false);
   CheckRange(prefix + "lane_width_m", road.lane_width_m, 0.0, 20.0, true, false);
   CheckRange(prefix + "crown_offset_m", road.crown_offset_m, -100.0, 100.0, false, false);

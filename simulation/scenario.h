@@ -19,6 +19,9 @@ struct RoadOptions {
   std::string name;
   /// Vertices (north, east) [m]; at least 2 (3 for a closed road), consecutive points >= 1 m apart.
   std::vector<Eigen::Vector2d> points;
+  /// Per-vertex corner radius [m] (written as a third number, [north, east, radius]); NaN or
+  /// absent = corner_radius_m. Same length as points when given.
+  std::vector<double> point_radii;
   /// Closed loop: the last point joins the first and every vertex is rounded (circuits).
   bool closed = false;
   /// Radius of the arc rounding each corner [m], > 0; shrunk where the segments are too short.

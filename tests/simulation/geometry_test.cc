@@ -53,6 +53,17 @@ TEST(RoadGeometryTest, RoundedCornerIsAnArc) {
   EXPECT_NEAR(g.At(g.length()).position.y(), 100.0, 1e-9);
 }
 
+TEST(RoadGeometryTest, PerVertexRadius) {
+  RoadOptions r = Road({{0, 0}, {100, 0}, {100, 100}, {200, 100}}, 20);
+  r.point_radii = {std::nan(""), 30.0, std::nan(""), std::nan("")};
+  const RoadGeometry g(r);
+  // First corner (right turn) with 30 m, second (left turn) with the road's 20 m.
+  EXPECT_NEAR(g.At(100.0 - 30.0 + 30.0 * common::kPi / 4.0).curvature, 1.0 / 30.0, 1e-12);
+  const double second = (100.0 - 30.0) + 30.0 * common::kPi / 2.0 + (100.0 - 30.0 - 20.0) +
+                        20.0 * common::kPi / 4.0;
+  EXPECT_NEAR(g.At(second).curvature, -1.0 / 20.0, 1e-12);
+}
+
 TEST(RoadGeometryTest, ClosedRoadWraps) {
   const RoadGeometry g(Road({{0, 0}, {100, 0}, {100, 100}, {0, 100}}, 15, true));
   EXPECT_NEAR(g.length(), 400.0 - 8.0 * 15.0 + 2.0 * common::kPi * 15.0, 1e-9);
