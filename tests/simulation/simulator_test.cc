@@ -2,6 +2,7 @@
 // the statistics the scenarios are tuned to (roll of the real Seq. 1 file, DR drift of Wheel-INS).
 #include "simulation/simulator.h"
 
+#include <cstdio>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -137,11 +138,11 @@ TEST(SimulatorTest, ParallelRoadsRollMatchesTheRealFile) {
 
 // Wheel-INS drifts by less than 1.8 % of the distance travelled: on every scenario the DR error at
 // a revisit reaches 1-1.8 % of the distance since the previous visit (95th percentile over all
-// revisits, averaged over three seeds).
+// revisits, averaged over six seeds: single seeds range from 0.5 % to 2 %).
 TEST(SimulatorTest, DrDriftAtRevisitsIsWheelInsLike) {
   for (const char* name : {"default", "parallel_roads", "circuit", "campus", "robot"}) {
     double p95 = 0.0;
-    const int seeds = 3;
+    const int seeds = 6;
     for (int seed = 1; seed <= seeds; ++seed) {
       const SimulationResult r =
           Simulate(LoadScenario(name, {"simulation.seed=" + std::to_string(seed)}));
@@ -149,6 +150,7 @@ TEST(SimulatorTest, DrDriftAtRevisitsIsWheelInsLike) {
       ASSERT_GT(v.pairs, 500) << name;
       p95 += v.error_p95_pct / seeds;
     }
+    std::printf("%s: revisit error p95 %.2f %% (mean of %d seeds)\n", name, p95, seeds);
     EXPECT_GE(p95, 1.0) << name;
     EXPECT_LE(p95, 1.8) << name;
   }
