@@ -17,7 +17,6 @@ using common::DrRow;
 using common::Pose2;
 using common::WrapOnce;
 
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -25,10 +24,10 @@ using Clock = std::chrono::steady_clock;
 // Below this many particles per thread the fork-join overhead (a few microseconds a row)
 // outweighs the parallel work.
 constexpr int kMinParticlesPerThread = 256;
+
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
-
 
 /// The motion model of frontend-reference.md: the midpoint heading uses the nominal increment.
 inline void MoveParticle(const DrRow& row, double z1, double z2, const MotionOptions& motion,
@@ -340,8 +339,9 @@ void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e) {
   }
 }
 
-// Two passes over the particles: motion first (prefetching the map cells each particle is about
-// to read), then the map work. The order of evaluations (and so of the trace) is unchanged.
+// Each thread takes a contiguous range of particles in two passes: motion first (prefetching the
+// map cells each particle is about to read), then the map work; weights, closure histories and
+// the trace follow on the calling thread in particle order, so nothing depends on the threads.
 void ParticleFilter::UpdateParticles(const DrRow& row) {
   const int i = rows_;
   const int n = particles();
