@@ -111,10 +111,7 @@ ParticleFilter::ParticleFilter(const FrontendOptions& options,
   threads = std::max(1, std::min(threads, options_.particles / kMinParticlesPerThread));
   if (threads > 1) workers_ = std::make_unique<WorkerPool>(threads);
   maps_.SetArenas(threads);
-  correlation_cache_.resize(threads);
-  correlation_cache_row_.resize(threads);
-  pending_.resize(threads);
-  evaluations_.resize(threads);
+  scratch_.resize(threads);
 }
 
 ParticleFilter::~ParticleFilter() = default;
@@ -145,8 +142,10 @@ void ParticleFilter::PrepareWindowStatistics(int row) {
   const int L = options_.loop.sequence_length;
   sequence_mean_.push_back(0.0);
   sequence_norm_.push_back(0.0);
-  for (auto& cache : correlation_cache_) cache.push_back(0.0);
-  for (auto& cache : correlation_cache_row_) cache.push_back(-1);
+  for (ThreadScratch& s : scratch_) {
+    s.correlation_cache.push_back(0.0);
+    s.correlation_cache_row.push_back(-1);
+  }
   if (row < L - 1) return;
   const double* x = rolls_.data() + (row - L + 1);
   double sum = 0.0;
@@ -170,8 +169,9 @@ void ParticleFilter::CenterCurrentSequence(int row) const {
 }
 
 double ParticleFilter::Correlation(int row, int matched_row, int cache) const {
-  std::vector<int>& cache_row = correlation_cache_row_[cache];
-  if (cache_row[matched_row] == row) return correlation_cache_[cache][matched_row];
+  ThreadScratch& scratch = scratch_[cache];
+  std::vector<int>& cache_row = scratch.correlation_cache_row;
+  if (cache_row[matched_row] == row) return scratch.correlation_cache[matched_row];
   const int L = options_.loop.sequence_length;
   CenterCurrentSequence(row);  // done before the threads start for the filter's own row
   double r = std::numeric_limits<double>::quiet_NaN();
@@ -192,7 +192,7 @@ double ParticleFilter::Correlation(int row, int matched_row, int cache) const {
     r = ((acc[0] + acc[1]) + (acc[2] + acc[3])) / denominator;
   }
   cache_row[matched_row] = row;
-  correlation_cache_[cache][matched_row] = r;
+  scratch.correlation_cache[matched_row] = r;
   return r;
 }
 
@@ -346,15 +346,15 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
   const int i = rows_;
   const int n = particles();
   const int W = options_.loop.window;
-  const int threads = static_cast<int>(pending_.size());
+  const int threads = static_cast<int>(scratch_.size());
   row_normals_.resize(2 * static_cast<size_t>(n));
   if (i >= options_.loop.sequence_length - 1) CenterCurrentSequence(i);
   auto task = [&](int t) {
     const int begin = static_cast<int>(static_cast<int64_t>(n) * t / threads);
     const int end = static_cast<int>(static_cast<int64_t>(n) * (t + 1) / threads);
     draws_->RowNormals(i, begin, end, row_normals_.data());
-    std::vector<int>& pending = pending_[t];
-    std::vector<Evaluation>& evaluations = evaluations_[t];
+    std::vector<int>& pending = scratch_[t].pending;
+    std::vector<Evaluation>& evaluations = scratch_[t].evaluations;
     pending.clear();
     evaluations.clear();
     for (int index = begin; index < end; ++index) {
@@ -380,8 +380,9 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
   }
   // Weights, closure histories and the trace, in particle order.
   for (int t = 0; t < threads; ++t) {
-    for (size_t k = 0; k < pending_[t].size(); ++k) {
-      if (evaluations_[t][k].evaluated) ApplyEvaluation(pending_[t][k], evaluations_[t][k]);
+    const ThreadScratch& s = scratch_[t];
+    for (size_t k = 0; k < s.pending.size(); ++k) {
+      if (s.evaluations[k].evaluated) ApplyEvaluation(s.pending[k], s.evaluations[k]);
     }
   }
 }

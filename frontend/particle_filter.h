@@ -185,9 +185,16 @@ class ParticleFilter {
   std::vector<double> sequence_norm_;  ///< sqrt(sum of squared deviations)
   mutable std::vector<double> current_centered_;
   mutable int current_centered_row_ = -1;
-  // One correlation cache per thread: values by matched row, valid for the row they were made at.
-  mutable std::vector<std::vector<double>> correlation_cache_;
-  mutable std::vector<std::vector<int>> correlation_cache_row_;
+  /// What each thread of the particle loop writes, a cache line apart from the others' (vector
+  /// headers side by side would be written by both cores at every push_back).
+  struct alignas(64) ThreadScratch {
+    std::vector<int> pending;             ///< particles entering a cell this row
+    std::vector<Evaluation> evaluations;  ///< beside pending
+    // Correlations by matched row, valid for the row they were computed at.
+    std::vector<double> correlation_cache;
+    std::vector<int> correlation_cache_row;
+  };
+  mutable std::vector<ThreadScratch> scratch_;
 
   // Ancestry: parents of each resampling and the row it happened after.
   std::vector<int> resampling_rows_;
@@ -195,8 +202,6 @@ class ParticleFilter {
 
   std::unique_ptr<WorkerPool> workers_;
   std::vector<double> row_normals_;
-  std::vector<std::vector<int>> pending_;  ///< per thread: particles entering a cell this row
-  std::vector<std::vector<Evaluation>> evaluations_;  ///< per thread, beside pending_
   std::vector<double> scratch_u_;
   std::vector<double> scratch_cumulative_;
   FilterStats stats_;

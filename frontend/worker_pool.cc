@@ -1,9 +1,24 @@
 #include "frontend/worker_pool.h"
 
+#include <chrono>
+
 namespace wheelslam::frontend {
 namespace {
-constexpr int kSpins = 20000;  // about 10-50 us of spinning before sleeping
+// Rows follow each other within microseconds: spin that long before sleeping on the condition
+// variable (a futex wake-up costs tens of microseconds, more than a row's work).
+constexpr auto kSpinTime = std::chrono::microseconds(500);
+
+// Calls done() until it is true or kSpinTime has passed; true if done.
+template <class F>
+bool SpinUntil(F done) {
+  const auto start = std::chrono::steady_clock::now();
+  for (int spin = 0;; ++spin) {
+    if (done()) return true;
+    if (spin >= 64) std::this_thread::yield();  // an oversubscribed core runs the other thread
+    if ((spin & 15) == 15 && std::chrono::steady_clock::now() - start > kSpinTime) return false;
+  }
 }
+}  // namespace
 
 WorkerPool::WorkerPool(int threads) : errors_(threads > 1 ? threads : 1) {
   for (int t = 1; t < threads; ++t) workers_.emplace_back([this, t] { WorkerLoop(t); });
@@ -36,12 +51,9 @@ void WorkerPool::Run(const std::function<void(int)>& task) {
   } catch (...) {
     errors_[0] = std::current_exception();
   }
-  for (int spin = 0; pending_.load(std::memory_order_acquire) != 0; ++spin) {
-    if (spin > kSpins) {
-      std::unique_lock<std::mutex> lock(mutex_);
-      done_.wait(lock, [this] { return pending_.load(std::memory_order_acquire) == 0; });
-      break;
-    }
+  if (!SpinUntil([this] { return pending_.load(std::memory_order_acquire) == 0; })) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_.load(std::memory_order_acquire) == 0; });
   }
   task_ = nullptr;
   for (std::exception_ptr& e : errors_) {
@@ -56,10 +68,8 @@ void WorkerPool::Run(const std::function<void(int)>& task) {
 void WorkerPool::WorkerLoop(int index) {
   uint64_t seen = 0;
   for (;;) {
-    uint64_t now = generation_.load(std::memory_order_acquire);
-    for (int spin = 0; now == seen && spin < kSpins; ++spin) {
-      now = generation_.load(std::memory_order_acquire);
-    }
+    uint64_t now = seen;
+    SpinUntil([&] { return (now = generation_.load(std::memory_order_acquire)) != seen; });
     if (now == seen) {
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return generation_.load(std::memory_order_acquire) != seen; });
