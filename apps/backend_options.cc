@@ -10,6 +10,7 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   o.enabled = config.GetBool("backend.enabled", o.enabled);
   o.keyframe_spacing_rows = config.GetInt("backend.keyframe_spacing_rows", o.keyframe_spacing_rows);
   o.solve_every_update = config.GetBool("backend.solve_every_update", o.solve_every_update);
+  o.fuse_loops = config.GetBool("backend.fuse_loops", o.fuse_loops);
   o.compute_covariance = config.GetBool("backend.compute_covariance", o.compute_covariance);
 
   o.min_distance_std_m =
@@ -54,6 +55,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   g.max_iterations = config.GetInt("backend.solver.max_iterations", g.max_iterations);
   o.incremental_max_iterations =
       config.GetInt("backend.solver.incremental_max_iterations", o.incremental_max_iterations);
+  o.incremental_function_tolerance = config.GetDouble(
+      "backend.solver.incremental_function_tolerance", o.incremental_function_tolerance);
   g.function_tolerance =
       config.GetDouble("backend.solver.function_tolerance", g.function_tolerance);
   g.gradient_tolerance =

@@ -8,7 +8,6 @@
 #pragma once
 
 #include <ceres/manifold.h>
-#include <ceres/product_manifold.h>
 
 #include "common/angles.h"
 
@@ -41,7 +40,33 @@ class AngleManifold final : public ceres::Manifold {
   }
 };
 
-/// A pose (north, east, heading) as one parameter block: R^2 x the circle.
-using Pose2Manifold = ceres::ProductManifold<ceres::EuclideanManifold<2>, AngleManifold>;
+/// A pose (north, east, heading) as one parameter block: R^2 x the circle, i.e.
+/// ceres::ProductManifold<ceres::EuclideanManifold<2>, AngleManifold> written out (the generic
+/// product's dispatch showed up in the Smoother's profile; the invariants test covers both).
+class Pose2Manifold final : public ceres::Manifold {
+ public:
+  int AmbientSize() const override { return 3; }
+  int TangentSize() const override { return 3; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    x_plus_delta[0] = x[0] + delta[0];
+    x_plus_delta[1] = x[1] + delta[1];
+    x_plus_delta[2] = common::WrapAngle(x[2] + delta[2]);
+    return true;
+  }
+  bool PlusJacobian(const double* /*x*/, double* jacobian) const override {
+    for (int i = 0; i < 9; ++i) jacobian[i] = i % 4 == 0 ? 1.0 : 0.0;  // identity, row-major
+    return true;
+  }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    y_minus_x[0] = y[0] - x[0];
+    y_minus_x[1] = y[1] - x[1];
+    y_minus_x[2] = common::WrapAngle(y[2] - x[2]);
+    return true;
+  }
+  bool MinusJacobian(const double* /*x*/, double* jacobian) const override {
+    for (int i = 0; i < 9; ++i) jacobian[i] = i % 4 == 0 ? 1.0 : 0.0;
+    return true;
+  }
+};
 
 }  // namespace wheelslam::backend

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <utility>
@@ -77,7 +78,8 @@ std::vector<common::Pose2> PoseGraph::poses() const {
   return out;
 }
 
-int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c, bool rejected) {
+int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c, bool rejected,
+                             int multiplicity) {
   const auto describe = [&c] {
     return "constraint " + std::to_string(c.from) + " -> " + std::to_string(c.to) + ": ";
   };
@@ -86,6 +88,7 @@ int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c, bool rejec
                             std::to_string(num_nodes()) + ")");
   }
   if (c.from == c.to) throw common::DataError(describe() + "a constraint needs two nodes");
+  if (multiplicity < 1) throw common::DataError(describe() + "multiplicity must be >= 1");
   const common::Pose2& z = c.measurement;
   if (!std::isfinite(z.north) || !std::isfinite(z.east) || !std::isfinite(z.heading)) {
     throw common::DataError(describe() + "non-finite measurement");
@@ -98,6 +101,7 @@ int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c, bool rejec
   sqrt_information_.push_back(upper);
   results_.emplace_back();
   initially_rejected_.push_back(rejected && c.is_loop);
+  multiplicity_.push_back(c.is_loop ? multiplicity : 1);
   return num_constraints() - 1;
 }
 
@@ -111,12 +115,29 @@ PoseGraphSummary PoseGraph::Solve() {
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   // Rejections are rare: linear-time removal beats maintaining a hash set on every solve.
   problem_options.enable_fast_removal = false;
+  // Every block is built here from validated input (AddConstraint); Ceres's per-block checks
+  // (aliasing, sizes) cost a measurable share of a Smoother re-solve.
+  problem_options.disable_all_safety_checks = true;
   ceres::Problem problem(problem_options);
   Pose2Manifold pose_manifold;
-  // The wrapper lets the graduated stages change the loss's scale between solves.
-  ceres::LossFunctionWrapper loop_loss(
-      MakeLoss(options_.loop_loss, options_.loop_loss_scale).release(), ceres::TAKE_OWNERSHIP);
+  // One loss per multiplicity n (the scale of n fused loops is n times larger on the r^T r
+  // axis); wrappers let the graduated stages change the scale between solves.
   const bool has_loss = options_.loop_loss != LossKind::kNone;
+  // The scale parameter of the loss for r^T r widened by `factor`: Phi * factor for DCS,
+  // a * sqrt(factor) for Huber and Cauchy (whose a^2 is the scale on r^T r).
+  const auto scale_for = [this](double factor) {
+    return options_.loop_loss == LossKind::kDcs ? options_.loop_loss_scale * factor
+                                                : options_.loop_loss_scale * std::sqrt(factor);
+  };
+  std::map<int, std::unique_ptr<ceres::LossFunctionWrapper>> losses;
+  const auto loss_of = [&](int n) -> ceres::LossFunctionWrapper* {
+    std::unique_ptr<ceres::LossFunctionWrapper>& loss = losses[n];
+    if (!loss) {
+      loss = std::make_unique<ceres::LossFunctionWrapper>(
+          MakeLoss(options_.loop_loss, scale_for(n)).release(), ceres::TAKE_OWNERSHIP);
+    }
+    return loss.get();
+  };
 
   for (int i = 0; i < num_nodes(); ++i) {
     problem.AddParameterBlock(poses_[i].data(), 3, &pose_manifold);
@@ -125,9 +146,10 @@ PoseGraphSummary PoseGraph::Solve() {
   std::vector<ceres::ResidualBlockId> blocks(num_constraints(), nullptr);
   const auto add_block = [&](int k) {
     const common::RelativePoseConstraint& c = constraints_[k];
-    blocks[k] = problem.AddResidualBlock(new RelativePoseCost(c.measurement, sqrt_information_[k]),
-                                         c.is_loop && has_loss ? &loop_loss : nullptr,
-                                         poses_[c.from].data(), poses_[c.to].data());
+    blocks[k] =
+        problem.AddResidualBlock(new RelativePoseCost(c.measurement, sqrt_information_[k]),
+                                 c.is_loop && has_loss ? loss_of(multiplicity_[k]) : nullptr,
+                                 poses_[c.from].data(), poses_[c.to].data());
   };
   for (int k = 0; k < num_constraints(); ++k) {
     results_[k] = ConstraintResult();
@@ -165,7 +187,9 @@ PoseGraphSummary PoseGraph::Solve() {
                               : options_.loop_loss_scale * options_.loop_loss_scale;
     std::vector<double> chi2;
     for (int k = 0; k < num_constraints(); ++k) {
-      if (constraints_[k].is_loop && !results_[k].rejected) chi2.push_back(chi2_of(k));
+      if (constraints_[k].is_loop && !results_[k].rejected) {
+        chi2.push_back(chi2_of(k) / multiplicity_[k]);
+      }
     }
     if (!chi2.empty()) {
       const size_t q = std::min(
@@ -175,16 +199,17 @@ PoseGraphSummary PoseGraph::Solve() {
     }
   }
   const auto set_scale = [&](double m) {
-    const double scale = options_.loop_loss == LossKind::kDcs
-                             ? options_.loop_loss_scale * m
-                             : options_.loop_loss_scale * std::sqrt(m);
-    loop_loss.Reset(MakeLoss(options_.loop_loss, scale).release(), ceres::TAKE_OWNERSHIP);
+    for (auto& [n, loss] : losses) {
+      loss->Reset(MakeLoss(options_.loop_loss, scale_for(m * n)).release(), ceres::TAKE_OWNERSHIP);
+    }
   };
-  {
+  if (mu > 1.0) {
+    // The cost of the initial guess under the final loss, before the stages move it.
     double cost = 0.0;
     problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-    summary.initial_cost = cost;  // under the final loss, whatever the stages do
+    summary.initial_cost = cost;
   }
+  const bool initial_cost_from_first_round = mu <= 1.0;
   while (mu > 1.0) {
     set_scale(mu);
     ceres::Solver::Options stage_options = solver_options;
@@ -202,6 +227,9 @@ PoseGraphSummary PoseGraph::Solve() {
   for (int round = 0; round < rounds; ++round) {
     ceres::Solver::Summary ceres_summary;
     ceres::Solve(solver_options, &problem, &ceres_summary);
+    if (round == 0 && initial_cost_from_first_round) {
+      summary.initial_cost = ceres_summary.initial_cost;
+    }
     summary.final_cost = ceres_summary.final_cost;
     summary.iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
     summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
@@ -214,13 +242,13 @@ PoseGraphSummary PoseGraph::Solve() {
     for (int k = 0; k < num_constraints(); ++k) {
       if (!constraints_[k].is_loop) continue;
       const double chi2 = chi2_of(k);
-      if (!results_[k].rejected && chi2 > options_.rejection_chi2) {
+      const double gate = options_.rejection_chi2 * multiplicity_[k];
+      if (!results_[k].rejected && chi2 > gate) {
         results_[k].rejected = true;
         problem.RemoveResidualBlock(blocks[k]);
         blocks[k] = nullptr;
         ++changes;
-      } else if (results_[k].rejected && initially_rejected_[k] &&
-                 chi2 <= options_.rejection_chi2) {
+      } else if (results_[k].rejected && initially_rejected_[k] && chi2 <= gate) {
         results_[k].rejected = false;
         initially_rejected_[k] = false;
         add_block(k);
@@ -242,7 +270,7 @@ PoseGraphSummary PoseGraph::Solve() {
     r.chi2 = chi2_of(k);
     r.weight = r.rejected ? 0.0
                : constraints_[k].is_loop
-                   ? LossWeight(options_.loop_loss, options_.loop_loss_scale, r.chi2)
+                   ? LossWeight(options_.loop_loss, scale_for(multiplicity_[k]), r.chi2)
                    : 1.0;
   }
 

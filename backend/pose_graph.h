@@ -97,7 +97,15 @@ class PoseGraph {
   /// not symmetric positive definite. Returns the constraint's index. A loop added as
   /// `rejected` (e.g. rejected by an earlier solve of the same loop) starts outside the graph
   /// and is taken back in when the solution agrees with it (r^T r within the gate).
-  int AddConstraint(const common::RelativePoseConstraint& constraint, bool rejected = false);
+  ///
+  /// `multiplicity` n > 1 marks a loop that fuses n agreeing loops between the same two nodes
+  /// (information summed, measurement information-weighted): the robust treatment then acts as
+  /// it would on n members that each carry 1/n of its r^T r, i.e. loss n rho(s / n) (DCS Phi
+  /// and the Huber/Cauchy a^2 times n), the gate at n times rejection_chi2, and the graduation
+  /// on s / n. Without it a run of closures fused into one factor would look n times as
+  /// inconsistent as each of its members.
+  int AddConstraint(const common::RelativePoseConstraint& constraint, bool rejected = false,
+                    int multiplicity = 1);
 
   /// Solves from the current node values and leaves the solution in them.
   PoseGraphSummary Solve();
@@ -121,6 +129,7 @@ class PoseGraph {
   std::vector<Eigen::Matrix3d> sqrt_information_;
   std::vector<ConstraintResult> results_;
   std::vector<bool> initially_rejected_;
+  std::vector<int> multiplicity_;
   std::vector<Eigen::Matrix3d> covariances_;
 };
 

@@ -1,11 +1,15 @@
 #include "backend/smoother.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <tuple>
+#include <utility>
 
+#include "backend/relative_pose_cost.h"
 #include "common/angles.h"
 #include "common/error.h"
 
@@ -67,6 +71,10 @@ void BackendOptions::Validate() const {
             "must be > 0");
   }
   graph.Validate();
+  if (!(incremental_function_tolerance > 0.0)) {
+    Invalid("backend.solver.incremental_function_tolerance", incremental_function_tolerance,
+            "must be > 0");
+  }
   if (incremental_max_iterations < 1) {
     Invalid("backend.solver.incremental_max_iterations", incremental_max_iterations,
             "must be >= 1");
@@ -105,13 +113,15 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
 }
 
 Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closure) {
-  const ClosureKey key(closure.row, closure.matched_row);
+  const uint64_t key =
+      (static_cast<uint64_t>(closure.row) << 32) | static_cast<uint32_t>(closure.matched_row);
   auto it = cache_.find(key);
   if (it == cache_.end()) {
     CachedClosure cached;
     cached.refined = RefineClosure(closure, rows_, options_.constraint);
     cached.constraints = ClosureConstraints(cached.refined, rows_, options_.constraint);
     cached.snapped.resize(cached.constraints.size());
+    cached.rejected.assign(cached.constraints.size(), false);
     it = cache_.emplace(key, std::move(cached)).first;
   }
   return it->second;
@@ -176,6 +186,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   PoseGraphOptions graph_options = options_.graph;
   graph_options.max_iterations =
       final ? options_.graph.max_iterations : options_.incremental_max_iterations;
+  graph_options.function_tolerance =
+      final ? options_.graph.function_tolerance : options_.incremental_function_tolerance;
   graph_options.compute_covariance = final && options_.compute_covariance;
   PoseGraph graph(graph_options);
   for (int r : node_rows) graph.AddNode(WarmStart(r));
@@ -212,13 +224,16 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   const auto node_index = [spacing, last_row, num_nodes](int node_row) {
     return node_row == last_row ? num_nodes - 1 : node_row / spacing;
   };
-  struct LoopSource {
+  // Every loop constraint of every closure, moved onto its nearest nodes.
+  struct Member {
     const common::LoopClosure* closure;
-    const CachedClosure* cached;
+    CachedClosure* cached;
     int pair;
-    int graph_index;
+    int from_node, to_node;
+    bool was_rejected;
+    int factor = -1;  // index of the graph constraint that carries it
   };
-  std::vector<LoopSource> sources;
+  std::vector<Member> members;
   for (const common::LoopClosure& closure : closures) {
     CachedClosure& cached = Constraints(closure);
     for (size_t p = 0; p < cached.constraints.size(); ++p) {
@@ -239,27 +254,98 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
         snapped.measurement = moved.pose;
         snapped.information = SymmetricInverse(moved.covariance);
       }
-      common::RelativePoseConstraint g;
-      g.from = node_index(na_row);
-      g.to = node_index(nb_row);
-      g.measurement = snapped.measurement;
-      g.information = snapped.information;
-      g.is_loop = true;
-      const bool was_rejected =
-          rejected_.count({closure.row, closure.matched_row, static_cast<int>(p)}) > 0;
-      sources.push_back(
-          {&closure, &cached, static_cast<int>(p), graph.AddConstraint(g, was_rejected)});
+      members.push_back({&closure, &cached, static_cast<int>(p), node_index(na_row),
+                         node_index(nb_row), cached.rejected[p]});
     }
   }
 
-  const PoseGraphSummary summary = graph.Solve();
-  for (const LoopSource& s : sources) {
-    const std::tuple<int, int, int> key(s.closure->row, s.closure->matched_row, s.pair);
-    if (graph.results()[s.graph_index].rejected) {
-      rejected_.insert(key);
-    } else {
-      rejected_.erase(key);
+  // Graph factors. Members between the same two nodes differ only in their measurement, so one
+  // factor with the summed information and the information-weighted mean measurement has the
+  // same least-squares cost up to a constant; it carries their count as multiplicity so that
+  // the robust treatment acts per member (pose_graph.h). A member that disagrees with its
+  // group's mean beyond the gate, or that an earlier solve rejected, stays a factor of its own.
+  const auto snapped_of = [](const Member& m) -> const Snapped& {
+    return m.cached->snapped[m.pair];
+  };
+  // The fused measurement and information of members (deviations from the first member's
+  // measurement, heading wrapped, information-weighted).
+  const auto fuse = [&](const std::vector<int>& group) {
+    const common::Pose2& z0 = snapped_of(members[group[0]]).measurement;
+    Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+    for (int j : group) {
+      const Snapped& m = snapped_of(members[j]);
+      const Eigen::Vector3d d(m.measurement.north - z0.north, m.measurement.east - z0.east,
+                              common::WrapAngle(m.measurement.heading - z0.heading));
+      information += m.information;
+      weighted += m.information * d;
     }
+    const Eigen::Vector3d mean = information.ldlt().solve(weighted);
+    return std::make_pair(common::Pose2{z0.north + mean.x(), z0.east + mean.y(),
+                                        common::WrapAngle(z0.heading + mean.z())},
+                          Eigen::Matrix3d(0.5 * (information + information.transpose())));
+  };
+  const auto add_factor = [&](const std::vector<int>& group, bool rejected) {
+    common::RelativePoseConstraint g;
+    g.from = members[group[0]].from_node;
+    g.to = members[group[0]].to_node;
+    g.is_loop = true;
+    std::tie(g.measurement, g.information) = fuse(group);
+    const int factor = graph.AddConstraint(g, rejected, static_cast<int>(group.size()));
+    for (int j : group) members[j].factor = factor;
+  };
+  // r^T r of member j against a measurement, with the member's information.
+  const auto deviation = [&](int j, const common::Pose2& z) {
+    const Snapped& m = snapped_of(members[j]);
+    const Eigen::Vector3d d(m.measurement.north - z.north, m.measurement.east - z.east,
+                            common::WrapAngle(m.measurement.heading - z.heading));
+    return d.dot(m.information * d);
+  };
+  // Members ordered by node pair, then by their own order (deterministic).
+  std::vector<std::pair<uint64_t, int>> order(members.size());
+  for (size_t j = 0; j < members.size(); ++j) {
+    order[j] = {static_cast<uint64_t>(members[j].from_node) * num_nodes + members[j].to_node,
+                static_cast<int>(j)};
+  }
+  std::sort(order.begin(), order.end());
+  const int num_factors_before = graph.num_constraints();
+  std::vector<int> group, agreeing;
+  for (size_t begin = 0; begin < order.size();) {
+    size_t end = begin;
+    while (end < order.size() && order[end].first == order[begin].first) ++end;
+    group.clear();
+    for (size_t k = begin; k < end; ++k) {
+      const int j = order[k].second;
+      if (members[j].was_rejected || !options_.fuse_loops) {
+        add_factor({j}, members[j].was_rejected);
+      } else {
+        group.push_back(j);
+      }
+    }
+    if (group.size() > 1) {
+      // One pass of the consistency check against the group's fused mean.
+      const common::Pose2 mean = fuse(group).first;
+      agreeing.clear();
+      for (int j : group) {
+        if (deviation(j, mean) > options_.graph.rejection_chi2) {
+          add_factor({j}, false);
+        } else {
+          agreeing.push_back(j);
+        }
+      }
+      group.swap(agreeing);
+    }
+    if (!group.empty()) add_factor(group, false);
+    begin = end;
+  }
+  const int num_factors = graph.num_constraints() - num_factors_before;
+
+  const PoseGraphSummary summary = graph.Solve();
+  int num_rejected = 0;
+  for (const Member& m : members) {
+    const bool rejected = graph.results()[m.factor].rejected;
+    m.cached->rejected[m.pair] = rejected;
+    num_rejected += rejected ? 1 : 0;
   }
   solved_rows_ = node_rows;
   solved_poses_ = graph.poses();
@@ -271,24 +357,29 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
   report.num_nodes = num_nodes;
-  report.num_loops = static_cast<int>(sources.size());
-  report.num_rejected = summary.num_rejected;
+  report.num_loops = static_cast<int>(members.size());
+  report.num_loop_factors = num_factors;
+  report.num_rejected = num_rejected;
   report.converged = summary.converged;
   report.final = final;
   solves_.push_back(report);
 
   if (!final) return;
   loops_.clear();
-  for (const LoopSource& s : sources) {
-    const ConstraintResult& result = graph.results()[s.graph_index];
-    const common::RelativePoseConstraint& c = s.cached->constraints[s.pair];
+  for (const Member& m : members) {
+    const ConstraintResult& result = graph.results()[m.factor];
+    const common::RelativePoseConstraint& c = m.cached->constraints[m.pair];
+    const Snapped& snapped = snapped_of(m);
+    const common::Pose2 a = solved_poses_[m.from_node], b = solved_poses_[m.to_node];
+    const double xa[3] = {a.north, a.east, a.heading}, xb[3] = {b.north, b.east, b.heading};
+    const Eigen::Vector3d e = RelativePoseCost::Error(xa, xb, snapped.measurement);
     LoopReport loop;
-    loop.closure = *s.closure;
-    loop.matched_row = s.cached->refined.matched_row;
-    loop.refined_correlation = s.cached->refined.correlation;
+    loop.closure = *m.closure;
+    loop.matched_row = m.cached->refined.matched_row;
+    loop.refined_correlation = m.cached->refined.correlation;
     loop.from_row = c.from;
     loop.to_row = c.to;
-    loop.residual = std::sqrt(result.chi2);
+    loop.residual = std::sqrt(e.dot(snapped.information * e));
     loop.weight = result.weight;
     loop.rejected = result.rejected;
     loops_.push_back(loop);

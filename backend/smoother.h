@@ -11,9 +11,8 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <map>
-#include <set>
-#include <tuple>
+#include <cstdint>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -47,6 +46,14 @@ struct BackendOptions {
   /// backend.solver.incremental_max_iterations: LM iteration cap of each re-solve during the
   /// run (>= 1); the final solve uses graph.max_iterations.
   int incremental_max_iterations = 10;
+  /// backend.solver.incremental_function_tolerance: Ceres's relative cost-decrease tolerance
+  /// of each re-solve during the run (> 0); the final solve uses graph.function_tolerance. A
+  /// warm-started re-solve is done when its step gains less than this fraction of the cost.
+  double incremental_function_tolerance = 1e-3;
+  /// backend.fuse_loops: fuse the loop constraints between the same two nodes into one factor
+  /// (exact for least squares; the robust treatment still acts per constraint, see
+  /// PoseGraph::AddConstraint), so a re-solve's cost follows node pairs, not closures.
+  bool fuse_loops = true;
   /// backend.solve_every_update: re-solve after every row that changes the closure set; false
   /// solves only at Finish().
   bool solve_every_update = true;
@@ -65,7 +72,8 @@ struct SolveReport {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   int num_nodes = 0;
-  int num_loops = 0;  ///< loop constraints in the graph (pairs of all closures)
+  int num_loops = 0;         ///< loop constraints in the graph (pairs of all closures)
+  int num_loop_factors = 0;  ///< graph factors carrying them (fused per node pair)
   int num_rejected = 0;
   bool converged = false;
   bool final = false;  ///< the solve of Finish()
@@ -125,6 +133,9 @@ class Smoother {
     RefinedClosure refined;
     std::vector<common::RelativePoseConstraint> constraints;  // between rows
     std::vector<Snapped> snapped;                             // one per constraint
+    /// Per constraint: the last solve that saw it rejected it. It starts the next solve
+    /// outside the graph and comes back in when the solution agrees with it.
+    std::vector<bool> rejected;
   };
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
@@ -145,11 +156,9 @@ class Smoother {
   std::vector<UncertainPose2> increments_;         // [i]: row i in row i-1's frame (i >= 1)
   std::vector<double> travelled_;                  // cumulative distance per row [m]
   std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
-  std::map<ClosureKey, CachedClosure> cache_;
+  /// Keyed by row << 32 | matched_row; node-based, so references stay valid.
+  std::unordered_map<uint64_t, CachedClosure> cache_;
   std::vector<ClosureKey> last_keys_;
-  /// Loop constraints (row, matched_row, pair) the last solve that saw them rejected: they start
-  /// the next solve outside the graph and come back in when the solution agrees with them.
-  std::set<std::tuple<int, int, int>> rejected_;
   bool has_update_ = false;
 
   // The last solution: node rows and their poses.

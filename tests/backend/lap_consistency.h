@@ -34,18 +34,22 @@ inline LapConsistency ComputeLapConsistency(
     double max_heading_difference_rad = common::DegToRad(30.0)) {
   std::vector<double> d;
   const double t0 = times.front();
+  // |wrap(h_i - h_j)| <= gate  <=>  cos(h_i - h_j) >= cos(gate): a dot product of unit vectors.
+  std::vector<double> c(poses.size()), s(poses.size());
+  for (size_t i = 0; i < poses.size(); ++i) {
+    c[i] = std::cos(poses[i].heading);
+    s[i] = std::sin(poses[i].heading);
+  }
+  const double min_cos = std::cos(max_heading_difference_rad);
   for (size_t i = 0; i < poses.size(); ++i) {
     if (times[i] - t0 <= warmup_s) continue;
     double best = std::numeric_limits<double>::infinity();
     for (size_t j = 0; j < i && times[j] < times[i] - min_age_s; ++j) {
-      if (std::abs(common::WrapAngle(poses[i].heading - poses[j].heading)) >
-          max_heading_difference_rad) {
-        continue;
-      }
-      best = std::min(best,
-                      std::hypot(poses[i].north - poses[j].north, poses[i].east - poses[j].east));
+      if (c[i] * c[j] + s[i] * s[j] < min_cos) continue;
+      const double dn = poses[i].north - poses[j].north, de = poses[i].east - poses[j].east;
+      best = std::min(best, dn * dn + de * de);  // squared distance
     }
-    if (std::isfinite(best)) d.push_back(best);
+    if (std::isfinite(best)) d.push_back(std::sqrt(best));
   }
   LapConsistency out;
   out.count = static_cast<int>(d.size());

@@ -185,6 +185,37 @@ TEST(PoseGraphTest, GraduatedSolveRecoversFromALargeDrift) {
   EXPECT_LT(rmse, 0.5 * PositionRmse(world.dead_reckoning, world.truth));
 }
 
+TEST(PoseGraphTest, FusedLoopWithMultiplicityActsLikeItsMembers) {
+  // n copies of each loop, or one loop with n times the information and multiplicity n: the
+  // same solution, weights and rejections under the robust default (including a false loop).
+  const SquareWorld world(3, 11);
+  const int n = 6;
+  PoseGraph copies = world.Build(PoseGraphOptions(), false);
+  PoseGraph fused = world.Build(PoseGraphOptions(), false);
+  std::vector<common::RelativePoseConstraint> loops = world.loops;
+  loops.push_back(FalseClosure(world));
+  int fused_false = -1;
+  for (const auto& c : loops) {
+    for (int k = 0; k < n; ++k) copies.AddConstraint(c);
+    common::RelativePoseConstraint f = c;
+    f.information *= n;
+    fused_false = fused.AddConstraint(f, false, n);
+  }
+  const PoseGraphSummary a = copies.Solve();
+  const PoseGraphSummary b = fused.Solve();
+  EXPECT_EQ(a.num_rejected, n);  // the n copies of the false loop
+  EXPECT_EQ(b.num_rejected, 1);
+  EXPECT_TRUE(fused.results()[fused_false].rejected);
+  EXPECT_LT(CompareTrajectories(copies.poses(), fused.poses()).position_rmse, 1e-6);
+  const int first_loop = static_cast<int>(world.odometry.size());
+  for (size_t i = 0; i < world.loops.size(); ++i) {
+    const ConstraintResult& ra = copies.results()[first_loop + n * i];
+    const ConstraintResult& rb = fused.results()[first_loop + i];
+    EXPECT_NEAR(rb.chi2, n * ra.chi2, 1e-6 * (1 + rb.chi2));
+    EXPECT_NEAR(rb.weight, ra.weight, 1e-9);
+  }
+}
+
 TEST(PoseGraphTest, MarginalCovariances) {
   const SquareWorld world(2, 9);
   PoseGraphOptions options;

@@ -4,6 +4,7 @@
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold_test_utils.h>
 #include <ceres/numeric_diff_cost_function.h>
+#include <ceres/product_manifold.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -193,12 +194,26 @@ TEST(AngleManifoldTest, MinusNormalisesTheDifference) {
 
 TEST(Pose2ManifoldTest, InvariantsHoldNearPlusMinusPi) {
   using namespace ceres;  // the invariant macro names Ceres's matchers unqualified
-  Pose2Manifold manifold;
   Vector x(3), delta(3), y(3);
   x << 1.0, -2.0, kPi - 1e-2;
   delta << 0.3, 0.1, 5e-3;
   y << 4.0, 0.5, -kPi + 2e-2;
-  EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, delta, y, 1e-9);
+  {
+    Pose2Manifold manifold;
+    EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD(manifold, x, delta, y, 1e-9);
+  }
+  {
+    // The same as Ceres's own product of R^2 and the angle manifold.
+    ProductManifold<EuclideanManifold<2>, AngleManifold> product;
+    Pose2Manifold manifold;
+    Vector a(3), b(3);
+    ASSERT_TRUE(manifold.Plus(x.data(), delta.data(), a.data()));
+    ASSERT_TRUE(product.Plus(x.data(), delta.data(), b.data()));
+    EXPECT_NEAR((a - b).norm(), 0.0, 1e-15);
+    ASSERT_TRUE(manifold.Minus(y.data(), x.data(), a.data()));
+    ASSERT_TRUE(product.Minus(y.data(), x.data(), b.data()));
+    EXPECT_NEAR((a - b).norm(), 0.0, 1e-15);
+  }
 }
 
 }  // namespace

@@ -174,6 +174,29 @@ TEST(SmootherTest, NodePerRowAndKeyframesAgree) {
   EXPECT_LT(CompareTrajectories(b.poses(), a.poses()).position_rmse, 0.1);
 }
 
+TEST(SmootherTest, FusedLoopFactorsMatchSeparateOnes) {
+  // Fusing the constraints between the same two nodes is exact for least squares, and the
+  // robust treatment acts per constraint, so the trajectories agree with and without it.
+  const SyntheticCircuit world(3, 10);
+  BackendOptions fused, separate;
+  separate.fuse_loops = false;
+  const Smoother a = RunOnline(world, fused, world.closures);
+  const Smoother b = RunOnline(world, separate, world.closures);
+  EXPECT_LT(CompareTrajectories(a.poses(), b.poses()).position_rmse, 1e-3);
+  const SolveReport& final_fused = a.solves().back();
+  EXPECT_EQ(final_fused.num_loops, b.solves().back().num_loops);
+  EXPECT_LT(final_fused.num_loop_factors, final_fused.num_loops / 2);
+  EXPECT_EQ(b.solves().back().num_loop_factors, b.solves().back().num_loops);
+  for (PoseGraphOptions* g : {&fused.graph, &separate.graph}) {
+    g->loop_loss = LossKind::kNone;
+    g->reject_outliers = false;
+  }
+  fused.solve_every_update = separate.solve_every_update = false;
+  const Smoother c = RunOnline(world, fused, world.closures);
+  const Smoother d = RunOnline(world, separate, world.closures);
+  EXPECT_LT(CompareTrajectories(c.poses(), d.poses()).position_rmse, 1e-6);
+}
+
 TEST(SmootherTest, PerRowCovariances) {
   const SyntheticCircuit world(2, 7);
   BackendOptions options;
