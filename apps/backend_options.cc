@@ -9,6 +9,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   backend::BackendOptions o;
   o.enabled = config.GetBool("backend.enabled", o.enabled);
   o.keyframe_spacing_rows = config.GetInt("backend.keyframe_spacing_rows", o.keyframe_spacing_rows);
+  o.final_keyframe_spacing_rows =
+      config.GetInt("backend.final_keyframe_spacing_rows", o.final_keyframe_spacing_rows);
   o.solve_every_update = config.GetBool("backend.solve_every_update", o.solve_every_update);
   o.fuse_loops = config.GetBool("backend.fuse_loops", o.fuse_loops);
   o.compute_covariance = config.GetBool("backend.compute_covariance", o.compute_covariance);

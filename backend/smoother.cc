@@ -33,6 +33,9 @@ void BackendOptions::Validate() const {
   if (keyframe_spacing_rows < 1) {
     Invalid("backend.keyframe_spacing_rows", keyframe_spacing_rows, "must be >= 1");
   }
+  if (final_keyframe_spacing_rows < 1) {
+    Invalid("backend.final_keyframe_spacing_rows", final_keyframe_spacing_rows, "must be >= 1");
+  }
   if (!(min_distance_std_m > 0.0)) {
     Invalid("backend.odometry.min_distance_std_m", min_distance_std_m, "must be > 0");
   }
@@ -127,22 +130,37 @@ Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closur
   return it->second;
 }
 
-std::vector<int> Smoother::NodeRows(int last_row) const {
+std::vector<int> Smoother::NodeRows(int last_row, int spacing) {
   std::vector<int> nodes;
-  const int k = options_.keyframe_spacing_rows;
-  nodes.reserve(last_row / k + 2);
-  for (int r = 0; r <= last_row; r += k) nodes.push_back(r);
+  nodes.reserve(last_row / spacing + 2);
+  for (int r = 0; r <= last_row; r += spacing) nodes.push_back(r);
   if (nodes.back() != last_row) nodes.push_back(last_row);
   return nodes;
 }
 
+common::Pose2 Smoother::Interpolate(int r0, const common::Pose2& p0, int r1,
+                                    const common::Pose2& p1, int r) const {
+  const common::Pose2 forward = common::Compose(p0, common::Between(dr_[r0], dr_[r]));
+  const common::Pose2 backward = common::Compose(p1, common::Between(dr_[r1], dr_[r]));
+  const double span = travelled_[r1] - travelled_[r0];
+  const double alpha = span > 0.0 ? (travelled_[r] - travelled_[r0]) / span
+                                  : static_cast<double>(r - r0) / static_cast<double>(r1 - r0);
+  return {(1.0 - alpha) * forward.north + alpha * backward.north,
+          (1.0 - alpha) * forward.east + alpha * backward.east,
+          common::WrapAngle(forward.heading +
+                            alpha * common::WrapAngle(backward.heading - forward.heading))};
+}
+
 common::Pose2 Smoother::WarmStart(int row) const {
   if (solved_rows_.empty()) return dr_[row];
-  // The last solved node at or before `row`, then along the odometry.
+  // Between two solved nodes: interpolated; beyond the last: along the odometry.
   const auto it = std::upper_bound(solved_rows_.begin(), solved_rows_.end(), row);
   const size_t j = static_cast<size_t>(it - solved_rows_.begin()) - 1;
   const int base = solved_rows_[j];
   if (base == row) return solved_poses_[j];
+  if (j + 1 < solved_rows_.size()) {
+    return Interpolate(base, solved_poses_[j], solved_rows_[j + 1], solved_poses_[j + 1], row);
+  }
   return common::Compose(solved_poses_[j], common::Between(dr_[base], dr_[row]));
 }
 
@@ -181,7 +199,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
                                   std::to_string(last_row) + ")");
     }
   }
-  const std::vector<int> node_rows = NodeRows(last_row);
+  const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
+  const std::vector<int> node_rows = NodeRows(last_row, spacing);
   const int num_nodes = static_cast<int>(node_rows.size());
   PoseGraphOptions graph_options = options_.graph;
   graph_options.max_iterations =
@@ -192,9 +211,10 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   PoseGraph graph(graph_options);
   for (int r : node_rows) graph.AddNode(WarmStart(r));
 
-  const int spacing = options_.keyframe_spacing_rows;
+  // Odometry between consecutive keyframes of the re-solves' spacing is cached.
+  const bool cacheable = spacing == options_.keyframe_spacing_rows;
   for (int j = 0; j + 1 < num_nodes; ++j) {
-    const bool between_keyframes = node_rows[j + 1] % spacing == 0;
+    const bool between_keyframes = cacheable && node_rows[j + 1] % spacing == 0;
     if (between_keyframes && j >= static_cast<int>(keyframe_odometry_.size())) {
       keyframe_odometry_.push_back(ChainIncrements(increments_, node_rows[j], node_rows[j + 1]));
     }
@@ -234,6 +254,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     int factor = -1;  // index of the graph constraint that carries it
   };
   std::vector<Member> members;
+  members.reserve(closures.size() * options_.constraint.pairs);
   for (const common::LoopClosure& closure : closures) {
     CachedClosure& cached = Constraints(closure);
     for (size_t p = 0; p < cached.constraints.size(); ++p) {
@@ -285,14 +306,19 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
                                         common::WrapAngle(z0.heading + mean.z())},
                           Eigen::Matrix3d(0.5 * (information + information.transpose())));
   };
-  const auto add_factor = [&](const std::vector<int>& group, bool rejected) {
+  const auto add_fused = [&](const std::vector<int>& group,
+                             const std::pair<common::Pose2, Eigen::Matrix3d>& fused,
+                             bool rejected) {
     common::RelativePoseConstraint g;
     g.from = members[group[0]].from_node;
     g.to = members[group[0]].to_node;
     g.is_loop = true;
-    std::tie(g.measurement, g.information) = fuse(group);
+    std::tie(g.measurement, g.information) = fused;
     const int factor = graph.AddConstraint(g, rejected, static_cast<int>(group.size()));
     for (int j : group) members[j].factor = factor;
+  };
+  const auto add_factor = [&](const std::vector<int>& group, bool rejected) {
+    add_fused(group, fuse(group), rejected);
   };
   // r^T r of member j against a measurement, with the member's information.
   const auto deviation = [&](int j, const common::Pose2& z) {
@@ -324,18 +350,23 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     }
     if (group.size() > 1) {
       // One pass of the consistency check against the group's fused mean.
-      const common::Pose2 mean = fuse(group).first;
+      const auto fused = fuse(group);
       agreeing.clear();
       for (int j : group) {
-        if (deviation(j, mean) > options_.graph.rejection_chi2) {
+        if (deviation(j, fused.first) > options_.graph.rejection_chi2) {
           add_factor({j}, false);
         } else {
           agreeing.push_back(j);
         }
       }
-      group.swap(agreeing);
+      if (agreeing.size() == group.size()) {
+        add_fused(group, fused, false);
+      } else if (!agreeing.empty()) {
+        add_factor(agreeing, false);
+      }
+    } else if (group.size() == 1) {
+      add_factor(group, false);
     }
-    if (!group.empty()) add_factor(group, false);
     begin = end;
   }
   const int num_factors = graph.num_constraints() - num_factors_before;
@@ -399,19 +430,10 @@ void Smoother::RecoverRows(const std::vector<int>& node_rows,
   if (node_covariances != nullptr) covariances_[node_rows[0]] = (*node_covariances)[0];
   for (size_t j = 0; j + 1 < node_rows.size(); ++j) {
     const int r0 = node_rows[j], r1 = node_rows[j + 1];
-    const double span = travelled_[r1] - travelled_[r0];
     for (int r = r0 + 1; r <= r1; ++r) {
-      const common::Pose2 forward = common::Compose(nodes[j], common::Between(dr_[r0], dr_[r]));
-      const common::Pose2 backward =
-          common::Compose(nodes[j + 1], common::Between(dr_[r1], dr_[r]));
-      const double alpha = span > 0.0 ? (travelled_[r] - travelled_[r0]) / span
-                                      : static_cast<double>(r - r0) / static_cast<double>(r1 - r0);
-      poses_[r] = {(1.0 - alpha) * forward.north + alpha * backward.north,
-                   (1.0 - alpha) * forward.east + alpha * backward.east,
-                   common::WrapAngle(forward.heading + alpha * common::WrapAngle(backward.heading -
-                                                                                 forward.heading))};
+      poses_[r] = r == r1 ? nodes[j + 1] : Interpolate(r0, nodes[j], r1, nodes[j + 1], r);
       if (node_covariances != nullptr) {
-        const bool nearer_start = alpha <= 0.5;
+        const bool nearer_start = travelled_[r] - travelled_[r0] <= travelled_[r1] - travelled_[r];
         const size_t n = nearer_start ? j : j + 1;
         const UncertainPose2 node{nodes[n], (*node_covariances)[n]};
         covariances_[r] =

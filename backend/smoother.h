@@ -31,7 +31,11 @@ struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
   /// backend.keyframe_spacing_rows: rows between graph nodes (>= 1; 1 = a node per row).
-  int keyframe_spacing_rows = 40;
+  int keyframe_spacing_rows = 80;
+  /// backend.final_keyframe_spacing_rows: rows between graph nodes in the final solve (>= 1),
+  /// warm-started from the last re-solve: the re-solves during the run stay cheap, the
+  /// trajectory written at the end has the finer resolution.
+  int final_keyframe_spacing_rows = 20;
   /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
   double min_distance_std_m = 0.01;  ///< floor of the distance std per row [m], > 0
   /// floor of the heading std per row [rad], > 0 (0.02 deg)
@@ -140,8 +144,12 @@ class Smoother {
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
   CachedClosure& Constraints(const common::LoopClosure& closure);
-  /// Node rows of a graph over [0, last_row].
-  std::vector<int> NodeRows(int last_row) const;
+  /// Node rows of a graph over [0, last_row]: multiples of `spacing` and last_row.
+  static std::vector<int> NodeRows(int last_row, int spacing);
+  /// Row r between nodes r0 < r < r1 with poses p0, p1: the forward prediction from r0 and the
+  /// backward prediction from r1 along the DR, blended by travelled distance.
+  common::Pose2 Interpolate(int r0, const common::Pose2& p0, int r1, const common::Pose2& p1,
+                            int r) const;
   /// Solves the graph over [0, last_row] with the given closures.
   void Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final);
   /// Current estimate of a row's pose for the warm start.

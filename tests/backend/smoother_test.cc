@@ -183,10 +183,12 @@ TEST(SmootherTest, FusedLoopFactorsMatchSeparateOnes) {
   const Smoother a = RunOnline(world, fused, world.closures);
   const Smoother b = RunOnline(world, separate, world.closures);
   EXPECT_LT(CompareTrajectories(a.poses(), b.poses()).position_rmse, 1e-3);
-  const SolveReport& final_fused = a.solves().back();
-  EXPECT_EQ(final_fused.num_loops, b.solves().back().num_loops);
-  EXPECT_LT(final_fused.num_loop_factors, final_fused.num_loops / 2);
-  EXPECT_EQ(b.solves().back().num_loop_factors, b.solves().back().num_loops);
+  // The last re-solve (keyframes every 60 rows, a closure every 10): far fewer factors.
+  const SolveReport& fused_report = a.solves()[a.solves().size() - 2];
+  const SolveReport& separate_report = b.solves()[b.solves().size() - 2];
+  EXPECT_EQ(fused_report.num_loops, separate_report.num_loops);
+  EXPECT_LT(fused_report.num_loop_factors, fused_report.num_loops / 3);
+  EXPECT_EQ(separate_report.num_loop_factors, separate_report.num_loops);
   for (PoseGraphOptions* g : {&fused.graph, &separate.graph}) {
     g->loop_loss = LossKind::kNone;
     g->reject_outliers = false;

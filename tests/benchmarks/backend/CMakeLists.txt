@@ -5,3 +5,14 @@ target_link_libraries(backend_benchmark PRIVATE wheelslam::backend benchmark::be
                       benchmark::benchmark_main)
 target_compile_definitions(backend_benchmark PRIVATE
   WHEELSLAM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# The front-end and the Smoother together, as `wheelslam run` drives them (only where the
+# front-end is built; backend/ itself does not depend on it).
+# Run: build/tests/benchmarks/backend/pipeline_benchmark
+if(TARGET wheelslam_frontend)
+  add_executable(pipeline_benchmark smoother_frontend_benchmark.cc)
+  target_link_libraries(pipeline_benchmark PRIVATE wheelslam::backend wheelslam::frontend
+                        benchmark::benchmark benchmark::benchmark_main)
+  target_compile_definitions(pipeline_benchmark PRIVATE
+    WHEELSLAM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+endif()
