@@ -253,6 +253,19 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     bool was_rejected;
     int factor = -1;  // index of the graph constraint that carries it
   };
+  // Rows snapped to the newest node (it moves every solve, so those snaps are not cached) need
+  // the odometry from each row near it to it: composed once per solve, backwards.
+  const int tail_begin = std::max(0, last_row - spacing);
+  std::vector<UncertainPose2> to_tail(last_row - tail_begin + 1);  // [r - tail_begin]: r -> last
+  for (int r = last_row - 1; r >= tail_begin; --r) {
+    to_tail[r - tail_begin] = ComposeUncertain(increments_[r + 1], to_tail[r + 1 - tail_begin]);
+  }
+  // The pose of row `to` in the frame of row `from`, one of them a node.
+  const auto odometry = [&](int from, int to) {
+    if (to == last_row && from >= tail_begin) return to_tail[from - tail_begin];
+    if (from == last_row && to >= tail_begin) return InverseUncertain(to_tail[to - tail_begin]);
+    return RelativeOdometry(increments_, from, to);
+  };
   std::vector<Member> members;
   members.reserve(closures.size() * options_.constraint.pairs);
   for (const common::LoopClosure& closure : closures) {
@@ -268,8 +281,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
         z.pose = c.measurement;
         z.covariance = SymmetricInverse(c.information);
         const UncertainPose2 moved =
-            ComposeUncertain(ComposeUncertain(RelativeOdometry(increments_, na_row, c.from), z),
-                             RelativeOdometry(increments_, c.to, nb_row));
+            ComposeUncertain(ComposeUncertain(odometry(na_row, c.from), z), odometry(c.to, nb_row));
         snapped.from_node_row = na_row;
         snapped.to_node_row = nb_row;
         snapped.measurement = moved.pose;
