@@ -4,12 +4,11 @@
 // Reports the time of each side, solves, iterations, peak memory, and the lap consistency of
 // DR, filter, best particle and smoothed trajectories. Built only when the front-end target
 // exists (backend/ itself never includes frontend/). Args: particles, seed.
+#include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
 #include <chrono>
 #include <fstream>
-
-#include <benchmark/benchmark.h>
 
 #include "backend/smoother.h"
 #include "common/angles.h"
