@@ -1,13 +1,15 @@
 // The run-time back-end: smooths the whole trajectory with a pose graph each time the best
 // particle's lineage gains (or changes) loop closures, warm-started from the previous solution.
 //
-// Graph: keyframe nodes at rows 0, K, 2K, ... (K = keyframe_spacing_rows) plus the newest row;
-// odometry factors between consecutive nodes from the DR increments (backend/odometry.h); loop
-// factors from each closure (backend/loop_constraints.h), each endpoint snapped to its nearest
-// node by composing the odometry between them (its covariance added). The rows between nodes
-// are recovered along the odometry: the forward prediction from the node before and the
-// backward prediction from the node after, blended by travelled distance, so the smoothed
-// trajectory is continuous and equals DR's shape between nodes.
+// Graph: keyframe nodes at rows 0, K, 2K, ... plus the newest row (K = keyframe_spacing_rows
+// in the re-solves, final_keyframe_spacing_rows in the final solve); odometry factors between
+// consecutive nodes from the DR increments (backend/odometry.h); loop constraints from each
+// closure (backend/loop_constraints.h), each endpoint moved to its nearest node by composing
+// the odometry between them (its covariance added), and the constraints between the same two
+// nodes fused into one factor (information summed; robust treatment per constraint). The rows
+// between nodes are recovered along the odometry: the forward prediction from the node before
+// and the backward prediction from the node after, blended by travelled distance, so the
+// smoothed trajectory is continuous and equals DR's shape between nodes.
 #pragma once
 
 #include <Eigen/Core>
@@ -30,7 +32,8 @@ namespace wheelslam::backend {
 struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
-  /// backend.keyframe_spacing_rows: rows between graph nodes (>= 1; 1 = a node per row).
+  /// backend.keyframe_spacing_rows: rows between graph nodes in the re-solves during the run
+  /// (>= 1; 1 = a node per row).
   int keyframe_spacing_rows = 80;
   /// backend.final_keyframe_spacing_rows: rows between graph nodes in the final solve (>= 1),
   /// warm-started from the last re-solve: the re-solves during the run stay cheap, the
