@@ -1,19 +1,20 @@
 // The run-time back-end: smooths the whole trajectory with a pose graph each time the best
 // particle's lineage gains (or changes) loop closures, warm-started from the previous solution.
 //
-// Graph: keyframe nodes at rows 0, K, 2K, ... (K = keyframe_spacing_rows) plus the newest row;
-// odometry factors between consecutive nodes from the DR increments (backend/odometry.h); loop
-// factors from each closure (backend/loop_constraints.h), each endpoint snapped to its nearest
-// node by composing the odometry between them (its covariance added). The rows between nodes
-// are recovered along the odometry: the forward prediction from the node before and the
-// backward prediction from the node after, blended by travelled distance, so the smoothed
-// trajectory is continuous and equals DR's shape between nodes.
+// Graph: keyframe nodes at rows 0, K, 2K, ... plus the newest row (K = keyframe_spacing_rows
+// in the re-solves, final_keyframe_spacing_rows in the final solve); odometry factors between
+// consecutive nodes from the DR increments (backend/odometry.h); loop constraints from each
+// closure (backend/loop_constraints.h), each endpoint moved to its nearest node by composing
+// the odometry between them (its covariance added), and the constraints between the same two
+// nodes fused into one factor (information summed; robust treatment per constraint). The rows
+// between nodes are recovered along the odometry: the forward prediction from the node before
+// and the backward prediction from the node after, blended by travelled distance, so the
+// smoothed trajectory is continuous and equals DR's shape between nodes.
 #pragma once
 
 #include <Eigen/Core>
-#include <map>
-#include <set>
-#include <tuple>
+#include <cstdint>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -31,8 +32,13 @@ namespace wheelslam::backend {
 struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
-  /// backend.keyframe_spacing_rows: rows between graph nodes (>= 1; 1 = a node per row).
-  int keyframe_spacing_rows = 40;
+  /// backend.keyframe_spacing_rows: rows between graph nodes in the re-solves during the run
+  /// (>= 1; 1 = a node per row).
+  int keyframe_spacing_rows = 80;
+  /// backend.final_keyframe_spacing_rows: rows between graph nodes in the final solve (>= 1),
+  /// warm-started from the last re-solve: the re-solves during the run stay cheap, the
+  /// trajectory written at the end has the finer resolution.
+  int final_keyframe_spacing_rows = 20;
   /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
   double min_distance_std_m = 0.01;  ///< floor of the distance std per row [m], > 0
   /// floor of the heading std per row [rad], > 0 (0.02 deg)
@@ -47,6 +53,14 @@ struct BackendOptions {
   /// backend.solver.incremental_max_iterations: LM iteration cap of each re-solve during the
   /// run (>= 1); the final solve uses graph.max_iterations.
   int incremental_max_iterations = 10;
+  /// backend.solver.incremental_function_tolerance: Ceres's relative cost-decrease tolerance
+  /// of each re-solve during the run (> 0); the final solve uses graph.function_tolerance. A
+  /// warm-started re-solve is done when its step gains less than this fraction of the cost.
+  double incremental_function_tolerance = 1e-3;
+  /// backend.fuse_loops: fuse the loop constraints between the same two nodes into one factor
+  /// (exact for least squares; the robust treatment still acts per constraint, see
+  /// PoseGraph::AddConstraint), so a re-solve's cost follows node pairs, not closures.
+  bool fuse_loops = true;
   /// backend.solve_every_update: re-solve after every row that changes the closure set; false
   /// solves only at Finish().
   bool solve_every_update = true;
@@ -65,7 +79,8 @@ struct SolveReport {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   int num_nodes = 0;
-  int num_loops = 0;  ///< loop constraints in the graph (pairs of all closures)
+  int num_loops = 0;         ///< loop constraints in the graph (pairs of all closures)
+  int num_loop_factors = 0;  ///< graph factors carrying them (fused per node pair)
   int num_rejected = 0;
   bool converged = false;
   bool final = false;  ///< the solve of Finish()
@@ -125,12 +140,19 @@ class Smoother {
     RefinedClosure refined;
     std::vector<common::RelativePoseConstraint> constraints;  // between rows
     std::vector<Snapped> snapped;                             // one per constraint
+    /// Per constraint: the last solve that saw it rejected it. It starts the next solve
+    /// outside the graph and comes back in when the solution agrees with it.
+    std::vector<bool> rejected;
   };
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
   CachedClosure& Constraints(const common::LoopClosure& closure);
-  /// Node rows of a graph over [0, last_row].
-  std::vector<int> NodeRows(int last_row) const;
+  /// Node rows of a graph over [0, last_row]: multiples of `spacing` and last_row.
+  static std::vector<int> NodeRows(int last_row, int spacing);
+  /// Row r between nodes r0 < r < r1 with poses p0, p1: the forward prediction from r0 and the
+  /// backward prediction from r1 along the DR, blended by travelled distance.
+  common::Pose2 Interpolate(int r0, const common::Pose2& p0, int r1, const common::Pose2& p1,
+                            int r) const;
   /// Solves the graph over [0, last_row] with the given closures.
   void Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final);
   /// Current estimate of a row's pose for the warm start.
@@ -145,11 +167,9 @@ class Smoother {
   std::vector<UncertainPose2> increments_;         // [i]: row i in row i-1's frame (i >= 1)
   std::vector<double> travelled_;                  // cumulative distance per row [m]
   std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
-  std::map<ClosureKey, CachedClosure> cache_;
+  /// Keyed by row << 32 | matched_row; node-based, so references stay valid.
+  std::unordered_map<uint64_t, CachedClosure> cache_;
   std::vector<ClosureKey> last_keys_;
-  /// Loop constraints (row, matched_row, pair) the last solve that saw them rejected: they start
-  /// the next solve outside the graph and come back in when the solution agrees with them.
-  std::set<std::tuple<int, int, int>> rejected_;
   bool has_update_ = false;
 
   // The last solution: node rows and their poses.

@@ -174,6 +174,31 @@ TEST(SmootherTest, NodePerRowAndKeyframesAgree) {
   EXPECT_LT(CompareTrajectories(b.poses(), a.poses()).position_rmse, 0.1);
 }
 
+TEST(SmootherTest, FusedLoopFactorsMatchSeparateOnes) {
+  // Fusing the constraints between the same two nodes is exact for least squares, and the
+  // robust treatment acts per constraint, so the trajectories agree with and without it.
+  const SyntheticCircuit world(3, 10);
+  BackendOptions fused, separate;
+  separate.fuse_loops = false;
+  const Smoother a = RunOnline(world, fused, world.closures);
+  const Smoother b = RunOnline(world, separate, world.closures);
+  EXPECT_LT(CompareTrajectories(a.poses(), b.poses()).position_rmse, 1e-3);
+  // The last re-solve (keyframes every 60 rows, a closure every 10): far fewer factors.
+  const SolveReport& fused_report = a.solves()[a.solves().size() - 2];
+  const SolveReport& separate_report = b.solves()[b.solves().size() - 2];
+  EXPECT_EQ(fused_report.num_loops, separate_report.num_loops);
+  EXPECT_LT(fused_report.num_loop_factors, fused_report.num_loops / 3);
+  EXPECT_EQ(separate_report.num_loop_factors, separate_report.num_loops);
+  for (PoseGraphOptions* g : {&fused.graph, &separate.graph}) {
+    g->loop_loss = LossKind::kNone;
+    g->reject_outliers = false;
+  }
+  fused.solve_every_update = separate.solve_every_update = false;
+  const Smoother c = RunOnline(world, fused, world.closures);
+  const Smoother d = RunOnline(world, separate, world.closures);
+  EXPECT_LT(CompareTrajectories(c.poses(), d.poses()).position_rmse, 1e-6);
+}
+
 TEST(SmootherTest, PerRowCovariances) {
   const SyntheticCircuit world(2, 7);
   BackendOptions options;
