@@ -92,7 +92,8 @@ struct TerrainMapStore::Pool {
       if (arena.chunk_count >= kChunksPerArena) {
         throw std::length_error("terrain map store: an arena is full (2^28 nodes)");
       }
-      arena.chunks[arena.chunk_count++] = std::make_unique<Chunk>();
+      // Default-initialised: pages are touched (and faulted in) as nodes are handed out.
+      arena.chunks[arena.chunk_count++] = std::unique_ptr<Chunk>(new Chunk);
     }
     return base | arena.used++;
   }

@@ -21,11 +21,12 @@ namespace wheelslam::frontend {
 /// What the filter's decisions read of a grid cell. The averaged bank value and the visit count
 /// never feed a decision, so the filter does not store them per particle: the terrain-map output
 /// of a lineage is re-traced (ParticleFilter::ReplayLineage). `exists == 0` marks an empty slot.
+/// (A plain aggregate: tiles are zeroed when they are allocated, not when their chunk is.)
 struct TerrainCell {
-  double entry_heading = 0.0;    ///< heading of the particle when it created the cell [rad]
-  double last_visit_time = 0.0;  ///< time of creation or of the last accepted closure here [s]
-  int32_t first_row = 0;         ///< row that created the cell
-  int32_t exists = 0;
+  double entry_heading;    ///< heading of the particle when it created the cell [rad]
+  double last_visit_time;  ///< time of creation or of the last accepted closure here [s]
+  int32_t first_row;       ///< row that created the cell
+  int32_t exists;
 };
 
 /// A map handle. Only the store reads or changes its fields.

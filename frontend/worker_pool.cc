@@ -7,6 +7,13 @@ namespace {
 // Rows follow each other within microseconds: spin that long before sleeping on the condition
 // variable (a futex wake-up costs tens of microseconds, more than a row's work).
 constexpr auto kSpinTime = std::chrono::microseconds(500);
+constexpr auto kPauseTime = std::chrono::microseconds(50);
+
+inline void Pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
 
 // Calls done() until it is true or kSpinTime has passed; true if done.
 template <class F>
@@ -14,8 +21,14 @@ bool SpinUntil(F done) {
   const auto start = std::chrono::steady_clock::now();
   for (int spin = 0;; ++spin) {
     if (done()) return true;
-    if (spin >= 64) std::this_thread::yield();  // an oversubscribed core runs the other thread
-    if ((spin & 15) == 15 && std::chrono::steady_clock::now() - start > kSpinTime) return false;
+    if ((spin & 15) != 15) {
+      Pause();
+      continue;
+    }
+    const auto waited = std::chrono::steady_clock::now() - start;
+    if (waited > kSpinTime) return false;
+    // Past a short while, let an oversubscribed core run the thread we wait for.
+    if (waited > kPauseTime) std::this_thread::yield();
   }
 }
 }  // namespace
