@@ -4,24 +4,14 @@
 #include <cmath>
 
 #include "common/angles.h"
+#include "common/dead_reckoning.h"
 
 namespace wheelslam::backend {
 
 std::vector<common::Pose2> DeadReckon(const std::vector<common::DrRow>& rows, int num_rows,
                                       double initial_heading_rad) {
-  std::vector<common::Pose2> poses(num_rows);
-  if (num_rows == 0) return poses;
-  double north = 0.0, east = 0.0, h = common::WrapAngle(initial_heading_rad);
-  poses[0] = {north, east, h};
-  for (int i = 1; i < num_rows; ++i) {
-    const common::DrRow& r = rows[i];
-    const double phi = common::WrapOnce(h + 0.5 * r.heading_increment);
-    north += r.distance * std::cos(phi);
-    east += r.distance * std::sin(phi);
-    h = common::WrapOnce(h + r.heading_increment);
-    poses[i] = {north, east, h};
-  }
-  return poses;
+  return common::IntegrateDeadReckoning(rows, static_cast<size_t>(std::max(num_rows, 0)),
+                                        initial_heading_rad);
 }
 
 UncertainPose2 RowIncrement(const common::DrRow& row, const OdometryNoise& noise) {

@@ -1,1 +1,2 @@
 wheelslam_add_test(apps_test SOURCES cli_test.cc LIBS wheelslam::common)
+target_include_directories(apps_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/read_csv.h"
+
 #include "common/dr_io.h"
 
 namespace wheelslam {
@@ -172,20 +174,7 @@ TEST_F(CliTest, EveryShippedConfigLoads) {
   EXPECT_GE(configs, 2);
 }
 
-std::vector<std::vector<std::string>> ReadCsv(const fs::path& path) {
-  std::ifstream in(path);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    std::vector<std::string> fields;
-    std::stringstream ss(line);
-    std::string f;
-    while (std::getline(ss, f, ',')) fields.push_back(f);
-    rows.push_back(fields);
-  }
-  return rows;
-}
+using wheelslam::testing::ReadCsv;
 
 // The golden check, literally: config/seq1.yaml, one particle, zero motion noise, --trace.
 TEST_F(CliTest, Seq1GoldenThroughTheFiles) {
@@ -197,8 +186,8 @@ TEST_F(CliTest, Seq1GoldenThroughTheFiles) {
                           " --set frontend.motion.heading_increment_std_deg=0 --set backend.enabled=false"
                           " --trace --output " + Path("seq1"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto ours = ReadCsv(dir_ / "seq1" / "loop_evaluations.csv");
-  const auto ref = ReadCsv(shared / "reference_events_default.csv");
+  const auto ours = ReadCsv((dir_ / "seq1" / "loop_evaluations.csv").string());
+  const auto ref = ReadCsv((shared / "reference_events_default.csv").string());
   ASSERT_EQ(ours.size(), 581u);
   ASSERT_EQ(ours.size(), ref.size());
   int accepted = 0;
@@ -210,7 +199,7 @@ TEST_F(CliTest, Seq1GoldenThroughTheFiles) {
   }
   EXPECT_EQ(accepted, 239);
   std::ifstream tum(dir_ / "seq1" / "trajectory_filter.tum");
-  const auto traj = ReadCsv(shared / "reference_trajectory_default.csv");
+  const auto traj = ReadCsv((shared / "reference_trajectory_default.csv").string());
   std::string line;
   size_t i = 0;
   while (std::getline(tum, line)) {

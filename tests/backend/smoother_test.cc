@@ -13,6 +13,7 @@
 #include "backend/smoother_io.h"
 #include "backend/trajectory_metrics.h"
 #include "common/angles.h"
+#include "common/portable_math.h"
 #include "common/error.h"
 #include "tests/backend/synthetic_circuit.h"
 
@@ -27,14 +28,17 @@ TEST(SmootherTest, DeadReckoningIsTheReferenceIntegration) {
   const Smoother smoother(BackendOptions(), world.rows, n, world.initial_heading, 0.05,
                           common::DegToRad(0.05));
   ASSERT_EQ(static_cast<int>(smoother.dead_reckoning().size()), n);
-  // frontend-reference.md, "Reference dead reckoning", written out once more.
+  // frontend-reference.md, "Reference dead reckoning", written out once more (with the project's
+  // portable sin/cos, which the front-end uses too).
   double north = 0, east = 0, h = world.initial_heading;
   for (int i = 0; i < n; ++i) {
     if (i > 0) {
       const common::DrRow& r = world.rows[i];
       const double phi = common::WrapOnce(h + r.heading_increment / 2);
-      north += r.distance * std::cos(phi);
-      east += r.distance * std::sin(phi);
+      double s, c;
+      common::PortableSinCos(phi, &s, &c);
+      north += r.distance * c;
+      east += r.distance * s;
       h = common::WrapOnce(h + r.heading_increment);
     }
     ASSERT_EQ(smoother.dead_reckoning()[i].north, north) << "row " << i;

@@ -13,6 +13,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/common/read_csv.h"
+
 #include "common/angles.h"
 #include "common/error.h"
 #include "common/dr_io.h"
@@ -28,20 +30,7 @@ using testing::Exists;
 using testing::MakeCircuitRows;
 using testing::SharedData;
 
-std::vector<std::vector<std::string>> ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<std::string> fields;
-    std::stringstream ss(line);
-    std::string f;
-    while (std::getline(ss, f, ',')) fields.push_back(f);
-    rows.push_back(fields);
-  }
-  return rows;
-}
+using wheelslam::testing::ReadCsv;
 
 struct FilterRun {
   std::vector<LoopEvaluation> events;
