@@ -316,7 +316,7 @@ void TerrainMapStore::MaybeCollectGarbage(const std::vector<const TerrainMap*>& 
   // Marking costs the live nodes, sweeping the whole pool: collect when the garbage outgrows both.
   const size_t pool = inner_->pool_size() + leaves_->pool_size();
   const size_t since = inner_->allocated_since_gc() + leaves_->allocated_since_gc();
-  if (since > std::max({live_after_gc_, pool / 4, size_t{1} << 15})) {
+  if (since > std::max({live_after_gc_, pool / 4, size_t{1} << 12})) {
     CollectGarbage(live);
   }
 }
