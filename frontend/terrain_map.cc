@@ -171,10 +171,14 @@ uint32_t TerrainMapStore::NewInner(uint32_t owner, int arena) {
   return index;
 }
 
-uint32_t TerrainMapStore::NewLeaf(uint32_t owner, int arena) {
+uint32_t TerrainMapStore::NewLeaf(uint32_t owner, int arena, const Leaf* copy_of) {
   const uint32_t index = leaves_->Allocate(arena);
   Leaf& leaf = (*leaves_)[index];
-  for (TerrainCell& c : leaf.cells) c = TerrainCell();
+  if (copy_of != nullptr) {
+    std::memcpy(static_cast<void*>(leaf.cells), copy_of->cells, sizeof(Leaf::cells));
+  } else {
+    std::memset(static_cast<void*>(leaf.cells), 0, sizeof(Leaf::cells));  // all cells absent
+  }
   leaves_->Owner(index) = owner;
   leaves_->Mark(index) = 0;
   return index;
@@ -286,14 +290,12 @@ TerrainCell& TerrainMapStore::Mutable(TerrainMap* map, int32_t cell_north, int32
     uint32_t child = (*inner_)[node].children[slot];
     const bool leaf_level = level == d - 1;
     if (child == 0) {
-      child = leaf_level ? NewLeaf(map->token, arena) : NewInner(map->token, arena);
+      child = leaf_level ? NewLeaf(map->token, arena, nullptr) : NewInner(map->token, arena);
       (*inner_)[node].children[slot] = child;
     } else if ((leaf_level ? leaves_->Owner(child) : inner_->Owner(child)) != map->token) {
-      const uint32_t copy = leaf_level ? NewLeaf(map->token, arena) : NewInner(map->token, arena);
-      if (leaf_level) {
-        std::memcpy(static_cast<void*>((*leaves_)[copy].cells), (*leaves_)[child].cells,
-                    sizeof(Leaf::cells));
-      } else {
+      const uint32_t copy = leaf_level ? NewLeaf(map->token, arena, &(*leaves_)[child])
+                                       : NewInner(map->token, arena);
+      if (!leaf_level) {
         std::memcpy((*inner_)[copy].children, (*inner_)[child].children,
                     sizeof(Inner::children));
       }

@@ -92,7 +92,8 @@ class TerrainMapStore {
   struct Pool;
 
   uint32_t NewInner(uint32_t owner, int arena);
-  uint32_t NewLeaf(uint32_t owner, int arena);
+  /// A tile of absent cells, or a copy of `copy_of`.
+  uint32_t NewLeaf(uint32_t owner, int arena, const Leaf* copy_of);
   void Grow(TerrainMap* map, int64_t tile_north, int64_t tile_east, int arena);
 
   std::unique_ptr<Pool<Inner>> inner_;
