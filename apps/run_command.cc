@@ -109,6 +109,94 @@ void AppendPoseColumns(std::string* out, const common::Pose2& p) {
   common::AppendFixed(out, p.heading, 12);
 }
 
+// trajectories.csv: row, time, then north, east, heading of each named trajectory.
+std::string TrajectoriesCsv(
+    const std::vector<std::pair<std::string, const common::Trajectory*>>& columns) {
+  std::string csv = "row,time";
+  for (const auto& [name, trajectory] : columns) {
+    csv += "," + name + "_north," + name + "_east," + name + "_heading";
+  }
+  csv += '\n';
+  const common::Trajectory& first = *columns.front().second;
+  csv.reserve(first.size() * (20 + 45 * columns.size()));
+  for (size_t i = 0; i < first.size(); ++i) {
+    csv += std::to_string(i);
+    csv += ',';
+    common::AppendFixed(&csv, first.times[i], 6);
+    for (const auto& column : columns) AppendPoseColumns(&csv, column.second->poses[i]);
+    csv += '\n';
+  }
+  return csv;
+}
+
+// loops.csv without the back-end: the best lineage's closures as accepted.
+void WriteClosuresCsv(std::ostream& csv, const std::vector<common::LoopClosure>& closures,
+                      const std::vector<common::DrRow>& rows) {
+  csv << "row,time,matched_row,matched_time,correlation,n_above\n";
+  for (const common::LoopClosure& c : closures) {
+    csv << c.row << Format(",%.6f,", rows[c.row].time) << c.matched_row
+        << Format(",%.6f,%.12f,", rows[c.matched_row].time, c.correlation) << c.n_above << '\n';
+  }
+}
+
+// covariance_smoothed.csv: the upper triangle of each row's (north, east, heading) covariance.
+std::string CovarianceCsv(const std::vector<double>& times,
+                          const std::vector<Eigen::Matrix3d>& covariances) {
+  std::string csv = "row,time,cov_nn,cov_ne,cov_nh,cov_ee,cov_eh,cov_hh\n";
+  for (size_t i = 0; i < times.size() && i < covariances.size(); ++i) {
+    const Eigen::Matrix3d& c = covariances[i];
+    csv += std::to_string(i) + ',';
+    common::AppendFixed(&csv, times[i], 6);
+    for (const double v : {c(0, 0), c(0, 1), c(0, 2), c(1, 1), c(1, 2), c(2, 2)}) {
+      csv += ',';
+      common::AppendGeneral(&csv, v, 9);
+    }
+    csv += '\n';
+  }
+  return csv;
+}
+
+void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellRecord>& cells) {
+  csv << "cell_north,cell_east,center_north,center_east,bank,visits,first_row\n";
+  for (const frontend::TerrainCellRecord& c : cells) {
+    csv << c.cell_north << ',' << c.cell_east
+        << Format(",%.3f,%.3f,%.9f,", c.center_north, c.center_east, c.bank) << c.visits << ','
+        << c.first_row << '\n';
+  }
+}
+
+// The back-end's counts, totals and per-solve arrays in summary.json.
+void AddBackendSummary(const backend::Smoother& smoother, nlohmann::json* summary,
+                       nlohmann::json* warnings) {
+  const backend::SolveStatistics solve = backend::SummarizeSolves(smoother.solves());
+  (*summary)["counts"]["loop_constraints"] = solve.num_loops;
+  (*summary)["counts"]["loop_constraints_rejected"] = solve.num_rejected;
+  (*summary)["counts"]["optimizations"] = solve.solves;
+  nlohmann::json rows = nlohmann::json::array(), iterations = nlohmann::json::array(),
+                 seconds = nlohmann::json::array();
+  for (const backend::SolveReport& r : smoother.solves()) {
+    rows.push_back(r.row);
+    iterations.push_back(r.iterations);
+    seconds.push_back(r.seconds);
+  }
+  (*summary)["backend"] = {{"solves", solve.solves},
+                           {"iterations", solve.iterations},
+                           {"max_iterations_per_solve", solve.max_iterations},
+                           {"not_converged", solve.not_converged},
+                           {"seconds", solve.seconds},
+                           {"max_solve_seconds", solve.max_seconds},
+                           {"final_solve_seconds", solve.final_seconds},
+                           {"final_iterations", solve.final_iterations},
+                           {"num_nodes", solve.num_nodes},
+                           {"solve_rows", rows},
+                           {"solve_iterations", iterations},
+                           {"solve_seconds", seconds}};
+  if (solve.not_converged > 0) {
+    warnings->push_back(std::to_string(solve.not_converged) +
+                        " back-end solves stopped at their iteration cap");
+  }
+}
+
 int Run(const RunArguments& args) {
   const auto t_start = Clock::now();
   // Config: file, then --set in order, then the shorthands; unknown keys are errors.
@@ -238,59 +326,19 @@ int Run(const RunArguments& args) {
     smoothed = {filtered.times, smoother->poses()};
     common::WriteTum(out.Open("trajectory_smoothed.tum"), smoothed);
   }
-  {
-    std::string csv =
-        "row,time,dr_north,dr_east,dr_heading,filter_north,filter_east,filter_heading,"
-        "best_north,best_east,best_heading";
-    csv += smoother ? ",smoothed_north,smoothed_east,smoothed_heading\n" : "\n";
-    csv.reserve(static_cast<size_t>(num_rows) * 200);
-    for (int i = 0; i < num_rows; ++i) {
-      csv += std::to_string(i);
-      csv += ',';
-      common::AppendFixed(&csv, filtered.times[i], 6);
-      AppendPoseColumns(&csv, dead_reckoning.poses[i]);
-      AppendPoseColumns(&csv, filtered.poses[i]);
-      AppendPoseColumns(&csv, best_trajectory.poses[i]);
-      if (smoother) AppendPoseColumns(&csv, smoothed.poses[i]);
-      csv += '\n';
-    }
-    out.Write("trajectories.csv", csv);
-  }
+  std::vector<std::pair<std::string, const common::Trajectory*>> columns = {
+      {"dr", &dead_reckoning}, {"filter", &filtered}, {"best", &best_trajectory}};
+  if (smoother) columns.push_back({"smoothed", &smoothed});
+  out.Write("trajectories.csv", TrajectoriesCsv(columns));
   if (smoother) {
     backend::WriteLoopsCsv(out.Open("loops.csv"), smoother->loops(), dr.rows);
   } else {
-    std::ostream& csv = out.Open("loops.csv");
-    csv << "row,time,matched_row,matched_time,correlation,n_above\n";
-    for (const common::LoopClosure& c : closures) {
-      csv << c.row << Format(",%.6f,", dr.rows[c.row].time) << c.matched_row
-          << Format(",%.6f,%.12f,", dr.rows[c.matched_row].time, c.correlation) << c.n_above
-          << '\n';
-    }
+    WriteClosuresCsv(out.Open("loops.csv"), closures, dr.rows);
   }
   if (smoother && backend_options.compute_covariance && !smoother->covariances().empty()) {
-    std::string csv = "row,time,cov_nn,cov_ne,cov_nh,cov_ee,cov_eh,cov_hh\n";
-    const auto& covariances = smoother->covariances();
-    for (int i = 0; i < num_rows && i < static_cast<int>(covariances.size()); ++i) {
-      const Eigen::Matrix3d& c = covariances[i];
-      csv += std::to_string(i) + ',';
-      common::AppendFixed(&csv, filtered.times[i], 6);
-      for (const double v : {c(0, 0), c(0, 1), c(0, 2), c(1, 1), c(1, 2), c(2, 2)}) {
-        csv += ',';
-        common::AppendGeneral(&csv, v, 9);
-      }
-      csv += '\n';
-    }
-    out.Write("covariance_smoothed.csv", csv);
+    out.Write("covariance_smoothed.csv", CovarianceCsv(filtered.times, smoother->covariances()));
   }
-  {
-    std::ostream& csv = out.Open("terrain_map.csv");
-    csv << "cell_north,cell_east,center_north,center_east,bank,visits,first_row\n";
-    for (const frontend::TerrainCellRecord& c : lineage.terrain) {
-      csv << c.cell_north << ',' << c.cell_east
-          << Format(",%.3f,%.3f,%.9f,", c.center_north, c.center_east, c.bank) << c.visits << ','
-          << c.first_row << '\n';
-    }
-  }
+  WriteTerrainCsv(out.Open("terrain_map.csv"), lineage.terrain);
   out.Write("config_effective.yaml", config.EffectiveYaml());
   const double seconds_write = Since(t_write);
 
@@ -316,35 +364,7 @@ int Run(const RunArguments& args) {
     warnings.push_back(std::to_string(stats.degenerate_weight_rows) +
                        " rows with weights summing to zero or overflowing");
   }
-  if (smoother) {
-    const backend::SolveStatistics solve = backend::SummarizeSolves(smoother->solves());
-    summary["counts"]["loop_constraints"] = solve.num_loops;
-    summary["counts"]["loop_constraints_rejected"] = solve.num_rejected;
-    summary["counts"]["optimizations"] = solve.solves;
-    nlohmann::json rows_json = nlohmann::json::array(), iterations = nlohmann::json::array(),
-                   seconds = nlohmann::json::array();
-    for (const backend::SolveReport& r : smoother->solves()) {
-      rows_json.push_back(r.row);
-      iterations.push_back(r.iterations);
-      seconds.push_back(r.seconds);
-    }
-    summary["backend"] = {{"solves", solve.solves},
-                          {"iterations", solve.iterations},
-                          {"max_iterations_per_solve", solve.max_iterations},
-                          {"not_converged", solve.not_converged},
-                          {"seconds", solve.seconds},
-                          {"max_solve_seconds", solve.max_seconds},
-                          {"final_solve_seconds", solve.final_seconds},
-                          {"final_iterations", solve.final_iterations},
-                          {"num_nodes", solve.num_nodes},
-                          {"solve_rows", rows_json},
-                          {"solve_iterations", iterations},
-                          {"solve_seconds", seconds}};
-    if (solve.not_converged > 0) {
-      warnings.push_back(std::to_string(solve.not_converged) +
-                         " back-end solves stopped at their iteration cap");
-    }
-  }
+  if (smoother) AddBackendSummary(*smoother, &summary, &warnings);
   summary["warnings"] = warnings;
   summary["final_neff"] = filter.Neff();
   summary["best_particle"] = {{"index", best},
