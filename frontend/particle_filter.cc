@@ -414,7 +414,7 @@ void ParticleFilter::Step(const DrRow& row) {
   if (!std::isfinite(sum) || !(sum > 0.0) || !std::isfinite(neff_)) ++stats_.degenerate_weight_rows;
   auto t2 = Clock::now();
   if (neff_ < options_.resample_neff_ratio * n) {
-    Resample();
+    Resample(sum);
   } else {
     for (Particle& p : particles_) p.weight = p.weight / sum;
   }
@@ -431,10 +431,8 @@ void ParticleFilter::Step(const DrRow& row) {
 // Stratified resampling: u_k = (k + U_k) / N; particle k copies the first particle whose
 // cumulative normalised weight exceeds u_k. Copies keep the parent's unnormalised weight unless
 // reset_weights_after_resampling.
-void ParticleFilter::Resample() {
+void ParticleFilter::Resample(double sum) {
   const int n = particles();
-  double sum = 0.0;
-  for (const Particle& p : particles_) sum += p.weight;
   double cumulative = 0.0;
   for (int j = 0; j < n; ++j) {
     cumulative += particles_[j].weight / sum;

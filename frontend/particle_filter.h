@@ -102,6 +102,8 @@ class ParticleFilter {
   Lineage ReplayLineage(int particle) const;
 
   const FilterStats& stats() const { return stats_; }
+  /// Memory held by all particles' terrain maps (the store's node chunks) [bytes].
+  size_t MapBytes() const { return maps_.bytes_reserved(); }
   const FrontendOptions& options() const { return options_; }
 
  private:
@@ -157,7 +159,8 @@ class ParticleFilter {
   double Correlation(int row, int matched_row, int cache = 0) const;
   void CenterCurrentSequence(int row) const;
   void PrepareWindowStatistics(int row);
-  void Resample();
+  /// `sum`: the sum of the weights of this row, before normalisation.
+  void Resample(double sum);
   void ComputeOutput();
 
   FrontendOptions options_;

@@ -37,13 +37,16 @@ void BM_FrontendSeq1(benchmark::State& state) {
   options.threads = static_cast<int>(state.range(2));
   options.initial_heading = wheelslam::common::DegToRad(27.58);
   long long accepted = 0, resamplings = 0;
+  double map_mib = 0.0;
   for (auto _ : state) {
     wheelslam::frontend::ParticleFilter filter(options);
     for (int i = 0; i < rows; ++i) filter.Step(seq->rows[i]);
     benchmark::DoNotOptimize(filter.WeightedMean());
     accepted = filter.stats().accepted;
     resamplings = filter.stats().resamplings;
+    map_mib = static_cast<double>(filter.MapBytes()) / (1024.0 * 1024.0);
   }
+  state.counters["map_MiB"] = map_mib;
   state.counters["rows"] = rows;
   state.counters["accepted"] = static_cast<double>(accepted);
   state.counters["resamplings"] = static_cast<double>(resamplings);
