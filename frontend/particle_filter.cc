@@ -120,7 +120,7 @@ void ParticleFilter::SetEvaluationObserver(std::function<void(const LoopEvaluati
   observer_ = std::move(observer);
 }
 
-void ParticleFilter::Initialize(const DrRow& row) {
+void ParticleFilter::Initialize() {
   const double h0 = options_.initial_heading;
   const double w0 = 1.0 / options_.particles;
   for (Particle& p : particles_) {
@@ -129,10 +129,9 @@ void ParticleFilter::Initialize(const DrRow& row) {
     // The origin cell exists from the start (with bank 0, not the first roll).
     p.map = maps_.NewMap();
     TerrainCell& origin = maps_.Mutable(&p.map, 0, 0);
-    origin.exists = 1;
     origin.first_row = 0;
     origin.entry_heading = h0;
-    origin.last_visit_time = row.time;
+    origin.SetLastVisitRow(0);
   }
   mean_ = {0.0, 0.0, h0};
   neff_ = options_.particles;
@@ -280,14 +279,13 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
   const TerrainCell* found = map->Find(cn, ce);
   if (found == nullptr) {
     TerrainCell& cell = map->Mutable(cn, ce);
-    cell.exists = 1;
     cell.first_row = i;
     cell.entry_heading = p->pose.heading;
-    cell.last_visit_time = row.time;
+    cell.SetLastVisitRow(i);
     map->Average(cn, ce, row.roll);  // value = roll, count = 1
     return result;
   }
-  if (!(row.time - found->last_visit_time > loop.revisit_min_interval_s)) return result;
+  if (!(row.time - times_[found->last_visit_row()] > loop.revisit_min_interval_s)) return result;
   if (std::abs(WrapOnce(p->pose.heading - found->entry_heading)) > loop.max_heading_difference) {
     return result;
   }
@@ -313,7 +311,7 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
       p->window_fill == W && n_above > loop.min_count_above && r > loop.correlation_threshold;
   if (result.accepted) {
     result.rms = std::sqrt(sum_sq / n_above);
-    map->Mutable(cn, ce).last_visit_time = row.time;
+    map->Mutable(cn, ce).SetLastVisitRow(i);
   }
   return result;
 }
@@ -390,10 +388,11 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
 void ParticleFilter::Step(const DrRow& row) {
   const int i = rows_;
   inputs_.push_back(row);
+  times_.push_back(row.time);
   rolls_.push_back(row.roll);
   PrepareWindowStatistics(i);
   if (i == 0) {
-    Initialize(row);
+    Initialize();
     rows_ = 1;
     stats_.rows = rows_;
     return;
@@ -541,10 +540,9 @@ ParticleFilter::Lineage ParticleFilter::ReplayLineage(int particle) const {
   FullMap map;
   if (rows_ > 0) {
     FullMap::Cell& origin = map.cells[FullMap::Key(0, 0)];
-    origin.decision.exists = 1;
     origin.decision.first_row = 0;
     origin.decision.entry_heading = options_.initial_heading;
-    origin.decision.last_visit_time = inputs_[0].time;
+    origin.decision.SetLastVisitRow(0);
     origin.count = 1;
     lineage.poses[0] = core.pose;
   }

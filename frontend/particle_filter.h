@@ -143,7 +143,7 @@ class ParticleFilter {
     double rms = 0.0;  ///< of the window values above the threshold
   };
 
-  void Initialize(const common::DrRow& row);
+  void Initialize();
   void UpdateParticles(const common::DrRow& row);
   // frontend-reference.md steps 1-3 and 5 for one particle at row i, on any map type; true when
   // step 4 (entering a cell) follows.
@@ -182,6 +182,7 @@ class ParticleFilter {
   uint32_t closure_gc_epoch_ = 0;
 
   std::vector<common::DrRow> inputs_;  ///< the rows seen so far (motion inputs, for re-tracing)
+  std::vector<double> times_;          ///< their times (what the cells' visit rows refer to)
   // Roll history and per-row statistics of the L-sample sequence ending at each row.
   std::vector<double> rolls_;
   std::vector<double> sequence_mean_;

@@ -206,7 +206,7 @@ const TerrainCell* TerrainMapStore::Find(TerrainMap* map, int32_t cell_north,
   const int slot = CellSlot(cell_north, cell_east);
   if (map->read_leaf != 0 && map->read_tile_north == tn && map->read_tile_east == te) {
     const TerrainCell& cell = (*leaves_)[map->read_leaf].cells[slot];
-    return cell.exists != 0 ? &cell : nullptr;
+    return cell.exists() ? &cell : nullptr;
   }
   if (map->root == 0) return nullptr;
   const int d = map->depth;
@@ -233,7 +233,7 @@ const TerrainCell* TerrainMapStore::Find(TerrainMap* map, int32_t cell_north,
   map->read_tile_north = tn;
   map->read_tile_east = te;
   const TerrainCell& cell = (*leaves_)[node].cells[slot];
-  return cell.exists != 0 ? &cell : nullptr;
+  return cell.exists() ? &cell : nullptr;
 }
 
 void TerrainMapStore::Prefetch(const TerrainMap& map, int32_t cell_north,
@@ -372,7 +372,7 @@ void TerrainMapStore::ForEach(
         const Leaf& leaf = (*store.leaves_)[node];
         const int64_t tn = origin + un, te = origin + ue;
         for (int i = 0; i < kCellsPerTile; ++i) {
-          if (leaf.cells[i].exists != 0) {
+          if (leaf.cells[i].exists()) {
             f(static_cast<int32_t>(tn * kTileSide + i / kTileSide),
               static_cast<int32_t>(te * kTileSide + i % kTileSide), leaf.cells[i]);
           }

@@ -20,14 +20,19 @@ namespace wheelslam::frontend {
 
 /// What the filter's decisions read of a grid cell. The averaged bank value and the visit count
 /// never feed a decision, so the filter does not store them per particle: the terrain-map output
-/// of a lineage is re-traced (ParticleFilter::ReplayLineage). `exists == 0` marks an empty slot.
-/// (A plain aggregate: tiles are zeroed when they are allocated, not when their chunk is.)
+/// of a lineage is re-traced (ParticleFilter::ReplayLineage). The time of the last visit is kept
+/// as its row (the caller holds the rows' times), which makes a cell 16 bytes and a tile of 16
+/// cells four cache lines. A plain aggregate: all-zero bytes are an empty slot.
 struct TerrainCell {
-  double entry_heading;    ///< heading of the particle when it created the cell [rad]
-  double last_visit_time;  ///< time of creation or of the last accepted closure here [s]
-  int32_t first_row;       ///< row that created the cell
-  int32_t exists;
+  double entry_heading;  ///< heading of the particle when it created the cell [rad]
+  int32_t first_row;     ///< row that created the cell
+  int32_t last_visit;    ///< 1 + the row of creation or of the last accepted closure; 0: empty
+
+  bool exists() const { return last_visit != 0; }
+  int last_visit_row() const { return last_visit - 1; }
+  void SetLastVisitRow(int row) { last_visit = row + 1; }
 };
+static_assert(sizeof(TerrainCell) == 16, "a tile of 16 cells should span four cache lines");
 
 /// A map handle. Only the store reads or changes its fields.
 struct TerrainMap {

@@ -32,14 +32,16 @@ TEST(TerrainMapStoreTest, RandomSharingWritesAndCollectionsMatchModel) {
     ce += static_cast<int>(rng.Uniform() * 5) - 2;
     if (op < 0.5) {  // write (create or overwrite)
       TerrainCell& cell = store.Mutable(&maps[k], cn, ce, step % 2);
-      cell.exists = 1;
+      cell.SetLastVisitRow(step);
       cell.first_row = step;
       models[k][{cn, ce}] = step;
     } else if (op < 0.9) {  // read
       const TerrainCell* cell = store.Find(&maps[k], cn, ce);
       const auto it = models[k].find({cn, ce});
       ASSERT_EQ(cell != nullptr, it != models[k].end()) << step;
-      if (cell) ASSERT_EQ(cell->first_row, it->second) << step;
+      if (cell) {
+        ASSERT_EQ(cell->first_row, it->second) << step;
+      }
     } else if (op < 0.97) {  // resample-like copy: map j becomes a shared copy of map k
       const int j = static_cast<int>(rng.Uniform() * kMaps);
       if (j == k) continue;
@@ -68,11 +70,11 @@ TEST(TerrainMapStoreTest, RandomSharingWritesAndCollectionsMatchModel) {
 TEST(TerrainMapStoreTest, CollectionFreesWhatNoMapReaches) {
   TerrainMapStore store;
   TerrainMap a = store.NewMap();
-  for (int i = 0; i < 2000; ++i) store.Mutable(&a, i, i).exists = 1;
+  for (int i = 0; i < 2000; ++i) store.Mutable(&a, i, i).SetLastVisitRow(i);
   const size_t used = store.allocated_nodes();
   EXPECT_GT(used, 500u);
   TerrainMap b = store.NewMap();
-  store.Mutable(&b, 1, 1).exists = 1;
+  store.Mutable(&b, 1, 1).SetLastVisitRow(1);
   store.CollectGarbage({&b});
   EXPECT_LT(store.allocated_nodes(), 20u);
   EXPECT_NE(store.Find(&b, 1, 1), nullptr);
