@@ -1,8 +1,11 @@
 #include "frontend/terrain_map.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cstring>
 #include <functional>
+#include <new>
 #include <stdexcept>
 #include <string>
 
@@ -13,8 +16,6 @@ constexpr int kTileBits = 2;  // 4 x 4 cells per tile
 constexpr int kTileSide = 1 << kTileBits;
 constexpr int kCellsPerTile = kTileSide * kTileSide;
 constexpr int kFanout = 16;   // 4 x 4 children per inner node
-constexpr uint32_t kChunkBits = 12;
-constexpr uint32_t kChunkSize = 1u << kChunkBits;
 
 // The region of a depth-d map, per axis: tiles [Origin(d), Origin(d) + 4^d). Growing by a level
 // puts the old region at child digit 1 of the new one: Origin(d+1) = Origin(d) - 4^d.
@@ -44,25 +45,57 @@ struct TerrainMapStore::Leaf {
 
 // Nodes live in arenas, one per worker thread, so that threads allocate without locks; an index
 // is (arena << kArenaShift) | slot, and slot 0 of every arena is unused (index 0 is "null").
-// Within an arena, nodes come in chunks that never move. The owner token (0: free) and the
-// collector's mark sit in dense arrays of the chunk, so that a sweep reads 8 bytes a node.
+// Within an arena, nodes come in chunks of 2 MiB that never move, each mapped on its own and
+// marked for transparent huge pages: a page fault costs microseconds (tens of them in a virtual
+// machine), and a map store of hundreds of MiB would otherwise take one per 4 KiB. The owner
+// token (0: free) and the collector's mark sit in dense arrays beside the chunk, so that a sweep
+// reads 8 bytes a node.
 constexpr int kArenaShift = 28;
 constexpr uint32_t kSlotMask = (1u << kArenaShift) - 1;
-constexpr size_t kChunksPerArena = size_t{1} << (kArenaShift - kChunkBits);
+constexpr size_t kHugePage = size_t{2} << 20;
+
+/// 2 MiB of zeroed memory aligned to 2 MiB, advised for huge pages (plain pages where the kernel
+/// offers none). Throws std::bad_alloc.
+void* MapHugeChunk() {
+  // Map twice the size and trim to an aligned 2 MiB.
+  void* raw = mmap(nullptr, 2 * kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
+                   -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(raw);
+  const uintptr_t aligned = (begin + kHugePage - 1) & ~(kHugePage - 1);
+  if (aligned > begin) munmap(raw, aligned - begin);
+  const uintptr_t tail = aligned + kHugePage;
+  if (begin + 2 * kHugePage > tail) munmap(reinterpret_cast<void*>(tail), begin + 2 * kHugePage - tail);
+#ifdef MADV_HUGEPAGE
+  madvise(reinterpret_cast<void*>(aligned), kHugePage, MADV_HUGEPAGE);  // advice: failure is fine
+#endif
+  return reinterpret_cast<void*>(aligned);
+}
+
+constexpr uint32_t Log2(size_t x) { return x <= 1 ? 0 : 1 + Log2(x / 2); }
 
 template <class T>
 struct TerrainMapStore::Pool {
+  static_assert((sizeof(T) & (sizeof(T) - 1)) == 0, "nodes must tile a 2 MiB chunk exactly");
+  static constexpr uint32_t kChunkBits = Log2(kHugePage / sizeof(T));
+  static constexpr uint32_t kChunkSize = 1u << kChunkBits;
+  static constexpr size_t kChunksPerArena = size_t{1} << (kArenaShift - kChunkBits);
   struct Chunk {
-    T nodes[kChunkSize];
-    uint32_t owner[kChunkSize];
-    uint32_t mark[kChunkSize];
+    T* nodes;  ///< kChunkSize nodes in one 2 MiB mapping (unmapped by the arena)
+    std::unique_ptr<uint32_t[]> owner;
+    std::unique_ptr<uint32_t[]> mark;
   };
   struct Arena {
-    std::unique_ptr<std::unique_ptr<Chunk>[]> chunks{new std::unique_ptr<Chunk>[kChunksPerArena]};
-    size_t chunk_count = 0;
+    std::vector<Chunk> chunks;  // grown on demand; the nodes themselves never move
     uint32_t used = 1;
     std::vector<uint32_t> free_list;
     size_t allocated_since_gc = 0;
+    Arena() = default;
+    Arena(const Arena&) = delete;
+    Arena& operator=(const Arena&) = delete;
+    ~Arena() {
+      for (Chunk& chunk : chunks) munmap(chunk.nodes, kHugePage);
+    }
   };
   std::unique_ptr<Arena> arenas[TerrainMapStore::kMaxArenas];
 
@@ -73,11 +106,21 @@ struct TerrainMapStore::Pool {
     }
   }
   Chunk& ChunkOf(uint32_t index) const {
-    return *arenas[index >> kArenaShift]->chunks[(index & kSlotMask) >> kChunkBits];
+    return arenas[index >> kArenaShift]->chunks[(index & kSlotMask) >> kChunkBits];
   }
   T& operator[](uint32_t index) const { return ChunkOf(index).nodes[index & (kChunkSize - 1)]; }
   uint32_t& Owner(uint32_t index) const { return ChunkOf(index).owner[index & (kChunkSize - 1)]; }
   uint32_t& Mark(uint32_t index) const { return ChunkOf(index).mark[index & (kChunkSize - 1)]; }
+
+  static void AddChunk(Arena* arena) {
+    // Owner and mark are written when a node is handed out: left uninitialised, their pages too
+    // are touched only as the chunk fills.
+    Chunk chunk{nullptr, std::unique_ptr<uint32_t[]>(new uint32_t[kChunkSize]),
+                std::unique_ptr<uint32_t[]>(new uint32_t[kChunkSize])};
+    arena->chunks.reserve(arena->chunks.size() + 1);
+    chunk.nodes = static_cast<T*>(MapHugeChunk());
+    arena->chunks.push_back(std::move(chunk));
+  }
 
   uint32_t Allocate(int arena_index) {
     Arena& arena = *arenas[arena_index];
@@ -88,12 +131,11 @@ struct TerrainMapStore::Pool {
       arena.free_list.pop_back();
       return base | slot;
     }
-    if (arena.used >= (arena.chunk_count << kChunkBits)) {
-      if (arena.chunk_count >= kChunksPerArena) {
+    if (arena.used >= (arena.chunks.size() << kChunkBits)) {
+      if (arena.chunks.size() >= kChunksPerArena) {
         throw std::length_error("terrain map store: an arena is full (2^28 nodes)");
       }
-      // Default-initialised: pages are touched (and faulted in) as nodes are handed out.
-      arena.chunks[arena.chunk_count++] = std::unique_ptr<Chunk>(new Chunk);
+      AddChunk(&arena);
     }
     return base | arena.used++;
   }
@@ -121,7 +163,9 @@ struct TerrainMapStore::Pool {
   size_t bytes() const {
     size_t n = 0;
     for (const auto& arena : arenas) {
-      if (arena) n += arena->chunk_count * sizeof(Chunk) + kChunksPerArena * sizeof(void*);
+      if (arena) {
+        n += arena->chunks.size() * (kHugePage + 2 * kChunkSize * sizeof(uint32_t) + sizeof(Chunk));
+      }
     }
     return n;
   }
