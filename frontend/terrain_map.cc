@@ -81,12 +81,15 @@ struct TerrainMapStore::Pool {
   static constexpr uint32_t kChunkSize = 1u << kChunkBits;
   static constexpr size_t kChunksPerArena = size_t{1} << (kArenaShift - kChunkBits);
   struct Chunk {
-    T* nodes;  ///< kChunkSize nodes in one 2 MiB mapping (unmapped by the arena)
-    std::unique_ptr<uint32_t[]> owner;
-    std::unique_ptr<uint32_t[]> mark;
+    T* nodes;  ///< kChunkSize nodes in one 2 MiB mapping
+    uint32_t* owner;
+    uint32_t* mark;
   };
   struct Arena {
-    std::vector<Chunk> chunks;  // grown on demand; the nodes themselves never move
+    // A fixed directory, never reallocated: other threads read this arena's nodes while its own
+    // thread adds chunks. Left uninitialised, it costs memory only as far as it is used.
+    std::unique_ptr<Chunk[]> chunks{new Chunk[kChunksPerArena]};
+    size_t chunk_count = 0;
     uint32_t used = 1;
     std::vector<uint32_t> free_list;
     size_t allocated_since_gc = 0;
@@ -94,7 +97,11 @@ struct TerrainMapStore::Pool {
     Arena(const Arena&) = delete;
     Arena& operator=(const Arena&) = delete;
     ~Arena() {
-      for (Chunk& chunk : chunks) munmap(chunk.nodes, kHugePage);
+      for (size_t c = 0; c < chunk_count; ++c) {
+        munmap(chunks[c].nodes, kHugePage);
+        delete[] chunks[c].owner;
+        delete[] chunks[c].mark;
+      }
     }
   };
   std::unique_ptr<Arena> arenas[TerrainMapStore::kMaxArenas];
@@ -115,11 +122,12 @@ struct TerrainMapStore::Pool {
   static void AddChunk(Arena* arena) {
     // Owner and mark are written when a node is handed out: left uninitialised, their pages too
     // are touched only as the chunk fills.
-    Chunk chunk{nullptr, std::unique_ptr<uint32_t[]>(new uint32_t[kChunkSize]),
-                std::unique_ptr<uint32_t[]>(new uint32_t[kChunkSize])};
-    arena->chunks.reserve(arena->chunks.size() + 1);
+    std::unique_ptr<uint32_t[]> owner(new uint32_t[kChunkSize]), mark(new uint32_t[kChunkSize]);
+    Chunk& chunk = arena->chunks[arena->chunk_count];
     chunk.nodes = static_cast<T*>(MapHugeChunk());
-    arena->chunks.push_back(std::move(chunk));
+    chunk.owner = owner.release();
+    chunk.mark = mark.release();
+    ++arena->chunk_count;
   }
 
   uint32_t Allocate(int arena_index) {
@@ -131,8 +139,8 @@ struct TerrainMapStore::Pool {
       arena.free_list.pop_back();
       return base | slot;
     }
-    if (arena.used >= (arena.chunks.size() << kChunkBits)) {
-      if (arena.chunks.size() >= kChunksPerArena) {
+    if (arena.used >= (arena.chunk_count << kChunkBits)) {
+      if (arena.chunk_count >= kChunksPerArena) {
         throw std::length_error("terrain map store: an arena is full (2^28 nodes)");
       }
       AddChunk(&arena);
@@ -164,7 +172,8 @@ struct TerrainMapStore::Pool {
     size_t n = 0;
     for (const auto& arena : arenas) {
       if (arena) {
-        n += arena->chunks.size() * (kHugePage + 2 * kChunkSize * sizeof(uint32_t) + sizeof(Chunk));
+        n += arena->chunk_count * (kHugePage + 2 * kChunkSize * sizeof(uint32_t)) +
+             kChunksPerArena * sizeof(Chunk);
       }
     }
     return n;
