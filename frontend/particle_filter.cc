@@ -54,45 +54,61 @@ inline int32_t CellIndex(double v, double cell_size) {
 // ---------------------------------------------------------------------------------------------
 // Closure histories.
 
-uint32_t ParticleFilter::PushClosure(uint32_t parent, const common::LoopClosure& closure) {
-  uint32_t index;
-  if (!closure_free_.empty()) {
-    index = closure_free_.back();
-    closure_free_.pop_back();
+ParticleFilter::ClosureNode& ParticleFilter::ClosureAt(uint32_t index) const {
+  return closure_pools_[index >> kClosurePoolShift]
+      .nodes[index & ((1u << kClosurePoolShift) - 1)];
+}
+
+uint32_t ParticleFilter::PushClosure(int pool_index, uint32_t parent,
+                                     const common::LoopClosure& closure, uint64_t id) {
+  ClosurePool& pool = closure_pools_[pool_index];
+  uint32_t slot;
+  if (!pool.free.empty()) {
+    slot = pool.free.back();
+    pool.free.pop_back();
   } else {
-    if (closure_nodes_.size() >= 0xFFFFFFF0u) throw std::length_error("too many closures");
-    index = static_cast<uint32_t>(closure_nodes_.size());
-    closure_nodes_.emplace_back();
-    closure_mark_.push_back(0);
+    if (pool.nodes.size() >= (size_t{1} << kClosurePoolShift)) {
+      throw std::length_error("closure histories: a pool is full (2^28 closures alive)");
+    }
+    slot = static_cast<uint32_t>(pool.nodes.size());
+    pool.nodes.emplace_back();
+    pool.mark.push_back(0);
   }
-  closure_nodes_[index] = {closure, next_closure_id_++, parent};
-  closure_mark_[index] = 0;
-  ++closures_since_gc_;
-  return index;
+  pool.nodes[slot] = {closure, id, parent};
+  pool.mark[slot] = 0;
+  ++pool.pushed_since_gc;
+  return (static_cast<uint32_t>(pool_index) << kClosurePoolShift) | slot;
 }
 
 void ParticleFilter::CollectClosureGarbage() {
-  if (closures_since_gc_ <=
-      std::max({closures_live_after_gc_, closure_nodes_.size() / 4, size_t{4096}})) {
-    return;
+  // Marking costs the live nodes, sweeping the pools: collect when the garbage outgrows both.
+  size_t pushed = 0, pooled = 0;
+  for (const ClosurePool& pool : closure_pools_) {
+    pushed += pool.pushed_since_gc;
+    pooled += pool.nodes.size();
   }
+  if (pushed <= std::max({closures_live_after_gc_, pooled / 4, size_t{4096}})) return;
   if (++closure_gc_epoch_ == 0) closure_gc_epoch_ = 1;
+  constexpr uint32_t kSlotMask = (1u << kClosurePoolShift) - 1;
   size_t live = 0;
   for (const Particle& p : particles_) {
-    for (uint32_t node = p.history; node != 0 && closure_mark_[node] != closure_gc_epoch_;
-         node = closure_nodes_[node].parent) {
-      closure_mark_[node] = closure_gc_epoch_;
+    for (uint32_t node = p.history; node != 0;) {
+      uint32_t& mark = closure_pools_[node >> kClosurePoolShift].mark[node & kSlotMask];
+      if (mark == closure_gc_epoch_) break;
+      mark = closure_gc_epoch_;
       ++live;
+      node = ClosureAt(node).parent;
     }
   }
-  closure_free_.clear();
-  for (uint32_t i = 1; i < closure_nodes_.size(); ++i) {
-    if (closure_mark_[i] != closure_gc_epoch_) closure_free_.push_back(i);
+  for (ClosurePool& pool : closure_pools_) {
+    pool.free.clear();
+    // From the highest slot down, so that the lowest come out first.
+    for (uint32_t slot = static_cast<uint32_t>(pool.nodes.size()) - 1; slot >= 1; --slot) {
+      if (pool.mark[slot] != closure_gc_epoch_) pool.free.push_back(slot);
+    }
+    pool.pushed_since_gc = 0;
   }
-  // Take the lowest indices first.
-  std::reverse(closure_free_.begin(), closure_free_.end());
   closures_live_after_gc_ = live;
-  closures_since_gc_ = 0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -112,6 +128,7 @@ ParticleFilter::ParticleFilter(const FrontendOptions& options,
   if (threads > 1) workers_ = std::make_unique<WorkerPool>(threads);
   maps_.SetArenas(threads);
   scratch_.resize(threads);
+  closure_pools_.resize(threads);
 }
 
 ParticleFilter::~ParticleFilter() = default;
@@ -316,8 +333,9 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
   return result;
 }
 
-void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e) {
+void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e, int thread) {
   Particle& p = particles_[index];
+  ThreadScratch& scratch = scratch_[thread];
   const int i = rows_;
   if (e.accepted) {
     const int W = options_.loop.window;
@@ -327,19 +345,21 @@ void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e) {
       p.weight *= (static_cast<double>(e.n_above) / W) * std::exp(e.rms);
     }
     ++p.closures;
-    p.history = PushClosure(p.history, {i, e.matched_row, e.correlation, e.n_above});
-    ++stats_.accepted;
+    const uint64_t id = static_cast<uint64_t>(i) * particles_.size() + index + 1;
+    p.history = PushClosure(thread, p.history, {i, e.matched_row, e.correlation, e.n_above}, id);
+    ++scratch.accepted;
   }
-  ++stats_.evaluations;
+  ++scratch.evaluated;
   if (observer_) {
-    observer_({i, index, e.matched_row, e.correlation, p.core.window_fill, e.n_above, e.accepted,
-               p.weight});
+    scratch.trace.push_back({i, index, e.matched_row, e.correlation, p.core.window_fill,
+                             e.n_above, e.accepted, p.weight});
   }
 }
 
 // Each thread takes a contiguous range of particles in two passes: motion first (prefetching the
-// map cells each particle is about to read), then the map work; weights, closure histories and
-// the trace follow on the calling thread in particle order, so nothing depends on the threads.
+// map cells each particle is about to read), then the map work with the weight updates. Nothing
+// depends on the threads: each particle's result is its own, the counters are sums, and the
+// trace is handed to the observer afterwards in particle order.
 void ParticleFilter::UpdateParticles(const DrRow& row) {
   const int i = rows_;
   const int n = particles();
@@ -352,9 +372,10 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
     const int end = static_cast<int>(static_cast<int64_t>(n) * (t + 1) / threads);
     draws_->RowNormals(i, begin, end, row_normals_.data());
     std::vector<int>& pending = scratch_[t].pending;
-    std::vector<Evaluation>& evaluations = scratch_[t].evaluations;
     pending.clear();
-    evaluations.clear();
+    scratch_[t].trace.clear();
+    scratch_[t].evaluated = 0;
+    scratch_[t].accepted = 0;
     for (int index = begin; index < end; ++index) {
       Particle& p = particles_[index];
       DecisionMap map{&maps_, &p.map, t};
@@ -367,8 +388,9 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
     for (const int index : pending) {
       Particle& p = particles_[index];
       DecisionMap map{&maps_, &p.map, t};
-      evaluations.push_back(
-          EnterCell(i, row, &p.core, windows_.data() + static_cast<size_t>(index) * W, &map));
+      const Evaluation e =
+          EnterCell(i, row, &p.core, windows_.data() + static_cast<size_t>(index) * W, &map);
+      if (e.evaluated) ApplyEvaluation(index, e, t);
     }
   };
   if (workers_) {
@@ -376,11 +398,11 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
   } else {
     task(0);
   }
-  // Weights, closure histories and the trace, in particle order.
-  for (int t = 0; t < threads; ++t) {
-    const ThreadScratch& s = scratch_[t];
-    for (size_t k = 0; k < s.pending.size(); ++k) {
-      if (s.evaluations[k].evaluated) ApplyEvaluation(s.pending[k], s.evaluations[k]);
+  for (const ThreadScratch& s : scratch_) {  // threads hold ascending ranges of particles
+    stats_.evaluations += s.evaluated;
+    stats_.accepted += s.accepted;
+    if (observer_) {
+      for (const LoopEvaluation& e : s.trace) observer_(e);
     }
   }
 }
@@ -506,8 +528,8 @@ int ParticleFilter::BestParticle() const {
 std::vector<common::LoopClosure> ParticleFilter::LineageClosures(int particle) const {
   std::vector<common::LoopClosure> closures;
   for (uint32_t node = particles_[particle].history; node != 0;
-       node = closure_nodes_[node].parent) {
-    closures.push_back(closure_nodes_[node].closure);
+       node = ClosureAt(node).parent) {
+    closures.push_back(ClosureAt(node).closure);
   }
   std::reverse(closures.begin(), closures.end());
   return closures;
@@ -515,7 +537,7 @@ std::vector<common::LoopClosure> ParticleFilter::LineageClosures(int particle) c
 
 uint64_t ParticleFilter::ClosureHistoryId(int particle) const {
   const uint32_t head = particles_[particle].history;
-  return head == 0 ? 0 : closure_nodes_[head].id;
+  return head == 0 ? 0 : ClosureAt(head).id;
 }
 
 ParticleFilter::Lineage ParticleFilter::ReplayLineage(int particle) const {

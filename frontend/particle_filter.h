@@ -126,12 +126,22 @@ class ParticleFilter {
   };
   /// Accepted closures of all lineages: a forest of persistent lists (each node points to the
   /// previous closure of its lineage), shared by resampled copies, reclaimed by mark and sweep.
+  /// Each thread of the particle loop pushes to its own pool: an index is
+  /// (pool << kClosurePoolShift) | slot.
   struct ClosureNode {
     common::LoopClosure closure;
-    uint64_t id = 0;
-    uint32_t parent = 0;
+    uint64_t id = 0;      ///< row * particles + particle + 1: unique, whatever the threads
+    uint32_t parent = 0;  ///< 0: none
   };
-  uint32_t PushClosure(uint32_t parent, const common::LoopClosure& closure);
+  struct ClosurePool {
+    std::vector<ClosureNode> nodes = std::vector<ClosureNode>(1);  ///< slot 0 unused
+    std::vector<uint32_t> mark = std::vector<uint32_t>(1);
+    std::vector<uint32_t> free;
+    size_t pushed_since_gc = 0;
+  };
+  static constexpr int kClosurePoolShift = 28;
+  uint32_t PushClosure(int pool, uint32_t parent, const common::LoopClosure& closure, uint64_t id);
+  ClosureNode& ClosureAt(uint32_t index) const;
   void CollectClosureGarbage();
   /// The outcome of a step that evaluated a correlation.
   struct Evaluation {
@@ -154,7 +164,9 @@ class ParticleFilter {
   template <class Map>
   Evaluation EnterCell(int i, const common::DrRow& row, Core* core, double* window,
                        Map* map) const;
-  void ApplyEvaluation(int index, const Evaluation& e);
+  /// The weight update and closure history of an evaluation; `thread` picks the closure pool and
+  /// the counters (the threads of the particle loop each apply their own particles').
+  void ApplyEvaluation(int index, const Evaluation& e, int thread);
   /// Pearson r of the roll sequences ending at the two rows; `cache` is the caller's thread.
   double Correlation(int row, int matched_row, int cache = 0) const;
   void CenterCurrentSequence(int row) const;
@@ -173,11 +185,7 @@ class ParticleFilter {
   int rows_ = 0;
   common::Pose2 mean_;
   double neff_ = 0.0;
-  uint64_t next_closure_id_ = 1;
-  std::vector<ClosureNode> closure_nodes_{1};  ///< index 0: "none"
-  std::vector<uint32_t> closure_mark_{0};
-  std::vector<uint32_t> closure_free_;
-  size_t closures_since_gc_ = 0;
+  mutable std::vector<ClosurePool> closure_pools_;  ///< one per thread
   size_t closures_live_after_gc_ = 0;
   uint32_t closure_gc_epoch_ = 0;
 
@@ -193,7 +201,9 @@ class ParticleFilter {
   /// headers side by side would be written by both cores at every push_back).
   struct alignas(64) ThreadScratch {
     std::vector<int> pending;             ///< particles entering a cell this row
-    std::vector<Evaluation> evaluations;  ///< beside pending
+    std::vector<LoopEvaluation> trace;    ///< for the observer, in particle order
+    long long evaluated = 0;              ///< counters of this row
+    long long accepted = 0;
     // Correlations by matched row, valid for the row they were computed at.
     std::vector<double> correlation_cache;
     std::vector<int> correlation_cache_row;
