@@ -140,9 +140,10 @@ void ParticleFilter::SetEvaluationObserver(std::function<void(const LoopEvaluati
 void ParticleFilter::Initialize() {
   const double h0 = options_.initial_heading;
   const double w0 = 1.0 / options_.particles;
+  weights_.assign(particles_.size(), w0);
+  poses_.assign(particles_.size(), {0.0, 0.0, h0});
   for (Particle& p : particles_) {
     p.core.pose = {0.0, 0.0, h0};
-    p.weight = w0;
     // The origin cell exists from the start (with bank 0, not the first roll).
     p.map = maps_.NewMap();
     TerrainCell& origin = maps_.Mutable(&p.map, 0, 0);
@@ -335,14 +336,15 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
 
 void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e, int thread) {
   Particle& p = particles_[index];
+  double& weight = weights_[index];
   ThreadScratch& scratch = scratch_[thread];
   const int i = rows_;
   if (e.accepted) {
     const int W = options_.loop.window;
     if (options_.weight_update == WeightUpdate::kReference) {
-      p.weight *= std::exp(e.rms * e.n_above / W);
+      weight *= std::exp(e.rms * e.n_above / W);
     } else {
-      p.weight *= (static_cast<double>(e.n_above) / W) * std::exp(e.rms);
+      weight *= (static_cast<double>(e.n_above) / W) * std::exp(e.rms);
     }
     ++p.closures;
     const uint64_t id = static_cast<uint64_t>(i) * particles_.size() + index + 1;
@@ -352,7 +354,7 @@ void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e, int thread)
   ++scratch.evaluated;
   if (observer_) {
     scratch.trace.push_back({i, index, e.matched_row, e.correlation, p.core.window_fill,
-                             e.n_above, e.accepted, p.weight});
+                             e.n_above, e.accepted, weight});
   }
 }
 
@@ -379,8 +381,11 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
     for (int index = begin; index < end; ++index) {
       Particle& p = particles_[index];
       DecisionMap map{&maps_, &p.map, t};
-      if (MoveAndAdvance(i, row, row_normals_[2 * index], row_normals_[2 * index + 1], &p.core,
-                         windows_.data() + static_cast<size_t>(index) * W, &map)) {
+      const bool enters =
+          MoveAndAdvance(i, row, row_normals_[2 * index], row_normals_[2 * index + 1], &p.core,
+                         windows_.data() + static_cast<size_t>(index) * W, &map);
+      poses_[index] = p.core.pose;
+      if (enters) {
         maps_.Prefetch(p.map, p.core.prev_cell_north, p.core.prev_cell_east);
         pending.push_back(index);
       }
@@ -425,10 +430,10 @@ void ParticleFilter::Step(const DrRow& row) {
   const auto t1 = Clock::now();
 
   double sum = 0.0;
-  for (const Particle& p : particles_) sum += p.weight;
+  for (const double w : weights_) sum += w;
   double sum_sq = 0.0;
-  for (const Particle& p : particles_) {
-    const double wn = p.weight / sum;
+  for (const double w : weights_) {
+    const double wn = w / sum;
     sum_sq += wn * wn;
   }
   neff_ = 1.0 / sum_sq;
@@ -437,7 +442,7 @@ void ParticleFilter::Step(const DrRow& row) {
   if (neff_ < options_.resample_neff_ratio * n) {
     Resample(sum);
   } else {
-    for (Particle& p : particles_) p.weight = p.weight / sum;
+    for (double& w : weights_) w = w / sum;
   }
   const auto t3 = Clock::now();
   ComputeOutput();
@@ -456,7 +461,7 @@ void ParticleFilter::Resample(double sum) {
   const int n = particles();
   double cumulative = 0.0;
   for (int j = 0; j < n; ++j) {
-    cumulative += particles_[j].weight / sum;
+    cumulative += weights_[j] / sum;
     scratch_cumulative_[j] = cumulative;
   }
   draws_->ResamplingUniforms(stats_.resamplings, n, scratch_u_.data());
@@ -474,6 +479,8 @@ void ParticleFilter::Resample(double sum) {
   std::vector<Particle> next;
   next.reserve(n);
   std::vector<double> next_windows(windows_.size());
+  std::vector<double> next_weights(n);
+  std::vector<Pose2> next_poses(n);
   const int W = options_.loop.window;
   for (int k = 0; k < n; ++k) {
     Particle& parent = particles_[parents[k]];
@@ -481,9 +488,12 @@ void ParticleFilter::Resample(double sum) {
     if (draws_of_parent[parents[k]] > 1) next.back().map = maps_.Share(&parent.map);
     std::copy_n(windows_.begin() + static_cast<size_t>(parents[k]) * W, W,
                 next_windows.begin() + static_cast<size_t>(k) * W);
-    if (options_.reset_weights_after_resampling) next.back().weight = 1.0 / n;
+    next_weights[k] = options_.reset_weights_after_resampling ? 1.0 / n : weights_[parents[k]];
+    next_poses[k] = poses_[parents[k]];
   }
   particles_.swap(next);
+  weights_.swap(next_weights);
+  poses_.swap(next_poses);
   windows_.swap(next_windows);
   std::vector<const TerrainMap*> live(n);
   for (int k = 0; k < n; ++k) live[k] = &particles_[k].map;
@@ -499,18 +509,19 @@ void ParticleFilter::Resample(double sum) {
 void ParticleFilter::ComputeOutput() {
   const int n = particles();
   double mean_abs = 0.0;
-  for (const Particle& p : particles_) mean_abs += std::abs(p.core.pose.heading);
+  for (const Pose2& pose : poses_) mean_abs += std::abs(pose.heading);
   mean_abs /= n;
   const bool shift = mean_abs > std::abs(mean_abs - common::kPi);
   double sum = 0.0;
-  for (const Particle& p : particles_) sum += p.weight;
+  for (const double w : weights_) sum += w;
   Pose2 mean{0.0, 0.0, 0.0};
-  for (const Particle& p : particles_) {
-    const double wn = p.weight / sum;
-    double h = p.core.pose.heading;
+  for (int k = 0; k < n; ++k) {
+    const Pose2& pose = poses_[k];
+    const double wn = weights_[k] / sum;
+    double h = pose.heading;
     if (shift && h < 0.0) h += common::kTwoPi;
-    mean.north += wn * p.core.pose.north;
-    mean.east += wn * p.core.pose.east;
+    mean.north += wn * pose.north;
+    mean.east += wn * pose.east;
     mean.heading += wn * h;
   }
   mean.heading = WrapOnce(mean.heading);
@@ -520,7 +531,7 @@ void ParticleFilter::ComputeOutput() {
 int ParticleFilter::BestParticle() const {
   int best = 0;
   for (int p = 1; p < particles(); ++p) {
-    if (particles_[p].weight > particles_[best].weight) best = p;
+    if (weights_[p] > weights_[best]) best = p;
   }
   return best;
 }

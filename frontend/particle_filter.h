@@ -84,8 +84,8 @@ class ParticleFilter {
   double Neff() const { return neff_; }
   /// The first particle with the largest weight.
   int BestParticle() const;
-  const common::Pose2& Pose(int particle) const { return particles_[particle].core.pose; }
-  double Weight(int particle) const { return particles_[particle].weight; }
+  const common::Pose2& Pose(int particle) const { return poses_[particle]; }
+  double Weight(int particle) const { return weights_[particle]; }
   int ClosureCount(int particle) const { return particles_[particle].closures; }
 
   /// The accepted closures in the history of `particle` (its lineage), ordered by row.
@@ -119,7 +119,6 @@ class ParticleFilter {
   };
   struct Particle {
     Core core;
-    double weight = 0.0;
     int closures = 0;
     TerrainMap map;
     uint32_t history = 0;  ///< newest closure node of the lineage (0: none)
@@ -181,6 +180,10 @@ class ParticleFilter {
 
   TerrainMapStore maps_;
   std::vector<Particle> particles_;
+  // Weights and poses again, densely: the per-row sums on the calling thread read these alone
+  // (reading the particles would pull every cache line the other threads write).
+  std::vector<double> weights_;
+  std::vector<common::Pose2> poses_;
   std::vector<double> windows_;  ///< W slots per particle, a ring buffer each
   int rows_ = 0;
   common::Pose2 mean_;
