@@ -132,7 +132,7 @@ class ParticleFilter {
     uint64_t id = 0;      ///< row * particles + particle + 1: unique, whatever the threads
     uint32_t parent = 0;  ///< 0: none
   };
-  struct ClosurePool {
+  struct alignas(64) ClosurePool {  // a cache line apart: each thread writes its own
     std::vector<ClosureNode> nodes = std::vector<ClosureNode>(1);  ///< slot 0 unused
     std::vector<uint32_t> mark = std::vector<uint32_t>(1);
     std::vector<uint32_t> free;

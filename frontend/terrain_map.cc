@@ -85,7 +85,7 @@ struct TerrainMapStore::Pool {
     uint32_t* owner;
     uint32_t* mark;
   };
-  struct Arena {
+  struct alignas(64) Arena {  // a cache line apart from the other threads' arenas
     // A fixed directory, never reallocated: other threads read this arena's nodes while its own
     // thread adds chunks. Left uninitialised, it costs memory only as far as it is used.
     std::unique_ptr<Chunk[]> chunks{new Chunk[kChunksPerArena]};
