@@ -87,7 +87,7 @@ void ParticleFilter::CollectClosureGarbage() {
     pushed += pool.pushed_since_gc;
     pooled += pool.nodes.size();
   }
-  if (pushed <= std::max({closures_live_after_gc_, pooled / 4, size_t{4096}})) return;
+  if (pushed <= std::max({3 * closures_live_after_gc_, pooled / 4, size_t{4096}})) return;
   if (++closure_gc_epoch_ == 0) closure_gc_epoch_ = 1;
   constexpr uint32_t kSlotMask = (1u << kClosurePoolShift) - 1;
   size_t live = 0;
