@@ -1,6 +1,7 @@
 add_library(wheelslam_common
   config.cc
   dr_io.cc
+  huge_pages.cc
   output_set.cc
   trajectory_io.cc
 )

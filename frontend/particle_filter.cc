@@ -60,7 +60,7 @@ ParticleFilter::ClosureNode& ParticleFilter::ClosureAt(uint32_t index) const {
 }
 
 uint32_t ParticleFilter::PushClosure(int pool_index, uint32_t parent,
-                                     const common::LoopClosure& closure, uint64_t id) {
+                                     const common::LoopClosure& closure, int particle) {
   ClosurePool& pool = closure_pools_[pool_index];
   uint32_t slot;
   if (!pool.free.empty()) {
@@ -70,11 +70,10 @@ uint32_t ParticleFilter::PushClosure(int pool_index, uint32_t parent,
     if (pool.nodes.size() >= (size_t{1} << kClosurePoolShift)) {
       throw std::length_error("closure histories: a pool is full (2^28 closures alive)");
     }
-    slot = static_cast<uint32_t>(pool.nodes.size());
-    pool.nodes.emplace_back();
-    pool.mark.push_back(0);
+    slot = static_cast<uint32_t>(pool.nodes.Grow());
+    pool.mark.Grow();
   }
-  pool.nodes[slot] = {closure, id, parent};
+  pool.nodes[slot] = {closure, parent, particle};
   pool.mark[slot] = 0;
   ++pool.pushed_since_gc;
   return (static_cast<uint32_t>(pool_index) << kClosurePoolShift) | slot;
@@ -347,8 +346,7 @@ void ParticleFilter::ApplyEvaluation(int index, const Evaluation& e, int thread)
       weight *= (static_cast<double>(e.n_above) / W) * std::exp(e.rms);
     }
     ++p.closures;
-    const uint64_t id = static_cast<uint64_t>(i) * particles_.size() + index + 1;
-    p.history = PushClosure(thread, p.history, {i, e.matched_row, e.correlation, e.n_above}, id);
+    p.history = PushClosure(thread, p.history, {i, e.matched_row, e.correlation, e.n_above}, index);
     ++scratch.accepted;
   }
   ++scratch.evaluated;
@@ -476,25 +474,25 @@ void ParticleFilter::Resample(double sum) {
   // no copy writes the shared nodes in place again.
   std::vector<int32_t> draws_of_parent(n, 0);
   for (int k = 0; k < n; ++k) ++draws_of_parent[parents[k]];
-  std::vector<Particle> next;
-  next.reserve(n);
-  std::vector<double> next_windows(windows_.size());
-  std::vector<double> next_weights(n);
-  std::vector<Pose2> next_poses(n);
+  next_particles_.resize(n);
+  next_windows_.resize(windows_.size());
+  next_weights_.resize(n);
+  next_poses_.resize(n);
   const int W = options_.loop.window;
   for (int k = 0; k < n; ++k) {
     Particle& parent = particles_[parents[k]];
-    next.push_back(parent);  // shares the closure history (and the map, below)
-    if (draws_of_parent[parents[k]] > 1) next.back().map = maps_.Share(&parent.map);
+    Particle& child = next_particles_[k];
+    child = parent;  // shares the closure history (and the map, below)
+    if (draws_of_parent[parents[k]] > 1) child.map = maps_.Share(&parent.map);
     std::copy_n(windows_.begin() + static_cast<size_t>(parents[k]) * W, W,
-                next_windows.begin() + static_cast<size_t>(k) * W);
-    next_weights[k] = options_.reset_weights_after_resampling ? 1.0 / n : weights_[parents[k]];
-    next_poses[k] = poses_[parents[k]];
+                next_windows_.begin() + static_cast<size_t>(k) * W);
+    next_weights_[k] = options_.reset_weights_after_resampling ? 1.0 / n : weights_[parents[k]];
+    next_poses_[k] = poses_[parents[k]];
   }
-  particles_.swap(next);
-  weights_.swap(next_weights);
-  poses_.swap(next_poses);
-  windows_.swap(next_windows);
+  particles_.swap(next_particles_);
+  weights_.swap(next_weights_);
+  poses_.swap(next_poses_);
+  windows_.swap(next_windows_);
   std::vector<const TerrainMap*> live(n);
   for (int k = 0; k < n; ++k) live[k] = &particles_[k].map;
   maps_.MaybeCollectGarbage(live);
@@ -548,7 +546,10 @@ std::vector<common::LoopClosure> ParticleFilter::LineageClosures(int particle) c
 
 uint64_t ParticleFilter::ClosureHistoryId(int particle) const {
   const uint32_t head = particles_[particle].history;
-  return head == 0 ? 0 : ClosureAt(head).id;
+  if (head == 0) return 0;
+  // A particle accepts at most one closure a row: (row, particle) names the newest closure.
+  const ClosureNode& node = ClosureAt(head);
+  return static_cast<uint64_t>(node.closure.row) * particles_.size() + node.particle + 1;
 }
 
 ParticleFilter::Lineage ParticleFilter::ReplayLineage(int particle) const {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "common/dr_types.h"
+#include "common/huge_pages.h"
 #include "common/loop_closure.h"
 #include "common/pose2.h"
 #include "frontend/draw_source.h"
@@ -129,17 +130,21 @@ class ParticleFilter {
   /// (pool << kClosurePoolShift) | slot.
   struct ClosureNode {
     common::LoopClosure closure;
-    uint64_t id = 0;      ///< row * particles + particle + 1: unique, whatever the threads
-    uint32_t parent = 0;  ///< 0: none
+    uint32_t parent = 0;   ///< 0: none
+    int32_t particle = 0;  ///< that accepted it (with closure.row: the history's id)
   };
   struct alignas(64) ClosurePool {  // a cache line apart: each thread writes its own
-    std::vector<ClosureNode> nodes = std::vector<ClosureNode>(1);  ///< slot 0 unused
-    std::vector<uint32_t> mark = std::vector<uint32_t>(1);
+    common::BlockArray<ClosureNode> nodes;  ///< slot 0 unused
+    common::BlockArray<uint32_t> mark;
     std::vector<uint32_t> free;
     size_t pushed_since_gc = 0;
+    ClosurePool() {
+      nodes.Grow();
+      mark.Grow();
+    }
   };
   static constexpr int kClosurePoolShift = 28;
-  uint32_t PushClosure(int pool, uint32_t parent, const common::LoopClosure& closure, uint64_t id);
+  uint32_t PushClosure(int pool, uint32_t parent, const common::LoopClosure& closure, int particle);
   ClosureNode& ClosureAt(uint32_t index) const;
   void CollectClosureGarbage();
   /// The outcome of a step that evaluated a correlation.
@@ -188,7 +193,7 @@ class ParticleFilter {
   int rows_ = 0;
   common::Pose2 mean_;
   double neff_ = 0.0;
-  mutable std::vector<ClosurePool> closure_pools_;  ///< one per thread
+  mutable std::vector<ClosurePool> closure_pools_;  ///< one per thread (kept in place: never resized)
   size_t closures_live_after_gc_ = 0;
   uint32_t closure_gc_epoch_ = 0;
 
@@ -221,6 +226,11 @@ class ParticleFilter {
   std::vector<double> row_normals_;
   std::vector<double> scratch_u_;
   std::vector<double> scratch_cumulative_;
+  // Resampling's next generation, kept between resamplings (fresh buffers would be faulted in).
+  std::vector<Particle> next_particles_;
+  std::vector<double> next_windows_;
+  std::vector<double> next_weights_;
+  std::vector<common::Pose2> next_poses_;
   FilterStats stats_;
 };
 

@@ -1,13 +1,12 @@
 #include "frontend/terrain_map.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cstring>
 #include <functional>
-#include <new>
 #include <stdexcept>
 #include <string>
+
+#include "common/huge_pages.h"
 
 namespace wheelslam::frontend {
 namespace {
@@ -52,25 +51,7 @@ struct TerrainMapStore::Leaf {
 // reads 8 bytes a node.
 constexpr int kArenaShift = 28;
 constexpr uint32_t kSlotMask = (1u << kArenaShift) - 1;
-constexpr size_t kHugePage = size_t{2} << 20;
-
-/// 2 MiB of zeroed memory aligned to 2 MiB, advised for huge pages (plain pages where the kernel
-/// offers none). Throws std::bad_alloc.
-void* MapHugeChunk() {
-  // Map twice the size and trim to an aligned 2 MiB.
-  void* raw = mmap(nullptr, 2 * kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
-                   -1, 0);
-  if (raw == MAP_FAILED) throw std::bad_alloc();
-  const uintptr_t begin = reinterpret_cast<uintptr_t>(raw);
-  const uintptr_t aligned = (begin + kHugePage - 1) & ~(kHugePage - 1);
-  if (aligned > begin) munmap(raw, aligned - begin);
-  const uintptr_t tail = aligned + kHugePage;
-  if (begin + 2 * kHugePage > tail) munmap(reinterpret_cast<void*>(tail), begin + 2 * kHugePage - tail);
-#ifdef MADV_HUGEPAGE
-  madvise(reinterpret_cast<void*>(aligned), kHugePage, MADV_HUGEPAGE);  // advice: failure is fine
-#endif
-  return reinterpret_cast<void*>(aligned);
-}
+constexpr size_t kHugePage = common::kHugePageBytes;
 
 constexpr uint32_t Log2(size_t x) { return x <= 1 ? 0 : 1 + Log2(x / 2); }
 
@@ -98,7 +79,7 @@ struct TerrainMapStore::Pool {
     Arena& operator=(const Arena&) = delete;
     ~Arena() {
       for (size_t c = 0; c < chunk_count; ++c) {
-        munmap(chunks[c].nodes, kHugePage);
+        common::UnmapHugePageBlock(chunks[c].nodes);
         delete[] chunks[c].owner;
         delete[] chunks[c].mark;
       }
@@ -124,7 +105,7 @@ struct TerrainMapStore::Pool {
     // are touched only as the chunk fills.
     std::unique_ptr<uint32_t[]> owner(new uint32_t[kChunkSize]), mark(new uint32_t[kChunkSize]);
     Chunk& chunk = arena->chunks[arena->chunk_count];
-    chunk.nodes = static_cast<T*>(MapHugeChunk());
+    chunk.nodes = static_cast<T*>(common::MapHugePageBlock());
     chunk.owner = owner.release();
     chunk.mark = mark.release();
     ++arena->chunk_count;
