@@ -17,6 +17,16 @@ option(WHEELSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 
 # Same bytes on every platform: no fused multiply-add contraction behind our back.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
+# x86-64-v2 (SSE4.2, every x86-64 processor since 2009): ceil and nearbyint in the filter's inner
+# loop become single instructions (10 % of the front-end's time); results are bit-identical.
+set(WHEELSLAM_MARCH "x86-64-v2" CACHE STRING "-march= for x86-64 builds (empty: compiler default)")
+if(WHEELSLAM_MARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag("-march=${WHEELSLAM_MARCH}" WHEELSLAM_HAS_MARCH)
+  if(WHEELSLAM_HAS_MARCH)
+    add_compile_options(-march=${WHEELSLAM_MARCH})
+  endif()
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)

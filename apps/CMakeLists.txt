@@ -9,7 +9,9 @@ foreach(source run_command.cc frontend_options.cc simulate_command.cc simulation
 endforeach()
 add_executable(wheelslam ${WHEELSLAM_APP_SOURCES})
 target_compile_definitions(wheelslam PRIVATE WHEELSLAM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(wheelslam PRIVATE wheelslam::common CLI11::CLI11 nlohmann_json::nlohmann_json)
+find_package(Threads REQUIRED)
+target_link_libraries(wheelslam PRIVATE wheelslam::common CLI11::CLI11 nlohmann_json::nlohmann_json
+                      Threads::Threads)
 foreach(module frontend backend simulation)
   if(TARGET wheelslam_${module})
     target_link_libraries(wheelslam PRIVATE wheelslam::${module})

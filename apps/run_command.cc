@@ -6,11 +6,13 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -109,24 +111,31 @@ void AppendPoseColumns(std::string* out, const common::Pose2& p) {
   common::AppendFixed(out, p.heading, 12);
 }
 
-// trajectories.csv: row, time, then north, east, heading of each named trajectory.
-std::string TrajectoriesCsv(
+// trajectories.csv: row, time, then north, east, heading of each named trajectory (formatted in
+// pieces through one small buffer, like WriteTum).
+void WriteTrajectoriesCsv(
+    std::ostream& out,
     const std::vector<std::pair<std::string, const common::Trajectory*>>& columns) {
+  constexpr size_t kFlushAt = size_t{1} << 16;
   std::string csv = "row,time";
   for (const auto& [name, trajectory] : columns) {
     csv += "," + name + "_north," + name + "_east," + name + "_heading";
   }
   csv += '\n';
+  csv.reserve(kFlushAt + 1024);
   const common::Trajectory& first = *columns.front().second;
-  csv.reserve(first.size() * (20 + 45 * columns.size()));
   for (size_t i = 0; i < first.size(); ++i) {
     csv += std::to_string(i);
     csv += ',';
     common::AppendFixed(&csv, first.times[i], 6);
     for (const auto& column : columns) AppendPoseColumns(&csv, column.second->poses[i]);
     csv += '\n';
+    if (csv.size() >= kFlushAt) {
+      out.write(csv.data(), static_cast<std::streamsize>(csv.size()));
+      csv.clear();
+    }
   }
-  return csv;
+  out.write(csv.data(), static_cast<std::streamsize>(csv.size()));
 }
 
 // loops.csv without the back-end: the best lineage's closures as accepted.
@@ -318,18 +327,36 @@ int Run(const RunArguments& args) {
   common::Trajectory best_trajectory{filtered.times, lineage.poses};
   const std::vector<common::LoopClosure> closures = filter.LineageClosures(best);
 
-  common::WriteTum(out.Open("trajectory_dr.tum"), dead_reckoning);
-  common::WriteTum(out.Open("trajectory_filter.tum"), filtered);
-  common::WriteTum(out.Open("trajectory_best.tum"), best_trajectory);
   common::Trajectory smoothed;
-  if (smoother) {
-    smoothed = {filtered.times, smoother->poses()};
-    common::WriteTum(out.Open("trajectory_smoothed.tum"), smoothed);
-  }
+  if (smoother) smoothed = {filtered.times, smoother->poses()};
   std::vector<std::pair<std::string, const common::Trajectory*>> columns = {
       {"dr", &dead_reckoning}, {"filter", &filtered}, {"best", &best_trajectory}};
   if (smoother) columns.push_back({"smoothed", &smoothed});
-  out.Write("trajectories.csv", TrajectoriesCsv(columns));
+  // The large text files are written on two threads (a few MB of numbers for long runs).
+  std::ostream& dr_tum = out.Open("trajectory_dr.tum");
+  std::ostream& filter_tum = out.Open("trajectory_filter.tum");
+  std::ostream& best_tum = out.Open("trajectory_best.tum");
+  std::ostream* smoothed_tum = smoother ? &out.Open("trajectory_smoothed.tum") : nullptr;
+  std::ostream& trajectories_csv = out.Open("trajectories.csv");
+  std::exception_ptr writer_error;
+  std::thread writer([&] {
+    try {
+      WriteTrajectoriesCsv(trajectories_csv, columns);
+      if (smoothed_tum != nullptr) common::WriteTum(*smoothed_tum, smoothed);
+    } catch (...) {
+      writer_error = std::current_exception();
+    }
+  });
+  try {
+    common::WriteTum(dr_tum, dead_reckoning);
+    common::WriteTum(filter_tum, filtered);
+    common::WriteTum(best_tum, best_trajectory);
+  } catch (...) {
+    writer.join();
+    throw;
+  }
+  writer.join();
+  if (writer_error) std::rethrow_exception(writer_error);
   if (smoother) {
     backend::WriteLoopsCsv(out.Open("loops.csv"), smoother->loops(), dr.rows);
   } else {

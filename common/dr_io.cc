@@ -1,5 +1,6 @@
 #include "common/dr_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -76,24 +77,36 @@ std::string Where(const std::string& source, size_t row) {
 }
 
 DrSequence ReadBinary(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw DataError(path + ": cannot open DR file");
-  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.empty()) throw DataError(path + ": empty DR file");
-  if (bytes.size() % 32 != 0) {
-    throw DataError(path + ": truncated: size " + std::to_string(bytes.size()) +
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw DataError(path + ": cannot read DR file");
+  if (size == 0) throw DataError(path + ": empty DR file");
+  const size_t bytes = static_cast<size_t>(size);
+  if (bytes % 32 != 0) {
+    throw DataError(path + ": truncated: size " + std::to_string(bytes) +
                     " bytes is not a multiple of 32 (4 float64 per row); " +
-                    std::to_string(bytes.size() / 32) + " complete rows, then " +
-                    std::to_string(bytes.size() % 32) + " stray bytes");
+                    std::to_string(bytes / 32) + " complete rows, then " +
+                    std::to_string(bytes % 32) + " stray bytes");
   }
+  in.seekg(0);
   DrSequence seq;
   seq.source = path;
-  const size_t n = bytes.size() / 32;
+  const size_t n = bytes / 32;
   seq.rows.resize(n);
-  const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
-  for (size_t i = 0; i < n; ++i, p += 32) {
-    seq.rows[i] = {LoadLittleEndianDouble(p), LoadLittleEndianDouble(p + 8),
-                   LoadLittleEndianDouble(p + 16), LoadLittleEndianDouble(p + 24)};
+  // In blocks, decoded as they come (the file is not held whole a second time).
+  constexpr size_t kBlockRows = 2048;
+  std::vector<unsigned char> block(kBlockRows * 32);
+  for (size_t first = 0; first < n; first += kBlockRows) {
+    const size_t count = std::min(kBlockRows, n - first);
+    if (!in.read(reinterpret_cast<char*>(block.data()), static_cast<std::streamsize>(count * 32))) {
+      throw DataError(path + ": read failed at row " + std::to_string(first));
+    }
+    const unsigned char* p = block.data();
+    for (size_t i = first; i < first + count; ++i, p += 32) {
+      seq.rows[i] = {LoadLittleEndianDouble(p), LoadLittleEndianDouble(p + 8),
+                     LoadLittleEndianDouble(p + 16), LoadLittleEndianDouble(p + 24)};
+    }
   }
   return seq;
 }

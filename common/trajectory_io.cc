@@ -32,18 +32,35 @@ void AppendFixed(std::string* out, double value, int precision) {
     const double scaled = std::abs(value) * kPowers[precision];
     if (scaled < 9.0e15) {
       uint64_t units = static_cast<uint64_t>(scaled + 0.5);
+      // Digits two at a time from a table (the loop runs for every number of every output row).
+      static constexpr char kPairs[] =
+          "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+          "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+          "8081828384858687888990919293949596979899";
       char buffer[32];
       char* end = buffer + sizeof buffer;
       char* p = end;
-      for (int k = 0; k < precision; ++k) {
+      int k = 0;
+      for (; k + 2 <= precision; k += 2) {
+        const unsigned pair = static_cast<unsigned>(units % 100);
+        units /= 100;
+        p -= 2;
+        p[0] = kPairs[2 * pair];
+        p[1] = kPairs[2 * pair + 1];
+      }
+      if (k < precision) {
         *--p = static_cast<char>('0' + units % 10);
         units /= 10;
       }
       if (precision > 0) *--p = '.';
-      do {
-        *--p = static_cast<char>('0' + units % 10);
-        units /= 10;
-      } while (units != 0);
+      while (units >= 10) {
+        const unsigned pair = static_cast<unsigned>(units % 100);
+        units /= 100;
+        p -= 2;
+        p[0] = kPairs[2 * pair];
+        p[1] = kPairs[2 * pair + 1];
+      }
+      if (units > 0 || *p == '.' || p == end) *--p = static_cast<char>('0' + units);
       if (std::signbit(value) && scaled + 0.5 >= 1.0) *--p = '-';
       out->append(p, end);
       return;
@@ -70,8 +87,11 @@ void AppendGeneral(std::string* out, double value, int precision) {
 }
 
 void WriteTum(std::ostream& out, const Trajectory& trajectory) {
+  // Formatted in pieces through one small buffer: a whole-file string would be faulted in page
+  // by page only to be copied once.
+  constexpr size_t kFlushAt = size_t{1} << 16;
   std::string text = "# time x(north) y(east) z qx qy qz qw\n";
-  text.reserve(trajectory.size() * 80);
+  text.reserve(kFlushAt + 256);
   for (size_t i = 0; i < trajectory.size(); ++i) {
     const Pose2& p = trajectory.poses[i];
     AppendFixed(&text, trajectory.times[i], 6);
@@ -85,8 +105,12 @@ void WriteTum(std::ostream& out, const Trajectory& trajectory) {
     text += ' ';
     AppendFixed(&text, std::cos(0.5 * p.heading), 12);
     text += '\n';
+    if (text.size() >= kFlushAt) {
+      out.write(text.data(), static_cast<std::streamsize>(text.size()));
+      text.clear();
+    }
   }
-  out << text;
+  out.write(text.data(), static_cast<std::streamsize>(text.size()));
 }
 
 }  // namespace wheelslam::common

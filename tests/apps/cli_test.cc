@@ -105,7 +105,9 @@ TEST_F(CliTest, GoodRunWritesEveryOutputAndSameSeedSameBytes) {
                         "trajectories.csv", "loops.csv", "loop_evaluations.csv",
                         "terrain_map.csv", "summary.json", "config_effective.yaml"}) {
     ASSERT_TRUE(fs::exists(dir_ / "a" / f)) << f;
-    if (std::string(f) != "summary.json") EXPECT_EQ(Slurp(dir_ / "a" / f), Slurp(dir_ / "b" / f)) << f;
+    if (std::string(f) != "summary.json") {
+      EXPECT_EQ(Slurp(dir_ / "a" / f), Slurp(dir_ / "b" / f)) << f;
+    }
   }
   EXPECT_NE(Slurp(dir_ / "a" / "trajectory_filter.tum"), Slurp(dir_ / "c" / "trajectory_filter.tum"));
   // The effective config reproduces the run.

@@ -1,0 +1,89 @@
+#include "common/trajectory_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+#include <string>
+
+#include "common/random.h"
+
+namespace wheelslam::common {
+namespace {
+
+// printf's digits, except that values rounding to zero print without a sign (our files never
+// show "-0.000").
+std::string Printf(double value, int precision) {
+  char buffer[128];
+  std::snprintf(buffer, sizeof buffer, "%.*f", precision, value);
+  std::string s = buffer;
+  if (s[0] == '-' && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+TEST(AppendFixedTest, MatchesPrintfAwayFromTies) {
+  Rng rng(11);
+  int compared = 0;
+  for (int trial = 0; trial < 200000; ++trial) {
+    const int precision = static_cast<int>(rng.Uniform() * 16);  // 0..15
+    const double magnitude = std::pow(10.0, rng.Uniform() * 14.0 - 8.0);
+    const double value = (rng.Uniform() < 0.5 ? -1.0 : 1.0) * magnitude * rng.Uniform();
+    // Skip values near a rounding tie of the last digit (within the scaled product's own
+    // rounding error): there it may decide the other way than printf's exact arithmetic.
+    const double scaled = std::abs(value) * std::pow(10.0, precision);
+    if (std::abs(scaled - std::floor(scaled) - 0.5) < 1e-9 + 1e-15 * scaled) continue;
+    std::string out;
+    AppendFixed(&out, value, precision);
+    ASSERT_EQ(out, Printf(value, precision)) << value << " precision " << precision;
+    ++compared;
+  }
+  EXPECT_GT(compared, 150000);
+}
+
+TEST(AppendFixedTest, EdgeCases) {
+  const struct {
+    double value;
+    int precision;
+    const char* expected;
+  } cases[] = {{0.0, 3, "0.000"},       {0.0, 0, "0"},          {-0.0, 2, "0.00"},
+               {-0.0004, 3, "0.000"},   {-0.0006, 3, "-0.001"}, {9.5, 0, "10"},
+               {10.0, 0, "10"},         {100.0, 1, "100.0"},    {99.999, 2, "100.00"},
+               {1e15, 0, "1000000000000000"}, {123456.789, 6, "123456.789000"},
+               {-7.25, 1, "-7.3"},      {1e20, 2, "100000000000000000000.00"}};
+  for (const auto& c : cases) {
+    std::string out;
+    AppendFixed(&out, c.value, c.precision);
+    EXPECT_EQ(out, c.expected) << c.value << " precision " << c.precision;
+  }
+}
+
+TEST(TumTest, OneLinePerPoseWithUnitQuaternion) {
+  Trajectory t;
+  for (int i = 0; i < 5; ++i) {
+    t.times.push_back(100.0 + i);
+    t.poses.push_back({1.5 * i, -2.0 * i, 0.3 * i - 0.6});
+  }
+  std::ostringstream stream;
+  WriteTum(stream, t);
+  const std::string text = stream.str();
+  std::istringstream in(text);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line[0], '#');
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(std::getline(in, line));
+    std::istringstream fields(line);
+    double time, x, y, z, qx, qy, qz, qw;
+    ASSERT_TRUE(fields >> time >> x >> y >> z >> qx >> qy >> qz >> qw) << line;
+    EXPECT_DOUBLE_EQ(time, 100.0 + i);
+    EXPECT_NEAR(x, 1.5 * i, 1e-9);
+    EXPECT_NEAR(y, -2.0 * i, 1e-9);
+    EXPECT_NEAR(2.0 * std::atan2(qz, qw), 0.3 * i - 0.6, 1e-11);
+    EXPECT_NEAR(qz * qz + qw * qw, 1.0, 1e-11);
+  }
+  EXPECT_FALSE(std::getline(in, line));
+}
+
+}  // namespace
+}  // namespace wheelslam::common
