@@ -264,6 +264,7 @@ int Run(const RunArguments& args) {
   }
 
   frontend::ParticleFilter filter(options.frontend, draws);
+  filter.Reserve(num_rows);
   if (trace != nullptr) {
     filter.SetEvaluationObserver([trace](const frontend::LoopEvaluation& e) {
       std::string line = std::to_string(e.row) + ',' + std::to_string(e.particle) + ',' +

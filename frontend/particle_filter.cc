@@ -132,6 +132,19 @@ ParticleFilter::ParticleFilter(const FrontendOptions& options,
 
 ParticleFilter::~ParticleFilter() = default;
 
+void ParticleFilter::Reserve(int rows) {
+  const size_t n = static_cast<size_t>(std::max(rows, 0));
+  inputs_.reserve(n);
+  times_.reserve(n);
+  rolls_.reserve(n);
+  sequence_mean_.reserve(n);
+  sequence_norm_.reserve(n);
+  for (ThreadScratch& s : scratch_) {
+    s.correlation_cache.reserve(n);
+    s.correlation_cache_row.reserve(n);
+  }
+}
+
 void ParticleFilter::SetEvaluationObserver(std::function<void(const LoopEvaluation&)> observer) {
   observer_ = std::move(observer);
 }

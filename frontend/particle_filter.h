@@ -73,6 +73,8 @@ class ParticleFilter {
 
   /// Processes the next DR row (row 0 first: it initialises and carries no motion).
   void Step(const common::DrRow& row);
+  /// Room for `rows` rows in the per-row histories (optional: saves their regrowth).
+  void Reserve(int rows);
 
   /// Called for every correlation evaluation when set (costs nothing when unset).
   void SetEvaluationObserver(std::function<void(const LoopEvaluation&)> observer);
