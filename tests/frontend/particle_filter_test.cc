@@ -255,6 +255,63 @@ TEST(ParticleFilterTest, SameSeedSameResultOtherSeedDiffers) {
   EXPECT_GT(a.events.size(), 0u);
 }
 
+TEST(ParticleFilterTest, ThreadCountDoesNotChangeAnything) {
+  // Enough particles for up to four threads (256 a thread at least) and enough rows for the map
+  // store and the closure pools to grow new blocks while the threads run.
+  const auto rows = MakeCircuitRows(3, 3);
+  FrontendOptions o;
+  o.particles = 1100;
+  o.seed = 5;
+  std::vector<FilterRun> runs;
+  std::vector<size_t> map_bytes;
+  std::vector<std::vector<uint64_t>> history_ids;  // the best particle's closure history, per row
+  for (int threads = 1; threads <= 4; ++threads) {
+    o.threads = threads;
+    ParticleFilter filter(o);
+    FilterRun run;
+    filter.SetEvaluationObserver([&run](const LoopEvaluation& e) { run.events.push_back(e); });
+    history_ids.emplace_back();
+    for (const auto& row : rows) {
+      filter.Step(row);
+      run.filter.push_back(filter.WeightedMean());
+      history_ids.back().push_back(filter.ClosureHistoryId(filter.BestParticle()));
+    }
+    run.best_closures = filter.LineageClosures(filter.BestParticle());
+    run.resamplings = filter.stats().resamplings;
+    run.neff = filter.Neff();
+    runs.push_back(std::move(run));
+    map_bytes.push_back(filter.MapBytes());
+  }
+  const FilterRun& a = runs[0];
+  ASSERT_GT(a.resamplings, 10);
+  ASSERT_GT(a.best_closures.size(), 10u);
+  EXPECT_GT(map_bytes[0], size_t{8} << 20);  // several 2 MiB blocks
+  for (size_t t = 1; t < runs.size(); ++t) {
+    const FilterRun& b = runs[t];
+    ASSERT_EQ(a.filter.size(), b.filter.size());
+    for (size_t i = 0; i < a.filter.size(); ++i) {
+      ASSERT_EQ(a.filter[i].north, b.filter[i].north) << "threads " << t + 1 << " row " << i;
+      ASSERT_EQ(a.filter[i].east, b.filter[i].east) << "threads " << t + 1 << " row " << i;
+      ASSERT_EQ(a.filter[i].heading, b.filter[i].heading) << "threads " << t + 1 << " row " << i;
+    }
+    ASSERT_EQ(a.events.size(), b.events.size()) << "threads " << t + 1;
+    for (size_t k = 0; k < a.events.size(); ++k) {
+      ASSERT_EQ(a.events[k].row, b.events[k].row);
+      ASSERT_EQ(a.events[k].particle, b.events[k].particle);
+      ASSERT_EQ(a.events[k].accepted, b.events[k].accepted);
+      ASSERT_EQ(a.events[k].weight, b.events[k].weight);
+    }
+    ASSERT_EQ(a.best_closures.size(), b.best_closures.size());
+    for (size_t k = 0; k < a.best_closures.size(); ++k) {
+      EXPECT_EQ(a.best_closures[k].row, b.best_closures[k].row);
+      EXPECT_EQ(a.best_closures[k].matched_row, b.best_closures[k].matched_row);
+    }
+    EXPECT_EQ(a.resamplings, b.resamplings);
+    EXPECT_EQ(a.neff, b.neff);
+    EXPECT_EQ(history_ids[0], history_ids[t]) << "threads " << t + 1;
+  }
+}
+
 TEST(ParticleFilterTest, ClosuresRaiseWeightsAndFilterBeatsDeadReckoningOnLaps) {
   // Laps of one circuit with a heading drift: accepted closures must appear, resampling must
   // happen, and the terrain map must hold averaged bank values close to the true profile.
