@@ -12,10 +12,14 @@ target_compile_definitions(wheelslam PRIVATE WHEELSLAM_VERSION="${PROJECT_VERSIO
 find_package(Threads REQUIRED)
 target_link_libraries(wheelslam PRIVATE wheelslam::common CLI11::CLI11 nlohmann_json::nlohmann_json
                       Threads::Threads)
-foreach(module frontend backend simulation)
+foreach(module frontend simulation)
   if(TARGET wheelslam_${module})
     target_link_libraries(wheelslam PRIVATE wheelslam::${module})
   endif()
 endforeach()
+# The Ceres solver is loaded at run time from libwheelslam_solver.so beside the executable
+# (backend/solver_module.h): the program itself links the Ceres-free part of the back-end only.
+target_link_libraries(wheelslam PRIVATE wheelslam::backend_core)
+add_dependencies(wheelslam wheelslam_solver)
 # The executable lands at build/wheelslam.
 set_target_properties(wheelslam PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

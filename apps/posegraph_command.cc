@@ -9,6 +9,7 @@
 #include "backend/false_loops.h"
 #include "backend/g2o_io.h"
 #include "backend/pose_graph.h"
+#include "backend/solver_module.h"
 #include "backend/trajectory_metrics.h"
 #include "common/angles.h"
 #include "common/error.h"
@@ -52,19 +53,10 @@ int RunPosegraph(const PosegraphArgs& args) {
   if (!args.ground_truth.empty()) truth = backend::ReadGroundTruthPoses(args.ground_truth, graph);
   const int added = backend::AddRandomFalseLoops(&graph, args.false_loops, args.seed);
 
-  backend::PoseGraph pose_graph(options);
-  for (size_t i = 0; i < graph.poses.size(); ++i) {
-    pose_graph.AddNode(graph.poses[i]);
-    if (graph.fixed[i]) pose_graph.SetFixed(static_cast<int>(i), true);
-  }
-  // With FIX lines the file chooses the gauge; otherwise the first node stays fixed.
-  const bool any_fixed =
-      std::find(graph.fixed.begin(), graph.fixed.end(), true) != graph.fixed.end();
-  if (any_fixed && !graph.fixed[0]) pose_graph.SetFixed(0, false);
-  for (const auto& edge : graph.edges) pose_graph.AddConstraint(edge);
-
-  const backend::PoseGraphSummary summary = pose_graph.Solve();
-  const std::vector<common::Pose2> solution = pose_graph.poses();
+  const backend::G2oSolution solved =
+      backend::LoadSolverModule().solve_g2o(graph, options);  // Ceres lives in the module
+  const backend::PoseGraphSummary& summary = solved.summary;
+  const std::vector<common::Pose2>& solution = solved.poses;
 
   std::filesystem::path out_path(args.output);
   common::OutputSet outputs(out_path.has_parent_path() ? out_path.parent_path().string() : ".");

@@ -22,6 +22,7 @@
 #include "apps/frontend_options.h"
 #include "backend/smoother.h"
 #include "backend/smoother_io.h"
+#include "backend/solver_module.h"
 #include "common/config.h"
 #include "common/dead_reckoning.h"
 #include "common/dr_io.h"
@@ -287,7 +288,7 @@ int Run(const RunArguments& args) {
   // The back-end smooths the whole history each time the best lineage's closures change.
   std::unique_ptr<backend::Smoother> smoother;
   if (backend_options.enabled) {
-    smoother = std::make_unique<backend::Smoother>(
+    smoother = backend::LoadSolverModule().make_smoother(  // Ceres lives in the module
         backend_options, dr.rows, num_rows, options.frontend.initial_heading,
         options.frontend.motion.distance_std_ratio, options.frontend.motion.heading_increment_std);
   }

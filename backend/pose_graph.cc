@@ -15,44 +15,6 @@
 #include "common/error.h"
 
 namespace wheelslam::backend {
-namespace {
-
-[[noreturn]] void Invalid(const std::string& key, double value, const std::string& constraint) {
-  std::ostringstream out;
-  out << "key " << key << ": " << value << " " << constraint;
-  throw common::ConfigError(out.str());
-}
-
-}  // namespace
-
-void PoseGraphOptions::Validate() const {
-  if (!(loop_loss_scale > 0.0)) Invalid("backend.robust.scale", loop_loss_scale, "must be > 0");
-  if (!(rejection_chi2 > 0.0)) {
-    Invalid("backend.robust.rejection_chi2", rejection_chi2, "must be > 0");
-  }
-  if (max_rejection_rounds < 1) {
-    Invalid("backend.robust.max_rejection_rounds", max_rejection_rounds, "must be >= 1");
-  }
-  if (!(gnc_quantile > 0.0 && gnc_quantile <= 1.0)) {
-    Invalid("backend.robust.gnc_quantile", gnc_quantile, "must be in (0, 1]");
-  }
-  if (!(gnc_factor > 1.0)) Invalid("backend.robust.gnc_factor", gnc_factor, "must be > 1");
-  if (gnc_stage_iterations < 1) {
-    Invalid("backend.robust.gnc_stage_iterations", gnc_stage_iterations, "must be >= 1");
-  }
-  if (max_iterations < 1) Invalid("backend.solver.max_iterations", max_iterations, "must be >= 1");
-  if (!(function_tolerance > 0.0)) {
-    Invalid("backend.solver.function_tolerance", function_tolerance, "must be > 0");
-  }
-  if (!(gradient_tolerance > 0.0)) {
-    Invalid("backend.solver.gradient_tolerance", gradient_tolerance, "must be > 0");
-  }
-  if (!(parameter_tolerance > 0.0)) {
-    Invalid("backend.solver.parameter_tolerance", parameter_tolerance, "must be > 0");
-  }
-  if (num_threads < 1) Invalid("backend.solver.num_threads", num_threads, "must be >= 1");
-}
-
 PoseGraph::PoseGraph(const PoseGraphOptions& options) : options_(options) { options_.Validate(); }
 
 int PoseGraph::AddNode(const common::Pose2& initial_guess) {

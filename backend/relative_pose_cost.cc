@@ -51,16 +51,5 @@ bool RelativePoseCost::Evaluate(double const* const* parameters, double* residua
   return true;
 }
 
-bool UpperCholesky(const Eigen::Matrix3d& information, Eigen::Matrix3d* upper) {
-  if (!information.allFinite()) return false;
-  if (!information.isApprox(information.transpose(), 1e-9)) return false;
-  const Eigen::LLT<Eigen::Matrix3d> llt(information);
-  if (llt.info() != Eigen::Success) return false;
-  *upper = llt.matrixU();
-  // LLT succeeds on some semi-definite inputs up to rounding; demand a usable condition.
-  const double min_diag = upper->diagonal().minCoeff();
-  if (!(min_diag > 0.0) || min_diag < 1e-12 * upper->diagonal().maxCoeff()) return false;
-  return true;
-}
 
 }  // namespace wheelslam::backend

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 
+#include "backend/se2_covariance.h"  // UpperCholesky
 #include "common/pose2.h"
 
 namespace wheelslam::backend {
@@ -38,8 +39,5 @@ class RelativePoseCost final : public ceres::SizedCostFunction<3, 3, 3> {
   Eigen::Matrix3d sqrt_information_;
 };
 
-/// The upper Cholesky factor U of a symmetric positive-definite information matrix (I = U^T U).
-/// Returns false when `information` is not symmetric positive definite.
-bool UpperCholesky(const Eigen::Matrix3d& information, Eigen::Matrix3d* upper);
 
 }  // namespace wheelslam::backend

@@ -5,35 +5,6 @@
 
 namespace wheelslam::backend {
 
-bool ParseLossKind(const std::string& text, LossKind* kind) {
-  if (text == "none") {
-    *kind = LossKind::kNone;
-  } else if (text == "huber") {
-    *kind = LossKind::kHuber;
-  } else if (text == "cauchy") {
-    *kind = LossKind::kCauchy;
-  } else if (text == "dcs") {
-    *kind = LossKind::kDcs;
-  } else {
-    return false;
-  }
-  return true;
-}
-
-std::string LossKindName(LossKind kind) {
-  switch (kind) {
-    case LossKind::kNone:
-      return "none";
-    case LossKind::kHuber:
-      return "huber";
-    case LossKind::kCauchy:
-      return "cauchy";
-    case LossKind::kDcs:
-      return "dcs";
-  }
-  return "?";
-}
-
 void DcsLoss::Evaluate(double s, double rho[3]) const {
   if (s <= phi_) {
     rho[0] = s;

@@ -22,4 +22,8 @@ UncertainPose2 ComposeUncertain(const UncertainPose2& a, const UncertainPose2& b
 /// a^-1: Sigma = J Sa J^T with J = [-R^T  (y', -x')^T; 0 0 -1], (x', y') the inverse's position.
 UncertainPose2 InverseUncertain(const UncertainPose2& a);
 
+/// The upper Cholesky factor U of a symmetric positive-definite information matrix (I = U^T U).
+/// Returns false when `information` is not symmetric positive definite.
+bool UpperCholesky(const Eigen::Matrix3d& information, Eigen::Matrix3d* upper);
+
 }  // namespace wheelslam::backend

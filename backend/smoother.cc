@@ -16,12 +16,6 @@
 namespace wheelslam::backend {
 namespace {
 
-[[noreturn]] void Invalid(const std::string& key, double value, const std::string& constraint) {
-  std::ostringstream out;
-  out << "key " << key << ": " << value << " " << constraint;
-  throw common::ConfigError(out.str());
-}
-
 Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
   const Eigen::Matrix3d inv = m.inverse();
   return 0.5 * (inv + inv.transpose());
@@ -29,60 +23,8 @@ Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
 
 }  // namespace
 
-void BackendOptions::Validate() const {
-  if (keyframe_spacing_rows < 1) {
-    Invalid("backend.keyframe_spacing_rows", keyframe_spacing_rows, "must be >= 1");
-  }
-  if (final_keyframe_spacing_rows < 1) {
-    Invalid("backend.final_keyframe_spacing_rows", final_keyframe_spacing_rows, "must be >= 1");
-  }
-  if (!(min_distance_std_m > 0.0)) {
-    Invalid("backend.odometry.min_distance_std_m", min_distance_std_m, "must be > 0");
-  }
-  if (!(min_heading_increment_std_rad > 0.0)) {
-    Invalid("backend.odometry.min_heading_increment_std_deg",
-            common::RadToDeg(min_heading_increment_std_rad), "must be > 0");
-  }
-  if (!(lateral_std_m > 0.0))
-    Invalid("backend.odometry.lateral_std_m", lateral_std_m, "must be > 0");
-  if (!(heading_scale_std_ratio >= 0.0)) {
-    Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio, "must be >= 0");
-  }
-  const ConstraintModelOptions& c = constraint;
-  if (c.sequence_length < 3) {
-    Invalid("backend.constraint.sequence_length", c.sequence_length, "must be >= 3");
-  }
-  if (c.max_lag_rows < 0)
-    Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be >= 0");
-  if (c.pairs < 1) Invalid("backend.constraint.pairs", c.pairs, "must be >= 1");
-  if (c.pair_spacing_rows < 1) {
-    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows, "must be >= 1");
-  }
-  if ((c.pairs - 1) * c.pair_spacing_rows >= c.sequence_length) {
-    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows,
-            "must keep (pairs - 1) * spacing below backend.constraint.sequence_length (" +
-                std::to_string(c.sequence_length) + ") with " + std::to_string(c.pairs) + " pairs");
-  }
-  if (!(c.along_track_std_m > 0.0)) {
-    Invalid("backend.constraint.along_track_std_m", c.along_track_std_m, "must be > 0");
-  }
-  if (!(c.cross_track_std_m > 0.0)) {
-    Invalid("backend.constraint.cross_track_std_m", c.cross_track_std_m, "must be > 0");
-  }
-  if (!(c.heading_std_rad > 0.0)) {
-    Invalid("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad),
-            "must be > 0");
-  }
-  graph.Validate();
-  if (!(incremental_function_tolerance > 0.0)) {
-    Invalid("backend.solver.incremental_function_tolerance", incremental_function_tolerance,
-            "must be > 0");
-  }
-  if (incremental_max_iterations < 1) {
-    Invalid("backend.solver.incremental_max_iterations", incremental_max_iterations,
-            "must be >= 1");
-  }
-}
+
+Smoother::~Smoother() = default;
 
 Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRow>& rows,
                    int num_rows, double initial_heading_rad, double distance_std_ratio,

@@ -98,6 +98,8 @@ struct LoopReport {
   bool rejected = false;
 };
 
+/// Update, Finish and the destructor are virtual so that a program can drive a Smoother made by
+/// the dynamically loaded solver module (solver_module.h) without linking Ceres itself.
 class Smoother {
  public:
   /// `rows`: the whole DR file; `num_rows`: how many the front-end processes (data_fraction);
@@ -106,15 +108,18 @@ class Smoother {
   /// Throws common::ConfigError for invalid options, std::invalid_argument for bad sizes.
   Smoother(const BackendOptions& options, const std::vector<common::DrRow>& rows, int num_rows,
            double initial_heading_rad, double distance_std_ratio, double heading_increment_std_rad);
+  virtual ~Smoother();
+  Smoother(Smoother&&) = default;
+  Smoother& operator=(Smoother&&) = default;
 
   /// Called after the front-end processed `row`, with ALL accepted closures in the lineage of
   /// the current best particle, ordered by row. If the set differs from the previous call (new
   /// closures or a lineage switch) the loop set is rebuilt and the graph over rows [0, row]
   /// re-solved, warm-started from the previous solution. Returns true if it solved.
-  bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures);
+  virtual bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures);
 
   /// The final solve over all num_rows rows; fills poses(), loops() and covariances().
-  void Finish(const std::vector<common::LoopClosure>& best_lineage_closures);
+  virtual void Finish(const std::vector<common::LoopClosure>& best_lineage_closures);
 
   /// One smoothed pose per processed row (valid after Finish()).
   const std::vector<common::Pose2>& poses() const { return poses_; }

@@ -8,3 +8,5 @@ add_library(wheelslam_common
 add_library(wheelslam::common ALIAS wheelslam_common)
 target_include_directories(wheelslam_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(wheelslam_common PUBLIC Eigen3::Eigen yaml-cpp)
+# Also linked into the solver module (backend/CMakeLists.txt).
+set_target_properties(wheelslam_common PROPERTIES POSITION_INDEPENDENT_CODE ON)

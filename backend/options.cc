@@ -1,0 +1,136 @@
+// The back-end's option checks and names: no Ceres symbols here, so that a program can read and
+// validate back-end settings without linking the solver (see solver_module.h).
+#include <sstream>
+#include <string>
+
+#include "backend/pose_graph.h"
+#include "backend/robust_loss.h"
+#include "backend/smoother.h"
+#include "common/angles.h"
+#include "common/error.h"
+
+namespace wheelslam::backend {
+namespace {
+
+[[noreturn]] void Invalid(const std::string& key, double value, const std::string& constraint) {
+  std::ostringstream out;
+  out << "key " << key << ": " << value << " " << constraint;
+  throw common::ConfigError(out.str());
+}
+
+}  // namespace
+
+bool ParseLossKind(const std::string& text, LossKind* kind) {
+  if (text == "none") {
+    *kind = LossKind::kNone;
+  } else if (text == "huber") {
+    *kind = LossKind::kHuber;
+  } else if (text == "cauchy") {
+    *kind = LossKind::kCauchy;
+  } else if (text == "dcs") {
+    *kind = LossKind::kDcs;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+std::string LossKindName(LossKind kind) {
+  switch (kind) {
+    case LossKind::kNone:
+      return "none";
+    case LossKind::kHuber:
+      return "huber";
+    case LossKind::kCauchy:
+      return "cauchy";
+    case LossKind::kDcs:
+      return "dcs";
+  }
+  return "?";
+}
+
+void PoseGraphOptions::Validate() const {
+  if (!(loop_loss_scale > 0.0)) Invalid("backend.robust.scale", loop_loss_scale, "must be > 0");
+  if (!(rejection_chi2 > 0.0)) {
+    Invalid("backend.robust.rejection_chi2", rejection_chi2, "must be > 0");
+  }
+  if (max_rejection_rounds < 1) {
+    Invalid("backend.robust.max_rejection_rounds", max_rejection_rounds, "must be >= 1");
+  }
+  if (!(gnc_quantile > 0.0 && gnc_quantile <= 1.0)) {
+    Invalid("backend.robust.gnc_quantile", gnc_quantile, "must be in (0, 1]");
+  }
+  if (!(gnc_factor > 1.0)) Invalid("backend.robust.gnc_factor", gnc_factor, "must be > 1");
+  if (gnc_stage_iterations < 1) {
+    Invalid("backend.robust.gnc_stage_iterations", gnc_stage_iterations, "must be >= 1");
+  }
+  if (max_iterations < 1) Invalid("backend.solver.max_iterations", max_iterations, "must be >= 1");
+  if (!(function_tolerance > 0.0)) {
+    Invalid("backend.solver.function_tolerance", function_tolerance, "must be > 0");
+  }
+  if (!(gradient_tolerance > 0.0)) {
+    Invalid("backend.solver.gradient_tolerance", gradient_tolerance, "must be > 0");
+  }
+  if (!(parameter_tolerance > 0.0)) {
+    Invalid("backend.solver.parameter_tolerance", parameter_tolerance, "must be > 0");
+  }
+  if (num_threads < 1) Invalid("backend.solver.num_threads", num_threads, "must be >= 1");
+}
+
+
+void BackendOptions::Validate() const {
+  if (keyframe_spacing_rows < 1) {
+    Invalid("backend.keyframe_spacing_rows", keyframe_spacing_rows, "must be >= 1");
+  }
+  if (final_keyframe_spacing_rows < 1) {
+    Invalid("backend.final_keyframe_spacing_rows", final_keyframe_spacing_rows, "must be >= 1");
+  }
+  if (!(min_distance_std_m > 0.0)) {
+    Invalid("backend.odometry.min_distance_std_m", min_distance_std_m, "must be > 0");
+  }
+  if (!(min_heading_increment_std_rad > 0.0)) {
+    Invalid("backend.odometry.min_heading_increment_std_deg",
+            common::RadToDeg(min_heading_increment_std_rad), "must be > 0");
+  }
+  if (!(lateral_std_m > 0.0))
+    Invalid("backend.odometry.lateral_std_m", lateral_std_m, "must be > 0");
+  if (!(heading_scale_std_ratio >= 0.0)) {
+    Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio, "must be >= 0");
+  }
+  const ConstraintModelOptions& c = constraint;
+  if (c.sequence_length < 3) {
+    Invalid("backend.constraint.sequence_length", c.sequence_length, "must be >= 3");
+  }
+  if (c.max_lag_rows < 0)
+    Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be >= 0");
+  if (c.pairs < 1) Invalid("backend.constraint.pairs", c.pairs, "must be >= 1");
+  if (c.pair_spacing_rows < 1) {
+    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows, "must be >= 1");
+  }
+  if ((c.pairs - 1) * c.pair_spacing_rows >= c.sequence_length) {
+    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows,
+            "must keep (pairs - 1) * spacing below backend.constraint.sequence_length (" +
+                std::to_string(c.sequence_length) + ") with " + std::to_string(c.pairs) + " pairs");
+  }
+  if (!(c.along_track_std_m > 0.0)) {
+    Invalid("backend.constraint.along_track_std_m", c.along_track_std_m, "must be > 0");
+  }
+  if (!(c.cross_track_std_m > 0.0)) {
+    Invalid("backend.constraint.cross_track_std_m", c.cross_track_std_m, "must be > 0");
+  }
+  if (!(c.heading_std_rad > 0.0)) {
+    Invalid("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad),
+            "must be > 0");
+  }
+  graph.Validate();
+  if (!(incremental_function_tolerance > 0.0)) {
+    Invalid("backend.solver.incremental_function_tolerance", incremental_function_tolerance,
+            "must be > 0");
+  }
+  if (incremental_max_iterations < 1) {
+    Invalid("backend.solver.incremental_max_iterations", incremental_max_iterations,
+            "must be >= 1");
+  }
+}
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,48 @@
+// Loading the solver module (solver_module.h): no Ceres symbols here.
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <climits>
+#include <filesystem>
+#include <mutex>
+#include <stdexcept>
+
+#include "backend/solver_module.h"
+
+namespace wheelslam::backend {
+namespace {
+
+std::string BesideExecutable(const char* name) {
+  char buffer[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buffer, sizeof buffer - 1);
+  if (n <= 0) return name;  // dlopen's own search then
+  buffer[n] = '\0';
+  return (std::filesystem::path(buffer).parent_path() / name).string();
+}
+
+}  // namespace
+
+const SolverModule& LoadSolverModule(const std::string& module_path) {
+  static std::mutex mutex;
+  static const SolverModule* loaded = nullptr;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (loaded != nullptr) return *loaded;
+  const std::string path = module_path.empty() ? BesideExecutable(kSolverModuleName) : module_path;
+  void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (handle == nullptr) {
+    throw std::runtime_error("cannot load the solver module " + path + ": " + dlerror() +
+                             " (it is built beside the wheelslam executable; runs with "
+                             "backend.enabled=false do not need it)");
+  }
+  using Entry = const SolverModule* (*)();
+  auto entry = reinterpret_cast<Entry>(dlsym(handle, "wheelslam_solver_module"));
+  const SolverModule* module = entry != nullptr ? entry() : nullptr;
+  if (module == nullptr || module->abi_version != SolverModule::kAbiVersion ||
+      module->make_smoother == nullptr || module->solve_g2o == nullptr) {
+    throw std::runtime_error(path + ": not a solver module of this build (rebuild wheelslam)");
+  }
+  loaded = module;  // stays loaded for the life of the process
+  return *loaded;
+}
+
+}  // namespace wheelslam::backend
