@@ -94,6 +94,35 @@ class CliTest : public ::testing::Test {
   std::vector<common::DrRow> good_rows_;
 };
 
+TEST_F(CliTest, SolverModuleIsLoadedOnlyWhenTheBackEndRuns) {
+  // The program alone, without libwheelslam_solver.so beside it: front-end runs work, back-end
+  // runs fail with one line naming the module, and leave nothing behind.
+  const fs::path lone = dir_ / "lone";
+  fs::create_directories(lone);
+  fs::copy_file(WHEELSLAM_EXE_PATH, lone / "wheelslam");
+  auto run = [&](const std::string& args) {
+    const std::string command = (lone / "wheelslam").string() + " " + args + " 2>" +
+                                Path("lone_err") + " >/dev/null";
+    const int status = std::system(command.c_str());
+    return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, Slurp(Path("lone_err")));
+  };
+  const auto front = run(Run(Path("good.bin")) + " --set backend.enabled=false --output " +
+                         Path("front"));
+  EXPECT_EQ(front.first, 0) << front.second;
+  EXPECT_TRUE(fs::exists(dir_ / "front" / "trajectory_filter.tum"));
+  const auto back = run(Run(Path("good.bin")) + " --set backend.enabled=true --output " +
+                        Path("back"));
+  EXPECT_EQ(back.first, 1) << back.second;
+  EXPECT_NE(back.second.find("libwheelslam_solver.so"), std::string::npos) << back.second;
+  EXPECT_EQ(std::count(back.second.begin(), back.second.end(), '\n'), 1) << back.second;
+  EXPECT_FALSE(fs::exists(dir_ / "back"));
+  // Beside the built program, the same run smooths.
+  const Result built = RunCli(Run(Path("good.bin")) + " --set backend.enabled=true --output " +
+                              Path("built"));
+  EXPECT_EQ(built.exit_code, 0) << built.err;
+  EXPECT_TRUE(fs::exists(dir_ / "built" / "trajectory_smoothed.tum"));
+}
+
 TEST_F(CliTest, GoodRunWritesEveryOutputAndSameSeedSameBytes) {
   const Result a = RunCli(Run(Path("good.bin")) + " --seed 4 --trace --output " + Path("a"));
   ASSERT_EQ(a.exit_code, 0) << a.err;
