@@ -37,8 +37,13 @@ const SolverModule& LoadSolverModule(const std::string& module_path) {
   using Entry = const SolverModule* (*)();
   auto entry = reinterpret_cast<Entry>(dlsym(handle, "wheelslam_solver_module"));
   const SolverModule* module = entry != nullptr ? entry() : nullptr;
-  if (module == nullptr || module->abi_version != SolverModule::kAbiVersion ||
-      module->make_smoother == nullptr || module->solve_g2o == nullptr) {
+  const SolverModule expected;
+  if (module == nullptr || module->abi_version != expected.abi_version ||
+      module->smoother_size != expected.smoother_size ||
+      module->backend_options_size != expected.backend_options_size ||
+      module->g2o_graph_size != expected.g2o_graph_size || module->make_smoother == nullptr ||
+      module->solve_g2o == nullptr) {
+    dlclose(handle);
     throw std::runtime_error(path + ": not a solver module of this build (rebuild wheelslam)");
   }
   loaded = module;  // stays loaded for the life of the process

@@ -28,6 +28,10 @@ G2oSolution SolveG2oGraph(const G2oGraph& graph, const PoseGraphOptions& options
 struct SolverModule {
   static constexpr int kAbiVersion = 1;
   int abi_version = kAbiVersion;
+  // The layouts the program relies on (it reads a module-made Smoother's members inline).
+  size_t smoother_size = sizeof(Smoother);
+  size_t backend_options_size = sizeof(BackendOptions);
+  size_t g2o_graph_size = sizeof(G2oGraph);
   std::unique_ptr<Smoother> (*make_smoother)(const BackendOptions& options,
                                              const std::vector<common::DrRow>& rows, int num_rows,
                                              double initial_heading_rad, double distance_std_ratio,
@@ -36,8 +40,9 @@ struct SolverModule {
 };
 
 /// The module's table, loaded on the first call from `module_path` (default: the file
-/// kSolverModuleName beside the running executable). Throws std::runtime_error naming the file
-/// when it cannot be loaded or does not match this build.
+/// kSolverModuleName beside the running executable; later calls return the loaded table).
+/// Throws std::runtime_error naming the file when it cannot be loaded or does not match this
+/// build.
 const SolverModule& LoadSolverModule(const std::string& module_path = "");
 
 constexpr const char* kSolverModuleName = "libwheelslam_solver.so";

@@ -70,8 +70,8 @@ uint32_t ParticleFilter::PushClosure(int pool_index, uint32_t parent,
     if (pool.nodes.size() >= (size_t{1} << kClosurePoolShift)) {
       throw std::length_error("closure histories: a pool is full (2^28 closures alive)");
     }
+    pool.mark.Grow();  // first: if the nodes cannot grow, the extra mark is harmless
     slot = static_cast<uint32_t>(pool.nodes.Grow());
-    pool.mark.Grow();
   }
   pool.nodes[slot] = {closure, parent, particle};
   pool.mark[slot] = 0;
@@ -118,6 +118,8 @@ ParticleFilter::ParticleFilter(const FrontendOptions& options,
   options_.Validate();
   if (!draws_) draws_ = std::make_shared<SeededDrawSource>(options_.seed);
   particles_.resize(options_.particles);
+  weights_.assign(options_.particles, 1.0 / options_.particles);
+  poses_.assign(options_.particles, {0.0, 0.0, options_.initial_heading});
   windows_.assign(static_cast<size_t>(options_.particles) * options_.loop.window, -1.0);
   scratch_u_.resize(options_.particles);
   scratch_cumulative_.resize(options_.particles);
