@@ -93,20 +93,15 @@ class Rng {
   double Uniform() { return static_cast<double>(NextU64() >> 11) * 0x1.0p-53; }
 
   /// A standard normal draw: the ziggurat method (layer from the low 7 bits, position from the
-  /// high 53 bits of one 64-bit draw; about 1 % of draws take the wedge or tail branch).
+  /// high 53 bits of one 64-bit draw; about 1 % of draws take the wedge or tail branch, kept out
+  /// of line so that the common case is a handful of instructions).
   double Normal() {
     const internal::ZigguratTables& z = internal::Ziggurat();
-    for (;;) {
-      const uint64_t bits = NextU64();
-      const int i = static_cast<int>(bits & 0x7F);
-      const double u = 2.0 * (static_cast<double>(bits >> 11) * 0x1.0p-53) - 1.0;  // [-1, 1)
-      if (std::abs(u) < z.ratio[i]) return u * z.x[i];
-      if (i == 0) return Tail(internal::ZigguratTables::kR, u < 0.0);
-      const double x = u * z.x[i];
-      const double f0 = PortableExp(-0.5 * (z.x[i] * z.x[i] - x * x));
-      const double f1 = PortableExp(-0.5 * (z.x[i + 1] * z.x[i + 1] - x * x));
-      if (f1 + Uniform() * (f0 - f1) < 1.0) return x;
-    }
+    const uint64_t bits = NextU64();
+    const int i = static_cast<int>(bits & 0x7F);
+    const double u = 2.0 * (static_cast<double>(bits >> 11) * 0x1.0p-53) - 1.0;  // [-1, 1)
+    if (std::abs(u) < z.ratio[i]) return u * z.x[i];
+    return NormalBeyondRectangle(i, u);
   }
   /// Two independent standard normal draws.
   void NormalPair(double* z1, double* z2) {
@@ -115,6 +110,23 @@ class Rng {
   }
 
  private:
+  // The rest of the ziggurat loop for a draw (i, u) outside its layer's rectangle: the tail for
+  // the bottom layer, the wedge test otherwise, and fresh draws until one is accepted.
+  __attribute__((noinline)) double NormalBeyondRectangle(int i, double u) {
+    const internal::ZigguratTables& z = internal::Ziggurat();
+    for (;;) {
+      if (i == 0) return Tail(internal::ZigguratTables::kR, u < 0.0);
+      const double x = u * z.x[i];
+      const double f0 = PortableExp(-0.5 * (z.x[i] * z.x[i] - x * x));
+      const double f1 = PortableExp(-0.5 * (z.x[i + 1] * z.x[i + 1] - x * x));
+      if (f1 + Uniform() * (f0 - f1) < 1.0) return x;
+      const uint64_t bits = NextU64();
+      i = static_cast<int>(bits & 0x7F);
+      u = 2.0 * (static_cast<double>(bits >> 11) * 0x1.0p-53) - 1.0;
+      if (std::abs(u) < z.ratio[i]) return u * z.x[i];
+    }
+  }
+
   // Marsaglia's tail method beyond r.
   double Tail(double r, bool negative) {
     double x, y;
