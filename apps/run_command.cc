@@ -103,40 +103,32 @@ nlohmann::json YamlToJson(const YAML::Node& node) {
   return s;
 }
 
-void AppendPoseColumns(std::string* out, const common::Pose2& p) {
-  *out += ',';
-  common::AppendFixed(out, p.north, 9);
-  *out += ',';
-  common::AppendFixed(out, p.east, 9);
-  *out += ',';
-  common::AppendFixed(out, p.heading, 12);
-}
-
-// trajectories.csv: row, time, then north, east, heading of each named trajectory (formatted in
-// pieces through one small buffer, like WriteTum).
+// trajectories.csv: row, time, then north, east, heading of each named trajectory.
 void WriteTrajectoriesCsv(
     std::ostream& out,
     const std::vector<std::pair<std::string, const common::Trajectory*>>& columns) {
-  constexpr size_t kFlushAt = size_t{1} << 16;
-  std::string csv = "row,time";
+  common::TextWriter csv(out);
+  csv.Text("row,time");
   for (const auto& [name, trajectory] : columns) {
-    csv += "," + name + "_north," + name + "_east," + name + "_heading";
+    csv.Text("," + name + "_north," + name + "_east," + name + "_heading");
   }
-  csv += '\n';
-  csv.reserve(kFlushAt + 1024);
+  csv.Char('\n');
   const common::Trajectory& first = *columns.front().second;
   for (size_t i = 0; i < first.size(); ++i) {
-    csv += std::to_string(i);
-    csv += ',';
-    common::AppendFixed(&csv, first.times[i], 6);
-    for (const auto& column : columns) AppendPoseColumns(&csv, column.second->poses[i]);
-    csv += '\n';
-    if (csv.size() >= kFlushAt) {
-      out.write(csv.data(), static_cast<std::streamsize>(csv.size()));
-      csv.clear();
+    csv.Int(static_cast<long long>(i));
+    csv.Char(',');
+    csv.Fixed(first.times[i], 6);
+    for (const auto& column : columns) {
+      const common::Pose2& p = column.second->poses[i];
+      csv.Char(',');
+      csv.Fixed(p.north, 9);
+      csv.Char(',');
+      csv.Fixed(p.east, 9);
+      csv.Char(',');
+      csv.Fixed(p.heading, 12);
     }
+    csv.Char('\n');
   }
-  out.write(csv.data(), static_cast<std::streamsize>(csv.size()));
 }
 
 // loops.csv without the back-end: the best lineage's closures as accepted.

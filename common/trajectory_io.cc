@@ -1,10 +1,12 @@
 #include "common/trajectory_io.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdarg>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 
 namespace wheelslam::common {
 
@@ -23,7 +25,7 @@ std::string Format(const char* fmt, ...) {
   return big;
 }
 
-void AppendFixed(std::string* out, double value, int precision) {
+char* TextWriter::FixedChars(char* out, double value, int precision) {
   // Fast path: the value scaled to an integer of at most 2^53 prints exactly as that integer with
   // the point put in (rounded half away from zero, like printf up to ties of the last digit).
   static constexpr double kPowers[] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
@@ -32,12 +34,13 @@ void AppendFixed(std::string* out, double value, int precision) {
     const double scaled = std::abs(value) * kPowers[precision];
     if (scaled < 9.0e15) {
       uint64_t units = static_cast<uint64_t>(scaled + 0.5);
-      // Digits two at a time from a table (the loop runs for every number of every output row).
+      // Digits two at a time from a table (this runs for every number of every output row),
+      // right to left into a scratch, then copied.
       static constexpr char kPairs[] =
           "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
           "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
           "8081828384858687888990919293949596979899";
-      char buffer[32];
+      char buffer[40];
       char* end = buffer + sizeof buffer;
       char* p = end;
       int k = 0;
@@ -62,18 +65,47 @@ void AppendFixed(std::string* out, double value, int precision) {
       }
       if (units > 0 || *p == '.' || p == end) *--p = static_cast<char>('0' + units);
       if (std::signbit(value) && scaled + 0.5 >= 1.0) *--p = '-';
-      out->append(p, end);
-      return;
+      std::memcpy(out, p, static_cast<size_t>(end - p));
+      return out + (end - p);
     }
   }
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value,
-                                    std::chars_format::fixed, precision);
-  if (result.ec == std::errc()) {
-    out->append(buffer, result.ptr);
-  } else {
-    out->append(Format("%.*f", precision, value));  // |value| beyond 1e40: not in our files
+  const auto result = std::to_chars(out, out + kMaxNumberChars, value, std::chars_format::fixed,
+                                    precision);
+  if (result.ec == std::errc()) return result.ptr;
+  // Beyond what fits (a precision above 15 on a huge value): printf, cut to the room there is.
+  const int n = std::snprintf(out, kMaxNumberChars, "%.*f", precision, value);
+  return out + std::min<size_t>(n > 0 ? static_cast<size_t>(n) : 0, kMaxNumberChars - 1);
+}
+
+void AppendFixed(std::string* out, double value, int precision) {
+  char buffer[TextWriter::kMaxNumberChars];
+  out->append(buffer, TextWriter::FixedChars(buffer, value, precision));
+}
+
+TextWriter::TextWriter(std::ostream& out) : out_(out), buffer_(new char[kCapacity]) {}
+
+TextWriter::~TextWriter() { Flush(); }
+
+void TextWriter::Flush() {
+  if (size_ > 0) out_.write(buffer_.get(), static_cast<std::streamsize>(size_));
+  size_ = 0;
+}
+
+void TextWriter::Text(std::string_view text) {
+  if (text.size() > kCapacity) {
+    Flush();
+    out_.write(text.data(), static_cast<std::streamsize>(text.size()));
+    return;
   }
+  Room(text.size());
+  std::memcpy(buffer_.get() + size_, text.data(), text.size());
+  size_ += text.size();
+}
+
+void TextWriter::Int(long long value) {
+  Room(24);
+  size_ = static_cast<size_t>(
+      std::to_chars(buffer_.get() + size_, buffer_.get() + size_ + 24, value).ptr - buffer_.get());
 }
 
 void AppendGeneral(std::string* out, double value, int precision) {
@@ -87,30 +119,22 @@ void AppendGeneral(std::string* out, double value, int precision) {
 }
 
 void WriteTum(std::ostream& out, const Trajectory& trajectory) {
-  // Formatted in pieces through one small buffer: a whole-file string would be faulted in page
-  // by page only to be copied once.
-  constexpr size_t kFlushAt = size_t{1} << 16;
-  std::string text = "# time x(north) y(east) z qx qy qz qw\n";
-  text.reserve(kFlushAt + 256);
+  TextWriter text(out);
+  text.Text("# time x(north) y(east) z qx qy qz qw\n");
   for (size_t i = 0; i < trajectory.size(); ++i) {
     const Pose2& p = trajectory.poses[i];
-    AppendFixed(&text, trajectory.times[i], 6);
-    text += ' ';
-    AppendFixed(&text, p.north, 9);
-    text += ' ';
-    AppendFixed(&text, p.east, 9);
-    text += " 0 0 0 ";
+    text.Fixed(trajectory.times[i], 6);
+    text.Char(' ');
+    text.Fixed(p.north, 9);
+    text.Char(' ');
+    text.Fixed(p.east, 9);
+    text.Text(" 0 0 0 ");
     // Rotation by the heading about z: q = (0, 0, sin(h/2), cos(h/2)).
-    AppendFixed(&text, std::sin(0.5 * p.heading), 12);
-    text += ' ';
-    AppendFixed(&text, std::cos(0.5 * p.heading), 12);
-    text += '\n';
-    if (text.size() >= kFlushAt) {
-      out.write(text.data(), static_cast<std::streamsize>(text.size()));
-      text.clear();
-    }
+    text.Fixed(std::sin(0.5 * p.heading), 12);
+    text.Char(' ');
+    text.Fixed(std::cos(0.5 * p.heading), 12);
+    text.Char('\n');
   }
-  out.write(text.data(), static_cast<std::streamsize>(text.size()));
 }
 
 }  // namespace wheelslam::common

@@ -1,8 +1,11 @@
 // Trajectory output in the TUM format (time x y z qx qy qz qw), x = north, y = east, z = 0.
 #pragma once
 
+#include <cstddef>
+#include <memory>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "common/pose2.h"
@@ -22,6 +25,44 @@ void AppendFixed(std::string* out, double value, int precision);
 /// Appends `value` in the shortest form that reads back as the same double, or with `precision`
 /// significant digits when given (> 0).
 void AppendGeneral(std::string* out, double value, int precision = 0);
+
+/// Text for a stream, built in one 64 KiB buffer that goes out as it fills (a whole-file string
+/// would be faulted in page by page only to be copied once). Fixed() prints like AppendFixed.
+/// The destructor writes the rest; errors show in the stream's state.
+class TextWriter {
+ public:
+  explicit TextWriter(std::ostream& out);
+  ~TextWriter();
+  TextWriter(const TextWriter&) = delete;
+  TextWriter& operator=(const TextWriter&) = delete;
+
+  void Fixed(double value, int precision) {
+    Room(kMaxNumberChars);
+    size_ = static_cast<size_t>(FixedChars(buffer_.get() + size_, value, precision) - buffer_.get());
+  }
+  void Char(char c) {
+    Room(1);
+    buffer_[size_++] = c;
+  }
+  void Text(std::string_view text);
+  void Int(long long value);
+  void Flush();
+
+  /// The most characters Fixed() writes for one number.
+  static constexpr size_t kMaxNumberChars = 400;
+  /// Writes `value` as AppendFixed does at `out`, which must have kMaxNumberChars of room;
+  /// returns the end.
+  static char* FixedChars(char* out, double value, int precision);
+
+ private:
+  void Room(size_t n) {
+    if (size_ + n > kCapacity) Flush();
+  }
+  static constexpr size_t kCapacity = size_t{1} << 16;
+  std::ostream& out_;
+  std::unique_ptr<char[]> buffer_;
+  size_t size_ = 0;
+};
 
 /// printf-style formatting into a std::string (for the writers' fixed-precision columns).
 std::string Format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));

@@ -58,6 +58,32 @@ TEST(AppendFixedTest, EdgeCases) {
   }
 }
 
+TEST(TextWriterTest, SameTextAsAppendAcrossManyFlushes) {
+  Rng rng(3);
+  std::ostringstream stream;
+  std::string expected;
+  {
+    TextWriter writer(stream);
+    for (int i = 0; i < 30000; ++i) {  // ~600 KB: the 64 KiB buffer goes out several times
+      const double v = (rng.Uniform() - 0.5) * 1e6;
+      const int precision = i % 13;
+      writer.Fixed(v, precision);
+      AppendFixed(&expected, v, precision);
+      writer.Char(',');
+      expected += ',';
+      writer.Int(i - 15000);
+      expected += std::to_string(i - 15000);
+      writer.Text(" | ");
+      expected += " | ";
+    }
+    writer.Text(std::string(70000, 'x'));  // longer than the buffer
+    expected += std::string(70000, 'x');
+    writer.Fixed(1e300, 3);  // beyond the fast path
+    AppendFixed(&expected, 1e300, 3);
+  }
+  EXPECT_EQ(stream.str(), expected);
+}
+
 TEST(TumTest, OneLinePerPoseWithUnitQuaternion) {
   Trajectory t;
   for (int i = 0; i < 5; ++i) {
