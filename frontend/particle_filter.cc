@@ -24,6 +24,8 @@ using Clock = std::chrono::steady_clock;
 // Below this many particles per thread the fork-join overhead (a few microseconds a row)
 // outweighs the parallel work.
 constexpr int kMinParticlesPerThread = 256;
+// Below this many particles every map stays in the caches (prefetching them costs ~3 % then).
+constexpr int kMinParticlesToPrefetch = 1000;
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
@@ -382,6 +384,8 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
   const int threads = static_cast<int>(scratch_.size());
   row_normals_.resize(2 * static_cast<size_t>(n));
   if (i >= options_.loop.sequence_length - 1) CenterCurrentSequence(i);
+  // Prefetching pays once the maps outgrow the caches; below that it is only instructions.
+  const bool prefetch = n >= kMinParticlesToPrefetch;
   auto task = [&](int t) {
     const int begin = static_cast<int>(static_cast<int64_t>(n) * t / threads);
     const int end = static_cast<int>(static_cast<int64_t>(n) * (t + 1) / threads);
@@ -399,7 +403,7 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
                          windows_.data() + static_cast<size_t>(index) * W, &map);
       poses_[index] = p.core.pose;
       if (enters) {
-        maps_.Prefetch(p.map, p.core.prev_cell_north, p.core.prev_cell_east);
+        if (prefetch) maps_.Prefetch(p.map, p.core.prev_cell_north, p.core.prev_cell_east);
         pending.push_back(index);
       }
     }
