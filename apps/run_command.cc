@@ -168,7 +168,7 @@ void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellR
 }
 
 // The back-end's counts, totals and per-solve arrays in summary.json.
-void AddBackendSummary(const backend::Smoother& smoother, nlohmann::json* summary,
+void AddBackendSummary(const backend::SmootherInterface& smoother, nlohmann::json* summary,
                        nlohmann::json* warnings) {
   const backend::SolveStatistics solve = backend::SummarizeSolves(smoother.solves());
   (*summary)["counts"]["loop_constraints"] = solve.num_loops;
@@ -278,7 +278,7 @@ int Run(const RunArguments& args) {
   filtered.times.reserve(num_rows);
   filtered.poses.reserve(num_rows);
   // The back-end smooths the whole history each time the best lineage's closures change.
-  std::unique_ptr<backend::Smoother> smoother;
+  std::unique_ptr<backend::SmootherInterface> smoother;
   if (backend_options.enabled) {
     smoother = backend::LoadSolverModule().make_smoother(  // Ceres lives in the module
         backend_options, dr.rows, num_rows, options.frontend.initial_heading,

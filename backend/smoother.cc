@@ -24,8 +24,6 @@ Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
 }  // namespace
 
 
-Smoother::~Smoother() = default;
-
 Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRow>& rows,
                    int num_rows, double initial_heading_rad, double distance_std_ratio,
                    double heading_increment_std_rad)

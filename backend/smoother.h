@@ -98,9 +98,31 @@ struct LoopReport {
   bool rejected = false;
 };
 
-/// Update, Finish and the destructor are virtual so that a program can drive a Smoother made by
-/// the dynamically loaded solver module (solver_module.h) without linking Ceres itself.
-class Smoother {
+/// What a run drives: a program gets its Smoother from the dynamically loaded solver module
+/// (solver_module.h) and uses it through this interface alone, so that it links no Ceres symbol
+/// (nor the Smoother's type information).
+class SmootherInterface {
+ public:
+  virtual ~SmootherInterface() = default;
+  /// Called after the front-end processed `row`, with ALL accepted closures in the lineage of
+  /// the current best particle, ordered by row. If the set differs from the previous call (new
+  /// closures or a lineage switch) the loop set is rebuilt and the graph over rows [0, row]
+  /// re-solved, warm-started from the previous solution. Returns true if it solved.
+  virtual bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures) = 0;
+  /// The final solve over all num_rows rows; fills poses(), loops() and covariances().
+  virtual void Finish(const std::vector<common::LoopClosure>& best_lineage_closures) = 0;
+  /// One smoothed pose per processed row (valid after Finish()).
+  virtual const std::vector<common::Pose2>& poses() const = 0;
+  /// Each loop constraint as used in the final solve, ordered by closure row.
+  virtual const std::vector<LoopReport>& loops() const = 0;
+  /// Every solve: re-solves during the run, then the final one.
+  virtual const std::vector<SolveReport>& solves() const = 0;
+  /// Per-row marginal covariance (north, east, heading) when compute_covariance (after Finish);
+  /// rows between nodes take their nearer node's covariance plus the odometry's.
+  virtual const std::vector<Eigen::Matrix3d>& covariances() const = 0;
+};
+
+class Smoother final : public SmootherInterface {
  public:
   /// `rows`: the whole DR file; `num_rows`: how many the front-end processes (data_fraction);
   /// `initial_heading_rad` and the front-end's motion noise (distance std = ratio * d;
@@ -108,28 +130,13 @@ class Smoother {
   /// Throws common::ConfigError for invalid options, std::invalid_argument for bad sizes.
   Smoother(const BackendOptions& options, const std::vector<common::DrRow>& rows, int num_rows,
            double initial_heading_rad, double distance_std_ratio, double heading_increment_std_rad);
-  virtual ~Smoother();
-  Smoother(Smoother&&) = default;
-  Smoother& operator=(Smoother&&) = default;
 
-  /// Called after the front-end processed `row`, with ALL accepted closures in the lineage of
-  /// the current best particle, ordered by row. If the set differs from the previous call (new
-  /// closures or a lineage switch) the loop set is rebuilt and the graph over rows [0, row]
-  /// re-solved, warm-started from the previous solution. Returns true if it solved.
-  virtual bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures);
-
-  /// The final solve over all num_rows rows; fills poses(), loops() and covariances().
-  virtual void Finish(const std::vector<common::LoopClosure>& best_lineage_closures);
-
-  /// One smoothed pose per processed row (valid after Finish()).
-  const std::vector<common::Pose2>& poses() const { return poses_; }
-  /// Each loop constraint as used in the final solve, ordered by closure row.
-  const std::vector<LoopReport>& loops() const { return loops_; }
-  /// Every solve: re-solves during the run, then the final one.
-  const std::vector<SolveReport>& solves() const { return solves_; }
-  /// Per-row marginal covariance (north, east, heading) when compute_covariance (after Finish);
-  /// rows between nodes take their nearer node's covariance plus the odometry's.
-  const std::vector<Eigen::Matrix3d>& covariances() const { return covariances_; }
+  bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures) override;
+  void Finish(const std::vector<common::LoopClosure>& best_lineage_closures) override;
+  const std::vector<common::Pose2>& poses() const override { return poses_; }
+  const std::vector<LoopReport>& loops() const override { return loops_; }
+  const std::vector<SolveReport>& solves() const override { return solves_; }
+  const std::vector<Eigen::Matrix3d>& covariances() const override { return covariances_; }
   /// The dead reckoning the graph starts from (one pose per processed row).
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
   int num_rows() const { return num_rows_; }

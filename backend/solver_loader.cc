@@ -39,7 +39,6 @@ const SolverModule& LoadSolverModule(const std::string& module_path) {
   const SolverModule* module = entry != nullptr ? entry() : nullptr;
   const SolverModule expected;
   if (module == nullptr || module->abi_version != expected.abi_version ||
-      module->smoother_size != expected.smoother_size ||
       module->backend_options_size != expected.backend_options_size ||
       module->g2o_graph_size != expected.g2o_graph_size || module->make_smoother == nullptr ||
       module->solve_g2o == nullptr) {

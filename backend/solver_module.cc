@@ -4,7 +4,7 @@
 namespace wheelslam::backend {
 namespace {
 
-std::unique_ptr<Smoother> MakeSmoother(const BackendOptions& options,
+std::unique_ptr<SmootherInterface> MakeSmoother(const BackendOptions& options,
                                        const std::vector<common::DrRow>& rows, int num_rows,
                                        double initial_heading_rad, double distance_std_ratio,
                                        double heading_increment_std_rad) {

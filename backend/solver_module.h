@@ -28,11 +28,10 @@ G2oSolution SolveG2oGraph(const G2oGraph& graph, const PoseGraphOptions& options
 struct SolverModule {
   static constexpr int kAbiVersion = 1;
   int abi_version = kAbiVersion;
-  // The layouts the program relies on (it reads a module-made Smoother's members inline).
-  size_t smoother_size = sizeof(Smoother);
+  // The layouts both sides must agree on.
   size_t backend_options_size = sizeof(BackendOptions);
   size_t g2o_graph_size = sizeof(G2oGraph);
-  std::unique_ptr<Smoother> (*make_smoother)(const BackendOptions& options,
+  std::unique_ptr<SmootherInterface> (*make_smoother)(const BackendOptions& options,
                                              const std::vector<common::DrRow>& rows, int num_rows,
                                              double initial_heading_rad, double distance_std_ratio,
                                              double heading_increment_std_rad) = nullptr;
