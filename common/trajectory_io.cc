@@ -63,7 +63,8 @@ char* TextWriter::FixedChars(char* out, double value, int precision) {
         p[0] = kPairs[2 * pair];
         p[1] = kPairs[2 * pair + 1];
       }
-      if (units > 0 || *p == '.' || p == end) *--p = static_cast<char>('0' + units);
+      // The leading digit; a lone 0 when the integer part is 0 (checked before reading *p).
+      if (units > 0 || p == end || *p == '.') *--p = static_cast<char>('0' + units);
       if (std::signbit(value) && scaled + 0.5 >= 1.0) *--p = '-';
       std::memcpy(out, p, static_cast<size_t>(end - p));
       return out + (end - p);
