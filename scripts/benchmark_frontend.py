@@ -46,8 +46,11 @@ def main() -> int:
     if not args.data.exists():
         print(f"benchmark_frontend.py: shared data absent: {args.data}", file=sys.stderr)
         return 2
-    print(f"| particles | rows | wall median [s] | wall best [s] | peak RSS [MiB] | runs |")
-    print(f"|---:|---:|---:|---:|---:|---:|")
+    # The targets, by (particles, data fraction): wall seconds (median), peak MiB.
+    targets = {("100", "0.5"): (0.070, None), ("10000", "1.0"): (10.0, 2048.0)}
+    file_rows = args.data.stat().st_size // 32 if args.data.suffix == ".bin" else None
+    print(f"| particles | rows | wall median [s] | wall best [s] | peak RSS [MiB] | runs | target |")
+    print(f"|---:|---:|---:|---:|---:|---:|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for case in args.cases.split(","):
             particles, fraction = case.split(":")
@@ -62,8 +65,15 @@ def main() -> int:
                     "--output", os.path.join(tmp, f"run{particles}"), "--quiet"])
                 walls.append(wall)
                 peaks.append(peak)
-            rows = int(11697 * float(fraction))
-            print(f"| {particles} | {rows} | {statistics.median(walls):.3f} | {min(walls):.3f} | {max(peaks):.0f} | {repeat} |")
+            rows = int(file_rows * float(fraction)) if file_rows is not None else "?"
+            median, peak = statistics.median(walls), max(peaks)
+            target = ""
+            if (particles, fraction) in targets:
+                wall_target, peak_target = targets[(particles, fraction)]
+                met = median <= wall_target and (peak_target is None or peak <= peak_target)
+                target = f"<= {wall_target:g} s" + (f", <= {peak_target:g} MiB" if peak_target else "")
+                target += ": met" if met else ": MISSED"
+            print(f"| {particles} | {rows} | {median:.3f} | {min(walls):.3f} | {peak:.0f} | {repeat} | {target} |")
     return 0
 
 
