@@ -1,11 +1,6 @@
 // wheelslam: git-style subcommands (run, simulate, posegraph). Owns the mapping of errors to exit
 // codes: 2 usage or config, 3 input data, 1 anything else (interfaces.md).
-#include <malloc.h>
-#include <sys/mman.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <cstdint>
 #include <iostream>
 #include <memory>
 
@@ -13,6 +8,7 @@
 
 #include "apps/command.h"
 #include "common/error.h"
+#include "common/huge_pages.h"
 
 namespace wheelslam::apps {
 
@@ -25,32 +21,9 @@ const char* Version() { return WHEELSLAM_VERSION; }
 
 }  // namespace wheelslam::apps
 
-namespace {
-
-// A page fault costs about 10 us in a virtual machine, and a run of a few hundred particles
-// touches a few thousand 4 KiB pages of heap. Let the heap grow in 64 MiB steps (reserving
-// address space, not memory), keep large blocks in it rather than in mappings of their own, and
-// advise its first 64 MiB for transparent huge pages: a fault then brings in 2 MiB.
-void PrepareHeap() {
-  constexpr size_t kStep = size_t{64} << 20;
-  constexpr uintptr_t kHuge = uintptr_t{2} << 20;
-  mallopt(M_TOP_PAD, static_cast<int>(kStep));
-  mallopt(M_MMAP_THRESHOLD, static_cast<int>(kStep / 2));
-  mallopt(M_TRIM_THRESHOLD, static_cast<int>(2 * kStep));
-  void* first = std::malloc(kStep / 4);  // more than the heap has free: it grows by the pad
-  const uintptr_t begin = (reinterpret_cast<uintptr_t>(first) + kHuge - 1) & ~(kHuge - 1);
-  const uintptr_t end = reinterpret_cast<uintptr_t>(sbrk(0)) & ~(kHuge - 1);
-#ifdef MADV_HUGEPAGE
-  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#endif
-  std::free(first);
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   using namespace wheelslam;
-  PrepareHeap();
+  common::PrepareHugePageHeap();  // page faults are the run's largest overhead otherwise
   using common::ExitCode;
   CLI::App app{"wheelslam: SLAM with one wheel-mounted IMU (Wheel-SLAM front-end, Ceres back-end)",
                "wheelslam"};

@@ -1,7 +1,10 @@
 #include "common/huge_pages.h"
 
+#include <malloc.h>
 #include <sys/mman.h>
+#include <unistd.h>
 
+#include <cstdlib>
 #include <new>
 
 namespace wheelslam::common {
@@ -18,12 +21,32 @@ void* MapHugePageBlock() {
   if (end > aligned + kHugePageBytes) {
     munmap(reinterpret_cast<void*>(aligned + kHugePageBytes), end - aligned - kHugePageBytes);
   }
-#ifdef MADV_HUGEPAGE
-  madvise(reinterpret_cast<void*>(aligned), kHugePageBytes, MADV_HUGEPAGE);  // advice only
-#endif
-  return reinterpret_cast<void*>(aligned);
+  void* block = reinterpret_cast<void*>(aligned);
+  AdviseHugePages(block, static_cast<char*>(block) + kHugePageBytes);
+  return block;
 }
 
 void UnmapHugePageBlock(void* block) { munmap(block, kHugePageBytes); }
+
+void AdviseHugePages(const void* begin, const void* end) {
+  const uintptr_t first = (reinterpret_cast<uintptr_t>(begin) + kHugePageBytes - 1) &
+                          ~(kHugePageBytes - 1);
+  const uintptr_t last = reinterpret_cast<uintptr_t>(end) & ~(kHugePageBytes - 1);
+#ifdef MADV_HUGEPAGE
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#endif
+}
+
+void PrepareHugePageHeap() {
+  // A page fault costs about 10 us in a virtual machine, and a run of a few hundred particles
+  // touches a few thousand 4 KiB pages of heap; with huge pages a fault brings in 2 MiB.
+  constexpr size_t kStep = size_t{64} << 20;
+  mallopt(M_TOP_PAD, static_cast<int>(kStep));
+  mallopt(M_MMAP_THRESHOLD, static_cast<int>(kStep / 2));
+  mallopt(M_TRIM_THRESHOLD, static_cast<int>(2 * kStep));
+  void* first = std::malloc(kStep / 4);  // more than the heap has free: it grows by the pad
+  AdviseHugePages(first, sbrk(0));
+  std::free(first);
+}
 
 }  // namespace wheelslam::common

@@ -17,6 +17,15 @@ constexpr size_t kHugePageBytes = size_t{2} << 20;
 void* MapHugePageBlock();
 void UnmapHugePageBlock(void* block);
 
+/// Advises the whole huge pages inside [begin, end) for transparent huge pages (advice only:
+/// nothing happens where the kernel offers none).
+void AdviseHugePages(const void* begin, const void* end);
+
+/// For a process about to allocate much small and medium memory (call first thing in main):
+/// glibc's heap then grows in 64 MiB steps (address space, not memory), keeps blocks up to
+/// 32 MiB rather than mapping each on its own, and its first ~80 MiB are advised for huge pages.
+void PrepareHugePageHeap();
+
 /// A growing array of trivially copyable T kept in 2 MiB blocks that never move: growing copies
 /// nothing, and new elements are zero bytes. sizeof(T) must be a power of two.
 template <class T>
