@@ -57,8 +57,7 @@ inline int32_t CellIndex(double v, double cell_size) {
 // Closure histories.
 
 ParticleFilter::ClosureNode& ParticleFilter::ClosureAt(uint32_t index) const {
-  return closure_pools_[index >> kClosurePoolShift]
-      .nodes[index & ((1u << kClosurePoolShift) - 1)];
+  return closure_pools_[index >> kClosurePoolShift].nodes[index & kClosureSlotMask];
 }
 
 uint32_t ParticleFilter::PushClosure(int pool_index, uint32_t parent,
@@ -90,11 +89,10 @@ void ParticleFilter::CollectClosureGarbage() {
   }
   if (pushed <= std::max({3 * closures_live_after_gc_, pooled / 4, size_t{4096}})) return;
   if (++closure_gc_epoch_ == 0) closure_gc_epoch_ = 1;
-  constexpr uint32_t kSlotMask = (1u << kClosurePoolShift) - 1;
   size_t live = 0;
   for (const Particle& p : particles_) {
     for (uint32_t node = p.history; node != 0;) {
-      uint32_t& mark = closure_pools_[node >> kClosurePoolShift].mark[node & kSlotMask];
+      uint32_t& mark = closure_pools_[node >> kClosurePoolShift].mark[node & kClosureSlotMask];
       if (mark == closure_gc_epoch_) break;
       mark = closure_gc_epoch_;
       ++live;
@@ -155,10 +153,7 @@ void ParticleFilter::SetEvaluationObserver(std::function<void(const LoopEvaluati
 
 void ParticleFilter::Initialize() {
   const double h0 = options_.initial_heading;
-  const double w0 = 1.0 / options_.particles;
-  weights_.assign(particles_.size(), w0);
-  poses_.assign(particles_.size(), {0.0, 0.0, h0});
-  for (Particle& p : particles_) {
+  for (Particle& p : particles_) {  // weights_ and poses_ start as the constructor set them
     p.core.pose = {0.0, 0.0, h0};
     // The origin cell exists from the start (with bank 0, not the first roll).
     p.map = maps_.NewMap();

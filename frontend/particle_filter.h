@@ -146,6 +146,7 @@ class ParticleFilter {
     }
   };
   static constexpr int kClosurePoolShift = 28;
+  static constexpr uint32_t kClosureSlotMask = (1u << kClosurePoolShift) - 1;
   uint32_t PushClosure(int pool, uint32_t parent, const common::LoopClosure& closure, int particle);
   ClosureNode& ClosureAt(uint32_t index) const;
   void CollectClosureGarbage();
