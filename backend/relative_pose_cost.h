@@ -39,5 +39,4 @@ class RelativePoseCost final : public ceres::SizedCostFunction<3, 3, 3> {
   Eigen::Matrix3d sqrt_information_;
 };
 
-
 }  // namespace wheelslam::backend

@@ -4,7 +4,6 @@
 
 #include <climits>
 #include <filesystem>
-#include <mutex>
 #include <stdexcept>
 
 #include "backend/solver_module.h"
@@ -20,14 +19,7 @@ std::string BesideExecutable(const char* name) {
   return (std::filesystem::path(buffer).parent_path() / name).string();
 }
 
-}  // namespace
-
-const SolverModule& LoadSolverModule(const std::string& module_path) {
-  static std::mutex mutex;
-  static const SolverModule* loaded = nullptr;
-  std::lock_guard<std::mutex> lock(mutex);
-  if (loaded != nullptr) return *loaded;
-  const std::string path = module_path.empty() ? BesideExecutable(kSolverModuleName) : module_path;
+const SolverModule& Load(const std::string& path) {
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
     throw std::runtime_error("cannot load the solver module " + path + ": " + dlerror() +
@@ -45,8 +37,16 @@ const SolverModule& LoadSolverModule(const std::string& module_path) {
     dlclose(handle);
     throw std::runtime_error(path + ": not a solver module of this build (rebuild wheelslam)");
   }
-  loaded = module;  // stays loaded for the life of the process
-  return *loaded;
+  return *module;  // the module stays loaded for the life of the process
+}
+
+}  // namespace
+
+const SolverModule& LoadSolverModule(const std::string& module_path) {
+  // Loaded once, thread-safely; a failed load throws and is tried again on the next call.
+  static const SolverModule& module =
+      Load(module_path.empty() ? BesideExecutable(kSolverModuleName) : module_path);
+  return module;
 }
 
 }  // namespace wheelslam::backend
