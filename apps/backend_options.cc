@@ -24,6 +24,34 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   o.heading_scale_std_ratio =
       config.GetDouble("backend.odometry.heading_scale_std_ratio", o.heading_scale_std_ratio);
 
+  const std::string model = config.GetString("backend.constraint.model", "revisit");
+  if (model != "revisit" && model != "closure") {
+    config.Fail("backend.constraint.model", "got '" + model + "', expected revisit or closure");
+  }
+  o.revisit_model = model == "revisit";
+  backend::RevisitModelOptions& r = o.revisit;
+  r.max_gap_rows = config.GetInt("backend.revisit.max_gap_rows", r.max_gap_rows);
+  r.max_offset_jump_rows =
+      config.GetInt("backend.revisit.max_offset_jump_rows", r.max_offset_jump_rows);
+  r.max_lag_rows = config.GetInt("backend.revisit.max_lag_rows", r.max_lag_rows);
+  r.profile_margin_rows =
+      config.GetInt("backend.revisit.profile_margin_rows", r.profile_margin_rows);
+  r.sample_spacing_rows =
+      config.GetInt("backend.revisit.sample_spacing_rows", r.sample_spacing_rows);
+  r.curvature_smoothing_rows =
+      config.GetInt("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows);
+  r.lag_std_scale = config.GetDouble("backend.revisit.lag_std_scale", r.lag_std_scale);
+  r.fallback_along_std_m =
+      config.GetDouble("backend.revisit.fallback_along_std_m", r.fallback_along_std_m);
+  r.min_along_std_m = config.GetDouble("backend.revisit.min_along_std_m", r.min_along_std_m);
+  r.cross_track_std_m = config.GetDouble("backend.revisit.cross_track_std_m", r.cross_track_std_m);
+  r.heading_std_rad = common::DegToRad(config.GetDouble(
+      "backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad)));
+  r.min_roll_correlation =
+      config.GetDouble("backend.revisit.min_roll_correlation", r.min_roll_correlation);
+  r.max_curvature_rms_rad = common::DegToRad(config.GetDouble(
+      "backend.revisit.max_curvature_rms_deg", common::RadToDeg(r.max_curvature_rms_rad)));
+
   backend::ConstraintModelOptions& c = o.constraint;
   c.sequence_length = config.GetInt("backend.constraint.sequence_length", c.sequence_length);
   c.max_lag_rows = config.GetInt("backend.constraint.max_lag_rows", c.max_lag_rows);

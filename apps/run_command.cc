@@ -352,7 +352,9 @@ int Run(const RunArguments& args) {
   writer.join();
   if (writer_error) std::rethrow_exception(writer_error);
   if (smoother) {
-    backend::WriteLoopsCsv(out.Open("loops.csv"), smoother->loops(), dr.rows);
+    backend::WriteLoopsCsv(out.Open("loops.csv"), smoother->closure_reports(), dr.rows);
+    backend::WriteLoopConstraintsCsv(out.Open("loop_constraints.csv"), smoother->loops(),
+                                     dr.rows);
   } else {
     WriteClosuresCsv(out.Open("loops.csv"), closures, dr.rows);
   }

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "simulation/kml_route.h"
 
 namespace wheelslam::apps {
 namespace {
@@ -100,7 +101,23 @@ RoadOptions ReadRoad(common::Config* c, const std::string& name) {
   road.name = name;
   const std::string p = "network.roads." + name + ".";
   const std::string d = "network.road_defaults.";
-  road.points = ReadPoints(c, p + "points", &road.point_radii);
+  if (c->Has(p + "kml")) {
+    // Real geometry: a KML route read in place (e.g. ../shared/data/routes/), thinned to
+    // kml_spacing_m; the path is relative to the scenario file.
+    if (c->Has(p + "points")) c->Fail(p + "points", "give either points or kml, not both");
+    const std::string kml = c->GetPath(p + "kml", "");
+    const double spacing = c->GetDouble(p + "kml_spacing_m", 2.0);
+    if (!(spacing >= 1.0 && spacing <= 100.0)) {
+      c->Fail(p + "kml_spacing_m", "got " + std::to_string(spacing) + ", expected [1, 100] m");
+    }
+    try {
+      road.points = simulation::KmlPolyline(kml, spacing);
+    } catch (const common::ConfigError& error) {
+      c->Fail(p + "kml", error.what());
+    }
+  } else {
+    road.points = ReadPoints(c, p + "points", &road.point_radii);
+  }
   // Each key: the road's own value, else network.road_defaults, else the built-in default.
   auto real = [&](const std::string& key, double fallback) {
     return c->GetDouble(p + key, c->Has(d + key) ? c->GetDouble(d + key, fallback) : fallback);

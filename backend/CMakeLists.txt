@@ -9,6 +9,7 @@ add_library(wheelslam_backend_core STATIC
   false_loops.cc
   g2o_io.cc
   loop_constraints.cc
+  revisit_model.cc
   odometry.cc
   options.cc
   se2_covariance.cc

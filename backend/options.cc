@@ -122,6 +122,39 @@ void BackendOptions::Validate() const {
     Invalid("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad),
             "must be > 0");
   }
+  const RevisitModelOptions& r = revisit;
+  // Row counts stay far below INT_MAX / 4 so that index sums cannot overflow.
+  const auto rows_in = [](const char* key, int value, int lo, int hi) {
+    if (value < lo || value > hi) {
+      Invalid(key, value, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+  };
+  rows_in("backend.revisit.max_gap_rows", r.max_gap_rows, 1, 100000);
+  rows_in("backend.revisit.max_offset_jump_rows", r.max_offset_jump_rows, 0, 100000);
+  rows_in("backend.revisit.max_lag_rows", r.max_lag_rows, 1, 10000);
+  rows_in("backend.revisit.profile_margin_rows", r.profile_margin_rows, 0, 100000);
+  rows_in("backend.revisit.sample_spacing_rows", r.sample_spacing_rows, 1, 100000);
+  rows_in("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows, 1, 101);
+  const auto positive = [](const char* key, double value, double hi) {
+    if (!(value > 0.0 && value <= hi)) {
+      Invalid(key, value, "must be in (0, " + std::to_string(hi) + "]");
+    }
+  };
+  positive("backend.revisit.lag_std_scale", r.lag_std_scale, 1e3);
+  positive("backend.revisit.fallback_along_std_m", r.fallback_along_std_m, 1e3);
+  positive("backend.revisit.min_along_std_m", r.min_along_std_m, 1e3);
+  positive("backend.revisit.cross_track_std_m", r.cross_track_std_m, 1e3);
+  positive("backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad), 90.0);
+  positive("backend.revisit.max_curvature_rms_deg", common::RadToDeg(r.max_curvature_rms_rad),
+           180.0);
+  if (!(r.min_roll_correlation >= -1.0 && r.min_roll_correlation <= 1.0)) {
+    Invalid("backend.revisit.min_roll_correlation", r.min_roll_correlation,
+            "must be in [-1, 1]");
+  }
+  if (r.min_along_std_m > r.fallback_along_std_m) {
+    Invalid("backend.revisit.min_along_std_m", r.min_along_std_m,
+            "must not exceed backend.revisit.fallback_along_std_m");
+  }
   graph.Validate();
   if (!(incremental_function_tolerance > 0.0)) {
     Invalid("backend.solver.incremental_function_tolerance", incremental_function_tolerance,

@@ -70,6 +70,27 @@ Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closur
   return it->second;
 }
 
+Smoother::CachedClosure& Smoother::RevisitConstraints(
+    const std::vector<common::LoopClosure>& closures, RevisitSpan span) {
+  const common::LoopClosure& first = closures[span.first()];
+  const auto key = std::make_tuple(first.row, first.matched_row, closures[span.last()].row,
+                                   span.size());
+  auto it = revisit_cache_.find(key);
+  if (it == revisit_cache_.end()) {
+    CachedClosure cached;
+    cached.revisit = EstimateRevisit(closures, span, rows_, options_.revisit);
+    if (!cached.revisit.inconsistent) {
+      for (const RevisitConstraint& rc : cached.revisit.constraints) {
+        cached.constraints.push_back(rc.constraint);
+      }
+    }
+    cached.snapped.resize(cached.constraints.size());
+    cached.rejected.assign(cached.constraints.size(), false);
+    it = revisit_cache_.emplace(key, std::move(cached)).first;
+  }
+  return it->second;
+}
+
 std::vector<int> Smoother::NodeRows(int last_row, int spacing) {
   std::vector<int> nodes;
   nodes.reserve(last_row / spacing + 2);
@@ -191,6 +212,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     int pair;
     int from_node, to_node;
     bool was_rejected;
+    int unit;         // index into spans / units
     int factor = -1;  // index of the graph constraint that carries it
   };
   // Rows snapped to the newest node (it moves every solve, so those snaps are not cached) need
@@ -208,8 +230,21 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   };
   std::vector<Member> members;
   members.reserve(closures.size() * options_.constraint.pairs);
-  for (const common::LoopClosure& closure : closures) {
-    CachedClosure& cached = Constraints(closure);
+  // Units of constraints: one per revisit (revisit model) or per closure (closure model).
+  std::vector<RevisitSpan> spans;
+  if (options_.revisit_model) {
+    spans = GroupRevisits(closures, options_.revisit);
+  } else {
+    for (int j = 0; j < static_cast<int>(closures.size()); ++j) spans.push_back({{j}});
+  }
+  std::vector<CachedClosure*> units;
+  units.reserve(spans.size());
+  for (const RevisitSpan& span : spans) {
+    units.push_back(options_.revisit_model ? &RevisitConstraints(closures, span)
+                                           : &Constraints(closures[span.first()]));
+  }
+  for (size_t u = 0; u < units.size(); ++u) {
+    CachedClosure& cached = *units[u];
     for (size_t p = 0; p < cached.constraints.size(); ++p) {
       const common::RelativePoseConstraint& c = cached.constraints[p];
       const int na_row = nearest_node_row(c.from), nb_row = nearest_node_row(c.to);
@@ -227,8 +262,17 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
         snapped.measurement = moved.pose;
         snapped.information = SymmetricInverse(moved.covariance);
       }
-      members.push_back({&closure, &cached, static_cast<int>(p), node_index(na_row),
-                         node_index(nb_row), cached.rejected[p]});
+      members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
+                         node_index(na_row), node_index(nb_row), cached.rejected[p],
+                         static_cast<int>(u)});
+    }
+  }
+  if (options_.revisit_model) {
+    // Revisits this solve did not use (a grown revisit has a new key; a lineage switch drops
+    // some) leave the cache, so memory follows the lineage, not the number of solves.
+    for (auto it = revisit_cache_.begin(); it != revisit_cache_.end();) {
+      const bool used = std::find(units.begin(), units.end(), &it->second) != units.end();
+      it = used ? std::next(it) : revisit_cache_.erase(it);
     }
   }
 
@@ -349,6 +393,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
 
   if (!final) return;
   loops_.clear();
+  std::vector<double> unit_weight(units.size(), 0.0);
+  std::vector<int> unit_members(units.size(), 0), unit_rejected(units.size(), 0);
   for (const Member& m : members) {
     const ConstraintResult& result = graph.results()[m.factor];
     const common::RelativePoseConstraint& c = m.cached->constraints[m.pair];
@@ -357,15 +403,64 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     const double xa[3] = {a.north, a.east, a.heading}, xb[3] = {b.north, b.east, b.heading};
     const Eigen::Vector3d e = RelativePoseCost::Error(xa, xb, snapped.measurement);
     LoopReport loop;
-    loop.closure = *m.closure;
-    loop.matched_row = m.cached->refined.matched_row;
-    loop.refined_correlation = m.cached->refined.correlation;
+    // The closure at (or last before) the constraint's newer row.
+    const RevisitSpan& span = spans[m.unit];
+    size_t at = 0;
+    while (at + 1 < span.members.size() && closures[span.members[at + 1]].row <= c.to) ++at;
+    loop.closure = closures[span.members[at]];
+    loop.revisit = m.unit;
+    loop.measurement = c.measurement;
+    if (options_.revisit_model) {
+      loop.matched_row = static_cast<int>(std::floor(m.cached->revisit.constraints[m.pair].matched_position));
+      loop.refined_correlation = m.cached->revisit.roll_correlation;
+      loop.marginal_std = m.cached->revisit.constraints[m.pair].marginal_std;
+      loop.share = m.cached->revisit.constraints[m.pair].share;
+    } else {
+      loop.matched_row = m.cached->refined.matched_row;
+      loop.refined_correlation = m.cached->refined.correlation;
+      loop.marginal_std = SymmetricInverse(c.information).diagonal().cwiseSqrt();
+      loop.share = 1;
+    }
     loop.from_row = c.from;
     loop.to_row = c.to;
     loop.residual = std::sqrt(e.dot(snapped.information * e));
     loop.weight = result.weight;
     loop.rejected = result.rejected;
     loops_.push_back(loop);
+    unit_weight[m.unit] += result.rejected ? 0.0 : result.weight;
+    unit_members[m.unit] += 1;
+    unit_rejected[m.unit] += result.rejected ? 1 : 0;
+  }
+  std::stable_sort(loops_.begin(), loops_.end(), [](const LoopReport& x, const LoopReport& y) {
+    return x.to_row < y.to_row;
+  });
+  closure_reports_.clear();
+  for (size_t u = 0; u < units.size(); ++u) {
+    const CachedClosure& cached = *units[u];
+    const bool inconsistent = options_.revisit_model && cached.revisit.inconsistent;
+    const double weight = unit_members[u] > 0 ? unit_weight[u] / unit_members[u] : 0.0;
+    for (int j : spans[u].members) {
+      ClosureReport report;
+      report.closure = closures[j];
+      report.revisit = static_cast<int>(u);
+      if (options_.revisit_model) {
+        report.matched_position = closures[j].row - cached.revisit.offset_rows;
+        report.offset_std_m = cached.revisit.offset_std_m;
+        report.located = cached.revisit.located;
+      } else {
+        report.matched_position = cached.refined.matched_row + cached.refined.fraction;
+        report.offset_std_m = options_.constraint.along_track_std_m;
+        report.located = options_.constraint.max_lag_rows > 0;
+      }
+      report.weight = inconsistent ? 0.0 : weight;
+      report.rejected = inconsistent || (unit_members[u] > 0 && unit_rejected[u] == unit_members[u]);
+      report.status = inconsistent             ? "inconsistent"
+                      : report.rejected        ? "rejected"
+                      : unit_members[u] == 0   ? "unused"
+                      : weight < 0.5           ? "downweighted"
+                                               : "used";
+      closure_reports_.push_back(report);
+    }
   }
   RecoverRows(
       node_rows, solved_poses_,

@@ -14,6 +14,9 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <map>
+#include <string>
+#include <tuple>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -21,6 +24,7 @@
 #include "backend/loop_constraints.h"
 #include "backend/odometry.h"
 #include "backend/pose_graph.h"
+#include "backend/revisit_model.h"
 #include "common/angles.h"
 #include "common/dr_types.h"
 #include "common/loop_closure.h"
@@ -46,7 +50,14 @@ struct BackendOptions {
   double lateral_std_m = 0.002;  ///< lateral std per row [m], > 0
   /// Extra heading std per row in proportion to the row's turn |dphi| [-], >= 0 (gyro scale).
   double heading_scale_std_ratio = 0.0;
-  /// backend.constraint.*: closure to constraint.
+  /// backend.constraint.model: `revisit` (true, the default): closures grouped into revisits,
+  /// one offset estimated per revisit from the roll and curvature profiles, information that
+  /// does not grow with the closures (backend/revisit_model.h, backend.revisit.*); `closure`
+  /// (false): every closure is its own constraint pair (backend/loop_constraints.h).
+  bool revisit_model = true;
+  /// backend.revisit.*: the revisit model.
+  RevisitModelOptions revisit;
+  /// backend.constraint.*: closure to constraint (the closure model).
   ConstraintModelOptions constraint;
   /// backend.robust.* and backend.solver.*: loss, rejection and limits (for the final solve).
   PoseGraphOptions graph;
@@ -88,13 +99,32 @@ struct SolveReport {
 
 /// One loop constraint as used in the final solve.
 struct LoopReport {
-  common::LoopClosure closure;  ///< as the front-end accepted it
+  common::LoopClosure closure;  ///< as the front-end accepted it (the revisit's sample row)
+  int revisit = -1;             ///< index of its revisit (ClosureReport::revisit)
+  common::Pose2 measurement;    ///< pose of to_row in the frame of from_row
+  /// Stds of the measurement alone (along, cross, heading) and the number of constraints that
+  /// share its revisit's along/cross error (the graph carries those with share x the variance).
+  Eigen::Vector3d marginal_std = Eigen::Vector3d::Zero();
+  int share = 1;
   int matched_row = 0;          ///< k' after the lag refinement
   double refined_correlation = 0.0;
   int from_row = 0;       ///< older row of this pair (k' - m)
   int to_row = 0;         ///< newer row of this pair (i - m)
   double residual = 0.0;  ///< whitened residual norm sqrt(r^T r) after the final solve
   double weight = 1.0;    ///< robust weight rho'(r^T r); 0 when rejected
+  bool rejected = false;
+};
+
+/// One closure of the final lineage and what became of it.
+struct ClosureReport {
+  common::LoopClosure closure;
+  int revisit = -1;              ///< the revisit it belongs to (0, 1, ... in row order)
+  double matched_position = 0.0;  ///< row - D: the old pass's (fractional) row it matches
+  double offset_std_m = 0.0;     ///< std of that match along the track
+  bool located = false;          ///< the profiles located the offset (else the cell's)
+  /// used | downweighted | rejected (by the graph's gate) | inconsistent (by the model)
+  std::string status = "used";
+  double weight = 1.0;           ///< mean robust weight of its revisit's constraints
   bool rejected = false;
 };
 
@@ -115,6 +145,8 @@ class SmootherInterface {
   virtual const std::vector<common::Pose2>& poses() const = 0;
   /// Each loop constraint as used in the final solve, ordered by closure row.
   virtual const std::vector<LoopReport>& loops() const = 0;
+  /// Each closure of the final lineage with its revisit and fate (after Finish()).
+  virtual const std::vector<ClosureReport>& closure_reports() const = 0;
   /// Every solve: re-solves during the run, then the final one.
   virtual const std::vector<SolveReport>& solves() const = 0;
   /// Per-row marginal covariance (north, east, heading) when compute_covariance (after Finish);
@@ -135,6 +167,7 @@ class Smoother final : public SmootherInterface {
   void Finish(const std::vector<common::LoopClosure>& best_lineage_closures) override;
   const std::vector<common::Pose2>& poses() const override { return poses_; }
   const std::vector<LoopReport>& loops() const override { return loops_; }
+  const std::vector<ClosureReport>& closure_reports() const override { return closure_reports_; }
   const std::vector<SolveReport>& solves() const override { return solves_; }
   const std::vector<Eigen::Matrix3d>& covariances() const override { return covariances_; }
   /// The dead reckoning the graph starts from (one pose per processed row).
@@ -148,8 +181,10 @@ class Smoother final : public SmootherInterface {
     common::Pose2 measurement;
     Eigen::Matrix3d information;
   };
+  /// The constraints of one closure (closure model) or of one revisit (revisit model).
   struct CachedClosure {
     RefinedClosure refined;
+    RevisitEstimate revisit;  // revisit model only
     std::vector<common::RelativePoseConstraint> constraints;  // between rows
     std::vector<Snapped> snapped;                             // one per constraint
     /// Per constraint: the last solve that saw it rejected it. It starts the next solve
@@ -159,6 +194,8 @@ class Smoother final : public SmootherInterface {
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
   CachedClosure& Constraints(const common::LoopClosure& closure);
+  CachedClosure& RevisitConstraints(const std::vector<common::LoopClosure>& closures,
+                                    RevisitSpan span);
   /// Node rows of a graph over [0, last_row]: multiples of `spacing` and last_row.
   static std::vector<int> NodeRows(int last_row, int spacing);
   /// Row r between nodes r0 < r < r1 with poses p0, p1: the forward prediction from r0 and the
@@ -181,6 +218,8 @@ class Smoother final : public SmootherInterface {
   std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
   /// Keyed by row << 32 | matched_row; node-based, so references stay valid.
   std::unordered_map<uint64_t, CachedClosure> cache_;
+  /// Revisits keyed by (first row, first matched row, last row, closure count).
+  std::map<std::tuple<int, int, int, int>, CachedClosure> revisit_cache_;
   std::vector<ClosureKey> last_keys_;
   bool has_update_ = false;
 
@@ -190,6 +229,7 @@ class Smoother final : public SmootherInterface {
 
   std::vector<common::Pose2> poses_;
   std::vector<LoopReport> loops_;
+  std::vector<ClosureReport> closure_reports_;
   std::vector<SolveReport> solves_;
   std::vector<Eigen::Matrix3d> covariances_;
 };

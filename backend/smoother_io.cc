@@ -6,16 +6,29 @@
 
 namespace wheelslam::backend {
 
-void WriteLoopsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
+void WriteLoopsCsv(std::ostream& out, const std::vector<ClosureReport>& closures,
                    const std::vector<common::DrRow>& rows) {
-  out << "row,time,matched_row,matched_time,correlation,n_above,refined_matched_row,"
-         "refined_correlation,from_row,to_row,residual,weight,rejected\n";
-  for (const LoopReport& l : loops) {
-    const common::LoopClosure& c = l.closure;
-    out << common::Format("%d,%.6f,%d,%.6f,%.12g,%d,%d,%.12g,%d,%d,%.6g,%.6g,%d\n", c.row,
+  out << "row,time,matched_row,matched_time,correlation,n_above,revisit,matched_position,"
+         "offset_std_m,located,status,weight,rejected\n";
+  for (const ClosureReport& r : closures) {
+    const common::LoopClosure& c = r.closure;
+    out << common::Format("%d,%.6f,%d,%.6f,%.12g,%d,%d,%.4f,%.4g,%d,%s,%.6g,%d\n", c.row,
                           rows[c.row].time, c.matched_row, rows[c.matched_row].time, c.correlation,
-                          c.n_above, l.matched_row, l.refined_correlation, l.from_row, l.to_row,
-                          l.residual, l.weight, l.rejected ? 1 : 0);
+                          c.n_above, r.revisit, r.matched_position, r.offset_std_m,
+                          r.located ? 1 : 0, r.status.c_str(), r.weight, r.rejected ? 1 : 0);
+  }
+}
+
+void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
+                             const std::vector<common::DrRow>& rows) {
+  out << "revisit,from_row,to_row,from_time,to_time,z_along,z_cross,z_heading,std_along,"
+         "std_cross,std_heading,share,residual,weight,rejected\n";
+  for (const LoopReport& l : loops) {
+    out << common::Format("%d,%d,%d,%.6f,%.6f,%.6f,%.6f,%.8f,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%d\n",
+                          l.revisit, l.from_row, l.to_row, rows[l.from_row].time,
+                          rows[l.to_row].time, l.measurement.north, l.measurement.east,
+                          l.measurement.heading, l.marginal_std.x(), l.marginal_std.y(),
+                          l.marginal_std.z(), l.share, l.residual, l.weight, l.rejected ? 1 : 0);
   }
 }
 

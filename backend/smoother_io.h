@@ -11,11 +11,20 @@
 
 namespace wheelslam::backend {
 
-/// Header and one line per loop constraint as used in the final solve:
-/// row,time,matched_row,matched_time,correlation,n_above (the closure as accepted), then
-/// refined_matched_row,refined_correlation,from_row,to_row,residual,weight,rejected.
-void WriteLoopsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
+/// loops.csv: one line per closure of the final lineage: row,time,matched_row,matched_time,
+/// correlation,n_above (interfaces.md: the closure as accepted), then its revisit,
+/// matched_position (the old pass's fractional row it matches), offset_std_m, located (0/1),
+/// status (used | downweighted | rejected | inconsistent | unused), weight, rejected (0/1).
+void WriteLoopsCsv(std::ostream& out, const std::vector<ClosureReport>& closures,
                    const std::vector<common::DrRow>& rows);
+
+/// loop_constraints.csv: one line per loop constraint of the final graph: revisit, from_row,
+/// to_row, from_time, to_time, z_along, z_cross, z_heading (pose of to_row in from_row's frame
+/// [m, m, rad]), std_along, std_cross, std_heading (the measurement's own stds), share (the
+/// constraints of its revisit: the graph carries the shared along/cross error with share x the
+/// variance), residual (whitened, after the final solve), weight, rejected.
+void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
+                             const std::vector<common::DrRow>& rows);
 
 /// Totals over Smoother::solves() (the re-solves during the run and the final one).
 struct SolveStatistics {

@@ -311,6 +311,9 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument("--particles", default="100,500,1000,2000", metavar="P1,P2,...",
                         help="particle counts (default 100,500,1000,2000)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    parser.add_argument("--sim-exe", default=None,
+                        help="program that simulates (default: --exe); e.g. a newer build "
+                             "whose scenarios an older --exe cannot read")
     parser.add_argument("--exe", default=os.path.join(REPOSITORY, "build", "wheelslam"),
                         help="the wheelslam executable (default <repo>/build/wheelslam)")
     parser.add_argument("--config", default=os.path.join(REPOSITORY, "config", "default.yaml"),
@@ -346,6 +349,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parse_args(argv)
     output = os.path.abspath(args.output)
     exe, config = os.path.abspath(args.exe), os.path.abspath(args.config)
+    sim_exe = os.path.abspath(args.sim_exe) if args.sim_exe else exe
     os.makedirs(output, exist_ok=True)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
     total = len(seeds) * len(args.particle_counts)
@@ -360,7 +364,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         aborted = False
         for seed in seeds:
             sim_dir = os.path.join(output, f"seed_{seed:03d}", "sim")
-            pending.add(pool.submit(simulate_task, exe, args.scenario, seed, sim_dir,
+            pending.add(pool.submit(simulate_task, sim_exe, args.scenario, seed, sim_dir,
                                     args.sim_sets, args.resume))
         while pending:
             done, pending = futures.wait(pending, return_when=futures.FIRST_COMPLETED)

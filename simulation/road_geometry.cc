@@ -8,6 +8,12 @@
 #include "common/error.h"
 
 namespace wheelslam::simulation {
+namespace {
+// A corner must keep the outer lane edge this far inside its arc (a fillet of radius r offset
+// by more than r would fold over). Real recorded routes (KML) turn on the spot at their ends:
+// the robot route has U-turns of 0.6 m radius, so the margin is small.
+constexpr double kMinCornerMargin = 0.1;
+}  // namespace
 
 RoadGeometry::RoadGeometry(const RoadOptions& road)
     : closed_(road.closed), lanes_(road.lanes), lane_width_(road.lane_width_m) {
@@ -39,13 +45,13 @@ RoadGeometry::RoadGeometry(const RoadOptions& road)
             : road.corner_radius_m;
     radius[v] = std::min(wanted, std::min(avail_in, avail_out) / half_tan);
     tangent[v] = radius[v] * half_tan;
-    if (radius[v] < outer_lane + 1.0) {
+    if (radius[v] < outer_lane + kMinCornerMargin) {
       std::ostringstream msg;
       msg.precision(4);
       msg << "key network.roads." << road.name << ".corner_radius_m: the corner at point " << v
           << " (turning " << std::abs(common::RadToDeg(turn[v])) << " deg) gets radius "
           << radius[v] << " m, less than the outer lane edge (" << outer_lane
-          << " m from the centre line) plus 1 m; make the segments longer or the turn gentler";
+          << " m from the centre line) plus " << kMinCornerMargin << " m; make the segments longer or the turn gentler";
       throw common::ConfigError(msg.str());
     }
   }

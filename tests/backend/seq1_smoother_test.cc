@@ -10,7 +10,8 @@
 namespace wheelslam::backend {
 namespace {
 
-TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistent) {
+// The lap consistency of the smoothed trajectory (and the rejections) with the given model.
+void CheckSeq1(bool revisit_model, double max_rms, double max_p95, double max_rejected_share) {
   if (!testing::Seq1Available()) {
     GTEST_SKIP() << "shared data absent: " << testing::Seq1Dir();
   }
@@ -20,7 +21,9 @@ TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistent) {
   ASSERT_EQ(closures.size(), 239u);
   const int n = static_cast<int>(seq.rows.size() * 0.5);
   ASSERT_EQ(n, 5848);
-  Smoother smoother(BackendOptions(), seq.rows, n, common::DegToRad(27.58), 0.0, 0.0);
+  BackendOptions options;
+  options.revisit_model = revisit_model;
+  Smoother smoother(options, seq.rows, n, common::DegToRad(27.58), 0.0, 0.0);
   std::vector<common::LoopClosure> lineage;
   size_t next = 0;
   for (int row = 0; row < n; ++row) {
@@ -33,18 +36,30 @@ TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistent) {
   const testing::LapConsistency dr =
       testing::ComputeLapConsistency(times, smoother.dead_reckoning());
   const testing::LapConsistency smoothed = testing::ComputeLapConsistency(times, smoother.poses());
-  RecordProperty("dr_rms", std::to_string(dr.rms));
-  RecordProperty("smoothed_rms", std::to_string(smoothed.rms));
+  ::testing::Test::RecordProperty("dr_rms", std::to_string(dr.rms));
+  ::testing::Test::RecordProperty("smoothed_rms", std::to_string(smoothed.rms));
   std::cout << "lap consistency [m] DR rms " << dr.rms << " median " << dr.median << " p95 "
             << dr.p95 << "; smoothed rms " << smoothed.rms << " median " << smoothed.median
             << " p95 " << smoothed.p95 << " (" << smoothed.count << " poses)\n";
   EXPECT_NEAR(dr.rms, 2.92, 0.01);  // issue 2 quotes 2.92 m for the reference DR
-  EXPECT_LT(smoothed.rms, 0.55);    // measured 0.477 m
-  EXPECT_LT(smoothed.p95, 1.2);
+  EXPECT_LT(smoothed.rms, max_rms);
+  EXPECT_LT(smoothed.p95, max_p95);
   EXPECT_TRUE(smoother.solves().back().converged);
   int rejected = 0;
   for (const LoopReport& loop : smoother.loops()) rejected += loop.rejected ? 1 : 0;
-  EXPECT_LT(rejected, static_cast<int>(smoother.loops().size()) / 20);
+  EXPECT_LE(rejected, max_rejected_share * static_cast<double>(smoother.loops().size()));
+}
+
+TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistentClosureModel) {
+  CheckSeq1(/*revisit_model=*/false, 0.55, 1.2, 0.05);  // measured 0.473 m, p95 1.03 m, 5 of 478
+}
+
+// The revisit model gives each revisit one measurement's weight: the laps are snapped together
+// less tightly than with the closure model (which counts every closure of a revisit as
+// independent), so lap consistency, which rewards snapping, reads higher; accuracy against ground
+// truth is what it is tuned for (backend/README.md).
+TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistentRevisitModel) {
+  CheckSeq1(/*revisit_model=*/true, 0.7, 1.4, 0.3);  // measured 0.615 m, p95 1.23 m
 }
 
 }  // namespace

@@ -22,10 +22,19 @@ namespace {
 
 using testing::SyntheticCircuit;
 
+// These tests exercise the graph machinery (fusion, keyframes, rejection, re-solves) with the
+// closure model, whose constraints map one to one onto the synthetic closures; the revisit
+// model has its own tests (revisit_model_test.cc).
+BackendOptions ClosureModel() {
+  BackendOptions options;
+  options.revisit_model = false;
+  return options;
+}
+
 TEST(SmootherTest, DeadReckoningIsTheReferenceIntegration) {
   const SyntheticCircuit world(2, 1);
   const int n = static_cast<int>(world.rows.size()) - 7;
-  const Smoother smoother(BackendOptions(), world.rows, n, world.initial_heading, 0.05,
+  const Smoother smoother(ClosureModel(), world.rows, n, world.initial_heading, 0.05,
                           common::DegToRad(0.05));
   ASSERT_EQ(static_cast<int>(smoother.dead_reckoning().size()), n);
   // frontend-reference.md, "Reference dead reckoning", written out once more (with the project's
@@ -68,7 +77,7 @@ TEST(SmootherTest, ClosuresMakeTheTrajectoryMuchMoreAccurate) {
   for (uint64_t seed : {1, 2}) {
     const SyntheticCircuit world(4, seed);
     int solves = 0;
-    const Smoother smoother = RunOnline(world, BackendOptions(), world.closures, &solves);
+    const Smoother smoother = RunOnline(world, ClosureModel(), world.closures, &solves);
     ASSERT_EQ(smoother.poses().size(), world.truth.size());
     const TrajectoryError dr = CompareTrajectories(smoother.dead_reckoning(), world.truth);
     const TrajectoryError smoothed = CompareTrajectories(smoother.poses(), world.truth);
@@ -86,7 +95,7 @@ TEST(SmootherTest, ClosuresMakeTheTrajectoryMuchMoreAccurate) {
 
 TEST(SmootherTest, SmoothedTrajectoryHasNoJumps) {
   const SyntheticCircuit world(3, 3);
-  const Smoother smoother = RunOnline(world, BackendOptions(), world.closures);
+  const Smoother smoother = RunOnline(world, ClosureModel(), world.closures);
   const auto& p = smoother.poses();
   for (size_t i = 1; i < p.size(); ++i) {
     const double step = std::hypot(p[i].north - p[i - 1].north, p[i].east - p[i - 1].east);
@@ -106,7 +115,7 @@ TEST(SmootherTest, FalseClosureIsRejected) {
   closures.push_back(wrong);
   std::sort(closures.begin(), closures.end(),
             [](const auto& a, const auto& b) { return a.row < b.row; });
-  const Smoother smoother = RunOnline(world, BackendOptions(), closures);
+  const Smoother smoother = RunOnline(world, ClosureModel(), closures);
   int false_pairs = 0;
   for (const LoopReport& loop : smoother.loops()) {
     const bool is_false =
@@ -121,9 +130,9 @@ TEST(SmootherTest, FalseClosureIsRejected) {
     }
   }
   EXPECT_GT(false_pairs, 0);
-  // loops.csv: a header and one line per constraint; the false one flagged.
+  // loops.csv: a header and one line per closure, the false one flagged as rejected.
   std::ostringstream csv;
-  WriteLoopsCsv(csv, smoother.loops(), world.rows);
+  WriteLoopsCsv(csv, smoother.closure_reports(), world.rows);
   std::istringstream lines(csv.str());
   std::string line;
   std::getline(lines, line);
@@ -131,22 +140,28 @@ TEST(SmootherTest, FalseClosureIsRejected) {
   size_t count = 0, flagged = 0;
   while (std::getline(lines, line)) {
     ++count;
-    if (line.rfind("1500,", 0) == 0) flagged += line.back() == '1' ? 1 : 0;
+    if (line.rfind("1500,", 0) == 0) flagged += line.find(",rejected,") != std::string::npos;
   }
-  EXPECT_EQ(count, smoother.loops().size());
-  EXPECT_EQ(flagged, static_cast<size_t>(false_pairs));
+  EXPECT_EQ(count, closures.size());
+  EXPECT_EQ(flagged, 1u);
+  // loop_constraints.csv: one line per constraint.
+  std::ostringstream constraints;
+  WriteLoopConstraintsCsv(constraints, smoother.loops(), world.rows);
+  const std::string text = constraints.str();
+  EXPECT_EQ(static_cast<size_t>(std::count(text.begin(), text.end(), '\n')),
+            smoother.loops().size() + 1);
   const SolveStatistics stats = SummarizeSolves(smoother.solves());
   EXPECT_EQ(stats.solves, static_cast<int>(smoother.solves().size()));
   EXPECT_EQ(stats.num_rejected, false_pairs);
   EXPECT_EQ(stats.num_loops, static_cast<int>(smoother.loops().size()));
-  const Smoother clean = RunOnline(world, BackendOptions(), world.closures);
+  const Smoother clean = RunOnline(world, ClosureModel(), world.closures);
   EXPECT_NEAR(CompareTrajectories(smoother.poses(), world.truth).position_rmse,
               CompareTrajectories(clean.poses(), world.truth).position_rmse, 0.05);
 }
 
 TEST(SmootherTest, ResolvesOnlyWhenTheClosureSetChanges) {
   const SyntheticCircuit world(3, 5);
-  Smoother smoother(BackendOptions(), world.rows, static_cast<int>(world.rows.size()),
+  Smoother smoother(ClosureModel(), world.rows, static_cast<int>(world.rows.size()),
                     world.initial_heading, 0.05, common::DegToRad(0.05));
   const std::vector<common::LoopClosure> a(world.closures.begin(), world.closures.begin() + 5);
   std::vector<common::LoopClosure> b(world.closures.begin(), world.closures.begin() + 3);
@@ -159,18 +174,18 @@ TEST(SmootherTest, ResolvesOnlyWhenTheClosureSetChanges) {
   EXPECT_TRUE(smoother.Update(row + 1, b));  // another lineage
   EXPECT_EQ(smoother.solves().size(), 3u);
   EXPECT_EQ(smoother.solves()[1].row, row);
-  EXPECT_EQ(smoother.solves()[1].num_loops, 3 * BackendOptions().constraint.pairs);
+  EXPECT_EQ(smoother.solves()[1].num_loops, 3 * ClosureModel().constraint.pairs);
   smoother.Finish(b);
-  EXPECT_EQ(smoother.loops().size(), 4u * BackendOptions().constraint.pairs);
+  EXPECT_EQ(smoother.loops().size(), 4u * ClosureModel().constraint.pairs);
   EXPECT_EQ(smoother.poses().size(), world.rows.size());
 }
 
 TEST(SmootherTest, NodePerRowAndKeyframesAgree) {
   const SyntheticCircuit world(3, 6);
-  BackendOptions per_row;
+  BackendOptions per_row = ClosureModel();
   per_row.keyframe_spacing_rows = 1;
   per_row.solve_every_update = false;
-  BackendOptions keyframes;
+  BackendOptions keyframes = ClosureModel();
   keyframes.solve_every_update = false;
   const Smoother a = RunOnline(world, per_row, world.closures);
   const Smoother b = RunOnline(world, keyframes, world.closures);
@@ -182,7 +197,7 @@ TEST(SmootherTest, FusedLoopFactorsMatchSeparateOnes) {
   // Fusing the constraints between the same two nodes is exact for least squares, and the
   // robust treatment acts per constraint, so the trajectories agree with and without it.
   const SyntheticCircuit world(3, 10);
-  BackendOptions fused, separate;
+  BackendOptions fused = ClosureModel(), separate = ClosureModel();
   separate.fuse_loops = false;
   const Smoother a = RunOnline(world, fused, world.closures);
   const Smoother b = RunOnline(world, separate, world.closures);
@@ -205,7 +220,7 @@ TEST(SmootherTest, FusedLoopFactorsMatchSeparateOnes) {
 
 TEST(SmootherTest, PerRowCovariances) {
   const SyntheticCircuit world(2, 7);
-  BackendOptions options;
+  BackendOptions options = ClosureModel();
   options.compute_covariance = true;
   const Smoother smoother = RunOnline(world, options, world.closures);
   const auto& cov = smoother.covariances();
@@ -221,7 +236,7 @@ TEST(SmootherTest, PerRowCovariances) {
 TEST(SmootherTest, TinyInputsWithoutClosuresGiveTheDeadReckoning) {
   const SyntheticCircuit world(1, 9);
   for (int n : {1, 2, 41, 100}) {
-    Smoother smoother(BackendOptions(), world.rows, n, world.initial_heading, 0.0, 0.0);
+    Smoother smoother(ClosureModel(), world.rows, n, world.initial_heading, 0.0, 0.0);
     for (int row = 0; row < n; ++row) EXPECT_FALSE(smoother.Update(row, {}));
     smoother.Finish({});
     ASSERT_EQ(static_cast<int>(smoother.poses().size()), n);
@@ -234,12 +249,12 @@ TEST(SmootherTest, TinyInputsWithoutClosuresGiveTheDeadReckoning) {
 TEST(SmootherTest, BadArguments) {
   const SyntheticCircuit world(2, 8);
   const int n = static_cast<int>(world.rows.size());
-  EXPECT_THROW(Smoother(BackendOptions(), world.rows, n + 1, 0.0, 0.0, 0.0), std::invalid_argument);
-  EXPECT_THROW(Smoother(BackendOptions(), world.rows, n, 0.0, -0.1, 0.0), std::invalid_argument);
-  BackendOptions bad;
+  EXPECT_THROW(Smoother(ClosureModel(), world.rows, n + 1, 0.0, 0.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(Smoother(ClosureModel(), world.rows, n, 0.0, -0.1, 0.0), std::invalid_argument);
+  BackendOptions bad = ClosureModel();
   bad.keyframe_spacing_rows = 0;
   EXPECT_THROW(Smoother(bad, world.rows, n, 0.0, 0.0, 0.0), common::ConfigError);
-  Smoother smoother(BackendOptions(), world.rows, n, 0.0, 0.0, 0.0);
+  Smoother smoother(ClosureModel(), world.rows, n, 0.0, 0.0, 0.0);
   EXPECT_THROW(smoother.Update(n, {}), std::invalid_argument);
   EXPECT_THROW(smoother.Update(500, {{600, 200, 0.5, 3}}), std::invalid_argument);  // future row
   EXPECT_THROW(smoother.Update(500, {{400, 450, 0.5, 3}}), std::invalid_argument);  // k >= i

@@ -1,0 +1,305 @@
+#include "backend/revisit_model.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace wheelslam::backend {
+namespace {
+
+// Noise floors of the two residuals (a noise-free simulation must not take log 0).
+constexpr double kRollFloorRad = 1e-5;
+constexpr double kCurvatureFloorRad = 1e-7;
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Integrated autocorrelation time (rows per independent sample) of a residual series: 1 + 2 sum
+// of its autocorrelation up to the first lag where it falls below 0.05 (Sokal's window).
+double AutocorrelationTime(const std::vector<double>& e) {
+  const int n = static_cast<int>(e.size());
+  if (n < 8) return 1.0;
+  double mean = 0.0;
+  for (double v : e) mean += v;
+  mean /= n;
+  double c0 = 0.0;
+  for (double v : e) c0 += (v - mean) * (v - mean);
+  if (!(c0 > 0.0)) return 1.0;
+  double tau = 1.0;
+  for (int lag = 1; lag < n / 4; ++lag) {
+    double c = 0.0;
+    for (int j = lag; j < n; ++j) c += (e[j] - mean) * (e[j - lag] - mean);
+    const double rho = c / c0;
+    if (rho < 0.05) break;
+    tau += 2.0 * rho;
+  }
+  return std::min(tau, n / 4.0);
+}
+
+// The two passes' profiles compared at offset D over rows [j0, j1] of the new pass.
+struct Profiles {
+  const std::vector<common::DrRow>* rows;
+  std::vector<double> curvature;  // smoothed heading increment per row, index r - base
+  int base = 0;
+  int j0 = 0, j1 = 0;
+
+  double kappa(int r) const { return curvature[r - base]; }
+  double roll(int r) const { return (*rows)[r].roll; }
+  int n() const { return j1 - j0 + 1; }
+
+  // SSR of the roll (mean difference removed) and of the curvature at offset D.
+  void Residuals(int d, double* ssr_roll, double* ssr_curv) const {
+    double s = 0.0, s2 = 0.0, k2 = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      const double dr = roll(j) - roll(j - d);
+      const double dk = kappa(j) - kappa(j - d);
+      s += dr;
+      s2 += dr * dr;
+      k2 += dk * dk;
+    }
+    const int count = n();
+    *ssr_roll = std::max(s2 - s * s / count, 0.0) + count * kRollFloorRad * kRollFloorRad;
+    *ssr_curv = k2 + count * kCurvatureFloorRad * kCurvatureFloorRad;
+  }
+  double RollCorrelation(int d) const {
+    const int count = n();
+    double ma = 0.0, mb = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      ma += roll(j);
+      mb += roll(j - d);
+    }
+    ma /= count;
+    mb /= count;
+    double saa = 0.0, sbb = 0.0, sab = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      const double a = roll(j) - ma, b = roll(j - d) - mb;
+      saa += a * a;
+      sbb += b * b;
+      sab += a * b;
+    }
+    if (!(saa > 1e-20 * count) || !(sbb > 1e-20 * count)) return 0.0;
+    return sab / std::sqrt(saa * sbb);
+  }
+  double CurvatureRms(int d) const {
+    double k2 = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      const double dk = kappa(j) - kappa(j - d);
+      k2 += dk * dk;
+    }
+    return std::sqrt(k2 / n());
+  }
+  double CurvatureSignalRms() const {  // of the new pass itself
+    double k2 = 0.0;
+    for (int j = j0; j <= j1; ++j) k2 += kappa(j) * kappa(j);
+    return std::sqrt(k2 / n());
+  }
+  void Series(int d, std::vector<double>* roll_diff, std::vector<double>* curv_diff) const {
+    roll_diff->clear();
+    curv_diff->clear();
+    for (int j = j0; j <= j1; ++j) {
+      roll_diff->push_back(roll(j) - roll(j - d));
+      curv_diff->push_back(kappa(j) - kappa(j - d));
+    }
+  }
+};
+
+}  // namespace
+
+std::vector<RevisitSpan> GroupRevisits(const std::vector<common::LoopClosure>& closures,
+                                       const RevisitModelOptions& options) {
+  std::vector<RevisitSpan> spans;
+  std::vector<int> open;  // indices into spans still accepting closures
+  const int n = static_cast<int>(closures.size());
+  for (int j = 0; j < n; ++j) {
+    const common::LoopClosure& c = closures[j];
+    const int offset = c.row - c.matched_row;
+    int best = -1, best_jump = options.max_offset_jump_rows + 1;
+    for (size_t q = 0; q < open.size();) {
+      const common::LoopClosure& tail = closures[spans[open[q]].last()];
+      if (c.row - tail.row > options.max_gap_rows) {
+        open.erase(open.begin() + static_cast<long>(q));  // closed for good
+        continue;
+      }
+      const int jump = std::abs(offset - (tail.row - tail.matched_row));
+      if (jump < best_jump) {
+        best_jump = jump;
+        best = open[q];
+      }
+      ++q;
+    }
+    if (best >= 0) {
+      spans[best].members.push_back(j);
+    } else {
+      spans.push_back({{j}});
+      open.push_back(static_cast<int>(spans.size()) - 1);
+    }
+  }
+  return spans;
+}
+
+RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
+                                const std::vector<common::DrRow>& rows,
+                                const RevisitModelOptions& options) {
+  RevisitEstimate out;
+  const common::LoopClosure& first = closures[span.first()];
+  const common::LoopClosure& last = closures[span.last()];
+  const int i0 = first.row, i1 = last.row;
+  out.first_row = i0;
+  out.last_row = i1;
+  out.num_closures = span.size();
+  std::vector<double> offsets;
+  for (int j : span.members) {
+    offsets.push_back(closures[j].row - closures[j].matched_row);
+  }
+  out.initial_offset_rows = Median(offsets);
+  out.offset_rows = out.initial_offset_rows;
+
+  // Mean row step of the revisit (0.5 m in Wheel-INS files).
+  double step = 0.0;
+  for (int r = std::max(i0, 1); r <= i1; ++r) step += rows[r].distance;
+  step = i1 >= std::max(i0, 1) ? step / (i1 - std::max(i0, 1) + 1) : rows[i1].distance;
+  if (!(step > 0.0)) step = 0.5;
+
+  // Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
+  // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
+  const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
+  const int d0 = static_cast<int>(std::lround(out.initial_offset_rows));
+  const int d_min = std::max(d0 - options.max_lag_rows, 1);
+  const int d_max = d0 + options.max_lag_rows;
+  Profiles p;
+  p.rows = &rows;
+  p.j1 = i1;
+  p.j0 = std::max(i0 - options.profile_margin_rows, d_max + 1 + h);
+  const bool comparable = p.j0 + 8 <= p.j1 && d_min < d_max;
+  if (comparable) {
+    p.base = p.j0 - d_max - h;
+    const int top = i1;
+    std::vector<double> prefix(top - p.base + 2, 0.0);  // prefix[r - base + 1] = sum up to r
+    for (int r = p.base; r <= top; ++r) {
+      prefix[r - p.base + 1] = prefix[r - p.base] + (r >= 1 ? rows[r].heading_increment : 0.0);
+    }
+    p.curvature.resize(top - p.base + 1);
+    for (int r = p.base; r <= top; ++r) {
+      const int lo = std::max({r - h, p.base, 1}), hi = std::min(r + h, top);
+      p.curvature[r - p.base] =
+          hi >= lo ? (prefix[hi - p.base + 1] - prefix[lo - p.base]) / (hi - lo + 1) : 0.0;
+    }
+  }
+
+  int d_best = d0;
+  if (comparable) {
+    const int count = d_max - d_min + 1;
+    std::vector<double> ssr_r(count), ssr_k(count), cost(count);
+    for (int d = d_min; d <= d_max; ++d) p.Residuals(d, &ssr_r[d - d_min], &ssr_k[d - d_min]);
+    const auto minimise = [&](double tau_r, double tau_k) {
+      const double n = p.n();
+      for (int k = 0; k < count; ++k) {
+        cost[k] = 0.5 * n / tau_r * std::log(ssr_r[k]) + 0.5 * n / tau_k * std::log(ssr_k[k]);
+      }
+      return static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
+    };
+    int k = minimise(1.0, 1.0);
+    std::vector<double> roll_diff, curv_diff;
+    p.Series(d_min + k, &roll_diff, &curv_diff);
+    const double tau_r = AutocorrelationTime(roll_diff);
+    const double tau_k = AutocorrelationTime(curv_diff);
+    k = minimise(tau_r, tau_k);
+    d_best = d_min + k;
+    if (k > 0 && k + 1 < count) {
+      const double c = cost[k - 1] - 2.0 * cost[k] + cost[k + 1];
+      if (c > 0.0) {
+        const double delta = std::clamp(0.5 * (cost[k - 1] - cost[k + 1]) / c, -0.5, 0.5);
+        // The spread of exp(-L) over the whole search (a second minimum widens it), and at
+        // least the local curvature's.
+        double mass = 0.0, mean = 0.0, second = 0.0;
+        for (int q = 0; q < count; ++q) {
+          const double w = std::exp(-(cost[q] - cost[k]));
+          mass += w;
+          mean += w * q;
+          second += w * q * q;
+        }
+        mean /= mass;
+        const double spread = std::max(second / mass - mean * mean, 0.0);
+        const double variance = std::max(spread, 1.0 / c);
+        const double std_m =
+            std::max(options.lag_std_scale * std::sqrt(variance) * step, options.min_along_std_m);
+        if (std_m <= options.fallback_along_std_m) {
+          out.located = true;
+          out.offset_rows = d_best + delta;
+          out.offset_std_m = std_m;
+        }
+      }
+    }
+    out.roll_correlation = p.RollCorrelation(d_best);
+    out.curvature_rms_rad = p.CurvatureRms(d_best);
+    if (out.roll_correlation < options.min_roll_correlation) {
+      out.inconsistent = true;
+      out.reason = "roll correlation " + std::to_string(out.roll_correlation) + " below " +
+                   std::to_string(options.min_roll_correlation);
+    } else if (out.curvature_rms_rad > options.max_curvature_rms_rad &&
+               out.curvature_rms_rad > 0.5 * p.CurvatureSignalRms()) {
+      // Paths of different shape: the residual exceeds the floor AND half the new pass's own
+      // curvature signal (tight robot turns make any residual large in absolute terms).
+      out.inconsistent = true;
+      out.reason = "paths differ in shape (curvature RMS " +
+                   std::to_string(common::RadToDeg(out.curvature_rms_rad)) + " deg per row)";
+    }
+  }
+  if (!out.located) {
+    out.offset_rows = out.initial_offset_rows;
+    out.offset_std_m = options.fallback_along_std_m;
+  }
+
+  // Constraints every sample_spacing_rows along the revisit (anchored at its first closure).
+  std::vector<int> samples;
+  const int spacing = std::max(options.sample_spacing_rows, 1);
+  for (int s = i0; s <= i1; s += spacing) samples.push_back(s);
+  if (i1 - samples.back() >= spacing / 2) samples.push_back(i1);
+  std::vector<int> valid;
+  for (int s : samples) {
+    const double m = s - out.offset_rows;
+    if (m >= 0.0 && std::floor(m) + 1 < s) valid.push_back(s);
+  }
+  const int share = static_cast<int>(valid.size());
+  const double sa = out.offset_std_m, sc = options.cross_track_std_m, sh = options.heading_std_rad;
+  for (int s : valid) {
+    const double m = s - out.offset_rows;
+    const int b = static_cast<int>(std::floor(m));
+    const double f = m - b;
+    const double d = rows[b + 1].distance, dphi = rows[b + 1].heading_increment;
+    RevisitConstraint rc;
+    rc.share = share;
+    rc.matched_position = m;
+    rc.constraint.from = b;
+    rc.constraint.to = s;
+    rc.constraint.is_loop = true;
+    rc.constraint.measurement = {f * d * std::cos(0.5 * f * dphi), f * d * std::sin(0.5 * f * dphi),
+                                 f * dphi};
+    // Curvature of the old pass at the match [rad/m]: an along error there is a heading error.
+    double kappa = 0.0;
+    if (comparable && b + 1 >= p.base && b + 1 - p.base < static_cast<int>(p.curvature.size())) {
+      kappa = p.kappa(b + 1) / step;
+    } else if (d > 0.0) {
+      kappa = dphi / d;
+    }
+    Eigen::Matrix3d shared;
+    shared << sa * sa, 0.0, kappa * sa * sa, 0.0, sc * sc, 0.0, kappa * sa * sa, 0.0,
+        kappa * kappa * sa * sa;
+    Eigen::Matrix3d own = Eigen::Matrix3d::Zero();
+    own(2, 2) = sh * sh;
+    const Eigen::Matrix3d marginal = shared + own;
+    rc.marginal_std = marginal.diagonal().cwiseSqrt();
+    const Eigen::Matrix3d graph = share * shared + own;
+    const Eigen::Matrix3d information = graph.inverse();
+    rc.constraint.information = 0.5 * (information + information.transpose());
+    out.constraints.push_back(rc);
+  }
+  return out;
+}
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,113 @@
+// From a revisit to relative-pose constraints ("the revisit model", backend/README.md).
+//
+// The front-end accepts closures row by row: while a particle drives over a stretch it mapped
+// before, it accepts a closure (row i, matched row k) at many consecutive rows, k being the row
+// that FIRST entered the particle's cell at i. All those closures share one error: the particle's
+// own along-track misplacement (metres), the cell quantisation (a sawtooth of one cell) and the
+// lane the vehicle drove in. Summing them as independent measurements makes one revisit pull like
+// dozens; taking each as "relative pose zero" ignores the metre-level along-track offset, which on
+// a curve is also a heading offset of several degrees.
+//
+// The revisit model therefore:
+//  1. Groups a lineage's closures into revisits: in row order, a closure joins the open revisit
+//     whose last closure is at most `max_gap_rows` before it and whose offset i - k differs from
+//     its own by at most `max_offset_jump_rows` (a pass may match two older passes at once:
+//     their closures interleave, each pass its own revisit).
+//  2. Estimates ONE offset D per revisit (row i of the new pass is the place the old pass reached
+//     at fractional row i - D) from the two passes' profiles over the revisit and
+//     `profile_margin_rows` before it: the roll (the bank read by the wheel) and the path's
+//     curvature (the DR heading increments, which locate a bend to a fraction of a row). The
+//     profile log-likelihood with unknown noise variances,
+//        L(D) = n / (2 tau_r) log SSR_roll(D) + n / (2 tau_k) log SSR_curv(D),
+//     each tau the integrated autocorrelation time of that residual at the optimum (the number of
+//     rows per independent sample), is minimised over integer D within +-max_lag_rows of the
+//     closures' median offset; a parabola through the minimum gives the sub-row offset and its
+//     curvature the std, sigma_D = lag_std_scale / sqrt(L''). Where the minimum is flat (L'' <= 0,
+//     on the search boundary, or sigma_D beyond the fallback) the median offset is kept with
+//     `fallback_along_std_m`.
+//  3. Rejects a revisit whose profiles do not support it (roll correlation below
+//     `min_roll_correlation` at the estimated offset, or curvature residual above
+//     `max_curvature_rms_deg` per row): the front-end's closure was a coincidence of the roll.
+//  4. Places a constraint every `sample_spacing_rows` along the revisit (at least one): row s of
+//     the new pass in the frame of the old pass at fractional row s - D is
+//     (along 0, cross 0, heading 0), written as the fractional advance along the old pass from row
+//     floor(s - D). Its marginal stds: along sigma_D (times the row step), cross `cross_track_std_m`
+//     (lane offset and wander between passes), heading `heading_std_deg` plus the along error
+//     turned by the local curvature. The along and cross errors are shared by every constraint of
+//     the revisit, so each of its K constraints carries them with K times the variance: the
+//     revisit's information does not grow with the number of closures or constraints.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "common/angles.h"
+#include "common/dr_types.h"
+#include "common/loop_closure.h"
+#include "common/pose2.h"
+
+namespace wheelslam::backend {
+
+/// backend.revisit.* (apps/backend_options.cc); Validate() lives in options.cc.
+struct RevisitModelOptions {
+  int max_gap_rows = 12;
+  int max_offset_jump_rows = 10;
+  int max_lag_rows = 40;
+  int profile_margin_rows = 60;
+  int sample_spacing_rows = 40;
+  /// Rows of the box filter on the heading increments before they are compared (>= 1, odd).
+  int curvature_smoothing_rows = 5;
+  double lag_std_scale = 3.0;
+  double fallback_along_std_m = 3.0;
+  double min_along_std_m = 0.05;
+  double cross_track_std_m = 0.4;
+  double heading_std_rad = common::DegToRad(0.3);
+  double min_roll_correlation = 0.5;
+  double max_curvature_rms_rad = common::DegToRad(0.5);
+};
+
+/// The closures (indices into a lineage's list, ordered by row) that form one revisit.
+struct RevisitSpan {
+  std::vector<int> members;
+  int first() const { return members.front(); }
+  int last() const { return members.back(); }
+  int size() const { return static_cast<int>(members.size()); }
+};
+
+std::vector<RevisitSpan> GroupRevisits(const std::vector<common::LoopClosure>& closures,
+                                       const RevisitModelOptions& options);
+
+/// One constraint of a revisit.
+struct RevisitConstraint {
+  /// from = floor(s - D) of the old pass, to = s of the new pass; measurement and the graph's
+  /// information (shared errors counted once per revisit).
+  common::RelativePoseConstraint constraint;
+  /// Stds of this measurement alone (along, cross, heading): what its error against the truth
+  /// should show; the graph's information inflates the shared along/cross parts by `share`.
+  Eigen::Vector3d marginal_std = Eigen::Vector3d::Zero();
+  int share = 1;              ///< K, the constraints of its revisit
+  double matched_position = 0.0;  ///< s - D (fractional row of the old pass)
+};
+
+struct RevisitEstimate {
+  int first_row = 0, last_row = 0;  ///< rows of the first and last closure
+  int num_closures = 0;
+  double initial_offset_rows = 0.0;  ///< median of i - k over the closures
+  double offset_rows = 0.0;          ///< D
+  double offset_std_m = 0.0;         ///< sigma_D times the row step
+  bool located = false;              ///< the profiles located D (else the median was kept)
+  double roll_correlation = 0.0;     ///< Pearson correlation of the roll at D
+  double curvature_rms_rad = 0.0;    ///< RMS difference of the smoothed heading increments at D
+  bool inconsistent = false;         ///< rejected by the model (step 3)
+  std::string reason;                ///< why, when inconsistent
+  std::vector<RevisitConstraint> constraints;
+};
+
+/// Steps 2-4 for the closures of one span; `rows` are the DR rows (at least up to the newest
+/// closure row), `dr` their dead reckoning.
+RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
+                                const std::vector<common::DrRow>& rows,
+                                const RevisitModelOptions& options);
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,245 @@
+#!/usr/bin/python3
+"""The oracle floor of a run: what its own closures would give if each were measured perfectly.
+
+A pose graph over EVERY DR row of the run, with the back-end's own odometry model (the per-row
+increment covariance of backend/odometry.h, read from the run's summary.json), plus one loop edge
+per distinct (row, matched_row) closure of loops.csv carrying the TRUE relative pose of the two
+rows (from the simulator's ground truth) with a near-exact information (2 cm, 2 cm, 0.05 deg).
+The first row is held at the DR's first pose, as in the back-end. Its RMSE is the floor that
+no constraint model built from the same closures can beat by much: the gap between the smoothed
+output and the oracle is what the closure-to-constraint step loses, the gap between the oracle and
+zero is what the closures themselves (where and how many) and the odometry allow.
+
+The solver is an independent Gauss-Newton / Levenberg-Marquardt over SE(2) with a sparse
+Cholesky-free direct solve (scipy.sparse.linalg.spsolve), not the Ceres back-end, so the floor is
+not tied to the back-end's code.
+
+Usage: oracle.py --gt GT.csv --run RUN_DIR [--output FILE.csv] [--json FILE]
+Prints the oracle's horizontal and heading RMSE beside the run's own trajectories. Exit codes:
+0 ok, 2 usage, 3 invalid or missing data file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from typing import Dict, Optional, Sequence, Tuple
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import metrics  # noqa: E402
+import wheelslam_io as wio  # noqa: E402
+
+#: Stds of the oracle's loop edges: the true relative pose, held nearly exactly.
+ORACLE_STD = (0.6, 0.75, math.radians(2.0))
+
+
+class OdometryModel:
+    """backend/odometry.h's RowIncrement covariance, with the keys of the run's config."""
+
+    def __init__(self, config: Dict[str, object]):
+        try:
+            motion = config["frontend"]["motion"]
+            odometry = config["backend"]["odometry"]
+            self.distance_std_ratio = float(motion["distance_std_ratio"])
+            self.heading_std = math.radians(float(motion["heading_increment_std_deg"]))
+            self.min_distance_std = float(odometry["min_distance_std_m"])
+            self.min_heading_std = math.radians(float(odometry["min_heading_increment_std_deg"]))
+            self.lateral_std = float(odometry["lateral_std_m"])
+            self.heading_scale = float(odometry.get("heading_scale_std_ratio", 0.0))
+            # Optional terms of newer back-ends (absent = 0).
+            self.heading_std_per_sqrt_m = math.radians(
+                float(odometry.get("heading_std_deg_per_sqrt_m", 0.0)))
+        except (KeyError, TypeError, ValueError) as error:
+            raise wio.DataFileError(f"summary.json: config lacks the odometry keys ({error})")
+
+    def covariances(self, distance: np.ndarray, dphi: np.ndarray) -> np.ndarray:
+        """(n, 3, 3) covariance of each row's increment (north/east/heading of the relative pose)."""
+        c, s = np.cos(0.5 * dphi), np.sin(0.5 * dphi)
+        sd = np.maximum(self.distance_std_ratio * distance, self.min_distance_std)
+        sh2 = (np.maximum(self.heading_std, self.min_heading_std) ** 2 +
+               (self.heading_scale * dphi) ** 2 + self.heading_std_per_sqrt_m ** 2 * distance)
+        vd, vl = sd * sd, self.lateral_std ** 2
+        cov = np.zeros((distance.size, 3, 3))
+        cov[:, 0, 0] = c * c * vd
+        cov[:, 0, 1] = cov[:, 1, 0] = c * s * vd
+        cov[:, 1, 1] = s * s * vd + vl
+        cov[:, 2, 2] = sh2
+        return cov
+
+
+def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pose of b in the frame of a, rows of (north, east, heading) (vectorised)."""
+    dn, de = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
+    return np.column_stack([c * dn + s * de, -s * dn + c * de, wio.wrap_angle(b[:, 2] - a[:, 2])])
+
+
+def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.ndarray,
+                     measurements: np.ndarray, sqrt_information: np.ndarray,
+                     max_iterations: int = 30) -> Tuple[np.ndarray, int]:
+    """Levenberg-Marquardt on an SE(2) pose graph, node 0 fixed. Returns (poses, iterations).
+
+    Residual of edge (a, b): U [R(h_a)^T (p_b - p_a) - z_p ; wrap(h_b - h_a - z_h)], U upper
+    triangular with U^T U = information (the back-end's residual, relative_pose_cost.h).
+    """
+    from scipy.sparse import coo_matrix, diags
+    from scipy.sparse.linalg import spsolve
+
+    x = initial.copy()
+    n = x.shape[0]
+    m = edges_from.size
+    a, b = edges_from, edges_to
+
+    def residuals_and_jacobian(x: np.ndarray, with_jacobian: bool = True):
+        pa, pb = x[a], x[b]
+        c, s = np.cos(pa[:, 2]), np.sin(pa[:, 2])
+        dn, de = pb[:, 0] - pa[:, 0], pb[:, 1] - pa[:, 1]
+        e = np.column_stack([c * dn + s * de - measurements[:, 0],
+                             -s * dn + c * de - measurements[:, 1],
+                             wio.wrap_angle(pb[:, 2] - pa[:, 2] - measurements[:, 2])])
+        r = np.einsum("kij,kj->ki", sqrt_information, e)
+        if not with_jacobian:
+            return r, None
+        ja = np.zeros((m, 3, 3))
+        jb = np.zeros((m, 3, 3))
+        ja[:, 0, 0], ja[:, 0, 1] = -c, -s
+        ja[:, 1, 0], ja[:, 1, 1] = s, -c
+        ja[:, 0, 2] = -s * dn + c * de
+        ja[:, 1, 2] = -c * dn - s * de
+        ja[:, 2, 2] = -1.0
+        jb[:, 0, 0], jb[:, 0, 1] = c, s
+        jb[:, 1, 0], jb[:, 1, 1] = -s, c
+        jb[:, 2, 2] = 1.0
+        ja = np.einsum("kij,kjl->kil", sqrt_information, ja)
+        jb = np.einsum("kij,kjl->kil", sqrt_information, jb)
+        rows = np.repeat(np.arange(3 * m).reshape(m, 3, 1), 3, axis=2)
+        cols_a = np.repeat((3 * a[:, None] + np.arange(3)[None, :])[:, None, :], 3, axis=1)
+        cols_b = np.repeat((3 * b[:, None] + np.arange(3)[None, :])[:, None, :], 3, axis=1)
+        data = np.concatenate([ja.ravel(), jb.ravel()])
+        jr = np.concatenate([rows.ravel(), rows.ravel()])
+        jc = np.concatenate([cols_a.ravel(), cols_b.ravel()])
+        jacobian = coo_matrix((data, (jr, jc)), shape=(3 * m, 3 * n)).tocsc()[:, 3:]
+        return r, jacobian
+
+    lam = 1e-6
+    r, jac = residuals_and_jacobian(x)
+    cost = float(np.sum(r * r))
+    iterations = 0
+    for iterations in range(1, max_iterations + 1):
+        h = (jac.T @ jac).tocsc()
+        g = jac.T @ r.ravel()
+        step = spsolve(h + diags(lam * h.diagonal() + 1e-12), -g)
+        candidate = x.copy()
+        candidate[1:] += step.reshape(-1, 3)
+        candidate[:, 2] = wio.wrap_angle(candidate[:, 2])
+        r_new, _ = residuals_and_jacobian(candidate, with_jacobian=False)
+        new_cost = float(np.sum(r_new * r_new))
+        if new_cost < cost:
+            x = candidate
+            decrease = (cost - new_cost) / max(cost, 1e-300)
+            cost = new_cost
+            lam = max(lam / 10.0, 1e-12)
+            r, jac = residuals_and_jacobian(x)
+            if decrease < 1e-10 or np.max(np.abs(step)) < 1e-9:
+                break
+        else:
+            lam *= 10.0
+            if lam > 1e8:
+                break
+    return x, iterations
+
+
+def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[str, object]]:
+    """The oracle over a run folder: (trajectory, info dict)."""
+    trajectories_path = os.path.join(run_dir, "trajectories.csv")
+    table = wio.read_csv_table(trajectories_path, required=("row", "time", "dr_north", "dr_east",
+                                                           "dr_heading"))
+    summary_path = os.path.join(run_dir, "summary.json")
+    wio._check_readable(summary_path)
+    try:
+        with open(summary_path, encoding="utf-8") as stream:
+            config = json.load(stream)["config"]
+    except (OSError, ValueError, KeyError, UnicodeDecodeError) as error:
+        raise wio.DataFileError(f"{summary_path}: cannot read the run's config: {error}") from None
+    model = OdometryModel(config)
+    rows = table.get("row").astype(np.int64)
+    time = table.get("time")
+    dr = np.column_stack([table.get("dr_north"), table.get("dr_east"), table.get("dr_heading")])
+    n = rows.size
+    truth_table = wio.read_csv_table(gt_path, required=("time", "north", "east", "heading", "row"))
+    gt_rows = truth_table.get("row").astype(np.int64)
+    if gt_rows.size < n or np.any(gt_rows[:n] != rows):
+        raise wio.DataFileError(f"{gt_path}: its rows do not match {trajectories_path}'s "
+                                f"(is it the ground truth of this run's input?)")
+    truth = np.column_stack([truth_table.get("north")[:n], truth_table.get("east")[:n],
+                             truth_table.get("heading")[:n]])
+    # Odometry: the DR increments (recovered exactly from the DR poses) with the model's covariance.
+    inc = between(dr[:-1], dr[1:])
+    distance = np.hypot(inc[:, 0], inc[:, 1])
+    cov = model.covariances(distance, inc[:, 2])
+    information = np.linalg.inv(cov)
+    information = 0.5 * (information + np.transpose(information, (0, 2, 1)))
+    # Upper Cholesky factor U (I = U^T U): transpose of the lower factor of I.
+    odo_sqrt = np.transpose(np.linalg.cholesky(information), (0, 2, 1))
+    loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
+    pairs = np.zeros((0, 2), dtype=np.int64)
+    if loops is not None and loops.get("row").size:
+        pairs = np.unique(np.column_stack([loops.get("row"), loops.get("matched_row")])
+                          .astype(np.int64), axis=0)
+        pairs = pairs[(pairs[:, 0] < n) & (pairs[:, 1] >= 0)]
+    loop_z = between(truth[pairs[:, 1]], truth[pairs[:, 0]]) if pairs.size else np.zeros((0, 3))
+    loop_sqrt = np.tile(np.diag([1.0 / ORACLE_STD[0], 1.0 / ORACLE_STD[1], 1.0 / ORACLE_STD[2]]),
+                        (pairs.shape[0], 1, 1))
+    edges_from = np.concatenate([np.arange(n - 1), pairs[:, 1]])
+    edges_to = np.concatenate([np.arange(1, n), pairs[:, 0]])
+    z = np.vstack([inc, loop_z])
+    sqrt_information = np.concatenate([odo_sqrt, loop_sqrt])
+    poses, iterations = solve_pose_graph(dr, edges_from, edges_to, z, sqrt_information)
+    trajectory = wio.Trajectory("oracle", time, poses[:, 0], poses[:, 1], poses[:, 2],
+                                trajectories_path, rows)
+    return trajectory, {"loop_edges": int(pairs.shape[0]), "iterations": iterations,
+                        "rows": int(n), "loop_std": list(ORACLE_STD)}
+
+
+def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--gt", required=True, help="ground_truth.csv of wheelslam simulate")
+    parser.add_argument("--run", required=True, help="wheelslam run output folder")
+    parser.add_argument("--output", help="write the oracle trajectory (row,time,north,east,heading)")
+    parser.add_argument("--json", help="write the figures as JSON")
+    return parser.parse_args(argv)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = parse_args(argv)
+    truth = wio.read_ground_truth(args.gt).trajectory
+    oracle, info = oracle_trajectory(args.run, args.gt)
+    result = {"oracle": metrics.trajectory_metrics(oracle, truth), **info}
+    trajectories = wio.read_run_trajectories(args.run)
+    print(f"Oracle floor of {args.run}: {info['loop_edges']} true-pose loop edges over "
+          f"{info['rows']} rows ({info['iterations']} iterations)")
+    print("| trajectory | pos RMSE [m] | heading RMSE [deg] | / oracle |")
+    print("|---|---:|---:|---:|")
+    floor = result["oracle"]["position_rmse_m"]
+    for name, trajectory in list(trajectories.items()) + [("oracle", oracle)]:
+        m = result["oracle"] if name == "oracle" else metrics.trajectory_metrics(trajectory, truth)
+        ratio = m["position_rmse_m"] / floor if floor > 0 else float("nan")
+        print(f"| {name} | {m['position_rmse_m']:.2f} | {m['heading_rmse_deg']:.2f} | {ratio:.2f} |")
+    if args.output:
+        lines = ["row,time,north,east,heading"] + [
+            f"{r},{t:.6f},{x:.9f},{y:.9f},{h:.12f}" for r, t, x, y, h in
+            zip(oracle.row, oracle.time, oracle.north, oracle.east, oracle.heading)]
+        wio.write_text_atomic(args.output, "\n".join(lines) + "\n")
+    if args.json:
+        wio.write_text_atomic(args.json, json.dumps(result, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(wio.run_main(main))

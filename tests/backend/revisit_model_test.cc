@@ -1,0 +1,173 @@
+// The revisit model (backend/revisit_model.h): grouping, the offset estimate from the roll and
+// curvature profiles, its fallback, the rejection of a revisit whose profiles disagree, and
+// information that does not grow with the number of closures.
+#include "backend/revisit_model.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "backend/smoother.h"
+#include "common/angles.h"
+
+namespace wheelslam::backend {
+namespace {
+
+// Two passes over the same 400 m road: rows [0, kLap) and [kLap, 2 kLap) drive the same places
+// (the second pass's row j is the first pass's row j - kLap), with a smooth roll profile, four
+// bends (a closed circuit) or none, and independent sensor noise on each pass.
+constexpr int kLap = 800;
+
+std::vector<common::DrRow> TwoPasses(bool with_bend, bool flat_roll, uint32_t seed,
+                                     bool scramble_second_roll = false) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::vector<double> roll(kLap), dphi(kLap, 0.0);
+  const double phase[3] = {0.3, 1.7, 2.9};
+  for (int j = 0; j < kLap; ++j) {
+    const double s = 0.5 * j;
+    roll[j] = flat_roll ? -0.02
+                        : -0.02 + 0.008 * std::sin(s / 9.0 + phase[0]) +
+                              0.005 * std::sin(s / 4.1 + phase[1]) +
+                              0.003 * std::sin(s / 17.0 + phase[2]);
+    // A closed circuit: four equal sides, each ending in a 90 deg bend over 20 m.
+    if (with_bend && j % 200 >= 80 && j % 200 < 120) dphi[j] = common::DegToRad(90.0) / 40.0;
+  }
+  std::vector<common::DrRow> rows(2 * kLap);
+  for (int j = 0; j < 2 * kLap; ++j) {
+    const int k = j % kLap;
+    rows[j].time = 0.1 * j;
+    rows[j].distance = j == 0 ? 0.0 : 0.5;
+    double r = roll[k];
+    if (scramble_second_roll && j >= kLap) r = roll[(k * 37 + 11) % kLap];
+    rows[j].roll = r + 0.0004 * noise(rng);
+    rows[j].heading_increment = j == 0 ? 0.0 : dphi[k] + common::DegToRad(0.005) * noise(rng);
+  }
+  return rows;
+}
+
+// Closures of the second pass at rows [first, last] every `every` rows, each matched to the row
+// `misplacement` rows off the truth (the particle's own along-track error).
+std::vector<common::LoopClosure> Closures(int first, int last, int every, int misplacement) {
+  std::vector<common::LoopClosure> out;
+  for (int i = first; i <= last; i += every) out.push_back({i, i - kLap + misplacement, 0.9, 3});
+  return out;
+}
+
+RevisitSpan All(const std::vector<common::LoopClosure>& closures) {
+  RevisitSpan span;
+  for (int j = 0; j < static_cast<int>(closures.size()); ++j) span.members.push_back(j);
+  return span;
+}
+
+TEST(RevisitModelTest, GroupsInterleavedPassesSeparately) {
+  // A pass matching two older passes at once (offsets 800 and 1600), closures interleaved, then
+  // a gap that closes both.
+  std::vector<common::LoopClosure> closures;
+  for (int i = 2000; i < 2100; i += 4) {
+    closures.push_back({i, i - 800, 0.9, 3});
+    closures.push_back({i + 1, i + 1 - 1600 + (i % 8 == 0 ? 2 : 0), 0.9, 3});
+  }
+  closures.push_back({2300, 1500, 0.9, 3});
+  const std::vector<RevisitSpan> spans = GroupRevisits(closures, RevisitModelOptions());
+  ASSERT_EQ(spans.size(), 3u);
+  EXPECT_EQ(spans[0].size(), 25);
+  EXPECT_EQ(spans[1].size(), 25);
+  EXPECT_EQ(spans[2].size(), 1);
+  for (int j : spans[0].members) EXPECT_EQ(closures[j].row - closures[j].matched_row, 800);
+}
+
+TEST(RevisitModelTest, LocatesTheOffsetFromTheProfiles) {
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 1);
+  for (int misplacement : {-9, 0, 6, 25}) {
+    const auto closures = Closures(kLap + 430, kLap + 520, 1, misplacement);
+    const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, RevisitModelOptions());
+    ASSERT_TRUE(e.located) << misplacement;
+    EXPECT_FALSE(e.inconsistent) << e.reason;
+    EXPECT_NEAR(e.offset_rows, kLap, 0.3) << misplacement;  // the truth, not the particle's
+    EXPECT_NEAR(e.initial_offset_rows, kLap - misplacement, 1e-9);
+    EXPECT_LT(e.offset_std_m, 0.5);
+    EXPECT_GT(e.roll_correlation, 0.95);
+    // Each constraint: row s in the frame of the old pass at s - D, about the identity.
+    for (const RevisitConstraint& c : e.constraints) {
+      EXPECT_NEAR(c.matched_position, c.constraint.to - e.offset_rows, 1e-9);
+      EXPECT_LT(c.constraint.from, c.constraint.to);
+      EXPECT_LT(std::hypot(c.constraint.measurement.north, c.constraint.measurement.east), 0.5);
+    }
+  }
+}
+
+TEST(RevisitModelTest, FallsBackWhereTheProfilesAreFlat) {
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/true, 2);
+  const auto closures = Closures(kLap + 300, kLap + 340, 1, 4);
+  RevisitModelOptions options;
+  options.min_roll_correlation = -1.0;  // a flat profile has no correlation to check
+  const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, options);
+  EXPECT_FALSE(e.located);
+  EXPECT_DOUBLE_EQ(e.offset_rows, kLap - 4);
+  EXPECT_DOUBLE_EQ(e.offset_std_m, options.fallback_along_std_m);
+}
+
+TEST(RevisitModelTest, RejectsARevisitWhoseRollDisagrees) {
+  const std::vector<common::DrRow> rows =
+      TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 3, /*scramble_second_roll=*/true);
+  const auto closures = Closures(kLap + 300, kLap + 400, 1, 0);
+  const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, RevisitModelOptions());
+  EXPECT_TRUE(e.inconsistent);
+  EXPECT_NE(e.reason.find("roll correlation"), std::string::npos) << e.reason;
+}
+
+TEST(RevisitModelTest, InformationDoesNotGrowWithTheClosures) {
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 4);
+  RevisitModelOptions options;
+  double along_information[2] = {0.0, 0.0};
+  double along_std[2] = {0.0, 0.0};
+  size_t constraints[2] = {0, 0};
+  const int every[2] = {1, 5};  // 161 closures or 33 over the same 80 m
+  for (int run = 0; run < 2; ++run) {
+    const auto closures = Closures(kLap + 200, kLap + 360, every[run], 3);
+    const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, options);
+    ASSERT_FALSE(e.inconsistent) << e.reason;
+    constraints[run] = e.constraints.size();
+    along_std[run] = e.offset_std_m;
+    for (const RevisitConstraint& c : e.constraints) {
+      // Along-track information of the constraint alone (heading marginalised out).
+      const Eigen::Matrix3d covariance = c.constraint.information.inverse();
+      along_information[run] += 1.0 / covariance(0, 0);
+      EXPECT_EQ(c.share, static_cast<int>(e.constraints.size()));
+    }
+  }
+  // A constraint every 40 rows over 160 rows whatever the number of closures, and together they
+  // carry one measurement's along-track information.
+  EXPECT_EQ(constraints[0], 5u);
+  EXPECT_EQ(constraints[1], 5u);
+  for (int run = 0; run < 2; ++run) {
+    EXPECT_NEAR(along_information[run] * along_std[run] * along_std[run], 1.0, 1e-6);
+  }
+}
+
+TEST(RevisitModelTest, SmootherUsesTheRevisitModelByDefault) {
+  EXPECT_TRUE(BackendOptions().revisit_model);
+  // Two passes, closures at every row of the second pass's middle: one revisit, a handful of
+  // constraints, the closure reports all belonging to it.
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 5);
+  const auto closures = Closures(kLap + 430, kLap + 520, 1, 6);
+  Smoother smoother(BackendOptions(), rows, static_cast<int>(rows.size()), 0.0, 0.05,
+                    common::DegToRad(0.05));
+  smoother.Finish(closures);
+  EXPECT_EQ(smoother.closure_reports().size(), closures.size());
+  EXPECT_EQ(smoother.loops().size(), 3u);  // rows 1230, 1270, 1310 (the last, 1320, is too near)
+  for (const ClosureReport& r : smoother.closure_reports()) {
+    EXPECT_EQ(r.revisit, 0);
+    EXPECT_TRUE(r.located);
+    EXPECT_EQ(r.status, "used");
+    EXPECT_NEAR(r.closure.row - r.matched_position, kLap, 0.3);
+  }
+}
+
+}  // namespace
+}  // namespace wheelslam::backend
