@@ -53,7 +53,75 @@ def evaluate_run(gt_path: str, run_dir: str) -> Dict[str, object]:
                          for name, trajectory in trajectories.items()},
         "closures": closure_metrics(truth, wio.read_loops(os.path.join(run_dir, "loops.csv"))),
     }
+    result.update(smoothing_checks(gt_path, run_dir, truth, trajectories))
+    if "oracle" in result:
+        result["trajectories"]["oracle"] = result.pop("oracle")
     return result
+
+
+def smoothing_checks(gt_path: str, run_dir: str, truth: wio.Trajectory,
+                     trajectories: Dict[str, wio.Trajectory]) -> Dict[str, object]:
+    """For simulated runs with a back-end: the oracle floor (oracle.py), the loop residuals
+    against the true relative poses, the position NEES of covariance_smoothed.csv and the first
+    lap (rows before the first accepted closure) against DR. Absent parts are left out."""
+    import closure_study
+    import oracle
+    out: Dict[str, object] = {}
+    if "smoothed" not in trajectories or truth.row is None:
+        return out
+    try:
+        floor, _ = oracle.oracle_trajectory(run_dir, gt_path)
+        out["oracle"] = metrics.trajectory_metrics(floor, truth)
+    except wio.DataFileError:
+        pass
+    by_row = closure_study.truth_by_row(gt_path)
+    constraints_path = os.path.join(run_dir, "loop_constraints.csv")
+    if os.path.exists(constraints_path):
+        table = wio.read_csv_table(constraints_path)
+        if table.has("from_row") and table.get("from_row").size:
+            e = closure_study.constraint_errors(by_row, table)
+            used = ~e["rejected"]
+            if np.any(used):
+                out["loop_consistency"] = {
+                    "constraints": int(np.count_nonzero(used)),
+                    "mean_chi2": float(np.mean(e["chi2"][used])),
+                    "median_chi2": float(np.median(e["chi2"][used])),
+                    "whitened_rms": [float(np.sqrt(np.mean(e["whitened"][used, a] ** 2)))
+                                     for a in range(3)]}
+    smoothed = trajectories["smoothed"]
+    rows = smoothed.row
+    if rows is not None:
+        rows = rows.astype(np.int64)
+        gt = by_row[rows]
+        error = np.hypot(smoothed.north - gt[:, 0], smoothed.east - gt[:, 1])
+        cov_path = os.path.join(run_dir, "covariance_smoothed.csv")
+        if os.path.exists(cov_path):
+            cov = wio.read_csv_table(cov_path, required=("row", "cov_nn", "cov_ne", "cov_ee"))
+            c_rows = cov.get("row").astype(np.int64)
+            index = {r: i for i, r in enumerate(rows.tolist())}
+            take = np.array([index.get(r, -1) for r in c_rows.tolist()])
+            ok = (take >= 0) & (c_rows > 0)
+            dn = smoothed.north[take[ok]] - gt[take[ok], 0]
+            de = smoothed.east[take[ok]] - gt[take[ok], 1]
+            a, b, d = cov.get("cov_nn")[ok], cov.get("cov_ne")[ok], cov.get("cov_ee")[ok]
+            det = a * d - b * b
+            good = det > 0
+            nees = (d * dn * dn - 2 * b * dn * de + a * de * de)[good] / det[good]
+            if nees.size:
+                out["position_nees"] = {"mean": float(np.mean(nees)),
+                                        "median": float(np.median(nees)), "rows": int(nees.size)}
+        loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
+        if loops is not None and loops.get("row").size and "dr" in trajectories:
+            first = int(np.min(loops.get("row")))
+            dr = trajectories["dr"]
+            before = rows < first
+            if np.count_nonzero(before) > 1:
+                dr_error = np.hypot(dr.north[before] - gt[before, 0], dr.east[before] - gt[before, 1])
+                out["first_lap"] = {
+                    "rows": int(np.count_nonzero(before)), "first_closure_row": first,
+                    "dr_rmse_m": float(np.sqrt(np.mean(dr_error ** 2))),
+                    "smoothed_rmse_m": float(np.sqrt(np.mean(error[before] ** 2)))}
+    return out
 
 
 def closure_metrics(truth: wio.Trajectory, loops: Optional[wio.CsvTable]) -> Optional[dict]:
@@ -120,6 +188,29 @@ def markdown_tables(result: Dict[str, object]) -> str:
                 cells.append(f"{_fmt(r['translation_rmse_m'])} ({_fmt(r['translation_rmse_percent'])}"
                              f" %) / {_fmt(r['heading_rmse_deg'])}")
         lines.append(f"| {wio.TRAJECTORY_LABELS.get(name, name)} | " + " | ".join(cells) + " |")
+    checks = []
+    if "loop_consistency" in result:
+        c = result["loop_consistency"]
+        checks.append(f"loop residuals against the true relative poses: mean r^T r "
+                      f"{_fmt(c['mean_chi2'])} (3 if the stds are honest), median "
+                      f"{_fmt(c['median_chi2'])}, whitened RMS along/cross/heading "
+                      + " / ".join(_fmt(v) for v in c["whitened_rms"])
+                      + f" over {c['constraints']} constraints")
+    if "position_nees" in result:
+        c = result["position_nees"]
+        checks.append(f"smoothed position NEES mean {_fmt(c['mean'])} (2 if the covariance is "
+                      f"honest), median {_fmt(c['median'])}")
+    if "first_lap" in result:
+        c = result["first_lap"]
+        checks.append(f"first lap (rows before the first closure, {c['rows']}): smoothed RMSE "
+                      f"{_fmt(c['smoothed_rmse_m'])} m against DR {_fmt(c['dr_rmse_m'])} m")
+    if "oracle" in trajectories:
+        checks.append(f"oracle floor (the run's own constraints with true relative poses): "
+                      f"{_fmt(trajectories['oracle']['position_rmse_m'])} m; smoothed / oracle "
+                      + _fmt(trajectories.get("smoothed", {}).get("position_rmse_m", math.nan) /
+                             max(trajectories["oracle"]["position_rmse_m"], 1e-9)))
+    if checks:
+        lines += [""] + [f"- {c}" for c in checks]
     closures = result.get("closures")
     if closures:
         if closures["count"]:

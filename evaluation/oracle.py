@@ -2,13 +2,15 @@
 """The oracle floor of a run: what its own closures would give if each were measured perfectly.
 
 A pose graph over EVERY DR row of the run, with the back-end's own odometry model (the per-row
-increment covariance of backend/odometry.h, read from the run's summary.json), plus one loop edge
-per distinct (row, matched_row) closure of loops.csv carrying the TRUE relative pose of the two
-rows (from the simulator's ground truth) with a near-exact information (2 cm, 2 cm, 0.05 deg).
-The first row is held at the DR's first pose, as in the back-end. Its RMSE is the floor that
-no constraint model built from the same closures can beat by much: the gap between the smoothed
-output and the oracle is what the closure-to-constraint step loses, the gap between the oracle and
-zero is what the closures themselves (where and how many) and the odometry allow.
+increment covariance of backend/odometry.h, read from the run's summary.json), plus the run's
+own loop constraints (loop_constraints.csv: the same row pairs, the same information as the
+graph used them, rejected ones left out) each carrying the TRUE relative pose of its two rows
+(from the simulator's ground truth) instead of its estimate. Runs without loop_constraints.csv
+(older outputs, the closure model's loops.csv only) get one edge per distinct (row, matched_row)
+closure with stds 0.6 m / 0.75 m / 2 deg. The first row is held at the DR's first pose, as in the
+back-end. The gap between the smoothed output and the oracle is what the estimates of the
+relative poses lose against the truth; the gap between the oracle and zero is what the closures
+themselves (where, how many, how much weight) and the odometry allow.
 
 The solver is an independent Gauss-Newton / Levenberg-Marquardt over SE(2) with a sparse
 Cholesky-free direct solve (scipy.sparse.linalg.spsolve), not the Ceres back-end, so the floor is
@@ -35,7 +37,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import metrics  # noqa: E402
 import wheelslam_io as wio  # noqa: E402
 
-#: Stds of the oracle's loop edges: the true relative pose, held nearly exactly.
+#: Stds of the loop edges when the run has no loop_constraints.csv (the closure model's defaults).
 ORACLE_STD = (0.6, 0.75, math.radians(2.0))
 
 
@@ -187,15 +189,32 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
     information = 0.5 * (information + np.transpose(information, (0, 2, 1)))
     # Upper Cholesky factor U (I = U^T U): transpose of the lower factor of I.
     odo_sqrt = np.transpose(np.linalg.cholesky(information), (0, 2, 1))
-    loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
-    pairs = np.zeros((0, 2), dtype=np.int64)
-    if loops is not None and loops.get("row").size:
-        pairs = np.unique(np.column_stack([loops.get("row"), loops.get("matched_row")])
-                          .astype(np.int64), axis=0)
-        pairs = pairs[(pairs[:, 0] < n) & (pairs[:, 1] >= 0)]
+    constraints_path = os.path.join(run_dir, "loop_constraints.csv")
+    if os.path.exists(constraints_path):
+        table = wio.read_csv_table(constraints_path, required=(
+            "from_row", "to_row", "std_along", "std_cross", "std_heading", "share", "rejected"))
+        keep = (table.get("rejected") == 0) & (table.get("to_row") < n)
+        pairs = np.column_stack([table.get("to_row")[keep], table.get("from_row")[keep]]
+                                ).astype(np.int64)
+        share = table.get("share")[keep]
+        # The graph's information: the shared along/cross error carried with share x the variance.
+        std = np.column_stack([table.get("std_along")[keep] * np.sqrt(share),
+                               table.get("std_cross")[keep] * np.sqrt(share),
+                               table.get("std_heading")[keep]])
+        source = "loop_constraints.csv"
+    else:
+        loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
+        pairs = np.zeros((0, 2), dtype=np.int64)
+        if loops is not None and loops.get("row").size:
+            pairs = np.unique(np.column_stack([loops.get("row"), loops.get("matched_row")])
+                              .astype(np.int64), axis=0)
+            pairs = pairs[(pairs[:, 0] < n) & (pairs[:, 1] >= 0)]
+        std = np.tile(np.asarray(ORACLE_STD), (pairs.shape[0], 1))
+        source = "loops.csv"
     loop_z = between(truth[pairs[:, 1]], truth[pairs[:, 0]]) if pairs.size else np.zeros((0, 3))
-    loop_sqrt = np.tile(np.diag([1.0 / ORACLE_STD[0], 1.0 / ORACLE_STD[1], 1.0 / ORACLE_STD[2]]),
-                        (pairs.shape[0], 1, 1))
+    loop_sqrt = np.zeros((pairs.shape[0], 3, 3))
+    for axis in range(3):
+        loop_sqrt[:, axis, axis] = 1.0 / std[:, axis]
     edges_from = np.concatenate([np.arange(n - 1), pairs[:, 1]])
     edges_to = np.concatenate([np.arange(1, n), pairs[:, 0]])
     z = np.vstack([inc, loop_z])
@@ -204,7 +223,7 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
     trajectory = wio.Trajectory("oracle", time, poses[:, 0], poses[:, 1], poses[:, 2],
                                 trajectories_path, rows)
     return trajectory, {"loop_edges": int(pairs.shape[0]), "iterations": iterations,
-                        "rows": int(n), "loop_std": list(ORACLE_STD)}
+                        "rows": int(n), "loop_source": source}
 
 
 def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
@@ -222,7 +241,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     oracle, info = oracle_trajectory(args.run, args.gt)
     result = {"oracle": metrics.trajectory_metrics(oracle, truth), **info}
     trajectories = wio.read_run_trajectories(args.run)
-    print(f"Oracle floor of {args.run}: {info['loop_edges']} true-pose loop edges over "
+    print(f"Oracle floor of {args.run}: {info['loop_edges']} true-pose loop edges "
+          f"({info['loop_source']}) over "
           f"{info['rows']} rows ({info['iterations']} iterations)")
     print("| trajectory | pos RMSE [m] | heading RMSE [deg] | / oracle |")
     print("|---|---:|---:|---:|")

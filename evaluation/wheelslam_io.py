@@ -25,13 +25,14 @@ EXIT_USAGE = 2
 EXIT_DATA = 3
 
 #: The trajectories a run may hold, in the order tables list them.
-TRAJECTORY_NAMES: tuple = ("dr", "filter", "best", "smoothed")
+TRAJECTORY_NAMES: tuple = ("dr", "filter", "best", "smoothed", "oracle")
 #: Display names for tables and plot legends.
 TRAJECTORY_LABELS: Dict[str, str] = {
     "dr": "DR (Wheel-INS)",
     "filter": "filter (weighted mean)",
     "best": "best particle",
     "smoothed": "smoothed (pose graph)",
+    "oracle": "oracle floor (true loop poses)",
 }
 
 
