@@ -1,9 +1,39 @@
 #include "apps/backend_options.h"
 
+#include <optional>
+#include <stdexcept>
+#include <string>
+
 #include "common/angles.h"
 #include "common/error.h"
 
 namespace wheelslam::apps {
+
+namespace {
+
+// A key that is `frontend` (take the front-end's value: returns -1) or a number >= 0.
+double FrontendOrNumber(common::Config& config, const std::string& key, double scale) {
+  const std::optional<std::string> text = config.GetScalar(key);
+  if (!text || *text == "frontend") {
+    config.RecordEffective(key, YAML::Node("frontend"));
+    return -1.0;
+  }
+  double value = 0.0;
+  try {
+    size_t used = 0;
+    value = std::stod(*text, &used);
+    if (used != text->size()) throw std::invalid_argument(*text);
+  } catch (const std::exception&) {
+    config.Fail(key, "expected 'frontend' or a number >= 0, got '" + *text + "'");
+  }
+  if (!(value >= 0.0 && value <= 1e3)) {
+    config.Fail(key, "expected 'frontend' or a number in [0, 1000], got '" + *text + "'");
+  }
+  config.RecordEffective(key, YAML::Node(value));
+  return value * scale;
+}
+
+}  // namespace
 
 backend::BackendOptions ReadBackendOptions(common::Config& config) {
   backend::BackendOptions o;
@@ -23,6 +53,9 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   o.lateral_std_m = config.GetDouble("backend.odometry.lateral_std_m", o.lateral_std_m);
   o.heading_scale_std_ratio =
       config.GetDouble("backend.odometry.heading_scale_std_ratio", o.heading_scale_std_ratio);
+  o.distance_std_ratio = FrontendOrNumber(config, "backend.odometry.distance_std_ratio", 1.0);
+  o.heading_increment_std_rad =
+      FrontendOrNumber(config, "backend.odometry.heading_increment_std_deg", common::DegToRad(1.0));
 
   const std::string model = config.GetString("backend.constraint.model", "revisit");
   if (model != "revisit" && model != "closure") {
@@ -33,6 +66,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.max_gap_rows = config.GetInt("backend.revisit.max_gap_rows", r.max_gap_rows);
   r.max_offset_jump_rows =
       config.GetInt("backend.revisit.max_offset_jump_rows", r.max_offset_jump_rows);
+  r.lag_fraction = config.GetDouble("backend.revisit.lag_fraction", r.lag_fraction);
+  r.min_lag_rows = config.GetInt("backend.revisit.min_lag_rows", r.min_lag_rows);
   r.max_lag_rows = config.GetInt("backend.revisit.max_lag_rows", r.max_lag_rows);
   r.profile_margin_rows =
       config.GetInt("backend.revisit.profile_margin_rows", r.profile_margin_rows);
@@ -40,6 +75,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       config.GetInt("backend.revisit.sample_spacing_rows", r.sample_spacing_rows);
   r.curvature_smoothing_rows =
       config.GetInt("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows);
+  r.curvature_clamp_rad = common::DegToRad(config.GetDouble(
+      "backend.revisit.curvature_clamp_deg", common::RadToDeg(r.curvature_clamp_rad)));
   r.lag_std_scale = config.GetDouble("backend.revisit.lag_std_scale", r.lag_std_scale);
   r.fallback_along_std_m =
       config.GetDouble("backend.revisit.fallback_along_std_m", r.fallback_along_std_m);

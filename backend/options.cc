@@ -131,7 +131,11 @@ void BackendOptions::Validate() const {
   };
   rows_in("backend.revisit.max_gap_rows", r.max_gap_rows, 1, 100000);
   rows_in("backend.revisit.max_offset_jump_rows", r.max_offset_jump_rows, 0, 100000);
+  rows_in("backend.revisit.min_lag_rows", r.min_lag_rows, 1, 10000);
   rows_in("backend.revisit.max_lag_rows", r.max_lag_rows, 1, 10000);
+  if (!(r.lag_fraction >= 0.0 && r.lag_fraction <= 1.0)) {
+    Invalid("backend.revisit.lag_fraction", r.lag_fraction, "must be in [0, 1]");
+  }
   rows_in("backend.revisit.profile_margin_rows", r.profile_margin_rows, 0, 100000);
   rows_in("backend.revisit.sample_spacing_rows", r.sample_spacing_rows, 1, 100000);
   rows_in("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows, 1, 101);
@@ -141,6 +145,7 @@ void BackendOptions::Validate() const {
     }
   };
   positive("backend.revisit.lag_std_scale", r.lag_std_scale, 1e3);
+  positive("backend.revisit.curvature_clamp_deg", common::RadToDeg(r.curvature_clamp_rad), 180.0);
   positive("backend.revisit.fallback_along_std_m", r.fallback_along_std_m, 1e3);
   positive("backend.revisit.min_along_std_m", r.min_along_std_m, 1e3);
   positive("backend.revisit.cross_track_std_m", r.cross_track_std_m, 1e3);

@@ -45,6 +45,8 @@ double AutocorrelationTime(const std::vector<double>& e) {
 struct Profiles {
   const std::vector<common::DrRow>* rows;
   std::vector<double> curvature;  // smoothed heading increment per row, index r - base
+  std::vector<double> heading;    // DR heading relative to row base (cumulative), same index
+  std::vector<double> raw_curvature;  // the smoothed heading increments before the clamp
   int base = 0;
   int j0 = 0, j1 = 0;
 
@@ -97,6 +99,24 @@ struct Profiles {
     double k2 = 0.0;
     for (int j = j0; j <= j1; ++j) k2 += kappa(j) * kappa(j);
     return std::sqrt(k2 / n());
+  }
+  // Std of the two passes' DR heading difference at offset d about its linear trend (the
+  // drift): what the true headings of the two passes differ by at one place.
+  double HeadingScatter(int d) const {
+    const int count = n();
+    double st = 0.0, stt = 0.0, sy = 0.0, sty = 0.0, syy = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      const double t = j - j0, y = heading[j - base] - heading[j - d - base];
+      st += t;
+      stt += t * t;
+      sy += y;
+      sty += t * y;
+      syy += y * y;
+    }
+    const double vt = stt - st * st / count, vy = syy - sy * sy / count;
+    const double cty = sty - st * sy / count;
+    const double residual = vt > 0.0 ? vy - cty * cty / vt : vy;
+    return std::sqrt(std::max(residual, 0.0) / std::max(count - 2, 1));
   }
   void Series(int d, std::vector<double>* roll_diff, std::vector<double>* curv_diff) const {
     roll_diff->clear();
@@ -169,8 +189,11 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
   const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
   const int d0 = static_cast<int>(std::lround(out.initial_offset_rows));
-  const int d_min = std::max(d0 - options.max_lag_rows, 1);
-  const int d_max = d0 + options.max_lag_rows;
+  const int lag = std::clamp(static_cast<int>(std::lround(options.lag_fraction * d0)),
+                             options.min_lag_rows, std::max(options.min_lag_rows,
+                                                            options.max_lag_rows));
+  const int d_min = std::max(d0 - lag, 1);
+  const int d_max = d0 + lag;
   Profiles p;
   p.rows = &rows;
   p.j1 = i1;
@@ -184,10 +207,18 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
       prefix[r - p.base + 1] = prefix[r - p.base] + (r >= 1 ? rows[r].heading_increment : 0.0);
     }
     p.curvature.resize(top - p.base + 1);
+    p.heading.resize(top - p.base + 1);
+    p.raw_curvature.resize(top - p.base + 1);
+    for (int r = p.base; r <= top; ++r) p.heading[r - p.base] = prefix[r - p.base + 1];
     for (int r = p.base; r <= top; ++r) {
       const int lo = std::max({r - h, p.base, 1}), hi = std::min(r + h, top);
-      p.curvature[r - p.base] =
+      // Clamped: a tight turn (a robot's U-turn turns tens of degrees per row, and differently
+      // on every lap) must not outweigh the rest of the profile; its start and end still show.
+      p.raw_curvature[r - p.base] =
           hi >= lo ? (prefix[hi - p.base + 1] - prefix[lo - p.base]) / (hi - lo + 1) : 0.0;
+      p.curvature[r - p.base] = std::clamp(p.raw_curvature[r - p.base],
+                                           -options.curvature_clamp_rad,
+                                           options.curvature_clamp_rad);
     }
   }
 
@@ -236,6 +267,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
       }
     }
     out.roll_correlation = p.RollCorrelation(d_best);
+    out.heading_scatter_rad = p.HeadingScatter(d_best);
     out.curvature_rms_rad = p.CurvatureRms(d_best);
     if (out.roll_correlation < options.min_roll_correlation) {
       out.inconsistent = true;
@@ -260,13 +292,39 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   const int spacing = std::max(options.sample_spacing_rows, 1);
   for (int s = i0; s <= i1; s += spacing) samples.push_back(s);
   if (i1 - samples.back() >= spacing / 2) samples.push_back(i1);
+  // A sample in a tight turn (either pass turning more than the clamp per row) is moved to the
+  // calmest row within half a spacing: there an along-track error is a large heading error and
+  // two passes' lines differ most. Samples with no calm row nearby are left out.
+  const auto turning = [&](int s) {
+    if (!comparable) return 0.0;
+    const double m = s - out.offset_rows;
+    const int b = static_cast<int>(std::floor(m)) + 1;
+    if (s > i1 || s < p.base || b < p.base) return 0.0;
+    return std::max(std::abs(p.raw_curvature[s - p.base]), std::abs(p.raw_curvature[b - p.base]));
+  };
   std::vector<int> valid;
   for (int s : samples) {
-    const double m = s - out.offset_rows;
-    if (m >= 0.0 && std::floor(m) + 1 < s) valid.push_back(s);
+    int chosen = s;
+    if (turning(s) > options.curvature_clamp_rad) {
+      chosen = -1;
+      double calmest = options.curvature_clamp_rad;
+      for (int t = std::max(s - spacing / 2, i0); t <= std::min(s + spacing / 2, i1); ++t) {
+        const double k = turning(t);
+        if (k <= calmest) {
+          calmest = k;
+          chosen = t;
+        }
+      }
+    }
+    if (chosen < 0 || (!valid.empty() && chosen <= valid.back())) continue;
+    const double m = chosen - out.offset_rows;
+    if (m >= 0.0 && std::floor(m) + 1 < chosen) valid.push_back(chosen);
   }
   const int share = static_cast<int>(valid.size());
-  const double sa = out.offset_std_m, sc = options.cross_track_std_m, sh = options.heading_std_rad;
+  const double sa = out.offset_std_m, sc = options.cross_track_std_m;
+  // Heading: the floor. (Adding the scatter of the passes' heading difference, heading_scatter,
+  // made the robot route 1.05 -> 2.17 m and circuit 1.13 -> 3.31 m: it is reported, not used.)
+  const double sh = options.heading_std_rad;
   for (int s : valid) {
     const double m = s - out.offset_rows;
     const int b = static_cast<int>(std::floor(m));

@@ -15,14 +15,17 @@
 //     their closures interleave, each pass its own revisit).
 //  2. Estimates ONE offset D per revisit (row i of the new pass is the place the old pass reached
 //     at fractional row i - D) from the two passes' profiles over the revisit and
-//     `profile_margin_rows` before it: the roll (the bank read by the wheel) and the path's
+//     `profile_margin_rows` before it (search: +-lag_fraction x D0, in [min_lag_rows,
+//     max_lag_rows]): the roll (the bank read by the wheel) and the path's
 //     curvature (the DR heading increments, which locate a bend to a fraction of a row). The
 //     profile log-likelihood with unknown noise variances,
 //        L(D) = n / (2 tau_r) log SSR_roll(D) + n / (2 tau_k) log SSR_curv(D),
 //     each tau the integrated autocorrelation time of that residual at the optimum (the number of
 //     rows per independent sample), is minimised over integer D within +-max_lag_rows of the
 //     closures' median offset; a parabola through the minimum gives the sub-row offset and its
-//     curvature the std, sigma_D = lag_std_scale / sqrt(L''). Where the minimum is flat (L'' <= 0,
+//     curvature the std (at least the spread of exp(-L) over the search, so that a second minimum
+//     widens it), times lag_std_scale (3, calibrated against the truth on the simulated scenarios,
+//     evaluation/closure_study.py). Where the minimum is flat (L'' <= 0,
 //     on the search boundary, or sigma_D beyond the fallback) the median offset is kept with
 //     `fallback_along_std_m`.
 //  3. Rejects a revisit whose profiles do not support it (roll correlation below
@@ -53,15 +56,22 @@ namespace wheelslam::backend {
 struct RevisitModelOptions {
   int max_gap_rows = 12;
   int max_offset_jump_rows = 10;
-  int max_lag_rows = 40;
+  /// The offset is searched within +-lag_fraction x D0 rows of the closures' median offset D0
+  /// (the particle's along-track misplacement is at most the drift between the two passes,
+  /// 1-2 % of the distance for Wheel-INS), clamped to [min_lag_rows, max_lag_rows].
+  double lag_fraction = 0.02;
+  int min_lag_rows = 12;
+  int max_lag_rows = 80;
   int profile_margin_rows = 60;
   int sample_spacing_rows = 40;
   /// Rows of the box filter on the heading increments before they are compared (>= 1, odd).
   int curvature_smoothing_rows = 5;
+  /// The smoothed heading increments are clamped to +-this before they are compared [rad/row].
+  double curvature_clamp_rad = common::DegToRad(3.0);
   double lag_std_scale = 3.0;
-  double fallback_along_std_m = 3.0;
+  double fallback_along_std_m = 10.0;
   double min_along_std_m = 0.05;
-  double cross_track_std_m = 0.4;
+  double cross_track_std_m = 0.7;
   double heading_std_rad = common::DegToRad(0.3);
   double min_roll_correlation = 0.5;
   double max_curvature_rms_rad = common::DegToRad(0.5);
@@ -99,6 +109,9 @@ struct RevisitEstimate {
   bool located = false;              ///< the profiles located D (else the median was kept)
   double roll_correlation = 0.0;     ///< Pearson correlation of the roll at D
   double curvature_rms_rad = 0.0;    ///< RMS difference of the smoothed heading increments at D
+  /// Std of the two passes' DR heading difference about its linear trend at D [rad]: how much
+  /// their true headings differ at one place (lane wander, a different line through a turn).
+  double heading_scatter_rad = 0.0;
   bool inconsistent = false;         ///< rejected by the model (step 3)
   std::string reason;                ///< why, when inconsistent
   std::vector<RevisitConstraint> constraints;

@@ -41,8 +41,11 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
   rows_.assign(rows.begin(), rows.begin() + num_rows);
   dr_ = DeadReckon(rows_, num_rows, initial_heading_rad);
   OdometryNoise noise;
-  noise.distance_std_ratio = distance_std_ratio;
-  noise.heading_increment_std_rad = heading_increment_std_rad;
+  noise.distance_std_ratio =
+      options_.distance_std_ratio >= 0.0 ? options_.distance_std_ratio : distance_std_ratio;
+  noise.heading_increment_std_rad = options_.heading_increment_std_rad >= 0.0
+                                        ? options_.heading_increment_std_rad
+                                        : heading_increment_std_rad;
   noise.min_distance_std_m = options_.min_distance_std_m;
   noise.min_heading_increment_std_rad = options_.min_heading_increment_std_rad;
   noise.lateral_std_m = options_.lateral_std_m;

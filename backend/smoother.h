@@ -50,6 +50,11 @@ struct BackendOptions {
   double lateral_std_m = 0.002;  ///< lateral std per row [m], > 0
   /// Extra heading std per row in proportion to the row's turn |dphi| [-], >= 0 (gyro scale).
   double heading_scale_std_ratio = 0.0;
+  /// backend.odometry.distance_std_ratio / heading_increment_std_deg: the odometry's own noise
+  /// (sigma_d = ratio * d per row; sigma_h per row). Negative (the keys' `frontend`): the
+  /// front-end's motion noise, frontend.motion.* (the constructor's arguments).
+  double distance_std_ratio = -1.0;
+  double heading_increment_std_rad = -1.0;
   /// backend.constraint.model: `revisit` (true, the default): closures grouped into revisits,
   /// one offset estimated per revisit from the roll and curvature profiles, information that
   /// does not grow with the closures (backend/revisit_model.h, backend.revisit.*); `closure`

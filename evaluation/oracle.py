@@ -48,8 +48,13 @@ class OdometryModel:
         try:
             motion = config["frontend"]["motion"]
             odometry = config["backend"]["odometry"]
-            self.distance_std_ratio = float(motion["distance_std_ratio"])
-            self.heading_std = math.radians(float(motion["heading_increment_std_deg"]))
+            # backend.odometry.* may override the front-end's motion noise ("frontend": not).
+            ratio = odometry.get("distance_std_ratio", "frontend")
+            heading = odometry.get("heading_increment_std_deg", "frontend")
+            self.distance_std_ratio = float(motion["distance_std_ratio"] if ratio == "frontend"
+                                            else ratio)
+            self.heading_std = math.radians(float(motion["heading_increment_std_deg"]
+                                                  if heading == "frontend" else heading))
             self.min_distance_std = float(odometry["min_distance_std_m"])
             self.min_heading_std = math.radians(float(odometry["min_heading_increment_std_deg"]))
             self.lateral_std = float(odometry["lateral_std_m"])
