@@ -56,6 +56,40 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_EQ(o.graph.reject_outliers, d.graph.reject_outliers);
   EXPECT_EQ(o.incremental_max_iterations, d.incremental_max_iterations);
   EXPECT_EQ(o.graph.max_iterations, d.graph.max_iterations);
+  EXPECT_EQ(o.revisit_model, d.revisit_model);
+  EXPECT_EQ(o.distance_std_ratio, d.distance_std_ratio);
+  EXPECT_EQ(o.heading_increment_std_rad, d.heading_increment_std_rad);
+  EXPECT_EQ(o.revisit.max_lag_rows, d.revisit.max_lag_rows);
+  EXPECT_EQ(o.revisit.min_lag_rows, d.revisit.min_lag_rows);
+  EXPECT_DOUBLE_EQ(o.revisit.lag_fraction, d.revisit.lag_fraction);
+  EXPECT_EQ(o.revisit.sample_spacing_rows, d.revisit.sample_spacing_rows);
+  EXPECT_DOUBLE_EQ(o.revisit.lag_std_scale, d.revisit.lag_std_scale);
+  EXPECT_DOUBLE_EQ(o.revisit.cross_track_std_m, d.revisit.cross_track_std_m);
+  EXPECT_NEAR(o.revisit.heading_std_rad, d.revisit.heading_std_rad, 1e-12);
+  EXPECT_NEAR(o.revisit.curvature_clamp_rad, d.revisit.curvature_clamp_rad, 1e-12);
+  EXPECT_NEAR(o.revisit.max_curvature_rms_rad, d.revisit.max_curvature_rms_rad, 1e-12);
+  EXPECT_DOUBLE_EQ(o.revisit.fallback_along_std_m, d.revisit.fallback_along_std_m);
+}
+
+TEST(BackendOptionsTest, ConstraintModelAndOdometryOverrides) {
+  common::Config config = common::Config::FromString(
+      "backend: {constraint: {model: closure}, odometry: {distance_std_ratio: 0.01, "
+      "heading_increment_std_deg: 0.1}}",
+      "test");
+  const backend::BackendOptions o = ReadBackendOptions(config);
+  EXPECT_FALSE(o.revisit_model);
+  EXPECT_DOUBLE_EQ(o.distance_std_ratio, 0.01);
+  EXPECT_NEAR(o.heading_increment_std_rad, common::DegToRad(0.1), 1e-15);
+  for (const char* bad : {"backend: {constraint: {model: pairs}}",
+                          "backend: {odometry: {distance_std_ratio: -1}}",
+                          "backend: {odometry: {heading_increment_std_deg: fast}}",
+                          "backend: {revisit: {max_lag_rows: 0}}",
+                          "backend: {revisit: {lag_fraction: 2}}",
+                          "backend: {revisit: {cross_track_std_m: 0}}",
+                          "backend: {revisit: {min_roll_correlation: 1.5}}"}) {
+    common::Config c = common::Config::FromString(bad, "test");
+    EXPECT_THROW(ReadBackendOptions(c).Validate(), common::ConfigError) << bad;
+  }
 }
 
 TEST(BackendOptionsTest, DegreesAndOverrides) {

@@ -16,6 +16,7 @@ endif()
 # name -> unittest target (a module, or module.Class)
 set(_evaluation_tests
     metrics test_metrics
+    oracle test_oracle
     io_and_cli test_io_and_cli
     lap_consistency test_lap_consistency
     montecarlo test_montecarlo

@@ -86,6 +86,16 @@ class RealPipelineTest(DemoTestCase):
         result = self.check_outputs(self.demo(support.EXE, CONFIG))
         self.assertIn("dr", result["trajectories"])
         self.assertIn("filter", result["trajectories"])
+        # The smoothing checks of a simulated run with the back-end: the oracle floor (the run's
+        # own constraints with true relative poses) is below the smoothed output's error, which
+        # is below DR's; the loop residuals against the truth and the first lap are reported.
+        t = result["trajectories"]
+        self.assertIn("oracle", t)
+        self.assertLess(t["oracle"]["position_rmse_m"], t["smoothed"]["position_rmse_m"] + 1e-9)
+        self.assertLess(t["smoothed"]["position_rmse_m"], t["dr"]["position_rmse_m"])
+        self.assertGreater(result["loop_consistency"]["constraints"], 0)
+        self.assertTrue(np.isfinite(result["loop_consistency"]["mean_chi2"]))
+        self.assertGreater(result["first_lap"]["rows"], 100)
         # Cross-check the contract: the run's DR trajectory is the DR file integrated as
         # interfaces.md says (when the run starts from the file's initial heading).
         rows = wio.read_dr_file(os.path.join(self.dir, "demo", "sim", "dr.bin"))

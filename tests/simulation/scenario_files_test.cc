@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <iostream>
 
 #include "apps/simulation_options.h"
 #include "common/config.h"
@@ -22,6 +23,11 @@ TEST(ScenarioFilesTest, EveryScenarioLoadsAndValidates) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().string());
     common::Config config = common::Config::FromFile(entry.path().string());
+    if (!std::filesystem::exists(WHEELSLAM_SHARED_DATA) &&
+        config.EffectiveYaml().find("kml") != std::string::npos) {
+      std::cout << "skipped " << entry.path().filename() << ": it reads ../shared/data/routes/\n";
+      continue;
+    }
     Scenario s;
     ASSERT_NO_THROW(s = apps::ReadScenario(&config, entry.path().stem().string()));
     EXPECT_NO_THROW(config.CheckAllKeysUsed());
@@ -32,6 +38,33 @@ TEST(ScenarioFilesTest, EveryScenarioLoadsAndValidates) {
   EXPECT_GE(count, 5);
   for (const char* name : {"default", "parallel_roads", "circuit", "campus", "robot"}) {
     EXPECT_TRUE(std::filesystem::exists(testing::ScenarioPath(name))) << name;
+  }
+}
+
+TEST(ScenarioFilesTest, RecordedRoutesAreDrivenAsRecorded) {
+  if (!std::filesystem::exists(std::string(WHEELSLAM_SHARED_DATA) + "/routes")) {
+    GTEST_SKIP() << "shared data absent: " << WHEELSLAM_SHARED_DATA << "/routes";
+  }
+  // The KML tracks: robot 1.28 km, car 12.2 km (../shared/data/README.md); the simulated drive
+  // follows them within the rounding of their corners.
+  struct Expect {
+    const char* name;
+    double km;
+  };
+  for (const Expect& e : {Expect{"robot_route", 1.276}, Expect{"car_route", 12.21}}) {
+    const SimulationResult r = Simulate(testing::LoadScenario(e.name));
+    EXPECT_NEAR(r.true_length_m / 1000.0, e.km, 0.01 * e.km) << e.name;
+  }
+}
+
+TEST(ScenarioFilesTest, AMissingRouteFileIsOneConfigErrorNamingIt) {
+  try {
+    testing::LoadScenario("robot_route", {"network.roads.route.kml=/nonexistent/route.kml"});
+    FAIL() << "no error";
+  } catch (const common::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("network.roads.route.kml"), std::string::npos) << what;
+    EXPECT_NE(what.find("/nonexistent/route.kml"), std::string::npos) << what;
   }
 }
 

@@ -1,0 +1,88 @@
+#!/usr/bin/python3
+"""oracle.py's SE(2) solver and closure_study.py's error model on synthetic graphs."""
+
+import math
+import unittest
+
+import numpy as np
+
+import support  # noqa: F401  (paths)
+import closure_study
+import oracle
+
+
+def circle(n: int, radius: float) -> np.ndarray:
+    """n poses on a circle, heading along it (north, east, heading from north towards east)."""
+    angle = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    north, east = radius * np.sin(angle), radius * (1.0 - np.cos(angle))
+    return np.column_stack([north, east, oracle.wio.wrap_angle(angle)])
+
+
+class OracleSolverTest(unittest.TestCase):
+    def test_between_inverts_composition(self):
+        a = np.array([[1.0, 2.0, 0.3], [-4.0, 0.5, -2.9]])
+        b = np.array([[2.0, 2.5, 1.0], [-3.0, -1.0, 3.0]])
+        z = oracle.between(a, b)
+        c, s = np.cos(a[:, 2]), np.sin(a[:, 2])
+        back = np.column_stack([a[:, 0] + c * z[:, 0] - s * z[:, 1],
+                                a[:, 1] + s * z[:, 0] + c * z[:, 1]])
+        np.testing.assert_allclose(back, b[:, :2], atol=1e-12)
+        np.testing.assert_allclose(oracle.wio.wrap_angle(a[:, 2] + z[:, 2] - b[:, 2]), 0.0,
+                                   atol=1e-12)
+
+    def test_exact_loops_pull_a_drifted_chain_onto_the_truth(self):
+        truth = circle(200, 30.0)
+        increments = oracle.between(truth[:-1], truth[1:])
+        drifted = increments.copy()
+        drifted[:, 2] += math.radians(0.05)  # a heading bias per step
+        dr = [truth[0]]
+        for inc in drifted:
+            p = dr[-1]
+            c, s = math.cos(p[2]), math.sin(p[2])
+            dr.append([p[0] + c * inc[0] - s * inc[1], p[1] + s * inc[0] + c * inc[1],
+                       p[2] + inc[2]])
+        dr = np.asarray(dr)
+        odo_sqrt = np.tile(np.diag([1 / 0.02, 1 / 0.02, 1 / math.radians(0.05)]), (199, 1, 1))
+        loops = np.array([[0, 199], [50, 150], [20, 120]])
+        z = np.vstack([drifted, oracle.between(truth[loops[:, 0]], truth[loops[:, 1]])])
+        sqrt_information = np.concatenate(
+            [odo_sqrt, np.tile(np.diag([100.0, 100.0, 1000.0]), (3, 1, 1))])
+        poses, iterations = oracle.solve_pose_graph(
+            dr, np.concatenate([np.arange(199), loops[:, 0]]),
+            np.concatenate([np.arange(1, 200), loops[:, 1]]), z, sqrt_information)
+        dr_error = np.hypot(*(dr[:, :2] - truth[:, :2]).T).max()
+        error = np.hypot(*(poses[:, :2] - truth[:, :2]).T).max()
+        self.assertGreater(dr_error, 1.0)
+        self.assertLess(error, 0.1 * dr_error)
+        self.assertLess(iterations, 30)
+        np.testing.assert_allclose(poses[0], dr[0])  # the first node is held
+
+    def test_odometry_model_follows_the_back_end(self):
+        config = {"frontend": {"motion": {"distance_std_ratio": 0.05,
+                                          "heading_increment_std_deg": 0.05}},
+                  "backend": {"odometry": {"min_distance_std_m": 0.01,
+                                           "min_heading_increment_std_deg": 0.02,
+                                           "lateral_std_m": 0.002,
+                                           "heading_increment_std_deg": 0.1}}}
+        model = oracle.OdometryModel(config)
+        cov = model.covariances(np.array([0.5]), np.array([0.0]))[0]
+        self.assertAlmostEqual(cov[0, 0], 0.025 ** 2)
+        self.assertAlmostEqual(cov[1, 1], 0.002 ** 2)
+        self.assertAlmostEqual(cov[2, 2], math.radians(0.1) ** 2)  # the back-end's override
+        with self.assertRaises(oracle.wio.DataFileError):
+            oracle.OdometryModel({"frontend": {}})
+
+
+class ClosureStudyTest(unittest.TestCase):
+    def test_relative_pose_and_lag_correlation(self):
+        truth = circle(100, 20.0)
+        rel = closure_study.relative(truth, np.array([0, 10]), np.array([0, 10]))
+        np.testing.assert_allclose(rel, 0.0, atol=1e-12)
+        values = np.array([1.0, 1.1, 1.2, 5.0, 5.1, 5.3, -2.0, -2.1])
+        groups = np.array([0, 0, 0, 1, 1, 1, 2, 2])
+        self.assertGreater(closure_study.lag1_correlation(values, groups), 0.9)
+        self.assertTrue(math.isnan(closure_study.lag1_correlation(values[:2], groups[:2])))
+
+
+if __name__ == "__main__":
+    unittest.main()
