@@ -2,7 +2,8 @@
 # apps/command.h); the <module>_options.cc files map YAML keys to each module's options.
 set(WHEELSLAM_APP_SOURCES main.cc)
 foreach(source run_command.cc frontend_options.cc simulate_command.cc simulation_options.cc
-               posegraph_command.cc backend_options.cc)
+               imu_synthesis_options.cc
+               posegraph_command.cc backend_options.cc ins_command.cc ins_options.cc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     list(APPEND WHEELSLAM_APP_SOURCES ${source})
   endif()
@@ -12,7 +13,7 @@ target_compile_definitions(wheelslam PRIVATE WHEELSLAM_VERSION="${PROJECT_VERSIO
 find_package(Threads REQUIRED)
 target_link_libraries(wheelslam PRIVATE wheelslam::common CLI11::CLI11 nlohmann_json::nlohmann_json
                       Threads::Threads)
-foreach(module frontend simulation)
+foreach(module frontend simulation ins)
   if(TARGET wheelslam_${module})
     target_link_libraries(wheelslam PRIVATE wheelslam::${module})
   endif()

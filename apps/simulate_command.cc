@@ -10,12 +10,14 @@
 #include <vector>
 
 #include "apps/command.h"
+#include "apps/imu_synthesis_options.h"
 #include "apps/simulation_options.h"
 #include "common/config.h"
 #include "common/dr_io.h"
 #include "common/error.h"
 #include "common/output_set.h"
 #include "common/trajectory_io.h"
+#include "simulation/imu_synthesis.h"
 #include "simulation/scenario_paths.h"
 #include "simulation/simulator.h"
 
@@ -27,7 +29,18 @@ struct SimulateArgs {
   std::string output;
   int seed = -1;
   std::vector<std::string> overrides;
+  bool imu = false;
 };
+
+std::string ImuTruthCsv(const simulation::ImuSynthesisResult& imu) {
+  std::string out = "time,north,east,heading,bank,distance,speed\n";
+  out.reserve(out.size() + imu.truth.size() * 80);
+  for (const simulation::ImuTruth& t : imu.truth) {
+    out += common::Format("%.6f,%.6f,%.6f,%.9f,%.9f,%.6f,%.6f\n", t.time, t.north, t.east,
+                          t.heading, t.bank, t.distance, t.speed);
+  }
+  return out;
+}
 
 std::string GroundTruthCsv(const simulation::SimulationResult& result) {
   std::string out = "time,north,east,heading,bank,row\n";
@@ -48,6 +61,7 @@ int RunSimulate(const SimulateArgs& args) {
   if (args.seed >= 0) config.Override("simulation.seed=" + std::to_string(args.seed));
   const simulation::Scenario scenario =
       ReadScenario(&config, std::filesystem::path(path).stem().string());
+  const simulation::ImuSynthesisOptions imu_options = ReadImuSynthesisOptions(&config);
   config.CheckAllKeysUsed();
 
   simulation::SimulationResult result;
@@ -64,6 +78,14 @@ int RunSimulate(const SimulateArgs& args) {
     throw common::ConfigError(std::string("--output: ") + e.what());  // a usage error: exit 2
   }
   common::OutputSet& output = *output_set;
+  if (args.imu) {
+    // Raw wheel-IMU data of the same drive (--imu): imu.bin, its truth, and the ins config.
+    const simulation::ImuSynthesisResult imu = simulation::SynthesizeImu(scenario, imu_options);
+    output.Write("imu.bin", common::EncodeImuBinary(imu.samples));
+    output.Write("imu_truth.csv", ImuTruthCsv(imu));
+    output.Write("ins.yaml",
+                 InsConfigForSimulation(scenario, imu_options, result.truth.front().heading));
+  }
   output.Write("dr.bin", common::EncodeDrBinary(result.dr));
   output.Write("ground_truth.csv", GroundTruthCsv(result));
   output.Write(
@@ -100,6 +122,9 @@ const CommandRegistrar kSimulate({
                       "simulation seed (simulation.seed), independent of the "
                       "filter's seed")
           ->check(CLI::Range(0, INT_MAX));
+      sub->add_flag("--imu", args->imu,
+                    "also write the raw wheel-IMU data of the drive: imu.bin (Wheel-INS binary), "
+                    "imu_truth.csv and ins.yaml (the config for `wheelslam ins`)");
       sub->add_option("--set", args->overrides,
                       "override a scenario key by its dotted path, e.g. --set plan.laps=3 "
                       "(repeatable; applied in order)")

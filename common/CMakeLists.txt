@@ -1,4 +1,5 @@
 add_library(wheelslam_common
+  butterworth.cc
   config.cc
   dr_io.cc
   huge_pages.cc

@@ -2,7 +2,7 @@
 # plan, terrain, Wheel-INS error model). Knows nothing about YAML: apps/simulation_options.cc
 # maps scenario files to simulation::Scenario.
 add_library(wheelslam_simulation
-  butterworth.cc
+  imu_synthesis.cc
   random_field.cc
   road_geometry.cc
   route.cc

@@ -1,4 +1,4 @@
-#include "simulation/butterworth.h"
+#include "common/butterworth.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 
 #include "common/angles.h"
 
-namespace wheelslam::simulation {
+namespace wheelslam::common {
 
 std::vector<Biquad> ButterworthLowPass(int order, double normalized_cutoff) {
   if (order < 2 || order > 8 || order % 2 != 0) {
@@ -19,10 +19,10 @@ std::vector<Biquad> ButterworthLowPass(int order, double normalized_cutoff) {
   // Analog prototype poles exp(i pi (2k + n + 1) / (2n)), scaled by the pre-warped cutoff for the
   // bilinear transform z = (2 fs + s) / (2 fs - s) with fs = 2 (SciPy's convention).
   const double fs = 2.0;
-  const double warped = 2.0 * fs * std::tan(common::kPi * normalized_cutoff / fs);
+  const double warped = 2.0 * fs * std::tan(kPi * normalized_cutoff / fs);
   std::vector<Biquad> sections;
   for (int k = 0; k < order / 2; ++k) {
-    const double theta = common::kPi * (2.0 * k + order + 1.0) / (2.0 * order);
+    const double theta = kPi * (2.0 * k + order + 1.0) / (2.0 * order);
     const std::complex<double> pole =
         warped * std::complex<double>(std::cos(theta), std::sin(theta));
     const std::complex<double> z = (2.0 * fs + pole) / (2.0 * fs - pole);
@@ -98,4 +98,4 @@ std::vector<double> SosFiltFilt(const std::vector<Biquad>& sos, const std::vecto
   return std::vector<double>(y.begin() + pad, y.begin() + pad + n);
 }
 
-}  // namespace wheelslam::simulation
+}  // namespace wheelslam::common

@@ -1,0 +1,23 @@
+// The `imu:` section of a scenario file (raw wheel-IMU synthesis, simulation/imu_synthesis.h) to
+// simulation::ImuSynthesisOptions, and the ins config that matches the simulated sensor.
+#pragma once
+
+#include <string>
+
+#include "common/config.h"
+#include "simulation/imu_synthesis.h"
+#include "simulation/scenario.h"
+
+namespace wheelslam::apps {
+
+/// Reads every `imu.` key (recorded for CheckAllKeysUsed and the effective scenario) and
+/// validates. Throws ConfigError naming the file and key.
+simulation::ImuSynthesisOptions ReadImuSynthesisOptions(common::Config* config);
+
+/// A `wheelslam ins` config (ins: section) describing the simulated sensor: its mounting, rate,
+/// error model and the true initial heading `initial_heading_rad`.
+std::string InsConfigForSimulation(const simulation::Scenario& scenario,
+                                   const simulation::ImuSynthesisOptions& options,
+                                   double initial_heading_rad);
+
+}  // namespace wheelslam::apps

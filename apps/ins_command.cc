@@ -1,0 +1,126 @@
+// `wheelslam ins`: raw wheel-mounted IMU in (Wheel-INS binary or CSV), Wheel-INS navigation out:
+// navigation.csv, dr.bin (the DR file of interfaces.md), summary.json, config_effective.yaml.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <iostream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "apps/command.h"
+#include "apps/ins_options.h"
+#include "common/angles.h"
+#include "common/config.h"
+#include "common/dr_io.h"
+#include "common/error.h"
+#include "common/output_set.h"
+#include "common/trajectory_io.h"
+#include "ins/dr_resampler.h"
+#include "ins/imu_reader.h"
+#include "ins/nav_io.h"
+#include "ins/wheel_ins.h"
+
+namespace wheelslam::apps {
+namespace {
+
+struct InsArgs {
+  std::string config;
+  std::string imu;
+  std::string output;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+};
+
+nlohmann::json Vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+int RunIns(const InsArgs& args) {
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
+  common::Config config = common::Config::FromFile(args.config);
+  for (const std::string& assignment : args.overrides) config.Override(assignment);
+  const ins::InsOptions options = ReadInsOptions(&config);
+  config.CheckAllKeysUsed();
+
+  const ins::ImuData data = ins::ReadImuFile(args.imu, options.file);
+  const auto t_read = Clock::now();
+  const ins::InsResult result = ins::RunWheelIns(data, options);
+  const std::vector<common::DrRow> rows =
+      ins::ResampleToDr(result.track, options.output, args.imu);
+  const auto t_run = Clock::now();
+
+  std::unique_ptr<common::OutputSet> output_set;
+  try {
+    output_set = std::make_unique<common::OutputSet>(args.output);
+  } catch (const std::runtime_error& e) {
+    throw common::ConfigError(std::string("--output: ") + e.what());
+  }
+  common::OutputSet& out = *output_set;
+  ins::WriteNavigationCsv(out.Open("navigation.csv"), result.navigation);
+  out.Write("dr.bin", common::EncodeDrBinary(rows));
+  out.Write("config_effective.yaml",
+            "# wheelslam ins: the config after defaults and --set; loadable with --config.\n" +
+                config.EffectiveYaml());
+  const ins::InsSummary& s = result.summary;
+  const ins::NavState& x = s.final_state;
+  nlohmann::json j;
+  j["version"] = Version();
+  j["imu_file"] = args.imu;
+  j["samples"] = s.samples;
+  j["dropped_saturated"] = data.dropped_saturated;
+  j["duration_s"] = s.duration_s;
+  j["distance_m"] = s.distance_m;
+  j["max_speed_mps"] = s.max_speed_mps;
+  j["updates"] = s.updates;
+  j["mean_nis"] = s.mean_nis;
+  j["dr_rows"] = rows.size();
+  j["alignment"] = {{"static_s", s.alignment.duration_s},
+                    {"static_samples", s.alignment.static_samples},
+                    {"gyro_bias_radps", Vec(s.alignment.gyro_bias)},
+                    {"mean_specific_force_mps2", Vec(s.alignment.mean_specific_force)},
+                    {"gravity_measured_mps2", s.alignment.mean_specific_force.norm()}};
+  j["final"] = {{"north_m", result.navigation.back().p.x()},
+                {"east_m", result.navigation.back().p.y()},
+                {"heading_deg", common::RadToDeg(result.navigation.back().heading)},
+                {"gyro_bias_radps", Vec(x.gyro_bias)},
+                {"accel_bias_mps2", Vec(x.accel_bias)},
+                {"gyro_scale", Vec(x.gyro_scale)},
+                {"accel_scale", Vec(x.accel_scale)}};
+  j["timing_s"] = {{"read", std::chrono::duration<double>(t_read - t_start).count()},
+                   {"filter_and_resample", std::chrono::duration<double>(t_run - t_read).count()}};
+  out.Write("summary.json", j.dump(2) + "\n");
+  out.Commit();
+  if (!args.quiet) {
+    std::cerr << common::Format(
+        "wheelslam ins: %ld samples, %.1f s (static start %.1f s), %.1f m, %zu DR rows, "
+        "%ld updates (mean NIS %.2f), %.2f s -> %s\n",
+        s.samples, s.duration_s, s.alignment.duration_s, s.distance_m, rows.size(), s.updates,
+        s.mean_nis, std::chrono::duration<double>(Clock::now() - t_start).count(),
+        args.output.c_str());
+  }
+  return 0;
+}
+
+const CommandRegistrar kIns({
+    "ins",
+    "Wheel-INS: raw wheel-mounted IMU to navigation.csv, dr.bin (DR file), summary.json",
+    [](CLI::App* sub) -> std::function<int()> {
+      auto args = std::make_shared<InsArgs>();
+      sub->add_option("--config", args->config, "config FILE with an ins: section")->required();
+      sub->add_option("--imu", args->imu,
+                      "raw IMU FILE: Wheel-INS binary (float64 x 7) or CSV (.csv/.txt)")
+          ->required();
+      sub->add_option("--output", args->output, "output folder (created if needed)")->required();
+      sub->add_option("--set", args->overrides,
+                      "override a config key by its dotted path, e.g. "
+                      "--set ins.mounting.wheel_radius_m=0.29 (repeatable)")
+          ->type_name("KEY=VALUE");
+      sub->add_flag("--quiet", args->quiet, "no summary line on stderr");
+      return [args] { return RunIns(*args); };
+    },
+    30,
+});
+
+}  // namespace
+}  // namespace wheelslam::apps

@@ -1,0 +1,15 @@
+# wheelslam::ins: Wheel-INS, the wheel-mounted inertial navigator (paper Sec. III-A): raw IMU
+# readers, static alignment, strapdown mechanization with coning and sculling, the 21-state
+# error-state EKF with wheel-speed and non-holonomic updates, and the resampling to DR rows.
+# Depends on common/ only; knows nothing about YAML (apps/ins_options.cc maps the config).
+add_library(wheelslam_ins
+  dr_resampler.cc
+  imu_reader.cc
+  ins_options.cc
+  nav_io.cc
+  strapdown.cc
+  wheel_ins.cc
+)
+add_library(wheelslam::ins ALIAS wheelslam_ins)
+target_include_directories(wheelslam_ins PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(wheelslam_ins PUBLIC wheelslam::common Eigen3::Eigen)

@@ -1,0 +1,76 @@
+#include "ins/dr_resampler.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/angles.h"
+#include "common/butterworth.h"
+#include "common/dr_io.h"
+#include "common/error.h"
+
+namespace wheelslam::ins {
+
+std::vector<common::DrRow> ResampleToDr(const Track& track, const DrOutputOptions& options,
+                                        const std::string& source) {
+  const size_t n = track.time.size();
+  std::vector<common::DrRow> rows;
+  std::vector<double> heading, roll;
+  if (n == 0) throw common::DataError(source + ": empty navigation track");
+  const double spacing = options.row_spacing_m;
+  rows.push_back({track.time[0], 0.0, common::WrapAngle(track.heading[0]), 0.0});
+  heading.push_back(track.heading[0]);
+  roll.push_back(track.roll[0]);
+  // Row i where the running maximum of the distance first reaches distance[0] + i spacing.
+  double reached = track.distance[0];
+  double target = track.distance[0] + spacing;
+  for (size_t k = 1; k < n; ++k) {
+    const double d0 = track.distance[k - 1], d1 = track.distance[k];
+    if (d1 <= reached) continue;
+    while (d1 >= target) {
+      const double f = (target - d0) / (d1 - d0);
+      const auto lerp = [&](const std::vector<double>& v) { return v[k - 1] + f * (v[k] - v[k - 1]); };
+      rows.push_back({lerp(track.time), spacing, 0.0, 0.0});
+      heading.push_back(lerp(track.heading));
+      roll.push_back(lerp(track.roll));
+      target += spacing;
+    }
+    reached = d1;
+  }
+  if (rows.size() < 2) {
+    throw common::DataError(source + ": the track covers " +
+                            std::to_string(reached - track.distance[0]) +
+                            " m, less than one DR row (" + std::to_string(spacing) + " m)");
+  }
+  for (size_t i = 1; i < rows.size(); ++i) rows[i].heading_increment = heading[i] - heading[i - 1];
+  for (double& r : roll) r *= options.roll_sign;
+  if (options.roll_lowpass_order > 0) {
+    roll = common::SosFiltFilt(
+        common::ButterworthLowPass(options.roll_lowpass_order, options.roll_lowpass_cutoff), roll);
+  }
+  for (size_t i = 0; i < rows.size(); ++i) rows[i].roll = roll[i];
+  common::ValidateDrRows(rows, source);
+  return rows;
+}
+
+Track TrackFromPositions(const std::vector<double>& time, const std::vector<double>& north,
+                         const std::vector<double>& east, const std::vector<double>& heading,
+                         const std::vector<double>& roll) {
+  Track t;
+  t.time = time;
+  t.roll = roll;
+  t.distance.resize(time.size());
+  t.heading.resize(time.size());
+  double s = 0.0;
+  for (size_t i = 0; i < time.size(); ++i) {
+    if (i > 0) {
+      s += std::hypot(north[i] - north[i - 1], east[i] - east[i - 1]);
+      t.heading[i] = t.heading[i - 1] + common::WrapAngle(heading[i] - heading[i - 1]);
+    } else {
+      t.heading[i] = heading[i];
+    }
+    t.distance[i] = s;
+  }
+  return t;
+}
+
+}  // namespace wheelslam::ins

@@ -1,0 +1,28 @@
+// From a navigation track (time, travelled distance, heading, vehicle roll at every sample) to
+// the DR rows of interfaces.md: one row every row_spacing_m of travelled distance (the time it is
+// first reached, heading and roll interpolated there), heading increments between rows (row 0:
+// the absolute heading), and the roll column = roll_sign x vehicle roll, low-passed with a
+// zero-phase Butterworth (order 4, normalised cutoff 0.04 by default; the filter of the shipped
+// Seq. 1 file). Used by `wheelslam ins` and `wheelslam convert`.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/dr_types.h"
+#include "ins/ins_options.h"
+#include "ins/wheel_ins.h"
+
+namespace wheelslam::ins {
+
+/// Throws DataError (naming `source`) when the rows break the DR rules or the track is shorter
+/// than two rows.
+std::vector<common::DrRow> ResampleToDr(const Track& track, const DrOutputOptions& options,
+                                        const std::string& source);
+
+/// Appends to `track` from positions: the distance is the horizontal path length.
+Track TrackFromPositions(const std::vector<double>& time, const std::vector<double>& north,
+                         const std::vector<double>& east, const std::vector<double>& heading,
+                         const std::vector<double>& roll);
+
+}  // namespace wheelslam::ins
