@@ -89,6 +89,7 @@ std::string InsConfigForSimulation(const simulation::Scenario& sc,
   y += common::Format("    correlation_time_h: %.17g\n", o.correlation_time_h);
   y += "  alignment:\n";
   y += common::Format("    initial_heading_deg: %.17g\n", common::RadToDeg(initial_heading_rad));
+  y += "    heading_std_deg: 0.001       # the initial heading above is the true one\n";
   y += common::Format("    gravity_mps2: %.17g\n", o.gravity_mps2);
   y += common::Format("    min_static_s: %.17g\n", std::min(5.0, std::max(0.5, o.static_start_s - 1.0)));
   y += "  output:\n";

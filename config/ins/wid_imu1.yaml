@@ -1,0 +1,45 @@
+# Wheel-INS on the WID trials (../shared/data/wid/trialNN/IMU1.csv): an Xsens DOT on a wheel of a
+# Skoda Roomster, 120 Hz, its z axis along the axle (Gyr_Z = +v/r on IMU3, -v/r on IMU1).
+#   wheelslam ins --config config/ins/wid_imu1.yaml --imu ../shared/data/wid/trial02/IMU1.csv --output OUT
+# The initial heading is unknown (no heading source in the data): 0, fitted by the evaluation
+# (evaluation/wid_evaluate.py). Keys, units and defaults: ins/README.md.
+ins:
+  imu_file:
+    format: csv
+    time_column: SampleTimeFine
+    time_scale: 1.0e-6            # device clock in microseconds
+    gyro_columns: [Gyr_X, Gyr_Y, Gyr_Z]
+    accel_columns: [Acc_X, Acc_Y, Acc_Z]
+    gyro_unit: deg/s
+    accel_unit: m/s^2
+    skip_rows: 1                  # row 0 is all zeros
+    gyro_limit_dps: 2000          # the sensor's range; rows beyond it are garbage (WID README)
+    accel_limit_mps2: 160
+    drop_saturated: true
+    max_gap_s: 0.05
+  mounting:
+    axle_axis: "-z"
+    lever_arm_m: [0.0, 0.0, 0.0]  # near the wheel centre (a few cm, not surveyed)
+    wheel_radius_m: 0.29          # effective rolling radius (WID README)
+  imu:
+    rate_hz: 120
+    gyro_arw_deg_per_sqrt_h: 0.42        # Xsens DOT: 0.007 deg/s/sqrt(Hz)
+    accel_vrw_mps_per_sqrt_h: 0.07       # 120 ug/sqrt(Hz)
+    gyro_bias_deg_per_h: 36.0
+    accel_bias_mgal: 10000.0             # 10 mg: the static |f| is 9.69-9.87 m/s^2
+    gyro_scale_ppm: 5000.0
+    accel_scale_ppm: 5000.0
+    correlation_time_h: 1.0
+  alignment:
+    static_duration_s: auto       # 10-21 s standing still at the start of each trial
+    min_static_s: 5.0
+    initial_heading_deg: 0.0
+    latitude_deg: 32.77           # Haifa area (GNSS.csv)
+    gravity_mps2: 9.7935
+  update:
+    interval_s: 0.05
+    speed_window_s: 0.05
+    speed_std_mps: 0.1
+    nhc_std_mps: 0.1
+  output:
+    row_spacing_m: 0.5

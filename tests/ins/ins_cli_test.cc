@@ -1,0 +1,125 @@
+// `wheelslam ins` as a user runs it: simulate --imu, then ins writes its four files; the effective
+// config reproduces the bytes; bad data exits 3 and bad config 2 with one line and no output.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class InsCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    sim_ = fs::temp_directory_path() / ("wheelslam_ins_cli_sim_" + std::to_string(::getpid()));
+    const std::string cmd = std::string(WHEELSLAM_EXE_PATH) +
+                            " simulate --scenario default --set plan.laps=1 --imu --output '" +
+                            sim_.string() + "' 2> /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(sim_); }
+  void SetUp() override {
+    static std::atomic<int> counter{0};
+    dir_ = fs::temp_directory_path() /
+           ("wheelslam_ins_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  int Run(const std::string& args, std::string* err = nullptr) {
+    const fs::path err_file = dir_ / "stderr.txt";
+    const std::string cmd = std::string(WHEELSLAM_EXE_PATH) + " ins " + args + " 2> '" +
+                            err_file.string() + "' > /dev/null";
+    const int status = std::system(cmd.c_str());
+    if (err) *err = Slurp(err_file);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string Write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+  }
+  static std::string Config() { return (sim_ / "ins.yaml").string(); }
+  static std::string Imu() { return (sim_ / "imu.bin").string(); }
+  static fs::path sim_;
+  fs::path dir_;
+};
+fs::path InsCliTest::sim_;
+
+TEST_F(InsCliTest, WritesItsFilesAndTheEffectiveConfigReproducesThem) {
+  const fs::path a = dir_ / "a", b = dir_ / "b";
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + a.string()), 0);
+  for (const char* f : {"navigation.csv", "dr.bin", "summary.json", "config_effective.yaml"}) {
+    EXPECT_TRUE(fs::exists(a / f)) << f;
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(a), fs::directory_iterator()), 4);
+  const size_t dr_bytes = fs::file_size(a / "dr.bin");
+  EXPECT_EQ(dr_bytes % 32, 0u);
+  EXPECT_GT(dr_bytes / 32, 1000u);  // one lap of ~700 m
+  ASSERT_EQ(Run("--config " + (a / "config_effective.yaml").string() + " --imu " + Imu() +
+                " --output " + b.string()),
+            0);
+  EXPECT_EQ(Slurp(a / "dr.bin"), Slurp(b / "dr.bin"));
+  EXPECT_EQ(Slurp(a / "navigation.csv"), Slurp(b / "navigation.csv"));
+}
+
+TEST_F(InsCliTest, BadDataExitsThreeWithOneLineAndNoOutput) {
+  const fs::path out = dir_ / "out";
+  std::string err;
+  const std::string truncated = Write("bad.bin", Slurp(Imu()).substr(0, 56 * 100 + 13));
+  EXPECT_EQ(Run("--config " + Config() + " --imu " + truncated + " --output " + out.string(), &err),
+            3);
+  EXPECT_NE(err.find("bad.bin"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(out));
+  // No static start: the first 9 s (of a 10 s static start) cut away.
+  const std::string moving = Write("moving.bin", Slurp(Imu()).substr(56 * 1800));
+  EXPECT_EQ(Run("--config " + Config() + " --imu " + moving + " --output " + out.string(), &err),
+            3);
+  EXPECT_NE(err.find("no static start"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(Run("--config " + Config() + " --imu " + (dir_ / "absent.bin").string() +
+                    " --output " + out.string(),
+                &err),
+            3);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(InsCliTest, BadConfigExitsTwoNamingTheKey) {
+  const fs::path out = dir_ / "out";
+  std::string err;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--set ins.mounting.axle_axis=w", "ins.mounting.axle_axis"},
+      {"--set ins.mounting.wheel_radius_m=-1", "ins.mounting.wheel_radius_m"},
+      {"--set ins.update.speed_std_mps=0", "ins.update.speed_std_mps"},
+      {"--set ins.imu_file.gyro_unit=rpm", "ins.imu_file.gyro_unit"},
+      {"--set ins.no_such_key=1", "ins.no_such_key"},
+      {"--set ins.alignment.static_duration_s=soon", "ins.alignment.static_duration_s"},
+      {"--set ins.output.roll_lowpass_order=3", "ins.output.roll_lowpass_order"},
+  };
+  for (const auto& [set, key] : cases) {
+    EXPECT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + out.string() + " " +
+                      set,
+                  &err),
+              2)
+        << set;
+    EXPECT_NE(err.find(key), std::string::npos) << set << ": " << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(fs::exists(out)) << set;
+  }
+}
+
+}  // namespace

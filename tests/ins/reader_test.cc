@@ -1,0 +1,153 @@
+// The raw IMU readers: the Wheel-INS binary and named-column CSV with units, and one clear
+// DataError naming file and row for every kind of bad input (and the missing static start).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "common/angles.h"
+#include "common/error.h"
+#include "ins/imu_reader.h"
+#include "ins/wheel_ins.h"
+
+namespace wheelslam::ins {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ImuReaderTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("wheelslam_imu_reader_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+  }
+  // A WID-like CSV: sep line, header with trailing comma, microsecond clock, deg/s.
+  static ImuFileOptions WidOptions() {
+    ImuFileOptions o;
+    o.time_column = "SampleTimeFine";
+    o.time_scale = 1e-6;
+    o.gyro_columns[0] = "Gyr_X";
+    o.gyro_columns[1] = "Gyr_Y";
+    o.gyro_columns[2] = "Gyr_Z";
+    o.accel_columns[0] = "Acc_X";
+    o.accel_columns[1] = "Acc_Y";
+    o.accel_columns[2] = "Acc_Z";
+    o.gyro_unit = "deg/s";
+    return o;
+  }
+  static std::string WidLine(long t_us, double gz_dps, double az = -9.8) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "1, %ld, 0, 0, 0, 0.1, 0.2, %g, 1.0, 2.0, %g, \n", t_us, az,
+                  gz_dps);
+    return buf;
+  }
+  static constexpr const char* kHeader =
+      "sep=,\nPacketCounter,SampleTimeFine,Euler_X,Euler_Y,Euler_Z,Acc_X,Acc_Y,Acc_Z,Gyr_X,Gyr_Y,"
+      "Gyr_Z,\n";
+  // Expects a DataError whose message contains every fragment.
+  void ExpectError(const std::string& path, const ImuFileOptions& o,
+                   const std::vector<std::string>& fragments) {
+    try {
+      ReadImuFile(path, o);
+      ADD_FAILURE() << "no error for " << path;
+    } catch (const common::DataError& e) {
+      const std::string what = e.what();
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+      for (const std::string& f : fragments) EXPECT_NE(what.find(f), std::string::npos) << what;
+    }
+  }
+  fs::path dir_;
+};
+
+TEST_F(ImuReaderTest, ReadsWidCsvWithUnits) {
+  std::string text = kHeader;
+  for (int i = 0; i < 5; ++i) text += WidLine(1000000 + 8333 * i, 90.0);
+  const ImuData d = ReadImuFile(Write("imu.csv", text), WidOptions());
+  ASSERT_EQ(d.samples.size(), 5u);
+  EXPECT_NEAR(d.samples[1].time - d.samples[0].time, 0.008333, 1e-12);
+  EXPECT_NEAR(d.samples[0].gyro.z(), common::DegToRad(90.0), 1e-12);
+  EXPECT_NEAR(d.samples[0].gyro.x(), common::DegToRad(1.0), 1e-12);
+  EXPECT_EQ(d.samples[0].accel.z(), -9.8);
+  EXPECT_EQ(d.rows[0], 3);  // 1-based line
+}
+
+TEST_F(ImuReaderTest, ReadsTheWheelInsBinary) {
+  std::vector<common::ImuSample> s(3);
+  for (int i = 0; i < 3; ++i) {
+    s[i].time = 0.005 * i;
+    s[i].gyro = Eigen::Vector3d(0.1, 0.2, 0.3 * i);
+    s[i].accel = Eigen::Vector3d(0.0, 0.0, -9.8);
+  }
+  const ImuData d = ReadImuFile(Write("imu.bin", common::EncodeImuBinary(s)), ImuFileOptions());
+  ASSERT_EQ(d.samples.size(), 3u);
+  EXPECT_EQ(d.samples[2].gyro.z(), 0.6);
+  EXPECT_EQ(d.samples[2].time, 0.01);
+}
+
+TEST_F(ImuReaderTest, BadInputGivesOneLineNamingFileAndRow) {
+  const ImuFileOptions o = WidOptions();
+  std::string ok = std::string(kHeader) + WidLine(1000000, 0) + WidLine(1008333, 0);
+  // Wrong column count.
+  ExpectError(Write("columns.csv", ok + "1, 1016666, 0, 0\n"), o,
+              {"columns.csv", "line 5", "4 columns, the header has 12"});
+  // Time going backwards.
+  ExpectError(Write("backwards.csv", ok + WidLine(1000000, 0)), o,
+              {"backwards.csv", "line 5", "time does not increase"});
+  // A gap.
+  ExpectError(Write("gap.csv", ok + WidLine(1200000, 0)), o, {"gap.csv", "line 5", "gap of"});
+  // NaN.
+  ExpectError(Write("nan.csv", ok + "1, 1016666, 0, 0, 0, nan, 0, 0, 0, 0, 0, \n"), o,
+              {"nan.csv", "line 5", "non-finite"});
+  // Not a number.
+  ExpectError(Write("text.csv", ok + "1, 1016666, 0, 0, 0, abc, 0, 0, 0, 0, 0, \n"), o,
+              {"text.csv", "line 5", "Acc_X", "not a number"});
+  // Saturated: an error, unless dropping is asked for.
+  const std::string saturated = Write("saturated.csv", ok + WidLine(1016666, 2500.0) +
+                                                           WidLine(1024999, 0));
+  ExpectError(saturated, o, {"saturated.csv", "line 5", "saturated"});
+  ImuFileOptions drop = o;
+  drop.drop_saturated = true;
+  const ImuData d = ReadImuFile(saturated, drop);
+  EXPECT_EQ(d.samples.size(), 3u);
+  EXPECT_EQ(d.dropped_saturated, 1);
+  // Missing column.
+  ImuFileOptions missing = o;
+  missing.gyro_columns[2] = "Gyr_W";
+  ExpectError(Write("missing.csv", ok), missing, {"missing.csv", "no column 'Gyr_W'"});
+  // Binary: truncated record.
+  ExpectError(Write("truncated.bin", std::string(55, '\0')), ImuFileOptions(),
+              {"truncated.bin", "not a multiple of 56"});
+}
+
+TEST_F(ImuReaderTest, MissingStaticStartIsADataErrorNamingTheRow) {
+  // The wheel turns at 3 rad/s from the first sample on.
+  std::vector<common::ImuSample> s(2000);
+  for (size_t i = 0; i < s.size(); ++i) {
+    s[i].time = 0.005 * i;
+    s[i].gyro = Eigen::Vector3d(0.0, 0.0, 3.0);
+    s[i].accel = Eigen::Vector3d(0.0, -9.8, 0.0);
+  }
+  const std::string path = Write("moving.bin", common::EncodeImuBinary(s));
+  InsOptions options;
+  const ImuData d = ReadImuFile(path, options.file);
+  try {
+    AlignStatic(d, options);
+    ADD_FAILURE() << "no error";
+  } catch (const common::DataError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("moving.bin"), std::string::npos) << what;
+    EXPECT_NE(what.find("no static start"), std::string::npos) << what;
+    EXPECT_NE(what.find("row 0"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+}  // namespace wheelslam::ins
