@@ -7,6 +7,7 @@ add_library(wheelslam_ins
   imu_reader.cc
   ins_options.cc
   nav_io.cc
+  nav_reader.cc
   strapdown.cc
   wheel_ins.cc
 )

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -120,6 +122,49 @@ TEST_F(InsCliTest, BadConfigExitsTwoNamingTheKey) {
     EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
     EXPECT_FALSE(fs::exists(out)) << set;
   }
+}
+
+// `wheelslam convert` of ins's own navigation.csv (CSV with named columns, FRD roll) gives the
+// DR rows ins wrote (distance from the 10 Hz positions instead of the integrated speed); a
+// Wheel-INS traj.txt with a wrong column count exits 3 naming the line.
+TEST_F(InsCliTest, ConvertOfTheNavigationResultGivesTheSameDrRows) {
+  const fs::path a = dir_ / "a", b = dir_ / "b", c = dir_ / "c";
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + a.string()), 0);
+  const std::string convert = std::string(WHEELSLAM_EXE_PATH) + " convert --nav " +
+                              (a / "navigation.csv").string() + " --output " + b.string() +
+                              " --set convert.format=csv --set convert.roll_sign=-1 --quiet";
+  ASSERT_EQ(std::system(convert.c_str()), 0);
+  const std::string x = Slurp(a / "dr.bin"), y = Slurp(b / "dr.bin");
+  const auto row = [](const std::string& s, size_t i, int k) {
+    double v;
+    std::memcpy(&v, s.data() + 32 * i + 8 * k, 8);
+    return v;
+  };
+  const size_t n = std::min(x.size(), y.size()) / 32;
+  EXPECT_NEAR(static_cast<double>(x.size()) / y.size(), 1.0, 0.002);
+  double hx = 0.0, hy = 0.0, roll = 0.0;
+  for (size_t i = 1; i < n; ++i) {
+    hx += row(x, i, 2);
+    hy += row(y, i, 2);
+    if (i > 50 && i + 50 < n) roll = std::max(roll, std::abs(row(x, i, 3) - row(y, i, 3)));
+  }
+  EXPECT_NEAR(hx, hy, 1e-3);
+  EXPECT_LT(roll, 1e-3);
+  EXPECT_NEAR(row(x, 0, 2), row(y, 0, 2), 1e-6);  // the absolute heading of row 0
+
+  std::string err;
+  const std::string bad = Write("traj.txt", "0 0 0 0 0 0 0 0 0 0\n1 0 0 0 0 0 0 0 0\n");
+  const std::string cmd = std::string(WHEELSLAM_EXE_PATH) + " convert --nav " + bad +
+                          " --output " + c.string() + " 2> '" + (dir_ / "err.txt").string() + "'";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 3);
+  err = Slurp(dir_ / "err.txt");
+  EXPECT_NE(err.find("traj.txt: line 2: 9 columns"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(c));
+  const std::string unknown = std::string(WHEELSLAM_EXE_PATH) + " convert --nav " + bad +
+                              " --output " + c.string() + " --set convert.nope=1 2> /dev/null";
+  const int status2 = std::system(unknown.c_str());
+  EXPECT_EQ(WIFEXITED(status2) ? WEXITSTATUS(status2) : -1, 2);
 }
 
 }  // namespace
