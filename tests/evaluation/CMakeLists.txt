@@ -21,7 +21,8 @@ set(_evaluation_tests
     montecarlo test_montecarlo
     demo_script test_pipeline.DemoScriptTest
     real_data test_real_data
-    pipeline test_pipeline.RealPipelineTest)
+    pipeline test_pipeline.RealPipelineTest
+    wid test_wid)
 list(LENGTH _evaluation_tests _count)
 math(EXPR _last "${_count} - 1")
 foreach(_i RANGE 0 ${_last} 2)
@@ -40,3 +41,4 @@ endforeach()
 # these two as skipped (with unittest's reason in the output).
 set_tests_properties(evaluation_real_data PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
 set_tests_properties(evaluation_pipeline PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
+set_tests_properties(evaluation_wid PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")

@@ -9,6 +9,8 @@
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "apps/ins_options.h"
+#include "common/config.h"
 #include "ins/imu_reader.h"
 #include "ins/wheel_ins.h"
 
@@ -146,6 +148,25 @@ TEST_F(ImuReaderTest, MissingStaticStartIsADataErrorNamingTheRow) {
     EXPECT_NE(what.find("moving.bin"), std::string::npos) << what;
     EXPECT_NE(what.find("no static start"), std::string::npos) << what;
     EXPECT_NE(what.find("row 0"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+}  // namespace wheelslam::ins
+
+namespace wheelslam::ins {
+namespace {
+
+// Every shipped ins config loads, uses every key, and names the axle it says.
+TEST(InsConfigFiles, ShippedConfigsLoad) {
+  for (const char* name : {"wid_imu1", "wid_imu3"}) {
+    common::Config config = common::Config::FromFile(std::string(WHEELSLAM_SOURCE_DIR) +
+                                                     "/config/ins/" + name + ".yaml");
+    const InsOptions o = apps::ReadInsOptions(&config);
+    EXPECT_NO_THROW(config.CheckAllKeysUsed()) << name;
+    EXPECT_EQ(o.file.format, "csv");
+    EXPECT_EQ(o.imu.rate_hz, 120.0);
+    EXPECT_EQ(o.mounting.axle_axis.z(), std::string(name) == "wid_imu1" ? -1.0 : 1.0);
   }
 }
 

@@ -1,0 +1,54 @@
+#!/usr/bin/python3
+"""Wheel-INS on the real WID trials (../shared/data/wid, read in place): `wheelslam ins` with
+config/ins/wid_imu{1,3}.yaml on trials 02, 04, 08, then evaluation/wid_evaluate.py against the RTK
+track. Skipped, saying why, when the data or the executable is absent.
+
+What is asserted is what this implementation reaches (measured 2026-12-16: SE(2)-aligned final
+error 0.73-1.83 % of the path; trial 02 is above the issue's 1.0 % goal on both wheels, the
+others below), so a regression fails: the clock offset within the README's 0-8 s with a speed
+correlation >= 0.98, travelled distance within 4 % of the GNSS path, SE(2)-aligned final error
+<= 2.0 % and the raw figure with the fitted initial heading <= 3.5 %.
+"""
+
+import os
+import subprocess
+import tempfile
+import unittest
+
+import support  # noqa: F401  (paths)
+import wid_evaluate
+
+TRIALS = ("trial02", "trial04", "trial08")
+
+
+class WidTrialsTest(unittest.TestCase):
+    def setUp(self):
+        self.wid = os.path.join(support.SHARED_DATA, "wid")
+        if not os.path.isdir(self.wid):
+            self.skipTest(f"{self.wid} is absent: the real WID trials are not checked")
+        if not os.path.exists(support.EXE):
+            self.skipTest(f"{support.EXE} is absent: build wheelslam first")
+
+    def test_trials_within_the_measured_accuracy(self):
+        for trial in TRIALS:
+            for imu in ("IMU1", "IMU3"):
+                with self.subTest(trial=trial, imu=imu), tempfile.TemporaryDirectory() as tmp:
+                    config = os.path.join(support.SOURCE_DIR, "config", "ins",
+                                          f"wid_{imu.lower()}.yaml")
+                    out = os.path.join(tmp, "ins")
+                    done = subprocess.run(
+                        [support.EXE, "ins", "--config", config, "--imu",
+                         os.path.join(self.wid, trial, f"{imu}.csv"), "--output", out,
+                         "--quiet"], capture_output=True, text=True)
+                    self.assertEqual(done.returncode, 0, done.stderr)
+                    r = wid_evaluate.evaluate(os.path.join(self.wid, trial, "GNSS.csv"), out)
+                    self.assertGreaterEqual(r["speed_correlation"], 0.98)
+                    self.assertGreater(r["clock_offset_s"], -0.5)
+                    self.assertLess(r["clock_offset_s"], 8.0)
+                    self.assertLess(abs(r["ins_distance_m"] / r["gnss_path_m"] - 1.0), 0.04)
+                    self.assertLessEqual(r["aligned_final_error_percent"], 2.0)
+                    self.assertLessEqual(r["raw_final_error_percent"], 3.5)
+
+
+if __name__ == "__main__":
+    unittest.main()
