@@ -10,6 +10,9 @@ seconds: the offset is the lag that maximises the correlation of the ins speed (
 two figures are reported:
   aligned  the ins track after the SE(2) (rotation + translation) least-squares fit to the GNSS
            track over the run: final horizontal error / GNSS path length;
+  offset   as aligned, with a constant antenna offset in the vehicle frame fitted too (the
+           antenna is not over the wheel: after a U-turn the wheel's track and the antenna's
+           differ by twice their lateral offset, which no rotation absorbs);
   raw      the ins track started at the first GNSS fix of the motion and turned by one angle,
            the initial heading fitted on the first straight (the first `--straight-m` metres
            of travel): final horizontal error / path length.
@@ -80,6 +83,28 @@ def se2_fit(src: np.ndarray, dst: np.ndarray):
     return R, md - R @ ms, angle
 
 
+def se2_offset_fit(src: np.ndarray, dst: np.ndarray, heading: np.ndarray):
+    """Angle, translation and body-frame offset o minimising
+    sum |R(a) src_i + t + R(a + heading_i) o - dst_i|^2 (a searched, t and o linear)."""
+    def solve(a: float):
+        c, s = math.cos(a), math.sin(a)
+        r = (dst - src @ np.array([[c, -s], [s, c]]).T).reshape(-1)
+        ch, sh = np.cos(a + heading), np.sin(a + heading)
+        A = np.zeros((2 * src.shape[0], 4))
+        A[0::2, 0] = 1.0
+        A[1::2, 1] = 1.0
+        A[0::2, 2], A[0::2, 3], A[1::2, 2], A[1::2, 3] = ch, -sh, sh, ch
+        x = np.linalg.lstsq(A, r, rcond=None)[0]
+        e = r - A @ x
+        return float(e @ e), x
+    grid = np.linspace(-math.pi, math.pi, 721)
+    a = grid[int(np.argmin([solve(g)[0] for g in grid]))]
+    for span in (0.01, 0.001, 1e-4):
+        grid = np.linspace(a - span, a + span, 41)
+        a = grid[int(np.argmin([solve(g)[0] for g in grid]))]
+    return a, solve(a)[1]
+
+
 def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str, float]:
     nav = io.read_csv_table(os.path.join(ins_dir, "navigation.csv"),
                             required=("time", "north", "east", "v_north", "v_east", "distance"))
@@ -102,6 +127,18 @@ def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str
     R, t, angle = se2_fit(p_ins[moving], p_gnss[moving])
     aligned = p_ins @ R.T + t
     err_aligned = np.hypot(*(aligned - p_gnss).T)
+    # The scale a similarity fit would add (the distance scale error of the wheel radius).
+    ms, md = p_ins[moving].mean(0), p_gnss[moving].mean(0)
+    scale = float(np.sum((p_gnss[moving] - md) * ((p_ins[moving] - ms) @ R.T)) /
+                  np.sum((p_ins[moving] - ms) ** 2))
+    # SE(2) with the antenna offset in the vehicle frame.
+    heading = np.interp(t_fix, t_ins, np.unwrap(nav.get("heading")))
+    a_off, x_off = se2_offset_fit(p_ins[moving], p_gnss[moving], heading[moving])
+    c, s = math.cos(a_off), math.sin(a_off)
+    ch, sh = np.cos(a_off + heading), np.sin(a_off + heading)
+    with_offset = (p_ins @ np.array([[c, -s], [s, c]]).T + x_off[:2] +
+                   np.column_stack([ch * x_off[2] - sh * x_off[3], sh * x_off[2] + ch * x_off[3]]))
+    err_offset = np.hypot(*(with_offset - p_gnss).T)
     # Raw: start at the first fix of the motion; heading from the first straight_m metres.
     i0 = int(np.argmax(moving))
     i1 = int(np.argmax(d_ins >= d_ins[i0] + straight_m))
@@ -123,6 +160,10 @@ def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str
         "aligned_final_error_percent": 100.0 * float(err_aligned[-1]) / path,
         "aligned_rms_m": float(np.sqrt(np.mean(err_aligned ** 2))),
         "aligned_rotation_deg": math.degrees(angle),
+        "similarity_scale": scale,
+        "offset_final_error_m": float(err_offset[-1]),
+        "offset_final_error_percent": 100.0 * float(err_offset[-1]) / path,
+        "antenna_offset_forward_right_m": [float(x_off[2]), float(x_off[3])],
         "raw_final_error_m": float(err_raw[-1]),
         "raw_final_error_percent": 100.0 * float(err_raw[-1]) / path,
         "raw_max_error_m": float(np.max(err_raw)),
@@ -144,8 +185,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(f"offset {r['clock_offset_s']:.2f} s (speed correlation {r['speed_correlation']:.3f}), "
           f"path {r['gnss_path_m']:.1f} m (ins {r['ins_distance_m']:.1f} m): final error "
           f"aligned {r['aligned_final_error_m']:.2f} m = {r['aligned_final_error_percent']:.2f} %, "
+          f"with antenna offset {r['offset_final_error_percent']:.2f} %, "
           f"raw with fitted heading {r['fitted_heading_deg']:.1f} deg "
-          f"{r['raw_final_error_m']:.2f} m = {r['raw_final_error_percent']:.2f} %")
+          f"{r['raw_final_error_m']:.2f} m = {r['raw_final_error_percent']:.2f} %; "
+          f"similarity scale {r['similarity_scale']:.4f}")
     if args.json:
         io.write_text_atomic(args.json, json.dumps(r, indent=2) + "\n")
     return io.EXIT_OK

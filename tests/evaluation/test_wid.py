@@ -10,15 +10,55 @@ correlation >= 0.98, travelled distance within 4 % of the GNSS path, SE(2)-align
 <= 2.0 % and the raw figure with the fitted initial heading <= 3.5 %.
 """
 
+import math
 import os
 import subprocess
 import tempfile
 import unittest
 
+import numpy as np
+
 import support  # noqa: F401  (paths)
 import wid_evaluate
 
 TRIALS = ("trial02", "trial04", "trial08")
+
+
+class WidEvaluateMathTest(unittest.TestCase):
+    """The fits of wid_evaluate.py on a synthetic drive with a known answer (no data needed)."""
+
+    def setUp(self):
+        t = np.arange(0.0, 120.0, 0.1)
+        speed = np.clip(t - 10.0, 0.0, 6.0) * (t > 10.0)
+        heading = 0.4 * np.sin(t / 15.0) + 0.02 * t
+        s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * 0.1)])
+        north = np.concatenate([[0.0], np.cumsum(np.cos(heading[1:]) * np.diff(s))])
+        east = np.concatenate([[0.0], np.cumsum(np.sin(heading[1:]) * np.diff(s))])
+        self.t, self.speed, self.heading = t, speed, heading
+        self.p = np.column_stack([north, east])
+
+    def test_clock_offset_recovers_the_lag(self):
+        lag = 3.37
+        n, e = self.p.T
+        found, corr = wid_evaluate.clock_offset(self.t, self.speed, self.t + lag, n, e)
+        self.assertAlmostEqual(found, lag, delta=0.02)
+        self.assertGreater(corr, 0.99)
+
+    def test_se2_fits_recover_rotation_translation_and_offset(self):
+        a = math.radians(37.0)
+        R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+        dst = self.p @ R.T + np.array([5.0, -2.0])
+        R_fit, t_fit, a_fit = wid_evaluate.se2_fit(self.p, dst)
+        self.assertAlmostEqual(a_fit, a, places=9)
+        np.testing.assert_allclose(t_fit, [5.0, -2.0], atol=1e-9)
+        # An antenna 1.2 m ahead and 0.6 m right of the wheel.
+        o = np.array([1.2, 0.6])
+        h = a + self.heading
+        dst_o = dst + np.column_stack([np.cos(h) * o[0] - np.sin(h) * o[1],
+                                       np.sin(h) * o[0] + np.cos(h) * o[1]])
+        a_o, x = wid_evaluate.se2_offset_fit(self.p, dst_o, self.heading)
+        self.assertAlmostEqual(a_o, a, delta=1e-4)
+        np.testing.assert_allclose(x[2:], o, atol=1e-3)
 
 
 class WidTrialsTest(unittest.TestCase):
