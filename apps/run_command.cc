@@ -1,5 +1,6 @@
-// `wheelslam run`: the front-end (and, when enabled, the pose-graph back-end) on a DR file,
-// writing the output folder of interfaces.md. Owns console output: progress on stderr.
+// `wheelslam run`: the front-end (and, when enabled, the pose-graph back-end) on a DR file, or
+// on raw wheel-IMU data through Wheel-INS first (--imu), writing the output folder of
+// interfaces.md. Owns console output: progress on stderr.
 #include <unistd.h>
 
 #include <algorithm>
@@ -20,6 +21,7 @@
 #include "apps/backend_options.h"
 #include "apps/command.h"
 #include "apps/frontend_options.h"
+#include "apps/ins_options.h"
 #include "backend/smoother.h"
 #include "backend/smoother_io.h"
 #include "backend/solver_module.h"
@@ -31,6 +33,10 @@
 #include "common/trajectory_io.h"
 #include "frontend/draw_source.h"
 #include "frontend/particle_filter.h"
+#include "ins/dr_resampler.h"
+#include "ins/imu_reader.h"
+#include "ins/nav_io.h"
+#include "ins/wheel_ins.h"
 
 namespace wheelslam::apps {
 namespace {
@@ -45,6 +51,8 @@ double Since(Clock::time_point t0) {
 struct RunArguments {
   std::string config_path;
   std::string input_path;
+  std::string imu_path;         ///< raw wheel IMU: Wheel-INS makes the DR rows
+  std::string ins_config_path;  ///< its keys (ins:), else the run config's ins: section
   std::string output_dir;
   std::optional<int> seed;
   std::optional<int> particles;
@@ -208,18 +216,37 @@ int Run(const RunArguments& args) {
   if (args.seed) config.Override("frontend.seed=" + std::to_string(*args.seed));
   RunOptions options = ReadRunOptions(config);
   const backend::BackendOptions backend_options = ReadBackendOptions(config);
+  std::optional<ins::InsOptions> ins_options;
+  if (!args.imu_path.empty()) {
+    if (args.ins_config_path.empty()) {
+      ins_options = ReadInsOptions(&config);
+    } else {
+      common::Config ins_config = common::Config::FromFile(args.ins_config_path);
+      ins_options = ReadInsOptions(&ins_config);
+      ins_config.CheckAllKeysUsed();
+    }
+  }
   config.CheckAllKeysUsed();
   if (!args.input_path.empty()) {
     options.input.path = std::filesystem::absolute(args.input_path).lexically_normal().string();
     config.RecordEffective("input.path", YAML::Node(options.input.path));
   }
-  if (options.input.path.empty()) {
+  if (options.input.path.empty() && !ins_options) {
     throw common::ConfigError(config.source() + ": key input.path: no DR file (set it or use --input)");
   }
 
   // Input.
   const auto t_read = Clock::now();
-  const common::DrSequence dr = common::ReadDrFile(options.input.path);
+  std::optional<ins::InsResult> ins_result;
+  common::DrSequence dr;
+  if (ins_options) {  // Wheel-INS first: raw IMU -> navigation -> DR rows
+    const ins::ImuData imu = ins::ReadImuFile(args.imu_path, ins_options->file);
+    ins_result = ins::RunWheelIns(imu, *ins_options);
+    dr.source = args.imu_path;
+    dr.rows = ins::ResampleToDr(ins_result->track, ins_options->output, args.imu_path);
+  } else {
+    dr = common::ReadDrFile(options.input.path);
+  }
   int num_rows = static_cast<int>(
       std::floor(static_cast<double>(dr.rows.size()) * options.input.data_fraction));
   if (options.input.max_rows > 0) num_rows = std::min(num_rows, options.input.max_rows);
@@ -361,13 +388,17 @@ int Run(const RunArguments& args) {
   }
   WriteTerrainCsv(out.Open("terrain_map.csv"), lineage.terrain);
   out.Write("config_effective.yaml", config.EffectiveYaml());
+  if (ins_result) {  // what Wheel-INS made of the raw IMU
+    ins::WriteNavigationCsv(out.Open("ins_navigation.csv"), ins_result->navigation);
+    out.Write("ins_dr.bin", common::EncodeDrBinary(dr.rows));
+  }
   const double seconds_write = Since(t_write);
 
   const frontend::FilterStats& stats = filter.stats();
   nlohmann::json summary;
   summary["version"] = Version();
   summary["config"] = YamlToJson(config.Effective());
-  summary["input"] = {{"path", options.input.path},
+  summary["input"] = {{"path", ins_result ? args.imu_path : options.input.path},
                       {"rows_in_file", dr.rows.size()},
                       {"rows_processed", num_rows}};
   summary["seed"] = options.frontend.seed;
@@ -420,7 +451,17 @@ const CommandRegistrar kRegisterRun{Command{
       auto args = std::make_shared<RunArguments>();
       sub->add_option("--config", args->config_path, "YAML config file (see config/)")
           ->required();
-      sub->add_option("--input", args->input_path, "DR file (overrides input.path)");
+      CLI::Option* input =
+          sub->add_option("--input", args->input_path, "DR file (overrides input.path)");
+      CLI::Option* imu = sub->add_option(
+          "--imu", args->imu_path,
+          "raw wheel-IMU FILE instead of a DR file: Wheel-INS (wheelslam ins) makes the DR rows; "
+          "also writes ins_navigation.csv and ins_dr.bin");
+      imu->excludes(input);
+      sub->add_option("--ins-config", args->ins_config_path,
+                      "config FILE with the ins: keys for --imu (default: the --config file's "
+                      "ins: section)")
+          ->needs(imu);
       sub->add_option("--output", args->output_dir,
                       "output folder (default runs/<config name>)");
       sub->add_option("--seed", args->seed, "shorthand for --set frontend.seed=N");

@@ -124,6 +124,28 @@ TEST_F(InsCliTest, BadConfigExitsTwoNamingTheKey) {
   }
 }
 
+// `wheelslam run --imu`: Wheel-INS as the first stage of run gives the DR rows `ins` writes, and
+// the run's usual outputs; --imu and --input exclude each other.
+TEST_F(InsCliTest, RunWithImuRunsWheelInsFirst) {
+  const fs::path a = dir_ / "a", r = dir_ / "r";
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + a.string()), 0);
+  const std::string run = std::string(WHEELSLAM_EXE_PATH) + " run --config " +
+                          std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml --imu " +
+                          Imu() + " --ins-config " + Config() + " --particles 20 --output " +
+                          r.string() + " --quiet 2> /dev/null";
+  ASSERT_EQ(std::system(run.c_str()), 0);
+  EXPECT_EQ(Slurp(r / "ins_dr.bin"), Slurp(a / "dr.bin"));
+  EXPECT_TRUE(fs::exists(r / "ins_navigation.csv"));
+  EXPECT_TRUE(fs::exists(r / "trajectories.csv"));
+  const std::string both = std::string(WHEELSLAM_EXE_PATH) + " run --config " +
+                           std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml --imu " +
+                           Imu() + " --input " + (a / "dr.bin").string() + " --output " +
+                           (dir_ / "x").string() + " 2> /dev/null";
+  const int status = std::system(both.c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+}
+
 // `wheelslam convert` of ins's own navigation.csv (CSV with named columns, FRD roll) gives the
 // DR rows ins wrote (distance from the 10 Hz positions instead of the integrated speed); a
 // Wheel-INS traj.txt with a wrong column count exits 3 naming the line.
