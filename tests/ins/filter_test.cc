@@ -72,5 +72,29 @@ TEST(WheelInsFilter, PositionNeesIsConsistentOnSimulatedDrives) {
   EXPECT_LT(mean, 4.0);
 }
 
+// The wheel speed enters without lag: while the vehicle speeds up and slows down at up to
+// 1-1.5 m/s^2 (the default scenario's limits), the filter's speed follows the true speed to
+// millimetres per second; a 0.1 s trailing mean (50 ms late) would be 50-75 mm/s off.
+TEST(WheelInsFilter, WheelSpeedHasNoLag) {
+  simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
+  const simulation::ImuSynthesisOptions imu = testing::CleanImu();
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+  const InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  const InsResult result = RunWheelIns(testing::AsData(sim), options);
+  const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
+  double worst = 0.0, worst_accel = 0.0;
+  for (const NavRecord& r : result.navigation) {
+    const long k = std::lround((r.time - t0) / T);
+    if (k < 10 || k + 10 >= static_cast<long>(sim.truth.size())) continue;
+    const double accel = (sim.truth[k + 10].speed - sim.truth[k - 10].speed) / (20 * T);
+    worst_accel = std::max(worst_accel, std::abs(accel));
+    worst = std::max(worst, std::abs(std::hypot(r.v.x(), r.v.y()) - sim.truth[k].speed));
+  }
+  RecordProperty("worst_speed_error_mps", std::to_string(worst));
+  RecordProperty("worst_accel_mps2", std::to_string(worst_accel));
+  EXPECT_GT(worst_accel, 0.9);  // the drive does accelerate
+  EXPECT_LT(worst, 0.01);
+}
+
 }  // namespace
 }  // namespace wheelslam::ins
