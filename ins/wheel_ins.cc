@@ -39,8 +39,9 @@ Eigen::Vector3d EarthRate(const AlignmentOptions& a) {
   return kEarthRate * Eigen::Vector3d(std::cos(a.latitude_rad), 0.0, -std::sin(a.latitude_rad));
 }
 
-// The first-order Gauss-Markov transition over the accumulated interval, kept as blocks:
-// Phi = [[A (9x9), B (9x12)], [0, d I12]] (one correlation time for every sensor error).
+// The error-state transition over the samples since the last update, kept as blocks:
+// Phi = [[A (9x9), B (9x12)], [0, d I12]]; the sensor errors are first-order Gauss-Markov with
+// one correlation time, so their block is the scalar decay d times the identity.
 struct Transition {
   Eigen::Matrix<double, 9, 9> A = Eigen::Matrix<double, 9, 9>::Identity();
   Eigen::Matrix<double, 9, 12> B = Eigen::Matrix<double, 9, 12>::Zero();
