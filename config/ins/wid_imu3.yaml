@@ -19,7 +19,10 @@ ins:
     max_gap_s: 0.05
   mounting:
     axle_axis: "+z"
-    lever_arm_m: [0.0, 0.0, 0.0]  # near the wheel centre (a few cm, not surveyed)
+    # The wheel centre in the sensor frame, from the IMU data alone: the spin-plane specific force
+    # grows as omega^2 x lever arm (centripetal); its slope against Gyr_Z^2 above 5 rad/s is the
+    # same on trials 02, 04 and 08 to 1-2 mm. The component along the axle does not matter.
+    lever_arm_m: [-0.0053, 0.0094, 0.0]
     wheel_radius_m: 0.29          # effective rolling radius (WID README)
   imu:
     rate_hz: 120

@@ -4,7 +4,7 @@ config/ins/wid_imu{1,3}.yaml on trials 02, 04, 08, then evaluation/wid_evaluate.
 track. Skipped, saying why, when the data or the executable is absent.
 
 What is asserted is what this implementation reaches (measured 2026-12-16: SE(2)-aligned final
-error 0.73-1.83 % of the path; trial 02 is above the issue's 1.0 % goal on both wheels, the
+error 0.72-1.75 % of the path; trial 02 is above the issue's 1.0 % goal on both wheels, the
 others below), so a regression fails: the clock offset within the README's 0-8 s with a speed
 correlation >= 0.98, travelled distance within 4 % of the GNSS path, SE(2)-aligned final error
 <= 2.0 % and the raw figure with the fitted initial heading <= 3.5 %.
