@@ -1,0 +1,94 @@
+#!/usr/bin/python3
+"""Wheel-INS on the real WID trials (../shared/data/wid, read in place): `wheelslam ins` with
+config/ins/wid_imu{1,3}.yaml on trials 02, 04, 08, then evaluation/wid_evaluate.py against the RTK
+track. Skipped, saying why, when the data or the executable is absent.
+
+What is asserted is what this implementation reaches (measured 2026-12-16: SE(2)-aligned final
+error 0.72-1.75 % of the path; trial 02 is above the issue's 1.0 % goal on both wheels, the
+others below), so a regression fails: the clock offset within the README's 0-8 s with a speed
+correlation >= 0.98, travelled distance within 4 % of the GNSS path, SE(2)-aligned final error
+<= 2.0 % and the raw figure with the fitted initial heading <= 3.5 %.
+"""
+
+import math
+import os
+import subprocess
+import tempfile
+import unittest
+
+import numpy as np
+
+import support  # noqa: F401  (paths)
+import wid_evaluate
+
+TRIALS = ("trial02", "trial04", "trial08")
+
+
+class WidEvaluateMathTest(unittest.TestCase):
+    """The fits of wid_evaluate.py on a synthetic drive with a known answer (no data needed)."""
+
+    def setUp(self):
+        t = np.arange(0.0, 120.0, 0.1)
+        speed = np.clip(t - 10.0, 0.0, 6.0) * (t > 10.0)
+        heading = 0.4 * np.sin(t / 15.0) + 0.02 * t
+        s = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * 0.1)])
+        north = np.concatenate([[0.0], np.cumsum(np.cos(heading[1:]) * np.diff(s))])
+        east = np.concatenate([[0.0], np.cumsum(np.sin(heading[1:]) * np.diff(s))])
+        self.t, self.speed, self.heading = t, speed, heading
+        self.p = np.column_stack([north, east])
+
+    def test_clock_offset_recovers_the_lag(self):
+        lag = 3.37
+        n, e = self.p.T
+        found, corr = wid_evaluate.clock_offset(self.t, self.speed, self.t + lag, n, e)
+        self.assertAlmostEqual(found, lag, delta=0.02)
+        self.assertGreater(corr, 0.99)
+
+    def test_se2_fits_recover_rotation_translation_and_offset(self):
+        a = math.radians(37.0)
+        R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+        dst = self.p @ R.T + np.array([5.0, -2.0])
+        R_fit, t_fit, a_fit = wid_evaluate.se2_fit(self.p, dst)
+        self.assertAlmostEqual(a_fit, a, places=9)
+        np.testing.assert_allclose(t_fit, [5.0, -2.0], atol=1e-9)
+        # An antenna 1.2 m ahead and 0.6 m right of the wheel.
+        o = np.array([1.2, 0.6])
+        h = a + self.heading
+        dst_o = dst + np.column_stack([np.cos(h) * o[0] - np.sin(h) * o[1],
+                                       np.sin(h) * o[0] + np.cos(h) * o[1]])
+        a_o, x = wid_evaluate.se2_offset_fit(self.p, dst_o, self.heading)
+        self.assertAlmostEqual(a_o, a, delta=1e-4)
+        np.testing.assert_allclose(x[2:], o, atol=1e-3)
+
+
+class WidTrialsTest(unittest.TestCase):
+    def setUp(self):
+        self.wid = os.path.join(support.SHARED_DATA, "wid")
+        if not os.path.isdir(self.wid):
+            self.skipTest(f"{self.wid} is absent: the real WID trials are not checked")
+        if not os.path.exists(support.EXE):
+            self.skipTest(f"{support.EXE} is absent: build wheelslam first")
+
+    def test_trials_within_the_measured_accuracy(self):
+        for trial in TRIALS:
+            for imu in ("IMU1", "IMU3"):
+                with self.subTest(trial=trial, imu=imu), tempfile.TemporaryDirectory() as tmp:
+                    config = os.path.join(support.SOURCE_DIR, "config", "ins",
+                                          f"wid_{imu.lower()}.yaml")
+                    out = os.path.join(tmp, "ins")
+                    done = subprocess.run(
+                        [support.EXE, "ins", "--config", config, "--imu",
+                         os.path.join(self.wid, trial, f"{imu}.csv"), "--output", out,
+                         "--quiet"], capture_output=True, text=True)
+                    self.assertEqual(done.returncode, 0, done.stderr)
+                    r = wid_evaluate.evaluate(os.path.join(self.wid, trial, "GNSS.csv"), out)
+                    self.assertGreaterEqual(r["speed_correlation"], 0.98)
+                    self.assertGreater(r["clock_offset_s"], -0.5)
+                    self.assertLess(r["clock_offset_s"], 8.0)
+                    self.assertLess(abs(r["ins_distance_m"] / r["gnss_path_m"] - 1.0), 0.04)
+                    self.assertLessEqual(r["aligned_final_error_percent"], 2.0)
+                    self.assertLessEqual(r["raw_final_error_percent"], 3.5)
+
+
+if __name__ == "__main__":
+    unittest.main()

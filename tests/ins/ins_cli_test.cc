@@ -1,0 +1,192 @@
+// `wheelslam ins` as a user runs it: simulate --imu, then ins writes its four files; the effective
+// config reproduces the bytes; bad data exits 3 and bad config 2 with one line and no output.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstring>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class InsCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    sim_ = fs::temp_directory_path() / ("wheelslam_ins_cli_sim_" + std::to_string(::getpid()));
+    const std::string cmd = std::string(WHEELSLAM_EXE_PATH) +
+                            " simulate --scenario default --set plan.laps=1 --imu --output '" +
+                            sim_.string() + "' 2> /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(sim_); }
+  void SetUp() override {
+    static std::atomic<int> counter{0};
+    dir_ = fs::temp_directory_path() /
+           ("wheelslam_ins_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  int Run(const std::string& args, std::string* err = nullptr) {
+    const fs::path err_file = dir_ / "stderr.txt";
+    const std::string cmd = std::string(WHEELSLAM_EXE_PATH) + " ins " + args + " 2> '" +
+                            err_file.string() + "' > /dev/null";
+    const int status = std::system(cmd.c_str());
+    if (err) *err = Slurp(err_file);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  std::string Write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p.string();
+  }
+  static std::string Config() { return (sim_ / "ins.yaml").string(); }
+  static std::string Imu() { return (sim_ / "imu.bin").string(); }
+  static fs::path sim_;
+  fs::path dir_;
+};
+fs::path InsCliTest::sim_;
+
+TEST_F(InsCliTest, WritesItsFilesAndTheEffectiveConfigReproducesThem) {
+  const fs::path a = dir_ / "a", b = dir_ / "b";
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + a.string()), 0);
+  for (const char* f : {"navigation.csv", "dr.bin", "summary.json", "config_effective.yaml"}) {
+    EXPECT_TRUE(fs::exists(a / f)) << f;
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(a), fs::directory_iterator()), 4);
+  const size_t dr_bytes = fs::file_size(a / "dr.bin");
+  EXPECT_EQ(dr_bytes % 32, 0u);
+  EXPECT_GT(dr_bytes / 32, 1000u);  // one lap of ~700 m
+  ASSERT_EQ(Run("--config " + (a / "config_effective.yaml").string() + " --imu " + Imu() +
+                " --output " + b.string()),
+            0);
+  EXPECT_EQ(Slurp(a / "dr.bin"), Slurp(b / "dr.bin"));
+  EXPECT_EQ(Slurp(a / "navigation.csv"), Slurp(b / "navigation.csv"));
+}
+
+TEST_F(InsCliTest, BadDataExitsThreeWithOneLineAndNoOutput) {
+  const fs::path out = dir_ / "out";
+  std::string err;
+  const std::string truncated = Write("bad.bin", Slurp(Imu()).substr(0, 56 * 100 + 13));
+  EXPECT_EQ(Run("--config " + Config() + " --imu " + truncated + " --output " + out.string(), &err),
+            3);
+  EXPECT_NE(err.find("bad.bin"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(out));
+  // No static start: the first 9 s (of a 10 s static start) cut away.
+  const std::string moving = Write("moving.bin", Slurp(Imu()).substr(56 * 1800));
+  EXPECT_EQ(Run("--config " + Config() + " --imu " + moving + " --output " + out.string(), &err),
+            3);
+  EXPECT_NE(err.find("no static start"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(Run("--config " + Config() + " --imu " + (dir_ / "absent.bin").string() +
+                    " --output " + out.string(),
+                &err),
+            3);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(InsCliTest, BadConfigExitsTwoNamingTheKey) {
+  const fs::path out = dir_ / "out";
+  std::string err;
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"--set ins.mounting.axle_axis=w", "ins.mounting.axle_axis"},
+      {"--set ins.mounting.wheel_radius_m=-1", "ins.mounting.wheel_radius_m"},
+      {"--set ins.update.speed_std_mps=0", "ins.update.speed_std_mps"},
+      {"--set ins.imu_file.gyro_unit=rpm", "ins.imu_file.gyro_unit"},
+      {"--set ins.no_such_key=1", "ins.no_such_key"},
+      {"--set ins.alignment.static_duration_s=soon", "ins.alignment.static_duration_s"},
+      {"--set ins.output.roll_lowpass_order=3", "ins.output.roll_lowpass_order"},
+  };
+  for (const auto& [set, key] : cases) {
+    EXPECT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + out.string() + " " +
+                      set,
+                  &err),
+              2)
+        << set;
+    EXPECT_NE(err.find(key), std::string::npos) << set << ": " << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(fs::exists(out)) << set;
+  }
+}
+
+// `wheelslam run --imu`: Wheel-INS as the first stage of run gives the DR rows `ins` writes, and
+// the run's usual outputs; --imu and --input exclude each other.
+TEST_F(InsCliTest, RunWithImuRunsWheelInsFirst) {
+  const fs::path a = dir_ / "a", r = dir_ / "r";
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + a.string()), 0);
+  const std::string run = std::string(WHEELSLAM_EXE_PATH) + " run --config " +
+                          std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml --imu " +
+                          Imu() + " --ins-config " + Config() + " --particles 20 --output " +
+                          r.string() + " --quiet 2> /dev/null";
+  ASSERT_EQ(std::system(run.c_str()), 0);
+  EXPECT_EQ(Slurp(r / "ins_dr.bin"), Slurp(a / "dr.bin"));
+  EXPECT_TRUE(fs::exists(r / "ins_navigation.csv"));
+  EXPECT_TRUE(fs::exists(r / "trajectories.csv"));
+  const std::string both = std::string(WHEELSLAM_EXE_PATH) + " run --config " +
+                           std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml --imu " +
+                           Imu() + " --input " + (a / "dr.bin").string() + " --output " +
+                           (dir_ / "x").string() + " 2> /dev/null";
+  const int status = std::system(both.c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2);
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+}
+
+// `wheelslam convert` of ins's own navigation.csv (CSV with named columns, FRD roll) gives the
+// DR rows ins wrote (distance from the 10 Hz positions instead of the integrated speed); a
+// Wheel-INS traj.txt with a wrong column count exits 3 naming the line.
+TEST_F(InsCliTest, ConvertOfTheNavigationResultGivesTheSameDrRows) {
+  const fs::path a = dir_ / "a", b = dir_ / "b", c = dir_ / "c";
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + a.string()), 0);
+  const std::string convert = std::string(WHEELSLAM_EXE_PATH) + " convert --nav " +
+                              (a / "navigation.csv").string() + " --output " + b.string() +
+                              " --set convert.format=csv --set convert.roll_sign=-1 --quiet";
+  ASSERT_EQ(std::system(convert.c_str()), 0);
+  const std::string x = Slurp(a / "dr.bin"), y = Slurp(b / "dr.bin");
+  const auto row = [](const std::string& s, size_t i, int k) {
+    double v;
+    std::memcpy(&v, s.data() + 32 * i + 8 * k, 8);
+    return v;
+  };
+  const size_t n = std::min(x.size(), y.size()) / 32;
+  EXPECT_NEAR(static_cast<double>(x.size()) / y.size(), 1.0, 0.002);
+  double hx = 0.0, hy = 0.0, roll = 0.0;
+  for (size_t i = 1; i < n; ++i) {
+    hx += row(x, i, 2);
+    hy += row(y, i, 2);
+    if (i > 50 && i + 50 < n) roll = std::max(roll, std::abs(row(x, i, 3) - row(y, i, 3)));
+  }
+  EXPECT_NEAR(hx, hy, 1e-3);
+  EXPECT_LT(roll, 1e-3);
+  EXPECT_NEAR(row(x, 0, 2), row(y, 0, 2), 1e-6);  // the absolute heading of row 0
+
+  std::string err;
+  const std::string bad = Write("traj.txt", "0 0 0 0 0 0 0 0 0 0\n1 0 0 0 0 0 0 0 0\n");
+  const std::string cmd = std::string(WHEELSLAM_EXE_PATH) + " convert --nav " + bad +
+                          " --output " + c.string() + " 2> '" + (dir_ / "err.txt").string() + "'";
+  const int status = std::system(cmd.c_str());
+  EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 3);
+  err = Slurp(dir_ / "err.txt");
+  EXPECT_NE(err.find("traj.txt: line 2: 9 columns"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(c));
+  const std::string unknown = std::string(WHEELSLAM_EXE_PATH) + " convert --nav " + bad +
+                              " --output " + c.string() + " --set convert.nope=1 2> /dev/null";
+  const int status2 = std::system(unknown.c_str());
+  EXPECT_EQ(WIFEXITED(status2) ? WEXITSTATUS(status2) : -1, 2);
+}
+
+}  // namespace
