@@ -12,6 +12,9 @@ namespace {
 // Noise floors of the two residuals (a noise-free simulation must not take log 0).
 constexpr double kRollFloorRad = 1e-5;
 constexpr double kCurvatureFloorRad = 1e-7;
+// The residual at the best offset must be below this fraction of the median residual over the
+// search for the offset to count as located (noise alone gives 0.8-1).
+constexpr double kMaxResidualRatio = 0.5;
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -259,7 +262,18 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
         const double variance = std::max(spread, 1.0 / c);
         const double std_m =
             std::max(options.lag_std_scale * std::sqrt(variance) * step, options.min_along_std_m);
-        if (std_m <= options.fallback_along_std_m) {
+        // Located: the profiles narrow the offset well below the search window's own spread
+        // (uniform over +-lag: lag / sqrt 3) and below the fallback.
+        // And the best offset must explain the profiles much better than a typical one: noise
+        // alone (a flat road, white roll) also has a sharp minimum somewhere, at a random place.
+        std::vector<double> sorted_r = ssr_r, sorted_k = ssr_k;
+        std::nth_element(sorted_r.begin(), sorted_r.begin() + count / 2, sorted_r.end());
+        std::nth_element(sorted_k.begin(), sorted_k.begin() + count / 2, sorted_k.end());
+        const double contrast = std::min(ssr_r[k] / sorted_r[count / 2],
+                                         ssr_k[k] / sorted_k[count / 2]);
+        const bool narrowed = std::sqrt(variance) < 0.5 * lag / std::sqrt(3.0) &&
+                              contrast < kMaxResidualRatio;
+        if (narrowed && std_m <= options.fallback_along_std_m) {
           out.located = true;
           out.offset_rows = d_best + delta;
           out.offset_std_m = std_m;

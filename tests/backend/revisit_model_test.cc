@@ -83,7 +83,8 @@ TEST(RevisitModelTest, GroupsInterleavedPassesSeparately) {
 
 TEST(RevisitModelTest, LocatesTheOffsetFromTheProfiles) {
   const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 1);
-  for (int misplacement : {-9, 0, 6, 25}) {
+  // The search spans +-2 % of the 800 rows between the passes (16 rows).
+  for (int misplacement : {-9, 0, 6, 14}) {
     const auto closures = Closures(kLap + 430, kLap + 520, 1, misplacement);
     const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, RevisitModelOptions());
     ASSERT_TRUE(e.located) << misplacement;
@@ -98,6 +99,19 @@ TEST(RevisitModelTest, LocatesTheOffsetFromTheProfiles) {
       EXPECT_LT(c.constraint.from, c.constraint.to);
       EXPECT_LT(std::hypot(c.constraint.measurement.north, c.constraint.measurement.east), 0.5);
     }
+  }
+}
+
+TEST(RevisitModelTest, AMisplacementBeyondTheSearchIsNotLocated) {
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 1);
+  const auto closures = Closures(kLap + 430, kLap + 520, 1, 40);
+  const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, RevisitModelOptions());
+  // Either not located (the particle's offset kept with the fallback std) or, if a minimum in
+  // the window was taken, not claimed more precisely than the error it makes.
+  if (e.located) {
+    EXPECT_GT(e.offset_std_m, 0.3 * std::abs(e.offset_rows - kLap) * 0.5);
+  } else {
+    EXPECT_DOUBLE_EQ(e.offset_std_m, RevisitModelOptions().fallback_along_std_m);
   }
 }
 
