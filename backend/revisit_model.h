@@ -71,7 +71,7 @@ struct RevisitModelOptions {
   double lag_std_scale = 3.0;
   double fallback_along_std_m = 10.0;
   double min_along_std_m = 0.05;
-  double cross_track_std_m = 0.7;
+  double cross_track_std_m = 0.4;
   double heading_std_rad = common::DegToRad(0.3);
   double min_roll_correlation = 0.5;
   double max_curvature_rms_rad = common::DegToRad(0.5);
