@@ -148,8 +148,7 @@ def markdown(results: List[Dict[str, object]]) -> str:
         f = lambda v, d=2: "-" if v is None or (isinstance(v, float) and math.isnan(v)) \
             else f"{v:.{d}f}"
         lines.append(
-            f"| {os.path.basename(os.path.dirname(os.path.abspath(r['run'])))}/"
-            f"{os.path.basename(os.path.abspath(r['run']))} | {c.get('count', 0)} | "
+            f"| {'/'.join(os.path.abspath(r['run']).split(os.sep)[-3:])} | {c.get('count', 0)} | "
             f"{c.get('revisits', 0)} | "
             + " / ".join(f(v) for v in c.get("raw_abs_median", [math.nan] * 3)) + " | "
             + " / ".join(f(v) for v in c.get("raw_lag1_correlation", [math.nan] * 3)) + " | "
