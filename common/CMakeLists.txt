@@ -4,6 +4,7 @@ add_library(wheelslam_common
   huge_pages.cc
   output_set.cc
   trajectory_io.cc
+  yaml_reader.cc
 )
 add_library(wheelslam::common ALIAS wheelslam_common)
 target_include_directories(wheelslam_common PUBLIC ${PROJECT_SOURCE_DIR})

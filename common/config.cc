@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/yaml_reader.h"
 
 namespace wheelslam::common {
 namespace {
@@ -75,12 +76,7 @@ Config Config::FromFile(const std::string& path) {
 
 Config Config::FromString(const std::string& yaml, const std::string& source) {
   Config config(source);
-  try {
-    config.root_ = YAML::Load(yaml);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(source + ": malformed YAML at line " + std::to_string(e.mark.line + 1) +
-                      ": " + e.msg);
-  }
+  config.root_ = ReadYaml(yaml, source);
   if (!config.root_.IsMap() && !config.root_.IsNull()) {
     throw ConfigError(source + ": the top level must be a mapping of sections");
   }
@@ -93,12 +89,11 @@ void Config::Override(const std::string& assignment) {
     throw ConfigError("--set " + assignment + ": expected KEY=VALUE");
   }
   const std::string key = assignment.substr(0, eq);
-  YAML::Node value;
-  try {
-    value = YAML::Load(assignment.substr(eq + 1));
-  } catch (const YAML::Exception& e) {
-    throw ConfigError("--set " + assignment + ": malformed value: " + e.msg);
+  if (key.front() == '.' || key.back() == '.' || key.find("..") != std::string::npos) {
+    throw ConfigError("--set " + key + ": empty part in the dotted key");
   }
+  // The same reader as config files: no anchors or aliases, no duplicate or dotted keys.
+  YAML::Node value = ReadYaml(assignment.substr(eq + 1), "--set " + key);
   if (value.IsNull()) value = YAML::Node(std::string());
   if (root_.IsNull()) root_ = YAML::Node(YAML::NodeType::Map);
   SetAt(root_, SplitKey(key), 0, value, key, "--set");
