@@ -1,8 +1,10 @@
 // wheelslam: git-style subcommands (run, simulate, posegraph). Owns the mapping of errors to exit
-// codes: 2 usage or config, 3 input data, 1 anything else (interfaces.md).
+// codes (common/error.h, README "Exit codes"): 2 usage or config, 3 input data, 1 anything else;
+// every message is one line with control characters and binary bytes escaped.
 #include <algorithm>
 #include <iostream>
 #include <memory>
+#include <new>
 
 #include <CLI/CLI.hpp>
 
@@ -48,19 +50,22 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "wheelslam: " << e.what() << " (see wheelslam --help)\n";
+    std::cerr << "wheelslam: " << common::Printable(e.what()) << " (see wheelslam --help)\n";
     return static_cast<int>(ExitCode::kUsageOrConfig);
   }
   try {
     return action ? action() : static_cast<int>(ExitCode::kUsageOrConfig);
   } catch (const common::ConfigError& e) {
-    std::cerr << "wheelslam: config error: " << e.what() << "\n";
+    std::cerr << "wheelslam: config error: " << common::Printable(e.what()) << "\n";
     return static_cast<int>(ExitCode::kUsageOrConfig);
   } catch (const common::DataError& e) {
-    std::cerr << "wheelslam: data error: " << e.what() << "\n";
+    std::cerr << "wheelslam: data error: " << common::Printable(e.what()) << "\n";
     return static_cast<int>(ExitCode::kData);
+  } catch (const std::bad_alloc&) {
+    std::cerr << "wheelslam: error: out of memory\n";
+    return static_cast<int>(ExitCode::kFailure);
   } catch (const std::exception& e) {
-    std::cerr << "wheelslam: error: " << e.what() << "\n";
+    std::cerr << "wheelslam: error: " << common::Printable(e.what()) << "\n";
     return static_cast<int>(ExitCode::kFailure);
   }
 }

@@ -2,6 +2,7 @@
 // residuals, manifold, robust loop treatment and solver as `wheelslam run`). Edges between
 // non-consecutive vertex ids are loop closures and get the robust treatment.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -14,6 +15,7 @@
 #include "common/angles.h"
 #include "common/error.h"
 #include "common/output_set.h"
+#include "common/paths.h"
 #include "common/trajectory_io.h"
 
 namespace wheelslam::apps {
@@ -40,6 +42,19 @@ int RunPosegraph(const PosegraphArgs& args) {
   if (!backend::ParseLossKind(args.loss, &options.loop_loss)) {
     throw common::ConfigError("--loss " + args.loss + ": expected none, huber, cauchy or dcs");
   }
+  // The options' own checks name backend.* keys; here the user typed options.
+  const auto check = [](bool ok, const char* option, double value, const char* rule) {
+    if (!ok) {
+      throw common::ConfigError(std::string(option) + " " + common::Format("%g", value) + ": " +
+                                rule);
+    }
+  };
+  check(std::isfinite(args.scale) && args.scale > 0.0, "--scale", args.scale,
+        "expected a finite number > 0");
+  check(std::isfinite(args.gnc_quantile) && args.gnc_quantile > 0.0 && args.gnc_quantile <= 1.0,
+        "--gnc-quantile", args.gnc_quantile, "expected a number in (0, 1]");
+  check(std::isfinite(args.rejection_chi2) && args.rejection_chi2 > 0.0, "--reject-chi2",
+        args.rejection_chi2, "expected a finite number > 0");
   options.loop_loss_scale = args.scale;
   options.reject_outliers = !args.no_reject;
   options.graduated = !args.no_graduated;
@@ -48,6 +63,9 @@ int RunPosegraph(const PosegraphArgs& args) {
   options.max_iterations = args.max_iterations;
   options.Validate();
 
+  common::CheckInputPath(args.input, "--input");
+  if (!args.ground_truth.empty()) common::CheckInputPath(args.ground_truth, "--ground-truth");
+  common::OutputFile output(args.output);  // checked before any work, renamed in place at the end
   backend::G2oGraph graph = backend::ReadG2oFile(args.input);
   std::vector<common::Pose2> truth;
   if (!args.ground_truth.empty()) truth = backend::ReadGroundTruthPoses(args.ground_truth, graph);
@@ -58,10 +76,8 @@ int RunPosegraph(const PosegraphArgs& args) {
   const backend::PoseGraphSummary& summary = solved.summary;
   const std::vector<common::Pose2>& solution = solved.poses;
 
-  std::filesystem::path out_path(args.output);
-  common::OutputSet outputs(out_path.has_parent_path() ? out_path.parent_path().string() : ".");
-  backend::WriteG2o(outputs.Open(out_path.filename().string()), graph, solution);
-  outputs.Commit();
+  backend::WriteG2o(output.stream(), graph, solution);
+  output.Commit();
 
   if (!args.quiet) {
     std::cout << common::Format(

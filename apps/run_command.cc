@@ -28,6 +28,7 @@
 #include "common/dr_io.h"
 #include "common/error.h"
 #include "common/output_set.h"
+#include "common/paths.h"
 #include "common/trajectory_io.h"
 #include "frontend/draw_source.h"
 #include "frontend/particle_filter.h"
@@ -44,8 +45,8 @@ double Since(Clock::time_point t0) {
 
 struct RunArguments {
   std::string config_path;
-  std::string input_path;
-  std::string output_dir;
+  std::optional<std::string> input_path;
+  std::optional<std::string> output_dir;
   std::optional<int> seed;
   std::optional<int> particles;
   std::vector<std::string> overrides;
@@ -202,6 +203,8 @@ void AddBackendSummary(const backend::SmootherInterface& smoother, nlohmann::jso
 int Run(const RunArguments& args) {
   const auto t_start = Clock::now();
   // Config: file, then --set in order, then the shorthands; unknown keys are errors.
+  common::CheckInputPath(args.config_path, "--config");
+  if (args.input_path) common::CheckInputPath(*args.input_path, "--input");
   common::Config config = common::Config::FromFile(args.config_path);
   for (const std::string& assignment : args.overrides) config.Override(assignment);
   if (args.particles) config.Override("frontend.particles=" + std::to_string(*args.particles));
@@ -209,13 +212,24 @@ int Run(const RunArguments& args) {
   RunOptions options = ReadRunOptions(config);
   const backend::BackendOptions backend_options = ReadBackendOptions(config);
   config.CheckAllKeysUsed();
-  if (!args.input_path.empty()) {
-    options.input.path = std::filesystem::absolute(args.input_path).lexically_normal().string();
+  if (args.input_path) {
+    options.input.path = std::filesystem::absolute(*args.input_path).lexically_normal().string();
     config.RecordEffective("input.path", YAML::Node(options.input.path));
   }
   if (options.input.path.empty()) {
     throw common::ConfigError(config.source() + ": key input.path: no DR file (set it or use --input)");
   }
+  common::CheckInputPath(options.input.path, "input.path");
+  if (!options.replay_normals.empty()) {
+    common::CheckInputPath(options.replay_normals, "frontend.random.replay_normals");
+    common::CheckInputPath(options.replay_uniforms, "frontend.random.replay_uniforms");
+  }
+  // The output folder is checked (and its hidden sibling created) before any work; it replaces
+  // the previous folder as a whole at the end, or nothing changes.
+  const std::string output_dir =
+      args.output_dir ? *args.output_dir
+                      : "runs/" + std::filesystem::path(args.config_path).stem().string();
+  common::OutputSet out(output_dir, "summary.json");
 
   // Input.
   const auto t_read = Clock::now();
@@ -244,12 +258,6 @@ int Run(const RunArguments& args) {
   }
   const double seconds_read = Since(t_read);
 
-  // Outputs go to temporary names until everything succeeded.
-  const std::string output_dir =
-      args.output_dir.empty()
-          ? "runs/" + std::filesystem::path(args.config_path).stem().string()
-          : args.output_dir;
-  common::OutputSet out(output_dir);
   std::ostream* trace = nullptr;
   if (args.trace) {
     trace = &out.Open("loop_evaluations.csv");
@@ -289,7 +297,13 @@ int Run(const RunArguments& args) {
   Progress progress(!args.quiet, num_rows);
   const auto t_filter = Clock::now();
   for (int i = 0; i < num_rows; ++i) {
-    filter.Step(dr.rows[i]);
+    try {
+      filter.Step(dr.rows[i]);
+    } catch (const std::out_of_range& e) {  // the map's extent (CheckMapExtent bounds it first)
+      throw common::DataError(dr.source + ": row " + std::to_string(i) + ": " + e.what() +
+                              " (frontend.map.cell_size_m = " +
+                              Format("%g", options.frontend.cell_size_m) + ")");
+    }
     filtered.times.push_back(dr.rows[i].time);
     filtered.poses.push_back(filter.WeightedMean());
     if (smoother) {
@@ -399,7 +413,9 @@ int Run(const RunArguments& args) {
                           {"backend", seconds_backend},
                           {"write_outputs", seconds_write},
                           {"total", Since(t_start)}};
-  out.Write("summary.json", summary.dump(2) + "\n");
+  // Paths need not be UTF-8 (Linux); JSON must be: invalid bytes become U+FFFD there.
+  out.Write("summary.json",
+            summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   out.Commit();
   if (!args.quiet) {
     std::fprintf(stderr,

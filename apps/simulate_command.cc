@@ -50,6 +50,8 @@ int RunSimulate(const SimulateArgs& args) {
       ReadScenario(&config, std::filesystem::path(path).stem().string());
   config.CheckAllKeysUsed();
 
+  // Checked before any work; the folder is replaced as a whole at the end, or nothing changes.
+  common::OutputSet output(args.output, "scenario_effective.yaml");
   simulation::SimulationResult result;
   try {
     result = simulation::Simulate(scenario);
@@ -57,13 +59,6 @@ int RunSimulate(const SimulateArgs& args) {
     throw common::ConfigError(path + ": " + e.what());
   }
 
-  std::unique_ptr<common::OutputSet> output_set;
-  try {
-    output_set = std::make_unique<common::OutputSet>(args.output);
-  } catch (const std::runtime_error& e) {
-    throw common::ConfigError(std::string("--output: ") + e.what());  // a usage error: exit 2
-  }
-  common::OutputSet& output = *output_set;
   output.Write("dr.bin", common::EncodeDrBinary(result.dr));
   output.Write("ground_truth.csv", GroundTruthCsv(result));
   output.Write(

@@ -1,8 +1,10 @@
 add_library(wheelslam_common
   config.cc
   dr_io.cc
+  error.cc
   huge_pages.cc
   output_set.cc
+  paths.cc
   trajectory_io.cc
   yaml_reader.cc
 )

@@ -1,2 +1,4 @@
 wheelslam_add_test(apps_test SOURCES cli_test.cc LIBS wheelslam::common)
 target_include_directories(apps_test PRIVATE ${PROJECT_SOURCE_DIR})
+wheelslam_add_test(apps_hardening_test SOURCES hardening_test.cc LIBS wheelslam::common)
+target_include_directories(apps_hardening_test PRIVATE ${PROJECT_SOURCE_DIR})

@@ -1,0 +1,367 @@
+// Issue 9 end to end: every reproducer of the reliability campaign (hostile YAML, stale and mixed
+// output folders, paths that are folders, FIFOs or empty, values that pass validation and fail
+// later, control bytes in messages) and kill tests at every point of the write phase.
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "common/dr_io.h"
+
+namespace wheelslam {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status = -1;  ///< exit code, or 128 + signal
+  std::string err;
+};
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// 'text' for sh, any bytes inside.
+std::string Quote(const std::string& text) {
+  std::string q = "'";
+  for (char c : text) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+// A pid that is surely not running: a child that has exited and been reaped.
+long DeadPid() {
+  const pid_t pid = fork();
+  if (pid == 0) _exit(0);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return pid;
+}
+
+// name -> bytes of every entry of a folder (folders marked "<dir>").
+std::map<std::string, std::string> Snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  if (!fs::exists(dir)) return files;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    files[e.path().filename().string()] = e.is_directory() ? "<dir>" : Slurp(e.path());
+  }
+  return files;
+}
+
+// summary.json holds timings: equal file sets, equal bytes except there.
+bool SameOutputs(std::map<std::string, std::string> a, std::map<std::string, std::string> b) {
+  if (a.count("summary.json") && b.count("summary.json")) {
+    if (a["summary.json"].empty() || b["summary.json"].empty()) return false;
+    a["summary.json"] = b["summary.json"] = "";
+  }
+  return a == b;
+}
+
+std::vector<std::string> Hidden(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (n.find(".wheelslam-") != std::string::npos) names.push_back(n);
+  }
+  return names;
+}
+
+class HardeningTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("wheelslam_hardening_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::vector<common::DrRow> rows;  // 3 laps of a 100 m square
+    double t = 10.0;
+    rows.push_back({t, 0.0, 0.2, -0.02});
+    for (int i = 1; i < 600; ++i) {
+      t += 0.1;
+      const bool corner = (i % 50) < 3;
+      rows.push_back({t, 0.5, corner ? 0.5236 : 0.0, -0.02 + 0.005 * std::sin(i * 0.37)});
+    }
+    rows_ = rows;
+    Write("good.bin", common::EncodeDrBinary(rows));
+    Write("config.yaml",
+          "input:\n  path: good.bin\n  initial_heading_deg: file\nfrontend:\n  particles: 10\n");
+    Write("square.g2o",
+          "VERTEX_SE2 0 0 0 0\nVERTEX_SE2 1 1.1 0.1 1.6\nVERTEX_SE2 2 1.2 1.2 3.2\n"
+          "VERTEX_SE2 3 0.1 1.3 -1.4\n"
+          "EDGE_SE2 0 1 1 0 1.5707963 100 0 0 100 0 100\n"
+          "EDGE_SE2 1 2 1 0 1.5707963 100 0 0 100 0 100\n"
+          "EDGE_SE2 2 3 1 0 1.5707963 100 0 0 100 0 100\n"
+          "EDGE_SE2 3 0 1 0 1.5707963 100 0 0 100 0 100\n");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string Write(const std::string& name, const std::string& content) {
+    std::ofstream(dir_ / name, std::ios::binary) << content;
+    return (dir_ / name).string();
+  }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+
+  // `env` (VAR=value ...) wheelslam ARGS; ARGS are passed to sh as written.
+  Result Cli(const std::string& args, const std::string& env = "") const {
+    const std::string err_file = Path("stderr.txt");
+    const std::string command = env + " " + std::string(WHEELSLAM_EXE_PATH) + " " + args + " 2>" +
+                                err_file + " >/dev/null";
+    const int status = std::system(command.c_str());
+    Result r;
+    r.status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    r.err = Slurp(err_file);
+    fs::remove(err_file);
+    return r;
+  }
+  std::string Run(const std::string& extra = "") const {
+    return "run --quiet --config " + Path("config.yaml") + " --input " + Path("good.bin") + " " +
+           extra;
+  }
+  // One line, exit `code`, naming `fragment`; no output at `out`.
+  void ExpectOneLine(const Result& r, int code, const std::string& fragment,
+                     const std::string& what) const {
+    EXPECT_EQ(r.status, code) << what << "\n" << r.err;
+    EXPECT_NE(r.err.find(fragment), std::string::npos) << what << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what << "\n" << r.err;
+  }
+
+  fs::path dir_;
+  std::vector<common::DrRow> rows_;
+};
+
+TEST_F(HardeningTest, HostileYamlIsOneLineExitTwoInConfigsSetAndScenarios) {
+  const std::string out = " --output " + Path("out");
+  struct Case {
+    std::string yaml, fragment;
+  };
+  const std::vector<Case> cases = {
+      {"a: &a\n  b: *a\n", "s.yaml: line 1: anchors (&a)"},
+      {"frontend:\n  particles: 10\n---\nfrontend: {particles: -5, bogus: 1}\n",
+       "s.yaml: line 3: a second YAML document"},
+      {"frontend:\n  particles: 10\n  particles: 7\n", "s.yaml: line 3: duplicate key 'particles'"},
+      {"\"frontend.particles\": 7\n", "s.yaml: line 1: key 'frontend.particles' contains a '.'"},
+      {"frontend: {\"map.cell_size_m\": -5}\n", "key 'map.cell_size_m' contains a '.'"},
+      {"\"\": 1\n", "s.yaml: line 1: empty key"},
+      {"frontend:\n  ? [1, 2]\n  : 3\n", "s.yaml: line 2: complex key"},
+  };
+  for (const Case& c : cases) {
+    Write("s.yaml", c.yaml);
+    ExpectOneLine(Cli("run --config " + Path("s.yaml") + " --input " + Path("good.bin") + out), 2,
+                  c.fragment, c.yaml);
+    ExpectOneLine(Cli("simulate --scenario " + Path("s.yaml") + out), 2, c.fragment, c.yaml);
+    EXPECT_FALSE(fs::exists(Path("out")));
+  }
+  // Billion laughs (26 levels): refused at the first anchor, at once.
+  std::string laughs = "l0: &l0 [lol]\n";
+  for (int i = 1; i < 26; ++i) {
+    laughs += "l" + std::to_string(i) + ": &l" + std::to_string(i) + " [";
+    for (int k = 0; k < 9; ++k) laughs += (k ? ", *l" : "*l") + std::to_string(i - 1);
+    laughs += "]\n";
+  }
+  Write("s.yaml", laughs);
+  ExpectOneLine(Cli("run --config " + Path("s.yaml") + " --input " + Path("good.bin") + out), 2,
+                "line 1: anchors", "billion laughs");
+  ExpectOneLine(Cli(Run("--set " + Quote("extra=&x {y: *x}") + out)), 2, "--set extra", "--set");
+  ExpectOneLine(Cli("simulate --scenario default --set " + Quote("extra=&x {y: *x}") + out), 2,
+                "--set extra", "--set scenario");
+  EXPECT_FALSE(fs::exists(Path("out")));
+}
+
+TEST_F(HardeningTest, ARunFolderIsReplacedAsAWholeNoStaleFiles) {
+  ASSERT_EQ(Cli(Run("--trace --set backend.compute_covariance=true --output " + Path("out"))).status, 0);
+  for (const char* f : {"loop_evaluations.csv", "covariance_smoothed.csv", "trajectory_smoothed.tum"}) {
+    ASSERT_TRUE(fs::exists(dir_ / "out" / f)) << f;
+  }
+  fs::create_directories(dir_ / "out" / "evaluation");  // what evaluate.py adds: replaced too
+  const Result r = Cli(Run("--set backend.enabled=false --output " + Path("out")));
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"loop_evaluations.csv", "covariance_smoothed.csv", "trajectory_smoothed.tum",
+                        "evaluation"}) {
+    EXPECT_FALSE(fs::exists(dir_ / "out" / f)) << f << " is stale";
+  }
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "trajectory_filter.tum"));
+  EXPECT_TRUE(Hidden(dir_).empty());
+}
+
+TEST_F(HardeningTest, OutputPathsThatCannotBeUsedAreExitTwoBeforeAnyWork) {
+  // A folder holding a folder named summary.json is not a previous run: refused, untouched.
+  fs::create_directories(dir_ / "odd" / "summary.json");
+  Write("odd/notes.txt", "mine");
+  ExpectOneLine(Cli(Run("--output " + Path("odd"))), 2, "is not a previous output", "odd");
+  EXPECT_EQ(Slurp(dir_ / "odd" / "notes.txt"), "mine");
+  // A folder of other files is never replaced (it would be deleted as a whole).
+  fs::create_directories(dir_ / "mine");
+  Write("mine/data.txt", "keep");
+  ExpectOneLine(Cli(Run("--output " + Path("mine"))), 2, "no summary.json", "mine");
+  ExpectOneLine(Cli("simulate --scenario default --output " + Path("mine")), 2,
+                "no scenario_effective.yaml", "mine");
+  EXPECT_EQ(Slurp(dir_ / "mine" / "data.txt"), "keep");
+  // An existing file as the output: exit 2 in every command.
+  Write("file.txt", "x");
+  ExpectOneLine(Cli(Run("--output " + Path("file.txt"))), 2, "is not a folder", "run file");
+  ExpectOneLine(Cli("simulate --scenario default --output " + Path("file.txt")), 2,
+                "is not a folder", "simulate file");
+  ExpectOneLine(Cli("posegraph --input " + Path("square.g2o") + " --output " + Path("mine")), 2,
+                "is a folder", "posegraph folder");
+  // Empty paths.
+  ExpectOneLine(Cli("posegraph --input " + Path("square.g2o") + " --output ''"), 2,
+                "--output: empty path", "posegraph empty");
+  ExpectOneLine(Cli(Run("--output ''")), 2, "--output: empty path", "run empty");
+  ExpectOneLine(Cli("simulate --scenario default --output ''"), 2, "--output: empty path", "sim");
+  EXPECT_EQ(Slurp(dir_ / "file.txt"), "x");
+}
+
+TEST_F(HardeningTest, InputPathsThatAreFoldersFifosOrEmptyAreExitTwo) {
+  const std::string out = " --output " + Path("out");
+  ExpectOneLine(Cli("run --quiet --config " + Path("config.yaml") + " --input /tmp" + out), 2,
+                "--input /tmp: is a folder", "--input /tmp");
+  ExpectOneLine(Cli("run --quiet --config " + Path("config.yaml") + " --input ''" + out), 2,
+                "--input: empty path", "--input ''");
+  ASSERT_EQ(mkfifo(Path("fifo.bin").c_str(), 0600), 0);
+  ExpectOneLine(Cli("run --quiet --config " + Path("config.yaml") + " --input " +
+                    Path("fifo.bin") + out),
+                2, "is a FIFO", "fifo");
+  ExpectOneLine(Cli("run --quiet --config " + Path("fifo.bin") + out), 2, "is a FIFO", "config");
+  ExpectOneLine(Cli("run --quiet --config /tmp" + out), 2, "--config /tmp: is a folder", "config");
+  ExpectOneLine(Cli("posegraph --input /tmp" + out), 2, "--input /tmp: is a folder", "posegraph");
+  EXPECT_FALSE(fs::exists(Path("out")));
+}
+
+TEST_F(HardeningTest, MessagesAreOneLineWithoutControlBytes) {
+  Write("ctl.yaml", "frontend:\n  \"bad\x1b[31mkey\x07\": 1\n");
+  const Result r = Cli("run --config " + Path("ctl.yaml") + " --input " + Path("good.bin") +
+                       " --output " + Path("out"));
+  ExpectOneLine(r, 2, "bad\\x1B[31mkey\\x07", "control bytes");
+  for (char c : r.err.substr(0, r.err.size() - 1)) {
+    EXPECT_FALSE(static_cast<unsigned char>(c) < 0x20 || c == 0x7f) << r.err;
+  }
+  Write("bin.csv", std::string("0,0,0,0\n1,\xff\xfe\x01,0,0\n"));
+  const Result b = Cli(Run().replace(Run().find(Path("good.bin")), Path("good.bin").size(),
+                                     Path("bin.csv")) + " --output " + Path("out"));
+  ExpectOneLine(b, 3, "'\\xFF\\xFE\\x01' is not a number", "binary field");
+}
+
+TEST_F(HardeningTest, NonUtf8InputPathRunsToTheEnd) {
+  const std::string odd = Path("dr\xff\xfe.bin");
+  fs::copy_file(Path("good.bin"), odd);
+  const Result r = Cli("run --quiet --config " + Path("config.yaml") + " --input " + Quote(odd) +
+                       " --output " + Path("out"));
+  EXPECT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(Slurp(dir_ / "out" / "summary.json").find("\"rows_processed\": 600"), std::string::npos);
+}
+
+TEST_F(HardeningTest, PosegraphNamesItsOwnOptions) {
+  ExpectOneLine(Cli("posegraph --input " + Path("square.g2o") + " --output " + Path("o.g2o") +
+                    " --scale nan"),
+                2, "--scale nan", "--scale nan");
+  EXPECT_EQ(Cli("posegraph --input " + Path("square.g2o") + " --output " + Path("o.g2o") +
+                " --scale nan").err.find("backend.robust"), std::string::npos);
+  EXPECT_FALSE(fs::exists(Path("o.g2o")));
+}
+
+TEST_F(HardeningTest, LeftoversOfKilledRunsAreRemovedByTheNextRun) {
+  const long dead = DeadPid();
+  fs::create_directories(dir_ / (".out.wheelslam-new-" + std::to_string(dead)));
+  Write(".out.wheelslam-new-" + std::to_string(dead) + "/trajectory_dr.tum", "stale");
+  fs::create_directories(dir_ / (".out.wheelslam-old-" + std::to_string(dead)));
+  fs::create_directories(dir_ / ".other.wheelslam-new-1x");  // not ours: left alone
+  ASSERT_EQ(Cli(Run("--output " + Path("out"))).status, 0);
+  EXPECT_EQ(Hidden(dir_), std::vector<std::string>{".other.wheelslam-new-1x"});
+  Write(".o.g2o.wheelslam-new-" + std::to_string(dead), "half");
+  ASSERT_EQ(Cli("posegraph --quiet --input " + Path("square.g2o") + " --output " + Path("o.g2o"))
+                .status,
+            0);
+  EXPECT_EQ(Hidden(dir_), std::vector<std::string>{".other.wheelslam-new-1x"});
+}
+
+// Kills the command at each of its kill points (WHEELSLAM_TEST_KILL_AT): the target holds the
+// previous result before the swap and the new one after it, never a mix; the next run cleans up.
+// Returns the number of kill points.
+int KillAtEveryPoint(const HardeningTest* test, const std::function<Result(const std::string&,
+                                                                          const std::string&)>& cli,
+                     const std::string& old_args, const std::string& new_args,
+                     const fs::path& target, const fs::path& scratch) {
+  // The points, and the new result in a scratch place.
+  const Result listing = cli(new_args + " --output " + scratch.string(), "WHEELSLAM_TEST_KILL_POINTS=1");
+  EXPECT_EQ(listing.status, 0) << listing.err;
+  std::vector<std::string> labels;
+  std::istringstream lines(listing.err);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("kill point ", 0) == 0) labels.push_back(line.substr(line.find(": ") + 2));
+  }
+  const bool folder = fs::is_directory(scratch);
+  const auto state = [&](const fs::path& p) {
+    return folder ? Snapshot(p) : std::map<std::string, std::string>{{"file", Slurp(p)}};
+  };
+  const auto new_state = state(scratch);
+  EXPECT_EQ(cli(old_args + " --output " + target.string(), "").status, 0);
+  const auto old_state = state(target);
+  EXPECT_FALSE(SameOutputs(old_state, new_state));
+  bool swapped = false;
+  for (size_t k = 1; k <= labels.size(); ++k) {
+    const Result r = cli(new_args + " --output " + target.string(),
+                         "WHEELSLAM_TEST_KILL_AT=" + std::to_string(k));
+    EXPECT_EQ(r.status, 128 + 9) << "kill point " << k << " (" << labels[k - 1] << "): " << r.err;
+    if (labels[k - 1] == "swapped") swapped = true;
+    const auto now = state(target);
+    if (!swapped) {
+      EXPECT_TRUE(SameOutputs(now, old_state)) << "killed at " << k << " (" << labels[k - 1] << ")";
+    } else {
+      EXPECT_TRUE(SameOutputs(now, new_state)) << "killed at " << k << " (" << labels[k - 1] << ")";
+      EXPECT_EQ(cli(old_args + " --output " + target.string(), "").status, 0);  // back to old
+    }
+  }
+  EXPECT_TRUE(swapped);
+  // A run killed before the swap leaves its hidden sibling; the next run removes it.
+  const size_t before_swap = std::find(labels.begin(), labels.end(), "swap") - labels.begin() + 1;
+  EXPECT_EQ(cli(new_args + " --output " + target.string(),
+                "WHEELSLAM_TEST_KILL_AT=" + std::to_string(before_swap)).status, 128 + 9);
+  EXPECT_FALSE(Hidden(target.parent_path()).empty());
+  EXPECT_EQ(cli(new_args + " --output " + target.string(), "").status, 0);
+  EXPECT_TRUE(SameOutputs(state(target), new_state));
+  std::vector<std::string> hidden = Hidden(target.parent_path());
+  EXPECT_TRUE(hidden.empty()) << hidden.front();
+  (void)test;
+  return static_cast<int>(labels.size());
+}
+
+TEST_F(HardeningTest, KilledAtAnyPointOfTheWritePhaseNeverLeavesAMix) {
+  const auto cli = [this](const std::string& args, const std::string& env) { return Cli(args, env); };
+  fs::create_directories(dir_ / "r");
+  fs::create_directories(dir_ / "s");
+  fs::create_directories(dir_ / "p");
+  const int run_points = KillAtEveryPoint(
+      this, cli, Run("--set backend.enabled=false --seed 9"),
+      Run("--trace --set backend.compute_covariance=true"), dir_ / "r" / "out", dir_ / "r_scratch");
+  const int simulate_points =
+      KillAtEveryPoint(this, cli, "simulate --scenario default --seed 1",
+                       "simulate --scenario default --seed 2", dir_ / "s" / "out", dir_ / "s_scratch");
+  const std::string g2o = "posegraph --quiet --input " + Path("square.g2o");
+  const int posegraph_points = KillAtEveryPoint(this, cli, g2o + " --loss none", g2o + " --loss huber --max-iterations 1",
+                                                dir_ / "p" / "o.g2o", dir_ / "p_scratch.g2o");
+  EXPECT_GE(run_points, 20);
+  EXPECT_GE(simulate_points, 8);
+  EXPECT_GE(posegraph_points, 3);
+  std::printf("kill points: run %d, simulate %d, posegraph %d\n", run_points, simulate_points,
+              posegraph_points);
+}
+
+}  // namespace
+}  // namespace wheelslam
