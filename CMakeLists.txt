@@ -28,6 +28,14 @@ if(WHEELSLAM_MARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   endif()
 endif()
 
+# Sanitizers for the CI's second build (scripts/test.sh): e.g. -DWHEELSLAM_SANITIZE=address,undefined.
+set(WHEELSLAM_SANITIZE "" CACHE STRING "-fsanitize= list (empty: none)")
+if(WHEELSLAM_SANITIZE)
+  add_compile_options(-fsanitize=${WHEELSLAM_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${WHEELSLAM_SANITIZE})
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(Ceres REQUIRED)

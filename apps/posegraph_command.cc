@@ -14,6 +14,7 @@
 #include "backend/trajectory_metrics.h"
 #include "common/angles.h"
 #include "common/error.h"
+#include "common/memory.h"
 #include "common/output_set.h"
 #include "common/paths.h"
 #include "common/trajectory_io.h"
@@ -69,6 +70,12 @@ int RunPosegraph(const PosegraphArgs& args) {
   backend::G2oGraph graph = backend::ReadG2oFile(args.input);
   std::vector<common::Pose2> truth;
   if (!args.ground_truth.empty()) truth = backend::ReadGroundTruthPoses(args.ground_truth, graph);
+  // About 1 KiB per edge and 0.5 KiB per node with the solver's blocks (a lower estimate).
+  common::CheckMemory(1024.0 * (static_cast<double>(graph.edges.size()) + args.false_loops) +
+                          512.0 * static_cast<double>(graph.ids.size()),
+                      "--add-false-loops",
+                      common::Format("a graph of %zu nodes and %.0f edges", graph.ids.size(),
+                                     static_cast<double>(graph.edges.size()) + args.false_loops));
   const int added = backend::AddRandomFalseLoops(&graph, args.false_loops, args.seed);
 
   const backend::G2oSolution solved =

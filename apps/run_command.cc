@@ -27,6 +27,7 @@
 #include "common/dead_reckoning.h"
 #include "common/dr_io.h"
 #include "common/error.h"
+#include "common/memory.h"
 #include "common/output_set.h"
 #include "common/paths.h"
 #include "common/trajectory_io.h"
@@ -231,12 +232,35 @@ int Run(const RunArguments& args) {
                       : "runs/" + std::filesystem::path(args.config_path).stem().string();
   common::OutputSet out(output_dir, "summary.json");
 
+  // Memory, before the work (a binary file's rows are known from its size): the front-end keeps
+  // about 16 bytes per particle and row (closure and resampling histories, copy-on-write map
+  // cells; 18 measured on the campus scenario at 1000 and 4000 particles), two correlation
+  // windows per particle, and about 400 bytes per row (input, histories, trajectories, outputs).
+  const auto rows_to_process = [&](double rows_in_file) {
+    double rows = std::floor(rows_in_file * options.input.data_fraction);
+    if (options.input.max_rows > 0) rows = std::min(rows, static_cast<double>(options.input.max_rows));
+    return rows;
+  };
+  const auto check_memory = [&](double rows_in_file) {
+    const double rows = rows_to_process(rows_in_file);
+    const double particles = options.frontend.particles;
+    const double estimate = 32.0 * rows_in_file + 400.0 * rows + 16.0 * particles * rows +
+                            particles * (256.0 + 16.0 * options.frontend.loop.window);
+    common::CheckMemory(estimate, config.source() + ": key frontend.particles",
+                        Format("%d particles x %.0f rows (input.max_rows, input.data_fraction)",
+                               options.frontend.particles, rows));
+  };
+  {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(options.input.path, ec);
+    if (!ec && !common::IsTextDrPath(options.input.path)) check_memory(static_cast<double>(bytes / 32));
+  }
+
   // Input.
   const auto t_read = Clock::now();
   const common::DrSequence dr = common::ReadDrFile(options.input.path);
-  int num_rows = static_cast<int>(
-      std::floor(static_cast<double>(dr.rows.size()) * options.input.data_fraction));
-  if (options.input.max_rows > 0) num_rows = std::min(num_rows, options.input.max_rows);
+  check_memory(static_cast<double>(dr.rows.size()));
+  int num_rows = static_cast<int>(rows_to_process(static_cast<double>(dr.rows.size())));
   if (num_rows < 2) {
     throw common::DataError(dr.source + ": " + std::to_string(dr.rows.size()) +
                             " rows with data_fraction " +
@@ -244,6 +268,23 @@ int Run(const RunArguments& args) {
                             std::to_string(num_rows) + " rows; at least 2 are needed");
   }
   if (options.input.heading_from_file) options.frontend.initial_heading = dr.rows[0].heading_increment;
+  {
+    // The map indexes cells with |k| < 1e9 (frontend/particle_filter.cc, CellIndex); a particle
+    // is at most the travelled distance, stretched by the motion noise (10 sigma), from the start.
+    const double extent = (1e9 - 1.0) * options.frontend.cell_size_m;
+    const double reach = 1.0 + 10.0 * options.frontend.motion.distance_std_ratio;
+    double travelled = 0.0;
+    for (int i = 0; i < num_rows; ++i) {
+      travelled += dr.rows[i].distance;
+      if (!(travelled * reach < extent)) {
+        throw common::DataError(
+            dr.source + ": row " + std::to_string(i) +
+            Format(": %.6g m travelled leaves the map's extent of %.6g m (1e9 cells of "
+                   "frontend.map.cell_size_m = %g each way)",
+                   travelled, extent, options.frontend.cell_size_m));
+      }
+    }
+  }
   std::shared_ptr<const frontend::DrawSource> draws;
   if (!options.replay_normals.empty()) {
     auto replay = std::make_shared<frontend::ReplayDrawSource>(

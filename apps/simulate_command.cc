@@ -14,6 +14,7 @@
 #include "common/config.h"
 #include "common/dr_io.h"
 #include "common/error.h"
+#include "common/memory.h"
 #include "common/output_set.h"
 #include "common/trajectory_io.h"
 #include "simulation/scenario_paths.h"
@@ -40,6 +41,25 @@ std::string GroundTruthCsv(const simulation::SimulationResult& result) {
   return out;
 }
 
+// An upper bound of the route's length before it is built: each leg drives at most its road
+// (twice round a closed one, where a leg may wrap) plus a connector, every lap.
+double RouteLengthBound(const simulation::Scenario& sc) {
+  double total = 0.0;
+  for (const simulation::LegOptions& leg : sc.plan.legs) {
+    for (const simulation::RoadOptions& road : sc.roads) {
+      if (road.name != leg.road) continue;
+      double length = 0.0;
+      for (size_t i = 1; i < road.points.size(); ++i) length += (road.points[i] - road.points[i - 1]).norm();
+      if (road.closed && road.points.size() > 1) {
+        length += (road.points.front() - road.points.back()).norm();
+        length *= 2.0;
+      }
+      total += length + sc.plan.max_connector_m;
+    }
+  }
+  return total * sc.plan.laps;
+}
+
 int RunSimulate(const SimulateArgs& args) {
   const std::string path =
       simulation::ResolveScenario(args.scenario, simulation::CurrentExecutablePath());
@@ -50,6 +70,18 @@ int RunSimulate(const SimulateArgs& args) {
       ReadScenario(&config, std::filesystem::path(path).stem().string());
   config.CheckAllKeysUsed();
 
+  // Size before any work. The route is sampled every 5 cm, 2.3 KB per metre driven measured
+  // (robot at 500 laps, a 100 km road): 1 KB per metre of the bound is a lower estimate. Its
+  // 5 cm steps and rows are counted in int: at most 5e7 m.
+  const double bound_m = RouteLengthBound(scenario);
+  if (!(bound_m <= 5e7)) {
+    throw common::ConfigError(
+        path + ": key plan.laps: the route may be up to " + common::Format("%.4g", bound_m / 1000.0) +
+        " km long (plan.laps x the legs' roads), more than the 50000 km the simulator counts");
+  }
+  common::CheckMemory(1024.0 * bound_m, path + ": key plan.laps",
+                      common::Format("a route of up to %.4g km (plan.laps x the legs' roads)",
+                                     bound_m / 1000.0));
   // Checked before any work; the folder is replaced as a whole at the end, or nothing changes.
   common::OutputSet output(args.output, "scenario_effective.yaml");
   simulation::SimulationResult result;

@@ -1,5 +1,7 @@
 // The back-end's option checks and names: no Ceres symbols here, so that a program can read and
 // validate back-end settings without linking the solver (see solver_module.h).
+#include <cmath>
+#include <cstdint>
 #include <sstream>
 #include <string>
 
@@ -17,6 +19,17 @@ namespace {
   out << "key " << key << ": " << value << " " << constraint;
   throw common::ConfigError(out.str());
 }
+
+// Standard deviations become information 1/std^2 (1e-200 gave an infinite information, 1e200 a
+// zero one: "non-finite measurement" in the solver). An odometry edge mixes them with the
+// distance and heading terms; measured: lateral_std_m = 1e8 solves, 1e9 leaves the information
+// matrix not positive definite in double precision. [1e-6, 1e6] keeps two decades of margin.
+constexpr double kMinStd = 1e-6, kMaxStd = 1e6;
+bool StdOk(double v) { return v >= kMinStd && v <= kMaxStd; }
+const char* kStdRule = "must be in [1e-6, 1e6]";
+bool PositiveFinite(double v) { return v > 0.0 && std::isfinite(v); }
+// Row counts and offsets stay far from int overflow (rows + lag, pairs * spacing): rows < 2^30.
+constexpr int kMaxRows = 1 << 30;
 
 }  // namespace
 
@@ -50,8 +63,8 @@ std::string LossKindName(LossKind kind) {
 }
 
 void PoseGraphOptions::Validate() const {
-  if (!(loop_loss_scale > 0.0)) Invalid("backend.robust.scale", loop_loss_scale, "must be > 0");
-  if (!(rejection_chi2 > 0.0)) {
+  if (!PositiveFinite(loop_loss_scale)) Invalid("backend.robust.scale", loop_loss_scale, "must be > 0");
+  if (!PositiveFinite(rejection_chi2)) {
     Invalid("backend.robust.rejection_chi2", rejection_chi2, "must be > 0");
   }
   if (max_rejection_rounds < 1) {
@@ -60,18 +73,18 @@ void PoseGraphOptions::Validate() const {
   if (!(gnc_quantile > 0.0 && gnc_quantile <= 1.0)) {
     Invalid("backend.robust.gnc_quantile", gnc_quantile, "must be in (0, 1]");
   }
-  if (!(gnc_factor > 1.0)) Invalid("backend.robust.gnc_factor", gnc_factor, "must be > 1");
+  if (!(gnc_factor > 1.0 && std::isfinite(gnc_factor))) Invalid("backend.robust.gnc_factor", gnc_factor, "must be > 1");
   if (gnc_stage_iterations < 1) {
     Invalid("backend.robust.gnc_stage_iterations", gnc_stage_iterations, "must be >= 1");
   }
   if (max_iterations < 1) Invalid("backend.solver.max_iterations", max_iterations, "must be >= 1");
-  if (!(function_tolerance > 0.0)) {
+  if (!PositiveFinite(function_tolerance)) {
     Invalid("backend.solver.function_tolerance", function_tolerance, "must be > 0");
   }
-  if (!(gradient_tolerance > 0.0)) {
+  if (!PositiveFinite(gradient_tolerance)) {
     Invalid("backend.solver.gradient_tolerance", gradient_tolerance, "must be > 0");
   }
-  if (!(parameter_tolerance > 0.0)) {
+  if (!PositiveFinite(parameter_tolerance)) {
     Invalid("backend.solver.parameter_tolerance", parameter_tolerance, "must be > 0");
   }
   if (num_threads < 1) Invalid("backend.solver.num_threads", num_threads, "must be >= 1");
@@ -79,51 +92,53 @@ void PoseGraphOptions::Validate() const {
 
 
 void BackendOptions::Validate() const {
-  if (keyframe_spacing_rows < 1) {
-    Invalid("backend.keyframe_spacing_rows", keyframe_spacing_rows, "must be >= 1");
+  if (keyframe_spacing_rows < 1 || keyframe_spacing_rows > kMaxRows) {
+    Invalid("backend.keyframe_spacing_rows", keyframe_spacing_rows, "must be in [1, 2^30]");
   }
-  if (final_keyframe_spacing_rows < 1) {
-    Invalid("backend.final_keyframe_spacing_rows", final_keyframe_spacing_rows, "must be >= 1");
+  if (final_keyframe_spacing_rows < 1 || final_keyframe_spacing_rows > kMaxRows) {
+    Invalid("backend.final_keyframe_spacing_rows", final_keyframe_spacing_rows,
+            "must be in [1, 2^30]");
   }
-  if (!(min_distance_std_m > 0.0)) {
-    Invalid("backend.odometry.min_distance_std_m", min_distance_std_m, "must be > 0");
+  if (!StdOk(min_distance_std_m)) {
+    Invalid("backend.odometry.min_distance_std_m", min_distance_std_m, kStdRule);
   }
-  if (!(min_heading_increment_std_rad > 0.0)) {
+  if (!StdOk(min_heading_increment_std_rad)) {
     Invalid("backend.odometry.min_heading_increment_std_deg",
-            common::RadToDeg(min_heading_increment_std_rad), "must be > 0");
+            common::RadToDeg(min_heading_increment_std_rad), "must be in [5.7e-5, 5.7e7] (1e-6..1e6 rad)");
   }
-  if (!(lateral_std_m > 0.0))
-    Invalid("backend.odometry.lateral_std_m", lateral_std_m, "must be > 0");
-  if (!(heading_scale_std_ratio >= 0.0)) {
-    Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio, "must be >= 0");
+  if (!StdOk(lateral_std_m)) Invalid("backend.odometry.lateral_std_m", lateral_std_m, kStdRule);
+  if (!(heading_scale_std_ratio >= 0.0 && heading_scale_std_ratio <= kMaxStd)) {
+    Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio,
+            "must be in [0, 1e6]");
   }
   const ConstraintModelOptions& c = constraint;
-  if (c.sequence_length < 3) {
-    Invalid("backend.constraint.sequence_length", c.sequence_length, "must be >= 3");
+  if (c.sequence_length < 3 || c.sequence_length > kMaxRows) {
+    Invalid("backend.constraint.sequence_length", c.sequence_length, "must be in [3, 2^30]");
   }
-  if (c.max_lag_rows < 0)
-    Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be >= 0");
+  if (c.max_lag_rows < 0 || c.max_lag_rows > kMaxRows) {
+    Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be in [0, 2^30]");
+  }
   if (c.pairs < 1) Invalid("backend.constraint.pairs", c.pairs, "must be >= 1");
   if (c.pair_spacing_rows < 1) {
     Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows, "must be >= 1");
   }
-  if ((c.pairs - 1) * c.pair_spacing_rows >= c.sequence_length) {
+  if (int64_t{c.pairs - 1} * c.pair_spacing_rows >= c.sequence_length) {
     Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows,
             "must keep (pairs - 1) * spacing below backend.constraint.sequence_length (" +
                 std::to_string(c.sequence_length) + ") with " + std::to_string(c.pairs) + " pairs");
   }
-  if (!(c.along_track_std_m > 0.0)) {
-    Invalid("backend.constraint.along_track_std_m", c.along_track_std_m, "must be > 0");
+  if (!StdOk(c.along_track_std_m)) {
+    Invalid("backend.constraint.along_track_std_m", c.along_track_std_m, kStdRule);
   }
-  if (!(c.cross_track_std_m > 0.0)) {
-    Invalid("backend.constraint.cross_track_std_m", c.cross_track_std_m, "must be > 0");
+  if (!StdOk(c.cross_track_std_m)) {
+    Invalid("backend.constraint.cross_track_std_m", c.cross_track_std_m, kStdRule);
   }
-  if (!(c.heading_std_rad > 0.0)) {
+  if (!StdOk(c.heading_std_rad)) {
     Invalid("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad),
-            "must be > 0");
+            "must be in [5.7e-5, 5.7e7] (1e-6..1e6 rad)");
   }
   graph.Validate();
-  if (!(incremental_function_tolerance > 0.0)) {
+  if (!PositiveFinite(incremental_function_tolerance)) {
     Invalid("backend.solver.incremental_function_tolerance", incremental_function_tolerance,
             "must be > 0");
   }

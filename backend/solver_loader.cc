@@ -1,10 +1,14 @@
 // Loading the solver module (solver_module.h): no Ceres symbols here.
 #include <dlfcn.h>
+#include <elf.h>
 #include <unistd.h>
 
 #include <climits>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
+#include <vector>
 
 #include "backend/solver_module.h"
 
@@ -19,7 +23,45 @@ std::string BesideExecutable(const char* name) {
   return (std::filesystem::path(buffer).parent_path() / name).string();
 }
 
+// dlopen maps the file: a truncated one faults (SIGBUS) inside it. Check first that the ELF
+// header, the program headers and every loaded segment lie inside the file.
+void CheckElfFile(const std::string& path) {
+  const auto fail = [&path](const std::string& what) {
+    throw std::runtime_error("cannot load the solver module " + path + ": " + what +
+                             " (rebuild wheelslam; runs with backend.enabled=false do not need it)");
+  };
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) return;  // missing: dlopen says so
+  std::ifstream in(path, std::ios::binary);
+  Elf64_Ehdr header{};
+  if (size < sizeof header || !in.read(reinterpret_cast<char*>(&header), sizeof header) ||
+      std::memcmp(header.e_ident, ELFMAG, SELFMAG) != 0 || header.e_ident[EI_CLASS] != ELFCLASS64) {
+    fail("not a 64-bit ELF file");
+  }
+  const auto inside = [size](uint64_t offset, uint64_t bytes) {
+    return offset <= size && bytes <= size - offset;
+  };
+  if (header.e_phentsize != sizeof(Elf64_Phdr) ||
+      !inside(header.e_phoff, uint64_t{header.e_phnum} * sizeof(Elf64_Phdr)) ||
+      (header.e_shoff != 0 && !inside(header.e_shoff, uint64_t{header.e_shnum} * header.e_shentsize))) {
+    fail("truncated (" + std::to_string(size) + " bytes)");
+  }
+  std::vector<Elf64_Phdr> segments(header.e_phnum);
+  in.seekg(static_cast<std::streamoff>(header.e_phoff));
+  if (!in.read(reinterpret_cast<char*>(segments.data()),
+               static_cast<std::streamsize>(segments.size() * sizeof(Elf64_Phdr)))) {
+    fail("truncated (" + std::to_string(size) + " bytes)");
+  }
+  for (const Elf64_Phdr& segment : segments) {
+    if (segment.p_type == PT_LOAD && !inside(segment.p_offset, segment.p_filesz)) {
+      fail("truncated (" + std::to_string(size) + " bytes)");
+    }
+  }
+}
+
 const SolverModule& Load(const std::string& path) {
+  CheckElfFile(path);
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
     throw std::runtime_error("cannot load the solver module " + path + ": " + dlerror() +

@@ -3,6 +3,7 @@ add_library(wheelslam_common
   dr_io.cc
   error.cc
   huge_pages.cc
+  memory.cc
   output_set.cc
   paths.cc
   trajectory_io.cc

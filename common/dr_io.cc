@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -13,7 +14,7 @@
 namespace wheelslam::common {
 namespace {
 
-bool IsTextPath(const std::string& path) {
+bool IsTextPathImpl(const std::string& path) {
   auto ends_with = [&](const char* suffix) {
     const size_t n = std::strlen(suffix);
     return path.size() >= n && path.compare(path.size() - n, n, suffix) == 0;
@@ -154,6 +155,8 @@ DrSequence ReadText(const std::string& path) {
 
 }  // namespace
 
+bool IsTextDrPath(const std::string& path) { return IsTextPathImpl(path); }
+
 void ValidateDrRows(const std::vector<DrRow>& rows, const std::string& source) {
   if (rows.size() < 2) {
     throw DataError(source + ": " + std::to_string(rows.size()) +
@@ -193,7 +196,13 @@ void ValidateDrRows(const std::vector<DrRow>& rows, const std::string& source) {
 }
 
 DrSequence ReadDrFile(const std::string& path) {
-  DrSequence seq = IsTextPath(path) ? ReadText(path) : ReadBinary(path);
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && status.type() != std::filesystem::file_type::not_found &&
+      !std::filesystem::is_regular_file(status)) {
+    throw DataError(path + ": not a regular file");  // a folder's "size" is 2^63 - 1
+  }
+  DrSequence seq = IsTextDrPath(path) ? ReadText(path) : ReadBinary(path);
   ValidateDrRows(seq.rows, path);
   return seq;
 }

@@ -15,6 +15,9 @@ namespace wheelslam::common {
 /// row 0 (row 0 holds the absolute heading, |.| <= 2 pi), |roll| >= pi/2, fewer than 2 rows.
 DrSequence ReadDrFile(const std::string& path);
 
+/// True for the text format's names (.csv, .txt, any case of those), false for binary.
+bool IsTextDrPath(const std::string& path);
+
 /// Checks the rules above on rows already in memory (the reader and the simulator share them).
 void ValidateDrRows(const std::vector<DrRow>& rows, const std::string& source);
 

@@ -1,8 +1,10 @@
 #include "simulation/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include "common/angles.h"
 #include "common/error.h"
 
 namespace wheelslam::simulation {
@@ -187,6 +189,27 @@ void Scenario::Validate() const {
         order, "0 (no low-pass) or an even order 2..8");
   CheckRange("errors.roll_lowpass_cutoff_m", errors.roll_lowpass_cutoff_m, 2.0 * row_spacing_m, 1e6,
              true, false);
+
+  // The slowest row (half the slowest cruise speed, the speed field's floor, after the longest
+  // stop and a start from rest) must keep the angle random walk's 6 sigma and the jitter within
+  // half the DR reader's heading-increment limit (pi), the other half being the turn itself.
+  double slowest = vehicle.speed_mps;
+  for (const LegOptions& leg : plan.legs) {
+    if (!std::isnan(leg.speed_mps)) slowest = std::min(slowest, leg.speed_mps);
+  }
+  const double row_time = row_spacing_m / (0.5 * slowest) + vehicle.stop_max_s +
+                          std::sqrt(2.0 * row_spacing_m / vehicle.max_accel_mps2);
+  const double arw = errors.angle_random_walk_deg_per_sqrt_h * common::kPi / 180.0 / 60.0;  // rad/sqrt(s)
+  const double noise = 6.0 * arw * std::sqrt(row_time) + 2.0 * errors.heading_jitter_deg * common::kPi / 180.0;
+  if (!(noise < common::kPi / 2.0)) {
+    throw common::ConfigError(
+        "key vehicle.speed_mps: got " + Text(slowest) + ": a row every " + Text(row_time) +
+        " s at worst, and errors.angle_random_walk_deg_per_sqrt_h = " +
+        Text(errors.angle_random_walk_deg_per_sqrt_h) +
+        " would turn the heading by up to " + Text(noise) +
+        " rad between rows (at most pi/2; pi is the DR file's limit): drive faster, stop shorter "
+        "(vehicle.stop_max_s) or lower the random walk");
+  }
 }
 
 }  // namespace wheelslam::simulation

@@ -291,6 +291,76 @@ TEST_F(HardeningTest, LeftoversOfKilledRunsAreRemovedByTheNextRun) {
   EXPECT_EQ(Hidden(dir_), std::vector<std::string>{".other.wheelslam-new-1x"});
 }
 
+TEST_F(HardeningTest, SizesThatCannotFitAreRefusedUpFrontNamingTheKey) {
+  const std::string out = " --output " + Path("out");
+  ExpectOneLine(Cli(Run("--particles 10000000" + out)), 2,
+                "key frontend.particles: 10000000 particles x 600 rows", "particles");
+  // A 2 GiB binary file (sparse: nothing is written): refused from its size, before reading it.
+  {
+    std::ofstream(Path("huge.bin"));
+    ASSERT_EQ(truncate(Path("huge.bin").c_str(), off_t{1} << 31), 0);
+  }
+  ExpectOneLine(Cli("run --quiet --config " + Path("config.yaml") + " --input " + Path("huge.bin") + out),
+                2, "x 67108864 rows", "2 GiB input");
+  ExpectOneLine(Cli("posegraph --input " + Path("square.g2o") + out + " --add-false-loops 2147483647"),
+                2, "--add-false-loops: a graph of 4 nodes and 2147483651 edges", "false loops");
+  ExpectOneLine(Cli("simulate --scenario robot --set plan.laps=1000" + out,
+                    "WHEELSLAM_MEMORY_LIMIT_MB=50"),
+                2, "key plan.laps: a route of up to", "simulate memory");
+  ExpectOneLine(Cli("simulate --scenario robot --set plan.laps=1000 --set " +
+                    Quote("network.roads.stem.points=[[-9e5, 0], [9e5, 0]]") + out),
+                2, "more than the 50000 km the simulator counts", "simulate 1.8e6 m road");
+  EXPECT_FALSE(fs::exists(Path("out")));
+}
+
+TEST_F(HardeningTest, ValuesThatPassValidationButFailLaterAreNamedUpFront) {
+  const std::string out = " --output " + Path("out");
+  ExpectOneLine(Cli(Run("--set frontend.map.cell_size_m=1e-7" + out)), 3,
+                "leaves the map's extent of 100 m (1e9 cells of frontend.map.cell_size_m = 1e-07",
+                "cell size");
+  std::vector<common::DrRow> rows = rows_;
+  rows[5].distance = 3e9;
+  Write("far.bin", common::EncodeDrBinary(rows));
+  ExpectOneLine(Cli(Run().replace(Run().find(Path("good.bin")), Path("good.bin").size(),
+                                  Path("far.bin")) + out),
+                3, "far.bin: row 5: 3e+09 m travelled leaves the map's extent", "3e9 m row");
+  ExpectOneLine(Cli(Run("--set backend.constraint.along_track_std_m=1e-200" + out)), 2,
+                "key backend.constraint.along_track_std_m: 1e-200 must be in [1e-6, 1e6]", "std");
+  ExpectOneLine(Cli(Run("--set backend.odometry.lateral_std_m=1e200" + out)), 2,
+                "key backend.odometry.lateral_std_m: 1e+200 must be in", "lateral");
+  ExpectOneLine(Cli(Run("--set backend.constraint.pairs=65537 --set "
+                        "backend.constraint.pair_spacing_rows=32768" + out)),
+                2, "key backend.constraint.pair_spacing_rows", "pairs x spacing");
+  ExpectOneLine(Cli(Run("--set backend.constraint.max_lag_rows=2147483647" + out)), 2,
+                "key backend.constraint.max_lag_rows", "max lag");
+  ExpectOneLine(Cli("simulate --scenario default --set vehicle.speed_mps=1e-9" + out), 2,
+                "key vehicle.speed_mps: got 1e-09", "speed");
+  // The ends of the ranges work.
+  const Result edge = Cli(Run("--set backend.odometry.lateral_std_m=1e6 --set "
+                              "backend.constraint.along_track_std_m=1e-6 --set "
+                              "backend.compute_covariance=true" + out));
+  EXPECT_EQ(edge.status, 0) << edge.err;
+}
+
+TEST_F(HardeningTest, ATruncatedSolverModuleIsOneLineNotSigbus) {
+  const fs::path lone = dir_ / "lone";
+  fs::create_directories(lone);
+  fs::copy_file(WHEELSLAM_EXE_PATH, lone / "wheelslam");
+  const std::string module = Slurp(fs::path(WHEELSLAM_EXE_PATH).parent_path() / "libwheelslam_solver.so");
+  ASSERT_GT(module.size(), 100000u);
+  for (const size_t size : {module.size() / 2, size_t{100}, size_t{0}}) {
+    std::ofstream(lone / "libwheelslam_solver.so", std::ios::binary) << module.substr(0, size);
+    const std::string command = (lone / "wheelslam").string() + " " + Run("--output " + Path("out")) +
+                                " 2>" + Path("lone_err") + " >/dev/null";
+    const int status = std::system(command.c_str());
+    const std::string err = Slurp(Path("lone_err"));
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 1) << size << ": " << err;
+    EXPECT_NE(err.find("cannot load the solver module"), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(fs::exists(Path("out")));
+  }
+}
+
 // Kills the command at each of its kill points (WHEELSLAM_TEST_KILL_AT): the target holds the
 // previous result before the swap and the new one after it, never a mix; the next run cleans up.
 // Returns the number of kill points.
