@@ -209,6 +209,9 @@ def plot_errors(path: str, truth: wio.Trajectory,
     plt.close(fig)
 
 
+MAX_MAP_PIXELS = 2000
+
+
 def _map_image(table: wio.CsvTable):
     """The terrain map as an image of square cells (NaN where no cell), with its extent."""
     cell_n = table.get("cell_north").astype(np.int64)
@@ -224,10 +227,15 @@ def _map_image(table: wio.CsvTable):
     size_n, offset_n = fit(cell_n, center_n)
     size_e, offset_e = fit(cell_e, center_e)
     n0, e0 = cell_n.min(), cell_e.min()
-    image = np.full((cell_n.max() - n0 + 1, cell_e.max() - e0 + 1), np.nan)
-    image[cell_n - n0, cell_e - e0] = bank
-    extent = (size_e * (e0 - 0.5) + offset_e, size_e * (cell_e.max() + 0.5) + offset_e,
-              size_n * (n0 - 0.5) + offset_n, size_n * (cell_n.max() + 0.5) + offset_n)
+    # At most MAX_MAP_PIXELS per side: a far-away cell (index 1e8) bins the cells into coarser
+    # pixels instead of allocating petabytes.
+    stride = max(1, -(-int(max(cell_n.max() - n0, cell_e.max() - e0) + 1) // MAX_MAP_PIXELS))
+    rows_n = int((cell_n.max() - n0) // stride) + 1
+    rows_e = int((cell_e.max() - e0) // stride) + 1
+    image = np.full((rows_n, rows_e), np.nan)
+    image[(cell_n - n0) // stride, (cell_e - e0) // stride] = bank
+    extent = (size_e * (e0 - 0.5) + offset_e, size_e * (e0 + rows_e * stride - 0.5) + offset_e,
+              size_n * (n0 - 0.5) + offset_n, size_n * (n0 + rows_n * stride - 0.5) + offset_n)
     return image, extent
 
 

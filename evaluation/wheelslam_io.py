@@ -114,7 +114,7 @@ def read_csv_table(path: str, required: Sequence[str] = (),
     try:
         with open(path, newline="", encoding="utf-8") as stream:
             lines = [line for line in stream if line.strip() and not line.lstrip().startswith("#")]
-    except (OSError, UnicodeDecodeError) as error:
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
         raise DataFileError(f"{path}: cannot read: {error}") from None
     if not lines:
         raise DataFileError(f"{path}: empty file, expected a header line")
@@ -300,9 +300,12 @@ def read_loops(path: str) -> Optional[CsvTable]:
         return None
     _check_readable(path)
     # The back-end may add non-numeric columns (e.g. a status word); keep those as text.
-    with open(path, newline="", encoding="utf-8") as stream:
-        header = next(csv.reader(stream), [])
-        first = next(csv.reader(stream), None)
+    try:
+        with open(path, newline="", encoding="utf-8") as stream:
+            header = next(csv.reader(stream), [])
+            first = next(csv.reader(stream), None)
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise DataFileError(f"{path}: cannot read: {error}") from None
     text_columns = []
     if first is not None and len(first) == len(header):
         for name, value in zip(header, first):
@@ -399,6 +402,21 @@ def data_fraction_rows(n_rows: int, fraction: float) -> int:
     return max(1, int(math.floor(n_rows * fraction)))
 
 
+def printable(text: str) -> str:
+    """One printable line: control characters and undecodable bytes (surrogate escapes of a
+    non-UTF-8 path) written as \\xNN, as the C++ program does."""
+    out = []
+    for ch in str(text):
+        code = ord(ch)
+        if 0xDC80 <= code <= 0xDCFF:  # a byte that was not UTF-8 (surrogateescape)
+            out.append(f"\\x{code - 0xDC00:02X}")
+        elif code < 0x20 or 0x7F <= code < 0xA0 or 0xD800 <= code <= 0xDFFF:
+            out.append(f"\\x{code:02X}" if code < 0x100 else f"\\u{code:04X}")
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
 def run_main(main: Callable[[Optional[Sequence[str]]], int],
              argv: Optional[Sequence[str]] = None) -> int:
     """Runs a script's main and maps errors to one line on stderr and an exit code."""
@@ -406,11 +424,19 @@ def run_main(main: Callable[[Optional[Sequence[str]]], int],
     try:
         return main(argv)
     except UsageError as error:
-        print(f"{program}: error: {error}", file=sys.stderr)
+        print(f"{program}: error: {printable(error)}", file=sys.stderr)
         return EXIT_USAGE
     except DataFileError as error:
-        print(f"{program}: error: {error}", file=sys.stderr)
+        print(f"{program}: error: {printable(error)}", file=sys.stderr)
         return EXIT_DATA
+    except OSError as error:  # inputs are checked as DataFileError: this is an output path
+        where = f"{error.filename}: " if error.filename else ""
+        print(printable(f"{program}: error: {where}cannot write: {error.strerror or error}"),
+              file=sys.stderr)
+        return EXIT_USAGE
+    except MemoryError:
+        print(f"{program}: error: out of memory", file=sys.stderr)
+        return EXIT_FAILURE
     except KeyboardInterrupt:
         print(f"{program}: interrupted", file=sys.stderr)
         return EXIT_FAILURE
@@ -421,6 +447,11 @@ def write_text_atomic(path: str, text: str) -> None:
     directory = os.path.dirname(os.path.abspath(path))
     os.makedirs(directory, exist_ok=True)
     temporary = f"{path}.tmp{os.getpid()}"
-    with open(temporary, "w", encoding="utf-8") as stream:
-        stream.write(text)
-    os.replace(temporary, path)
+    try:
+        with open(temporary, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.remove(temporary)
+        raise

@@ -1,0 +1,102 @@
+#!/usr/bin/python3
+"""Issue 9: the evaluation scripts give one line and exit 2 or 3 on every malformed input (binary,
+latin-1 and non-UTF-8 files, unwritable outputs), never a traceback; plots bound their size."""
+
+import os
+import shutil
+import stat
+import tempfile
+import unittest
+
+import fake_run
+import support  # noqa: F401  (sets sys.path to evaluation/)
+from support import run_script, wio
+
+import evaluate
+
+
+class HostileInputTest(unittest.TestCase):
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="wheelslam_hostile_")
+        truth = fake_run.parallel_roads(laps=2, leg_m=80.0)
+        fake_run.write_ground_truth(self.path("gt.csv"), truth)
+        fake_run.write_run(self.path("run"), truth, seed=3, particles=100, smoothed=True,
+                           with_csv=True)
+
+    def tearDown(self):
+        for root, dirs, _ in os.walk(self.dir):
+            for d in dirs:
+                os.chmod(os.path.join(root, d), 0o755)
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def path(self, *parts):
+        return os.path.join(self.dir, *parts)
+
+    def expect_one_line(self, result, code, fragment):
+        self.assertEqual(result.returncode, code, result.stderr)
+        self.assertNotIn("Traceback", result.stderr)
+        self.assertEqual(result.stderr.count("\n"), 1, result.stderr)
+        self.assertIn(fragment, result.stderr)
+
+    def evaluate(self, *extra):
+        return run_script("evaluate.py", ["--gt", self.path("gt.csv"), "--run", self.path("run"),
+                                          "--no-plots", *extra])
+
+    def test_baseline_runs(self):
+        self.assertEqual(self.evaluate().returncode, 0, self.evaluate().stderr)
+
+    def test_binary_and_latin1_loops_csv_exit_three(self):
+        for content in (b"\x00\xff\xfe\x01binary\x00\n", "row,time,matched_row,matched_time\n"
+                        "1,2,0,1 caf\xe9\n".encode("latin-1")):
+            with open(self.path("run", "loops.csv"), "wb") as stream:
+                stream.write(content)
+            result = run_script("evaluate.py", ["--gt", self.path("gt.csv"), "--run",
+                                                self.path("run"), "--output", self.path("ev")])
+            self.expect_one_line(result, 3, "loops.csv")
+
+    def test_non_utf8_ground_truth_exits_three(self):
+        with open(self.path("gt.csv"), "ab") as stream:
+            stream.write(b"\xff\xfe,1,2,3\n")
+        self.expect_one_line(self.evaluate(), 3, "gt.csv")
+
+    def test_control_bytes_in_a_path_are_escaped(self):
+        result = run_script("evaluate.py", ["--gt", self.path("missing\x1b[31m.csv"), "--run",
+                                            self.path("run"), "--no-plots"])
+        self.expect_one_line(result, 3, "missing\\x1B[31m.csv")
+
+    @unittest.skipIf(os.geteuid() == 0, "root writes anywhere")
+    def test_unwritable_output_exits_two(self):
+        os.makedirs(self.path("locked"))
+        os.chmod(self.path("locked"), stat.S_IRUSR | stat.S_IXUSR)
+        self.expect_one_line(self.evaluate("--output", self.path("locked", "ev")), 2,
+                             "cannot write")
+
+    def test_output_that_is_a_file_exits_two(self):
+        with open(self.path("file"), "w") as stream:
+            stream.write("x")
+        self.expect_one_line(self.evaluate("--output", self.path("file")), 2, "not a folder")
+        # lap_consistency.py --json into a folder that cannot hold it.
+        os.makedirs(self.path("dir.json"))
+        result = run_script("lap_consistency.py", [self.path("run"), "--json", self.path("dir.json")])
+        self.assertIn(result.returncode, (2, 3), result.stderr)
+        self.assertNotIn("Traceback", result.stderr)
+        self.assertEqual(result.stderr.count("\n"), 1, result.stderr)
+
+    def test_terrain_map_with_a_far_cell_is_binned(self):
+        table = wio.read_terrain_map(self.path("run", "terrain_map.csv"))
+        cells = table.get("cell_north").size
+        self.assertGreater(cells, 10)
+        with open(self.path("run", "terrain_map.csv"), "a") as stream:
+            stream.write("100000000,0,150000000.000,0.000,0.010000000,1,5\n")
+        table = wio.read_terrain_map(self.path("run", "terrain_map.csv"))
+        image, extent = evaluate._map_image(table)
+        self.assertLessEqual(max(image.shape), evaluate.MAX_MAP_PIXELS)
+        self.assertGreater(extent[3], 1.4e8)
+        result = run_script("evaluate.py", ["--gt", self.path("gt.csv"), "--run",
+                                            self.path("run"), "--output", self.path("ev")])
+        self.assertEqual(result.returncode, 0, result.stderr)
+        self.assertTrue(os.path.exists(self.path("ev", "terrain_map.png")))
+
+
+if __name__ == "__main__":
+    unittest.main()
