@@ -14,6 +14,7 @@ endif()
 
 option(WHEELSLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(WHEELSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(WHEELSLAM_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang)" OFF)
 
 # Same bytes on every platform: no fused multiply-add contraction behind our back.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
@@ -49,6 +50,9 @@ foreach(module frontend backend simulation apps)
   endif()
 endforeach()
 
+if(WHEELSLAM_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 if(WHEELSLAM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

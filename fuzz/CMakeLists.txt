@@ -1,0 +1,29 @@
+# libFuzzer targets (clang only): configure a separate build with
+#   CC=clang CXX=clang++ cmake -S . -B build-fuzz -DWHEELSLAM_BUILD_FUZZERS=ON \
+#     -DWHEELSLAM_SANITIZE=address,undefined,fuzzer-no-link -DWHEELSLAM_BUILD_TESTS=OFF \
+#     -DWHEELSLAM_BUILD_BENCHMARKS=OFF
+# and build the target `fuzzers`; scripts/fuzz.sh does all of it and runs them.
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "WHEELSLAM_BUILD_FUZZERS needs clang (libFuzzer): CXX=clang++")
+endif()
+add_custom_target(fuzzers)
+function(wheelslam_add_fuzzer name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)
+  add_dependencies(fuzzers ${name})
+endfunction()
+
+wheelslam_add_fuzzer(fuzz_dr_binary SOURCES fuzz_dr_binary.cc LIBS wheelslam::common)
+wheelslam_add_fuzzer(fuzz_dr_text SOURCES fuzz_dr_text.cc LIBS wheelslam::common)
+wheelslam_add_fuzzer(fuzz_config
+  SOURCES fuzz_config.cc ${PROJECT_SOURCE_DIR}/apps/frontend_options.cc
+          ${PROJECT_SOURCE_DIR}/apps/backend_options.cc
+  LIBS wheelslam::frontend wheelslam::backend_core)
+wheelslam_add_fuzzer(fuzz_scenario
+  SOURCES fuzz_scenario.cc ${PROJECT_SOURCE_DIR}/apps/simulation_options.cc
+  LIBS wheelslam::simulation)
+wheelslam_add_fuzzer(fuzz_g2o SOURCES fuzz_g2o.cc LIBS wheelslam::backend_core)

@@ -1,0 +1,3 @@
+frontend:
+  map:
+    cell_size_m: 1e-7

@@ -1,0 +1,3 @@
+backend:
+  constraint:
+    max_lag_rows: 2147483647

@@ -1,0 +1,4 @@
+frontend:
+  particles: 10
+---
+frontend: {particles: -5, bogus: 1}

@@ -1,0 +1,4 @@
+frontend:
+  particles: 3
+--set
+extra=&x {y: *x}

@@ -1,0 +1,4 @@
+--set
+a..b=1
+.a=2
+frontend.=3

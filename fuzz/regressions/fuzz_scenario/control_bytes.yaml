@@ -1,0 +1,2 @@
+frontend:
+  "bad[31mkey": 1

@@ -1,0 +1,3 @@
+frontend:
+  particles: 5
+  particles: 7

@@ -1,0 +1,1 @@
+frontend: {"map.cell_size_m": -5}
