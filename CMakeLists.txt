@@ -35,6 +35,10 @@ if(WHEELSLAM_SANITIZE)
   add_compile_options(-fsanitize=${WHEELSLAM_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${WHEELSLAM_SANITIZE})
+  # Eigen treats glibc's malloc as 16-byte aligned except under ASan (__SANITIZE_ADDRESS__), and
+  # then frees with its own offset scheme: matrices that Debian's (uninstrumented) Ceres
+  # allocates would be freed wrongly by our code. Keep Ceres' view.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -17,13 +17,21 @@ function(wheelslam_add_fuzzer name)
   add_dependencies(fuzzers ${name})
 endfunction()
 
+# The targets compile the few sources they exercise themselves (not the front-end, back-end and
+# simulation libraries), which keeps the CI's fuzz build short.
+set(src ${PROJECT_SOURCE_DIR})
 wheelslam_add_fuzzer(fuzz_dr_binary SOURCES fuzz_dr_binary.cc LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_dr_text SOURCES fuzz_dr_text.cc LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_config
-  SOURCES fuzz_config.cc ${PROJECT_SOURCE_DIR}/apps/frontend_options.cc
-          ${PROJECT_SOURCE_DIR}/apps/backend_options.cc
-  LIBS wheelslam::frontend wheelslam::backend_core)
+  SOURCES fuzz_config.cc ${src}/apps/frontend_options.cc ${src}/apps/backend_options.cc
+          ${src}/frontend/frontend_options.cc ${src}/backend/options.cc
+  LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_scenario
-  SOURCES fuzz_scenario.cc ${PROJECT_SOURCE_DIR}/apps/simulation_options.cc
-  LIBS wheelslam::simulation)
-wheelslam_add_fuzzer(fuzz_g2o SOURCES fuzz_g2o.cc LIBS wheelslam::backend_core)
+  SOURCES fuzz_scenario.cc ${src}/apps/simulation_options.cc ${src}/simulation/scenario.cc
+  LIBS wheelslam::common)
+wheelslam_add_fuzzer(fuzz_g2o SOURCES fuzz_g2o.cc ${src}/backend/g2o_io.cc ${src}/backend/se2_covariance.cc
+  LIBS wheelslam::common)
+foreach(target fuzz_config fuzz_g2o)
+  target_include_directories(${target} SYSTEM PRIVATE
+                             $<TARGET_PROPERTY:Ceres::ceres,INTERFACE_INCLUDE_DIRECTORIES>)
+endforeach()

@@ -6,7 +6,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev libyaml-cpp-dev
           libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
-          python3 python3-numpy python3-scipy python3-matplotlib)
+          python3 python3-numpy python3-scipy python3-matplotlib
+          clang libclang-rt-14-dev)  # clang + libFuzzer (fuzz/, scripts/fuzz.sh)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -79,7 +79,7 @@ RevisitStatistics ComputeRevisitStatistics(const SimulationResult& result) {
   auto key = [](double north, double east) {
     const int64_t a = static_cast<int64_t>(std::floor(north / kRadius));
     const int64_t b = static_cast<int64_t>(std::floor(east / kRadius));
-    return (a << 32) ^ (b & 0xffffffff);
+    return static_cast<int64_t>((static_cast<uint64_t>(a) << 32) ^ (static_cast<uint64_t>(b) & 0xffffffffu));
   };
   std::unordered_map<int64_t, std::vector<int>> grid;
   for (size_t i = 0; i < n; ++i) grid[key(t[i].north, t[i].east)].push_back(static_cast<int>(i));
@@ -96,7 +96,8 @@ RevisitStatistics ComputeRevisitStatistics(const SimulationResult& result) {
     const int64_t b = static_cast<int64_t>(std::floor(t[j].east / kRadius));
     for (int64_t da = -1; da <= 1; ++da) {
       for (int64_t db = -1; db <= 1; ++db) {
-        auto it = grid.find(((a + da) << 32) ^ ((b + db) & 0xffffffff));
+        auto it = grid.find(static_cast<int64_t>((static_cast<uint64_t>(a + da) << 32) ^
+                                                 (static_cast<uint64_t>(b + db) & 0xffffffffu)));
         if (it == grid.end()) continue;
         for (int i : it->second) {
           const double d = std::hypot(t[i].north - t[j].north, t[i].east - t[j].east);
