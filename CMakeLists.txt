@@ -14,6 +14,7 @@ endif()
 
 option(WHEELSLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(WHEELSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(WHEELSLAM_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang)" OFF)
 
 # Same bytes on every platform: no fused multiply-add contraction behind our back.
 add_compile_options(-Wall -Wextra -ffp-contract=off)
@@ -26,6 +27,18 @@ if(WHEELSLAM_MARCH AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   if(WHEELSLAM_HAS_MARCH)
     add_compile_options(-march=${WHEELSLAM_MARCH})
   endif()
+endif()
+
+# Sanitizers for the CI's second build (scripts/test.sh): e.g. -DWHEELSLAM_SANITIZE=address,undefined.
+set(WHEELSLAM_SANITIZE "" CACHE STRING "-fsanitize= list (empty: none)")
+if(WHEELSLAM_SANITIZE)
+  add_compile_options(-fsanitize=${WHEELSLAM_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${WHEELSLAM_SANITIZE})
+  # Eigen treats glibc's malloc as 16-byte aligned except under ASan (__SANITIZE_ADDRESS__), and
+  # then frees with its own offset scheme: matrices that Debian's (uninstrumented) Ceres
+  # allocates would be freed wrongly by our code. Keep Ceres' view.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -41,6 +54,9 @@ foreach(module frontend backend simulation ins apps)
   endif()
 endforeach()
 
+if(WHEELSLAM_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 if(WHEELSLAM_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -71,7 +71,7 @@ int RunConvert(const ConvertArgs& args) {
 
   std::unique_ptr<common::OutputSet> output_set;
   try {
-    output_set = std::make_unique<common::OutputSet>(args.output);
+    output_set = std::make_unique<common::OutputSet>(args.output, "config_effective.yaml");
   } catch (const std::runtime_error& e) {
     throw common::ConfigError(std::string("--output: ") + e.what());
   }

@@ -52,7 +52,7 @@ int RunIns(const InsArgs& args) {
 
   std::unique_ptr<common::OutputSet> output_set;
   try {
-    output_set = std::make_unique<common::OutputSet>(args.output);
+    output_set = std::make_unique<common::OutputSet>(args.output, "summary.json");
   } catch (const std::runtime_error& e) {
     throw common::ConfigError(std::string("--output: ") + e.what());
   }

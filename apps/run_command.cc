@@ -29,7 +29,9 @@
 #include "common/dead_reckoning.h"
 #include "common/dr_io.h"
 #include "common/error.h"
+#include "common/memory.h"
 #include "common/output_set.h"
+#include "common/paths.h"
 #include "common/trajectory_io.h"
 #include "frontend/draw_source.h"
 #include "frontend/particle_filter.h"
@@ -50,10 +52,10 @@ double Since(Clock::time_point t0) {
 
 struct RunArguments {
   std::string config_path;
-  std::string input_path;
+  std::optional<std::string> input_path;
   std::string imu_path;         ///< raw wheel IMU: Wheel-INS makes the DR rows
   std::string ins_config_path;  ///< its keys (ins:), else the run config's ins: section
-  std::string output_dir;
+  std::optional<std::string> output_dir;
   std::optional<int> seed;
   std::optional<int> particles;
   std::vector<std::string> overrides;
@@ -210,6 +212,8 @@ void AddBackendSummary(const backend::SmootherInterface& smoother, nlohmann::jso
 int Run(const RunArguments& args) {
   const auto t_start = Clock::now();
   // Config: file, then --set in order, then the shorthands; unknown keys are errors.
+  common::CheckInputPath(args.config_path, "--config");
+  if (args.input_path) common::CheckInputPath(*args.input_path, "--input");
   common::Config config = common::Config::FromFile(args.config_path);
   for (const std::string& assignment : args.overrides) config.Override(assignment);
   if (args.particles) config.Override("frontend.particles=" + std::to_string(*args.particles));
@@ -227,12 +231,53 @@ int Run(const RunArguments& args) {
     }
   }
   config.CheckAllKeysUsed();
-  if (!args.input_path.empty()) {
-    options.input.path = std::filesystem::absolute(args.input_path).lexically_normal().string();
+  if (args.input_path) {
+    options.input.path = std::filesystem::absolute(*args.input_path).lexically_normal().string();
     config.RecordEffective("input.path", YAML::Node(options.input.path));
   }
   if (options.input.path.empty() && !ins_options) {
     throw common::ConfigError(config.source() + ": key input.path: no DR file (set it or use --input)");
+  }
+  if (ins_options) {
+    common::CheckInputPath(args.imu_path, "--imu");
+  } else {
+    common::CheckInputPath(options.input.path, "input.path");
+  }
+  if (!options.replay_normals.empty()) {
+    common::CheckInputPath(options.replay_normals, "frontend.random.replay_normals");
+    common::CheckInputPath(options.replay_uniforms, "frontend.random.replay_uniforms");
+  }
+  // The output folder is checked (and its hidden sibling created) before any work; it replaces
+  // the previous folder as a whole at the end, or nothing changes.
+  const std::string output_dir =
+      args.output_dir ? *args.output_dir
+                      : "runs/" + std::filesystem::path(args.config_path).stem().string();
+  common::OutputSet out(output_dir, "summary.json");
+
+  // Memory, before the work (a binary file's rows are known from its size): the front-end keeps
+  // about 16 bytes per particle and row (closure and resampling histories, copy-on-write map
+  // cells; 18 measured on the campus scenario at 1000 and 4000 particles), two correlation
+  // windows per particle, and about 400 bytes per row (input, histories, trajectories, outputs).
+  const auto rows_to_process = [&](double rows_in_file) {
+    double rows = std::floor(rows_in_file * options.input.data_fraction);
+    if (options.input.max_rows > 0) rows = std::min(rows, static_cast<double>(options.input.max_rows));
+    return rows;
+  };
+  const auto check_memory = [&](double rows_in_file) {
+    const double rows = rows_to_process(rows_in_file);
+    const double particles = options.frontend.particles;
+    const double estimate = 32.0 * rows_in_file + 400.0 * rows + 16.0 * particles * rows +
+                            particles * (256.0 + 16.0 * options.frontend.loop.window);
+    common::CheckMemory(estimate, config.source() + ": key frontend.particles",
+                        Format("%d particles x %.0f rows (input.max_rows, input.data_fraction)",
+                               options.frontend.particles, rows));
+  };
+  {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(options.input.path, ec);
+    if (!ins_options && !ec && !common::IsTextDrPath(options.input.path)) {
+      check_memory(static_cast<double>(bytes / 32));
+    }
   }
 
   // Input.
@@ -247,9 +292,8 @@ int Run(const RunArguments& args) {
   } else {
     dr = common::ReadDrFile(options.input.path);
   }
-  int num_rows = static_cast<int>(
-      std::floor(static_cast<double>(dr.rows.size()) * options.input.data_fraction));
-  if (options.input.max_rows > 0) num_rows = std::min(num_rows, options.input.max_rows);
+  check_memory(static_cast<double>(dr.rows.size()));
+  int num_rows = static_cast<int>(rows_to_process(static_cast<double>(dr.rows.size())));
   if (num_rows < 2) {
     throw common::DataError(dr.source + ": " + std::to_string(dr.rows.size()) +
                             " rows with data_fraction " +
@@ -257,6 +301,23 @@ int Run(const RunArguments& args) {
                             std::to_string(num_rows) + " rows; at least 2 are needed");
   }
   if (options.input.heading_from_file) options.frontend.initial_heading = dr.rows[0].heading_increment;
+  {
+    // The map indexes cells with |k| < 1e9 (frontend/particle_filter.cc, CellIndex); a particle
+    // is at most the travelled distance, stretched by the motion noise (10 sigma), from the start.
+    const double extent = (1e9 - 1.0) * options.frontend.cell_size_m;
+    const double reach = 1.0 + 10.0 * options.frontend.motion.distance_std_ratio;
+    double travelled = 0.0;
+    for (int i = 0; i < num_rows; ++i) {
+      travelled += dr.rows[i].distance;
+      if (!(travelled * reach < extent)) {
+        throw common::DataError(
+            dr.source + ": row " + std::to_string(i) +
+            Format(": %.6g m travelled leaves the map's extent of %.6g m (1e9 cells of "
+                   "frontend.map.cell_size_m = %g each way)",
+                   travelled, extent, options.frontend.cell_size_m));
+      }
+    }
+  }
   std::shared_ptr<const frontend::DrawSource> draws;
   if (!options.replay_normals.empty()) {
     auto replay = std::make_shared<frontend::ReplayDrawSource>(
@@ -271,12 +332,6 @@ int Run(const RunArguments& args) {
   }
   const double seconds_read = Since(t_read);
 
-  // Outputs go to temporary names until everything succeeded.
-  const std::string output_dir =
-      args.output_dir.empty()
-          ? "runs/" + std::filesystem::path(args.config_path).stem().string()
-          : args.output_dir;
-  common::OutputSet out(output_dir);
   std::ostream* trace = nullptr;
   if (args.trace) {
     trace = &out.Open("loop_evaluations.csv");
@@ -316,7 +371,13 @@ int Run(const RunArguments& args) {
   Progress progress(!args.quiet, num_rows);
   const auto t_filter = Clock::now();
   for (int i = 0; i < num_rows; ++i) {
-    filter.Step(dr.rows[i]);
+    try {
+      filter.Step(dr.rows[i]);
+    } catch (const std::out_of_range& e) {  // the map's extent (CheckMapExtent bounds it first)
+      throw common::DataError(dr.source + ": row " + std::to_string(i) + ": " + e.what() +
+                              " (frontend.map.cell_size_m = " +
+                              Format("%g", options.frontend.cell_size_m) + ")");
+    }
     filtered.times.push_back(dr.rows[i].time);
     filtered.poses.push_back(filter.WeightedMean());
     if (smoother) {
@@ -432,7 +493,9 @@ int Run(const RunArguments& args) {
                           {"backend", seconds_backend},
                           {"write_outputs", seconds_write},
                           {"total", Since(t_start)}};
-  out.Write("summary.json", summary.dump(2) + "\n");
+  // Paths need not be UTF-8 (Linux); JSON must be: invalid bytes become U+FFFD there.
+  out.Write("summary.json",
+            summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   out.Commit();
   if (!args.quiet) {
     std::fprintf(stderr,

@@ -2,9 +2,13 @@ add_library(wheelslam_common
   butterworth.cc
   config.cc
   dr_io.cc
+  error.cc
   huge_pages.cc
+  memory.cc
   output_set.cc
+  paths.cc
   trajectory_io.cc
+  yaml_reader.cc
 )
 add_library(wheelslam::common ALIAS wheelslam_common)
 target_include_directories(wheelslam_common PUBLIC ${PROJECT_SOURCE_DIR})

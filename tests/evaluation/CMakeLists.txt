@@ -18,6 +18,7 @@ set(_evaluation_tests
     metrics test_metrics
     oracle test_oracle
     io_and_cli test_io_and_cli
+    hostile_inputs test_hostile_inputs
     lap_consistency test_lap_consistency
     montecarlo test_montecarlo
     demo_script test_pipeline.DemoScriptTest
