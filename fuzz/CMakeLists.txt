@@ -28,6 +28,7 @@ wheelslam_add_fuzzer(fuzz_config
   LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_scenario
   SOURCES fuzz_scenario.cc ${src}/apps/simulation_options.cc ${src}/simulation/scenario.cc
+          ${src}/simulation/kml_route.cc
   LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_g2o SOURCES fuzz_g2o.cc ${src}/backend/g2o_io.cc ${src}/backend/se2_covariance.cc
   LIBS wheelslam::common)
