@@ -1,7 +1,9 @@
 #include "simulation/kml_route.h"
 
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -17,6 +19,17 @@ constexpr double kEccentricity2 = 6.69437999014e-3;  // WGS-84 e^2
 }  // namespace
 
 std::vector<Eigen::Vector2d> ReadKmlLonLat(const std::string& path) {
+  // A regular file of bounded size (not a FIFO, a device or a folder: a scenario names it).
+  constexpr std::uintmax_t kMaxBytes = 256u << 20;
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw common::ConfigError(path + ": not a regular file (a KML route is read in place; is "
+                              "../shared/data/routes/ beside the project?)");
+  }
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (ec || bytes > kMaxBytes) {
+    throw common::ConfigError(path + ": a KML route of more than 256 MiB (or of unknown size)");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     throw common::ConfigError(path + ": cannot read the KML route (it is read in place; is "

@@ -58,13 +58,16 @@ TEST(ScenarioFilesTest, RecordedRoutesAreDrivenAsRecorded) {
 }
 
 TEST(ScenarioFilesTest, AMissingRouteFileIsOneConfigErrorNamingIt) {
-  try {
-    testing::LoadScenario("robot_route", {"network.roads.route.kml=/nonexistent/route.kml"});
-    FAIL() << "no error";
-  } catch (const common::ConfigError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("network.roads.route.kml"), std::string::npos) << what;
-    EXPECT_NE(what.find("/nonexistent/route.kml"), std::string::npos) << what;
+  // Missing, or not a regular file (an endless device must not be read).
+  for (const char* path : {"/nonexistent/route.kml", "/dev/zero"}) {
+    try {
+      testing::LoadScenario("robot_route", {std::string("network.roads.route.kml=") + path});
+      FAIL() << "no error for " << path;
+    } catch (const common::ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("network.roads.route.kml"), std::string::npos) << what;
+      EXPECT_NE(what.find(path), std::string::npos) << what;
+    }
   }
 }
 
