@@ -72,8 +72,11 @@ def smoothing_checks(gt_path: str, run_dir: str, truth: wio.Trajectory,
     try:
         floor, _ = oracle.oracle_trajectory(run_dir, gt_path)
         out["oracle"] = metrics.trajectory_metrics(floor, truth)
-    except wio.DataFileError:
-        pass
+    except wio.DataFileError as error:
+        # Not the simulator's own rows (e.g. a DR file made by `wheelslam ins`): the checks
+        # that pair rows with the truth do not apply.
+        out["row_checks_skipped"] = str(error)
+        return out
     by_row = closure_study.truth_by_row(gt_path)
     constraints_path = os.path.join(run_dir, "loop_constraints.csv")
     if os.path.exists(constraints_path):
@@ -209,6 +212,9 @@ def markdown_tables(result: Dict[str, object]) -> str:
                       f"{_fmt(trajectories['oracle']['position_rmse_m'])} m; smoothed / oracle "
                       + _fmt(trajectories.get("smoothed", {}).get("position_rmse_m", math.nan) /
                              max(trajectories["oracle"]["position_rmse_m"], 1e-9)))
+    if "row_checks_skipped" in result:
+        checks.append("oracle, loop residuals and first lap not computed: "
+                      + str(result["row_checks_skipped"]))
     if checks:
         lines += [""] + [f"- {c}" for c in checks]
     closures = result.get("closures")

@@ -37,6 +37,10 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import metrics  # noqa: E402
 import wheelslam_io as wio  # noqa: E402
 
+#: Largest difference of a row's time between the run and the ground truth for the rows to be
+#: the same (the simulator writes both from one clock).
+ROW_TIME_TOLERANCE_S = 0.01
+
 #: Stds of the loop edges when the run has no loop_constraints.csv (the closure model's defaults).
 ORACLE_STD = (0.6, 0.75, math.radians(2.0))
 
@@ -181,9 +185,11 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
     n = rows.size
     truth_table = wio.read_csv_table(gt_path, required=("time", "north", "east", "heading", "row"))
     gt_rows = truth_table.get("row").astype(np.int64)
-    if gt_rows.size < n or np.any(gt_rows[:n] != rows):
-        raise wio.DataFileError(f"{gt_path}: its rows do not match {trajectories_path}'s "
-                                f"(is it the ground truth of this run's input?)")
+    if (gt_rows.size < n or np.any(gt_rows[:n] != rows) or
+            np.max(np.abs(truth_table.get("time")[:n] - time)) > ROW_TIME_TOLERANCE_S):
+        raise wio.DataFileError(f"{gt_path}: its rows do not match {trajectories_path}'s in "
+                                f"number and time (is it the ground truth of this run's DR "
+                                f"file? a DR file made by `wheelslam ins` has rows of its own)")
     truth = np.column_stack([truth_table.get("north")[:n], truth_table.get("east")[:n],
                              truth_table.get("heading")[:n]])
     # Odometry: the DR increments (recovered exactly from the DR poses) with the model's covariance.

@@ -73,6 +73,49 @@ class OracleSolverTest(unittest.TestCase):
             oracle.OdometryModel({"frontend": {}})
 
 
+class OracleRunFolderTest(unittest.TestCase):
+    """oracle_trajectory on a small run folder: it solves, and refuses a truth of other rows."""
+
+    def make_run(self, directory: str, truth_time_shift: float) -> str:
+        import json
+        import os
+        truth = circle(120, 15.0)
+        time = np.arange(120) * 0.1
+        lines = ["row,time,dr_north,dr_east,dr_heading"] + [
+            f"{i},{t:.6f},{p[0]:.9f},{p[1]:.9f},{p[2]:.12f}" for i, (t, p) in
+            enumerate(zip(time, truth))]
+        with open(os.path.join(directory, "trajectories.csv"), "w") as out:
+            out.write("\n".join(lines) + "\n")
+        config = {"frontend": {"motion": {"distance_std_ratio": 0.05,
+                                          "heading_increment_std_deg": 0.05}},
+                  "backend": {"odometry": {"min_distance_std_m": 0.01,
+                                           "min_heading_increment_std_deg": 0.02,
+                                           "lateral_std_m": 0.002}}}
+        with open(os.path.join(directory, "summary.json"), "w") as out:
+            json.dump({"config": config}, out)
+        with open(os.path.join(directory, "loops.csv"), "w") as out:
+            out.write("row,time,matched_row,matched_time,correlation,n_above\n"
+                      "110,11.0,5,0.5,0.9,3\n")
+        gt = os.path.join(directory, "ground_truth.csv")
+        support.write_csv(gt, ["time", "north", "east", "heading", "row"],
+                          [(t + truth_time_shift, p[0], p[1], p[2], i)
+                           for i, (t, p) in enumerate(zip(time, truth))])
+        return gt
+
+    def test_same_rows_solve_and_other_rows_are_refused(self):
+        import tempfile
+        with tempfile.TemporaryDirectory() as directory:
+            gt = self.make_run(directory, 0.0)
+            trajectory, info = oracle.oracle_trajectory(directory, gt)
+            self.assertEqual(info["loop_edges"], 1)
+            self.assertEqual(info["loop_source"], "loops.csv")
+            self.assertLess(np.max(np.abs(trajectory.north - circle(120, 15.0)[:, 0])), 1e-3)
+        with tempfile.TemporaryDirectory() as directory:
+            gt = self.make_run(directory, 0.5)  # e.g. a DR file of `wheelslam ins`
+            with self.assertRaises(oracle.wio.DataFileError):
+                oracle.oracle_trajectory(directory, gt)
+
+
 class ClosureStudyTest(unittest.TestCase):
     def test_relative_pose_and_lag_correlation(self):
         truth = circle(100, 20.0)
