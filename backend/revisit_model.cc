@@ -1,5 +1,7 @@
 #include "backend/revisit_model.h"
 
+#include "backend/loop_constraints.h"
+
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
@@ -71,24 +73,10 @@ struct Profiles {
     *ssr_roll = std::max(s2 - s * s / count, 0.0) + count * kRollFloorRad * kRollFloorRad;
     *ssr_curv = k2 + count * kCurvatureFloorRad * kCurvatureFloorRad;
   }
+  // Pearson correlation of the two passes' roll over the profile (0 where either is flat).
   double RollCorrelation(int d) const {
-    const int count = n();
-    double ma = 0.0, mb = 0.0;
-    for (int j = j0; j <= j1; ++j) {
-      ma += roll(j);
-      mb += roll(j - d);
-    }
-    ma /= count;
-    mb /= count;
-    double saa = 0.0, sbb = 0.0, sab = 0.0;
-    for (int j = j0; j <= j1; ++j) {
-      const double a = roll(j) - ma, b = roll(j - d) - mb;
-      saa += a * a;
-      sbb += b * b;
-      sab += a * b;
-    }
-    if (!(saa > 1e-20 * count) || !(sbb > 1e-20 * count)) return 0.0;
-    return sab / std::sqrt(saa * sbb);
+    const double r = backend::RollCorrelation(*rows, j1, j1 - d, n());
+    return std::isfinite(r) ? r : 0.0;
   }
   double CurvatureRms(int d) const {
     double k2 = 0.0;
