@@ -84,6 +84,11 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.cross_track_std_m = config.GetDouble("backend.revisit.cross_track_std_m", r.cross_track_std_m);
   r.heading_std_rad = common::DegToRad(config.GetDouble(
       "backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad)));
+  r.lane_width_m = config.GetDouble("backend.revisit.lane_width_m", r.lane_width_m);
+  r.lane_change_probability =
+      config.GetDouble("backend.revisit.lane_change_probability", r.lane_change_probability);
+  r.heading_window_rows =
+      config.GetInt("backend.revisit.heading_window_rows", r.heading_window_rows);
   r.min_roll_correlation =
       config.GetDouble("backend.revisit.min_roll_correlation", r.min_roll_correlation);
   r.max_curvature_rms_rad = common::DegToRad(config.GetDouble(

@@ -154,6 +154,7 @@ void BackendOptions::Validate() const {
   rows_in("backend.revisit.profile_margin_rows", r.profile_margin_rows, 0, 100000);
   rows_in("backend.revisit.sample_spacing_rows", r.sample_spacing_rows, 1, 100000);
   rows_in("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows, 1, 101);
+  rows_in("backend.revisit.heading_window_rows", r.heading_window_rows, 0, 10000);
   const auto positive = [](const char* key, double value, double hi) {
     if (!(value > 0.0 && value <= hi)) {
       Invalid(key, value, "must be in (0, " + std::to_string(hi) + "]");
@@ -170,6 +171,13 @@ void BackendOptions::Validate() const {
   if (!(r.min_roll_correlation >= -1.0 && r.min_roll_correlation <= 1.0)) {
     Invalid("backend.revisit.min_roll_correlation", r.min_roll_correlation,
             "must be in [-1, 1]");
+  }
+  if (!(r.lane_width_m >= 0.0 && r.lane_width_m <= 100.0)) {
+    Invalid("backend.revisit.lane_width_m", r.lane_width_m, "must be in [0, 100] (0: off)");
+  }
+  if (!(r.lane_change_probability > 0.0 && r.lane_change_probability < 1.0)) {
+    Invalid("backend.revisit.lane_change_probability", r.lane_change_probability,
+            "must be in (0, 1)");
   }
   if (r.min_along_std_m > r.fallback_along_std_m) {
     Invalid("backend.revisit.min_along_std_m", r.min_along_std_m,

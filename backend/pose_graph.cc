@@ -7,7 +7,10 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 #include "backend/angle_manifold.h"
@@ -256,8 +259,59 @@ PoseGraphSummary PoseGraph::Solve() {
     }
   }
 
+  joint_covariances_.clear();
+  if (!joint_pairs_.empty()) {
+    ceres::Covariance::Options covariance_options;
+    covariance_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    covariance_options.algorithm_type = ceres::SPARSE_QR;
+    covariance_options.num_threads = options_.num_threads;
+    ceres::Covariance covariance(covariance_options);
+    // Each block pair once (Ceres refuses (x, y) next to (y, x)), fixed nodes left out.
+    std::set<std::pair<int, int>> blocks;
+    for (const auto& [a, b] : joint_pairs_) {
+      for (int i : {a, b}) {
+        if (!fixed_[i]) blocks.insert({i, i});
+      }
+      if (!fixed_[a] && !fixed_[b]) blocks.insert({std::min(a, b), std::max(a, b)});
+    }
+    std::vector<std::pair<const double*, const double*>> pairs;
+    for (const auto& [a, b] : blocks) pairs.emplace_back(poses_[a].data(), poses_[b].data());
+    if (covariance.Compute(pairs, &problem)) {
+      const auto block = [&](int a, int b) {
+        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m = Eigen::Matrix3d::Zero();
+        if (!fixed_[a] && !fixed_[b]) {
+          if (a <= b) {
+            covariance.GetCovarianceBlock(poses_[a].data(), poses_[b].data(), m.data());
+          } else {
+            covariance.GetCovarianceBlock(poses_[b].data(), poses_[a].data(), m.data());
+            m.transposeInPlace();
+          }
+        }
+        return Eigen::Matrix3d(m);
+      };
+      for (const auto& [a, b] : joint_pairs_) {
+        Eigen::Matrix<double, 6, 6> joint;
+        joint.topLeftCorner<3, 3>() = block(a, a);
+        joint.bottomRightCorner<3, 3>() = block(b, b);
+        joint.topRightCorner<3, 3>() = block(a, b);
+        joint.bottomLeftCorner<3, 3>() = joint.topRightCorner<3, 3>().transpose();
+        joint_covariances_.push_back(joint);
+      }
+    }
+  }
+
   summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
+}
+
+void PoseGraph::RequestJointCovariances(std::vector<std::pair<int, int>> pairs) {
+  for (const auto& [a, b] : pairs) {
+    if (a < 0 || b < 0 || a >= num_nodes() || b >= num_nodes() || a == b) {
+      throw std::invalid_argument("PoseGraph::RequestJointCovariances: bad node pair (" +
+                                  std::to_string(a) + ", " + std::to_string(b) + ")");
+    }
+  }
+  joint_pairs_ = std::move(pairs);
 }
 
 }  // namespace wheelslam::backend

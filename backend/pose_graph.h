@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "backend/robust_loss.h"
@@ -121,6 +122,15 @@ class PoseGraph {
   const std::vector<Eigen::Matrix3d>& covariances() const { return covariances_; }
   const PoseGraphOptions& options() const { return options_; }
 
+  /// Node pairs (a, b), a != b, whose joint covariance the next Solve() computes (order: node
+  /// a's north, east, heading, then node b's); an empty list computes none.
+  void RequestJointCovariances(std::vector<std::pair<int, int>> pairs);
+  /// One 6x6 covariance per requested pair after Solve() (zero blocks for fixed nodes); empty
+  /// when none were requested or Ceres could not compute them.
+  const std::vector<Eigen::Matrix<double, 6, 6>>& joint_covariances() const {
+    return joint_covariances_;
+  }
+
  private:
   PoseGraphOptions options_;
   std::vector<std::array<double, 3>> poses_;  // (north, east, heading): one block per node
@@ -131,6 +141,8 @@ class PoseGraph {
   std::vector<bool> initially_rejected_;
   std::vector<int> multiplicity_;
   std::vector<Eigen::Matrix3d> covariances_;
+  std::vector<std::pair<int, int>> joint_pairs_;
+  std::vector<Eigen::Matrix<double, 6, 6>> joint_covariances_;
 };
 
 }  // namespace wheelslam::backend

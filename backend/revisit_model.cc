@@ -109,6 +109,21 @@ struct Profiles {
     const double residual = vt > 0.0 ? vy - cty * cty / vt : vy;
     return std::sqrt(std::max(residual, 0.0) / std::max(count - 2, 1));
   }
+  // RMS variation of the passes' DR heading difference at integer offset d over rows
+  // [s - w, s + w] of the new pass (clipped to the profile) about its value at s: the drift
+  // between the passes is nearly constant over a few metres, a different line is not.
+  double LocalHeadingVariation(int s, int d, int w) const {
+    if (w <= 0 || s < j0 || s > j1) return 0.0;
+    const double at = heading[s - base] - heading[s - d - base];
+    double sum = 0.0;
+    int count = 0;
+    for (int j = std::max(s - w, j0); j <= std::min(s + w, j1); ++j) {
+      const double y = heading[j - base] - heading[j - d - base] - at;
+      sum += y * y;
+      ++count;
+    }
+    return count > 0 ? std::sqrt(sum / count) : 0.0;
+  }
   void Series(int d, std::vector<double>* roll_diff, std::vector<double>* curv_diff) const {
     roll_diff->clear();
     curv_diff->clear();
@@ -350,8 +365,12 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     Eigen::Matrix3d shared;
     shared << sa * sa, 0.0, kappa * sa * sa, 0.0, sc * sc, 0.0, kappa * sa * sa, 0.0,
         kappa * kappa * sa * sa;
+    // Where the passes take different lines (out of a tight turn) their true headings differ.
+    const int d_line = std::clamp(static_cast<int>(std::lround(out.offset_rows)), d_min, d_max);
+    const double line =
+        comparable ? p.LocalHeadingVariation(s, d_line, options.heading_window_rows) : 0.0;
     Eigen::Matrix3d own = Eigen::Matrix3d::Zero();
-    own(2, 2) = sh * sh;
+    own(2, 2) = sh * sh + line * line;
     const Eigen::Matrix3d marginal = shared + own;
     rc.marginal_std = marginal.diagonal().cwiseSqrt();
     const Eigen::Matrix3d graph = share * shared + own;

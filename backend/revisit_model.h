@@ -36,7 +36,9 @@
 //     (along 0, cross 0, heading 0), written as the fractional advance along the old pass from row
 //     floor(s - D). Its marginal stds: along sigma_D (times the row step), cross `cross_track_std_m`
 //     (lane offset and wander between passes), heading `heading_std_deg` plus the along error
-//     turned by the local curvature. The along and cross errors are shared by every constraint of
+//     turned by the local curvature, plus the RMS variation of the passes' DR heading difference
+//     within +-heading_window_rows (where the two passes take different lines, out of a tight
+//     turn, their true headings differ at one place by as much). The along and cross errors are shared by every constraint of
 //     the revisit, so each of its K constraints carries them with K times the variance: the
 //     revisit's information does not grow with the number of closures or constraints.
 #pragma once
@@ -70,9 +72,21 @@ struct RevisitModelOptions {
   double curvature_clamp_rad = common::DegToRad(3.0);
   double lag_std_scale = 3.0;
   double fallback_along_std_m = 10.0;
-  double min_along_std_m = 0.05;
+  /// Floor of the along std [m]: the revisits' along errors were 2-5 x stds below 0.2 m
+  /// (evaluation/closure_study.py), about 1.3 x above.
+  double min_along_std_m = 0.2;
   double cross_track_std_m = 0.4;
   double heading_std_rad = common::DegToRad(0.3);
+  /// Half-width of the window around each constraint over which the two passes' DR heading
+  /// difference is compared with its value at the constraint [rows]; its RMS variation there (the
+  /// passes took different lines, e.g. out of a tight turn) is added to the heading variance.
+  /// 0: off.
+  int heading_window_rows = 10;
+  /// Lane hypotheses of the final solve (smoother.cc): a revisit may have driven the next lane,
+  /// +-lane_width_m to the side of the matched pass [m]; 0: off.
+  double lane_width_m = 3.5;
+  /// Prior probability of a revisit in another lane (either side), in (0, 1).
+  double lane_change_probability = 0.1;
   double min_roll_correlation = 0.5;
   double max_curvature_rms_rad = common::DegToRad(0.5);
 };

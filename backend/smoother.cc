@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <tuple>
@@ -172,11 +173,14 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   graph_options.function_tolerance =
       final ? options_.graph.function_tolerance : options_.incremental_function_tolerance;
   graph_options.compute_covariance = final && options_.compute_covariance;
-  PoseGraph graph(graph_options);
-  for (int r : node_rows) graph.AddNode(WarmStart(r));
+  std::vector<common::Pose2> initial;
+  initial.reserve(node_rows.size());
+  for (int r : node_rows) initial.push_back(WarmStart(r));
+  std::unique_ptr<PoseGraph> graph_holder;
 
   // Odometry between consecutive keyframes of the re-solves' spacing is cached.
   const bool cacheable = spacing == options_.keyframe_spacing_rows;
+  std::vector<common::RelativePoseConstraint> odometry_factors;
   for (int j = 0; j + 1 < num_nodes; ++j) {
     const bool between_keyframes = cacheable && node_rows[j + 1] % spacing == 0;
     if (between_keyframes && j >= static_cast<int>(keyframe_odometry_.size())) {
@@ -190,7 +194,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     c.to = j + 1;
     c.measurement = odo.pose;
     c.information = SymmetricInverse(odo.covariance);
-    graph.AddConstraint(c);
+    odometry_factors.push_back(c);
   }
 
   // Nodes sit at multiples of the spacing plus the newest row: the nearest node of a row.
@@ -246,30 +250,6 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     units.push_back(options_.revisit_model ? &RevisitConstraints(closures, span)
                                            : &Constraints(closures[span.first()]));
   }
-  for (size_t u = 0; u < units.size(); ++u) {
-    CachedClosure& cached = *units[u];
-    for (size_t p = 0; p < cached.constraints.size(); ++p) {
-      const common::RelativePoseConstraint& c = cached.constraints[p];
-      const int na_row = nearest_node_row(c.from), nb_row = nearest_node_row(c.to);
-      if (na_row == nb_row) continue;
-      Snapped& snapped = cached.snapped[p];
-      if (snapped.from_node_row != na_row || snapped.to_node_row != nb_row) {
-        // T_na_nb = T_na_a * T_a_b * T_b_nb, each with its covariance.
-        UncertainPose2 z;
-        z.pose = c.measurement;
-        z.covariance = SymmetricInverse(c.information);
-        const UncertainPose2 moved =
-            ComposeUncertain(ComposeUncertain(odometry(na_row, c.from), z), odometry(c.to, nb_row));
-        snapped.from_node_row = na_row;
-        snapped.to_node_row = nb_row;
-        snapped.measurement = moved.pose;
-        snapped.information = SymmetricInverse(moved.covariance);
-      }
-      members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
-                         node_index(na_row), node_index(nb_row), cached.rejected[p],
-                         static_cast<int>(u)});
-    }
-  }
   if (options_.revisit_model) {
     // Revisits this solve did not use (a grown revisit has a new key; a lineage switch drops
     // some) leave the cache, so memory follows the lineage, not the number of solves.
@@ -278,99 +258,226 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       it = used ? std::next(it) : revisit_cache_.erase(it);
     }
   }
-
-  // Graph factors. Members between the same two nodes differ only in their measurement, so one
-  // factor with the summed information and the information-weighted mean measurement has the
-  // same least-squares cost up to a constant; it carries their count as multiplicity so that
-  // the robust treatment acts per member (pose_graph.h). A member that disagrees with its
-  // group's mean beyond the gate, or that an earlier solve rejected, stays a factor of its own.
-  const auto snapped_of = [](const Member& m) -> const Snapped& {
-    return m.cached->snapped[m.pair];
-  };
-  // The fused measurement and information of members (deviations from the first member's
-  // measurement, heading wrapped, information-weighted).
-  const auto fuse = [&](const std::vector<int>& group) {
-    const common::Pose2& z0 = snapped_of(members[group[0]]).measurement;
-    Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-    for (int j : group) {
-      const Snapped& m = snapped_of(members[j]);
-      const Eigen::Vector3d d(m.measurement.north - z0.north, m.measurement.east - z0.east,
-                              common::WrapAngle(m.measurement.heading - z0.heading));
-      information += m.information;
-      weighted += m.information * d;
-    }
-    const Eigen::Vector3d mean = information.ldlt().solve(weighted);
-    return std::make_pair(common::Pose2{z0.north + mean.x(), z0.east + mean.y(),
-                                        common::WrapAngle(z0.heading + mean.z())},
-                          Eigen::Matrix3d(0.5 * (information + information.transpose())));
-  };
-  const auto add_fused = [&](const std::vector<int>& group,
-                             const std::pair<common::Pose2, Eigen::Matrix3d>& fused,
-                             bool rejected) {
-    common::RelativePoseConstraint g;
-    g.from = members[group[0]].from_node;
-    g.to = members[group[0]].to_node;
-    g.is_loop = true;
-    std::tie(g.measurement, g.information) = fused;
-    const int factor = graph.AddConstraint(g, rejected, static_cast<int>(group.size()));
-    for (int j : group) members[j].factor = factor;
-  };
-  const auto add_factor = [&](const std::vector<int>& group, bool rejected) {
-    add_fused(group, fuse(group), rejected);
-  };
-  // r^T r of member j against a measurement, with the member's information.
-  const auto deviation = [&](int j, const common::Pose2& z) {
-    const Snapped& m = snapped_of(members[j]);
-    const Eigen::Vector3d d(m.measurement.north - z.north, m.measurement.east - z.east,
-                            common::WrapAngle(m.measurement.heading - z.heading));
-    return d.dot(m.information * d);
-  };
-  // Members ordered by node pair, then by their own order (deterministic).
-  std::vector<std::pair<uint64_t, int>> order(members.size());
-  for (size_t j = 0; j < members.size(); ++j) {
-    order[j] = {static_cast<uint64_t>(members[j].from_node) * num_nodes + members[j].to_node,
-                static_cast<int>(j)};
-  }
-  std::sort(order.begin(), order.end());
-  const int num_factors_before = graph.num_constraints();
-  std::vector<int> group, agreeing;
-  for (size_t begin = 0; begin < order.size();) {
-    size_t end = begin;
-    while (end < order.size() && order[end].first == order[begin].first) ++end;
-    group.clear();
-    for (size_t k = begin; k < end; ++k) {
-      const int j = order[k].second;
-      if (members[j].was_rejected || !options_.fuse_loops) {
-        add_factor({j}, members[j].was_rejected);
-      } else {
-        group.push_back(j);
+  // Lane hypotheses (final solve of the revisit model): a revisit may have driven another lane
+  // than the pass it matched, its true cross-track offset then +-lane_width_m, which the roll
+  // cannot tell. A first stage solves with that much more cross-track variance on every revisit
+  // constraint (no revisit can bend the graph sideways), each revisit then takes the lane
+  // offset its constraints' cross-track residuals favour against the prior odds (max-mixture,
+  // Olson and Agarwal, RSS 2012), and the graph is solved again with the chosen offsets, until
+  // no choice changes. During the run every revisit is taken in its own lane.
+  const double lane_width = options_.revisit.lane_width_m;
+  const bool lanes = final && options_.revisit_model && lane_width > 0.0;
+  for (CachedClosure* unit : units) unit->lane_offset_m = 0.0;
+  // Returns the graph solved in one stage (wide: the lane stage's inflated cross variance).
+  const auto stage = [&](bool wide, const std::vector<common::Pose2>& start,
+                         std::vector<std::pair<int, int>> covariance_pairs) {
+    PoseGraphOptions stage_options = graph_options;
+    stage_options.compute_covariance = graph_options.compute_covariance && !wide;
+    graph_holder = std::make_unique<PoseGraph>(stage_options);
+    PoseGraph& graph = *graph_holder;
+    for (const common::Pose2& pose : start) graph.AddNode(pose);
+    for (const common::RelativePoseConstraint& c : odometry_factors) graph.AddConstraint(c);
+    members.clear();
+    for (size_t u = 0; u < units.size(); ++u) {
+      CachedClosure& cached = *units[u];
+      for (size_t p = 0; p < cached.constraints.size(); ++p) {
+        const common::RelativePoseConstraint& c = cached.constraints[p];
+        const int na_row = nearest_node_row(c.from), nb_row = nearest_node_row(c.to);
+        if (na_row == nb_row) continue;
+        Snapped& snapped = cached.snapped[p];
+        if (snapped.from_node_row != na_row || snapped.to_node_row != nb_row ||
+            snapped.lane_offset_m != cached.lane_offset_m || snapped.wide != wide) {
+          // T_na_nb = T_na_a * T_a_b * T_b_nb, each with its covariance.
+          UncertainPose2 z;
+          z.pose = c.measurement;
+          z.pose.east += cached.lane_offset_m;
+          z.covariance = SymmetricInverse(c.information);
+          if (wide) {
+            const int share = cached.revisit.constraints[p].share;
+            z.covariance(1, 1) += share * lane_width * lane_width;
+          }
+          snapped.lane_offset_m = cached.lane_offset_m;
+          snapped.wide = wide;
+          const UncertainPose2 moved =
+              ComposeUncertain(ComposeUncertain(odometry(na_row, c.from), z), odometry(c.to, nb_row));
+          snapped.from_node_row = na_row;
+          snapped.to_node_row = nb_row;
+          snapped.measurement = moved.pose;
+          snapped.information = SymmetricInverse(moved.covariance);
+        }
+        members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
+                           node_index(na_row), node_index(nb_row), cached.rejected[p],
+                           static_cast<int>(u)});
       }
     }
-    if (group.size() > 1) {
-      // One pass of the consistency check against the group's fused mean.
-      const auto fused = fuse(group);
-      agreeing.clear();
+
+    // Graph factors. Members between the same two nodes differ only in their measurement, so one
+    // factor with the summed information and the information-weighted mean measurement has the
+    // same least-squares cost up to a constant; it carries their count as multiplicity so that
+    // the robust treatment acts per member (pose_graph.h). A member that disagrees with its
+    // group's mean beyond the gate, or that an earlier solve rejected, stays a factor of its own.
+    const auto snapped_of = [](const Member& m) -> const Snapped& {
+      return m.cached->snapped[m.pair];
+    };
+    // The fused measurement and information of members (deviations from the first member's
+    // measurement, heading wrapped, information-weighted).
+    const auto fuse = [&](const std::vector<int>& group) {
+      const common::Pose2& z0 = snapped_of(members[group[0]]).measurement;
+      Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
       for (int j : group) {
-        if (deviation(j, fused.first) > options_.graph.rejection_chi2) {
-          add_factor({j}, false);
+        const Snapped& m = snapped_of(members[j]);
+        const Eigen::Vector3d d(m.measurement.north - z0.north, m.measurement.east - z0.east,
+                                common::WrapAngle(m.measurement.heading - z0.heading));
+        information += m.information;
+        weighted += m.information * d;
+      }
+      const Eigen::Vector3d mean = information.ldlt().solve(weighted);
+      return std::make_pair(common::Pose2{z0.north + mean.x(), z0.east + mean.y(),
+                                          common::WrapAngle(z0.heading + mean.z())},
+                            Eigen::Matrix3d(0.5 * (information + information.transpose())));
+    };
+    const auto add_fused = [&](const std::vector<int>& group,
+                               const std::pair<common::Pose2, Eigen::Matrix3d>& fused,
+                               bool rejected) {
+      common::RelativePoseConstraint g;
+      g.from = members[group[0]].from_node;
+      g.to = members[group[0]].to_node;
+      g.is_loop = true;
+      std::tie(g.measurement, g.information) = fused;
+      const int factor = graph.AddConstraint(g, rejected, static_cast<int>(group.size()));
+      for (int j : group) members[j].factor = factor;
+    };
+    const auto add_factor = [&](const std::vector<int>& group, bool rejected) {
+      add_fused(group, fuse(group), rejected);
+    };
+    // r^T r of member j against a measurement, with the member's information.
+    const auto deviation = [&](int j, const common::Pose2& z) {
+      const Snapped& m = snapped_of(members[j]);
+      const Eigen::Vector3d d(m.measurement.north - z.north, m.measurement.east - z.east,
+                              common::WrapAngle(m.measurement.heading - z.heading));
+      return d.dot(m.information * d);
+    };
+    // Members ordered by node pair, then by their own order (deterministic).
+    std::vector<std::pair<uint64_t, int>> order(members.size());
+    for (size_t j = 0; j < members.size(); ++j) {
+      order[j] = {static_cast<uint64_t>(members[j].from_node) * num_nodes + members[j].to_node,
+                  static_cast<int>(j)};
+    }
+    std::sort(order.begin(), order.end());
+    const int num_factors_before = graph.num_constraints();
+    std::vector<int> group, agreeing;
+    for (size_t begin = 0; begin < order.size();) {
+      size_t end = begin;
+      while (end < order.size() && order[end].first == order[begin].first) ++end;
+      group.clear();
+      for (size_t k = begin; k < end; ++k) {
+        const int j = order[k].second;
+        if (members[j].was_rejected || !options_.fuse_loops) {
+          add_factor({j}, members[j].was_rejected);
         } else {
-          agreeing.push_back(j);
+          group.push_back(j);
         }
       }
-      if (agreeing.size() == group.size()) {
-        add_fused(group, fused, false);
-      } else if (!agreeing.empty()) {
-        add_factor(agreeing, false);
+      if (group.size() > 1) {
+        // One pass of the consistency check against the group's fused mean.
+        const auto fused = fuse(group);
+        agreeing.clear();
+        for (int j : group) {
+          if (deviation(j, fused.first) > options_.graph.rejection_chi2) {
+            add_factor({j}, false);
+          } else {
+            agreeing.push_back(j);
+          }
+        }
+        if (agreeing.size() == group.size()) {
+          add_fused(group, fused, false);
+        } else if (!agreeing.empty()) {
+          add_factor(agreeing, false);
+        }
+      } else if (group.size() == 1) {
+        add_factor(group, false);
       }
-    } else if (group.size() == 1) {
-      add_factor(group, false);
+      begin = end;
     }
-    begin = end;
-  }
-  const int num_factors = graph.num_constraints() - num_factors_before;
+    const int num_factors = graph.num_constraints() - num_factors_before;
+    graph.RequestJointCovariances(std::move(covariance_pairs));
+    return std::make_pair(graph.Solve(), num_factors);
+  };
 
-  const PoseGraphSummary summary = graph.Solve();
+  PoseGraphSummary summary;
+  int num_factors = 0;
+  std::tie(summary, num_factors) = stage(lanes, initial, {});
+  if (lanes) {
+    // -2 log of the prior odds: (1 - p) for the same lane, p / 2 for either neighbour.
+    const double p = options_.revisit.lane_change_probability;
+    const double penalty = 2.0 * std::log(2.0 * (1.0 - p) / p);
+    const std::vector<common::Pose2> wide = graph_holder->poses();
+    // Cross-track residual of a constraint at the wide solution (its rows placed along the
+    // odometry from their nodes), and its gradient with respect to the two nodes' poses.
+    const auto cross_residual = [&](const Member& m, Eigen::Matrix<double, 6, 1>* gradient) {
+      const common::RelativePoseConstraint& c = m.cached->constraints[m.pair];
+      const common::Pose2& na = wide[m.from_node];
+      const common::Pose2& nb = wide[m.to_node];
+      const common::Pose2 from = common::Compose(na, odometry(node_rows[m.from_node], c.from).pose);
+      const common::Pose2 to = common::Compose(nb, odometry(node_rows[m.to_node], c.to).pose);
+      if (gradient != nullptr) {
+        // d/d(node a, node b) of the east component of Between(a, b), a stand-in for the rows'.
+        const double sa = std::sin(na.heading), ca = std::cos(na.heading);
+        const double dn = nb.north - na.north, de = nb.east - na.east;
+        *gradient << sa, -ca, -(ca * dn + sa * de), -sa, ca, 0.0;
+      }
+      return common::Between(from, to).east - c.measurement.east;
+    };
+    // Candidates: revisits whose mean cross residual is nearer a neighbouring lane than their
+    // own. For each, the solution's uncertainty of that offset (joint covariance of one
+    // member's nodes) decides how much the residual says: a graph that barely knows where the
+    // two passes lie relative to each other cannot tell a lane from drift.
+    std::vector<int> candidate_units;
+    std::vector<double> mean_residual;
+    std::vector<std::pair<int, int>> pairs;
+    std::vector<int> representative;
+    std::vector<std::vector<int>> of_unit(units.size());
+    for (size_t j = 0; j < members.size(); ++j) of_unit[members[j].unit].push_back(j);
+    for (size_t u = 0; u < units.size(); ++u) {
+      const std::vector<int>& own = of_unit[u];
+      if (own.empty()) continue;
+      double sum = 0.0;
+      for (int j : own) sum += cross_residual(members[j], nullptr);
+      if (std::abs(sum / own.size()) < 0.5 * lane_width) continue;
+      const int middle = own[own.size() / 2];
+      candidate_units.push_back(static_cast<int>(u));
+      mean_residual.push_back(sum / own.size());
+      representative.push_back(middle);
+      pairs.emplace_back(members[middle].from_node, members[middle].to_node);
+    }
+    if (!candidate_units.empty()) {
+      // The wide stage once more from its own solution (converged at once), with the joint
+      // covariances of the candidates' node pairs.
+      std::tie(summary, num_factors) = stage(true, wide, pairs);
+      const std::vector<Eigen::Matrix<double, 6, 6>>& joint = graph_holder->joint_covariances();
+      for (size_t q = 0; q < candidate_units.size(); ++q) {
+        const Member& m = members[representative[q]];
+        Eigen::Matrix<double, 6, 1> g;
+        cross_residual(m, &g);
+        const double predicted = joint.size() == pairs.size() ? g.dot(joint[q] * g) : 0.0;
+        const double sigma = m.cached->revisit.constraints[m.pair].marginal_std.y();
+        const double variance = sigma * sigma + std::max(predicted, 0.0);
+        const double e = mean_residual[q];
+        double best_cost = e * e / variance, best_offset = 0.0;
+        for (const double offset : {-lane_width, lane_width}) {
+          const double cost = (e - offset) * (e - offset) / variance + penalty;
+          if (cost < best_cost) {
+            best_cost = cost;
+            best_offset = offset;
+          }
+        }
+        units[candidate_units[q]]->lane_offset_m = best_offset;
+      }
+    }
+    std::tie(summary, num_factors) = stage(false, wide, {});
+  }
+  PoseGraph& graph = *graph_holder;
   int num_rejected = 0;
   for (const Member& m : members) {
     const bool rejected = graph.results()[m.factor].rejected;
@@ -401,7 +508,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   for (const Member& m : members) {
     const ConstraintResult& result = graph.results()[m.factor];
     const common::RelativePoseConstraint& c = m.cached->constraints[m.pair];
-    const Snapped& snapped = snapped_of(m);
+    const Snapped& snapped = m.cached->snapped[m.pair];
     const common::Pose2 a = solved_poses_[m.from_node], b = solved_poses_[m.to_node];
     const double xa[3] = {a.north, a.east, a.heading}, xb[3] = {b.north, b.east, b.heading};
     const Eigen::Vector3d e = RelativePoseCost::Error(xa, xb, snapped.measurement);
@@ -413,6 +520,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     loop.closure = closures[span.members[at]];
     loop.revisit = m.unit;
     loop.measurement = c.measurement;
+    loop.measurement.east += m.cached->lane_offset_m;
+    loop.lane_offset_m = m.cached->lane_offset_m;
     if (options_.revisit_model) {
       loop.matched_row = static_cast<int>(std::floor(m.cached->revisit.constraints[m.pair].matched_position));
       loop.refined_correlation = m.cached->revisit.roll_correlation;

@@ -118,6 +118,9 @@ struct LoopReport {
   double residual = 0.0;  ///< whitened residual norm sqrt(r^T r) after the final solve
   double weight = 1.0;    ///< robust weight rho'(r^T r); 0 when rejected
   bool rejected = false;
+  /// Lateral offset of the lane hypothesis the final solve chose for its revisit (0: the same
+  /// lane as the matched pass; +-backend.revisit.lane_width_m), included in `measurement`.
+  double lane_offset_m = 0.0;
 };
 
 /// One closure of the final lineage and what became of it.
@@ -183,6 +186,8 @@ class Smoother final : public SmootherInterface {
   /// A row constraint moved onto its nearest nodes (cached while those nodes stay the same).
   struct Snapped {
     int from_node_row = -1, to_node_row = -1;
+    double lane_offset_m = 0.0;  ///< the lane offset and stage it was snapped with
+    bool wide = false;
     common::Pose2 measurement;
     Eigen::Matrix3d information;
   };
@@ -195,6 +200,8 @@ class Smoother final : public SmootherInterface {
     /// Per constraint: the last solve that saw it rejected it. It starts the next solve
     /// outside the graph and comes back in when the solution agrees with it.
     std::vector<bool> rejected;
+    /// Cross-track offset of the lane this revisit is taken in (final solve, 0 or +-lane width).
+    double lane_offset_m = 0.0;
   };
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 

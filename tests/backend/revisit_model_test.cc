@@ -164,6 +164,41 @@ TEST(RevisitModelTest, InformationDoesNotGrowWithTheClosures) {
   }
 }
 
+TEST(RevisitModelTest, HeadingStdGrowsWhereThePassesTakeDifferentLines) {
+  // The second pass wiggles (6 deg out and back over 20 m) where the first drove straight: near
+  // the wiggle the passes' true headings differ at one place, and the constraints there say so.
+  std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 6);
+  for (int j = kLap + 280; j < kLap + 300; ++j) rows[j].heading_increment += common::DegToRad(0.3);
+  for (int j = kLap + 300; j < kLap + 320; ++j) rows[j].heading_increment -= common::DegToRad(0.3);
+  const auto closures = Closures(kLap + 160, kLap + 400, 1, 2);
+  RevisitModelOptions options;
+  const RevisitEstimate with_window = EstimateRevisit(closures, All(closures), rows, options);
+  options.heading_window_rows = 0;
+  const RevisitEstimate without = EstimateRevisit(closures, All(closures), rows, options);
+  ASSERT_FALSE(with_window.inconsistent) << with_window.reason;
+  ASSERT_EQ(with_window.constraints.size(), without.constraints.size());
+  int near = 0, far = 0;
+  for (size_t c = 0; c < with_window.constraints.size(); ++c) {
+    const RevisitConstraint& a = with_window.constraints[c];
+    const RevisitConstraint& b = without.constraints[c];
+    const int row = a.constraint.to - kLap;
+    // Without the window: the floor (a straight road, no curvature coupling).
+    EXPECT_NEAR(common::RadToDeg(b.marginal_std.z()), 0.3, 0.05) << "row " << row;
+    if (row >= 280 && row <= 320) {
+      ++near;
+      EXPECT_GT(common::RadToDeg(a.marginal_std.z()), 1.0) << "row " << row;
+    } else if (row < 265 || row > 335) {
+      ++far;
+      EXPECT_NEAR(common::RadToDeg(a.marginal_std.z()), 0.3, 0.1) << "row " << row;
+    }
+    // The graph's information carries the same extra heading variance.
+    const Eigen::Matrix3d cov = a.constraint.information.inverse();
+    EXPECT_NEAR(std::sqrt(cov(2, 2)), a.marginal_std.z(), common::DegToRad(0.02));
+  }
+  EXPECT_GE(near, 1);
+  EXPECT_GE(far, 2);
+}
+
 TEST(RevisitModelTest, SmootherUsesTheRevisitModelByDefault) {
   EXPECT_TRUE(BackendOptions().revisit_model);
   // Two passes, closures at every row of the second pass's middle: one revisit, a handful of

@@ -17,6 +17,7 @@ endif()
 set(_evaluation_tests
     metrics test_metrics
     oracle test_oracle
+    lanes test_lanes
     io_and_cli test_io_and_cli
     hostile_inputs test_hostile_inputs
     lap_consistency test_lap_consistency

@@ -1,0 +1,90 @@
+#!/usr/bin/python3
+"""The back-end's lane hypotheses (backend.revisit.lane_width_m) against the simulator's truth:
+on the two-lane `circuit` with lane changes, a quarter of the revisits drove the other lane than
+the pass they matched; with the hypotheses the final solve takes them in the right lane and the
+smoothed trajectory is closer to the truth than without them. On the single-lane robot route no
+revisit is shifted. Skipped (saying why) without the built program."""
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+import numpy as np
+
+import support
+from support import wio
+
+sys.path.insert(0, os.path.join(support.SOURCE_DIR, "evaluation"))
+import closure_study  # noqa: E402
+import metrics  # noqa: E402
+
+CONFIG = os.path.join(support.SOURCE_DIR, "config", "default.yaml")
+SCENARIOS = os.path.join(support.SOURCE_DIR, "config", "scenarios")
+
+
+class LaneHypothesesTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        if not os.access(support.EXE, os.X_OK):
+            raise unittest.SkipTest(f"{support.EXE} not built")
+        cls.dir = tempfile.mkdtemp(prefix="wheelslam_lanes_test_")
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def wheelslam(self, *args):
+        done = subprocess.run([support.EXE, *args], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True, check=False)
+        self.assertEqual(done.returncode, 0, done.stderr[-2000:])
+
+    def simulate(self, scenario, seed):
+        sim = os.path.join(self.dir, f"{scenario}_{seed}")
+        if not os.path.isdir(sim):
+            self.wheelslam("simulate", "--scenario", os.path.join(SCENARIOS, scenario + ".yaml"),
+                           "--output", sim, "--seed", str(seed))
+        return sim
+
+    def run_and_score(self, sim, name, seed, *sets):
+        out = os.path.join(self.dir, name)
+        args = ["run", "--config", CONFIG, "--input", os.path.join(sim, "dr.bin"),
+                "--output", out, "--set", f"frontend.seed={seed}"]
+        for s in sets:
+            args += ["--set", s]
+        self.wheelslam(*args)
+        truth_path = os.path.join(sim, "ground_truth.csv")
+        by_row = closure_study.truth_by_row(truth_path)
+        table = wio.read_csv_table(os.path.join(out, "loop_constraints.csv"))
+        errors = closure_study.constraint_errors(by_row, table)
+        used = ~errors["rejected"]
+        smoothed = wio.read_run_trajectories(out)["smoothed"]
+        rmse = metrics.trajectory_metrics(smoothed, wio.read_ground_truth(truth_path).trajectory)
+        return table, errors["error"][used, 1], rmse["position_rmse_m"]
+
+    def test_circuit_revisits_are_taken_in_their_lane(self):
+        sim = self.simulate("circuit", 1)
+        table, cross, rmse = self.run_and_score(sim, "circuit_lanes", 1)
+        _, cross_off, rmse_off = self.run_and_score(sim, "circuit_no_lanes", 1,
+                                                    "backend.revisit.lane_width_m=0")
+        wrong_lane = lambda c: float(np.mean(np.abs(c) > 2.0))
+        # Without the hypotheses a fifth or more of the constraints are a lane off the truth;
+        # with them hardly any, and the revisits shifted are whole lanes.
+        self.assertGreater(wrong_lane(cross_off), 0.15)
+        self.assertLess(wrong_lane(cross), 0.05)
+        offsets = np.unique(table.get("lane_offset_m"))
+        self.assertTrue(set(offsets.tolist()) <= {-3.5, 0.0, 3.5}, offsets)
+        self.assertGreater(np.count_nonzero(table.get("lane_offset_m")), 0)
+        self.assertLess(rmse, 0.7 * rmse_off)
+
+    def test_no_lane_is_invented_on_a_single_lane_route(self):
+        sim = self.simulate("robot", 1)
+        table, cross, _ = self.run_and_score(sim, "robot_lanes", 1)
+        self.assertGreater(table.get("from_row").size, 0)
+        self.assertEqual(np.count_nonzero(table.get("lane_offset_m")), 0)
+
+
+if __name__ == "__main__":
+    unittest.main()
