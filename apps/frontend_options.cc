@@ -25,6 +25,19 @@ RunOptions ReadRunOptions(common::Config& config) {
   if (o.input.max_rows < 0) {
     config.Fail("input.max_rows", "must be >= 0 (0: no limit), got " + std::to_string(o.input.max_rows));
   }
+  const std::string columns = config.GetString("input.columns", "");
+  if (!columns.empty()) {
+    o.input.dr.columns = common::ParseDrColumnList(columns, config.source() + ": key input.columns");
+  }
+  const std::string spacing = config.GetString("input.spacing", "check");
+  if (spacing == "check") {
+    o.input.dr.spacing = common::DrSpacing::kCheck;
+  } else if (spacing == "resample") {
+    o.input.dr.spacing = common::DrSpacing::kResample;
+  } else {
+    config.Fail("input.spacing", "expected 'check' (rows must be 0.5 m apart) or 'resample', got '" +
+                                     spacing + "'");
+  }
   const std::optional<std::string> heading = config.GetScalar("input.initial_heading_deg");
   o.frontend.initial_heading = 0.0;
   if (heading && *heading == "file") {

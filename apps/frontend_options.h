@@ -5,6 +5,7 @@
 #include <string>
 
 #include "common/config.h"
+#include "common/dr_io.h"
 #include "frontend/frontend_options.h"
 
 namespace wheelslam::apps {
@@ -14,6 +15,7 @@ struct InputOptions {
   double data_fraction = 1.0;    ///< process the first floor(M * fraction) rows, in (0, 1]
   int max_rows = 0;                ///< then at most this many rows (0: no limit), >= 0
   bool heading_from_file = false;  ///< initial_heading_deg: file -> row 0's heading column
+  common::DrReadOptions dr;        ///< input.columns (a text file's column names), input.spacing
 };
 
 struct RunOptions {

@@ -58,6 +58,7 @@ struct RunArguments {
   std::optional<std::string> output_dir;
   std::optional<int> seed;
   std::optional<int> particles;
+  std::optional<std::string> columns;  ///< --columns: shorthand for input.columns
   std::vector<std::string> overrides;
   bool trace = false;
   bool quiet = false;
@@ -218,6 +219,7 @@ int Run(const RunArguments& args) {
   for (const std::string& assignment : args.overrides) config.Override(assignment);
   if (args.particles) config.Override("frontend.particles=" + std::to_string(*args.particles));
   if (args.seed) config.Override("frontend.seed=" + std::to_string(*args.seed));
+  if (args.columns) config.Override("input.columns=" + *args.columns);
   RunOptions options = ReadRunOptions(config);
   const backend::BackendOptions backend_options = ReadBackendOptions(config);
   std::optional<ins::InsOptions> ins_options;
@@ -275,7 +277,7 @@ int Run(const RunArguments& args) {
   {
     std::error_code ec;
     const auto bytes = std::filesystem::file_size(options.input.path, ec);
-    if (!ins_options && !ec && !common::IsTextDrPath(options.input.path)) {
+    if (!ins_options && !ec && !common::IsTextDrFile(options.input.path)) {
       check_memory(static_cast<double>(bytes / 32));
     }
   }
@@ -290,7 +292,7 @@ int Run(const RunArguments& args) {
     dr.source = args.imu_path;
     dr.rows = ins::ResampleToDr(ins_result->track, ins_options->output, args.imu_path);
   } else {
-    dr = common::ReadDrFile(options.input.path);
+    dr = common::ReadDrFile(options.input.path, options.input.dr);
   }
   check_memory(static_cast<double>(dr.rows.size()));
   int num_rows = static_cast<int>(rows_to_process(static_cast<double>(dr.rows.size())));
@@ -532,6 +534,9 @@ const CommandRegistrar kRegisterRun{Command{
       sub->add_option("--seed", args->seed, "shorthand for --set frontend.seed=N");
       sub->add_option("--particles", args->particles,
                       "shorthand for --set frontend.particles=N");
+      sub->add_option("--columns", args->columns,
+                      "a text DR file's column names in order, e.g. time,distance,dphi,roll "
+                      "(shorthand for --set input.columns=LIST; default: its header line)");
       sub->add_option("--set", args->overrides, "override a config key: KEY=VALUE (repeatable)")
           ->take_all();
       sub->add_flag("--trace", args->trace, "also write loop_evaluations.csv");

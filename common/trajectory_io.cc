@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include "common/angles.h"
+
 namespace wheelslam::common {
 
 std::string Format(const char* fmt, ...) {
@@ -119,21 +121,25 @@ void AppendGeneral(std::string* out, double value, int precision) {
   out->append(buffer, result.ptr);
 }
 
+double TumYawFromHeading(double heading_rad) { return WrapAngle(0.5 * kPi - heading_rad); }
+
 void WriteTum(std::ostream& out, const Trajectory& trajectory) {
   TextWriter text(out);
-  text.Text("# time x(north) y(east) z qx qy qz qw\n");
+  text.Text("# time x(east) y(north) z(up) qx qy qz qw; ENU: yaw about z counter-clockwise from "
+            "east = pi/2 - heading\n");
   for (size_t i = 0; i < trajectory.size(); ++i) {
     const Pose2& p = trajectory.poses[i];
     text.Fixed(trajectory.times[i], 6);
     text.Char(' ');
-    text.Fixed(p.north, 9);
-    text.Char(' ');
     text.Fixed(p.east, 9);
-    text.Text(" 0 0 0 ");
-    // Rotation by the heading about z: q = (0, 0, sin(h/2), cos(h/2)).
-    text.Fixed(std::sin(0.5 * p.heading), 12);
     text.Char(' ');
-    text.Fixed(std::cos(0.5 * p.heading), 12);
+    text.Fixed(p.north, 9);
+    text.Text(" 0 0 0 ");
+    // Rotation by the ENU yaw about z: q = (0, 0, sin(yaw/2), cos(yaw/2)), yaw in [-pi, pi].
+    const double yaw = TumYawFromHeading(p.heading);
+    text.Fixed(std::sin(0.5 * yaw), 12);
+    text.Char(' ');
+    text.Fixed(std::cos(0.5 * yaw), 12);
     text.Char('\n');
   }
 }

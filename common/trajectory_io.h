@@ -1,4 +1,6 @@
-// Trajectory output in the TUM format (time x y z qx qy qz qw), x = north, y = east, z = 0.
+// Trajectory output in the TUM format (time x y z qx qy qz qw) in ENU, as evo and ROS tools expect:
+// x = east, y = north, z = 0 (up), q = rotation about z by the yaw counter-clockwise from east
+// (yaw = pi/2 - heading; headings elsewhere are from north towards east), and text helpers.
 #pragma once
 
 #include <cstddef>
@@ -18,7 +20,13 @@ struct Trajectory {
   size_t size() const { return poses.size(); }
 };
 
+/// One pose per line: time (6 decimals), x = east, y = north (9 decimals), 0, then the ENU yaw's
+/// quaternion 0 0 sin(yaw/2) cos(yaw/2) (12 decimals).
 void WriteTum(std::ostream& out, const Trajectory& trajectory);
+
+/// The TUM/ENU yaw (counter-clockwise from east) of a heading (clockwise from north), in
+/// [-pi, pi]; its own inverse.
+double TumYawFromHeading(double heading_rad);
 
 /// Appends `value` with `precision` digits after the point (std::to_chars: exact and fast).
 void AppendFixed(std::string* out, double value, int precision);

@@ -3,7 +3,7 @@
 
 Everything here reads only documented files: the output folder of `wheelslam run`
 (trajectories.csv, trajectory_*.tum, loops.csv, terrain_map.csv), the ground truth written by
-`wheelslam simulate` (ground_truth.csv) and the DR file (binary or text). Every problem with a
+`wheelslam simulate` (ground_truth.csv or ground_truth.tum) and the DR file (binary or text). Every problem with a
 file raises DataFileError (exit code 3) with one line naming the file, the row and the column;
 bad command lines raise UsageError (exit code 2). `run_main` maps them to exit codes.
 """
@@ -194,16 +194,48 @@ class GroundTruth:
     bank: Optional[np.ndarray] = None
 
 
+def _looks_like_tum(path: str) -> bool:
+    """True when the first content line has 8 space-separated fields and no comma (TUM)."""
+    _check_readable(path)
+    try:
+        with open(path, encoding="utf-8", errors="replace") as stream:
+            for line in stream:
+                text = line.strip()
+                if text and not text.startswith("#"):
+                    return "," not in text and len(text.split()) == 8
+    except OSError as error:
+        raise DataFileError(f"{path}: cannot read: {error}") from None
+    return False
+
+
 def read_ground_truth(path: str) -> GroundTruth:
-    """Reads ground_truth.csv: header with time,north,east,heading [s, m, m, rad], optional bank, row."""
+    """Reads the ground truth: ground_truth.csv (header with time,north,east,heading [s, m, m,
+    rad], optional bank, row) or a TUM file such as ground_truth.tum (ENU, no bank or rows),
+    told apart by the content."""
+    if _looks_like_tum(path):
+        return GroundTruth(read_tum(path, "ground truth"), None)
     table = read_csv_table(path, required=("time", "north", "east", "heading"))
     trajectory = _trajectory_from_table(table, "ground truth")
     bank = table.columns.get("bank")
     return GroundTruth(trajectory, bank)
 
 
+def tum_text(trajectory: Trajectory) -> str:
+    """A trajectory as TUM text in ENU, as `wheelslam run` writes it: x = east, y = north, z = 0,
+    q = rotation about z by the yaw counter-clockwise from east, yaw = pi/2 - heading."""
+    lines = ["# time x(east) y(north) z(up) qx qy qz qw; ENU: yaw about z counter-clockwise "
+             "from east = pi/2 - heading\n"]
+    yaw = wrap_angle(0.5 * math.pi - np.asarray(trajectory.heading, dtype=float))
+    for i in range(len(trajectory)):
+        lines.append(f"{trajectory.time[i]:.6f} {trajectory.east[i]:.9f} "
+                     f"{trajectory.north[i]:.9f} 0 0 0 {math.sin(0.5 * yaw[i]):.12f} "
+                     f"{math.cos(0.5 * yaw[i]):.12f}\n")
+    return "".join(lines)
+
+
 def read_tum(path: str, name: str = "") -> Trajectory:
-    """Reads a TUM file `time x y z qx qy qz qw` (x = north, y = east, heading = yaw of q)."""
+    """Reads a TUM file `time x y z qx qy qz qw` in ENU (x = east, y = north, yaw counter-clockwise
+    from east): north = y, east = x, heading = pi/2 - yaw."""
     _check_readable(path)
     times: List[float] = []
     rows: List[List[float]] = []
@@ -233,8 +265,9 @@ def read_tum(path: str, name: str = "") -> Trajectory:
     _check_time(path, time)
     qx, qy, qz, qw = data[:, 3], data[:, 4], data[:, 5], data[:, 6]
     # Yaw of a general unit quaternion (it reduces to 2 atan2(qz, qw) for rotations about z).
-    heading = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-    return Trajectory(name or os.path.basename(path), time, data[:, 0], data[:, 1], heading, path)
+    yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    heading = wrap_angle(0.5 * math.pi - yaw)
+    return Trajectory(name or os.path.basename(path), time, data[:, 1], data[:, 0], heading, path)
 
 
 def read_trajectory_file(path: str) -> Dict[str, Trajectory]:
@@ -328,29 +361,118 @@ def read_terrain_map(path: str) -> Optional[CsvTable]:
     return table
 
 
+#: Header names of a text DR file's columns (common/dr_io.h; case-insensitive, spaces and '-'
+#: as '_', an optional unit as `_UNIT`, `[UNIT]` or `(UNIT)`), and the units each takes.
+DR_COLUMN_ALIASES: Dict[str, tuple] = {
+    "time": ("time", "t", "timestamp", "stamp", "gps_time"),
+    "distance": ("distance", "distance_increment", "d", "dd", "ds", "dist", "delta_distance",
+                 "distance_delta", "step"),
+    "heading_increment": ("heading_increment", "dphi", "dheading", "d_heading", "dyaw",
+                          "delta_heading", "heading_delta", "yaw_increment", "dpsi"),
+    "roll": ("roll", "bank", "roll_angle"),
+}
+DR_COLUMN_UNITS: Dict[str, Dict[str, float]] = {
+    "time": {"s": 1.0, "ms": 1e-3},
+    "distance": {"m": 1.0},
+    "heading_increment": {"rad": 1.0, "deg": math.pi / 180.0},
+    "roll": {"rad": 1.0, "deg": math.pi / 180.0},
+}
+DR_ROLES = ("time", "distance", "heading_increment", "roll")
+
+
+def _normalize_column(raw: str) -> str:
+    out = ""
+    for ch in raw.lower():
+        if ch in " -\t_":
+            if out and not out.endswith("_"):
+                out += "_"
+        else:
+            out += ch
+    return out.rstrip("_")
+
+
+def dr_column(raw: str, path: str = "") -> Optional[tuple]:
+    """(role, SI factor) of a DR header name, None for a column that is not one of the four."""
+    text, unit = raw.strip(), None
+    for open_, close in ("[]", "()"):
+        start = text.find(open_)
+        if start >= 0 and text.endswith(close):
+            unit = _normalize_column(text[start + 1:-1])
+            text = text[:start]
+            break
+    name = _normalize_column(text)
+    role = next((r for r, names in DR_COLUMN_ALIASES.items() if name in names), None)
+    if role is None and unit is None and "_" in name:
+        base, suffix = name.rsplit("_", 1)
+        role = next((r for r, names in DR_COLUMN_ALIASES.items() if base in names), None)
+        unit = suffix if role else None
+    if role is None:
+        return None
+    if unit is None:
+        return role, 1.0
+    if unit not in DR_COLUMN_UNITS[role]:
+        raise DataFileError(f"{path}: column '{raw}': unit '{unit}' is not one of "
+                            f"{', '.join(DR_COLUMN_UNITS[role])} ({role})")
+    return role, DR_COLUMN_UNITS[role][unit]
+
+
+def is_text_dr_file(path: str) -> bool:
+    """The DR format from the content, as the program decides it: text when the first 4 KiB hold
+    no NUL byte (row 0's zero distance is eight of them in a binary file) and at most 10 %
+    other control bytes."""
+    with open(path, "rb") as stream:
+        sample = stream.read(4096)
+    if not sample or b"\0" in sample:
+        return False
+    control = sum(1 for b in sample if (b < 0x20 and b not in b"\t\n\r\f\v") or b == 0x7F)
+    return control * 10 <= len(sample)
+
+
 def read_dr_file(path: str) -> np.ndarray:
     """Reads a DR file into an (n, 4) array: time, distance increment, heading increment, roll.
 
-    Binary (little-endian float64, 4 per row) unless the name ends in .csv or .txt (text, comma
-    or whitespace separated, optional header line).
+    The format is told from the content (is_text_dr_file): binary (little-endian float64, 4 per
+    row) or text (comma, semicolon, tab or space separated) with a header line naming the
+    columns (DR_COLUMN_ALIASES, units converted to SI; other columns ignored).
     """
     _check_readable(path)
-    if path.lower().endswith((".csv", ".txt")):
+    if is_text_dr_file(path):
         rows: List[List[float]] = []
-        with open(path, encoding="utf-8") as stream:
+        columns: Optional[List[Optional[tuple]]] = None
+        separator: Optional[str] = None
+        with open(path, encoding="utf-8-sig", errors="replace") as stream:
             for line_number, line in enumerate(stream, start=1):
-                fields = line.replace(",", " ").split()
-                if not fields:
+                text = line.strip()
+                if not text or text.startswith("#"):
                     continue
-                try:
-                    values = [float(f) for f in fields]
-                except ValueError:
-                    if not rows and line_number == 1:
-                        continue  # header
-                    raise DataFileError(f"{path}: line {line_number}: not a number") from None
-                if len(values) != 4:
-                    raise DataFileError(f"{path}: line {line_number}: expected 4 columns, "
-                                        f"found {len(values)}")
+                if separator is None:
+                    separator = next((c for c in ",;\t" if c in text), None) or " "
+                fields = [f.strip() for f in (text.split() if separator == " "
+                                              else text.split(separator))]
+                if columns is None:
+                    if any(_is_number(f) for f in fields):
+                        raise DataFileError(f"{path}: line {line_number}: no header line naming "
+                                            f"the columns ({', '.join(DR_ROLES)})")
+                    columns = [dr_column(f, path) for f in fields]
+                    roles = [c[0] for c in columns if c]
+                    for role in DR_ROLES:
+                        if roles.count(role) != 1:
+                            raise DataFileError(
+                                f"{path}: line {line_number}: {'no' if not roles.count(role) else 'more than one'} "
+                                f"{role} column (header: {','.join(fields)})")
+                    continue
+                if len(fields) != len(columns):
+                    raise DataFileError(f"{path}: line {line_number}: expected {len(columns)} "
+                                        f"columns, found {len(fields)}")
+                values = [0.0] * 4
+                for field_text, column in zip(fields, columns):
+                    if column is None:
+                        continue
+                    try:
+                        values[DR_ROLES.index(column[0])] = float(field_text) * column[1]
+                    except ValueError:
+                        raise DataFileError(f"{path}: line {line_number}: not a number: "
+                                            f"'{field_text}' ({column[0]})") from None
                 rows.append(values)
         data = np.asarray(rows, dtype=float).reshape(-1, 4)
     else:
@@ -365,6 +487,14 @@ def read_dr_file(path: str) -> np.ndarray:
     if bad.size:
         raise DataFileError(f"{path}: row {bad[0][0]}: non-finite value in column {bad[0][1]}")
     return data
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
 
 
 def integrate_dr(dr: np.ndarray, initial_heading: Optional[float] = None,

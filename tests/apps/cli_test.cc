@@ -165,10 +165,66 @@ TEST_F(CliTest, BadDataIsExitThreeWithFileAndRow) {
   rows = good_rows_;
   rows[40].heading_increment = 7.0;
   ExpectRejected(Run(Write("turn.bin", common::EncodeDrBinary(rows))), 3, "row 40: heading increment");
-  ExpectRejected(Run(Write("three.csv", "0,0,0.2\n0.1,0.5,0\n")), 3, "expected 4 columns");
-  ExpectRejected(Run(Write("word.csv", "0,0,0.2,0\n0.1,0.5,x,0\n")), 3, "'x' is not a number");
+  ExpectRejected(Run(Write("three.csv", "time,d,dphi,roll\n0,0,0.2\n0.1,0.5,0\n")), 3, "expected 4 columns");
+  ExpectRejected(Run(Write("word.csv", "time,d,dphi,roll\n0,0,0.2,0\n0.1,0.5,x,0\n")), 3, "'x' is not a number");
+  ExpectRejected(Run(Write("bare.csv", "0,0,0.2,0\n0.1,0.5,0,0\n")), 3, "bare.csv: line 1 (row 0): no header line");
+  ExpectRejected(Run(Write("nodphi.csv", "time,d,speed,roll\n0,0,0.2,0\n0.1,0.5,0,0\n")), 3,
+                 "nodphi.csv: line 1 (header): no heading_increment column");
   ExpectRejected(Run(Write("empty.bin", "")), 3, "empty");
   ExpectRejected(Run(Path("missing.bin")), 3, "missing.bin");
+}
+
+// Text DR files are read by their header names: swapped columns, another separator, a .tsv name,
+// or no header with --columns give the same outputs as the binary file; rows 1 m apart are
+// rejected with one line naming the row, or resampled on request.
+TEST_F(CliTest, TextDrColumnsByNameAndRowSpacing) {
+  auto text = [&](const std::string& header, char separator, bool swapped) {
+    std::string out = header.empty() ? "" : header + "\n";
+    char line[160];
+    for (const common::DrRow& r : good_rows_) {
+      if (swapped) {
+        std::snprintf(line, sizeof line, "%.17g%c%.17g%c%.17g%c%.17g\n", r.roll, separator, r.time,
+                      separator, r.heading_increment, separator, r.distance);
+      } else {
+        std::snprintf(line, sizeof line, "%.17g%c%.17g%c%.17g%c%.17g\n", r.time, separator,
+                      r.distance, separator, r.heading_increment, separator, r.roll);
+      }
+      out += line;
+    }
+    return out;
+  };
+  const std::string args = " --seed 3 --set backend.enabled=false --output ";
+  ASSERT_EQ(RunCli(Run(Path("good.bin")) + args + Path("bin")).exit_code, 0);
+  const Result swapped =
+      RunCli(Run(Write("swapped.csv", text("roll,time,dphi,distance", ',', true))) + args + Path("csv"));
+  ASSERT_EQ(swapped.exit_code, 0) << swapped.err;
+  const Result tsv =
+      RunCli(Run(Write("dr.tsv", text("time\tdistance\theading_increment\troll", '\t', false))) + args +
+             Path("tsv"));
+  ASSERT_EQ(tsv.exit_code, 0) << tsv.err;
+  const Result bare = RunCli(Run(Write("bare.txt", text("", ' ', true))) +
+                             " --columns roll,time,dphi,distance" + args + Path("bare"));
+  ASSERT_EQ(bare.exit_code, 0) << bare.err;
+  for (const char* f : {"trajectories.csv", "trajectory_filter.tum", "loops.csv", "terrain_map.csv"}) {
+    const std::string expected = Slurp(dir_ / "bin" / f);
+    ASSERT_FALSE(expected.empty()) << f;
+    EXPECT_EQ(Slurp(dir_ / "csv" / f), expected) << f;
+    EXPECT_EQ(Slurp(dir_ / "tsv" / f), expected) << f;
+    EXPECT_EQ(Slurp(dir_ / "bare" / f), expected) << f;
+  }
+  ExpectRejected(Run(Path("bare.txt")) + " --columns time,distance,dphi", 2, "key input.columns");
+  // Rows every metre: rejected, or resampled to 0.5 m on request (twice the rows).
+  std::vector<common::DrRow> metre = good_rows_;
+  for (size_t i = 1; i < metre.size(); ++i) metre[i].distance = 1.0;
+  Write("metre.bin", common::EncodeDrBinary(metre));
+  ExpectRejected(Run(Path("metre.bin")), 3,
+                 "metre.bin: row 1: distance increment 1 m; DR rows must be one every 0.5 m");
+  ExpectRejected(Run(Path("metre.bin")) + " --set input.spacing=sometimes", 2, "key input.spacing");
+  const Result resampled = RunCli(Run(Path("metre.bin")) + " --set input.spacing=resample" + args +
+                                  Path("resampled"));
+  ASSERT_EQ(resampled.exit_code, 0) << resampled.err;
+  EXPECT_NE(Slurp(dir_ / "resampled" / "summary.json").find("\"rows_processed\": 1199"),
+            std::string::npos);
 }
 
 TEST_F(CliTest, BadConfigOrUsageIsExitTwoWithKey) {
@@ -237,10 +293,10 @@ TEST_F(CliTest, Seq1GoldenThroughTheFiles) {
     if (line.empty() || line[0] == '#') continue;
     std::stringstream ss(line);
     double t, x, y;
-    ss >> t >> x >> y;
+    ss >> t >> x >> y;  // ENU: x = east, y = north
     ASSERT_LT(i, traj.size());
-    EXPECT_NEAR(x, std::stod(traj[i][2]), 1e-6) << "row " << i;
-    EXPECT_NEAR(y, std::stod(traj[i][3]), 1e-6) << "row " << i;
+    EXPECT_NEAR(y, std::stod(traj[i][2]), 1e-6) << "row " << i;
+    EXPECT_NEAR(x, std::stod(traj[i][3]), 1e-6) << "row " << i;
     ++i;
   }
   EXPECT_EQ(i, traj.size());

@@ -252,7 +252,7 @@ TEST_F(HardeningTest, MessagesAreOneLineWithoutControlBytes) {
   for (char c : r.err.substr(0, r.err.size() - 1)) {
     EXPECT_FALSE(static_cast<unsigned char>(c) < 0x20 || c == 0x7f) << r.err;
   }
-  Write("bin.csv", std::string("0,0,0,0\n1,\xff\xfe\x01,0,0\n"));
+  Write("bin.csv", std::string("time,d,dphi,roll\n0,0,0,0\n1,\xff\xfe\x01,0,0\n"));
   const Result b = Cli(Run().replace(Run().find(Path("good.bin")), Path("good.bin").size(),
                                      Path("bin.csv")) + " --output " + Path("out"));
   ExpectOneLine(b, 3, "'\\xFF\\xFE\\x01' is not a number", "binary field");
@@ -323,7 +323,13 @@ TEST_F(HardeningTest, ValuesThatPassValidationButFailLaterAreNamedUpFront) {
   Write("far.bin", common::EncodeDrBinary(rows));
   ExpectOneLine(Cli(Run().replace(Run().find(Path("good.bin")), Path("good.bin").size(),
                                   Path("far.bin")) + out),
-                3, "far.bin: row 5: 3e+09 m travelled leaves the map's extent", "3e9 m row");
+                3, "far.bin: row 5: distance increment 3e+09 m; DR rows must be one every 0.5 m",
+                "3e9 m row");
+  // Resampled on request, it would be 6e9 rows: refused before any is made.
+  ExpectOneLine(Cli(Run().replace(Run().find(Path("good.bin")), Path("good.bin").size(),
+                                  Path("far.bin")) + "--set input.spacing=resample" + out),
+                3, "far.bin: row 5: 3e+09 m travelled would resample to more than 1e+08 rows",
+                "3e9 m row resampled");
   ExpectOneLine(Cli(Run("--set backend.constraint.along_track_std_m=1e-200" + out)), 2,
                 "key backend.constraint.along_track_std_m: 1e-200 must be in [1e-6, 1e6]", "std");
   ExpectOneLine(Cli(Run("--set backend.odometry.lateral_std_m=1e200" + out)), 2,

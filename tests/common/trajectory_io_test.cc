@@ -7,6 +7,7 @@
 #include <sstream>
 #include <string>
 
+#include "common/angles.h"
 #include "common/random.h"
 
 namespace wheelslam::common {
@@ -103,12 +104,30 @@ TEST(TumTest, OneLinePerPoseWithUnitQuaternion) {
     double time, x, y, z, qx, qy, qz, qw;
     ASSERT_TRUE(fields >> time >> x >> y >> z >> qx >> qy >> qz >> qw) << line;
     EXPECT_DOUBLE_EQ(time, 100.0 + i);
-    EXPECT_NEAR(x, 1.5 * i, 1e-9);
-    EXPECT_NEAR(y, -2.0 * i, 1e-9);
-    EXPECT_NEAR(2.0 * std::atan2(qz, qw), 0.3 * i - 0.6, 1e-11);
+    EXPECT_NEAR(x, -2.0 * i, 1e-9);  // ENU: x = east
+    EXPECT_NEAR(y, 1.5 * i, 1e-9);   // y = north
+    EXPECT_NEAR(2.0 * std::atan2(qz, qw), 0.5 * kPi - (0.3 * i - 0.6), 1e-11);
     EXPECT_NEAR(qz * qz + qw * qw, 1.0, 1e-11);
+    EXPECT_GE(qw, 0.0);
   }
   EXPECT_FALSE(std::getline(in, line));
+}
+
+// Hand-computed ENU poses: heading north (0) is yaw +90 deg, east (pi/2) is yaw 0, south is
+// yaw -90 deg, west (-pi/2) is yaw 180 deg; a step north moves y, a step east moves x.
+TEST(TumTest, EnuConventionByHand) {
+  EXPECT_NEAR(TumYawFromHeading(0.0), 0.5 * kPi, 1e-15);
+  EXPECT_NEAR(TumYawFromHeading(0.5 * kPi), 0.0, 1e-15);
+  EXPECT_NEAR(TumYawFromHeading(kPi), -0.5 * kPi, 1e-15);
+  EXPECT_NEAR(std::abs(TumYawFromHeading(-0.5 * kPi)), kPi, 1e-15);
+  for (double h : {-3.0, -1.0, 0.2, 2.5}) EXPECT_NEAR(TumYawFromHeading(TumYawFromHeading(h)), h, 1e-15);
+  Trajectory t{{0.0}, {{3.0, 4.0, 0.5 * kPi}}};  // 3 m north, 4 m east, heading east
+  std::ostringstream stream;
+  WriteTum(stream, t);
+  const std::string text = stream.str();
+  EXPECT_NE(text.find("\n0.000000 4.000000000 3.000000000 0 0 0 0.000000000000 1.000000000000\n"),
+            std::string::npos)
+      << text;
 }
 
 }  // namespace
