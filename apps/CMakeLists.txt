@@ -4,7 +4,7 @@ set(WHEELSLAM_APP_SOURCES main.cc)
 foreach(source run_command.cc frontend_options.cc simulate_command.cc simulation_options.cc
                imu_synthesis_options.cc
                posegraph_command.cc backend_options.cc ins_command.cc ins_options.cc
-               convert_command.cc)
+               convert_command.cc geo_options.cc run_geo_outputs.cc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     list(APPEND WHEELSLAM_APP_SOURCES ${source})
   endif()

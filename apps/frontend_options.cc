@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "apps/geo_options.h"
 #include "common/angles.h"
 #include "common/error.h"
 
@@ -38,6 +39,7 @@ RunOptions ReadRunOptions(common::Config& config) {
     config.Fail("input.spacing", "expected 'check' (rows must be 0.5 m apart) or 'resample', got '" +
                                      spacing + "'");
   }
+  o.input.origin = ReadGeoOrigin(config, "input.origin");
   const std::optional<std::string> heading = config.GetScalar("input.initial_heading_deg");
   o.frontend.initial_heading = 0.0;
   if (heading && *heading == "file") {

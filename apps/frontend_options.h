@@ -2,10 +2,12 @@
 // YAML is read here and nowhere in frontend/.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "common/config.h"
 #include "common/dr_io.h"
+#include "common/geodetic.h"
 #include "frontend/frontend_options.h"
 
 namespace wheelslam::apps {
@@ -16,6 +18,7 @@ struct InputOptions {
   int max_rows = 0;                ///< then at most this many rows (0: no limit), >= 0
   bool heading_from_file = false;  ///< initial_heading_deg: file -> row 0's heading column
   common::DrReadOptions dr;        ///< input.columns (a text file's column names), input.spacing
+  std::optional<common::GeoOrigin> origin;  ///< input.origin: KML / GeoJSON outputs when set
 };
 
 struct RunOptions {

@@ -22,6 +22,7 @@
 #include "apps/command.h"
 #include "apps/frontend_options.h"
 #include "apps/ins_options.h"
+#include "apps/run_geo_outputs.h"
 #include "backend/smoother.h"
 #include "backend/smoother_io.h"
 #include "backend/solver_module.h"
@@ -452,6 +453,10 @@ int Run(const RunArguments& args) {
     out.Write("covariance_smoothed.csv", CovarianceCsv(filtered.times, smoother->covariances()));
   }
   WriteTerrainCsv(out.Open("terrain_map.csv"), lineage.terrain);
+  if (options.input.origin) {
+    WriteRunGeoFiles(&out, *options.input.origin, columns, lineage.terrain,
+                     options.frontend.cell_size_m);
+  }
   out.Write("config_effective.yaml", config.EffectiveYaml());
   if (ins_result) {  // what Wheel-INS made of the raw IMU
     ins::WriteNavigationCsv(out.Open("ins_navigation.csv"), ins_result->navigation);

@@ -1,15 +1,19 @@
 // `wheelslam simulate`: a scenario (config/scenarios/NAME.yaml or a file) to a simulated Wheel-INS
-// DR file with its ground truth: dr.bin, ground_truth.csv, scenario_effective.yaml.
+// DR file with its ground truth: dr.bin, ground_truth.csv, ground_truth.tum (TUM, ENU),
+// scenario_effective.yaml.
 #include <CLI/CLI.hpp>
 #include <climits>
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "apps/command.h"
+#include "apps/geo_options.h"
 #include "apps/imu_synthesis_options.h"
 #include "apps/simulation_options.h"
 #include "common/config.h"
@@ -54,6 +58,17 @@ std::string GroundTruthCsv(const simulation::SimulationResult& result) {
   return out;
 }
 
+common::Trajectory TruthTrajectory(const simulation::SimulationResult& result) {
+  common::Trajectory t;
+  t.times.reserve(result.truth.size());
+  t.poses.reserve(result.truth.size());
+  for (const simulation::TruthRow& r : result.truth) {
+    t.times.push_back(r.time);
+    t.poses.push_back({r.north, r.east, r.heading});
+  }
+  return t;
+}
+
 // An upper bound of the route's length before it is built: each leg drives at most its road
 // (twice round a closed one, where a leg may wrap) plus a connector, every lap.
 double RouteLengthBound(const simulation::Scenario& sc) {
@@ -82,6 +97,7 @@ int RunSimulate(const SimulateArgs& args) {
   const simulation::Scenario scenario =
       ReadScenario(&config, std::filesystem::path(path).stem().string());
   const simulation::ImuSynthesisOptions imu_options = ReadImuSynthesisOptions(&config);
+  const std::optional<common::GeoOrigin> origin = ReadGeoOrigin(config, "origin");
   config.CheckAllKeysUsed();
 
   // Size before any work. The route is sampled every 5 cm, 2.3 KB per metre driven measured
@@ -115,6 +131,16 @@ int RunSimulate(const SimulateArgs& args) {
   }
   output.Write("dr.bin", common::EncodeDrBinary(result.dr));
   output.Write("ground_truth.csv", GroundTruthCsv(result));
+  const common::Trajectory truth = TruthTrajectory(result);
+  {
+    std::ostringstream tum;  // the same poses in the TUM/ENU convention of the run's files
+    common::WriteTum(tum, truth);
+    output.Write("ground_truth.tum", tum.str());
+  }
+  if (origin) {  // the ground truth on the earth: ground_truth.kml, ground_truth.geojson
+    WriteGeoFiles(&output, "ground_truth", "wheelslam simulate: " + scenario.name + " ground truth",
+                  *origin, {{"ground truth", &truth, TrackColor("truth")}}, {});
+  }
   output.Write(
       "scenario_effective.yaml",
       "# wheelslam simulate: the scenario after defaults, --set and --seed; loadable with\n"
@@ -135,8 +161,8 @@ int RunSimulate(const SimulateArgs& args) {
 
 const CommandRegistrar kSimulate({
     "simulate",
-    "Simulate a Wheel-INS run on a scenario: writes dr.bin, ground_truth.csv and "
-    "scenario_effective.yaml",
+    "Simulate a Wheel-INS run on a scenario: writes dr.bin, ground_truth.csv, ground_truth.tum "
+    "and scenario_effective.yaml",
     [](CLI::App* sub) -> std::function<int()> {
       auto args = std::make_shared<SimulateArgs>();
       sub->add_option(

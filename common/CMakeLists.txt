@@ -2,6 +2,8 @@ add_library(wheelslam_common
   butterworth.cc
   config.cc
   dr_io.cc
+  geo_export.cc
+  geodetic.cc
   error.cc
   huge_pages.cc
   memory.cc

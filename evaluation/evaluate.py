@@ -1,16 +1,27 @@
 #!/usr/bin/python3
-"""Evaluates a `wheelslam run` output folder against ground truth (the paper's Sec. IV metrics).
+"""Evaluates a `wheelslam run` output folder, against ground truth when there is one.
 
-For each of the DR, filter, best-particle and smoothed trajectories the run holds: horizontal
-position RMSE, heading RMSE (deg, wrap-around handled), max / final errors, final error as % of
-the distance travelled and relative errors over 50/100/200 m of travel (see metrics.py for the
-exact definitions). Prints markdown tables, writes metrics.json and PNG plots:
-  trajectories.png  estimates against ground truth (Fig. 6 a), with a zoom on the end
-  errors.png        horizontal and heading error against time (Fig. 6 b)
-  terrain_map.png   the best particle's terrain map coloured by bank angle (Fig. 7)
-  closures.png      accepted closures on the trajectory and their true separation
+With ground truth (--gt: the ground_truth.csv or ground_truth.tum of `wheelslam simulate`), for
+each of the DR, filter, best-particle and smoothed trajectories the run holds: horizontal
+position RMSE on the paper's 10 Hz grid, heading RMSE (deg, wrap-around handled), max / final
+errors, final error as % of the distance travelled, relative errors over 50/100/200 m of
+travel (see metrics.py for the exact definitions), and evo's per-pose APE (evo_ape's
+translation RMSE over the poses associated by time stamp; with --align also after the rigid
+SE(2) Umeyama alignment, as `evo_ape --align`). Plots:
+  trajectories   estimates against ground truth (Fig. 6 a), with a zoom on the end
+  errors         horizontal and heading error against time (Fig. 6 b)
+  terrain_map    the best particle's terrain map coloured by bank angle (Fig. 7)
+  closures       accepted closures on the trajectory and their true separation
 
-Usage: evaluate.py --gt GT.csv --run RUN_DIR [--output DIR] [--no-plots]
+Without ground truth (real data such as Seq. 1): the lap consistency of every trajectory
+(metrics.lap_consistency) and the plots trajectories (the overlay), terrain_map, closures (with
+their correlation) and lap_consistency (distance to the earlier lap against time, and its
+distribution).
+
+Prints markdown tables, writes metrics.json and the plots (--format png, pdf or svg).
+
+Usage: evaluate.py --run RUN_DIR [--gt GT.csv|GT.tum] [--align] [--output DIR] [--no-plots]
+                   [--format png|pdf|svg]
 Exit codes: 0 ok, 2 usage, 3 missing or invalid data file.
 """
 
@@ -40,23 +51,80 @@ COLORS: Dict[str, str] = {
 CLOSURE_TOLERANCE_M = 2.0
 
 
-def evaluate_run(gt_path: str, run_dir: str) -> Dict[str, object]:
+def evaluate_run(gt_path: str, run_dir: str, align: bool = False) -> Dict[str, object]:
     """All metrics of a run folder against a ground-truth file, as a JSON-ready dict."""
     truth = wio.read_ground_truth(gt_path).trajectory
     trajectories = wio.read_run_trajectories(run_dir)
+    per_trajectory: Dict[str, dict] = {}
+    for name, trajectory in trajectories.items():
+        m = metrics.trajectory_metrics(trajectory, truth)
+        m["ape"] = metrics.evo_ape(trajectory, truth)
+        if align:
+            m["ape_aligned"] = metrics.evo_ape(trajectory, truth, align=True)
+        per_trajectory[name] = m
     result: Dict[str, object] = {
         "ground_truth": os.path.abspath(gt_path),
         "run": os.path.abspath(run_dir),
         "grid_rate_hz": metrics.GRID_RATE_HZ,
         "relative_step_m": metrics.RELATIVE_STEP_M,
-        "trajectories": {name: metrics.trajectory_metrics(trajectory, truth)
-                         for name, trajectory in trajectories.items()},
+        "trajectories": per_trajectory,
         "closures": closure_metrics(truth, wio.read_loops(os.path.join(run_dir, "loops.csv"))),
     }
     result.update(smoothing_checks(gt_path, run_dir, truth, trajectories))
     if "oracle" in result:
         result["trajectories"]["oracle"] = result.pop("oracle")
     return result
+
+
+LAPS_AFTER_S, MIN_AGE_S, MAX_HEADING_DIFF_DEG = 160.0, 60.0, 30.0
+
+
+def evaluate_run_without_truth(run_dir: str, laps_after: float = LAPS_AFTER_S,
+                               min_age: float = MIN_AGE_S,
+                               max_heading_diff: float = MAX_HEADING_DIFF_DEG) -> Dict[str, object]:
+    """What a run on real data tells without ground truth: lap consistency and closures."""
+    trajectories = wio.read_run_trajectories(run_dir)
+    loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
+    closures = None
+    if loops is not None:
+        fate = closure_fates(loops) if loops.get("time").size else np.empty(0, dtype=int)
+        correlation = loops.columns.get("correlation", np.empty(0))
+        closures = {"count": int(loops.get("time").size), "used": int(np.sum(fate == USED)),
+                    "downweighted": int(np.sum(fate == DOWNWEIGHTED)),
+                    "rejected": int(np.sum(fate == REJECTED)),
+                    "correlation_median": float(np.median(correlation)) if correlation.size
+                    else None}
+    return {
+        "ground_truth": None,
+        "run": os.path.abspath(run_dir),
+        "lap_consistency": {"laps_after_s": laps_after, "min_age_s": min_age,
+                            "max_heading_diff_deg": max_heading_diff},
+        "trajectories": {name: dict(poses=len(t), **metrics.lap_consistency(
+            t, laps_after, min_age, max_heading_diff).summary())
+            for name, t in trajectories.items()},
+        "closures": closures,
+    }
+
+
+def markdown_without_truth(result: Dict[str, object]) -> str:
+    """The lap-consistency table and the closure counts of a run without ground truth."""
+    lap = result["lap_consistency"]
+    lines = [f"Run: {result['run']} (no ground truth)", "",
+             f"Lap consistency: poses after t0 + {lap['laps_after_s']:g} s, distance to the "
+             f"nearest pose older than {lap['min_age_s']:g} s heading within "
+             f"{lap['max_heading_diff_deg']:g} deg", "",
+             "| trajectory | poses | matched | RMS [m] | median [m] | p95 [m] | max [m] |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    for name, m in result["trajectories"].items():  # type: ignore[union-attr]
+        lines.append(f"| {wio.TRAJECTORY_LABELS.get(name, name)} | {m['poses']} "
+                     f"| {m['matched']} | {_fmt(m['rms_m'], 3)} | {_fmt(m['median_m'], 3)} "
+                     f"| {_fmt(m['p95_m'], 3)} | {_fmt(m['max_m'], 3)} |")
+    closures = result.get("closures")
+    if closures:
+        lines += ["", f"Closures (loops.csv): {closures['count']}"
+                  + (f"; back-end: {closures['used']} used, {closures['downweighted']} "
+                     f"down-weighted, {closures['rejected']} rejected" if closures["count"] else "")]
+    return "\n".join(lines) + "\n"
 
 
 def smoothing_checks(gt_path: str, run_dir: str, truth: wio.Trajectory,
@@ -177,6 +245,29 @@ def markdown_tables(result: Dict[str, object]) -> str:
             f"| {_fmt(m['position_max_m'])} | {_fmt(m['position_final_m'])} "
             f"| {_fmt(m['final_error_percent_of_distance'])} | {_fmt(m['heading_rmse_deg'])} "
             f"| {_fmt(m['heading_max_abs_deg'])} | {_fmt(m['heading_final_deg'])} |")
+    if "ape" in any_metrics:
+        aligned = "ape_aligned" in any_metrics
+        lines += ["", "evo's APE (evo_ape, translation part: every pose paired with the truth's "
+                  "pose of the same time stamp within "
+                  f"{any_metrics['ape']['max_diff_s']:g} s, {any_metrics['ape']['pairs']} pairs)"
+                  + (" and after the rigid SE(2) Umeyama alignment (evo_ape --align)"
+                     if aligned else "") + ", beside the paper's 10 Hz grid RMSE", "",
+                  "| trajectory | paper RMSE [m] | APE RMSE [m] | APE mean [m] | APE max [m] "
+                  "| APE / paper |" + (" aligned APE RMSE [m] | alignment [deg] |" if aligned
+                                       else ""),
+                  "|---|---:|---:|---:|---:|---:|" + ("---:|---:|" if aligned else "")]
+        for name, m in trajectories.items():
+            if "ape" not in m:
+                continue
+            a = m["ape"]
+            ratio = a["rmse_m"] / m["position_rmse_m"] if m["position_rmse_m"] else math.nan
+            row = (f"| {wio.TRAJECTORY_LABELS.get(name, name)} | {_fmt(m['position_rmse_m'], 3)} "
+                   f"| {_fmt(a['rmse_m'], 3)} | {_fmt(a['mean_m'], 3)} | {_fmt(a['max_m'], 3)} "
+                   f"| {_fmt(ratio, 4)} |")
+            if aligned:
+                row += (f" {_fmt(m['ape_aligned']['rmse_m'], 3)} "
+                        f"| {_fmt(m['ape_aligned']['rotation_deg'], 3)} |")
+            lines.append(row)
     lengths = [r["length_m"] for r in any_metrics["relative"]]
     lines += ["", "Relative error (RPE over segments of travelled distance): translation RMSE "
               "[m] (% of length) / heading RMSE [deg]", "",
@@ -248,38 +339,84 @@ def _pyplot():
     return plt
 
 
-def plot_trajectories(path: str, truth: wio.Trajectory,
+def plot_trajectories(path: str, truth: Optional[wio.Trajectory],
                       trajectories: Dict[str, wio.Trajectory]) -> None:
-    """Estimates against ground truth, east to the right and north up, equal axes."""
+    """Estimates (against ground truth when given), east to the right and north up, equal axes;
+    the zoom is on the final poses (of the truth, or of the smoothed or best estimate)."""
     plt = _pyplot()
     fig, (full, zoom) = plt.subplots(1, 2, figsize=(14, 6.5),
                                      gridspec_kw={"width_ratios": [1.6, 1]})
     for ax in (full, zoom):
-        ax.plot(truth.east, truth.north, color=COLORS["truth"], lw=2.2, label="ground truth",
-                zorder=1)
+        if truth is not None:
+            ax.plot(truth.east, truth.north, color=COLORS["truth"], lw=2.2, label="ground truth",
+                    zorder=1)
         for name, t in trajectories.items():
             ax.plot(t.east, t.north, color=COLORS.get(name), lw=1.0,
                     label=wio.TRAJECTORY_LABELS.get(name, name), zorder=2)
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_xlabel("east [m]")
         ax.set_ylabel("north [m]")
-    full.plot(truth.east[0], truth.north[0], "k^", ms=9, label="start")
-    full.set_title("Estimated trajectories against ground truth")
+    anchor = truth if truth is not None else next(
+        (trajectories[k] for k in ("smoothed", "best", "filter") if k in trajectories),
+        next(iter(trajectories.values())))
+    full.plot(anchor.east[0], anchor.north[0], "k^", ms=9, label="start")
+    full.set_title("Estimated trajectories against ground truth" if truth is not None
+                   else "Estimated trajectories (no ground truth)")
     full.legend(loc="best", fontsize=9)
     # Zoom on the end of the run, where the DR has drifted the most.
     ends = [(t.east[-1], t.north[-1]) for t in trajectories.values()]
-    spread = max(math.hypot(e - truth.east[-1], n - truth.north[-1]) for e, n in ends)
+    spread = max(math.hypot(e - anchor.east[-1], n - anchor.north[-1]) for e, n in ends)
     half = max(15.0, 1.5 * spread)
-    zoom.set_xlim(truth.east[-1] - half, truth.east[-1] + half)
-    zoom.set_ylim(truth.north[-1] - half, truth.north[-1] + half)
+    zoom.set_xlim(anchor.east[-1] - half, anchor.east[-1] + half)
+    zoom.set_ylim(anchor.north[-1] - half, anchor.north[-1] + half)
     zoom.set_aspect("equal", adjustable="box")
     for (e, n), name in zip(ends, trajectories):
         zoom.plot(e, n, "o", color=COLORS.get(name), ms=6)
-    zoom.plot(truth.east[-1], truth.north[-1], "ks", ms=7)
+    if truth is not None:
+        zoom.plot(truth.east[-1], truth.north[-1], "ks", ms=7)
     zoom.set_title("Zoom on the final poses (markers)")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_lap_consistency(path: str, trajectories: Dict[str, wio.Trajectory],
+                         laps_after: float = LAPS_AFTER_S, min_age: float = MIN_AGE_S,
+                         max_heading_diff: float = MAX_HEADING_DIFF_DEG) -> bool:
+    """Lap consistency without ground truth: for each pose after the first lap, the distance to
+    the nearest older pose heading the same way, against time, and its distribution. False when
+    no trajectory has a matched pose (nothing drawn)."""
+    results = {name: metrics.lap_consistency(t, laps_after, min_age, max_heading_diff)
+               for name, t in trajectories.items()}
+    if not any(np.isfinite(r.distance).any() for r in results.values()):
+        return False
+    plt = _pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(12, 7.5))
+    t0 = next(iter(trajectories.values())).time[0]
+    for name, r in results.items():
+        ok = np.isfinite(r.distance)
+        if not ok.any():
+            continue
+        label = (f"{wio.TRAJECTORY_LABELS.get(name, name)} (RMS "
+                 f"{metrics.rms(r.distance[ok]):.2f} m)")
+        top.plot(r.time[ok] - t0, r.distance[ok], color=COLORS.get(name), lw=0.9, label=label)
+        values = np.sort(r.distance[ok])
+        bottom.plot(values, np.arange(1, values.size + 1) / values.size, color=COLORS.get(name),
+                    lw=1.3, label=label)
+    top.set_ylabel("distance to the earlier lap [m]")
+    top.set_xlabel("time since start [s]")
+    top.set_ylim(bottom=0.0)
+    top.set_title(f"Lap consistency: nearest pose older than {min_age:g} s heading within "
+                  f"{max_heading_diff:g} deg (poses after {laps_after:g} s)")
+    top.legend(loc="upper left", fontsize=9)
+    bottom.set_xlabel("distance to the earlier lap [m]")
+    bottom.set_ylabel("fraction of poses")
+    bottom.set_xscale("log")
+    bottom.legend(loc="lower right", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return True
 
 
 def plot_errors(path: str, truth: wio.Trajectory,
@@ -481,59 +618,82 @@ def plot_closures(path: str, loops: wio.CsvTable, trajectories: Dict[str, wio.Tr
     plt.close(fig)
 
 
-def write_plots(output: str, gt_path: str, run_dir: str) -> List[str]:
-    """Writes every plot the run's files allow; returns the paths written."""
-    truth_full = wio.read_ground_truth(gt_path)
-    truth = truth_full.trajectory
+PLOT_FORMATS = ("png", "pdf", "svg")
+
+
+def write_plots(output: str, gt_path: Optional[str], run_dir: str,
+                fmt: str = "png") -> List[str]:
+    """Writes every plot the run's files allow (without ground truth: trajectories, terrain
+    map, closures and lap consistency); returns the paths written."""
+    truth_full = wio.read_ground_truth(gt_path) if gt_path else None
+    truth = truth_full.trajectory if truth_full is not None else None
     trajectories = wio.read_run_trajectories(run_dir)
     written = []
-    path = os.path.join(output, "trajectories.png")
+    path = os.path.join(output, f"trajectories.{fmt}")
     plot_trajectories(path, truth, trajectories)
     written.append(path)
-    path = os.path.join(output, "errors.png")
-    plot_errors(path, truth, trajectories)
-    written.append(path)
+    if truth is not None:
+        path = os.path.join(output, f"errors.{fmt}")
+        plot_errors(path, truth, trajectories)
+        written.append(path)
     terrain = wio.read_terrain_map(os.path.join(run_dir, "terrain_map.csv"))
     if terrain is not None and terrain.get("bank").size:
-        path = os.path.join(output, "terrain_map.png")
+        path = os.path.join(output, f"terrain_map.{fmt}")
         plot_terrain_map(path, terrain, truth_full)
         written.append(path)
     loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
     if loops is not None and loops.get("time").size:
-        path = os.path.join(output, "closures.png")
+        path = os.path.join(output, f"closures.{fmt}")
         plot_closures(path, loops, trajectories, truth)
         written.append(path)
+    if truth is None:
+        path = os.path.join(output, f"lap_consistency.{fmt}")
+        if plot_lap_consistency(path, trajectories):
+            written.append(path)
     return written
 
 
 def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(
-        description="Evaluate a wheelslam run folder against ground truth: RMSE table, "
+        description="Evaluate a wheelslam run folder: against ground truth (RMSE tables with "
+                    "evo's APE beside the paper's metric), or without it (lap consistency); "
                     "metrics.json and plots.")
-    parser.add_argument("--gt", required=True, metavar="GT.csv",
-                        help="ground truth (time,north,east,heading[,bank,row]), e.g. the "
-                             "ground_truth.csv of `wheelslam simulate`")
+    parser.add_argument("--gt", metavar="GT",
+                        help="ground truth: the ground_truth.csv (time,north,east,heading[,bank,"
+                             "row]) or ground_truth.tum (TUM, ENU) of `wheelslam simulate`; "
+                             "without it, the lap consistency and the plots real data allows")
     parser.add_argument("--run", required=True, metavar="RUN_DIR",
                         help="output folder of `wheelslam run`")
+    parser.add_argument("--align", action="store_true",
+                        help="with --gt: also evo's APE after the rigid SE(2) Umeyama alignment "
+                             "(as evo_ape --align)")
     parser.add_argument("--output", metavar="DIR",
                         help="where metrics.json and the plots go (default RUN_DIR/evaluation)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    return parser.parse_args(argv)
+    parser.add_argument("--no-plots", action="store_true", help="skip the plots")
+    parser.add_argument("--format", choices=PLOT_FORMATS, default="png",
+                        help="file format of the plots (default png)")
+    args = parser.parse_args(argv)
+    if args.align and not args.gt:
+        parser.error("--align needs --gt")
+    return args
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parse_args(argv)
     output = args.output or os.path.join(args.run, "evaluation")
-    result = evaluate_run(args.gt, args.run)
+    if args.gt:
+        result = evaluate_run(args.gt, args.run, align=args.align)
+    else:
+        result = evaluate_run_without_truth(args.run)
     if os.path.exists(output) and not os.path.isdir(output):
         raise wio.UsageError(f"--output {output}: exists and is not a folder")
     os.makedirs(output, exist_ok=True)
-    print(markdown_tables(result), end="")
+    print(markdown_tables(result) if args.gt else markdown_without_truth(result), end="")
     wio.write_text_atomic(os.path.join(output, "metrics.json"),
                           json.dumps(result, indent=2) + "\n")
     written = [os.path.join(output, "metrics.json")]
     if not args.no_plots:
-        written += write_plots(output, args.gt, args.run)
+        written += write_plots(output, args.gt, args.run, args.format)
     print("\nWrote " + ", ".join(written))
     return wio.EXIT_OK
 

@@ -277,3 +277,90 @@ def lap_consistency_bruteforce(trajectory: Trajectory, laps_after: float = 160.0
         else:
             out.append(math.nan)
     return np.asarray(out)
+
+
+# ----------------------------------------------------------------------------------------------
+# evo's absolute pose error (evo_ape, translation part), beside the paper's grid metric above.
+#
+# Defined as evo (github.com/MichaelGrupp/evo, core/sync.py and core/metrics.py) computes it for
+# `evo_ape tum REF EST [--align]`:
+#   association: the trajectory with fewer poses (the reference when equal) is walked in order;
+#     each of its stamps is paired with the stamp of the other nearest to it (the first such on a
+#     tie) when the two differ by at most max_diff (0.01 s by default); unpaired poses are
+#     dropped. Poses are not interpolated.
+#   alignment (--align): the rigid motion (R, t) minimising sum |p_ref - (R p_est + t)|^2 over
+#     the pairs (Umeyama 1991 without scale: R = U S V^T from the SVD of the cross-covariance
+#     sum (p_ref - mean_ref)(p_est - mean_est)^T / n, S = diag(1, det(U V^T)); t = mean_ref -
+#     R mean_est). evo does this in 3-D; for planar trajectories (z = 0) its rotation is the
+#     rotation about z found here in 2-D.
+#   error: e_i = |p_est,i - p_ref,i| (the translation part); RMSE = sqrt(mean(e_i^2)), with
+#     mean, median, max, min and std as evo prints them.
+
+
+def associate_poses(reference_time: np.ndarray, estimate_time: np.ndarray,
+                    max_diff: float = 0.01) -> tuple:
+    """Index pairs (ref, est) matched as evo's associate_trajectories does (see above)."""
+    ref = np.asarray(reference_time, dtype=float)
+    est = np.asarray(estimate_time, dtype=float)
+    est_longer = est.size > ref.size
+    short, long_ = (ref, est) if est_longer else (est, ref)
+    if long_.size == 0 or short.size == 0:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64)
+    # The nearest stamp of the (sorted) longer trajectory, the earlier one on a tie, as argmin.
+    order = np.argsort(long_, kind="stable")
+    sorted_long = long_[order]
+    right = np.clip(np.searchsorted(sorted_long, short, side="left"), 0, long_.size - 1)
+    left = np.clip(right - 1, 0, long_.size - 1)
+    d_left = np.abs(sorted_long[left] - short)
+    d_right = np.abs(sorted_long[right] - short)
+    pick = np.where(d_left <= d_right, left, right)
+    nearest = order[pick]
+    if np.any(np.diff(long_) < 0):  # unsorted: exactly argmin's first minimum
+        nearest = np.array([int(np.argmin(np.abs(long_ - s))) for s in short], dtype=np.int64)
+    ok = np.abs(long_[nearest] - short) <= max_diff
+    short_index = np.flatnonzero(ok)
+    long_index = nearest[ok].astype(np.int64)
+    return (short_index, long_index) if est_longer else (long_index, short_index)
+
+
+def umeyama_se2(estimate_xy: np.ndarray, reference_xy: np.ndarray) -> tuple:
+    """(R 2x2, t 2) minimising sum |ref - (R est + t)|^2 (Umeyama without scale)."""
+    x = np.asarray(estimate_xy, dtype=float)
+    y = np.asarray(reference_xy, dtype=float)
+    mean_x, mean_y = x.mean(axis=0), y.mean(axis=0)
+    covariance = (y - mean_y).T @ (x - mean_x) / x.shape[0]
+    u, _, vt = np.linalg.svd(covariance)
+    s = np.eye(2)
+    if np.linalg.det(u) * np.linalg.det(vt) < 0.0:
+        s[1, 1] = -1.0
+    rotation = u @ s @ vt
+    return rotation, mean_y - rotation @ mean_x
+
+
+def evo_ape(estimate: Trajectory, reference: Trajectory, align: bool = False,
+            max_diff: float = 0.01) -> Dict[str, Optional[float]]:
+    """evo_ape's translation error statistics of `estimate` against `reference` (see above).
+
+    Positions are taken as ENU (x = east, y = north), as in the TUM files; the distances do not
+    depend on that choice."""
+    ref_index, est_index = associate_poses(reference.time, estimate.time, max_diff)
+    result: Dict[str, Optional[float]] = {"pairs": int(ref_index.size), "aligned": bool(align),
+                                          "max_diff_s": float(max_diff)}
+    if ref_index.size == 0:
+        raise DataFileError(f"{estimate.source or estimate.name}: no pose of '{estimate.name}' "
+                            f"within {max_diff:g} s of a ground-truth pose (evo's association)")
+    est_xy = np.column_stack((estimate.east[est_index], estimate.north[est_index]))
+    ref_xy = np.column_stack((reference.east[ref_index], reference.north[ref_index]))
+    if align:
+        if ref_index.size < 2:
+            raise DataFileError(f"{estimate.source or estimate.name}: alignment needs at least "
+                                f"2 associated poses, found {ref_index.size}")
+        rotation, translation = umeyama_se2(est_xy, ref_xy)
+        est_xy = est_xy @ rotation.T + translation
+        result["rotation_deg"] = float(math.degrees(math.atan2(rotation[1, 0], rotation[0, 0])))
+        result["translation_m"] = [float(translation[0]), float(translation[1])]
+    error = np.linalg.norm(est_xy - ref_xy, axis=1)
+    result.update(rmse_m=rms(error), mean_m=float(np.mean(error)),
+                  median_m=float(np.median(error)), max_m=float(np.max(error)),
+                  min_m=float(np.min(error)), std_m=float(np.std(error)))
+    return result

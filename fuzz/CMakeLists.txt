@@ -24,10 +24,12 @@ wheelslam_add_fuzzer(fuzz_dr_binary SOURCES fuzz_dr_binary.cc LIBS wheelslam::co
 wheelslam_add_fuzzer(fuzz_dr_text SOURCES fuzz_dr_text.cc LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_config
   SOURCES fuzz_config.cc ${src}/apps/frontend_options.cc ${src}/apps/backend_options.cc
+          ${src}/apps/geo_options.cc
           ${src}/frontend/frontend_options.cc ${src}/backend/options.cc
   LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_scenario
   SOURCES fuzz_scenario.cc ${src}/apps/simulation_options.cc ${src}/simulation/scenario.cc
+          ${src}/apps/geo_options.cc
           ${src}/simulation/kml_route.cc
   LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_g2o SOURCES fuzz_g2o.cc ${src}/backend/g2o_io.cc ${src}/backend/se2_covariance.cc

@@ -127,11 +127,11 @@ def write_run(directory: str, truth: Dict[str, np.ndarray], seed: int, particles
     for k in names:
         t = trajectories[k]
         with open(os.path.join(directory, f"trajectory_{k}.tum"), "w", encoding="utf-8") as out:
-            out.write("# time x(north) y(east) z qx qy qz qw\n")
+            out.write("# time x(east) y(north) z qx qy qz qw\n")
             for i in range(n):
-                out.write(f"{truth['time'][i]:.6f} {t['north'][i]:.9f} {t['east'][i]:.9f} 0 0 0 "
-                          f"{math.sin(0.5 * t['heading'][i]):.12f} "
-                          f"{math.cos(0.5 * t['heading'][i]):.12f}\n")
+                yaw = 0.5 * math.pi - t['heading'][i]
+                out.write(f"{truth['time'][i]:.6f} {t['east'][i]:.9f} {t['north'][i]:.9f} 0 0 0 "
+                          f"{math.sin(0.5 * yaw):.12f} {math.cos(0.5 * yaw):.12f}\n")
     # Closures: every 40th row of the later laps matched to the same place one lap earlier.
     lap_rows = int(np.argmax(truth["distance"] >= truth["distance"][-1] / 3.0))
     with open(os.path.join(directory, "loops.csv"), "w", encoding="utf-8") as out:

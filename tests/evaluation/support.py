@@ -39,11 +39,14 @@ def write_csv(path: str, header: List[str], rows) -> str:
 
 
 def write_tum(path: str, t: "wio.Trajectory") -> str:
+    """TUM in ENU, written here by hand (not with the reader's module): x = east, y = north,
+    yaw = pi/2 - heading counter-clockwise from east."""
     with open(path, "w", encoding="utf-8") as out:
-        out.write("# time x(north) y(east) z qx qy qz qw\n")
+        out.write("# time x(east) y(north) z qx qy qz qw\n")
         for i in range(len(t)):
-            out.write(f"{t.time[i]:.6f} {t.north[i]:.9f} {t.east[i]:.9f} 0 0 0 "
-                      f"{math.sin(0.5 * t.heading[i]):.12f} {math.cos(0.5 * t.heading[i]):.12f}\n")
+            yaw = 0.5 * math.pi - t.heading[i]
+            out.write(f"{t.time[i]:.6f} {t.east[i]:.9f} {t.north[i]:.9f} 0 0 0 "
+                      f"{math.sin(0.5 * yaw):.12f} {math.cos(0.5 * yaw):.12f}\n")
     return path
 
 
