@@ -1,6 +1,7 @@
 #include "common/geo_export.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "common/angles.h"
@@ -63,6 +64,13 @@ std::vector<Geodetic> CellRing(const LocalTangentPlane& plane, const GeoCell& c)
   return ring;
 }
 
+// An XML ID (an NCName) from a track name: letters, digits, '_', '-' and '.' kept.
+std::string StyleId(const std::string& name) {
+  std::string id = "track_";
+  for (char c : name) id += std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.' ? c : '_';
+  return id;
+}
+
 // KML colours are aabbggrr.
 std::string KmlColor(const std::string& rgb, const char* alpha) {
   return std::string(alpha) + rgb.substr(4, 2) + rgb.substr(2, 2) + rgb.substr(0, 2);
@@ -113,7 +121,7 @@ std::string KmlDocument(const std::string& title, const GeoOrigin& origin,
              "local north at %.6f deg from true north</description>\n",
              origin.latitude_deg, origin.longitude_deg, origin.height_m, origin.heading_deg);
   for (const GeoTrack& t : tracks) {
-    out += "<Style id=\"track_" + XmlEscape(t.name) + "\"><LineStyle><color>" +
+    out += "<Style id=\"" + StyleId(t.name) + "\"><LineStyle><color>" +
            KmlColor(t.color_rgb, "ff") + "</color><width>2</width></LineStyle></Style>\n";
   }
   const double limit = BankColorLimit(cells);
@@ -128,7 +136,7 @@ std::string KmlDocument(const std::string& title, const GeoOrigin& origin,
   for (const GeoTrack& t : tracks) {
     out += "<Placemark>\n<name>" + XmlEscape(t.name) + "</name>\n" +
            Format("<description>%zu poses</description>\n", t.trajectory->size()) +
-           "<styleUrl>#track_" + XmlEscape(t.name) +
+           "<styleUrl>#" + StyleId(t.name) +
            "</styleUrl>\n<LineString>\n<tessellate>1</tessellate>\n"
            "<altitudeMode>clampToGround</altitudeMode>\n<coordinates>\n";
     for (const Pose2& p : t.trajectory->poses) {

@@ -21,7 +21,7 @@ distribution).
 Prints markdown tables, writes metrics.json and the plots (--format png, pdf or svg).
 
 Usage: evaluate.py --run RUN_DIR [--gt GT.csv|GT.tum] [--align] [--output DIR] [--no-plots]
-                   [--format png|pdf|svg]
+                   [--format png|pdf|svg] [--laps-after S] [--min-age S]
 Exit codes: 0 ok, 2 usage, 3 missing or invalid data file.
 """
 
@@ -399,7 +399,7 @@ def plot_lap_consistency(path: str, trajectories: Dict[str, wio.Trajectory],
             continue
         label = (f"{wio.TRAJECTORY_LABELS.get(name, name)} (RMS "
                  f"{metrics.rms(r.distance[ok]):.2f} m)")
-        top.plot(r.time[ok] - t0, r.distance[ok], color=COLORS.get(name), lw=0.9, label=label)
+        top.plot(r.query_time[ok] - t0, r.distance[ok], color=COLORS.get(name), lw=0.9, label=label)
         values = np.sort(r.distance[ok])
         bottom.plot(values, np.arange(1, values.size + 1) / values.size, color=COLORS.get(name),
                     lw=1.3, label=label)
@@ -621,8 +621,8 @@ def plot_closures(path: str, loops: wio.CsvTable, trajectories: Dict[str, wio.Tr
 PLOT_FORMATS = ("png", "pdf", "svg")
 
 
-def write_plots(output: str, gt_path: Optional[str], run_dir: str,
-                fmt: str = "png") -> List[str]:
+def write_plots(output: str, gt_path: Optional[str], run_dir: str, fmt: str = "png",
+                laps_after: float = LAPS_AFTER_S, min_age: float = MIN_AGE_S) -> List[str]:
     """Writes every plot the run's files allow (without ground truth: trajectories, terrain
     map, closures and lap consistency); returns the paths written."""
     truth_full = wio.read_ground_truth(gt_path) if gt_path else None
@@ -648,7 +648,7 @@ def write_plots(output: str, gt_path: Optional[str], run_dir: str,
         written.append(path)
     if truth is None:
         path = os.path.join(output, f"lap_consistency.{fmt}")
-        if plot_lap_consistency(path, trajectories):
+        if plot_lap_consistency(path, trajectories, laps_after, min_age):
             written.append(path)
     return written
 
@@ -672,9 +672,17 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument("--no-plots", action="store_true", help="skip the plots")
     parser.add_argument("--format", choices=PLOT_FORMATS, default="png",
                         help="file format of the plots (default png)")
+    parser.add_argument("--laps-after", type=float, default=LAPS_AFTER_S, metavar="S",
+                        help="without --gt: lap consistency of the poses later than t0 + S "
+                             f"seconds (default {LAPS_AFTER_S:g})")
+    parser.add_argument("--min-age", type=float, default=MIN_AGE_S, metavar="S",
+                        help="without --gt: a lap match must be more than S seconds older "
+                             f"(default {MIN_AGE_S:g})")
     args = parser.parse_args(argv)
     if args.align and not args.gt:
         parser.error("--align needs --gt")
+    if not (args.laps_after >= 0 and args.min_age >= 0):
+        parser.error("--laps-after and --min-age must be >= 0")
     return args
 
 
@@ -684,7 +692,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.gt:
         result = evaluate_run(args.gt, args.run, align=args.align)
     else:
-        result = evaluate_run_without_truth(args.run)
+        result = evaluate_run_without_truth(args.run, args.laps_after, args.min_age)
     if os.path.exists(output) and not os.path.isdir(output):
         raise wio.UsageError(f"--output {output}: exists and is not a folder")
     os.makedirs(output, exist_ok=True)
@@ -693,7 +701,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                           json.dumps(result, indent=2) + "\n")
     written = [os.path.join(output, "metrics.json")]
     if not args.no_plots:
-        written += write_plots(output, args.gt, args.run, args.format)
+        written += write_plots(output, args.gt, args.run, args.format, args.laps_after,
+                               args.min_age)
     print("\nWrote " + ", ".join(written))
     return wio.EXIT_OK
 

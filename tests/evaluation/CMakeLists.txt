@@ -24,7 +24,9 @@ set(_evaluation_tests
     demo_script test_pipeline.DemoScriptTest
     real_data test_real_data
     pipeline test_pipeline.RealPipelineTest
-    wid test_wid)
+    wid test_wid
+    evo_ape test_evo_ape
+    geo test_geo)
 list(LENGTH _evaluation_tests _count)
 math(EXPR _last "${_count} - 1")
 foreach(_i RANGE 0 ${_last} 2)
@@ -44,3 +46,4 @@ endforeach()
 set_tests_properties(evaluation_real_data PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
 set_tests_properties(evaluation_pipeline PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
 set_tests_properties(evaluation_wid PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
+set_tests_properties(evaluation_geo PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")

@@ -135,5 +135,29 @@ class EvaluateWithTumTruthTest(unittest.TestCase):
         self.assertEqual(done.returncode, 2, done.stderr)
 
 
+class EvaluateWithoutTruthTest(EvaluateWithTumTruthTest):
+    def test_plots_in_every_format_without_ground_truth(self):
+        for fmt, magic in (("png", b"\x89PNG"), ("pdf", b"%PDF"), ("svg", b"<?xml")):
+            out = os.path.join(self.dir, fmt)
+            done = run_script("evaluate.py", ["--run", self.run, "--output", out, "--format", fmt,
+                                              "--laps-after", "35", "--min-age", "20"])
+            self.assertEqual(done.returncode, 0, done.stderr)
+            self.assertIn("(no ground truth)", done.stdout)
+            self.assertIn("| smoothed (pose graph) |", done.stdout)
+            for name in ("trajectories", "terrain_map", "closures", "lap_consistency"):
+                with open(os.path.join(out, f"{name}.{fmt}"), "rb") as stream:
+                    self.assertEqual(stream.read(len(magic)), magic, name)
+            self.assertFalse(os.path.exists(os.path.join(out, f"errors.{fmt}")))
+            with open(os.path.join(out, "metrics.json")) as stream:
+                m = json.load(stream)
+            self.assertIsNone(m["ground_truth"])
+            # The fake run's smoothed laps agree better than its DR's.
+            self.assertLess(m["trajectories"]["smoothed"]["rms_m"], m["trajectories"]["dr"]["rms_m"])
+            self.assertEqual(m["closures"]["count"], m["closures"]["used"] + m["closures"]["rejected"]
+                             + m["closures"]["downweighted"])
+        done = run_script("evaluate.py", ["--run", self.run, "--format", "jpg"])
+        self.assertEqual(done.returncode, 2)
+
+
 if __name__ == "__main__":
     unittest.main()

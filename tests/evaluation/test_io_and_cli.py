@@ -231,9 +231,11 @@ class EvaluateCliTest(TempDirTest):
         self.assertIn("run folder not found", done.stderr)
 
     def test_usage_error_exits_2(self):
-        done = run_script("evaluate.py", ["--run", self.dir])
+        # --gt is optional now (runs without ground truth are evaluated by lap consistency);
+        # --run is not.
+        done = run_script("evaluate.py", ["--gt", os.path.join(self.dir, "gt.csv")])
         self.assertEqual(done.returncode, 2)
-        self.assertIn("--gt", done.stderr)
+        self.assertIn("--run", done.stderr)
 
 
 if __name__ == "__main__":

@@ -65,5 +65,39 @@ class RealSeq1Test(unittest.TestCase):
             self.assertAlmostEqual(rms, 2.92, delta=0.01, msg=line)
 
 
+@unittest.skipUnless(HAVE_DATA and os.access(support.EXE, os.X_OK),
+                     f"{SKIP_REASON} or {support.EXE} not built")
+class Seq1PlottedWithoutTruthTest(unittest.TestCase):
+    """The paper's Seq. 1 through `wheelslam run` (config/seq1.yaml) and `evaluate.py --run`
+    without ground truth: the trajectory, terrain-map, closure and lap-consistency figures."""
+
+    def test_seq1_figures_and_lap_consistency(self):
+        import json
+        import shutil
+        import subprocess
+        import tempfile
+        directory = tempfile.mkdtemp(prefix="wheelslam_seq1_plots_")
+        try:
+            run = os.path.join(directory, "run")
+            done = subprocess.run([support.EXE, "run", "--quiet", "--config",
+                                   os.path.join(support.SOURCE_DIR, "config", "seq1.yaml"),
+                                   "--input", DR_FILE, "--output", run, "--seed", "1"],
+                                  capture_output=True, text=True)
+            self.assertEqual(done.returncode, 0, done.stderr)
+            done = run_script("evaluate.py", ["--run", run, "--format", "svg"])
+            self.assertEqual(done.returncode, 0, done.stderr)
+            out = os.path.join(run, "evaluation")
+            for name in ("trajectories", "terrain_map", "closures", "lap_consistency"):
+                with open(os.path.join(out, name + ".svg"), "rb") as stream:
+                    self.assertIn(b"<svg", stream.read(2000), name)
+            with open(os.path.join(out, "metrics.json")) as stream:
+                m = json.load(stream)["trajectories"]
+            # The DR of the first half: 2.92 m (the reference figure); smoothing agrees better.
+            self.assertAlmostEqual(m["dr"]["rms_m"], 2.92, delta=0.01)
+            self.assertLess(m["smoothed"]["rms_m"], m["dr"]["rms_m"])
+        finally:
+            shutil.rmtree(directory, ignore_errors=True)
+
+
 if __name__ == "__main__":
     unittest.main()
