@@ -1,32 +1,99 @@
-# Defaults for any DR file (pass it with --input): the reference front-end parameters, the whole
-# file, the initial heading from row 0 of the file (Wheel-INS and `wheelslam simulate` put the
-# absolute heading there).
+# wheelslam run: every key of the run config with its default, unit and meaning (the values are
+# the reference front-end's Seq. 1 parameters and the back-end's defaults; a test checks that
+# this file lists every key `wheelslam run` reads). Pass the DR file with --input; the initial
+# heading comes from row 0 of the file (Wheel-INS and `wheelslam simulate` put the absolute
+# heading there). Angles people type are in degrees (_deg), everything in files is SI.
 input:
-  path: ""
-  data_fraction: 1.0
-  max_rows: 0                   # 0: no limit
-  initial_heading_deg: file
+  path: ""                      # DR file, relative to this file; --input overrides
+  data_fraction: 1.0            # process the first floor(rows x fraction) rows, (0, 1]
+  max_rows: 0                   # then at most this many rows [rows]; 0: no limit
+  columns: ""                   # a text DR file's column names in order (e.g. time,distance,dphi,roll); "": its header line
+  spacing: check                # rows must be 0.5 m of travel apart (check), or resample them to 0.5 m (resample)
+  initial_heading_deg: file     # initial heading [deg, from north towards east], or file: row 0's heading column
+  # origin:                     # optional: where the local frame sits on the earth (KML/GeoJSON outputs when set)
+  #   latitude_deg: 30.528      # WGS-84 latitude of the start [deg], [-90, 90]; required with origin
+  #   longitude_deg: 114.357    # WGS-84 longitude of the start [deg], [-180, 180]; required with origin
+  #   height_m: 0.0             # ellipsoidal height of the start [m], [-1000, 10000]
+  #   heading_deg: 0.0          # direction of the local north axis, clockwise from true north [deg]
 frontend:
-  seed: 1
-  particles: 100
-  threads: 0                    # 0: one per core (at most 4); results do not depend on it
-  resample_neff_ratio: 0.5
-  reset_weights_after_resampling: false
-  weight_update: reference
+  seed: 1                       # seed of the filter's random draws (the simulator has its own), >= 0
+  particles: 100                # particles N, >= 1
+  threads: 0                    # threads of the particle loop; 0: one per core (at most 4); results do not depend on it
+  resample_neff_ratio: 0.5      # resample when Neff < ratio x N, (0, 1] (Algorithm 1 says 0.75)
+  reset_weights_after_resampling: false  # true: weights 1/N after resampling (the reference keeps them)
+  weight_update: reference      # reference: w *= exp(rms(V) n_above / W); paper: eq. (7)
   motion:
-    distance_std_ratio: 0.05
-    heading_increment_std_deg: 0.05
+    distance_std_ratio: 0.05    # distance noise std as a fraction of the row's distance [-]
+    heading_increment_std_deg: 0.05  # heading-increment noise std per row [deg]
   map:
-    cell_size_m: 1.5
+    cell_size_m: 1.5            # terrain map cell size [m]
   loop:
-    sequence_length: 100
-    window: 5
-    correlation_threshold: 0.4
-    min_count_above: 2
-    revisit_min_interval_s: 30.0
-    max_heading_difference_deg: 30.0
+    sequence_length: 100        # roll samples compared per correlation [rows] (50 m)
+    window: 5                   # correlation window W (N_r) [evaluations]
+    correlation_threshold: 0.4  # C_thr, Pearson correlation [-1, 1]
+    min_count_above: 2          # accepted when more than this many window values exceed C_thr
+    revisit_min_interval_s: 30.0     # a cell is a revisit only this long after its last visit [s]
+    max_heading_difference_deg: 30.0 # heading gate against the cell's entry heading [deg]
   random:
-    replay_normals: ""
-    replay_uniforms: ""
+    replay_normals: ""          # the reference's normal draws from a file (exact comparisons; with replay_uniforms)
+    replay_uniforms: ""         # the reference's uniform draws from a file (with replay_normals)
 backend:
-  enabled: true
+  enabled: true                 # run the pose-graph back-end (trajectory_smoothed.tum, smoothed_ columns)
+  keyframe_spacing_rows: 80     # rows between graph nodes in the re-solves [rows], >= 1
+  final_keyframe_spacing_rows: 20  # rows between graph nodes in the final solve [rows], >= 1
+  solve_every_update: true      # re-solve after every row that changes the closures; false: only at the end
+  fuse_loops: true              # one factor per node pair
+  compute_covariance: false     # per-pose marginal covariance after the final solve (covariance_smoothed.csv)
+  odometry:
+    min_distance_std_m: 0.01    # floor of the per-row distance std [m]
+    min_heading_increment_std_deg: 0.02  # floor of the per-row heading std [deg]
+    lateral_std_m: 0.002        # lateral std per row [m]
+    heading_scale_std_ratio: 0.0  # extra heading std per row, ratio x |dphi| [-]
+    distance_std_ratio: frontend  # odometry distance std per row as ratio x d [-]; frontend: frontend.motion's
+    heading_increment_std_deg: frontend  # odometry heading std per row [deg]; frontend: frontend.motion's
+  constraint:
+    model: revisit              # closure-to-constraint model: revisit or closure (the keys below model are closure's)
+    sequence_length: 100        # roll rows compared by the refinement [rows], >= 3
+    max_lag_rows: 0             # lag search of the refinement [rows]; 0: off
+    subsample: true             # parabolic sub-row peak in the refinement
+    pairs: 2                    # row pairs per closure across the matched profiles, >= 1
+    pair_spacing_rows: 90       # spacing of the pairs [rows]
+    along_track_std_m: 0.6      # along-track std of a closure [m]
+    cross_track_std_m: 0.75     # cross-track std of a closure [m]
+    heading_std_deg: 2.0        # relative heading std of a closure [deg]
+    split_information: true     # each pair gets 1/pairs of the information
+  revisit:
+    max_gap_rows: 12            # a closure further after a revisit's last starts a new one [rows]
+    max_offset_jump_rows: 10    # largest change of i - k within one revisit [rows]
+    lag_fraction: 0.02          # offset search +- this fraction of the distance between the passes [-]
+    min_lag_rows: 12            # lower bound of the search half-width [rows]
+    max_lag_rows: 80            # upper bound of the search half-width [rows]
+    profile_margin_rows: 60     # rows before the revisit compared too [rows]
+    sample_spacing_rows: 40     # one constraint every this many rows of a revisit [rows]
+    curvature_smoothing_rows: 5 # box filter of the heading increments [rows]
+    curvature_clamp_deg: 3.0000000000000004  # clamp of the compared curvature [deg/row] (3 deg as the code's default reads back)
+    lag_std_scale: 3.0          # calibration of the offset std [-]
+    fallback_along_std_m: 10.0  # along std where the profiles do not locate the offset [m]
+    min_along_std_m: 0.05       # floor of the along std [m]
+    cross_track_std_m: 0.4      # cross-track std between two passes [m]
+    heading_std_deg: 0.3        # heading std between two passes [deg]
+    min_roll_correlation: 0.5   # below: the revisit is inconsistent [-1, 1]
+    max_curvature_rms_deg: 0.5  # above: the revisit is inconsistent [deg/row]
+  robust:
+    loss: dcs                   # loss on loop constraints: none, huber, cauchy, dcs
+    scale: 7.81                 # DCS Phi (on r^T r); Huber/Cauchy a (on |r|)
+    graduated: true             # graduated non-convexity for dcs and cauchy
+    gnc_quantile: 0.5           # quantile of the initial loop r^T r the first stage admits, (0, 1]
+    gnc_factor: 4.0             # divisor of the widening per stage, > 1
+    gnc_stage_iterations: 5     # iterations per intermediate stage, >= 1
+    reject_outliers: true       # chi-square gate after the robust solve
+    rejection_chi2: 16.27       # the gate on r^T r (99.9 %, 3 dof)
+    max_rejection_rounds: 4     # solve-and-reject rounds per solve, >= 1
+  solver:
+    max_iterations: 100         # Levenberg-Marquardt iterations of the final solve
+    incremental_max_iterations: 10  # iterations of each re-solve during the run
+    incremental_function_tolerance: 0.001  # cost-decrease tolerance of each re-solve [-]
+    function_tolerance: 1e-06   # Ceres's relative cost-decrease tolerance [-]
+    gradient_tolerance: 1e-10   # Ceres's gradient tolerance [-]
+    parameter_tolerance: 1e-08  # Ceres's step tolerance [-]
+    num_threads: 1              # Jacobian evaluation threads, >= 1

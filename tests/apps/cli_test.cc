@@ -8,11 +8,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "tests/common/read_csv.h"
 
@@ -259,6 +261,59 @@ TEST_F(CliTest, EveryShippedConfigLoads) {
     EXPECT_EQ(r.exit_code, 0) << entry.path() << "\n" << r.err;
   }
   EXPECT_GE(configs, 2);
+}
+
+// Dotted leaf keys of a YAML map.
+void LeafKeys(const YAML::Node& node, const std::string& prefix, std::set<std::string>* keys) {
+  for (const auto& kv : node) {
+    const std::string key = prefix + kv.first.as<std::string>();
+    if (kv.second.IsMap()) {
+      LeafKeys(kv.second, key + ".", keys);
+    } else {
+      keys->insert(key);
+    }
+  }
+}
+
+// config/default.yaml lists every key `run` reads (the effective config of a run on it holds
+// the keys read, defaults included), each with a one-line comment; the optional input.origin
+// keys are listed commented out.
+TEST_F(CliTest, DefaultConfigListsEveryKeyWithAComment) {
+  const fs::path file = fs::path(WHEELSLAM_SOURCE_DIR) / "config" / "default.yaml";
+  const Result r = RunCli("run --quiet --config " + file.string() + " --input " + Path("good.bin") +
+                          " --particles 5 --output " + Path("default"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::set<std::string> listed, read;
+  LeafKeys(YAML::LoadFile(file.string()), "", &listed);
+  LeafKeys(YAML::LoadFile((dir_ / "default" / "config_effective.yaml").string()), "", &read);
+  EXPECT_EQ(listed, read);
+  EXPECT_GE(listed.size(), 77u);  // input 6, frontend 17, backend 54
+  std::ifstream in(file);
+  std::string line;
+  int keys = 0;
+  while (std::getline(in, line)) {
+    const size_t colon = line.find(':');
+    if (line.empty() || line.find_first_not_of(' ') == line.find('#') || colon == std::string::npos) continue;
+    const std::string value = line.substr(colon + 1);
+    if (value.find_first_not_of(' ') == std::string::npos) continue;  // a section
+    ++keys;
+    EXPECT_NE(value.find(" # "), std::string::npos) << "no comment: " << line;
+  }
+  EXPECT_EQ(keys, static_cast<int>(listed.size()));
+  // The commented-out origin is a valid section once uncommented.
+  std::string text = Slurp(file);
+  ASSERT_NE(text.find("\n  # origin:"), std::string::npos);
+  text.replace(text.find("\n  # origin:"), 12, "\n  origin:");
+  for (const char* key : {"latitude_deg:", "longitude_deg:", "height_m:", "heading_deg:"}) {
+    const size_t at = text.find(std::string("  #   ") + key);
+    ASSERT_NE(at, std::string::npos) << key;
+    text.replace(at, 6, "    ");
+  }
+  Write("origin.yaml", text);
+  const Result o = RunCli("run --quiet --config " + Path("origin.yaml") + " --input " +
+                          Path("good.bin") + " --particles 5 --output " + Path("origin"));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_TRUE(fs::exists(dir_ / "origin" / "trajectories.kml"));
 }
 
 using wheelslam::testing::ReadCsv;
