@@ -13,9 +13,20 @@ and heading RMSE, mean and sample standard deviation over the seeds) and writes:
   OUT/rmse_boxplot.png  position (and heading) RMSE per particle count, whiskers at min / max
   OUT/seed_SSS/sim/, OUT/seed_SSS/particles_PPPP/ (run folders, each with evaluation/metrics.json)
 
+Runs go to a local process pool (--jobs processes) by default, or with --scheduler ADDRESS to
+a Dask cluster the user started (dask.distributed, Debian's python3-distributed; e.g.
+`dask scheduler` on one machine and `dask worker ADDRESS` on each). The workers must see the
+same paths as this script (a shared file system holding the executable, the config and
+--output); each task puts this folder on the worker's sys.path itself. The results do not
+depend on where the runs ran: every run is a deterministic program of its seeds, so its files
+and metrics are the same bits. The one exception is the oracle floor of simulated runs
+(oracle.py, a least-squares solve in Python): its last digits (1e-12 relative measured) follow
+the process's BLAS threads and memory layout; the printed table and results.csv are the same.
+
 Usage: montecarlo.py --scenario NAME --seeds N [--particles 100,500,1000,2000] [--jobs 2]
-                     [--exe build/wheelslam] [--config config/default.yaml] [--set K=V]...
-                     [--sim-set K=V]... [--first-seed 1] [--output DIR] [--resume] [--plots]
+                     [--scheduler ADDRESS] [--exe build/wheelslam] [--config config/default.yaml]
+                     [--set K=V]... [--sim-set K=V]... [--first-seed 1] [--output DIR]
+                     [--resume] [--plots]
 Exit codes: 0 ok, 1 some simulation or run failed, 2 usage (or a run's usage/config error,
 which stops the remaining runs), 3 invalid data file.
 """
@@ -134,6 +145,50 @@ def run_task(exe: str, config: str, seed: int, particles: int, sim_dir: str, run
         except (OSError, ValueError):
             pass
     return record
+
+
+EVALUATION_DIR = os.path.dirname(os.path.abspath(__file__))
+
+
+def remote_task(evaluation_dir: str, name: str, *args):
+    """A task as a Dask worker runs it: this folder on sys.path, then montecarlo.<name>(*args).
+    Module-level and free of this module's globals, so it unpickles on a worker that has never
+    imported montecarlo (cloudpickle sends it by value when montecarlo runs as __main__)."""
+    import importlib
+    import sys as worker_sys
+    if evaluation_dir not in worker_sys.path:
+        worker_sys.path.insert(0, evaluation_dir)
+    module = importlib.import_module("montecarlo")
+    return getattr(module, name)(*args)
+
+
+class _DaskPool:
+    """A concurrent.futures-style pool on a Dask cluster: submit(fn, *args) runs
+    remote_task(EVALUATION_DIR, fn.__name__, *args) there; the futures are concurrent.futures
+    ones (distributed's ClientExecutor), so futures.wait works unchanged."""
+
+    def __init__(self, address: str):
+        try:
+            import distributed
+        except ImportError:
+            raise wio.UsageError("--scheduler needs dask.distributed (Debian package "
+                                 "python3-distributed; scripts/setup.sh installs it)") from None
+        try:
+            self.client = distributed.Client(address, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as error:
+            raise wio.UsageError(f"--scheduler {address}: cannot connect: {error}") from None
+        self.executor = self.client.get_executor(pure=False)
+
+    def submit(self, fn, *args):
+        return self.executor.submit(remote_task, EVALUATION_DIR, fn.__name__, *args)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.executor.shutdown(wait=True)
+        self.client.close()
+        return False
 
 
 def _mean_std(values: Sequence[float]) -> Dict[str, Optional[float]]:
@@ -311,6 +366,10 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument("--particles", default="100,500,1000,2000", metavar="P1,P2,...",
                         help="particle counts (default 100,500,1000,2000)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run on the Dask cluster of this scheduler (e.g. "
+                             "tcp://host:8786) instead of --jobs local processes; the workers "
+                             "must see the same paths")
     parser.add_argument("--sim-exe", default=None,
                         help="program that simulates (default: --exe); e.g. a newer build "
                              "whose scenarios an older --exe cannot read")
@@ -357,9 +416,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     failures: List[str] = []
     started = time.monotonic()
     print(f"Monte-Carlo '{args.scenario}': seeds {seeds[0]}..{seeds[-1]}, particles "
-          f"{','.join(map(str, args.particle_counts))}, {args.jobs} jobs -> {output}",
-          file=sys.stderr)
-    with futures.ProcessPoolExecutor(max_workers=args.jobs) as pool:
+          f"{','.join(map(str, args.particle_counts))}, "
+          f"{'Dask cluster ' + args.scheduler if args.scheduler else str(args.jobs) + ' jobs'} "
+          f"-> {output}", file=sys.stderr)
+    pool_context = _DaskPool(args.scheduler) if args.scheduler else \
+        futures.ProcessPoolExecutor(max_workers=args.jobs)
+    with pool_context as pool:
         pending = set()
         aborted = False
         for seed in seeds:

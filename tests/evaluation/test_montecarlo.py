@@ -162,5 +162,102 @@ class MonteCarloEndToEndTest(unittest.TestCase):
             self.assertEqual(len(done.stderr.strip().splitlines()[-1:]), 1)
 
 
+try:
+    import distributed
+    HAVE_DISTRIBUTED = True
+except ImportError:  # scripts/setup.sh installs python3-distributed, so CI runs this
+    HAVE_DISTRIBUTED = False
+
+
+def rmse_table(stdout):
+    """The RMSE table montecarlo.py prints (without the counts and wall times after it)."""
+    return stdout.split("Mean over the seeds of the run's counts")[0]
+
+
+def without_wall_times(path):
+    with open(path) as stream:
+        rows = list(csv.DictReader(stream))
+    for row in rows:
+        row.pop("run_wall_time_s")
+    return rows
+
+
+@unittest.skipUnless(HAVE_DISTRIBUTED, "dask.distributed absent (Debian python3-distributed; "
+                                       "scripts/setup.sh installs it)")
+class DaskClusterTest(unittest.TestCase):
+    """--scheduler on a local two-worker cluster gives the same table and results as the local
+    process pool (the stand-in executable always, the real build when it exists)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                               dashboard_address=None)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.cluster.close()
+
+    def setUp(self):
+        self.dir = tempfile.mkdtemp(prefix="wheelslam_mc_dask_")
+
+    def tearDown(self):
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+    def compare(self, exe, config, particles, extra=()):
+        common = ["--scenario", "default", "--exe", exe, "--config", config, "--seeds", "2",
+                  "--particles", particles, *extra]
+        local = run_script("montecarlo.py", common + ["--output", os.path.join(self.dir, "local"),
+                                                      "--jobs", "2"])
+        self.assertEqual(local.returncode, 0, local.stderr)
+        dask = run_script("montecarlo.py", common + ["--output", os.path.join(self.dir, "dask"),
+                                                     "--scheduler", self.cluster.scheduler_address])
+        self.assertEqual(dask.returncode, 0, dask.stderr)
+        self.assertIn("Dask cluster tcp://", dask.stderr)
+        self.assertIn("| particles | runs |", rmse_table(local.stdout))
+        self.assertEqual(rmse_table(dask.stdout), rmse_table(local.stdout))
+        self.assertEqual(without_wall_times(os.path.join(self.dir, "dask", "results.csv")),
+                         without_wall_times(os.path.join(self.dir, "local", "results.csv")))
+        with open(os.path.join(self.dir, "local", "results.json")) as a, \
+                open(os.path.join(self.dir, "dask", "results.json")) as b:
+            local_json, dask_json = json.load(a), json.load(b)
+            self.maxDiff = None
+            self.assertEqual(set(local_json["aggregate"]), set(dask_json["aggregate"]))
+            for p, row in local_json["aggregate"].items():
+                self.assertEqual(set(row), set(dask_json["aggregate"][p]))
+                for name, metrics_ in row.items():
+                    other = dask_json["aggregate"][p][name]
+                    if name != "oracle":  # the program's own outputs: the same bits
+                        self.assertEqual(metrics_, other, (p, name))
+                        continue
+                    # oracle.py's Python least squares: its last digits follow the process's
+                    # BLAS threads and memory layout (1e-12 relative measured).
+                    for key, stats in metrics_.items():
+                        for stat, value in stats.items():
+                            self.assertAlmostEqual(value, other[key][stat],
+                                                   delta=1e-8 * max(1.0, abs(value)))
+        # The runs really ran on the cluster's workers: their logs are in the dask folder.
+        self.assertTrue(os.path.exists(os.path.join(self.dir, "dask", "seed_002",
+                                                    "particles_" + particles.split(",")[-1].zfill(4),
+                                                    "evaluation", "metrics.json")))
+
+    def test_same_results_as_the_local_pool_with_the_stand_in(self):
+        config = os.path.join(self.dir, "config.yaml")
+        with open(config, "w") as out:
+            out.write("frontend:\n  particles: 100\n")
+        self.compare(FAKE_EXE, config, "100,400")
+
+    @unittest.skipUnless(os.access(support.EXE, os.X_OK), f"{support.EXE} not built")
+    def test_same_results_as_the_local_pool_with_the_real_program(self):
+        self.compare(support.EXE, os.path.join(support.SOURCE_DIR, "config", "default.yaml"),
+                     "20,40", ("--sim-set", "plan.laps=2"))
+
+    def test_unreachable_scheduler_is_a_usage_error(self):
+        done = run_script("montecarlo.py", ["--scenario", "default", "--exe", FAKE_EXE,
+                                            "--seeds", "1", "--output", os.path.join(self.dir, "x"),
+                                            "--scheduler", "tcp://127.0.0.1:9"])
+        self.assertEqual(done.returncode, 2, done.stderr)
+        self.assertIn("--scheduler tcp://127.0.0.1:9: cannot connect", done.stderr)
+
+
 if __name__ == "__main__":
     unittest.main()
