@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -48,12 +49,12 @@ class SimulateCliTest : public ::testing::Test {
   fs::path dir_;
 };
 
-TEST_F(SimulateCliTest, WritesTheThreeFilesSameSeedSameBytes) {
+TEST_F(SimulateCliTest, WritesTheFourFilesSameSeedSameBytes) {
   const fs::path a = dir_ / "a", b = dir_ / "b", c = dir_ / "c";
   ASSERT_EQ(Run("--scenario default --output " + a.string() + " --seed 4"), 0);
   ASSERT_EQ(Run("--scenario default --output " + b.string() + " --seed 4"), 0);
   ASSERT_EQ(Run("--scenario default --output " + c.string() + " --seed 5"), 0);
-  for (const char* f : {"dr.bin", "ground_truth.csv", "scenario_effective.yaml"}) {
+  for (const char* f : {"dr.bin", "ground_truth.csv", "ground_truth.tum", "scenario_effective.yaml"}) {
     ASSERT_TRUE(fs::exists(a / f)) << f;
     EXPECT_EQ(Slurp(a / f), Slurp(b / f)) << f;
   }
@@ -62,8 +63,41 @@ TEST_F(SimulateCliTest, WritesTheThreeFilesSameSeedSameBytes) {
   EXPECT_EQ(gt.substr(0, gt.find('\n')), "time,north,east,heading,bank,row");
   const size_t rows = std::count(gt.begin(), gt.end(), '\n') - 1;
   EXPECT_EQ(rows * 32, fs::file_size(a / "dr.bin"));
-  // Only the three files: no temporary left behind.
-  EXPECT_EQ(std::distance(fs::directory_iterator(a), fs::directory_iterator()), 3);
+  // ground_truth.tum: one pose per truth row, ENU (x = east = the CSV's third column).
+  const std::string tum = Slurp(a / "ground_truth.tum");
+  EXPECT_EQ(static_cast<size_t>(std::count(tum.begin(), tum.end(), '\n')), rows + 1);
+  const std::string second_csv = gt.substr(gt.find('\n', gt.find('\n') + 1) + 1);
+  const std::string second_tum = tum.substr(tum.find('\n', tum.find('\n') + 1) + 1);
+  std::istringstream csv_fields(second_csv.substr(0, second_csv.find('\n')));
+  double t = 0, north = 0, east = 0;
+  char comma;
+  csv_fields >> t >> comma >> north >> comma >> east;
+  std::istringstream tum_fields(second_tum);
+  double tt = 0, x = 0, y = 0;
+  tum_fields >> tt >> x >> y;
+  EXPECT_NEAR(tt, t, 1e-6);
+  EXPECT_NEAR(x, east, 1e-6);
+  EXPECT_NEAR(y, north, 1e-6);
+  EXPECT_GT(std::abs(east - north), 1e-3);
+  // Only the four files: no temporary left behind.
+  EXPECT_EQ(std::distance(fs::directory_iterator(a), fs::directory_iterator()), 4);
+  // With an origin: the ground truth on the earth too, the same bytes again, and the origin in
+  // the effective scenario (which reproduces it).
+  const std::string origin = " --set origin.latitude_deg=48.1 --set origin.longitude_deg=11.6";
+  ASSERT_EQ(Run("--scenario default --output " + (dir_ / "g1").string() + " --seed 4" + origin), 0);
+  ASSERT_EQ(Run("--scenario " + (dir_ / "g1" / "scenario_effective.yaml").string() + " --output " +
+                (dir_ / "g2").string()),
+            0);
+  for (const char* f : {"ground_truth.kml", "ground_truth.geojson", "dr.bin"}) {
+    EXPECT_EQ(Slurp(dir_ / "g1" / f), Slurp(dir_ / "g2" / f)) << f;
+  }
+  EXPECT_EQ(Slurp(dir_ / "g1" / "dr.bin"), Slurp(a / "dr.bin"));
+  EXPECT_NE(Slurp(dir_ / "g1" / "ground_truth.geojson").find("[11.600000000,48.100000000,0.000]"),
+            std::string::npos);
+  EXPECT_NE(Run("--scenario default --output " + (dir_ / "g3").string() +
+                " --set origin.latitude_deg=91 --set origin.longitude_deg=11.6"),
+            0);
+  EXPECT_FALSE(fs::exists(dir_ / "g3"));
 }
 
 TEST_F(SimulateCliTest, EffectiveScenarioIsLoadableAndReproducesTheRun) {
