@@ -12,8 +12,9 @@ Inputs, one of:
   RUN_DIR                 every trajectory of a `wheelslam run` folder (dr, filter, best, smoothed)
   --trajectory FILE       a TUM file, a time,north,east,heading CSV or a trajectories.csv
                           (repeatable)
-  --dr FILE               a DR file (binary or text), integrated as interfaces.md describes
-                          (with --data-fraction and --initial-heading-deg)
+  --dr FILE               a DR file (binary or text, columns by header name or --columns),
+                          integrated as interfaces.md describes (with --data-fraction and
+                          --initial-heading-deg)
 
 Usage: lap_consistency.py [RUN_DIR] [--trajectory FILE]... [--dr FILE] [--laps-after 160]
                           [--min-age 60] [--max-heading-diff 30] [--json FILE]
@@ -71,6 +72,9 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
                         help="a .tum file or a CSV (time,north,east,heading or "
                              "trajectories.csv); repeatable")
     parser.add_argument("--dr", metavar="FILE", help="a DR file to integrate (binary or text)")
+    parser.add_argument("--columns", metavar="LIST",
+                        help="with --dr: a text DR file's column names in file order, e.g. "
+                             "time,distance,dphi,roll (default: its header line)")
     parser.add_argument("--data-fraction", type=float, default=1.0,
                         help="with --dr: fraction of the rows to use (default 1.0; 0.5 for "
                              "the paper's Seq. 1)")
@@ -112,7 +116,8 @@ def load(args: argparse.Namespace) -> Dict[str, wio.Trajectory]:
         for name, trajectory in wio.read_trajectory_file(path).items():
             add(name, trajectory)
     if args.dr:
-        rows = wio.read_dr_file(args.dr)
+        rows = wio.read_dr_file(args.dr, args.columns.replace(" ", ",").split(",")
+                                if args.columns else None)
         count = wio.data_fraction_rows(rows.shape[0], args.data_fraction)
         if str(args.initial_heading_deg).lower() == "file":
             heading = None

@@ -428,13 +428,28 @@ def is_text_dr_file(path: str) -> bool:
     return control * 10 <= len(sample)
 
 
-def read_dr_file(path: str) -> np.ndarray:
+def read_dr_file(path: str, columns: Optional[Sequence[str]] = None) -> np.ndarray:
     """Reads a DR file into an (n, 4) array: time, distance increment, heading increment, roll.
 
     The format is told from the content (is_text_dr_file): binary (little-endian float64, 4 per
     row) or text (comma, semicolon, tab or space separated) with a header line naming the
-    columns (DR_COLUMN_ALIASES, units converted to SI; other columns ignored).
+    columns (DR_COLUMN_ALIASES, units converted to SI; other columns ignored), or `columns`
+    naming them in file order ("-" to skip one; a header line is then skipped), as the
+    program's --columns.
     """
+    given: Optional[List[Optional[tuple]]] = None
+    if columns:
+        given = []
+        for name in columns:
+            column = None if name.strip() in ("-", "skip") else dr_column(name, "--columns")
+            if column is None and name.strip() not in ("-", "skip"):
+                raise UsageError(f"--columns: unknown column name '{name}' (time, distance, "
+                                 f"heading_increment, roll or an alias, '-' to skip)")
+            given.append(column)
+        roles = [c[0] for c in given if c]
+        for role in DR_ROLES:
+            if roles.count(role) != 1:
+                raise UsageError(f"--columns {','.join(columns)}: needs one {role} column")
     _check_readable(path)
     if is_text_dr_file(path):
         rows: List[List[float]] = []
@@ -449,6 +464,10 @@ def read_dr_file(path: str) -> np.ndarray:
                     separator = next((c for c in ",;\t" if c in text), None) or " "
                 fields = [f.strip() for f in (text.split() if separator == " "
                                               else text.split(separator))]
+                if columns is None and given is not None:
+                    columns = given
+                    if not any(_is_number(f) for f in fields):
+                        continue  # a header line: the given names win
                 if columns is None:
                     if any(_is_number(f) for f in fields):
                         raise DataFileError(f"{path}: line {line_number}: no header line naming "

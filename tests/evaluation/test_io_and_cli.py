@@ -2,6 +2,7 @@
 """Readers and command lines: missing columns and bad fields get one clear line and exit 3."""
 
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -170,6 +171,53 @@ class ReaderTest(TempDirTest):
         self.assertLess(np.max(np.hypot(integrated.north - truth["north"],
                                         integrated.east - truth["east"])), 0.05)
         self.assertAlmostEqual(integrated.heading[0], truth["heading"][0], places=12)
+
+    def test_text_dr_columns_by_header_name_and_format_by_content(self):
+        self.make_fake()
+        dr = wio.read_dr_file(self.path("sim", "dr.bin"))
+        # Swapped columns, a unit in degrees, an extra column, tab separated, named .dat.
+        with open(self.path("swapped.dat"), "w") as out:
+            out.write("roll [deg]\tspeed\tTime\tdphi\tDistance_m\n")
+            for r in dr:
+                out.write(f"{math.degrees(r[3])!r}\t1\t{r[0]!r}\t{r[2]!r}\t{r[1]!r}\n")
+        text = wio.read_dr_file(self.path("swapped.dat"))
+        np.testing.assert_array_equal(text[:, :3], dr[:, :3])
+        np.testing.assert_allclose(text[:, 3], dr[:, 3], rtol=0, atol=1e-15)
+        # Without a header, the names given (as lap_consistency.py --columns does).
+        with open(self.path("bare.txt"), "w") as out:
+            for r in dr:
+                out.write(f"{r[2]!r} {r[0]!r} {r[1]!r} {r[3]!r}\n")
+        np.testing.assert_array_equal(
+            wio.read_dr_file(self.path("bare.txt"), ["dphi", "t", "d", "roll"]), dr)
+        with self.assertRaises(wio.UsageError):
+            wio.read_dr_file(self.path("bare.txt"), ["dphi", "t", "d"])
+        done = run_script("lap_consistency.py", ["--dr", self.path("bare.txt"), "--columns",
+                                                 "dphi,t,d,roll"])
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn("| dr (integrated) |", done.stdout)
+        # Binary named .csv is binary.
+        shutil.copy(self.path("sim", "dr.bin"), self.path("binary.csv"))
+        np.testing.assert_array_equal(wio.read_dr_file(self.path("binary.csv")), dr)
+        for name, content, message in (
+                ("bare.csv", "0,0,0.2,0\n", "no header line"),
+                ("twice.csv", "time,d,dphi,roll,bank\n0,0,0,0,0\n", "more than one roll"),
+                ("none.csv", "time,d,speed,roll\n0,0,0,0\n", "no heading_increment column"),
+                ("km.csv", "time,distance [km],dphi,roll\n0,0,0,0\n", "unit 'km'")):
+            with open(self.path(name), "w") as out:
+                out.write(content)
+            with self.assertRaises(wio.DataFileError) as caught:
+                wio.read_dr_file(self.path(name))
+            self.assertIn(message, str(caught.exception))
+
+    def test_tum_is_enu(self):
+        # Heading east (pi/2) at 3 m north, 4 m east: x = 4, y = 3, yaw 0.
+        with open(self.path("enu.tum"), "w") as out:
+            out.write("0 4 3 0 0 0 0 1\n1 4 3 0 0 0 0.7071067811865476 0.7071067811865476\n")
+        t = wio.read_tum(self.path("enu.tum"))
+        self.assertEqual((t.north[0], t.east[0]), (3.0, 4.0))
+        self.assertAlmostEqual(t.heading[0], math.pi / 2, places=12)
+        self.assertAlmostEqual(t.heading[1], 0.0, places=12)  # yaw 90 deg: north
+        self.assertEqual(wio.tum_text(t).splitlines()[1].split()[1:3], ["4.000000000", "3.000000000"])
 
     def test_data_fraction_rows(self):
         self.assertEqual(wio.data_fraction_rows(11697, 0.5), 5848)
