@@ -192,7 +192,7 @@ bool ParseColumn(const std::string& raw, bool strict, Column* column, std::strin
 }
 
 // The file's separator, from its first content line: ',' or ';' when present, else a tab, else
-// runs of spaces.
+// runs of blanks. (Data lines of a tab-separated file split on any blanks: see ReadText.)
 char DetectSeparator(const std::string& line) {
   if (line.find(',') != std::string::npos) return ',';
   if (line.find(';') != std::string::npos) return ';';
@@ -271,7 +271,9 @@ DrSequence ReadText(const std::string& path, const DrReadOptions& options) {
     if (trimmed.empty() || trimmed[0] == '#') continue;
     const bool first = separator == 0;
     if (first) separator = DetectSeparator(trimmed);
-    std::vector<std::string> fields = SplitFields(line, separator);
+    // A tab-separated header may hold names with spaces ("time [s]"); numbers never do, so
+    // data lines of a tab or space separated file split on any run of blanks (mixed too).
+    std::vector<std::string> fields = SplitFields(line, first || separator != '\t' ? separator : ' ');
     const std::string where = path + ": line " + std::to_string(line_number) + " (row " +
                               std::to_string(seq.rows.size()) + ")";
     if (first) {
@@ -293,6 +295,7 @@ DrSequence ReadText(const std::string& path, const DrReadOptions& options) {
                         "heading_increment, roll); add one, or name them with --columns / "
                         "input.columns");
       }
+      if (separator == '\t') fields = SplitFields(line, ' ');  // a data line after all
     }
     if (fields.size() != columns.size()) {
       throw DataError(where + ": expected " + std::to_string(columns.size()) + " columns (" +

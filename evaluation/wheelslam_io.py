@@ -462,8 +462,10 @@ def read_dr_file(path: str, columns: Optional[Sequence[str]] = None) -> np.ndarr
                     continue
                 if separator is None:
                     separator = next((c for c in ",;\t" if c in text), None) or " "
-                fields = [f.strip() for f in (text.split() if separator == " "
-                                              else text.split(separator))]
+                # Names may hold spaces in a tab-separated header; numbers never do: data
+                # lines of a tab or space separated file split on any blanks.
+                blank = separator == " " or (separator == "\t" and columns is not None)
+                fields = [f.strip() for f in (text.split() if blank else text.split(separator))]
                 if columns is None and given is not None:
                     columns = given
                     if not any(_is_number(f) for f in fields):

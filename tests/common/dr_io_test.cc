@@ -128,6 +128,12 @@ TEST_F(DrIoTest, TextColumnsAreFoundByHeaderNames) {
     EXPECT_NEAR(deg[i].heading_increment, rows[i].heading_increment, 1e-15) << i;
     EXPECT_NEAR(deg[i].roll, rows[i].roll, 1e-15) << i;
   }
+  // Tab-separated names with spaces; data lines with tabs and spaces mixed.
+  const std::vector<DrRow> mixed = ReadDrFile(WriteFile(
+      "mixed.tsv", "# a comment\ntime [s]\td [m]\tdphi [rad]\troll\n10.0 0.0\t0.2 -0.02\n10.1\t0.5 0.0  -0.02\n")).rows;
+  ASSERT_EQ(mixed.size(), 2u);
+  EXPECT_EQ(mixed[1].time, 10.1);
+  EXPECT_EQ(mixed[1].distance, 0.5);
   // Time in ms.
   const std::vector<DrRow> ms = ReadDrFile(WriteFile("ms.csv", "time_ms,d,dphi,roll\n10000,0,0.2,0\n10100,0.5,0,0\n")).rows;
   EXPECT_DOUBLE_EQ(ms[1].time, 10.1);
