@@ -1,5 +1,6 @@
 // Shared by the two DR reader targets: the input goes through a file (ReadDrFile is the API the
-// program uses; its format follows the file name), in /dev/shm when it exists.
+// program uses; it tells the format from the content, so the two targets reach both readers),
+// in /dev/shm when it exists.
 #pragma once
 
 #include <unistd.h>

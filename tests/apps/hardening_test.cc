@@ -425,10 +425,14 @@ TEST_F(HardeningTest, KilledAtAnyPointOfTheWritePhaseNeverLeavesAMix) {
   fs::create_directories(dir_ / "p");
   const int run_points = KillAtEveryPoint(
       this, cli, Run("--set backend.enabled=false --seed 9"),
-      Run("--trace --set backend.compute_covariance=true"), dir_ / "r" / "out", dir_ / "r_scratch");
-  const int simulate_points =
-      KillAtEveryPoint(this, cli, "simulate --scenario default --seed 1",
-                       "simulate --scenario default --seed 2", dir_ / "s" / "out", dir_ / "s_scratch");
+      Run("--trace --set backend.compute_covariance=true --set input.origin.latitude_deg=30.5 "
+          "--set input.origin.longitude_deg=114.3"),
+      dir_ / "r" / "out", dir_ / "r_scratch");
+  const int simulate_points = KillAtEveryPoint(
+      this, cli, "simulate --scenario default --seed 1",
+      "simulate --scenario default --seed 2 --set origin.latitude_deg=30.5 --set "
+      "origin.longitude_deg=114.3",
+      dir_ / "s" / "out", dir_ / "s_scratch");
   const std::string g2o = "posegraph --quiet --input " + Path("square.g2o");
   const int posegraph_points = KillAtEveryPoint(this, cli, g2o + " --loss none", g2o + " --loss huber --max-iterations 1",
                                                 dir_ / "p" / "o.g2o", dir_ / "p_scratch.g2o");
