@@ -32,3 +32,8 @@ vehicle:
   stops_per_km: 0.3
 errors:
   heading_drift_deg_per_100m: -0.10
+# The route on the earth: the KML's first point is the start, so ground_truth.kml /
+# .geojson lie on the recorded route (local north is true north, as in the KML import).
+origin:
+  latitude_deg: 30.550794043
+  longitude_deg: 114.377949886

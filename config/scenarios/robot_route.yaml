@@ -44,3 +44,8 @@ errors:
   heading_drift_deg_per_100m: -0.2
   heading_bias_std_deg_per_100m: 0.3
   heading_bias_correlation_m: 100
+# The route on the earth: the KML's first point is the start, so ground_truth.kml /
+# .geojson lie on the recorded route (local north is true north, as in the KML import).
+origin:
+  latitude_deg: 30.550732877
+  longitude_deg: 114.377918386
