@@ -97,7 +97,6 @@ int RunSimulate(const SimulateArgs& args) {
   const simulation::Scenario scenario =
       ReadScenario(&config, std::filesystem::path(path).stem().string());
   const simulation::ImuSynthesisOptions imu_options = ReadImuSynthesisOptions(&config);
-  const std::optional<common::GeoOrigin> origin = ReadGeoOrigin(config, "origin");
   config.CheckAllKeysUsed();
 
   // Size before any work. The route is sampled every 5 cm, 2.3 KB per metre driven measured
@@ -137,9 +136,9 @@ int RunSimulate(const SimulateArgs& args) {
     common::WriteTum(tum, truth);
     output.Write("ground_truth.tum", tum.str());
   }
-  if (origin) {  // the ground truth on the earth: ground_truth.kml, ground_truth.geojson
+  if (scenario.origin) {  // the ground truth on the earth: ground_truth.kml, ground_truth.geojson
     WriteGeoFiles(&output, "ground_truth", "wheelslam simulate: " + scenario.name + " ground truth",
-                  *origin, {{"ground truth", &truth, TrackColor("truth")}}, {});
+                  *scenario.origin, {{"ground truth", &truth, TrackColor("truth")}}, {});
   }
   output.Write(
       "scenario_effective.yaml",

@@ -4,6 +4,7 @@
 #include <limits>
 #include <sstream>
 
+#include "apps/geo_options.h"
 #include "common/error.h"
 #include "simulation/kml_route.h"
 
@@ -236,6 +237,8 @@ Scenario ReadScenario(common::Config* c, const std::string& default_name) {
   e.roll_white_std_deg = c->GetDouble("errors.roll_white_std_deg", e.roll_white_std_deg);
   e.roll_lowpass_order = c->GetInt("errors.roll_lowpass_order", e.roll_lowpass_order);
   e.roll_lowpass_cutoff_m = c->GetDouble("errors.roll_lowpass_cutoff_m", e.roll_lowpass_cutoff_m);
+
+  s.origin = ReadGeoOrigin(*c, "origin");
 
   try {
     s.Validate();

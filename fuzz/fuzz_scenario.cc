@@ -3,7 +3,6 @@
 #include <cstdint>
 #include <string>
 
-#include "apps/geo_options.h"
 #include "apps/simulation_options.h"
 #include "common/config.h"
 #include "common/error.h"
@@ -14,7 +13,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     common::Config config = common::Config::FromString(yaml, "fuzz_scenario.yaml");
     const simulation::Scenario scenario = apps::ReadScenario(&config, "fuzz");
-    apps::ReadGeoOrigin(config, "origin");  // read by `simulate` beside the scenario
     config.CheckAllKeysUsed();
     scenario.Validate();
   } catch (const common::ConfigError&) {

@@ -7,8 +7,11 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "common/geodetic.h"
 
 namespace wheelslam::simulation {
 
@@ -175,6 +178,9 @@ struct Scenario {
   VehicleOptions vehicle;
   TerrainOptions terrain;
   ErrorModelOptions errors;
+  /// Where the start sits on the earth (the `origin` section): `simulate` then also writes the
+  /// ground truth as KML and GeoJSON. Not used by the simulation itself.
+  std::optional<common::GeoOrigin> origin;
 
   /// Checks every field (not the geometry, which Simulate() checks as it builds the route).
   void Validate() const;

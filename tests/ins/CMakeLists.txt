@@ -12,4 +12,5 @@ wheelslam_add_test(ins_test
     ${PROJECT_SOURCE_DIR}/apps/imu_synthesis_options.cc
     ${PROJECT_SOURCE_DIR}/apps/ins_options.cc
     ${PROJECT_SOURCE_DIR}/apps/simulation_options.cc
+    ${PROJECT_SOURCE_DIR}/apps/geo_options.cc
   LIBS wheelslam::ins wheelslam::simulation)

@@ -11,4 +11,5 @@ wheelslam_add_test(simulation_test
     simulator_test.cc
     terrain_test.cc
     ${PROJECT_SOURCE_DIR}/apps/simulation_options.cc
+    ${PROJECT_SOURCE_DIR}/apps/geo_options.cc
   LIBS wheelslam::simulation)
