@@ -85,7 +85,9 @@ class EvoApeTest(unittest.TestCase):
         self.assertAlmostEqual(metrics.evo_ape(est, ref)["rmse_m"], expected, places=12)
 
 
-class EvaluateWithTumTruthTest(unittest.TestCase):
+class FakeRunCase(unittest.TestCase):
+    """A fake simulation (ground truth) and run folder in a temporary folder."""
+
     def setUp(self):
         self.dir = tempfile.mkdtemp(prefix="wheelslam_evo_")
         import fake_run
@@ -98,6 +100,8 @@ class EvaluateWithTumTruthTest(unittest.TestCase):
     def tearDown(self):
         shutil.rmtree(self.dir)
 
+
+class EvaluateWithTumTruthTest(FakeRunCase):
     def test_tum_ground_truth_gives_the_same_paper_metric_and_the_ape(self):
         truth = wio.read_ground_truth(self.truth_csv).trajectory
         tum = write_tum(os.path.join(self.dir, "ground_truth.tum"), truth)
@@ -135,7 +139,7 @@ class EvaluateWithTumTruthTest(unittest.TestCase):
         self.assertEqual(done.returncode, 2, done.stderr)
 
 
-class EvaluateWithoutTruthTest(EvaluateWithTumTruthTest):
+class EvaluateWithoutTruthTest(FakeRunCase):
     def test_plots_in_every_format_without_ground_truth(self):
         for fmt, magic in (("png", b"\x89PNG"), ("pdf", b"%PDF"), ("svg", b"<?xml")):
             out = os.path.join(self.dir, fmt)

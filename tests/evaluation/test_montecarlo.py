@@ -240,16 +240,15 @@ class DaskClusterTest(unittest.TestCase):
                                                     "particles_" + particles.split(",")[-1].zfill(4),
                                                     "evaluation", "metrics.json")))
 
-    def test_same_results_as_the_local_pool_with_the_stand_in(self):
-        config = os.path.join(self.dir, "config.yaml")
+    def test_same_results_as_the_local_pool(self):
+        if os.access(support.EXE, os.X_OK):  # the real program (CI builds it)
+            self.compare(support.EXE, os.path.join(support.SOURCE_DIR, "config", "default.yaml"),
+                         "20,40", ("--sim-set", "plan.laps=2"))
+            return
+        config = os.path.join(self.dir, "config.yaml")  # else the stand-in
         with open(config, "w") as out:
             out.write("frontend:\n  particles: 100\n")
         self.compare(FAKE_EXE, config, "100,400")
-
-    @unittest.skipUnless(os.access(support.EXE, os.X_OK), f"{support.EXE} not built")
-    def test_same_results_as_the_local_pool_with_the_real_program(self):
-        self.compare(support.EXE, os.path.join(support.SOURCE_DIR, "config", "default.yaml"),
-                     "20,40", ("--sim-set", "plan.laps=2"))
 
     def test_unreachable_scheduler_is_a_usage_error(self):
         done = run_script("montecarlo.py", ["--scenario", "default", "--exe", FAKE_EXE,
