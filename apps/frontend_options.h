@@ -2,9 +2,12 @@
 // YAML is read here and nowhere in frontend/.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "common/config.h"
+#include "common/dr_io.h"
+#include "common/geodetic.h"
 #include "frontend/frontend_options.h"
 
 namespace wheelslam::apps {
@@ -14,6 +17,8 @@ struct InputOptions {
   double data_fraction = 1.0;    ///< process the first floor(M * fraction) rows, in (0, 1]
   int max_rows = 0;                ///< then at most this many rows (0: no limit), >= 0
   bool heading_from_file = false;  ///< initial_heading_deg: file -> row 0's heading column
+  common::DrReadOptions dr;        ///< input.columns (a text file's column names), input.spacing
+  std::optional<common::GeoOrigin> origin;  ///< input.origin: KML / GeoJSON outputs when set
 };
 
 struct RunOptions {

@@ -8,11 +8,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
 
 #include "tests/common/read_csv.h"
 
@@ -165,10 +167,66 @@ TEST_F(CliTest, BadDataIsExitThreeWithFileAndRow) {
   rows = good_rows_;
   rows[40].heading_increment = 7.0;
   ExpectRejected(Run(Write("turn.bin", common::EncodeDrBinary(rows))), 3, "row 40: heading increment");
-  ExpectRejected(Run(Write("three.csv", "0,0,0.2\n0.1,0.5,0\n")), 3, "expected 4 columns");
-  ExpectRejected(Run(Write("word.csv", "0,0,0.2,0\n0.1,0.5,x,0\n")), 3, "'x' is not a number");
+  ExpectRejected(Run(Write("three.csv", "time,d,dphi,roll\n0,0,0.2\n0.1,0.5,0\n")), 3, "expected 4 columns");
+  ExpectRejected(Run(Write("word.csv", "time,d,dphi,roll\n0,0,0.2,0\n0.1,0.5,x,0\n")), 3, "'x' is not a number");
+  ExpectRejected(Run(Write("bare.csv", "0,0,0.2,0\n0.1,0.5,0,0\n")), 3, "bare.csv: line 1 (row 0): no header line");
+  ExpectRejected(Run(Write("nodphi.csv", "time,d,speed,roll\n0,0,0.2,0\n0.1,0.5,0,0\n")), 3,
+                 "nodphi.csv: line 1 (header): no heading_increment column");
   ExpectRejected(Run(Write("empty.bin", "")), 3, "empty");
   ExpectRejected(Run(Path("missing.bin")), 3, "missing.bin");
+}
+
+// Text DR files are read by their header names: swapped columns, another separator, a .tsv name,
+// or no header with --columns give the same outputs as the binary file; rows 1 m apart are
+// rejected with one line naming the row, or resampled on request.
+TEST_F(CliTest, TextDrColumnsByNameAndRowSpacing) {
+  auto text = [&](const std::string& header, char separator, bool swapped) {
+    std::string out = header.empty() ? "" : header + "\n";
+    char line[160];
+    for (const common::DrRow& r : good_rows_) {
+      if (swapped) {
+        std::snprintf(line, sizeof line, "%.17g%c%.17g%c%.17g%c%.17g\n", r.roll, separator, r.time,
+                      separator, r.heading_increment, separator, r.distance);
+      } else {
+        std::snprintf(line, sizeof line, "%.17g%c%.17g%c%.17g%c%.17g\n", r.time, separator,
+                      r.distance, separator, r.heading_increment, separator, r.roll);
+      }
+      out += line;
+    }
+    return out;
+  };
+  const std::string args = " --seed 3 --set backend.enabled=false --output ";
+  ASSERT_EQ(RunCli(Run(Path("good.bin")) + args + Path("bin")).exit_code, 0);
+  const Result swapped =
+      RunCli(Run(Write("swapped.csv", text("roll,time,dphi,distance", ',', true))) + args + Path("csv"));
+  ASSERT_EQ(swapped.exit_code, 0) << swapped.err;
+  const Result tsv =
+      RunCli(Run(Write("dr.tsv", text("time\tdistance\theading_increment\troll", '\t', false))) + args +
+             Path("tsv"));
+  ASSERT_EQ(tsv.exit_code, 0) << tsv.err;
+  const Result bare = RunCli(Run(Write("bare.txt", text("", ' ', true))) +
+                             " --columns roll,time,dphi,distance" + args + Path("bare"));
+  ASSERT_EQ(bare.exit_code, 0) << bare.err;
+  for (const char* f : {"trajectories.csv", "trajectory_filter.tum", "loops.csv", "terrain_map.csv"}) {
+    const std::string expected = Slurp(dir_ / "bin" / f);
+    ASSERT_FALSE(expected.empty()) << f;
+    EXPECT_EQ(Slurp(dir_ / "csv" / f), expected) << f;
+    EXPECT_EQ(Slurp(dir_ / "tsv" / f), expected) << f;
+    EXPECT_EQ(Slurp(dir_ / "bare" / f), expected) << f;
+  }
+  ExpectRejected(Run(Path("bare.txt")) + " --columns time,distance,dphi", 2, "key input.columns");
+  // Rows every metre: rejected, or resampled to 0.5 m on request (twice the rows).
+  std::vector<common::DrRow> metre = good_rows_;
+  for (size_t i = 1; i < metre.size(); ++i) metre[i].distance = 1.0;
+  Write("metre.bin", common::EncodeDrBinary(metre));
+  ExpectRejected(Run(Path("metre.bin")), 3,
+                 "metre.bin: row 1: distance increment 1 m; DR rows must be one every 0.5 m");
+  ExpectRejected(Run(Path("metre.bin")) + " --set input.spacing=sometimes", 2, "key input.spacing");
+  const Result resampled = RunCli(Run(Path("metre.bin")) + " --set input.spacing=resample" + args +
+                                  Path("resampled"));
+  ASSERT_EQ(resampled.exit_code, 0) << resampled.err;
+  EXPECT_NE(Slurp(dir_ / "resampled" / "summary.json").find("\"rows_processed\": 1199"),
+            std::string::npos);
 }
 
 TEST_F(CliTest, BadConfigOrUsageIsExitTwoWithKey) {
@@ -205,6 +263,59 @@ TEST_F(CliTest, EveryShippedConfigLoads) {
   EXPECT_GE(configs, 2);
 }
 
+// Dotted leaf keys of a YAML map.
+void LeafKeys(const YAML::Node& node, const std::string& prefix, std::set<std::string>* keys) {
+  for (const auto& kv : node) {
+    const std::string key = prefix + kv.first.as<std::string>();
+    if (kv.second.IsMap()) {
+      LeafKeys(kv.second, key + ".", keys);
+    } else {
+      keys->insert(key);
+    }
+  }
+}
+
+// config/default.yaml lists every key `run` reads (the effective config of a run on it holds
+// the keys read, defaults included), each with a one-line comment; the optional input.origin
+// keys are listed commented out.
+TEST_F(CliTest, DefaultConfigListsEveryKeyWithAComment) {
+  const fs::path file = fs::path(WHEELSLAM_SOURCE_DIR) / "config" / "default.yaml";
+  const Result r = RunCli("run --quiet --config " + file.string() + " --input " + Path("good.bin") +
+                          " --particles 5 --output " + Path("default"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::set<std::string> listed, read;
+  LeafKeys(YAML::LoadFile(file.string()), "", &listed);
+  LeafKeys(YAML::LoadFile((dir_ / "default" / "config_effective.yaml").string()), "", &read);
+  EXPECT_EQ(listed, read);
+  EXPECT_GE(listed.size(), 77u);  // input 6, frontend 17, backend 54
+  std::ifstream in(file);
+  std::string line;
+  int keys = 0;
+  while (std::getline(in, line)) {
+    const size_t colon = line.find(':');
+    if (line.empty() || line.find_first_not_of(' ') == line.find('#') || colon == std::string::npos) continue;
+    const std::string value = line.substr(colon + 1);
+    if (value.find_first_not_of(' ') == std::string::npos) continue;  // a section
+    ++keys;
+    EXPECT_NE(value.find(" # "), std::string::npos) << "no comment: " << line;
+  }
+  EXPECT_EQ(keys, static_cast<int>(listed.size()));
+  // The commented-out origin is a valid section once uncommented.
+  std::string text = Slurp(file);
+  ASSERT_NE(text.find("\n  # origin:"), std::string::npos);
+  text.replace(text.find("\n  # origin:"), 12, "\n  origin:");
+  for (const char* key : {"latitude_deg:", "longitude_deg:", "height_m:", "heading_deg:"}) {
+    const size_t at = text.find(std::string("  #   ") + key);
+    ASSERT_NE(at, std::string::npos) << key;
+    text.replace(at, 6, "    ");
+  }
+  Write("origin.yaml", text);
+  const Result o = RunCli("run --quiet --config " + Path("origin.yaml") + " --input " +
+                          Path("good.bin") + " --particles 5 --output " + Path("origin"));
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_TRUE(fs::exists(dir_ / "origin" / "trajectories.kml"));
+}
+
 using wheelslam::testing::ReadCsv;
 
 // The golden check, literally: config/seq1.yaml, one particle, zero motion noise, --trace.
@@ -237,10 +348,10 @@ TEST_F(CliTest, Seq1GoldenThroughTheFiles) {
     if (line.empty() || line[0] == '#') continue;
     std::stringstream ss(line);
     double t, x, y;
-    ss >> t >> x >> y;
+    ss >> t >> x >> y;  // ENU: x = east, y = north
     ASSERT_LT(i, traj.size());
-    EXPECT_NEAR(x, std::stod(traj[i][2]), 1e-6) << "row " << i;
-    EXPECT_NEAR(y, std::stod(traj[i][3]), 1e-6) << "row " << i;
+    EXPECT_NEAR(y, std::stod(traj[i][2]), 1e-6) << "row " << i;
+    EXPECT_NEAR(x, std::stod(traj[i][3]), 1e-6) << "row " << i;
     ++i;
   }
   EXPECT_EQ(i, traj.size());
