@@ -17,6 +17,10 @@ constexpr double kCurvatureFloorRad = 1e-7;
 // The residual at the best offset must be below this fraction of the median residual over the
 // search for the offset to count as located (noise alone gives 0.8-1).
 constexpr double kMaxResidualRatio = 0.5;
+// The curvature profile enters the offset's likelihood only if the new pass's DR heading over
+// the profile departs from a straight line by more than this RMS (a bend; a straight road with
+// Wheel-INS noise and drift: a few hundredths of a degree).
+constexpr double kMinBendRad = 0.5 * 3.14159265358979323846 / 180.0;
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -59,19 +63,24 @@ struct Profiles {
   double roll(int r) const { return (*rows)[r].roll; }
   int n() const { return j1 - j0 + 1; }
 
-  // SSR of the roll (mean difference removed) and of the curvature at offset D.
+  // SSR of the roll and of the curvature at offset D, each about its mean difference: the roll's
+  // is the two passes' roll offset, the curvature's the difference of their gyro biases, which
+  // drifts along the old pass (a Gauss-Markov bias) and, left in, made the SSR slope steadily
+  // across a straight road's search and the minimum run to the window's edge (`campus`: 37 % of
+  // the located offsets more than 5 m off, most on the boundary).
   void Residuals(int d, double* ssr_roll, double* ssr_curv) const {
-    double s = 0.0, s2 = 0.0, k2 = 0.0;
+    double s = 0.0, s2 = 0.0, k = 0.0, k2 = 0.0;
     for (int j = j0; j <= j1; ++j) {
       const double dr = roll(j) - roll(j - d);
       const double dk = kappa(j) - kappa(j - d);
       s += dr;
       s2 += dr * dr;
+      k += dk;
       k2 += dk * dk;
     }
     const int count = n();
     *ssr_roll = std::max(s2 - s * s / count, 0.0) + count * kRollFloorRad * kRollFloorRad;
-    *ssr_curv = k2 + count * kCurvatureFloorRad * kCurvatureFloorRad;
+    *ssr_curv = std::max(k2 - k * k / count, 0.0) + count * kCurvatureFloorRad * kCurvatureFloorRad;
   }
   // Pearson correlation of the two passes' roll over the profile (0 where either is flat).
   double RollCorrelation(int d) const {
@@ -124,6 +133,24 @@ struct Profiles {
     }
     return count > 0 ? std::sqrt(sum / count) : 0.0;
   }
+  // RMS of the new pass's DR heading over the profile about its linear trend: how much the path
+  // bends there (0 on a straight road, whatever the drift).
+  double BendRms() const {
+    const int count = n();
+    double st = 0.0, stt = 0.0, sy = 0.0, sty = 0.0, syy = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      const double t = j - j0, y = heading[j - base] - heading[j0 - base];
+      st += t;
+      stt += t * t;
+      sy += y;
+      sty += t * y;
+      syy += y * y;
+    }
+    const double vt = stt - st * st / count, vy = syy - sy * sy / count;
+    const double cty = sty - st * sy / count;
+    const double residual = vt > 0.0 ? vy - cty * cty / vt : vy;
+    return std::sqrt(std::max(residual, 0.0) / count);
+  }
   void Series(int d, std::vector<double>* roll_diff, std::vector<double>* curv_diff) const {
     roll_diff->clear();
     curv_diff->clear();
@@ -131,6 +158,10 @@ struct Profiles {
       roll_diff->push_back(roll(j) - roll(j - d));
       curv_diff->push_back(kappa(j) - kappa(j - d));
     }
+    double mean = 0.0;
+    for (double v : *curv_diff) mean += v;
+    mean /= std::max<size_t>(curv_diff->size(), 1);
+    for (double& v : *curv_diff) v -= mean;
   }
 };
 
@@ -240,11 +271,18 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
       }
       return static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
     };
-    int k = minimise(1.0, 1.0);
+    // The curvature counts only where the path bends within the profile. On a straight road the
+    // smoothed heading increments hold noise and the wheel-rotation jitter (periodic in the
+    // distance travelled): matching its phase between two passes located offsets 45 m off the
+    // truth on `campus`, against a clear roll minimum. A bend shows in the DR heading itself:
+    // its RMS about the straight-line trend over the profile, where jitter and noise average out.
+    const bool use_curvature = p.BendRms() > kMinBendRad;
+    const double off = std::numeric_limits<double>::infinity();
+    int k = minimise(1.0, use_curvature ? 1.0 : off);
     std::vector<double> roll_diff, curv_diff;
     p.Series(d_min + k, &roll_diff, &curv_diff);
     const double tau_r = AutocorrelationTime(roll_diff);
-    const double tau_k = AutocorrelationTime(curv_diff);
+    const double tau_k = use_curvature ? AutocorrelationTime(curv_diff) : off;
     k = minimise(tau_r, tau_k);
     d_best = d_min + k;
     if (k > 0 && k + 1 < count) {
@@ -272,8 +310,9 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
         std::vector<double> sorted_r = ssr_r, sorted_k = ssr_k;
         std::nth_element(sorted_r.begin(), sorted_r.begin() + count / 2, sorted_r.end());
         std::nth_element(sorted_k.begin(), sorted_k.begin() + count / 2, sorted_k.end());
-        const double contrast = std::min(ssr_r[k] / sorted_r[count / 2],
-                                         ssr_k[k] / sorted_k[count / 2]);
+        const double contrast =
+            use_curvature ? std::min(ssr_r[k] / sorted_r[count / 2], ssr_k[k] / sorted_k[count / 2])
+                          : ssr_r[k] / sorted_r[count / 2];
         const bool narrowed = std::sqrt(variance) < 0.5 * lag / std::sqrt(3.0) &&
                               contrast < kMaxResidualRatio;
         if (narrowed && std_m <= options.fallback_along_std_m) {

@@ -102,6 +102,46 @@ TEST(RevisitModelTest, LocatesTheOffsetFromTheProfiles) {
   }
 }
 
+TEST(RevisitModelTest, OnAStraightRoadOnlyTheRollLocatesTheOffset) {
+  // A straight road whose heading increments carry the wheel-rotation jitter (periodic in the
+  // distance travelled: its phase at one place differs between the passes) and, on the old pass,
+  // a growing jitter and a drifting gyro bias. Without a bend the curvature says nothing about
+  // where the passes meet, so it must not enter: the estimate is the one from the same rows
+  // without any of it. (On `campus` matching the jitter's phase put offsets 45 m off.)
+  const std::vector<common::DrRow> plain = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 7);
+  std::vector<common::DrRow> jittered = plain;
+  for (int j = 1; j < 2 * kLap; ++j) {
+    const double amplitude = common::DegToRad(0.1) * (1.0 + (j < kLap ? 2.0 * j / kLap : 0.0));
+    jittered[j].heading_increment +=
+        amplitude * std::sin(2.0 * common::kPi * 0.5 * j / 2.03 + 0.001 * j) +
+        (j < kLap ? common::DegToRad(0.004) * j / kLap : 0.0);
+  }
+  for (int misplacement : {-9, 0, 7}) {
+    const auto closures = Closures(kLap + 300, kLap + 340, 1, misplacement);
+    const RevisitEstimate a = EstimateRevisit(closures, All(closures), plain, RevisitModelOptions());
+    const RevisitEstimate b =
+        EstimateRevisit(closures, All(closures), jittered, RevisitModelOptions());
+    ASSERT_TRUE(a.located && b.located) << misplacement;
+    EXPECT_NEAR(a.offset_rows, kLap, 0.3) << misplacement;
+    EXPECT_DOUBLE_EQ(b.offset_rows, a.offset_rows) << misplacement;
+    EXPECT_DOUBLE_EQ(b.offset_std_m, a.offset_std_m) << misplacement;
+  }
+  // Where the road bends the curvature does enter (the same jitter moves the estimate a little).
+  const std::vector<common::DrRow> bend = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 1);
+  std::vector<common::DrRow> bend_jittered = bend;
+  for (int j = 1; j < 2 * kLap; ++j) {
+    bend_jittered[j].heading_increment +=
+        common::DegToRad(0.1) * std::sin(2.0 * common::kPi * 0.5 * j / 2.03);
+  }
+  const auto closures = Closures(kLap + 430, kLap + 520, 1, 6);
+  const RevisitEstimate c = EstimateRevisit(closures, All(closures), bend, RevisitModelOptions());
+  const RevisitEstimate d =
+      EstimateRevisit(closures, All(closures), bend_jittered, RevisitModelOptions());
+  ASSERT_TRUE(c.located && d.located);
+  EXPECT_NE(c.offset_rows, d.offset_rows);
+  EXPECT_NEAR(d.offset_rows, kLap, 0.3);
+}
+
 TEST(RevisitModelTest, AMisplacementBeyondTheSearchIsNotLocated) {
   const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 1);
   const auto closures = Closures(kLap + 430, kLap + 520, 1, 40);
