@@ -11,6 +11,7 @@
 
 #include "backend/relative_pose_cost.h"
 #include "common/angles.h"
+#include "common/dead_reckoning.h"
 #include "common/error.h"
 
 namespace wheelslam::backend {
@@ -38,24 +39,51 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
       !std::isfinite(initial_heading_rad)) {
     throw std::invalid_argument("Smoother: motion noise must be finite and >= 0");
   }
+  noise_.distance_std_ratio =
+      options_.distance_std_ratio >= 0.0 ? options_.distance_std_ratio : distance_std_ratio;
+  noise_.heading_increment_std_rad = options_.heading_increment_std_rad >= 0.0
+                                         ? options_.heading_increment_std_rad
+                                         : heading_increment_std_rad;
+  noise_.min_distance_std_m = options_.min_distance_std_m;
+  noise_.min_heading_increment_std_rad = options_.min_heading_increment_std_rad;
+  noise_.lateral_std_m = options_.lateral_std_m;
+  noise_.heading_scale_std_ratio = options_.heading_scale_std_ratio;
   rows_.assign(rows.begin(), rows.begin() + num_rows);
   dr_ = DeadReckon(rows_, num_rows, initial_heading_rad);
-  OdometryNoise noise;
-  noise.distance_std_ratio =
-      options_.distance_std_ratio >= 0.0 ? options_.distance_std_ratio : distance_std_ratio;
-  noise.heading_increment_std_rad = options_.heading_increment_std_rad >= 0.0
-                                        ? options_.heading_increment_std_rad
-                                        : heading_increment_std_rad;
-  noise.min_distance_std_m = options_.min_distance_std_m;
-  noise.min_heading_increment_std_rad = options_.min_heading_increment_std_rad;
-  noise.lateral_std_m = options_.lateral_std_m;
-  noise.heading_scale_std_ratio = options_.heading_scale_std_ratio;
   increments_.resize(num_rows);
   travelled_.assign(num_rows, 0.0);
   for (int i = 1; i < num_rows; ++i) {
-    increments_[i] = RowIncrement(rows_[i], noise);
+    increments_[i] = RowIncrement(rows_[i], noise_);
     travelled_[i] = travelled_[i - 1] + rows_[i].distance;
   }
+}
+
+void Smoother::AddRow(const common::DrRow& row) {
+  // The same arithmetic as the constructor's, one row at a time (DeadReckoningStep is what
+  // IntegrateDeadReckoning applies), so a smoother grown row by row equals one built at once.
+  common::Pose2 pose = dr_.back();
+  common::DeadReckoningStep(row.distance, row.heading_increment, &pose);
+  rows_.push_back(row);
+  dr_.push_back(pose);
+  increments_.push_back(RowIncrement(row, noise_));
+  travelled_.push_back(travelled_.back() + row.distance);
+  ++num_rows_;
+}
+
+void Smoother::Reserve(int rows) {
+  if (rows <= 0) return;
+  rows_.reserve(rows);
+  dr_.reserve(rows);
+  increments_.reserve(rows);
+  travelled_.reserve(rows);
+}
+
+common::Pose2 Smoother::Estimate(int row) const {
+  if (row < 0 || row >= num_rows_) {
+    throw std::invalid_argument("Smoother::Estimate: row " + std::to_string(row) +
+                                " outside [0, " + std::to_string(num_rows_) + ")");
+  }
+  return WarmStart(row);
 }
 
 Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closure) {

@@ -32,7 +32,7 @@
 
 namespace wheelslam::backend {
 
-/// Options of the back-end (config keys backend.*, apps/backend_options.cc).
+/// Options of the back-end (config keys backend.*, pipeline/backend_config.cc).
 struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
@@ -157,6 +157,17 @@ class SmootherInterface {
   /// Per-row marginal covariance (north, east, heading) when compute_covariance (after Finish);
   /// rows between nodes take their nearer node's covariance plus the odometry's.
   virtual const std::vector<Eigen::Matrix3d>& covariances() const = 0;
+  /// Appends the next DR row (streaming: the rows need not be known when the smoother is made;
+  /// Update and Finish see the rows added so far). Grown row by row, the smoother gives the
+  /// same bytes as one made with all rows at once: nothing looks past the newest closure's row.
+  virtual void AddRow(const common::DrRow& row) = 0;
+  /// Room for `rows` rows in total (optional).
+  virtual void Reserve(int rows) = 0;
+  /// The current estimate of a row's pose: the last solve's, carried along the odometry past
+  /// its newest node (the dead reckoning before the first solve). Valid before Finish() too.
+  virtual common::Pose2 Estimate(int row) const = 0;
+  /// Rows the smoother holds.
+  virtual int num_rows() const = 0;
 };
 
 class Smoother final : public SmootherInterface {
@@ -175,9 +186,12 @@ class Smoother final : public SmootherInterface {
   const std::vector<ClosureReport>& closure_reports() const override { return closure_reports_; }
   const std::vector<SolveReport>& solves() const override { return solves_; }
   const std::vector<Eigen::Matrix3d>& covariances() const override { return covariances_; }
+  void AddRow(const common::DrRow& row) override;
+  void Reserve(int rows) override;
+  common::Pose2 Estimate(int row) const override;
   /// The dead reckoning the graph starts from (one pose per processed row).
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
-  int num_rows() const { return num_rows_; }
+  int num_rows() const override { return num_rows_; }
 
  private:
   /// A row constraint moved onto its nearest nodes (cached while those nodes stay the same).
@@ -215,6 +229,7 @@ class Smoother final : public SmootherInterface {
                    const std::vector<Eigen::Matrix3d>* node_covariances);
 
   BackendOptions options_;
+  OdometryNoise noise_;
   int num_rows_;
   std::vector<common::DrRow> rows_;
   std::vector<common::Pose2> dr_;

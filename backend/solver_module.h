@@ -26,7 +26,7 @@ struct G2oSolution {
 G2oSolution SolveG2oGraph(const G2oGraph& graph, const PoseGraphOptions& options);
 
 struct SolverModule {
-  static constexpr int kAbiVersion = 1;
+  static constexpr int kAbiVersion = 2;  // 2: SmootherInterface grows row by row
   int abi_version = kAbiVersion;
   // The layouts both sides must agree on.
   size_t backend_options_size = sizeof(BackendOptions);
@@ -38,8 +38,12 @@ struct SolverModule {
   G2oSolution (*solve_g2o)(const G2oGraph& graph, const PoseGraphOptions& options) = nullptr;
 };
 
-/// The module's table, loaded on the first call from `module_path` (default: the file
-/// kSolverModuleName beside the running executable; later calls return the loaded table).
+/// The module's table, loaded on the first call from `module_path` (later calls return the
+/// loaded table). Default: the file named by the environment variable WHEELSLAM_SOLVER_MODULE,
+/// else kSolverModuleName beside the running executable, else kSolverModuleName through the
+/// dynamic linker's search (the calling object's RUNPATH: the installed program's
+/// $ORIGIN/../lib, the installed library folder for programs built with find_package(wheelslam),
+/// the Python module's folder; LD_LIBRARY_PATH).
 /// Throws std::runtime_error naming the file when it cannot be loaded or does not match this
 /// build.
 const SolverModule& LoadSolverModule(const std::string& module_path = "");

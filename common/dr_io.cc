@@ -157,41 +157,44 @@ DrSequence ReadText(const std::string& path) {
 
 bool IsTextDrPath(const std::string& path) { return IsTextPathImpl(path); }
 
+void ValidateDrRow(const DrRow& r, const DrRow* previous, size_t i, const std::string& source) {
+  const double values[4] = {r.time, r.distance, r.heading_increment, r.roll};
+  static const char* kNames[4] = {"time", "distance", "heading increment", "roll"};
+  for (int c = 0; c < 4; ++c) {
+    if (!std::isfinite(values[c])) {
+      throw DataError(Where(source, i) + ": " + kNames[c] + " is not finite (" +
+                      std::to_string(values[c]) + ")");
+    }
+  }
+  if (previous != nullptr && r.time < previous->time) {
+    throw DataError(Where(source, i) + ": time goes backwards (" + std::to_string(r.time) +
+                    " s after " + std::to_string(previous->time) + " s)");
+  }
+  if (r.distance < 0.0) {
+    throw DataError(Where(source, i) + ": negative distance increment " +
+                    std::to_string(r.distance) + " m");
+  }
+  const double heading_limit = i == 0 ? 2.0 * kPi : kPi;
+  const bool heading_ok = i == 0 ? std::abs(r.heading_increment) <= heading_limit
+                                 : std::abs(r.heading_increment) < heading_limit;
+  if (!heading_ok) {
+    throw DataError(Where(source, i) + ": heading increment " +
+                    std::to_string(r.heading_increment) + " rad out of range (|.| " +
+                    (i == 0 ? "<= 2 pi for row 0" : "< pi") + ")");
+  }
+  if (std::abs(r.roll) >= kPi / 2.0) {
+    throw DataError(Where(source, i) + ": roll " + std::to_string(r.roll) +
+                    " rad out of range (|roll| < pi/2)");
+  }
+}
+
 void ValidateDrRows(const std::vector<DrRow>& rows, const std::string& source) {
   if (rows.size() < 2) {
     throw DataError(source + ": " + std::to_string(rows.size()) +
                     " rows; at least 2 are needed (row 0 carries no motion)");
   }
   for (size_t i = 0; i < rows.size(); ++i) {
-    const DrRow& r = rows[i];
-    const double values[4] = {r.time, r.distance, r.heading_increment, r.roll};
-    static const char* kNames[4] = {"time", "distance", "heading increment", "roll"};
-    for (int c = 0; c < 4; ++c) {
-      if (!std::isfinite(values[c])) {
-        throw DataError(Where(source, i) + ": " + kNames[c] + " is not finite (" +
-                        std::to_string(values[c]) + ")");
-      }
-    }
-    if (i > 0 && r.time < rows[i - 1].time) {
-      throw DataError(Where(source, i) + ": time goes backwards (" + std::to_string(r.time) +
-                      " s after " + std::to_string(rows[i - 1].time) + " s)");
-    }
-    if (r.distance < 0.0) {
-      throw DataError(Where(source, i) + ": negative distance increment " +
-                      std::to_string(r.distance) + " m");
-    }
-    const double heading_limit = i == 0 ? 2.0 * kPi : kPi;
-    const bool heading_ok = i == 0 ? std::abs(r.heading_increment) <= heading_limit
-                                   : std::abs(r.heading_increment) < heading_limit;
-    if (!heading_ok) {
-      throw DataError(Where(source, i) + ": heading increment " +
-                      std::to_string(r.heading_increment) + " rad out of range (|.| " +
-                      (i == 0 ? "<= 2 pi for row 0" : "< pi") + ")");
-    }
-    if (std::abs(r.roll) >= kPi / 2.0) {
-      throw DataError(Where(source, i) + ": roll " + std::to_string(r.roll) +
-                      " rad out of range (|roll| < pi/2)");
-    }
+    ValidateDrRow(rows[i], i > 0 ? &rows[i - 1] : nullptr, i, source);
   }
 }
 

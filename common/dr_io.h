@@ -20,6 +20,8 @@ bool IsTextDrPath(const std::string& path);
 
 /// Checks the rules above on rows already in memory (the reader and the simulator share them).
 void ValidateDrRows(const std::vector<DrRow>& rows, const std::string& source);
+/// The same rules for row `index` alone (`previous`: the row before it, nullptr for row 0).
+void ValidateDrRow(const DrRow& row, const DrRow* previous, size_t index, const std::string& source);
 
 /// The binary format as bytes (little-endian float64, 4 per row).
 std::string EncodeDrBinary(const std::vector<DrRow>& rows);

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <stdexcept>
 
@@ -71,6 +72,63 @@ Smoother RunOnline(const SyntheticCircuit& world, const BackendOptions& options,
   smoother.Finish(lineage);
   if (solves != nullptr) *solves = count;
   return smoother;
+}
+
+// The same online run, the smoother made with row 0 only and grown row by row (AddRow), as a
+// streaming caller (pipeline/pipeline.h) drives it; Estimate() is the live pose of the newest row.
+Smoother RunStreaming(const SyntheticCircuit& world, const BackendOptions& options,
+                      const std::vector<common::LoopClosure>& closures,
+                      std::vector<common::Pose2>* live = nullptr) {
+  const int n = static_cast<int>(world.rows.size());
+  Smoother smoother(options, world.rows, 1, world.initial_heading, 0.0, 0.0);
+  std::vector<common::LoopClosure> lineage;
+  size_t next = 0;
+  for (int row = 0; row < n; ++row) {
+    if (row > 0) smoother.AddRow(world.rows[row]);
+    while (next < closures.size() && closures[next].row <= row) lineage.push_back(closures[next++]);
+    smoother.Update(row, lineage);
+    if (live != nullptr) live->push_back(smoother.Estimate(row));
+  }
+  smoother.Finish(lineage);
+  return smoother;
+}
+
+bool SameBits(const common::Pose2& a, const common::Pose2& b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+TEST(SmootherTest, GrownRowByRowEqualsMadeAtOnce) {
+  for (const bool revisit_model : {false, true}) {
+    const SyntheticCircuit world(3, 4);
+    BackendOptions options = ClosureModel();
+    options.revisit_model = revisit_model;
+    const Smoother batch = RunOnline(world, options, world.closures);
+    std::vector<common::Pose2> live;
+    const Smoother grown = RunStreaming(world, options, world.closures, &live);
+    ASSERT_EQ(grown.num_rows(), batch.num_rows());
+    ASSERT_EQ(grown.poses().size(), batch.poses().size());
+    for (size_t i = 0; i < batch.poses().size(); ++i) {
+      ASSERT_TRUE(SameBits(grown.poses()[i], batch.poses()[i])) << "row " << i;
+      ASSERT_TRUE(SameBits(grown.dead_reckoning()[i], batch.dead_reckoning()[i])) << "row " << i;
+    }
+    ASSERT_EQ(grown.solves().size(), batch.solves().size());
+    for (size_t k = 0; k < batch.solves().size(); ++k) {
+      EXPECT_EQ(grown.solves()[k].iterations, batch.solves()[k].iterations);
+      EXPECT_EQ(grown.solves()[k].final_cost, batch.solves()[k].final_cost);
+    }
+    // The live estimate: the dead reckoning before the first closure, then closer to the truth
+    // than the dead reckoning on the last lap.
+    const int first = world.closures.front().row;
+    for (int i = 0; i < first; ++i) ASSERT_TRUE(SameBits(live[i], batch.dead_reckoning()[i]));
+    const int n = static_cast<int>(live.size());
+    const std::vector<common::Pose2> live_tail(live.end() - world.rows_per_lap, live.end());
+    const std::vector<common::Pose2> dr_tail(batch.dead_reckoning().end() - world.rows_per_lap,
+                                             batch.dead_reckoning().end());
+    const std::vector<common::Pose2> truth_tail(world.truth.begin() + (n - world.rows_per_lap),
+                                                world.truth.end());
+    EXPECT_LT(CompareTrajectories(live_tail, truth_tail).position_rmse,
+              0.5 * CompareTrajectories(dr_tail, truth_tail).position_rmse);
+  }
 }
 
 TEST(SmootherTest, ClosuresMakeTheTrajectoryMuchMoreAccurate) {
