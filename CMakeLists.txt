@@ -5,15 +5,28 @@ project(wheelslam VERSION 0.1.0 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
-if(NOT CMAKE_BUILD_TYPE)
+# The top-level project, or a part of another one (add_subdirectory(wheelslam)): then the tests and
+# benchmarks are off by default, the parent's build type is left alone, and the imported targets of
+# the dependencies are global, so that the parent's targets can link wheelslam::* (whose
+# interfaces name Ceres::ceres, Eigen3::Eigen, yaml-cpp) without finding them again.
+if("${CMAKE_SOURCE_DIR}" STREQUAL "${PROJECT_SOURCE_DIR}")
+  set(WHEELSLAM_TOP_LEVEL ON)
+else()
+  set(WHEELSLAM_TOP_LEVEL OFF)
+  set(CMAKE_FIND_PACKAGE_TARGETS_GLOBAL ON)  # CMake >= 3.24
+endif()
+if(WHEELSLAM_TOP_LEVEL AND NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
-if("${CMAKE_SOURCE_DIR}" STREQUAL "${CMAKE_BINARY_DIR}")
+if("${PROJECT_SOURCE_DIR}" STREQUAL "${PROJECT_BINARY_DIR}")
   message(FATAL_ERROR "Build out of the source tree, e.g. cmake -S . -B build")
 endif()
 
-option(WHEELSLAM_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(WHEELSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(WHEELSLAM_BUILD_TESTS "Build the GoogleTest suite" ${WHEELSLAM_TOP_LEVEL})
+option(WHEELSLAM_BUILD_BENCHMARKS "Build the Google Benchmark programs" ${WHEELSLAM_TOP_LEVEL})
+option(WHEELSLAM_BUILD_PYTHON "Build the Python module (python/) when pybind11 is found" ON)
+option(WHEELSLAM_INSTALL "Install rules (libraries, headers, CMake package, wheelslam.pc, program)"
+       ${WHEELSLAM_TOP_LEVEL})
 option(WHEELSLAM_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang)" OFF)
 
 # Same bytes on every platform: no fused multiply-add contraction behind our back.
@@ -46,13 +59,18 @@ find_package(yaml-cpp REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+include(GNUInstallDirs)
 
 add_subdirectory(common)
-foreach(module frontend backend simulation ins apps)
+foreach(module frontend backend simulation ins pipeline python apps)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()
 endforeach()
+
+if(WHEELSLAM_INSTALL)
+  include(cmake/install.cmake)
+endif()
 
 if(WHEELSLAM_BUILD_FUZZERS)
   add_subdirectory(fuzz)

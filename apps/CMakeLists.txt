@@ -1,9 +1,10 @@
 # The wheelslam executable: one source file per subcommand (each registers itself in
-# apps/command.h); the <module>_options.cc files map YAML keys to each module's options.
+# apps/command.h); the <module>_options.cc files map YAML keys to each module's options (the
+# run's own keys, input.*, frontend.* and backend.*, are pipeline/'s).
 set(WHEELSLAM_APP_SOURCES main.cc)
-foreach(source run_command.cc frontend_options.cc simulate_command.cc simulation_options.cc
+foreach(source run_command.cc simulate_command.cc simulation_options.cc
                imu_synthesis_options.cc
-               posegraph_command.cc backend_options.cc ins_command.cc ins_options.cc
+               posegraph_command.cc ins_command.cc ins_options.cc
                convert_command.cc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     list(APPEND WHEELSLAM_APP_SOURCES ${source})
@@ -14,7 +15,7 @@ target_compile_definitions(wheelslam PRIVATE WHEELSLAM_VERSION="${PROJECT_VERSIO
 find_package(Threads REQUIRED)
 target_link_libraries(wheelslam PRIVATE wheelslam::common CLI11::CLI11 nlohmann_json::nlohmann_json
                       Threads::Threads)
-foreach(module frontend simulation ins)
+foreach(module frontend simulation ins pipeline)
   if(TARGET wheelslam_${module})
     target_link_libraries(wheelslam PRIVATE wheelslam::${module})
   endif()

@@ -18,7 +18,7 @@ add_library(wheelslam_backend_core STATIC
   trajectory_metrics.cc
 )
 add_library(wheelslam::backend_core ALIAS wheelslam_backend_core)
-target_include_directories(wheelslam_backend_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(wheelslam_backend_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
 target_include_directories(wheelslam_backend_core SYSTEM PUBLIC
                            $<TARGET_PROPERTY:Ceres::ceres,INTERFACE_INCLUDE_DIRECTORIES>)
 target_link_libraries(wheelslam_backend_core PUBLIC wheelslam::common Eigen3::Eigen ${CMAKE_DL_LIBS})

@@ -18,7 +18,7 @@
 namespace wheelslam::backend {
 
 /// Robust treatment of loop constraints and solver limits. The config keys named in Validate()
-/// are those of apps/backend_options.cc (backend.robust.*, backend.solver.*).
+/// are those of pipeline/backend_config.cc (backend.robust.*, backend.solver.*).
 struct PoseGraphOptions {
   /// Loss on loop constraints: none | huber | cauchy | dcs. Odometry never gets a loss.
   LossKind loop_loss = LossKind::kDcs;

@@ -52,7 +52,7 @@
 
 namespace wheelslam::backend {
 
-/// backend.revisit.* (apps/backend_options.cc); Validate() lives in options.cc.
+/// backend.revisit.* (pipeline/backend_config.cc); Validate() lives in options.cc.
 struct RevisitModelOptions {
   int max_gap_rows = 12;
   int max_offset_jump_rows = 10;

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <climits>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -64,9 +65,14 @@ const SolverModule& Load(const std::string& path) {
   CheckElfFile(path);
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (handle == nullptr) {
-    throw std::runtime_error("cannot load the solver module " + path + ": " + dlerror() +
-                             " (it is built beside the wheelslam executable; runs with "
-                             "backend.enabled=false do not need it)");
+    const bool by_name = path.find('/') == std::string::npos;
+    throw std::runtime_error(
+        "cannot load the solver module " + path + ": " + dlerror() +
+        (by_name ? " (looked for beside the executable, then in the library path; "
+                   "WHEELSLAM_SOLVER_MODULE names the file)"
+                 : "") +
+        " (it is built beside the wheelslam executable and installed in its library folder; "
+        "runs with backend.enabled=false do not need it)");
   }
   using Entry = const SolverModule* (*)();
   auto entry = reinterpret_cast<Entry>(dlsym(handle, "wheelslam_solver_module"));
@@ -82,12 +88,25 @@ const SolverModule& Load(const std::string& path) {
   return *module;  // the module stays loaded for the life of the process
 }
 
+// Where the module is looked for when no path is given: WHEELSLAM_SOLVER_MODULE (a file), the
+// file beside the running executable (the build tree, a copied program), else the dynamic
+// linker's search by name: the RUNPATH of the object that calls dlopen (the installed program's
+// $ORIGIN/../lib, a program linked against the installed library: the library folder, which
+// wheelslamConfig.cmake adds; the Python module's own), LD_LIBRARY_PATH, the system folders.
+std::string DefaultModulePath() {
+  const char* env = std::getenv("WHEELSLAM_SOLVER_MODULE");
+  if (env != nullptr && *env != '\0') return env;
+  const std::string beside = BesideExecutable(kSolverModuleName);
+  std::error_code ec;
+  if (std::filesystem::exists(beside, ec)) return beside;
+  return kSolverModuleName;
+}
+
 }  // namespace
 
 const SolverModule& LoadSolverModule(const std::string& module_path) {
   // Loaded once, thread-safely; a failed load throws and is tried again on the next call.
-  static const SolverModule& module =
-      Load(module_path.empty() ? BesideExecutable(kSolverModuleName) : module_path);
+  static const SolverModule& module = Load(module_path.empty() ? DefaultModulePath() : module_path);
   return module;
 }
 

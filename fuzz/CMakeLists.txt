@@ -23,7 +23,7 @@ set(src ${PROJECT_SOURCE_DIR})
 wheelslam_add_fuzzer(fuzz_dr_binary SOURCES fuzz_dr_binary.cc LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_dr_text SOURCES fuzz_dr_text.cc LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_config
-  SOURCES fuzz_config.cc ${src}/apps/frontend_options.cc ${src}/apps/backend_options.cc
+  SOURCES fuzz_config.cc ${src}/pipeline/frontend_config.cc ${src}/pipeline/backend_config.cc
           ${src}/frontend/frontend_options.cc ${src}/backend/options.cc
   LIBS wheelslam::common)
 wheelslam_add_fuzzer(fuzz_scenario

@@ -5,10 +5,9 @@
 #include <cstdint>
 #include <string>
 
-#include "apps/backend_options.h"
-#include "apps/frontend_options.h"
 #include "common/config.h"
 #include "common/error.h"
+#include "pipeline/pipeline_options.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace wheelslam;
@@ -27,14 +26,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         begin = end + 1;
       }
     }
-    apps::ReadRunOptions(config);
-    apps::ReadBackendOptions(config);
+    pipeline::ReadPipelineOptions(config);
     config.CheckAllKeysUsed();
     // The effective config is loadable and reads back to the same effective config.
     const std::string effective = config.EffectiveYaml();
     common::Config again = common::Config::FromString(effective, "effective.yaml");
-    apps::ReadRunOptions(again);
-    apps::ReadBackendOptions(again);
+    pipeline::ReadPipelineOptions(again);
     again.CheckAllKeysUsed();
     if (again.EffectiveYaml() != effective) __builtin_trap();
   } catch (const common::ConfigError&) {

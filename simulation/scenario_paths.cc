@@ -25,6 +25,7 @@ std::vector<std::string> ScenarioSearchDirs(const std::string& executable_path) 
   if (!executable_path.empty()) {
     const fs::path exe_dir = fs::path(executable_path).parent_path();
     add(exe_dir / ".." / "config" / "scenarios");
+    add(exe_dir / ".." / "share" / "wheelslam" / "config" / "scenarios");  // installed (cmake/install.cmake)
     add(exe_dir / "config" / "scenarios");
   }
 #ifdef WHEELSLAM_SIMULATION_SOURCE_DIR

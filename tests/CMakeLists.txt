@@ -15,7 +15,7 @@ function(wheelslam_add_test name)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(module common frontend backend simulation ins apps evaluation)
+foreach(module common frontend backend simulation ins pipeline apps evaluation install python)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

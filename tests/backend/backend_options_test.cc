@@ -1,6 +1,6 @@
 // backend.* config keys: the defaults validate, the fragment documented in backend/README.md
 // loads with every key used, degrees are converted, and each bad value names its key.
-#include "apps/backend_options.h"
+#include "pipeline/pipeline_options.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +10,7 @@
 #include "common/angles.h"
 #include "common/error.h"
 
-namespace wheelslam::apps {
+namespace wheelslam::pipeline {
 namespace {
 
 TEST(BackendOptionsTest, DefaultsValidate) {
@@ -139,4 +139,4 @@ TEST(BackendOptionsTest, BadValuesNameTheKey) {
 }
 
 }  // namespace
-}  // namespace wheelslam::apps
+}  // namespace wheelslam::pipeline

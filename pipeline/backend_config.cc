@@ -1,13 +1,13 @@
-#include "apps/backend_options.h"
-
+// backend.* of the config to backend::BackendOptions.
 #include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "pipeline/pipeline_options.h"
 
-namespace wheelslam::apps {
+namespace wheelslam::pipeline {
 
 namespace {
 
@@ -140,4 +140,4 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   return o;
 }
 
-}  // namespace wheelslam::apps
+}  // namespace wheelslam::pipeline

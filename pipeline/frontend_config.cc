@@ -1,19 +1,26 @@
-#include "apps/frontend_options.h"
-
+// input.* and frontend.* of the config to PipelineOptions, and the whole run's options.
+#include <algorithm>
 #include <cmath>
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "common/memory.h"
+#include "common/trajectory_io.h"
+#include "pipeline/pipeline_options.h"
 
-namespace wheelslam::apps {
+namespace wheelslam::pipeline {
 
 using common::DegToRad;
+
+namespace {
 
 // Degrees for display and defaults: 0.05, not 0.049999999999999996 after the round trip.
 double DefaultDeg(double rad) { return std::round(common::RadToDeg(rad) * 1e9) / 1e9; }
 
-RunOptions ReadRunOptions(common::Config& config) {
-  RunOptions o;
+}  // namespace
+
+void ReadFrontendKeys(common::Config& config, PipelineOptions* options) {
+  PipelineOptions& o = *options;
   const frontend::FrontendOptions d;  // reference defaults
 
   o.input.path = config.GetPath("input.path", "");
@@ -90,7 +97,42 @@ RunOptions ReadRunOptions(common::Config& config) {
   } catch (const common::ConfigError& e) {
     throw common::ConfigError(config.source() + ": " + e.what());
   }
-  return o;
 }
 
-}  // namespace wheelslam::apps
+PipelineOptions ReadPipelineOptions(common::Config& config) {
+  PipelineOptions options;
+  ReadFrontendKeys(config, &options);
+  options.backend = ReadBackendOptions(config);
+  return options;
+}
+
+PipelineOptions LoadPipelineOptions(const std::string& config_path,
+                                    const std::vector<std::string>& overrides,
+                                    common::Config* effective) {
+  common::Config config = common::Config::FromFile(config_path);
+  for (const std::string& assignment : overrides) config.Override(assignment);
+  PipelineOptions options = ReadPipelineOptions(config);
+  config.CheckAllKeysUsed();
+  if (effective != nullptr) *effective = std::move(config);
+  return options;
+}
+
+int RowsToProcess(const InputOptions& input, size_t rows_in_file) {
+  double rows = std::floor(static_cast<double>(rows_in_file) * input.data_fraction);
+  if (input.max_rows > 0) rows = std::min(rows, static_cast<double>(input.max_rows));
+  return static_cast<int>(rows);
+}
+
+void CheckRunMemory(const PipelineOptions& options, double rows_in_file,
+                    const std::string& config_source) {
+  double rows = std::floor(rows_in_file * options.input.data_fraction);
+  if (options.input.max_rows > 0) rows = std::min(rows, static_cast<double>(options.input.max_rows));
+  const double particles = options.frontend.particles;
+  const double estimate = 32.0 * rows_in_file + 400.0 * rows + 16.0 * particles * rows +
+                          particles * (256.0 + 16.0 * options.frontend.loop.window);
+  common::CheckMemory(estimate, config_source + ": key frontend.particles",
+                      common::Format("%d particles x %.0f rows (input.max_rows, input.data_fraction)",
+                                     options.frontend.particles, rows));
+}
+
+}  // namespace wheelslam::pipeline

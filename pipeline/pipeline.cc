@@ -1,0 +1,238 @@
+// The run loop (pipeline.h): the front-end row by row, the back-end on every change of the best
+// lineage's closures, the results at the end.
+#include "pipeline/pipeline.h"
+
+#include <chrono>
+#include <stdexcept>
+#include <utility>
+
+#include "backend/solver_module.h"
+#include "common/dead_reckoning.h"
+#include "common/dr_io.h"
+#include "common/error.h"
+
+namespace wheelslam::pipeline {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The map indexes cells with |k| < 1e9 (frontend/particle_filter.cc, CellIndex); a particle is
+// at most the travelled distance, stretched by the motion noise (10 sigma), from the start.
+void CheckMapExtent(const frontend::FrontendOptions& options, double travelled_m, int row,
+                    const std::string& source) {
+  const double extent = (1e9 - 1.0) * options.cell_size_m;
+  const double reach = 1.0 + 10.0 * options.motion.distance_std_ratio;
+  if (!(travelled_m * reach < extent)) {
+    throw common::DataError(
+        source + ": row " + std::to_string(row) +
+        common::Format(": %.6g m travelled leaves the map's extent of %.6g m (1e9 cells of "
+                       "frontend.map.cell_size_m = %g each way)",
+                       travelled_m, extent, options.cell_size_m));
+  }
+}
+
+void CheckReplayCoverage(const frontend::ReplayDrawSource& replay, const PipelineOptions& options,
+                         int rows) {
+  if (replay.RowsCovered() < static_cast<size_t>(rows)) {
+    throw common::DataError(options.replay_normals + ": covers " +
+                            std::to_string(replay.RowsCovered()) + " rows of " +
+                            std::to_string(options.frontend.particles) + " particles; " +
+                            std::to_string(rows) + " rows are processed");
+  }
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const PipelineOptions& options, std::string source,
+                   SmootherFactory smoother_factory)
+    : options_(options), source_(std::move(source)), smoother_factory_(std::move(smoother_factory)) {
+  options_.frontend.Validate();
+  if (options_.backend.enabled) options_.backend.Validate();
+  if (!options_.replay_normals.empty()) {
+    draws_ = std::make_shared<frontend::ReplayDrawSource>(
+        options_.replay_normals, options_.replay_uniforms, options_.frontend.particles);
+  }
+}
+
+Pipeline::~Pipeline() = default;
+
+void Pipeline::ExpectRows(int rows) {
+  if (rows <= 0) return;
+  if (draws_) {
+    CheckReplayCoverage(static_cast<const frontend::ReplayDrawSource&>(*draws_), options_, rows);
+  }
+  expected_rows_ = rows;
+  filter_.times.reserve(rows);
+  filter_.poses.reserve(rows);
+  dead_reckoning_.reserve(rows);
+  if (particle_filter_) particle_filter_->Reserve(rows);
+  if (smoother_) smoother_->Reserve(rows);
+}
+
+void Pipeline::SetEvaluationObserver(std::function<void(const frontend::LoopEvaluation&)> observer) {
+  observer_ = std::move(observer);
+  if (particle_filter_) particle_filter_->SetEvaluationObserver(observer_);
+}
+
+void Pipeline::Start(const common::DrRow& row0) {
+  if (options_.input.heading_from_file) options_.frontend.initial_heading = row0.heading_increment;
+  particle_filter_ = std::make_unique<frontend::ParticleFilter>(options_.frontend, draws_);
+  if (expected_rows_ > 0) particle_filter_->Reserve(expected_rows_);
+  if (observer_) particle_filter_->SetEvaluationObserver(observer_);
+  dr_pose_ = {0.0, 0.0, common::WrapAngle(options_.frontend.initial_heading)};
+  if (options_.backend.enabled) {
+    // The back-end smooths the whole history each time the best lineage's closures change;
+    // it starts with row 0 and grows with every row (SmootherInterface::AddRow).
+    const std::vector<common::DrRow> first{row0};
+    const auto make = smoother_factory_ ? smoother_factory_
+                                        : SmootherFactory(backend::LoadSolverModule().make_smoother);
+    smoother_ = make(options_.backend, first, 1, options_.frontend.initial_heading,
+                     options_.frontend.motion.distance_std_ratio,
+                     options_.frontend.motion.heading_increment_std);
+    if (expected_rows_ > 0) smoother_->Reserve(expected_rows_);
+  }
+}
+
+void Pipeline::AddRow(const common::DrRow& row) {
+  if (finished_) throw std::logic_error("Pipeline::AddRow after Finish");
+  const int i = rows();
+  common::ValidateDrRow(row, i > 0 ? &last_row_ : nullptr, static_cast<size_t>(i), source_);
+  travelled_m_ += row.distance;
+  CheckMapExtent(options_.frontend, travelled_m_, i, source_);
+  if (draws_ && static_cast<const frontend::ReplayDrawSource&>(*draws_).RowsCovered() <=
+                    static_cast<size_t>(i)) {
+    CheckReplayCoverage(static_cast<const frontend::ReplayDrawSource&>(*draws_), options_, i + 1);
+  }
+  const auto t0 = Clock::now();
+  if (i == 0) {
+    Start(row);
+  } else {
+    common::DeadReckoningStep(row.distance, row.heading_increment, &dr_pose_);
+    if (smoother_) smoother_->AddRow(row);
+  }
+  try {
+    particle_filter_->Step(row);
+  } catch (const std::out_of_range& e) {  // the map's extent (CheckMapExtent bounds it first)
+    throw common::DataError(source_ + ": row " + std::to_string(i) + ": " + e.what() +
+                            " (frontend.map.cell_size_m = " +
+                            common::Format("%g", options_.frontend.cell_size_m) + ")");
+  }
+  last_row_ = row;
+  filter_.times.push_back(row.time);
+  filter_.poses.push_back(particle_filter_->WeightedMean());
+  dead_reckoning_.push_back(dr_pose_);
+  ++rows_;
+  double seconds_backend = 0.0;
+  if (smoother_) {
+    const int best = particle_filter_->BestParticle();
+    const uint64_t history = particle_filter_->ClosureHistoryId(best);
+    if (history != smoothed_history_) {  // new closures or another lineage
+      const auto t_backend = Clock::now();
+      smoother_->Update(i, particle_filter_->LineageClosures(best));
+      seconds_backend = Since(t_backend);
+      smoothed_history_ = history;
+    }
+  }
+  seconds_backend_ += seconds_backend;
+  seconds_frontend_ += Since(t0) - seconds_backend;
+}
+
+const common::Pose2& Pipeline::FilterPose() const {
+  if (finished_) throw std::logic_error("Pipeline::FilterPose after Finish (see its result)");
+  if (filter_.poses.empty()) throw std::logic_error("Pipeline::FilterPose before the first row");
+  return filter_.poses.back();
+}
+
+common::Pose2 Pipeline::BestPose() const {
+  if (!particle_filter_) throw std::logic_error("Pipeline::BestPose before the first row");
+  return particle_filter_->Pose(particle_filter_->BestParticle());
+}
+
+std::vector<common::LoopClosure> Pipeline::BestLineageClosures() const {
+  if (!particle_filter_) return {};
+  return particle_filter_->LineageClosures(particle_filter_->BestParticle());
+}
+
+common::Pose2 Pipeline::SmoothedPose() const {
+  if (finished_) throw std::logic_error("Pipeline::SmoothedPose after Finish (see its result)");
+  if (filter_.poses.empty()) throw std::logic_error("Pipeline::SmoothedPose before the first row");
+  return smoother_ ? smoother_->Estimate(rows() - 1) : dr_pose_;
+}
+
+PipelineResult Pipeline::Finish() {
+  if (finished_) throw std::logic_error("Pipeline::Finish called twice");
+  if (rows() < 2) {
+    throw common::DataError(source_ + ": " + std::to_string(rows()) +
+                            " rows processed; at least 2 are needed (row 0 carries no motion)");
+  }
+  finished_ = true;
+  const frontend::ParticleFilter& filter = *particle_filter_;
+  PipelineResult result;
+  const int best = filter.BestParticle();
+  if (smoother_) {
+    const auto t_backend = Clock::now();
+    smoother_->Finish(filter.LineageClosures(best));
+    seconds_backend_ += Since(t_backend);
+  }
+  result.filter = std::move(filter_);
+  result.dead_reckoning = {result.filter.times, std::move(dead_reckoning_)};
+  frontend::ParticleFilter::Lineage lineage = filter.ReplayLineage(best);
+  result.best = {result.filter.times, std::move(lineage.poses)};
+  result.terrain = std::move(lineage.terrain);
+  result.closures = filter.LineageClosures(best);
+  if (smoother_) {
+    result.has_smoothed = true;
+    result.smoothed = {result.filter.times, smoother_->poses()};
+    result.closure_reports = smoother_->closure_reports();
+    result.loops = smoother_->loops();
+    result.solves = smoother_->solves();
+    result.covariances = smoother_->covariances();
+  }
+  result.stats = filter.stats();
+  result.final_neff = filter.Neff();
+  result.best_particle = best;
+  result.best_weight = filter.Weight(best);
+  result.best_particle_closures = filter.ClosureCount(best);
+  result.seconds_frontend = seconds_frontend_;
+  result.seconds_backend = seconds_backend_;
+  return result;
+}
+
+PipelineResult RunPipeline(const PipelineOptions& options, const common::DrSequence& dr,
+                           std::function<void(int done, int total)> progress,
+                           std::function<void(const frontend::LoopEvaluation&)> observer,
+                           SmootherFactory smoother_factory) {
+  const int num_rows = RowsToProcess(options.input, dr.rows.size());
+  if (num_rows < 2) {
+    throw common::DataError(dr.source + ": " + std::to_string(dr.rows.size()) +
+                            " rows with data_fraction " +
+                            std::to_string(options.input.data_fraction) + " leave " +
+                            std::to_string(num_rows) + " rows; at least 2 are needed");
+  }
+  double travelled = 0.0;  // before the work: the rows beyond the map's extent
+  for (int i = 0; i < num_rows; ++i) {
+    travelled += dr.rows[i].distance;
+    CheckMapExtent(options.frontend, travelled, i, dr.source);
+  }
+  Pipeline pipeline(options, dr.source, std::move(smoother_factory));
+  pipeline.ExpectRows(num_rows);
+  if (observer) pipeline.SetEvaluationObserver(std::move(observer));
+  for (int i = 0; i < num_rows; ++i) {
+    pipeline.AddRow(dr.rows[i]);
+    if (progress) progress(i + 1, num_rows);
+  }
+  return pipeline.Finish();
+}
+
+PipelineResult RunPipelineOnFile(const PipelineOptions& options) {
+  if (options.input.path.empty()) {
+    throw common::ConfigError("input.path: no DR file (set it or use --input)");
+  }
+  return RunPipeline(options, common::ReadDrFile(options.input.path));
+}
+
+}  // namespace wheelslam::pipeline

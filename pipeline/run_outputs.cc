@@ -1,0 +1,116 @@
+// The output files of a run (run_outputs.h).
+#include "pipeline/run_outputs.h"
+
+#include <exception>
+#include <thread>
+
+#include "backend/smoother_io.h"
+
+namespace wheelslam::pipeline {
+
+using common::Format;
+
+void WriteTrajectoriesCsv(
+    std::ostream& out,
+    const std::vector<std::pair<std::string, const common::Trajectory*>>& columns) {
+  common::TextWriter csv(out);
+  csv.Text("row,time");
+  for (const auto& [name, trajectory] : columns) {
+    csv.Text("," + name + "_north," + name + "_east," + name + "_heading");
+  }
+  csv.Char('\n');
+  const common::Trajectory& first = *columns.front().second;
+  for (size_t i = 0; i < first.size(); ++i) {
+    csv.Int(static_cast<long long>(i));
+    csv.Char(',');
+    csv.Fixed(first.times[i], 6);
+    for (const auto& column : columns) {
+      const common::Pose2& p = column.second->poses[i];
+      csv.Char(',');
+      csv.Fixed(p.north, 9);
+      csv.Char(',');
+      csv.Fixed(p.east, 9);
+      csv.Char(',');
+      csv.Fixed(p.heading, 12);
+    }
+    csv.Char('\n');
+  }
+}
+
+void WriteClosuresCsv(std::ostream& csv, const std::vector<common::LoopClosure>& closures,
+                      const std::vector<common::DrRow>& rows) {
+  csv << "row,time,matched_row,matched_time,correlation,n_above\n";
+  for (const common::LoopClosure& c : closures) {
+    csv << c.row << Format(",%.6f,", rows[c.row].time) << c.matched_row
+        << Format(",%.6f,%.12f,", rows[c.matched_row].time, c.correlation) << c.n_above << '\n';
+  }
+}
+
+std::string CovarianceCsv(const std::vector<double>& times,
+                          const std::vector<Eigen::Matrix3d>& covariances) {
+  std::string csv = "row,time,cov_nn,cov_ne,cov_nh,cov_ee,cov_eh,cov_hh\n";
+  for (size_t i = 0; i < times.size() && i < covariances.size(); ++i) {
+    const Eigen::Matrix3d& c = covariances[i];
+    csv += std::to_string(i) + ',';
+    common::AppendFixed(&csv, times[i], 6);
+    for (const double v : {c(0, 0), c(0, 1), c(0, 2), c(1, 1), c(1, 2), c(2, 2)}) {
+      csv += ',';
+      common::AppendGeneral(&csv, v, 9);
+    }
+    csv += '\n';
+  }
+  return csv;
+}
+
+void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellRecord>& cells) {
+  csv << "cell_north,cell_east,center_north,center_east,bank,visits,first_row\n";
+  for (const frontend::TerrainCellRecord& c : cells) {
+    csv << c.cell_north << ',' << c.cell_east
+        << Format(",%.3f,%.3f,%.9f,", c.center_north, c.center_east, c.bank) << c.visits << ','
+        << c.first_row << '\n';
+  }
+}
+
+void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrRow>& rows,
+                     common::OutputSet* out) {
+  std::vector<std::pair<std::string, const common::Trajectory*>> columns = {
+      {"dr", &result.dead_reckoning}, {"filter", &result.filter}, {"best", &result.best}};
+  if (result.has_smoothed) columns.push_back({"smoothed", &result.smoothed});
+  // The large text files are written on two threads (a few MB of numbers for long runs).
+  std::ostream& dr_tum = out->Open("trajectory_dr.tum");
+  std::ostream& filter_tum = out->Open("trajectory_filter.tum");
+  std::ostream& best_tum = out->Open("trajectory_best.tum");
+  std::ostream* smoothed_tum = result.has_smoothed ? &out->Open("trajectory_smoothed.tum") : nullptr;
+  std::ostream& trajectories_csv = out->Open("trajectories.csv");
+  std::exception_ptr writer_error;
+  std::thread writer([&] {
+    try {
+      WriteTrajectoriesCsv(trajectories_csv, columns);
+      if (smoothed_tum != nullptr) common::WriteTum(*smoothed_tum, result.smoothed);
+    } catch (...) {
+      writer_error = std::current_exception();
+    }
+  });
+  try {
+    common::WriteTum(dr_tum, result.dead_reckoning);
+    common::WriteTum(filter_tum, result.filter);
+    common::WriteTum(best_tum, result.best);
+  } catch (...) {
+    writer.join();
+    throw;
+  }
+  writer.join();
+  if (writer_error) std::rethrow_exception(writer_error);
+  if (result.has_smoothed) {
+    backend::WriteLoopsCsv(out->Open("loops.csv"), result.closure_reports, rows);
+    backend::WriteLoopConstraintsCsv(out->Open("loop_constraints.csv"), result.loops, rows);
+  } else {
+    WriteClosuresCsv(out->Open("loops.csv"), result.closures, rows);
+  }
+  if (result.has_smoothed && !result.covariances.empty()) {
+    out->Write("covariance_smoothed.csv", CovarianceCsv(result.filter.times, result.covariances));
+  }
+  WriteTerrainCsv(out->Open("terrain_map.csv"), result.terrain);
+}
+
+}  // namespace wheelslam::pipeline

@@ -1,0 +1,42 @@
+// The output files of a run (interfaces.md, "Output directory of run"): the trajectories (TUM and
+// trajectories.csv), loops.csv, loop_constraints.csv, covariance_smoothed.csv and terrain_map.csv,
+// written from a PipelineResult into an output set (common/output_set.h). summary.json and
+// config_effective.yaml are the caller's (they describe the program run, not the results).
+#pragma once
+
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "common/dr_types.h"
+#include "common/output_set.h"
+#include "common/trajectory_io.h"
+#include "frontend/particle_filter.h"
+#include "pipeline/pipeline.h"
+
+namespace wheelslam::pipeline {
+
+/// trajectories.csv: row, time, then north, east, heading of each named trajectory.
+void WriteTrajectoriesCsv(
+    std::ostream& out,
+    const std::vector<std::pair<std::string, const common::Trajectory*>>& columns);
+
+/// loops.csv without the back-end: the best lineage's closures as accepted.
+void WriteClosuresCsv(std::ostream& csv, const std::vector<common::LoopClosure>& closures,
+                      const std::vector<common::DrRow>& rows);
+
+/// covariance_smoothed.csv: the upper triangle of each row's (north, east, heading) covariance.
+std::string CovarianceCsv(const std::vector<double>& times,
+                          const std::vector<Eigen::Matrix3d>& covariances);
+
+/// terrain_map.csv: the best particle's map.
+void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellRecord>& cells);
+
+/// Every result file of a run into `out`: trajectory_{dr,filter,best[,smoothed]}.tum,
+/// trajectories.csv, loops.csv, [loop_constraints.csv, covariance_smoothed.csv,]
+/// terrain_map.csv. `rows`: the DR rows (their times name the closures' rows).
+void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrRow>& rows,
+                     common::OutputSet* out);
+
+}  // namespace wheelslam::pipeline

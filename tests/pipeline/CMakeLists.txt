@@ -1,0 +1,8 @@
+# The pipeline library: the files of `wheelslam run` from the API, streaming, options, bad input.
+wheelslam_add_test(pipeline_test SOURCES pipeline_test.cc
+                   LIBS wheelslam::pipeline wheelslam::backend)
+target_include_directories(pipeline_test PRIVATE ${PROJECT_SOURCE_DIR})
+# The solver module is found through the RUNPATH (backend/solver_module.h), as an installed
+# program's is.
+set_target_properties(pipeline_test PROPERTIES BUILD_RPATH ${PROJECT_BINARY_DIR})
+add_dependencies(pipeline_test wheelslam_solver)

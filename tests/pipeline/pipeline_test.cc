@@ -1,0 +1,236 @@
+// The pipeline library (pipeline/pipeline.h): the same files as `wheelslam run` from the API
+// (batch and row by row, the solver module and the linked Smoother), the live poses while rows
+// arrive, options from the config with overrides, and bad rows, options and calls rejected.
+#include "pipeline/pipeline.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "backend/smoother.h"
+#include "common/dr_io.h"
+#include "common/error.h"
+#include "common/output_set.h"
+#include "common/trajectory_io.h"
+#include "pipeline/run_outputs.h"
+
+namespace wheelslam::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int Shell(const std::string& command) {
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string Tum(const common::Trajectory& t) {
+  std::ostringstream out;
+  common::WriteTum(out, t);
+  return out.str();
+}
+
+// The linked back-end (wheelslam::backend), instead of the solver module.
+std::unique_ptr<backend::SmootherInterface> LinkedSmoother(
+    const backend::BackendOptions& options, const std::vector<common::DrRow>& rows, int num_rows,
+    double heading, double distance_std_ratio, double heading_std) {
+  return std::make_unique<backend::Smoother>(options, rows, num_rows, heading, distance_std_ratio,
+                                             heading_std);
+}
+
+// One simulated drive (the default scenario, 2 laps) and `wheelslam run` on it, shared by the
+// tests of this file.
+class PipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new fs::path(fs::temp_directory_path() /
+                        ("wheelslam_pipeline_test_" + std::to_string(::getpid())));
+    fs::remove_all(*dir_);
+    fs::create_directories(*dir_);
+    const std::string exe = WHEELSLAM_EXE_PATH;
+    ASSERT_EQ(Shell(exe + " simulate --scenario default --set plan.laps=2 --seed 4 --output " +
+                    (*dir_ / "sim").string() + " >/dev/null 2>&1"),
+              0);
+    ASSERT_EQ(Shell(exe + " run --config " + WHEELSLAM_SOURCE_DIR + "/config/default.yaml --input " +
+                    (*dir_ / "sim" / "dr.bin").string() + " --particles 30 --set backend.compute_covariance=true --quiet --output " +
+                    (*dir_ / "run").string()),
+              0);
+  }
+  static void TearDownTestSuite() {
+    fs::remove_all(*dir_);
+    delete dir_;
+  }
+  static PipelineOptions Options() {
+    common::Config config;
+    PipelineOptions options = LoadPipelineOptions(
+        std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml",
+        {"frontend.particles=30", "backend.compute_covariance=true",
+         "input.path=" + (*dir_ / "sim" / "dr.bin").string()},
+        &config);
+    return options;
+  }
+  static fs::path* dir_;
+};
+
+fs::path* PipelineTest::dir_ = nullptr;
+
+TEST_F(PipelineTest, WritesTheFilesOfWheelslamRun) {
+  const PipelineOptions options = Options();
+  const common::DrSequence dr = common::ReadDrFile(options.input.path);
+  const PipelineResult result = RunPipeline(options, dr);  // the solver module
+  ASSERT_TRUE(result.has_smoothed);
+  {
+    common::OutputSet out((*dir_ / "api").string(), "summary.json");
+    WriteRunOutputs(result, dr.rows, &out);
+    out.Write("summary.json", "{}\n");
+    out.Commit();
+  }
+  int compared = 0;
+  for (const auto& entry : fs::directory_iterator(*dir_ / "api")) {
+    const std::string name = entry.path().filename().string();
+    if (name == "summary.json") continue;
+    EXPECT_EQ(Slurp(entry.path()), Slurp(*dir_ / "run" / name)) << name;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 9);  // 4 TUM, trajectories, loops, constraints, covariance, terrain
+  EXPECT_GT(result.closures.size(), 10u);
+  EXPECT_GT(result.solves.size(), 10u);
+}
+
+TEST_F(PipelineTest, RowByRowEqualsTheBatchAndTheLinkedBackend) {
+  const PipelineOptions options = Options();
+  const common::DrSequence dr = common::ReadDrFile(options.input.path);
+  const PipelineResult batch = RunPipeline(options, dr);
+  Pipeline pipeline(options, dr.source, LinkedSmoother);  // no ExpectRows: rows as they come
+  std::vector<common::Pose2> live_smoothed, live_dr;
+  for (const common::DrRow& row : dr.rows) {
+    pipeline.AddRow(row);
+    EXPECT_EQ(pipeline.rows(), static_cast<int>(live_dr.size()) + 1);
+    live_smoothed.push_back(pipeline.SmoothedPose());
+    live_dr.push_back(pipeline.DeadReckoningPose());
+  }
+  EXPECT_FALSE(pipeline.BestLineageClosures().empty());
+  const PipelineResult streamed = pipeline.Finish();
+  EXPECT_EQ(Tum(streamed.filter), Tum(batch.filter));
+  EXPECT_EQ(Tum(streamed.best), Tum(batch.best));
+  EXPECT_EQ(Tum(streamed.dead_reckoning), Tum(batch.dead_reckoning));
+  EXPECT_EQ(Tum(streamed.smoothed), Tum(batch.smoothed));
+  EXPECT_EQ(streamed.closures.size(), batch.closures.size());
+  EXPECT_EQ(streamed.solves.size(), batch.solves.size());
+  EXPECT_EQ(streamed.stats.resamplings, batch.stats.resamplings);
+  // The live dead reckoning is the final one; the live smoothed pose is the dead reckoning
+  // until the first solve and differs from it after.
+  ASSERT_EQ(live_dr.size(), batch.dead_reckoning.size());
+  for (size_t i = 0; i < live_dr.size(); ++i) {
+    ASSERT_EQ(std::memcmp(&live_dr[i], &batch.dead_reckoning.poses[i], sizeof live_dr[i]), 0);
+  }
+  const int first_solve = batch.solves.front().row;
+  EXPECT_EQ(std::memcmp(&live_smoothed[first_solve - 1], &live_dr[first_solve - 1],
+                        sizeof live_dr[0]),
+            0);
+  EXPECT_NE(std::memcmp(&live_smoothed.back(), &live_dr.back(), sizeof live_dr[0]), 0);
+}
+
+TEST_F(PipelineTest, FrontEndOnlyAndRowLimits) {
+  PipelineOptions options = Options();
+  options.backend.enabled = false;
+  options.input.max_rows = 500;
+  const common::DrSequence dr = common::ReadDrFile(options.input.path);
+  const PipelineResult result = RunPipeline(options, dr);
+  EXPECT_FALSE(result.has_smoothed);
+  EXPECT_TRUE(result.smoothed.poses.empty());
+  EXPECT_EQ(result.filter.size(), 500u);
+  EXPECT_EQ(result.best.size(), 500u);
+  EXPECT_EQ(result.dead_reckoning.size(), 500u);
+  options.input.max_rows = 0;
+  options.input.data_fraction = 0.25;
+  EXPECT_EQ(RowsToProcess(options.input, 1001), 250);
+}
+
+TEST(PipelineOptionsTest, ConfigKeysAndOverrides) {
+  const std::string config = std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml";
+  common::Config effective;
+  const PipelineOptions o = LoadPipelineOptions(
+      config, {"frontend.particles=7", "frontend.map.cell_size_m=2.0", "backend.enabled=false"},
+      &effective);
+  EXPECT_EQ(o.frontend.particles, 7);
+  EXPECT_EQ(o.frontend.cell_size_m, 2.0);
+  EXPECT_FALSE(o.backend.enabled);
+  EXPECT_TRUE(o.input.heading_from_file);
+  EXPECT_NE(effective.EffectiveYaml().find("particles: 7"), std::string::npos);
+  EXPECT_THROW(LoadPipelineOptions(config, {"frontend.no_such_key=1"}), common::ConfigError);
+  EXPECT_THROW(LoadPipelineOptions(config, {"frontend.particles=0"}), common::ConfigError);
+  EXPECT_THROW(LoadPipelineOptions(config, {"backend.robust.loss=square"}), common::ConfigError);
+  try {
+    LoadPipelineOptions(config, {"input.data_fraction=1.5"});
+    FAIL() << "no error";
+  } catch (const common::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("input.data_fraction"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PipelineRowsTest, BadRowsAndCallsAreRejected) {
+  PipelineOptions options;
+  options.backend.enabled = false;
+  {
+    Pipeline p(options, "live");
+    p.AddRow({0.0, 0.0, 0.3, 0.0});
+    p.AddRow({1.0, 0.5, 0.0, 0.01});
+    try {
+      p.AddRow({0.5, 0.5, 0.0, 0.01});
+      FAIL() << "time going backwards accepted";
+    } catch (const common::DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("live: row 2: time goes backwards"), std::string::npos)
+          << e.what();
+    }
+    EXPECT_THROW(p.AddRow({2.0, -0.5, 0.0, 0.0}), common::DataError);
+    EXPECT_THROW(p.AddRow({2.0, 0.5, std::nan(""), 0.0}), common::DataError);
+    EXPECT_EQ(p.rows(), 2);  // the bad rows were not taken
+    p.AddRow({2.0, 0.5, 0.0, 0.0});
+    const PipelineResult r = p.Finish();
+    EXPECT_EQ(r.filter.size(), 3u);
+    EXPECT_EQ(r.dead_reckoning.poses[2].north, 1.0);  // initial heading 0: row 0's is not used
+    EXPECT_EQ(r.dead_reckoning.poses[2].east, 0.0);
+    EXPECT_THROW(p.AddRow({3.0, 0.5, 0.0, 0.0}), std::logic_error);
+    EXPECT_THROW(p.Finish(), std::logic_error);
+  }
+  {
+    PipelineOptions from_file = options;  // input.initial_heading_deg: file
+    from_file.input.heading_from_file = true;
+    Pipeline p(from_file, "live");
+    p.AddRow({0.0, 0.0, 0.3, 0.0});
+    p.AddRow({1.0, 0.5, 0.0, 0.01});
+    EXPECT_NEAR(p.DeadReckoningPose().north, 0.5 * std::cos(0.3), 1e-15);
+    EXPECT_NEAR(p.DeadReckoningPose().east, 0.5 * std::sin(0.3), 1e-15);
+    EXPECT_EQ(p.SmoothedPose().north, p.DeadReckoningPose().north);  // no back-end
+    EXPECT_NEAR(p.Finish().filter.poses[1].heading, 0.3, 0.01);
+  }
+  {
+    Pipeline p(options, "live");
+    EXPECT_THROW(p.FilterPose(), std::logic_error);
+    p.AddRow({0.0, 0.0, 0.0, 0.0});
+    EXPECT_THROW(p.Finish(), common::DataError);  // one row
+  }
+  options.frontend.particles = 0;
+  EXPECT_THROW(Pipeline p(options), common::ConfigError);
+}
+
+}  // namespace
+}  // namespace wheelslam::pipeline
