@@ -7,6 +7,8 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev libyaml-cpp-dev
           libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
           python3 python3-numpy python3-scipy python3-matplotlib
+          pybind11-dev python3-pybind11 python3-dev  # the Python module (python/)
+          pkg-config  # tests/install: a program built from wheelslam.pc
           clang libclang-rt-14-dev)  # clang + libFuzzer (fuzz/, scripts/fuzz.sh)
 missing=()
 for p in "${packages[@]}"; do
