@@ -1,7 +1,7 @@
 # The wheelslam executable: one source file per subcommand (each registers itself in
 # apps/command.h); the <module>_options.cc files map YAML keys to each module's options (the
 # run's own keys, input.*, frontend.* and backend.*, are pipeline/'s).
-set(WHEELSLAM_APP_SOURCES main.cc)
+set(WHEELSLAM_APP_SOURCES main.cc build_info.cc ${PROJECT_BINARY_DIR}/generated/build_info.cc)
 foreach(source run_command.cc simulate_command.cc simulation_options.cc
                imu_synthesis_options.cc
                posegraph_command.cc ins_command.cc ins_options.cc
@@ -10,7 +10,25 @@ foreach(source run_command.cc simulate_command.cc simulation_options.cc
     list(APPEND WHEELSLAM_APP_SOURCES ${source})
   endif()
 endforeach()
+# Provenance (apps/build_info.h): the commit is read at every build, the rest is CMake's.
+set(wheelslam_suitesparse_version "${SuiteSparse_VERSION}")
+if(NOT wheelslam_suitesparse_version)
+  set(wheelslam_suitesparse_version "unknown")
+endif()
+add_custom_target(wheelslam_build_info
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUTPUT=${PROJECT_BINARY_DIR}/generated/build_info.cc
+          -DTEMPLATE=${PROJECT_SOURCE_DIR}/cmake/build_info.cc.in
+          -DVERSION=${PROJECT_VERSION} -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+          "-DCOMPILER=${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}"
+          -DCERES=${Ceres_VERSION} -DEIGEN=${Eigen3_VERSION} -DYAML_CPP=${yaml-cpp_VERSION}
+          -DSUITESPARSE=${wheelslam_suitesparse_version}
+          -P ${PROJECT_SOURCE_DIR}/cmake/build_info.cmake
+  BYPRODUCTS ${PROJECT_BINARY_DIR}/generated/build_info.cc
+  COMMENT "wheelslam: build provenance (git commit)"
+  VERBATIM)
 add_executable(wheelslam ${WHEELSLAM_APP_SOURCES})
+add_dependencies(wheelslam wheelslam_build_info)
 target_compile_definitions(wheelslam PRIVATE WHEELSLAM_VERSION="${PROJECT_VERSION}")
 find_package(Threads REQUIRED)
 target_link_libraries(wheelslam PRIVATE wheelslam::common CLI11::CLI11 nlohmann_json::nlohmann_json

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "apps/build_info.h"
 #include "apps/command.h"
 #include "apps/ins_options.h"
 #include "common/angles.h"
@@ -66,6 +67,7 @@ int RunIns(const InsArgs& args) {
   const ins::NavState& x = s.final_state;
   nlohmann::json j;
   j["version"] = Version();
+  j["provenance"] = Provenance(args.imu);
   j["imu_file"] = args.imu;
   j["samples"] = s.samples;
   j["dropped_saturated"] = data.dropped_saturated;

@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "apps/build_info.h"
 #include "apps/command.h"
 #include "common/error.h"
 #include "common/huge_pages.h"
@@ -29,7 +30,8 @@ int main(int argc, char** argv) {
   using common::ExitCode;
   CLI::App app{"wheelslam: SLAM with one wheel-mounted IMU (Wheel-SLAM front-end, Ceres back-end)",
                "wheelslam"};
-  app.set_version_flag("--version", std::string("wheelslam ") + apps::Version());
+  apps::SetCommandLine(argc, argv);
+  app.set_version_flag("--version", apps::VersionText());
   app.require_subcommand(1);
   std::vector<apps::Command> commands = apps::CommandRegistry();
   std::sort(commands.begin(), commands.end(),

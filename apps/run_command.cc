@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "apps/build_info.h"
 #include "apps/command.h"
 #include "apps/ins_options.h"
 #include "backend/smoother_io.h"
@@ -248,6 +249,7 @@ int Run(const RunArguments& args) {
   const frontend::FilterStats& stats = result.stats;
   nlohmann::json summary;
   summary["version"] = Version();
+  summary["provenance"] = Provenance(ins_result ? args.imu_path : options.input.path);
   summary["config"] = YamlToJson(config.Effective());
   summary["input"] = {{"path", ins_result ? args.imu_path : options.input.path},
                       {"rows_in_file", dr.rows.size()},

@@ -7,6 +7,7 @@ add_library(wheelslam_common
   memory.cc
   output_set.cc
   paths.cc
+  sha256.cc
   trajectory_io.cc
   yaml_reader.cc
 )
