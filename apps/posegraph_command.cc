@@ -5,7 +5,11 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 
+#include <nlohmann/json.hpp>
+
+#include "apps/build_info.h"
 #include "apps/command.h"
 #include "backend/false_loops.h"
 #include "backend/g2o_io.h"
@@ -33,6 +37,7 @@ struct PosegraphArgs {
   double rejection_chi2 = backend::PoseGraphOptions().rejection_chi2;
   int max_iterations = backend::PoseGraphOptions().max_iterations;
   std::string ground_truth;
+  std::string summary_json;  ///< --summary FILE.json
   int false_loops = 0;
   uint64_t seed = 1;
   bool quiet = false;
@@ -67,6 +72,10 @@ int RunPosegraph(const PosegraphArgs& args) {
   common::CheckInputPath(args.input, "--input");
   if (!args.ground_truth.empty()) common::CheckInputPath(args.ground_truth, "--ground-truth");
   common::OutputFile output(args.output);  // checked before any work, renamed in place at the end
+  std::unique_ptr<common::OutputFile> summary_file;
+  if (!args.summary_json.empty()) {
+    summary_file = std::make_unique<common::OutputFile>(args.summary_json, "--summary");
+  }
   backend::G2oGraph graph = backend::ReadG2oFile(args.input);
   std::vector<common::Pose2> truth;
   if (!args.ground_truth.empty()) truth = backend::ReadGroundTruthPoses(args.ground_truth, graph);
@@ -83,7 +92,60 @@ int RunPosegraph(const PosegraphArgs& args) {
   const backend::PoseGraphSummary& summary = solved.summary;
   const std::vector<common::Pose2>& solution = solved.poses;
 
-  backend::WriteG2o(output.stream(), graph, solution);
+  backend::WriteG2o(output.stream(), graph, solution, &solved.results);
+  backend::TrajectoryError raw, aligned;
+  if (!truth.empty()) {
+    raw = backend::CompareTrajectories(solution, truth);
+    aligned = backend::CompareTrajectories(solution, truth, backend::AlignSE2(solution, truth));
+  }
+  if (summary_file) {
+    nlohmann::json loops = nlohmann::json::array();
+    int used = 0, downweighted = 0, rejected = 0;
+    for (size_t k = 0; k < graph.edges.size(); ++k) {
+      const common::RelativePoseConstraint& e = graph.edges[k];
+      if (!e.is_loop) continue;
+      const backend::ConstraintResult& r = solved.results[k];
+      const std::string status = backend::LoopStatus(r);
+      (status == "used" ? used : status == "rejected" ? rejected : downweighted) += 1;
+      loops.push_back({{"from", graph.ids[e.from]}, {"to", graph.ids[e.to]}, {"chi2", r.chi2},
+                       {"weight", r.weight}, {"status", status}});
+    }
+    nlohmann::json j;
+    j["version"] = Version();
+    j["provenance"] = Provenance(args.input);
+    j["input"] = args.input;
+    j["output"] = args.output;
+    j["graph"] = {{"nodes", graph.ids.size()},
+                  {"edges", graph.edges.size()},
+                  {"loops", graph.num_loops()},
+                  {"false_loops_added", added}};
+    j["options"] = {{"loss", backend::LossKindName(options.loop_loss)},
+                    {"scale", options.loop_loss_scale},
+                    {"graduated", options.graduated},
+                    {"gnc_quantile", options.gnc_quantile},
+                    {"reject_outliers", options.reject_outliers},
+                    {"rejection_chi2", options.rejection_chi2},
+                    {"max_iterations", options.max_iterations}};
+    j["solve"] = {{"iterations", summary.iterations},
+                  {"stages", summary.stages},
+                  {"rounds", summary.rounds},
+                  {"seconds", summary.seconds},
+                  {"initial_cost", summary.initial_cost},
+                  {"final_cost", summary.final_cost},
+                  {"converged", summary.converged},
+                  {"message", summary.message}};
+    j["loop_counts"] = {{"used", used}, {"downweighted", downweighted}, {"rejected", rejected}};
+    j["loops"] = loops;
+    if (!truth.empty()) {
+      j["ground_truth"] = {{"position_rmse_m", raw.position_rmse},
+                           {"position_rmse_aligned_m", aligned.position_rmse},
+                           {"heading_rmse_deg", common::RadToDeg(raw.heading_rmse)},
+                           {"heading_rmse_aligned_deg", common::RadToDeg(aligned.heading_rmse)}};
+    }
+    summary_file->stream() << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+                           << "\n";
+    summary_file->Commit();
+  }
   output.Commit();
 
   if (!args.quiet) {
@@ -101,9 +163,6 @@ int RunPosegraph(const PosegraphArgs& args) {
         summary.num_rejected);
     if (!summary.converged) std::cout << "warning: " << summary.message << "\n";
     if (!truth.empty()) {
-      const backend::TrajectoryError raw = backend::CompareTrajectories(solution, truth);
-      const backend::TrajectoryError aligned =
-          backend::CompareTrajectories(solution, truth, backend::AlignSE2(solution, truth));
       std::cout << common::Format(
           "ground truth: position RMSE %.3f m (after SE(2) alignment %.3f m), heading RMSE "
           "%.3f deg (aligned %.3f deg)\n",
@@ -146,6 +205,9 @@ const CommandRegistrar kRegistrar({
           ->capture_default_str();
       sub->add_option("--ground-truth", args->ground_truth,
                       "true poses ('x y theta' per node or 'id x y theta'): report RMSE");
+      sub->add_option("--summary", args->summary_json,
+                      "also write a JSON summary: the graph, options, solve, every loop's chi2, "
+                      "weight and status (used, downweighted, rejected), ground-truth RMSE");
       sub->add_option("--add-false-loops", args->false_loops,
                       "add this many random false loop closures (robustness experiments)")
           ->check(CLI::NonNegativeNumber);

@@ -55,6 +55,7 @@ struct RunArguments {
   std::optional<int> seed;
   std::optional<int> particles;
   std::vector<std::string> overrides;
+  std::string export_graph;  ///< g2o file for the back-end's final pose graph
   bool trace = false;
   bool quiet = false;
 };
@@ -184,6 +185,13 @@ int Run(const RunArguments& args) {
       args.output_dir ? *args.output_dir
                       : "runs/" + std::filesystem::path(args.config_path).stem().string();
   common::OutputSet out(output_dir, "summary.json");
+  std::unique_ptr<common::OutputFile> graph_file;
+  if (!args.export_graph.empty()) {
+    if (!options.backend.enabled) {
+      throw common::ConfigError("--export-graph: the back-end is disabled (backend.enabled: false)");
+    }
+    graph_file = std::make_unique<common::OutputFile>(args.export_graph, "--export-graph");
+  }
 
   // Memory, before the work (a binary file's rows are known from its size), and again after.
   {
@@ -286,6 +294,10 @@ int Run(const RunArguments& args) {
   // Paths need not be UTF-8 (Linux); JSON must be: invalid bytes become U+FFFD there.
   out.Write("summary.json",
             summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  if (graph_file) {  // renamed in place just before the folder is swapped in
+    pipeline::WriteFinalGraph(graph_file->stream(), result);
+    graph_file->Commit();
+  }
   out.Commit();
   if (!args.quiet) {
     std::fprintf(stderr,
@@ -327,6 +339,9 @@ const CommandRegistrar kRegisterRun{Command{
       sub->add_option("--set", args->overrides, "override a config key: KEY=VALUE (repeatable)")
           ->take_all();
       sub->add_flag("--trace", args->trace, "also write loop_evaluations.csv");
+      sub->add_option("--export-graph", args->export_graph,
+                      "also write the back-end's final pose graph to this g2o FILE (rejected and "
+                      "down-weighted loops marked by comment lines; wheelslam posegraph reads it)");
       sub->add_flag("--quiet", args->quiet, "no progress on stderr");
       return [args] { return Run(*args); };
     },

@@ -161,17 +161,31 @@ G2oGraph ReadG2oFile(const std::string& path) {
   return ReadG2o(in, path);
 }
 
-void WriteG2o(std::ostream& out, const G2oGraph& graph, const std::vector<common::Pose2>& poses) {
+const char* LoopStatus(const ConstraintResult& result) {
+  return result.rejected ? "rejected" : result.weight < 0.5 ? "downweighted" : "used";
+}
+
+void WriteG2o(std::ostream& out, const G2oGraph& graph, const std::vector<common::Pose2>& poses,
+              const std::vector<ConstraintResult>* results) {
   for (size_t i = 0; i < graph.ids.size(); ++i) {
     out << common::Format("VERTEX_SE2 %d %.9g %.9g %.9g\n", graph.ids[i], poses[i].north,
                           poses[i].east, poses[i].heading);
   }
-  for (const auto& e : graph.edges) {
+  for (size_t k = 0; k < graph.edges.size(); ++k) {
+    const auto& e = graph.edges[k];
     const Eigen::Matrix3d& I = e.information;
     out << common::Format("EDGE_SE2 %d %d %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g %.9g\n",
                           graph.ids[e.from], graph.ids[e.to], e.measurement.north,
                           e.measurement.east, e.measurement.heading, I(0, 0), I(0, 1), I(0, 2),
                           I(1, 1), I(1, 2), I(2, 2));
+    if (results != nullptr && k < results->size() && e.is_loop) {
+      const ConstraintResult& r = (*results)[k];
+      const std::string status = LoopStatus(r);
+      if (status != "used") {
+        out << common::Format("# LOOP_STATUS %d %d %s %.6g %.6g\n", graph.ids[e.from],
+                              graph.ids[e.to], status.c_str(), r.chi2, r.weight);
+      }
+    }
   }
   for (size_t i = 0; i < graph.ids.size(); ++i) {
     if (graph.fixed[i]) out << "FIX " << graph.ids[i] << "\n";

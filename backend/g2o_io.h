@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "backend/pose_graph.h"
 #include "common/loop_closure.h"
 #include "common/pose2.h"
 
@@ -29,8 +30,16 @@ struct G2oGraph {
 G2oGraph ReadG2o(std::istream& in, const std::string& source);
 G2oGraph ReadG2oFile(const std::string& path);
 
-/// Writes the vertices with `poses` (same order as graph.ids) and the graph's edges.
-void WriteG2o(std::ostream& out, const G2oGraph& graph, const std::vector<common::Pose2>& poses);
+/// Writes the vertices with `poses` (same order as graph.ids) and the graph's edges. With the
+/// solve's `results` (one per edge), each loop edge the robust solve rejected or down-weighted
+/// (weight < 0.5) is followed by a comment line (readers skip it)
+///   # LOOP_STATUS from to rejected|downweighted chi2 weight
+void WriteG2o(std::ostream& out, const G2oGraph& graph, const std::vector<common::Pose2>& poses,
+              const std::vector<ConstraintResult>* results = nullptr);
+
+/// The status G2o comment lines and loops.csv use for a loop's result: used, downweighted or
+/// rejected.
+const char* LoopStatus(const ConstraintResult& result);
 
 /// Ground-truth node poses: either one `x y theta` line per node (node i on the i-th data line)
 /// or `id x y theta` lines. Returns the poses in the order of graph.ids; throws DataError when a

@@ -18,6 +18,7 @@ G2oSolution SolveG2oGraph(const G2oGraph& graph, const PoseGraphOptions& options
   G2oSolution solution;
   solution.summary = pose_graph.Solve();
   solution.poses = pose_graph.poses();
+  solution.results = pose_graph.results();
   return solution;
 }
 

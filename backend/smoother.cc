@@ -423,6 +423,15 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   solves_.push_back(report);
 
   if (!final) return;
+  final_graph_ = FinalGraph();
+  final_graph_.node_rows = node_rows;
+  G2oGraph& exported = final_graph_.graph;
+  for (int j = 0; j < num_nodes; ++j) exported.ids.push_back(j);
+  exported.poses = solved_poses_;
+  exported.fixed.assign(num_nodes, false);
+  exported.fixed[0] = true;  // PoseGraph's gauge
+  for (int k = 0; k < graph.num_constraints(); ++k) exported.edges.push_back(graph.constraint(k));
+  final_graph_.results = graph.results();
   loops_.clear();
   std::vector<double> unit_weight(units.size(), 0.0);
   std::vector<int> unit_members(units.size(), 0), unit_rejected(units.size(), 0);

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "backend/g2o_io.h"
 #include "backend/loop_constraints.h"
 #include "backend/odometry.h"
 #include "backend/pose_graph.h"
@@ -133,6 +134,16 @@ struct ClosureReport {
   bool rejected = false;
 };
 
+/// The graph of the final solve, for export (`wheelslam run --export-graph`): vertex i is graph
+/// node i, at DR row node_rows[i], holding its solved pose (vertex 0 fixed); the odometry edges
+/// between consecutive nodes, then the loop factors (constraints between the same two nodes
+/// fused), each with the solve's result.
+struct FinalGraph {
+  std::vector<int> node_rows;
+  G2oGraph graph;
+  std::vector<ConstraintResult> results;  ///< one per edge
+};
+
 /// What a run drives: a program gets its Smoother from the dynamically loaded solver module
 /// (solver_module.h) and uses it through this interface alone, so that it links no Ceres symbol
 /// (nor the Smoother's type information).
@@ -168,6 +179,8 @@ class SmootherInterface {
   virtual common::Pose2 Estimate(int row) const = 0;
   /// Rows the smoother holds.
   virtual int num_rows() const = 0;
+  /// The graph of the final solve (valid after Finish()).
+  virtual const FinalGraph& final_graph() const = 0;
 };
 
 class Smoother final : public SmootherInterface {
@@ -192,6 +205,7 @@ class Smoother final : public SmootherInterface {
   /// The dead reckoning the graph starts from (one pose per processed row).
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
   int num_rows() const override { return num_rows_; }
+  const FinalGraph& final_graph() const override { return final_graph_; }
 
  private:
   /// A row constraint moved onto its nearest nodes (cached while those nodes stay the same).
@@ -252,6 +266,7 @@ class Smoother final : public SmootherInterface {
   std::vector<ClosureReport> closure_reports_;
   std::vector<SolveReport> solves_;
   std::vector<Eigen::Matrix3d> covariances_;
+  FinalGraph final_graph_;
 };
 
 }  // namespace wheelslam::backend

@@ -19,6 +19,7 @@ namespace wheelslam::backend {
 struct G2oSolution {
   PoseGraphSummary summary;
   std::vector<common::Pose2> poses;
+  std::vector<ConstraintResult> results;  ///< one per edge of the graph, in its order
 };
 
 /// Builds the pose graph of `graph` (its FIX lines choose the gauge, else the first node stays

@@ -191,6 +191,7 @@ PipelineResult Pipeline::Finish() {
     result.loops = smoother_->loops();
     result.solves = smoother_->solves();
     result.covariances = smoother_->covariances();
+    result.graph = smoother_->final_graph();
   }
   result.stats = filter.stats();
   result.final_neff = filter.Neff();

@@ -49,6 +49,7 @@ struct PipelineResult {
   std::vector<backend::LoopReport> loops;
   std::vector<backend::SolveReport> solves;
   std::vector<Eigen::Matrix3d> covariances;
+  backend::FinalGraph graph;  ///< the final solve's pose graph (WriteFinalGraph)
   frontend::FilterStats stats;
   double final_neff = 0.0;
   int best_particle = 0;

@@ -4,6 +4,7 @@
 #include <exception>
 #include <thread>
 
+#include "backend/g2o_io.h"
 #include "backend/smoother_io.h"
 
 namespace wheelslam::pipeline {
@@ -69,6 +70,24 @@ void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellR
         << Format(",%.3f,%.3f,%.9f,", c.center_north, c.center_east, c.bank) << c.visits << ','
         << c.first_row << '\n';
   }
+}
+
+void WriteFinalGraph(std::ostream& out, const PipelineResult& result) {
+  const backend::FinalGraph& g = result.graph;
+  int loops = 0, marked = 0;
+  for (size_t k = 0; k < g.graph.edges.size(); ++k) {
+    if (!g.graph.edges[k].is_loop) continue;
+    ++loops;
+    marked += std::string(backend::LoopStatus(g.results[k])) != "used" ? 1 : 0;
+  }
+  out << "# wheelslam run: the back-end's final pose graph, " << g.graph.ids.size()
+      << " vertices (the solution; vertex 0 fixed), " << g.graph.edges.size() - loops
+      << " odometry edges, " << loops << " loop factors (" << marked
+      << " rejected or down-weighted, marked LOOP_STATUS)\n";
+  out << "# VERTEX_ROWS";
+  for (const int row : g.node_rows) out << ' ' << row;
+  out << '\n';
+  backend::WriteG2o(out, g.graph, g.graph.poses, &g.results);
 }
 
 void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrRow>& rows,

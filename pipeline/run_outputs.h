@@ -33,6 +33,12 @@ std::string CovarianceCsv(const std::vector<double>& times,
 /// terrain_map.csv: the best particle's map.
 void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellRecord>& cells);
 
+/// The back-end's final pose graph in g2o (`wheelslam run --export-graph`): a comment header
+/// with the DR row of each vertex (`# VERTEX_ROWS r0 r1 ...`), the vertices with the solution
+/// (vertex 0 fixed), the odometry edges and the loop factors, rejected and down-weighted loops
+/// marked by a `# LOOP_STATUS` comment line each (backend/g2o_io.h). `posegraph` reads it.
+void WriteFinalGraph(std::ostream& out, const PipelineResult& result);
+
 /// Every result file of a run into `out`: trajectory_{dr,filter,best[,smoothed]}.tum,
 /// trajectories.csv, loops.csv, [loop_constraints.csv, covariance_smoothed.csv,]
 /// terrain_map.csv. `rows`: the DR rows (their times name the closures' rows).

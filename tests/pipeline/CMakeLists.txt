@@ -6,3 +6,7 @@ target_include_directories(pipeline_test PRIVATE ${PROJECT_SOURCE_DIR})
 # program's is.
 set_target_properties(pipeline_test PROPERTIES BUILD_RPATH ${PROJECT_BINARY_DIR})
 add_dependencies(pipeline_test wheelslam_solver)
+# `run --export-graph` and `posegraph --summary` end to end.
+wheelslam_add_test(export_graph_test SOURCES export_graph_test.cc
+                   LIBS wheelslam::backend_core nlohmann_json::nlohmann_json)
+target_include_directories(export_graph_test PRIVATE ${PROJECT_SOURCE_DIR})
