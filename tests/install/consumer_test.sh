@@ -4,7 +4,7 @@
 # drive (scenario files from share/wheelslam) and runs it (the solver module found through its
 # RUNPATH); tests/consumer, built with find_package(wheelslam), runs the same input row by row
 # through the pipeline API and must write byte-identical trajectory files; the same with a
-# program built from wheelslam.pc; then Seq. 1 (../shared/data, when present) the same way; and
+# program built from wheelslam.pc; the installed Python module; then Seq. 1 (../shared/data, when present) the same way; and
 # a project that uses wheelslam through add_subdirectory configures and generates.
 # Usage: consumer_test.sh BUILD_DIR SOURCE_DIR SHARED_DATA_DIR [CMAKE_CXX_COMPILER_LAUNCHER]
 set -euo pipefail
@@ -64,6 +64,21 @@ compare() {
 (cd "$work" && "$prefix/bin/wheelslam" simulate --scenario default --set plan.laps=2 --seed 2 \
   --output "$work/sim" >/dev/null 2>&1) || fail "the installed wheelslam simulate (scenarios from share/wheelslam)"
 compare sim "$prefix/share/wheelslam/config/default.yaml" "input.path=$work/sim/dr.bin" frontend.particles=40
+# The installed Python module (when it was built) finds its solver module in the prefix too.
+pymod=$(ls "$prefix"/lib/python3/dist-packages/wheelslam*.so 2>/dev/null | head -1 || true)
+if [[ -n $pymod ]]; then
+  PYTHONPATH=$(dirname "$pymod") /usr/bin/python3 -c '
+import sys, wheelslam
+wheelslam.run(wheelslam.Options(sys.argv[1], set=sys.argv[3:])).write(sys.argv[2])' \
+    "$prefix/share/wheelslam/config/default.yaml" "$work/py_sim" "input.path=$work/sim/dr.bin" \
+    frontend.particles=40 || fail "the installed Python module"
+  for f in "$work/run_sim"/trajectory_*.tum; do
+    cmp "$f" "$work/py_sim/$(basename "$f")" || fail "installed Python module: $(basename "$f") differs"
+  done
+  echo "consumer_test: sim: the installed Python module writes the same 4 trajectory files"
+else
+  echo "consumer_test: no Python module installed (built without pybind11 or with sanitizers)"
+fi
 if [[ -f $shared/wheelslam-seq1/wheel-ins_DR.bin ]]; then
   compare seq1 "$source/config/seq1.yaml"
 else
