@@ -101,8 +101,8 @@ void Pipeline::AddRow(const common::DrRow& row) {
   if (finished_) throw std::logic_error("Pipeline::AddRow after Finish");
   const int i = rows();
   common::ValidateDrRow(row, i > 0 ? &last_row_ : nullptr, static_cast<size_t>(i), source_);
-  travelled_m_ += row.distance;
-  CheckMapExtent(options_.frontend, travelled_m_, i, source_);
+  const double travelled_m = travelled_m_ + row.distance;
+  CheckMapExtent(options_.frontend, travelled_m, i, source_);
   if (draws_ && static_cast<const frontend::ReplayDrawSource&>(*draws_).RowsCovered() <=
                     static_cast<size_t>(i)) {
     CheckReplayCoverage(static_cast<const frontend::ReplayDrawSource&>(*draws_), options_, i + 1);
@@ -122,6 +122,7 @@ void Pipeline::AddRow(const common::DrRow& row) {
                             common::Format("%g", options_.frontend.cell_size_m) + ")");
   }
   last_row_ = row;
+  travelled_m_ = travelled_m;
   filter_.times.push_back(row.time);
   filter_.poses.push_back(particle_filter_->WeightedMean());
   dead_reckoning_.push_back(dr_pose_);

@@ -202,6 +202,14 @@ TEST(PipelineRowsTest, BadRowsAndCallsAreRejected) {
     }
     EXPECT_THROW(p.AddRow({2.0, -0.5, 0.0, 0.0}), common::DataError);
     EXPECT_THROW(p.AddRow({2.0, 0.5, std::nan(""), 0.0}), common::DataError);
+    try {
+      p.AddRow({2.0, 1e10, 0.0, 0.0});
+      FAIL() << "a row beyond the map's extent accepted";
+    } catch (const common::DataError& e) {
+      EXPECT_NE(std::string(e.what()).find("live: row 2: 1e+10 m travelled leaves the map's extent"),
+                std::string::npos)
+          << e.what();
+    }
     EXPECT_EQ(p.rows(), 2);  // the bad rows were not taken
     p.AddRow({2.0, 0.5, 0.0, 0.0});
     const PipelineResult r = p.Finish();
