@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "backend/solver_module.h"
@@ -88,17 +89,53 @@ const SolverModule& Load(const std::string& path) {
   return *module;  // the module stays loaded for the life of the process
 }
 
+// The folders the dynamic linker searches for the libraries of the object that holds this code
+// (LD_LIBRARY_PATH, its RUNPATH with $ORIGIN expanded, the system folders), read with dlinfo.
+// dlopen by name would search them too, but under the sanitizers dlopen is intercepted and then
+// searches the sanitizer runtime's folders instead, so the file is found here and opened by path.
+std::vector<std::string> LibrarySearchDirs() {
+  std::vector<std::string> dirs;
+  Dl_info info{};
+  void* self = nullptr;
+  if (dladdr(reinterpret_cast<void*>(&BesideExecutable), &info) != 0 && info.dli_fname != nullptr) {
+    self = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD);  // a shared object (the Python module)
+  }
+  if (self == nullptr) self = dlopen(nullptr, RTLD_LAZY);  // the program itself
+  if (self == nullptr) return dirs;
+  Dl_serinfo size{};
+  if (dlinfo(self, RTLD_DI_SERINFOSIZE, &size) == 0 && size.dls_size >= sizeof(Dl_serinfo)) {
+    std::vector<char> buffer(size.dls_size);
+    auto* serinfo = reinterpret_cast<Dl_serinfo*>(buffer.data());
+    serinfo->dls_size = size.dls_size;
+    serinfo->dls_cnt = size.dls_cnt;
+    if (dlinfo(self, RTLD_DI_SERINFO, serinfo) == 0) {
+      for (unsigned i = 0; i < serinfo->dls_cnt; ++i) {
+        if (serinfo->dls_serpath[i].dls_name != nullptr) {
+          dirs.emplace_back(serinfo->dls_serpath[i].dls_name);
+        }
+      }
+    }
+  }
+  dlclose(self);
+  return dirs;
+}
+
 // Where the module is looked for when no path is given: WHEELSLAM_SOLVER_MODULE (a file), the
 // file beside the running executable (the build tree, a copied program), else the dynamic
-// linker's search by name: the RUNPATH of the object that calls dlopen (the installed program's
-// $ORIGIN/../lib, a program linked against the installed library: the library folder, which
-// wheelslamConfig.cmake adds; the Python module's own), LD_LIBRARY_PATH, the system folders.
+// linker's folders for this code's object: LD_LIBRARY_PATH, its RUNPATH (the installed
+// program's $ORIGIN/../lib; a program linked against the installed library: the library
+// folder, which wheelslamConfig.cmake and wheelslam.pc add; the Python module's own), the
+// system folders; else the bare name (dlopen's own search, and its error).
 std::string DefaultModulePath() {
   const char* env = std::getenv("WHEELSLAM_SOLVER_MODULE");
   if (env != nullptr && *env != '\0') return env;
   const std::string beside = BesideExecutable(kSolverModuleName);
   std::error_code ec;
   if (std::filesystem::exists(beside, ec)) return beside;
+  for (const std::string& dir : LibrarySearchDirs()) {
+    const std::string candidate = (std::filesystem::path(dir) / kSolverModuleName).string();
+    if (std::filesystem::exists(candidate, ec)) return candidate;
+  }
   return kSolverModuleName;
 }
 
