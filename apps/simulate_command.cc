@@ -13,7 +13,7 @@
 #include <vector>
 
 #include "apps/command.h"
-#include "apps/geo_options.h"
+#include "common/geo_options.h"
 #include "apps/imu_synthesis_options.h"
 #include "apps/simulation_options.h"
 #include "common/config.h"
@@ -137,8 +137,8 @@ int RunSimulate(const SimulateArgs& args) {
     output.Write("ground_truth.tum", tum.str());
   }
   if (scenario.origin) {  // the ground truth on the earth: ground_truth.kml, ground_truth.geojson
-    WriteGeoFiles(&output, "ground_truth", "wheelslam simulate: " + scenario.name + " ground truth",
-                  *scenario.origin, {{"ground truth", &truth, TrackColor("truth")}}, {});
+    common::WriteGeoFiles(&output, "ground_truth", "wheelslam simulate: " + scenario.name + " ground truth",
+                  *scenario.origin, {{"ground truth", &truth, common::TrackColor("truth")}}, {});
   }
   output.Write(
       "scenario_effective.yaml",

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "backend/g2o_io.h"
 #include "backend/loop_constraints.h"
 #include "backend/odometry.h"
 #include "backend/pose_graph.h"
@@ -32,7 +33,7 @@
 
 namespace wheelslam::backend {
 
-/// Options of the back-end (config keys backend.*, apps/backend_options.cc).
+/// Options of the back-end (config keys backend.*, pipeline/backend_config.cc).
 struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
@@ -136,6 +137,16 @@ struct ClosureReport {
   bool rejected = false;
 };
 
+/// The graph of the final solve, for export (`wheelslam run --export-graph`): vertex i is graph
+/// node i, at DR row node_rows[i], holding its solved pose (vertex 0 fixed); the odometry edges
+/// between consecutive nodes, then the loop factors (constraints between the same two nodes
+/// fused), each with the solve's result.
+struct FinalGraph {
+  std::vector<int> node_rows;
+  G2oGraph graph;
+  std::vector<ConstraintResult> results;  ///< one per edge
+};
+
 /// What a run drives: a program gets its Smoother from the dynamically loaded solver module
 /// (solver_module.h) and uses it through this interface alone, so that it links no Ceres symbol
 /// (nor the Smoother's type information).
@@ -160,6 +171,19 @@ class SmootherInterface {
   /// Per-row marginal covariance (north, east, heading) when compute_covariance (after Finish);
   /// rows between nodes take their nearer node's covariance plus the odometry's.
   virtual const std::vector<Eigen::Matrix3d>& covariances() const = 0;
+  /// Appends the next DR row (streaming: the rows need not be known when the smoother is made;
+  /// Update and Finish see the rows added so far). Grown row by row, the smoother gives the
+  /// same bytes as one made with all rows at once: nothing looks past the newest closure's row.
+  virtual void AddRow(const common::DrRow& row) = 0;
+  /// Room for `rows` rows in total (optional).
+  virtual void Reserve(int rows) = 0;
+  /// The current estimate of a row's pose: the last solve's, carried along the odometry past
+  /// its newest node (the dead reckoning before the first solve). Valid before Finish() too.
+  virtual common::Pose2 Estimate(int row) const = 0;
+  /// Rows the smoother holds.
+  virtual int num_rows() const = 0;
+  /// The graph of the final solve (valid after Finish()).
+  virtual const FinalGraph& final_graph() const = 0;
 };
 
 class Smoother final : public SmootherInterface {
@@ -178,9 +202,13 @@ class Smoother final : public SmootherInterface {
   const std::vector<ClosureReport>& closure_reports() const override { return closure_reports_; }
   const std::vector<SolveReport>& solves() const override { return solves_; }
   const std::vector<Eigen::Matrix3d>& covariances() const override { return covariances_; }
+  void AddRow(const common::DrRow& row) override;
+  void Reserve(int rows) override;
+  common::Pose2 Estimate(int row) const override;
   /// The dead reckoning the graph starts from (one pose per processed row).
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
-  int num_rows() const { return num_rows_; }
+  int num_rows() const override { return num_rows_; }
+  const FinalGraph& final_graph() const override { return final_graph_; }
 
  private:
   /// A row constraint moved onto its nearest nodes (cached while those nodes stay the same).
@@ -222,6 +250,7 @@ class Smoother final : public SmootherInterface {
                    const std::vector<Eigen::Matrix3d>* node_covariances);
 
   BackendOptions options_;
+  OdometryNoise noise_;
   int num_rows_;
   std::vector<common::DrRow> rows_;
   std::vector<common::Pose2> dr_;
@@ -244,6 +273,7 @@ class Smoother final : public SmootherInterface {
   std::vector<ClosureReport> closure_reports_;
   std::vector<SolveReport> solves_;
   std::vector<Eigen::Matrix3d> covariances_;
+  FinalGraph final_graph_;
 };
 
 }  // namespace wheelslam::backend

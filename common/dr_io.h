@@ -59,6 +59,8 @@ std::vector<std::string> ParseDrColumnList(const std::string& list, const std::s
 
 /// Checks the rules above on rows already in memory (the reader and the simulator share them).
 void ValidateDrRows(const std::vector<DrRow>& rows, const std::string& source);
+/// The same rules for row `index` alone (`previous`: the row before it, nullptr for row 0).
+void ValidateDrRow(const DrRow& row, const DrRow* previous, size_t index, const std::string& source);
 
 /// Throws DataError naming the first row after row 0 whose distance increment is more than
 /// kDrRowSpacingToleranceM from kDrRowSpacingM.

@@ -8,6 +8,8 @@ packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev li
           libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev
           python3 python3-numpy python3-scipy python3-matplotlib
           python3-distributed  # montecarlo.py --scheduler (Dask), tested on a local cluster
+          pybind11-dev python3-pybind11 python3-dev  # the Python module (python/)
+          pkg-config  # tests/install: a program built from wheelslam.pc
           clang libclang-rt-14-dev)  # clang + libFuzzer (fuzz/, scripts/fuzz.sh)
 missing=()
 for p in "${packages[@]}"; do

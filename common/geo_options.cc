@@ -1,10 +1,10 @@
-#include "apps/geo_options.h"
+#include "common/geo_options.h"
 
 #include <cmath>
 
 #include "common/trajectory_io.h"
 
-namespace wheelslam::apps {
+namespace wheelslam::common {
 
 std::optional<common::GeoOrigin> ReadGeoOrigin(common::Config& config, const std::string& prefix) {
   if (!config.Has(prefix)) return std::nullopt;
@@ -50,4 +50,4 @@ void WriteGeoFiles(common::OutputSet* out, const std::string& name, const std::s
   if (!cells.empty()) out->Write("terrain_map.geojson", common::GeoJsonCells(origin, cells));
 }
 
-}  // namespace wheelslam::apps
+}  // namespace wheelslam::common

@@ -13,7 +13,7 @@
 #include "common/geo_export.h"
 #include "common/output_set.h"
 
-namespace wheelslam::apps {
+namespace wheelslam::common {
 
 /// Reads PREFIX.latitude_deg [-90, 90], PREFIX.longitude_deg [-180, 180], PREFIX.height_m
 /// [-1000, 10000] (default 0) and PREFIX.heading_deg [-360, 360] (default 0); nullopt when the
@@ -30,4 +30,4 @@ void WriteGeoFiles(common::OutputSet* out, const std::string& name, const std::s
 /// The colour of a named trajectory in the KML/GeoJSON files (as evaluate.py draws it).
 std::string TrackColor(const std::string& name);
 
-}  // namespace wheelslam::apps
+}  // namespace wheelslam::common
