@@ -100,23 +100,29 @@ struct Profiles {
     for (int j = j0; j <= j1; ++j) k2 += kappa(j) * kappa(j);
     return std::sqrt(k2 / n());
   }
-  // Std of the two passes' DR heading difference at offset d about its linear trend (the
-  // drift): what the true headings of the two passes differ by at one place.
-  double HeadingScatter(int d) const {
+  // Sum of squares of y(j) over the profile's rows about its least-squares line in j.
+  template <typename Series>
+  double DetrendedSumOfSquares(const Series& y) const {
     const int count = n();
     double st = 0.0, stt = 0.0, sy = 0.0, sty = 0.0, syy = 0.0;
     for (int j = j0; j <= j1; ++j) {
-      const double t = j - j0, y = heading[j - base] - heading[j - d - base];
+      const double t = j - j0, v = y(j);
       st += t;
       stt += t * t;
-      sy += y;
-      sty += t * y;
-      syy += y * y;
+      sy += v;
+      sty += t * v;
+      syy += v * v;
     }
     const double vt = stt - st * st / count, vy = syy - sy * sy / count;
     const double cty = sty - st * sy / count;
-    const double residual = vt > 0.0 ? vy - cty * cty / vt : vy;
-    return std::sqrt(std::max(residual, 0.0) / std::max(count - 2, 1));
+    return std::max(vt > 0.0 ? vy - cty * cty / vt : vy, 0.0);
+  }
+  // Std of the two passes' DR heading difference at offset d about its linear trend (the
+  // drift): what the true headings of the two passes differ by at one place.
+  double HeadingScatter(int d) const {
+    const double ss = DetrendedSumOfSquares(
+        [&](int j) { return heading[j - base] - heading[j - d - base]; });
+    return std::sqrt(ss / std::max(n() - 2, 1));
   }
   // RMS variation of the passes' DR heading difference at integer offset d over rows
   // [s - w, s + w] of the new pass (clipped to the profile) about its value at s: the drift
@@ -136,20 +142,7 @@ struct Profiles {
   // RMS of the new pass's DR heading over the profile about its linear trend: how much the path
   // bends there (0 on a straight road, whatever the drift).
   double BendRms() const {
-    const int count = n();
-    double st = 0.0, stt = 0.0, sy = 0.0, sty = 0.0, syy = 0.0;
-    for (int j = j0; j <= j1; ++j) {
-      const double t = j - j0, y = heading[j - base] - heading[j0 - base];
-      st += t;
-      stt += t * t;
-      sy += y;
-      sty += t * y;
-      syy += y * y;
-    }
-    const double vt = stt - st * st / count, vy = syy - sy * sy / count;
-    const double cty = sty - st * sy / count;
-    const double residual = vt > 0.0 ? vy - cty * cty / vt : vy;
-    return std::sqrt(std::max(residual, 0.0) / count);
+    return std::sqrt(DetrendedSumOfSquares([&](int j) { return heading[j - base]; }) / n());
   }
   void Series(int d, std::vector<double>* roll_diff, std::vector<double>* curv_diff) const {
     roll_diff->clear();
