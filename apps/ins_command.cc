@@ -79,7 +79,9 @@ int RunIns(const InsArgs& args) {
                     {"static_samples", s.alignment.static_samples},
                     {"gyro_bias_radps", Vec(s.alignment.gyro_bias)},
                     {"mean_specific_force_mps2", Vec(s.alignment.mean_specific_force)},
-                    {"gravity_measured_mps2", s.alignment.mean_specific_force.norm()}};
+                    {"gravity_measured_mps2", s.alignment.mean_specific_force.norm()},
+                    {"initial_heading_deg", common::RadToDeg(s.alignment.initial_heading)},
+                    {"heading_source", s.alignment.heading_source}};
   j["final"] = {{"north_m", result.navigation.back().p.x()},
                 {"east_m", result.navigation.back().p.y()},
                 {"heading_deg", common::RadToDeg(result.navigation.back().heading)},

@@ -107,6 +107,8 @@ ins::InsOptions ReadInsOptions(common::Config* c) {
   f.gyro_unit = c->GetString("ins.imu_file.gyro_unit", f.gyro_unit);
   f.accel_unit = c->GetString("ins.imu_file.accel_unit", f.accel_unit);
   f.skip_rows = c->GetInt("ins.imu_file.skip_rows", f.skip_rows);
+  f.heading_column = c->GetString("ins.imu_file.heading_column", f.heading_column);
+  f.heading_unit = c->GetString("ins.imu_file.heading_unit", f.heading_unit);
   f.gyro_limit_radps = DegToRad(c->GetDouble("ins.imu_file.gyro_limit_dps", 2000.0));
   f.accel_limit_mps2 = c->GetDouble("ins.imu_file.accel_limit_mps2", f.accel_limit_mps2);
   f.drop_saturated = c->GetBool("ins.imu_file.drop_saturated", f.drop_saturated);
@@ -136,7 +138,19 @@ ins::InsOptions ReadInsOptions(common::Config* c) {
   a.min_static_s = c->GetDouble("ins.alignment.min_static_s", a.min_static_s);
   a.motion_threshold_radps =
       DegToRad(c->GetDouble("ins.alignment.motion_threshold_dps", 17.0));
-  a.initial_heading_rad = DegToRad(c->GetDouble("ins.alignment.initial_heading_deg", 0.0));
+  const double heading_deg = GetNumberOr(c, "ins.alignment.initial_heading_deg", "auto", 0.0);
+  a.initial_heading_auto = std::isnan(heading_deg);
+  a.initial_heading_rad = a.initial_heading_auto ? 0.0 : DegToRad(heading_deg);
+  ins::HeadingTrackOptions& ht = a.heading_track;
+  ht.file = c->GetString("ins.alignment.heading_track.file", ht.file);
+  ht.latitude_column = c->GetString("ins.alignment.heading_track.latitude_column", ht.latitude_column);
+  ht.longitude_column =
+      c->GetString("ins.alignment.heading_track.longitude_column", ht.longitude_column);
+  ht.north_column = c->GetString("ins.alignment.heading_track.north_column", ht.north_column);
+  ht.east_column = c->GetString("ins.alignment.heading_track.east_column", ht.east_column);
+  ht.distance_m = c->GetDouble("ins.alignment.heading_track.distance_m", ht.distance_m);
+  ht.max_deviation_m =
+      c->GetDouble("ins.alignment.heading_track.max_deviation_m", ht.max_deviation_m);
   a.attitude_std_rad = DegToRad(c->GetDouble("ins.alignment.attitude_std_deg", 0.1));
   a.heading_std_rad = DegToRad(c->GetDouble("ins.alignment.heading_std_deg", 0.1));
   const double latitude_deg = GetNumberOr(c, "ins.alignment.latitude_deg", "none", kNaN);

@@ -4,6 +4,7 @@
 # Depends on common/ only; knows nothing about YAML (apps/ins_options.cc maps the config).
 add_library(wheelslam_ins
   dr_resampler.cc
+  heading_source.cc
   imu_reader.cc
   ins_options.cc
   nav_io.cc

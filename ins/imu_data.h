@@ -17,6 +17,9 @@ struct ImuData {
   std::string source;
   std::vector<ImuSample> samples;
   std::vector<long> rows;
+  /// Vehicle heading per sample [rad] when the file has a heading column
+  /// (imu_file.heading_column), else empty.
+  std::vector<double> heading;
   int dropped_saturated = 0;  ///< rows dropped as saturated (only with drop_saturated)
 };
 

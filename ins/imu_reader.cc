@@ -140,6 +140,9 @@ ImuData ReadCsv(const std::string& path, const ImuFileOptions& options) {
   const char* accel_keys[3] = {"accel_columns[0]", "accel_columns[1]", "accel_columns[2]"};
   for (int k = 0; k < 3; ++k) idx[1 + k] = column(options.gyro_columns[k], gyro_keys[k]);
   for (int k = 0; k < 3; ++k) idx[4 + k] = column(options.accel_columns[k], accel_keys[k]);
+  const bool has_heading = !options.heading_column.empty();
+  const int heading_idx = has_heading ? column(options.heading_column, "heading_column") : -1;
+  const double heading_scale = options.heading_unit == "deg" ? common::DegToRad(1.0) : 1.0;
   const double gyro_scale = options.gyro_unit == "deg/s" ? common::DegToRad(1.0) : 1.0;
   const double accel_scale = options.accel_unit == "g" ? 9.80665 : 1.0;
 
@@ -171,11 +174,23 @@ ImuData ReadCsv(const std::string& path, const ImuFileOptions& options) {
                         header[idx[k]] + "': not a number: '" + f + "'");
       }
     }
+    double heading = 0.0;
+    if (has_heading) {
+      const std::string& f = fields[heading_idx];
+      char* end = nullptr;
+      heading = std::strtod(f.c_str(), &end) * heading_scale;
+      if (f.empty() || end != f.c_str() + f.size() || !std::isfinite(heading)) {
+        throw DataError(path + ": line " + std::to_string(line_no) + ": column '" +
+                        header[heading_idx] + "': not a finite number: '" + f + "'");
+      }
+    }
     ImuSample s;
     s.time = values[0] * options.time_scale;
     s.gyro = gyro_scale * Eigen::Vector3d(values[1], values[2], values[3]);
     s.accel = accel_scale * Eigen::Vector3d(values[4], values[5], values[6]);
+    const size_t kept = data.samples.size();
     checker.Add(s, line_no, "line");
+    if (has_heading && data.samples.size() > kept) data.heading.push_back(heading);
   }
   return data;
 }
@@ -197,6 +212,9 @@ void ImuFileOptions::Validate(const std::string& prefix) const {
     fail("accel_unit", "expected m/s^2 or g, got '" + accel_unit + "'");
   }
   if (skip_rows < 0) fail("skip_rows", "must be >= 0");
+  if (heading_unit != "deg" && heading_unit != "rad") {
+    fail("heading_unit", "expected deg or rad, got '" + heading_unit + "'");
+  }
   if (!(gyro_limit_radps > 0.0)) fail("gyro_limit_dps", "must be > 0");
   if (!(accel_limit_mps2 > 0.0)) fail("accel_limit_mps2", "must be > 0");
   if (!(max_gap_s > 0.0)) fail("max_gap_s", "must be > 0");
@@ -205,6 +223,10 @@ void ImuFileOptions::Validate(const std::string& prefix) const {
 ImuData ReadImuFile(const std::string& path, const ImuFileOptions& options) {
   std::string format = options.format;
   if (format == "auto") format = EndsWith(path, ".csv") || EndsWith(path, ".txt") ? "csv" : "binary";
+  if (format != "csv" && !options.heading_column.empty()) {
+    throw ConfigError("key ins.imu_file.heading_column: '" + options.heading_column +
+                      "': a heading column needs a CSV file, " + path + " is read as binary");
+  }
   ImuData data = format == "csv" ? ReadCsv(path, options) : ReadBinary(path, options);
   if (data.samples.size() < 2) throw DataError(path + ": fewer than 2 IMU samples");
   return data;

@@ -23,6 +23,10 @@ struct ImuFileOptions {
   /// Units of the CSV columns: gyro "rad/s" | "deg/s"; accel "m/s^2" | "g".
   std::string gyro_unit = "rad/s";
   std::string accel_unit = "m/s^2";
+  /// Optional column of the vehicle heading (a heading source for
+  /// alignment.initial_heading_deg: auto), from north towards east; empty = none. CSV only.
+  std::string heading_column;
+  std::string heading_unit = "deg";  ///< deg | rad
   /// Data rows skipped after the header (e.g. WID's all-zero first row), >= 0.
   int skip_rows = 0;
   /// Saturation limits in SI after unit conversion: |component| > limit is a saturated sample.

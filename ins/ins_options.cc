@@ -41,6 +41,13 @@ void InsOptions::Validate() const {
         "must be > 0");
   Check(std::isfinite(a.initial_heading_rad), "alignment.initial_heading_deg",
         a.initial_heading_rad, "must be finite");
+  a.heading_track.Validate("ins.alignment.heading_track.");
+  if (a.initial_heading_auto && file.heading_column.empty() && a.heading_track.file.empty()) {
+    throw common::ConfigError(
+        "key ins.alignment.initial_heading_deg: auto needs a heading source: "
+        "ins.imu_file.heading_column (a heading column of the IMU CSV) or "
+        "ins.alignment.heading_track.file (a position track)");
+  }
   Check(a.attitude_std_rad > 0.0, "alignment.attitude_std_deg", a.attitude_std_rad, "must be > 0");
   Check(a.heading_std_rad > 0.0, "alignment.heading_std_deg", a.heading_std_rad, "must be > 0");
   Check(std::isnan(a.latitude_rad) || std::abs(a.latitude_rad) <= 1.5707963267948966,

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "ins/heading_source.h"
 #include "ins/imu_reader.h"
 
 namespace wheelslam::ins {
@@ -42,6 +43,10 @@ struct AlignmentOptions {
   double min_static_s = 5.0;                ///< shortest static start accepted [s], > 0
   double motion_threshold_radps = 0.3;      ///< wheel rate that counts as moving [rad/s], > 0
   double initial_heading_rad = 0.0;         ///< vehicle heading at the start [rad]
+  /// initial_heading_deg: auto: the heading from the input instead (imu_file.heading_column
+  /// over the static start, else heading_track); initial_heading_rad is then unused.
+  bool initial_heading_auto = false;
+  HeadingTrackOptions heading_track;        ///< the position track of `auto` (file empty: none)
   double attitude_std_rad = 0.0017;         ///< initial roll/pitch std [rad], > 0 (0.1 deg)
   double heading_std_rad = 0.0017;          ///< initial heading std [rad], > 0
   /// Earth rotation: latitude [rad]; NaN = ignored (simulated data).

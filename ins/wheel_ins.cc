@@ -158,7 +158,22 @@ Alignment AlignStatic(const ImuData& data, const InsOptions& options) {
     }
     return ComputeVehicleAxes(C, axle);
   }();
-  C = RotZ(ao.initial_heading_rad - axes0.heading) * C;
+  al.initial_heading = ao.initial_heading_rad;
+  if (ao.initial_heading_auto) {
+    if (!data.heading.empty()) {
+      al.initial_heading = CircularMean(data.heading, 0, end);
+      al.heading_source = "imu_file.heading_column";
+    } else if (!ao.heading_track.file.empty()) {
+      al.track = HeadingFromTrack(ao.heading_track);
+      al.initial_heading = al.track.heading_rad;
+      al.heading_source = "heading_track " + ao.heading_track.file;
+    } else {
+      throw common::ConfigError(
+          "key ins.alignment.initial_heading_deg: auto, but " + data.source +
+          " has no heading column and no ins.alignment.heading_track.file is given");
+    }
+  }
+  C = RotZ(al.initial_heading - axes0.heading) * C;
   al.C_bn = C;
   al.gyro_bias = w - C.transpose() * EarthRate(ao);
   return al;
@@ -268,7 +283,14 @@ InsResult RunWheelIns(const ImuData& data, const InsOptions& options) {
     const double dt = s[k].time - s[k - 1].time;
     const Corrected c = Correct(s[k], x);
     Increment cur{c.gyro * dt, c.accel * dt, dt};
-    phi.Step(x.C_bn, c.accel, c.gyro, w_ie, dt, tau);
+    // The error dynamics over the interval see the attitude at its middle: the sensor turns by
+    // omega dt during it (0.07 rad at 14 rad/s, 200 Hz), and with the start-of-interval
+    // attitude C f_b carries a spurious horizontal g omega dt / 2 (0.35 m/s^2 at 14 rad/s,
+    // along the vehicle's x, steady while the wheel spins) through which the filter "observed"
+    // the heading: an initial heading std of 5 deg fell to 0.02 deg in 90 s, the gyro scale
+    // factors were estimated against that false heading information (2500 ppm off on robot
+    // seed 1) and the heading error reached 8.7 deg while its std said 0.6 deg.
+    phi.Step(x.C_bn * ExpSO3(0.5 * cur.dtheta), c.accel, c.gyro, w_ie, dt, tau);
     StrapdownStep(k == 1 ? Increment{} : prev, cur, gravity_n, w_ie, &x);
     prev = cur;
 
@@ -311,7 +333,17 @@ InsResult RunWheelIns(const ImuData& data, const InsOptions& options) {
       C_nv.row(1) = ax.y.transpose();
       C_nv.row(2) = ax.z.transpose();
       const Eigen::Vector3d h = C_nv * v_c;
-      const Eigen::Vector3d z(r_wheel * axle.dot(w_mean), 0.0, 0.0);
+      // The wheel speed is r times the wheel's spin relative to the vehicle, not the whole rate
+      // about the axle: in a turn on a banked road the yaw rate has a component sin(bank) psi'
+      // along the tilted axle (on the robot's 0.6 m U-turns with 1 deg crown: r psi' sin(bank)
+      // = 0.28 % of the speed, which the filter otherwise explains as a 2800 ppm yaw-gyro scale
+      // factor through the centripetal acceleration). The vehicle's yaw rate (about down) and
+      // roll rate (about x) are both perpendicular to the axle's horizontal part h, so
+      // spin = (C w) . h / |h|^2 (the vehicle's pitch rate is not separable from the spin).
+      const Eigen::Vector3d a_n = C * axle;
+      const Eigen::Vector3d h_axle = a_n - a_n.z() * down;
+      const Eigen::Vector3d g_axle = C.transpose() * h_axle / h_axle.squaredNorm();
+      const Eigen::Vector3d z(r_wheel * g_axle.dot(w_mean), 0.0, 0.0);
       const Eigen::Vector3d innovation = z - h;
 
       Matrix3x21 H = Matrix3x21::Zero();
@@ -332,8 +364,8 @@ InsResult RunWheelIns(const ImuData& data, const InsOptions& options) {
       const Eigen::Matrix3d du_dbg = C * Skew(lever);
       H.block<3, 3>(0, kBg) = C_nv * du_dbg;
       H.block<3, 3>(0, kSg) = C_nv * du_dbg * raw_c.asDiagonal();
-      H.block<1, 3>(0, kBg) += r_wheel * axle.transpose();
-      H.block<1, 3>(0, kSg) += r_wheel * axle.cwiseProduct(raw_mean).transpose();
+      H.block<1, 3>(0, kBg) += r_wheel * g_axle.transpose();
+      H.block<1, 3>(0, kSg) += r_wheel * g_axle.cwiseProduct(raw_mean).transpose();
 
       const Eigen::Matrix<double, 21, 3> PHt = P * H.transpose();
       const Eigen::Matrix3d S = H * PHt + R;

@@ -36,10 +36,15 @@ struct Alignment {
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
   Eigen::Vector3d mean_specific_force = Eigen::Vector3d::Zero();
   Eigen::Matrix3d C_bn = Eigen::Matrix3d::Identity();
+  double initial_heading = 0.0;  ///< vehicle heading at the start [rad]
+  /// Where it came from: "config", "imu_file.heading_column" or "heading_track FILE".
+  std::string heading_source = "config";
+  TrackHeading track;  ///< the heading track's chord (heading_source heading_track)
 };
 /// Detects (or takes) the static start and aligns: gyro bias from the mean rate (less the Earth
 /// rate), sensor roll and pitch from the mean specific force, heading such that the vehicle
-/// heading is alignment.initial_heading_rad. Throws DataError naming the file when the data do
+/// heading is alignment.initial_heading_rad (or, with initial_heading_auto, the circular mean of
+/// the file's heading column over the static start, else the heading track's first straight). Throws DataError naming the file when the data do
 /// not start with a static period of at least min_static_s.
 Alignment AlignStatic(const ImuData& data, const InsOptions& options);
 

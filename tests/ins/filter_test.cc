@@ -94,7 +94,69 @@ TEST(WheelInsFilter, WheelSpeedHasNoLag) {
   RecordProperty("worst_accel_mps2", std::to_string(worst_accel));
   EXPECT_GT(worst_accel, 0.9);  // the drive does accelerate
   EXPECT_LT(worst, 0.01);
+  // And the speed is the wheel's spin relative to the vehicle: on banked turns the yaw rate has a
+  // component sin(bank) x yaw rate along the tilted axle, which taken as spin put the worst
+  // speed error at 2.2 mm/s here (0.8 mm/s without it).
+  EXPECT_LT(worst, 0.0015);
 }
 
+
+// Without a heading source the vehicle heading is not observable (no Earth rate here, the wheel
+// speed and the NHC are blind to a rotation about the vertical): the filter's heading std must
+// not shrink. The error dynamics once used the attitude at the start of each sample interval,
+// which for a spinning wheel adds a steady spurious g omega dt / 2 along the vehicle's x axis
+// (0.35 m/s^2 on the robot); through it a 5 deg initial heading std fell to 0.02 deg in 90 s
+// and the heading "estimate" jumped by 44 deg.
+TEST(WheelInsFilter, HeadingIsNotObservedWithoutAHeadingSource) {
+  for (const char* name : {"default", "robot"}) {
+    SCOPED_TRACE(name);
+    simulation::Scenario sc = testing::LoadScenario(name, {"plan.laps=1"});
+    const simulation::ImuSynthesisOptions imu = testing::CleanImu();
+    const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+    InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+    options.alignment.heading_std_rad = common::DegToRad(5.0);
+    const InsResult result = RunWheelIns(testing::AsData(sim), options);
+    const NavRecord& last = result.navigation.back();
+    RecordProperty(std::string(name) + "_final_heading_std_deg",
+                   std::to_string(common::RadToDeg(last.heading_std)));
+    EXPECT_GT(common::RadToDeg(last.heading_std), 4.5);
+    const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
+    double worst = 0.0;
+    for (const NavRecord& r : result.navigation) {
+      const long k = std::lround((r.time - t0) / T);
+      if (k < 0 || k >= static_cast<long>(sim.truth.size())) continue;
+      worst = std::max(worst, std::abs(common::WrapAngle(r.heading - sim.truth[k].heading)));
+    }
+    EXPECT_LT(common::RadToDeg(worst), 0.3);  // the true initial heading is kept
+  }
+}
+
+// The robot (wheel radius 0.097 m, 1.4 m/s, 0.6 m U-turns on 1 deg crowned paths, the loops
+// turning the same way: 3420 deg net over 5 laps) with the default IMU errors, seed 1: drift
+// <= 0.3 % (issue 11), and the heading error within 3 sigma of the filter's own heading std.
+// Before the two fixes this run drifted 0.52 % with a heading error of 8.7 deg against a std of
+// 0.6 deg: the yaw-gyro scale factors were estimated 2500 ppm off.
+TEST(WheelInsFilter, RobotLoopsWithDefaultNoiseStayWithinDriftAndSigma) {
+  simulation::Scenario sc = testing::LoadScenario("robot", {"simulation.seed=1"});
+  const simulation::ImuSynthesisOptions imu;
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+  const InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  const InsResult result = RunWheelIns(testing::AsData(sim), options);
+  const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
+  double max_error = 0.0, worst_sigma = 0.0;
+  for (const NavRecord& r : result.navigation) {
+    const long k = std::lround((r.time - t0) / T);
+    if (k < 0 || k >= static_cast<long>(sim.truth.size())) continue;
+    const simulation::ImuTruth& t = sim.truth[k];
+    max_error = std::max(max_error, std::hypot(r.p.x() - t.north, r.p.y() - t.east));
+    const double e = std::abs(common::WrapAngle(r.heading - t.heading));
+    worst_sigma = std::max(worst_sigma, e / std::max(r.heading_std, 1e-6));
+  }
+  const double drift = max_error / sim.truth.back().distance;
+  RecordProperty("drift_percent", std::to_string(100.0 * drift));
+  RecordProperty("worst_heading_error_sigmas", std::to_string(worst_sigma));
+  EXPECT_LT(drift, 0.003);
+  EXPECT_LT(worst_sigma, 3.0);
+}
 }  // namespace
 }  // namespace wheelslam::ins
