@@ -5,6 +5,7 @@
 wheelslam_add_test(ins_test
   SOURCES
     filter_test.cc
+    heading_source_test.cc
     ins_cli_test.cc
     mechanization_test.cc
     reader_test.cc
