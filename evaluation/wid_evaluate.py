@@ -15,7 +15,9 @@ two figures are reported:
            differ by twice their lateral offset, which no rotation absorbs);
   raw      the ins track started at the first GNSS fix of the motion and turned by one angle,
            the initial heading fitted on the first straight (the first `--straight-m` metres
-           of travel): final horizontal error / path length.
+           of travel): final horizontal error / path length;
+  own      the ins track started at the first GNSS fix of the motion with its own heading (no
+           rotation fitted; for runs with initial_heading_deg: auto from the GNSS track).
 """
 
 from __future__ import annotations
@@ -151,6 +153,10 @@ def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str
     Rf = np.array([[math.cos(fitted), -math.sin(fitted)], [math.sin(fitted), math.cos(fitted)]])
     raw = (p_ins - p_ins[i0]) @ Rf.T + p_gnss[i0]
     err_raw = np.hypot(*(raw - p_gnss).T)
+    # Raw with the ins's own heading (no rotation fitted): meaningful when the ins ran with
+    # initial_heading_deg: auto (then fitted_heading_deg is what the fit would still turn).
+    own = p_ins - p_ins[i0] + p_gnss[i0]
+    err_own = np.hypot(*(own - p_gnss).T)
     return {
         "clock_offset_s": lag,
         "speed_correlation": corr,
@@ -168,6 +174,8 @@ def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str
         "raw_final_error_percent": 100.0 * float(err_raw[-1]) / path,
         "raw_max_error_m": float(np.max(err_raw)),
         "fitted_heading_deg": math.degrees(io.wrap_angle(fitted)),
+        "own_heading_final_error_m": float(err_own[-1]),
+        "own_heading_final_error_percent": 100.0 * float(err_own[-1]) / path,
     }
 
 

@@ -22,7 +22,7 @@ struct HeadingTrackOptions {
   std::string north_column = "north";  ///< [m]
   std::string east_column = "east";    ///< [m]
   double distance_m = 20.0;            ///< length of the first straight used, (0, 1000]
-  double max_deviation_m = 0.5;        ///< straightness: largest distance from the chord, > 0
+  double max_deviation_m = 2.0;        ///< sanity: largest distance of a point from the chord, > 0
 
   /// Throws ConfigError naming the key (prefix + field).
   void Validate(const std::string& prefix) const;

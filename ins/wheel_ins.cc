@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Dense>
 
@@ -164,6 +165,8 @@ Alignment AlignStatic(const ImuData& data, const InsOptions& options) {
       al.initial_heading = CircularMean(data.heading, 0, end);
       al.heading_source = "imu_file.heading_column";
     } else if (!ao.heading_track.file.empty()) {
+      // The chord's direction alone (RunWheelIns then compares it with its own track's chord
+      // of the same length, which a start on a curve needs).
       al.track = HeadingFromTrack(ao.heading_track);
       al.initial_heading = al.track.heading_rad;
       al.heading_source = "heading_track " + ao.heading_track.file;
@@ -179,7 +182,51 @@ Alignment AlignStatic(const ImuData& data, const InsOptions& options) {
   return al;
 }
 
+namespace {
+InsResult RunFilter(const ImuData& data, const InsOptions& options);
+}  // namespace
+
 InsResult RunWheelIns(const ImuData& data, const InsOptions& options) {
+  const AlignmentOptions& ao = options.alignment;
+  if (!ao.initial_heading_auto || !data.heading.empty() || ao.heading_track.file.empty()) {
+    return RunFilter(data, options);
+  }
+  // Heading from a position track: the heading is not observable, so the whole solution turns
+  // with the initial heading about the start (up to the Earth rate's minute effect). Run once
+  // from heading 0, find where the wheel centre first gets distance_m from its start, and turn
+  // the start by the difference between the track's chord of that length and this one. Matched
+  // by chord length, not by time: no clock offset is needed, and a start on a curve (the
+  // vehicle pulling out) is handled, since both chords see the same curve.
+  const TrackHeading track = HeadingFromTrack(ao.heading_track);
+  InsOptions first = options;
+  first.alignment.initial_heading_auto = false;
+  first.alignment.initial_heading_rad = 0.0;
+  const InsResult zero = RunFilter(data, first);
+  const Eigen::Vector3d p0 = zero.navigation.front().p;
+  double ins_chord = std::numeric_limits<double>::quiet_NaN();
+  for (const NavRecord& r : zero.navigation) {
+    const Eigen::Vector2d d(r.p.x() - p0.x(), r.p.y() - p0.y());
+    if (d.norm() >= track.length_m) {
+      ins_chord = std::atan2(d.y(), d.x());
+      break;
+    }
+  }
+  if (std::isnan(ins_chord)) {
+    throw common::DataError(data.source + ": the wheel never gets " +
+                            common::Format("%.1f m", track.length_m) +
+                            " from its start, the heading track's first straight "
+                            "(alignment.heading_track.distance_m)");
+  }
+  InsOptions second = first;
+  second.alignment.initial_heading_rad = common::WrapAngle(track.heading_rad - ins_chord);
+  InsResult result = RunFilter(data, second);
+  result.summary.alignment.heading_source = "heading_track " + ao.heading_track.file;
+  result.summary.alignment.track = track;
+  return result;
+}
+
+namespace {
+InsResult RunFilter(const ImuData& data, const InsOptions& options) {
   const std::vector<ImuSample>& s = data.samples;
   const size_t n = s.size();
   const MountingOptions& mo = options.mounting;
@@ -395,5 +442,6 @@ InsResult RunWheelIns(const ImuData& data, const InsOptions& options) {
   summary.final_state = x;
   return result;
 }
+}  // namespace
 
 }  // namespace wheelslam::ins

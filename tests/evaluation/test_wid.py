@@ -4,8 +4,8 @@ config/ins/wid_imu{1,3}.yaml on trials 02, 04, 08, then evaluation/wid_evaluate.
 track. Skipped, saying why, when the data or the executable is absent.
 
 What is asserted is what this implementation reaches (measured 2026-12-16: SE(2)-aligned final
-error 0.72-1.75 % of the path; trial 02 is above the issue's 1.0 % goal on both wheels, the
-others below), so a regression fails: the clock offset within the README's 0-8 s with a speed
+error 0.73-1.64 % of the path with the nominal radius; trial 02 is above the issue's 1.0 % goal
+on both wheels, the others below), so a regression fails: the clock offset within the README's 0-8 s with a speed
 correlation >= 0.98, travelled distance within 4 % of the GNSS path, SE(2)-aligned final error
 <= 2.0 % and the raw figure with the fitted initial heading <= 3.5 %.
 """
@@ -88,6 +88,30 @@ class WidTrialsTest(unittest.TestCase):
                     self.assertLess(abs(r["ins_distance_m"] / r["gnss_path_m"] - 1.0), 0.04)
                     self.assertLessEqual(r["aligned_final_error_percent"], 2.0)
                     self.assertLessEqual(r["raw_final_error_percent"], 3.5)
+
+    def test_auto_initial_heading_from_the_gnss_track(self):
+        # initial_heading_deg: auto with the trial's GNSS.csv as the heading track: the heading
+        # lands within 1 deg of the one the evaluation fits on the first 30 m (measured
+        # 2026-12-16: 0.05-0.54 deg), so the raw figure needs no fit.
+        for trial in TRIALS:
+            for imu in ("IMU1", "IMU3"):
+                with self.subTest(trial=trial, imu=imu), tempfile.TemporaryDirectory() as tmp:
+                    config = os.path.join(support.SOURCE_DIR, "config", "ins",
+                                          f"wid_{imu.lower()}.yaml")
+                    gnss = os.path.join(self.wid, trial, "GNSS.csv")
+                    out = os.path.join(tmp, "ins")
+                    done = subprocess.run(
+                        [support.EXE, "ins", "--config", config, "--imu",
+                         os.path.join(self.wid, trial, f"{imu}.csv"), "--output", out,
+                         "--quiet", "--set", "ins.alignment.initial_heading_deg=auto",
+                         "--set", f"ins.alignment.heading_track.file={gnss}",
+                         "--set", "ins.alignment.heading_track.latitude_column=Lat_GNSS",
+                         "--set", "ins.alignment.heading_track.longitude_column=Long_GNSS"],
+                        capture_output=True, text=True)
+                    self.assertEqual(done.returncode, 0, done.stderr)
+                    r = wid_evaluate.evaluate(gnss, out)
+                    self.assertLess(abs(r["fitted_heading_deg"]), 1.0)
+                    self.assertLessEqual(r["own_heading_final_error_percent"], 3.5)
 
 
 if __name__ == "__main__":

@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 
 #include <Eigen/Dense>
 
 #include "common/angles.h"
+#include "common/trajectory_io.h"
 #include "ins/wheel_ins.h"
 #include "sim_helpers.h"
 
@@ -157,6 +160,42 @@ TEST(WheelInsFilter, RobotLoopsWithDefaultNoiseStayWithinDriftAndSigma) {
   RecordProperty("worst_heading_error_sigmas", std::to_string(worst_sigma));
   EXPECT_LT(drift, 0.003);
   EXPECT_LT(worst_sigma, 3.0);
+}
+
+// initial_heading_deg: auto from a position track (here the simulator's wheel-centre truth):
+// the start is turned by the difference between the track's chord and the filter's own chord
+// of the same length, so the heading comes out right even where the first metres curve (a chord
+// alone is off by the heading change along it). Robot: the first 20 m include the junction.
+TEST(WheelInsFilter, AutoHeadingFromATrackMatchesTheTruth) {
+  for (const char* name : {"default", "robot", "campus"}) {
+    SCOPED_TRACE(name);
+    simulation::Scenario sc = testing::LoadScenario(name, {"plan.laps=1"});
+    const simulation::ImuSynthesisOptions imu;  // default noise
+    const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 20);
+    const std::string path = ::testing::TempDir() + "/wheelslam_track_" + name + ".csv";
+    {
+      std::ofstream out(path);
+      out << "time,north,east\n";
+      // Turned by 40 deg about the start, so that heading 0 (the config's) cannot pass.
+      const double c = std::cos(common::DegToRad(40.0)), s = std::sin(common::DegToRad(40.0));
+      for (const simulation::ImuTruth& t : sim.truth) {
+        const double n = t.north - sim.truth.front().north, e = t.east - sim.truth.front().east;
+        out << common::Format("%.3f,%.4f,%.4f\n", t.time, c * n - s * e, s * n + c * e);
+      }
+    }
+    InsOptions options = testing::OptionsFor(sc, imu, 0.0);
+    options.alignment.initial_heading_auto = true;
+    options.alignment.heading_track.file = path;
+    options.alignment.heading_track.max_deviation_m = 100.0;  // the robot's start turns
+    const InsResult result = RunWheelIns(testing::AsData(sim), options);
+    std::remove(path.c_str());
+    const double err = common::WrapAngle(result.navigation.front().heading -
+                                         sim.truth.front().heading - common::DegToRad(40.0));
+    RecordProperty(std::string(name) + "_initial_heading_error_deg",
+                   std::to_string(common::RadToDeg(err)));
+    EXPECT_LT(std::abs(common::RadToDeg(err)), 0.1);
+    EXPECT_EQ(result.summary.alignment.heading_source, "heading_track " + path);
+  }
 }
 }  // namespace
 }  // namespace wheelslam::ins
