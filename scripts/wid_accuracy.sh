@@ -18,8 +18,8 @@ for imu in IMU1 IMU3; do
     --ins "$out/cal-$imu" --json "$out/cal-$imu.json" > /dev/null
   radius[$imu]=$(/usr/bin/python3 -c "import json; print(round(0.29 * json.load(open('$out/cal-$imu.json'))['similarity_scale'], 4))")
 done
-echo "| trial | IMU | radius [m] | offset [s] | corr. | SE(2) final | SE(2) + antenna offset | raw, fitted heading |"
-echo "|---|---|---:|---:|---:|---:|---:|---:|"
+echo "| trial | IMU | radius [m] | offset [s] | corr. | SE(2) final | SE(2) + antenna offset | raw, fitted heading | raw, heading auto (GNSS track; fit would add) |"
+echo "|---|---|---:|---:|---:|---:|---:|---:|---:|"
 for kind in nominal calibrated; do
   for trial in trial02 trial04 trial08; do
     for imu in IMU1 IMU3; do
@@ -30,14 +30,25 @@ for kind in nominal calibrated; do
         --output "$dir" --quiet --set ins.mounting.wheel_radius_m=$r
       /usr/bin/python3 "$root/evaluation/wid_evaluate.py" --gnss "$wid/$trial/GNSS.csv" \
         --ins "$dir" --json "$dir.json" > /dev/null
-      /usr/bin/python3 - "$dir.json" "$trial" "$imu" "$r" "$kind" <<'PY'
+      # The same with initial_heading_deg: auto from the trial's GNSS track.
+      "$exe" ins --config "$root/config/ins/wid_${imu,,}.yaml" --imu "$wid/$trial/$imu.csv" \
+        --output "$dir-auto" --quiet --set ins.mounting.wheel_radius_m=$r \
+        --set ins.alignment.initial_heading_deg=auto \
+        --set "ins.alignment.heading_track.file=$wid/$trial/GNSS.csv" \
+        --set ins.alignment.heading_track.latitude_column=Lat_GNSS \
+        --set ins.alignment.heading_track.longitude_column=Long_GNSS
+      /usr/bin/python3 "$root/evaluation/wid_evaluate.py" --gnss "$wid/$trial/GNSS.csv" \
+        --ins "$dir-auto" --json "$dir-auto.json" > /dev/null
+      /usr/bin/python3 - "$dir.json" "$trial" "$imu" "$r" "$kind" "$dir-auto.json" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
+a = json.load(open(sys.argv[6]))
 note = " (calibration trial)" if sys.argv[5] == "calibrated" and sys.argv[2] == "trial08" else ""
 print(f"| {sys.argv[2][5:]}{note} | {sys.argv[3]} | {sys.argv[4]} | {r['clock_offset_s']:.2f} | "
       f"{r['speed_correlation']:.3f} | {r['aligned_final_error_percent']:.2f} % | "
       f"{r['offset_final_error_percent']:.2f} % | {r['raw_final_error_percent']:.2f} % "
-      f"({r['fitted_heading_deg']:.1f} deg) |")
+      f"({r['fitted_heading_deg']:.1f} deg) | {a['own_heading_final_error_percent']:.2f} % "
+      f"({a['fitted_heading_deg']:+.2f} deg) |")
 PY
     done
   done

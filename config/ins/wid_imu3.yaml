@@ -1,8 +1,12 @@
 # Wheel-INS on the WID trials (../shared/data/wid/trialNN/IMU3.csv): an Xsens DOT on a wheel of a
 # Skoda Roomster, 120 Hz, its z axis along the axle (Gyr_Z = +v/r on IMU3, -v/r on IMU1).
 #   wheelslam ins --config config/ins/wid_imu3.yaml --imu ../shared/data/wid/trial02/IMU3.csv --output OUT
-# The initial heading is unknown (no heading source in the data): 0, fitted by the evaluation
-# (evaluation/wid_evaluate.py). Keys, units and defaults: ins/README.md.
+# The initial heading: 0 here, fitted by the evaluation (evaluation/wid_evaluate.py); or from the
+# trial's RTK track with --set ins.alignment.initial_heading_deg=auto
+#   --set ins.alignment.heading_track.file=../shared/data/wid/trialNN/GNSS.csv
+#   --set ins.alignment.heading_track.latitude_column=Lat_GNSS
+#   --set ins.alignment.heading_track.longitude_column=Long_GNSS   (scripts/wid_accuracy.sh).
+# Keys, units and defaults: ins/README.md.
 ins:
   imu_file:
     format: csv
