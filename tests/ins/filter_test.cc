@@ -4,10 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 
 #include <Eigen/Dense>
 
 #include "common/angles.h"
+#include "common/trajectory_io.h"
 #include "ins/wheel_ins.h"
 #include "sim_helpers.h"
 
@@ -94,7 +97,105 @@ TEST(WheelInsFilter, WheelSpeedHasNoLag) {
   RecordProperty("worst_accel_mps2", std::to_string(worst_accel));
   EXPECT_GT(worst_accel, 0.9);  // the drive does accelerate
   EXPECT_LT(worst, 0.01);
+  // And the speed is the wheel's spin relative to the vehicle: on banked turns the yaw rate has a
+  // component sin(bank) x yaw rate along the tilted axle, which taken as spin put the worst
+  // speed error at 2.2 mm/s here (0.8 mm/s without it).
+  EXPECT_LT(worst, 0.0015);
 }
 
+
+// Without a heading source the vehicle heading is not observable (no Earth rate here, the wheel
+// speed and the NHC are blind to a rotation about the vertical): the filter's heading std must
+// not shrink. The error dynamics once used the attitude at the start of each sample interval,
+// which for a spinning wheel adds a steady spurious g omega dt / 2 along the vehicle's x axis
+// (0.35 m/s^2 on the robot); through it a 5 deg initial heading std fell to 0.02 deg in 90 s
+// and the heading "estimate" jumped by 44 deg.
+TEST(WheelInsFilter, HeadingIsNotObservedWithoutAHeadingSource) {
+  for (const char* name : {"default", "robot"}) {
+    SCOPED_TRACE(name);
+    simulation::Scenario sc = testing::LoadScenario(name, {"plan.laps=1"});
+    const simulation::ImuSynthesisOptions imu = testing::CleanImu();
+    const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+    InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+    options.alignment.heading_std_rad = common::DegToRad(5.0);
+    const InsResult result = RunWheelIns(testing::AsData(sim), options);
+    const NavRecord& last = result.navigation.back();
+    RecordProperty(std::string(name) + "_final_heading_std_deg",
+                   std::to_string(common::RadToDeg(last.heading_std)));
+    EXPECT_GT(common::RadToDeg(last.heading_std), 4.5);
+    const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
+    double worst = 0.0;
+    for (const NavRecord& r : result.navigation) {
+      const long k = std::lround((r.time - t0) / T);
+      if (k < 0 || k >= static_cast<long>(sim.truth.size())) continue;
+      worst = std::max(worst, std::abs(common::WrapAngle(r.heading - sim.truth[k].heading)));
+    }
+    EXPECT_LT(common::RadToDeg(worst), 0.3);  // the true initial heading is kept
+  }
+}
+
+// The robot (wheel radius 0.097 m, 1.4 m/s, 0.6 m U-turns on 1 deg crowned paths, the loops
+// turning the same way: 3420 deg net over 5 laps) with the default IMU errors, seed 1: drift
+// <= 0.3 % (issue 11), and the heading error within 3 sigma of the filter's own heading std.
+// Before the two fixes this run drifted 0.52 % with a heading error of 8.7 deg against a std of
+// 0.6 deg: the yaw-gyro scale factors were estimated 2500 ppm off.
+TEST(WheelInsFilter, RobotLoopsWithDefaultNoiseStayWithinDriftAndSigma) {
+  simulation::Scenario sc = testing::LoadScenario("robot", {"simulation.seed=1"});
+  const simulation::ImuSynthesisOptions imu;
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+  const InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  const InsResult result = RunWheelIns(testing::AsData(sim), options);
+  const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
+  double max_error = 0.0, worst_sigma = 0.0;
+  for (const NavRecord& r : result.navigation) {
+    const long k = std::lround((r.time - t0) / T);
+    if (k < 0 || k >= static_cast<long>(sim.truth.size())) continue;
+    const simulation::ImuTruth& t = sim.truth[k];
+    max_error = std::max(max_error, std::hypot(r.p.x() - t.north, r.p.y() - t.east));
+    const double e = std::abs(common::WrapAngle(r.heading - t.heading));
+    worst_sigma = std::max(worst_sigma, e / std::max(r.heading_std, 1e-6));
+  }
+  const double drift = max_error / sim.truth.back().distance;
+  RecordProperty("drift_percent", std::to_string(100.0 * drift));
+  RecordProperty("worst_heading_error_sigmas", std::to_string(worst_sigma));
+  EXPECT_LT(drift, 0.003);
+  EXPECT_LT(worst_sigma, 3.0);
+}
+
+// initial_heading_deg: auto from a position track (here the simulator's wheel-centre truth):
+// the start is turned by the difference between the track's chord and the filter's own chord
+// of the same length, so the heading comes out right even where the first metres curve (a chord
+// alone is off by the heading change along it). Robot: the first 20 m include the junction.
+TEST(WheelInsFilter, AutoHeadingFromATrackMatchesTheTruth) {
+  for (const char* name : {"default", "robot", "campus"}) {
+    SCOPED_TRACE(name);
+    simulation::Scenario sc = testing::LoadScenario(name, {"plan.laps=1"});
+    const simulation::ImuSynthesisOptions imu;  // default noise
+    const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 20);
+    const std::string path = ::testing::TempDir() + "/wheelslam_track_" + name + ".csv";
+    {
+      std::ofstream out(path);
+      out << "time,north,east\n";
+      // Turned by 40 deg about the start, so that heading 0 (the config's) cannot pass.
+      const double c = std::cos(common::DegToRad(40.0)), s = std::sin(common::DegToRad(40.0));
+      for (const simulation::ImuTruth& t : sim.truth) {
+        const double n = t.north - sim.truth.front().north, e = t.east - sim.truth.front().east;
+        out << common::Format("%.3f,%.4f,%.4f\n", t.time, c * n - s * e, s * n + c * e);
+      }
+    }
+    InsOptions options = testing::OptionsFor(sc, imu, 0.0);
+    options.alignment.initial_heading_auto = true;
+    options.alignment.heading_track.file = path;
+    options.alignment.heading_track.max_deviation_m = 100.0;  // the robot's start turns
+    const InsResult result = RunWheelIns(testing::AsData(sim), options);
+    std::remove(path.c_str());
+    const double err = common::WrapAngle(result.navigation.front().heading -
+                                         sim.truth.front().heading - common::DegToRad(40.0));
+    RecordProperty(std::string(name) + "_initial_heading_error_deg",
+                   std::to_string(common::RadToDeg(err)));
+    EXPECT_LT(std::abs(common::RadToDeg(err)), 0.1);
+    EXPECT_EQ(result.summary.alignment.heading_source, "heading_track " + path);
+  }
+}
 }  // namespace
 }  // namespace wheelslam::ins
