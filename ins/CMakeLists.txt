@@ -3,6 +3,7 @@
 # error-state EKF with wheel-speed and non-holonomic updates, and the resampling to DR rows.
 # Depends on common/ only; knows nothing about YAML (apps/ins_options.cc maps the config).
 add_library(wheelslam_ins
+  csv_fields.cc
   dr_resampler.cc
   heading_source.cc
   imu_reader.cc

@@ -7,6 +7,7 @@
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "ins/csv_fields.h"
 #include "common/trajectory_io.h"
 
 namespace wheelslam::ins {
@@ -14,22 +15,6 @@ namespace {
 
 using common::ConfigError;
 using common::DataError;
-
-std::string Trim(const std::string& s) {
-  size_t a = 0, b = s.size();
-  while (a < b && std::isspace(static_cast<unsigned char>(s[a]))) ++a;
-  while (b > a && std::isspace(static_cast<unsigned char>(s[b - 1]))) --b;
-  return s.substr(a, b - a);
-}
-
-std::vector<std::string> SplitComma(const std::string& line) {
-  std::vector<std::string> fields;
-  std::stringstream ss(line);
-  std::string f;
-  while (std::getline(ss, f, ',')) fields.push_back(Trim(f));
-  if (!line.empty() && line.back() == ',') fields.emplace_back();  // trailing comma
-  return fields;
-}
 
 constexpr double kEarthRadius = 6378137.0;  // [m], WGS-84 equatorial
 
@@ -55,14 +40,7 @@ TrackHeading HeadingFromTrack(const HeadingTrackOptions& o) {
   if (!in) throw DataError(path + ": cannot open the heading track (alignment.heading_track.file)");
   std::string line;
   long line_no = 0;
-  std::vector<std::string> header;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string t = Trim(line);
-    if (t.empty() || t.rfind("sep=", 0) == 0 || t[0] == '#') continue;
-    header = SplitComma(t);
-    break;
-  }
+  const std::vector<std::string> header = ReadCsvHeader(in, &line_no);
   if (header.empty()) throw DataError(path + ": no header line (expected named columns)");
   const bool latlon = !o.latitude_column.empty();
   const auto column = [&](const std::string& name, const char* key) {
@@ -81,7 +59,7 @@ TrackHeading HeadingFromTrack(const HeadingTrackOptions& o) {
   double lat0 = 0.0, lon0 = 0.0, cos_lat0 = 1.0;
   while (std::getline(in, line)) {
     ++line_no;
-    const std::string t = Trim(line);
+    const std::string t = TrimBlanks(line);
     if (t.empty()) continue;
     const std::vector<std::string> fields = SplitComma(t);
     if (fields.size() != header.size()) {

@@ -8,28 +8,13 @@
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "ins/csv_fields.h"
 
 namespace wheelslam::ins {
 namespace {
 
 using common::ConfigError;
 using common::DataError;
-
-std::string Trim(const std::string& s) {
-  size_t a = 0, b = s.size();
-  while (a < b && (s[a] == ' ' || s[a] == '\t' || s[a] == '\r')) ++a;
-  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t' || s[b - 1] == '\r')) --b;
-  return s.substr(a, b - a);
-}
-
-std::vector<std::string> SplitComma(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
-  if (!line.empty() && line.back() == ',') fields.push_back("");
-  return fields;
-}
 
 bool EndsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
@@ -118,14 +103,7 @@ ImuData ReadCsv(const std::string& path, const ImuFileOptions& options) {
   if (!in) throw DataError(path + ": cannot open IMU file");
   std::string line;
   long line_no = 0;
-  std::vector<std::string> header;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const std::string t = Trim(line);
-    if (t.empty() || t.rfind("sep=", 0) == 0 || t[0] == '#') continue;
-    header = SplitComma(t);
-    break;
-  }
+  const std::vector<std::string> header = ReadCsvHeader(in, &line_no);
   if (header.empty()) throw DataError(path + ": no header line (expected named columns)");
   const auto column = [&](const std::string& name, const char* key) {
     for (size_t i = 0; i < header.size(); ++i) {
@@ -153,7 +131,7 @@ ImuData ReadCsv(const std::string& path, const ImuFileOptions& options) {
   std::vector<double> values(7);
   while (std::getline(in, line)) {
     ++line_no;
-    const std::string t = Trim(line);
+    const std::string t = TrimBlanks(line);
     if (t.empty()) continue;
     const std::vector<std::string> fields = SplitComma(t);
     if (fields.size() != header.size()) {
