@@ -23,6 +23,7 @@
 #include "apps/command.h"
 #include "apps/ins_options.h"
 #include "backend/smoother_io.h"
+#include "common/angles.h"
 #include "common/config.h"
 #include "common/dr_io.h"
 #include "common/error.h"
@@ -137,6 +138,17 @@ void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* s
                            {"solve_rows", rows},
                            {"solve_iterations", iterations},
                            {"solve_seconds", seconds}};
+  // The odometry's bias states (backend.odometry.heading_bias_* etc.; 0 where off).
+  const backend::FinalGraph& graph = result.graph;
+  double bias_rms = 0.0;
+  for (double b : graph.heading_bias_rad_per_m) bias_rms += b * b;
+  if (!graph.heading_bias_rad_per_m.empty()) {
+    bias_rms = std::sqrt(bias_rms / static_cast<double>(graph.heading_bias_rad_per_m.size()));
+  }
+  (*summary)["backend"]["heading_drift_deg_per_100m"] =
+      common::RadToDeg(graph.heading_drift_rad_per_m) * 100.0;
+  (*summary)["backend"]["heading_bias_rms_deg_per_100m"] = common::RadToDeg(bias_rms) * 100.0;
+  (*summary)["backend"]["distance_scale_error"] = graph.distance_scale_error;
   if (solve.not_converged > 0) {
     warnings->push_back(std::to_string(solve.not_converged) +
                         " back-end solves stopped at their iteration cap");

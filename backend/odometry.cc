@@ -34,6 +34,29 @@ UncertainPose2 ChainIncrements(const std::vector<UncertainPose2>& increments, in
   return chain;
 }
 
+OdometryBiasJacobians ChainBiasJacobians(const std::vector<common::DrRow>& rows, int from,
+                                         int to) {
+  // In from's frame: theta after each row, phi its midpoint angle; p += d (cos phi, sin phi).
+  // A bias b turns every later row by -b times the distance travelled before its midpoint, so
+  // dphi/db = -(D + d / 2) with D the distance before the row; s shrinks every step by d s.
+  OdometryBiasJacobians j;
+  double theta = 0.0;
+  for (int i = from + 1; i <= to; ++i) {
+    const double d = rows[i].distance;
+    const double phi = theta + 0.5 * rows[i].heading_increment;
+    const double c = std::cos(phi), s = std::sin(phi);
+    const double dphi_db = -(j.length + 0.5 * d);
+    j.heading_rate.x() += -d * s * dphi_db;
+    j.heading_rate.y() += d * c * dphi_db;
+    j.scale.x() -= d * c;
+    j.scale.y() -= d * s;
+    theta += rows[i].heading_increment;
+    j.length += d;
+  }
+  j.heading_rate.z() = -j.length;
+  return j;
+}
+
 UncertainPose2 RelativeOdometry(const std::vector<UncertainPose2>& increments, int from, int to) {
   if (from <= to) return ChainIncrements(increments, from, to);
   return InverseUncertain(ChainIncrements(increments, to, from));

@@ -12,6 +12,7 @@
 // and sigma_h can grow with the turn (heading_scale_std_ratio).
 #pragma once
 
+#include <Eigen/Core>
 #include <vector>
 
 #include "backend/se2_covariance.h"
@@ -42,6 +43,19 @@ UncertainPose2 RowIncrement(const common::DrRow& row, const OdometryNoise& noise
 /// The pose of row `to` in the frame of row `from` (from <= to) composed from the increments,
 /// with the propagated covariance (zero when from == to).
 UncertainPose2 ChainIncrements(const std::vector<UncertainPose2>& increments, int from, int to);
+
+/// How the pose of row `to` in the frame of row `from` (from <= to), composed from the DR rows,
+/// changes with Wheel-INS's correlated errors, to first order about zero: a heading-rate bias b
+/// [rad per metre travelled], each row's heading increment read as dphi - b d, and a distance
+/// scale error s (measured / true - 1), each distance read as d (1 - s). `heading_rate` is
+/// d(north, east, heading)/db, `scale` d(north, east, heading)/ds (heading 0); `length` the
+/// distance travelled [m].
+struct OdometryBiasJacobians {
+  Eigen::Vector3d heading_rate = Eigen::Vector3d::Zero();
+  Eigen::Vector3d scale = Eigen::Vector3d::Zero();
+  double length = 0.0;
+};
+OdometryBiasJacobians ChainBiasJacobians(const std::vector<common::DrRow>& rows, int from, int to);
 
 /// Pose of row `to` in the frame of row `from`, for either order (inverting the chain if to <
 /// from).

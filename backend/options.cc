@@ -111,6 +111,23 @@ void BackendOptions::Validate() const {
     Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio,
             "must be in [0, 1e6]");
   }
+  // Per 100 m: 1e3 deg per 100 m is a turn of 10 deg per metre, more than any gyro bias.
+  const double kMaxBias = common::DegToRad(1e3) / 100.0;
+  if (!(heading_bias_std_rad_per_m >= 0.0 && heading_bias_std_rad_per_m <= kMaxBias)) {
+    Invalid("backend.odometry.heading_bias_std_deg_per_100m",
+            common::RadToDeg(heading_bias_std_rad_per_m) * 100.0, "must be in [0, 1000]");
+  }
+  if (!(heading_bias_correlation_m >= 1.0 && heading_bias_correlation_m <= 1e7)) {
+    Invalid("backend.odometry.heading_bias_correlation_m", heading_bias_correlation_m,
+            "must be in [1, 1e7]");
+  }
+  if (!(heading_drift_std_rad_per_m >= 0.0 && heading_drift_std_rad_per_m <= kMaxBias)) {
+    Invalid("backend.odometry.heading_drift_std_deg_per_100m",
+            common::RadToDeg(heading_drift_std_rad_per_m) * 100.0, "must be in [0, 1000]");
+  }
+  if (!(distance_scale_std >= 0.0 && distance_scale_std <= 0.5)) {
+    Invalid("backend.odometry.distance_scale_std", distance_scale_std, "must be in [0, 0.5]");
+  }
   const ConstraintModelOptions& c = constraint;
   if (c.sequence_length < 3 || c.sequence_length > kMaxRows) {
     Invalid("backend.constraint.sequence_length", c.sequence_length, "must be in [3, 2^30]");

@@ -67,7 +67,70 @@ int PoseGraph::AddConstraint(const common::RelativePoseConstraint& c, bool rejec
   results_.emplace_back();
   initially_rejected_.push_back(rejected && c.is_loop);
   multiplicity_.push_back(c.is_loop ? multiplicity : 1);
+  couplings_.emplace_back();
   return num_constraints() - 1;
+}
+
+int PoseGraph::AddScalar(double initial_value) {
+  if (!std::isfinite(initial_value)) throw common::DataError("scalar state: non-finite value");
+  scalars_.push_back(initial_value);
+  considered_.push_back(false);
+  return num_scalars() - 1;
+}
+
+void PoseGraph::SetScalarConsidered(int scalar, bool considered) {
+  considered_.at(scalar) = considered;
+}
+
+void PoseGraph::CoupleScalar(int constraint, int scalar, const Eigen::Vector3d& jacobian) {
+  if (constraint < 0 || constraint >= num_constraints() || scalar < 0 || scalar >= num_scalars()) {
+    throw common::DataError("scalar coupling: unknown constraint " + std::to_string(constraint) +
+                            " or state " + std::to_string(scalar));
+  }
+  if (constraints_[constraint].is_loop) {
+    throw common::DataError("scalar coupling: constraint " + std::to_string(constraint) +
+                            " is a loop");
+  }
+  if (!jacobian.allFinite()) throw common::DataError("scalar coupling: non-finite Jacobian");
+  std::vector<Coupling>& list = couplings_[constraint];
+  for (Coupling& c : list) {
+    if (c.scalar == scalar) {
+      c.jacobian += jacobian;
+      return;
+    }
+  }
+  list.push_back({scalar, jacobian});
+}
+
+void PoseGraph::AddScalarFactor(int a, int b, double phi, double std) {
+  if (a >= num_scalars() || b < 0 || b >= num_scalars() || a == b) {
+    throw common::DataError("scalar factor: unknown states " + std::to_string(a) + ", " +
+                            std::to_string(b));
+  }
+  if (!(std > 0.0) || !std::isfinite(std) || !std::isfinite(phi)) {
+    throw common::DataError("scalar factor: std must be finite and > 0");
+  }
+  scalar_factors_.push_back({a < 0 ? -1 : a, b, phi, std});
+}
+
+Eigen::Vector3d PoseGraph::Error(int k) const {
+  const common::RelativePoseConstraint& c = constraints_[k];
+  if (couplings_[k].empty()) {
+    return RelativePoseCost::Error(poses_[c.from].data(), poses_[c.to].data(), c.measurement);
+  }
+  return RelativePoseCost::Error(poses_[c.from].data(), poses_[c.to].data(),
+                                 EffectiveMeasurement(k));
+}
+
+common::Pose2 PoseGraph::EffectiveMeasurement(int k) const {
+  common::Pose2 z = constraints_[k].measurement;
+  for (const Coupling& c : couplings_[k]) {
+    z.north += c.jacobian.x() * scalars_[c.scalar];
+    z.east += c.jacobian.y() * scalars_[c.scalar];
+    z.heading += c.jacobian.z() * scalars_[c.scalar];
+  }
+  z.heading = common::WrapAngle(z.heading);
+  return z;
 }
 
 PoseGraphSummary PoseGraph::Solve() {
@@ -108,9 +171,34 @@ PoseGraphSummary PoseGraph::Solve() {
     problem.AddParameterBlock(poses_[i].data(), 3, &pose_manifold);
     if (fixed_[i]) problem.SetParameterBlockConstant(poses_[i].data());
   }
+  for (size_t k = 0; k < scalars_.size(); ++k) {
+    problem.AddParameterBlock(&scalars_[k], 1);
+    if (considered_[k]) problem.SetParameterBlockConstant(&scalars_[k]);
+  }
+  for (const ScalarFactor& f : scalar_factors_) {
+    if (f.a < 0) {
+      problem.AddResidualBlock(new ScalarPriorCost(f.std), nullptr, &scalars_[f.b]);
+    } else {
+      problem.AddResidualBlock(new ScalarStepCost(f.phi, f.std), nullptr, &scalars_[f.a],
+                               &scalars_[f.b]);
+    }
+  }
   std::vector<ceres::ResidualBlockId> blocks(num_constraints(), nullptr);
   const auto add_block = [&](int k) {
     const common::RelativePoseConstraint& c = constraints_[k];
+    if (!couplings_[k].empty()) {
+      // Odometry (never robust) whose measurement moves with scalar states.
+      std::vector<Eigen::Vector3d> jacobians;
+      std::vector<double*> blocks_of{poses_[c.from].data(), poses_[c.to].data()};
+      for (const Coupling& coupling : couplings_[k]) {
+        jacobians.push_back(coupling.jacobian);
+        blocks_of.push_back(&scalars_[coupling.scalar]);
+      }
+      blocks[k] = problem.AddResidualBlock(
+          new CoupledRelativePoseCost(c.measurement, sqrt_information_[k], std::move(jacobians)),
+          nullptr, blocks_of);
+      return;
+    }
     blocks[k] =
         problem.AddResidualBlock(new RelativePoseCost(c.measurement, sqrt_information_[k]),
                                  c.is_loop && has_loss ? loss_of(multiplicity_[k]) : nullptr,
@@ -133,12 +221,7 @@ PoseGraphSummary PoseGraph::Solve() {
   solver_options.logging_type = ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = false;
 
-  const auto chi2_of = [&](int k) {
-    const common::RelativePoseConstraint& c = constraints_[k];
-    const Eigen::Vector3d e =
-        RelativePoseCost::Error(poses_[c.from].data(), poses_[c.to].data(), c.measurement);
-    return (sqrt_information_[k] * e).squaredNorm();
-  };
+  const auto chi2_of = [&](int k) { return (sqrt_information_[k] * Error(k)).squaredNorm(); };
 
   // Graduated stages: scale * mu with mu from (quantile of the initial loop chi2) / scale down
   // to 1. The scale enters the loss as Phi (dcs) or a^2 (cauchy), so both widen by mu on the
@@ -239,6 +322,12 @@ PoseGraphSummary PoseGraph::Solve() {
                    : 1.0;
   }
 
+  // Considered states count in the covariances (their blocks free, with their priors).
+  if (options_.compute_covariance || !joint_pairs_.empty()) {
+    for (size_t k = 0; k < scalars_.size(); ++k) {
+      if (considered_[k]) problem.SetParameterBlockVariable(&scalars_[k]);
+    }
+  }
   covariances_.clear();
   if (options_.compute_covariance) {
     ceres::Covariance::Options covariance_options;

@@ -108,6 +108,26 @@ class PoseGraph {
   int AddConstraint(const common::RelativePoseConstraint& constraint, bool rejected = false,
                     int multiplicity = 1);
 
+  /// Scalar states: one-dimensional parameter blocks that odometry measurements depend on
+  /// linearly (Wheel-INS's correlated errors, a heading-rate bias or a distance scale, which
+  /// independent per-row noise cannot represent). Returns the state's index (0, 1, ...).
+  int AddScalar(double initial_value);
+  /// Constraint k's measurement becomes z + jacobian x_s (accumulating over calls; odometry
+  /// only: a loop's measurement does not depend on the odometry's errors).
+  void CoupleScalar(int constraint, int scalar, const Eigen::Vector3d& jacobian);
+  /// A Gaussian factor (x_b - phi x_a) / std on two scalar states (a Gauss-Markov step), or with
+  /// a < 0 a zero-mean prior x_b / std. Throws common::DataError for unknown states or std <= 0.
+  void AddScalarFactor(int a, int b, double phi, double std);
+  /// A considered state (Schmidt's "consider" parameter) stays at its value in the solve but
+  /// counts in the covariances: for a state the constraints can barely observe (a distance
+  /// scale, which a graph of relative poses only sees through its prior), estimating it moves
+  /// the solution by what the noise says, while ignoring it makes the covariance optimistic.
+  void SetScalarConsidered(int scalar, bool considered);
+  int num_scalars() const { return static_cast<int>(scalars_.size()); }
+  const std::vector<double>& scalars() const { return scalars_; }
+  /// Constraint k's measurement with its scalar couplings at the current values.
+  common::Pose2 EffectiveMeasurement(int k) const;
+
   /// Solves from the current node values and leaves the solution in them.
   PoseGraphSummary Solve();
 
@@ -141,6 +161,20 @@ class PoseGraph {
   std::vector<bool> initially_rejected_;
   std::vector<int> multiplicity_;
   std::vector<Eigen::Matrix3d> covariances_;
+  struct Coupling {
+    int scalar;
+    Eigen::Vector3d jacobian;
+  };
+  struct ScalarFactor {
+    int a, b;
+    double phi, std;
+  };
+  std::vector<double> scalars_;
+  std::vector<bool> considered_;
+  std::vector<std::vector<Coupling>> couplings_;  // per constraint
+  std::vector<ScalarFactor> scalar_factors_;
+  /// e of constraint k at the current values (its couplings applied).
+  Eigen::Vector3d Error(int k) const;
   std::vector<std::pair<int, int>> joint_pairs_;
   std::vector<Eigen::Matrix<double, 6, 6>> joint_covariances_;
 };

@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <utility>
 
 #include "common/angles.h"
 
@@ -51,5 +52,65 @@ bool RelativePoseCost::Evaluate(double const* const* parameters, double* residua
   return true;
 }
 
+
+CoupledRelativePoseCost::CoupledRelativePoseCost(const common::Pose2& measurement,
+                                                 const Eigen::Matrix3d& sqrt_information,
+                                                 std::vector<Eigen::Vector3d> jacobians)
+    : measurement_(measurement),
+      sqrt_information_(sqrt_information),
+      couplings_(std::move(jacobians)) {
+  set_num_residuals(3);
+  mutable_parameter_block_sizes()->assign(2, 3);
+  for (size_t j = 0; j < couplings_.size(); ++j) mutable_parameter_block_sizes()->push_back(1);
+}
+
+Eigen::Vector3d CoupledRelativePoseCost::Error(const double* x_a, const double* x_b,
+                                               const common::Pose2& z,
+                                               const std::vector<Eigen::Vector3d>& jacobians,
+                                               const double* const* scalars) {
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  for (size_t j = 0; j < jacobians.size(); ++j) shift += jacobians[j] * scalars[j][0];
+  const common::Pose2 shifted{z.north + shift.x(), z.east + shift.y(), z.heading + shift.z()};
+  return RelativePoseCost::Error(x_a, x_b, shifted);
+}
+
+bool CoupledRelativePoseCost::Evaluate(double const* const* parameters, double* residuals,
+                                       double** jacobians) const {
+  // The pose part is RelativePoseCost's with the shifted measurement; each scalar enters the
+  // error as -J_j x_j, so its whitened Jacobian is -U J_j.
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  for (size_t j = 0; j < couplings_.size(); ++j) shift += couplings_[j] * parameters[2 + j][0];
+  const RelativePoseCost pose_cost(
+      {measurement_.north + shift.x(), measurement_.east + shift.y(),
+       measurement_.heading + shift.z()},
+      sqrt_information_);
+  double* pose_jacobians[2] = {jacobians != nullptr ? jacobians[0] : nullptr,
+                               jacobians != nullptr ? jacobians[1] : nullptr};
+  pose_cost.Evaluate(parameters, residuals, jacobians != nullptr ? pose_jacobians : nullptr);
+  if (jacobians == nullptr) return true;
+  for (size_t j = 0; j < couplings_.size(); ++j) {
+    if (jacobians[2 + j] == nullptr) continue;
+    Eigen::Map<Eigen::Vector3d> j_scalar(jacobians[2 + j]);
+    j_scalar = -(sqrt_information_ * couplings_[j]);
+  }
+  return true;
+}
+
+bool ScalarStepCost::Evaluate(double const* const* parameters, double* residuals,
+                              double** jacobians) const {
+  residuals[0] = (parameters[1][0] - phi_ * parameters[0][0]) * inverse_std_;
+  if (jacobians != nullptr) {
+    if (jacobians[0] != nullptr) jacobians[0][0] = -phi_ * inverse_std_;
+    if (jacobians[1] != nullptr) jacobians[1][0] = inverse_std_;
+  }
+  return true;
+}
+
+bool ScalarPriorCost::Evaluate(double const* const* parameters, double* residuals,
+                               double** jacobians) const {
+  residuals[0] = parameters[0][0] * inverse_std_;
+  if (jacobians != nullptr && jacobians[0] != nullptr) jacobians[0][0] = inverse_std_;
+  return true;
+}
 
 }  // namespace wheelslam::backend

@@ -13,6 +13,7 @@
 #include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "backend/se2_covariance.h"  // UpperCholesky
 #include "common/pose2.h"
@@ -37,6 +38,54 @@ class RelativePoseCost final : public ceres::SizedCostFunction<3, 3, 3> {
  private:
   common::Pose2 measurement_;
   Eigen::Matrix3d sqrt_information_;
+};
+
+/// A relative-pose constraint whose measurement depends linearly on scalar states (Wheel-INS's
+/// correlated errors: a heading-rate bias, a distance scale): z(x) = z + sum_j J_j x_j, so
+///   e = Error(x_a, x_b, z) - sum_j J_j x_j   (heading wrapped once, on the whole difference),
+/// r = U e. Parameter blocks: x_a (3), x_b (3), then one block of size 1 per coupled scalar.
+class CoupledRelativePoseCost final : public ceres::CostFunction {
+ public:
+  /// `jacobians[j]` = dz/dx_j of the j-th scalar block; `sqrt_information` the upper factor.
+  CoupledRelativePoseCost(const common::Pose2& measurement, const Eigen::Matrix3d& sqrt_information,
+                          std::vector<Eigen::Vector3d> jacobians);
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+  /// The unwhitened error e for given pose and scalar values (`scalars[j]` for coupling j).
+  static Eigen::Vector3d Error(const double* x_a, const double* x_b,
+                               const common::Pose2& measurement,
+                               const std::vector<Eigen::Vector3d>& jacobians,
+                               const double* const* scalars);
+
+ private:
+  common::Pose2 measurement_;
+  Eigen::Matrix3d sqrt_information_;
+  std::vector<Eigen::Vector3d> couplings_;
+};
+
+/// A Gaussian factor on scalar states: r = (x_b - phi x_a) / std (a first-order Gauss-Markov
+/// step when 0 < phi < 1, a random walk when phi = 1).
+class ScalarStepCost final : public ceres::SizedCostFunction<1, 1, 1> {
+ public:
+  ScalarStepCost(double phi, double std) : phi_(phi), inverse_std_(1.0 / std) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double phi_, inverse_std_;
+};
+
+/// A zero-mean Gaussian prior on one scalar state: r = x / std.
+class ScalarPriorCost final : public ceres::SizedCostFunction<1, 1> {
+ public:
+  explicit ScalarPriorCost(double std) : inverse_std_(1.0 / std) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double inverse_std_;
 };
 
 }  // namespace wheelslam::backend

@@ -157,6 +157,13 @@ common::Pose2 Smoother::WarmStart(int row) const {
   return common::Compose(solved_poses_[j], common::Between(dr_[base], dr_[row]));
 }
 
+double Smoother::WarmBias(int row) const {
+  if (solved_bias_.empty()) return 0.0;
+  const auto it = std::upper_bound(solved_rows_.begin(), solved_rows_.end(), row);
+  const size_t j = static_cast<size_t>(std::max<ptrdiff_t>(it - solved_rows_.begin() - 1, 0));
+  return solved_bias_[std::min(j, solved_bias_.size() - 1)];
+}
+
 bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures) {
   if (row < 0 || row >= num_rows_) {
     throw std::invalid_argument("Smoother::Update: row " + std::to_string(row) + " outside [0, " +
@@ -173,6 +180,8 @@ bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures)
     // A lineage without closures: the smoothed trajectory is the dead reckoning.
     solved_rows_.clear();
     solved_poses_.clear();
+    solved_bias_.clear();
+    solved_drift_ = solved_scale_ = 0.0;
     return false;
   }
   Solve(row, closures, /*final=*/false);
@@ -208,15 +217,26 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
 
   // Odometry between consecutive keyframes of the re-solves' spacing is cached.
   const bool cacheable = spacing == options_.keyframe_spacing_rows;
+  const bool gauss_markov = options_.heading_bias_std_rad_per_m > 0.0;
+  const bool drift = options_.heading_drift_std_rad_per_m > 0.0;
+  const bool scale = options_.distance_scale_std > 0.0;
+  const bool biased = gauss_markov || drift || scale;
   std::vector<common::RelativePoseConstraint> odometry_factors;
+  std::vector<OdometryBiasJacobians> odometry_bias;
   for (int j = 0; j + 1 < num_nodes; ++j) {
     const bool between_keyframes = cacheable && node_rows[j + 1] % spacing == 0;
     if (between_keyframes && j >= static_cast<int>(keyframe_odometry_.size())) {
       keyframe_odometry_.push_back(ChainIncrements(increments_, node_rows[j], node_rows[j + 1]));
+      keyframe_bias_.push_back(ChainBiasJacobians(rows_, node_rows[j], node_rows[j + 1]));
     }
     const UncertainPose2 odo = between_keyframes
                                    ? keyframe_odometry_[j]
                                    : ChainIncrements(increments_, node_rows[j], node_rows[j + 1]);
+    if (biased) {
+      odometry_bias.push_back(between_keyframes
+                                  ? keyframe_bias_[j]
+                                  : ChainBiasJacobians(rows_, node_rows[j], node_rows[j + 1]));
+    }
     common::RelativePoseConstraint c;
     c.from = j;
     c.to = j + 1;
@@ -297,6 +317,44 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   const bool lanes = final && options_.revisit_model && lane_width > 0.0;
   for (CachedClosure* unit : units) unit->lane_offset_m = 0.0;
   // Returns the graph solved in one stage (wide: the lane stage's inflated cross variance).
+  // Bias states (BackendOptions::heading_bias_std_rad_per_m etc.): [drift], [scale], then one
+  // Gauss-Markov bias per odometry factor; warm-started from the last solution.
+  std::vector<double> scalar_start;
+  const int drift_index = drift ? 0 : -1;
+  const int scale_index = scale ? (drift ? 1 : 0) : -1;
+  const int bias_base = (drift ? 1 : 0) + (scale ? 1 : 0);
+  if (drift) scalar_start.push_back(solved_drift_);
+  if (scale) scalar_start.push_back(solved_scale_);
+  if (gauss_markov) {
+    for (int j = 0; j + 1 < num_nodes; ++j) scalar_start.push_back(WarmBias(node_rows[j]));
+  }
+  const auto add_bias_states = [&](PoseGraph& graph) {
+    for (double x : scalar_start) graph.AddScalar(x);
+    if (drift) graph.AddScalarFactor(-1, drift_index, 1.0, options_.heading_drift_std_rad_per_m);
+    if (scale) {
+      graph.AddScalarFactor(-1, scale_index, 1.0, options_.distance_scale_std);
+      graph.SetScalarConsidered(scale_index, !options_.estimate_distance_scale);
+    }
+    const double sigma = options_.heading_bias_std_rad_per_m;
+    const double tau = options_.heading_bias_correlation_m;
+    for (int j = 0; j + 1 < num_nodes; ++j) {
+      const OdometryBiasJacobians& jb = odometry_bias[j];
+      if (gauss_markov) {
+        graph.CoupleScalar(j, bias_base + j, jb.heading_rate);
+        if (j == 0) {
+          graph.AddScalarFactor(-1, bias_base, 1.0, sigma);  // the stationary distribution
+        } else {
+          // From the middle of factor j - 1 to the middle of factor j.
+          const double step = 0.5 * (odometry_bias[j - 1].length + jb.length);
+          const double phi = std::exp(-step / tau);
+          graph.AddScalarFactor(bias_base + j - 1, bias_base + j, phi,
+                                sigma * std::sqrt(std::max(1.0 - phi * phi, 1e-12)));
+        }
+      }
+      if (drift) graph.CoupleScalar(j, drift_index, jb.heading_rate);
+      if (scale) graph.CoupleScalar(j, scale_index, jb.scale);
+    }
+  };
   const auto stage = [&](bool wide, const std::vector<common::Pose2>& start,
                          std::vector<std::pair<int, int>> covariance_pairs) {
     PoseGraphOptions stage_options = graph_options;
@@ -305,6 +363,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     PoseGraph& graph = *graph_holder;
     for (const common::Pose2& pose : start) graph.AddNode(pose);
     for (const common::RelativePoseConstraint& c : odometry_factors) graph.AddConstraint(c);
+    if (biased) add_bias_states(graph);
     members.clear();
     for (size_t u = 0; u < units.size(); ++u) {
       CachedClosure& cached = *units[u];
@@ -430,7 +489,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     }
     const int num_factors = graph.num_constraints() - num_factors_before;
     graph.RequestJointCovariances(std::move(covariance_pairs));
-    return std::make_pair(graph.Solve(), num_factors);
+    const PoseGraphSummary solved = graph.Solve();
+    scalar_start = graph.scalars();  // the next stage starts from this one's biases
+    return std::make_pair(solved, num_factors);
   };
 
   PoseGraphSummary summary;
@@ -514,6 +575,12 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   }
   solved_rows_ = node_rows;
   solved_poses_ = graph.poses();
+  solved_drift_ = drift ? graph.scalars()[drift_index] : 0.0;
+  solved_scale_ = scale ? graph.scalars()[scale_index] : 0.0;
+  solved_bias_.clear();
+  if (gauss_markov) {
+    solved_bias_.assign(graph.scalars().begin() + bias_base, graph.scalars().end());
+  }
 
   SolveReport report;
   report.row = last_row;
@@ -537,8 +604,16 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   exported.poses = solved_poses_;
   exported.fixed.assign(num_nodes, false);
   exported.fixed[0] = true;  // PoseGraph's gauge
-  for (int k = 0; k < graph.num_constraints(); ++k) exported.edges.push_back(graph.constraint(k));
+  for (int k = 0; k < graph.num_constraints(); ++k) {
+    // Odometry with its solved bias applied, so the exported graph has the same solution.
+    common::RelativePoseConstraint edge = graph.constraint(k);
+    edge.measurement = graph.EffectiveMeasurement(k);
+    exported.edges.push_back(edge);
+  }
   final_graph_.results = graph.results();
+  final_graph_.heading_drift_rad_per_m = solved_drift_;
+  final_graph_.distance_scale_error = solved_scale_;
+  final_graph_.heading_bias_rad_per_m = solved_bias_;
   loops_.clear();
   std::vector<double> unit_weight(units.size(), 0.0);
   std::vector<int> unit_members(units.size(), 0), unit_rejected(units.size(), 0);

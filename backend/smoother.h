@@ -51,6 +51,26 @@ struct BackendOptions {
   double lateral_std_m = 0.002;  ///< lateral std per row [m], > 0
   /// Extra heading std per row in proportion to the row's turn |dphi| [-], >= 0 (gyro scale).
   double heading_scale_std_ratio = 0.0;
+  /// backend.odometry.heading_bias_*, heading_drift_std_*, distance_scale_std: Wheel-INS's
+  /// correlated errors as states of the graph (0 = that state off). Per-row noise is
+  /// independent from row to row, while a residual gyro bias turns every row of hundreds of
+  /// metres the same way and a wheel-radius error scales every distance: the odometry factor
+  /// between two nodes reads its heading increments as dphi - (c + g_j) d and its distances as
+  /// d (1 - s) (backend/odometry.h, ChainBiasJacobians), with
+  /// - c, a constant heading-rate bias per run, zero-mean prior std `heading_drift_std`;
+  /// - g_j, one per odometry factor, a first-order Gauss-Markov process along the distance,
+  ///   stationary std `heading_bias_std`, correlation length `heading_bias_correlation_m`;
+  /// - s, a distance scale error per run (measured / true - 1), prior std `distance_scale_std`.
+  /// Units: rad per metre travelled (the keys: deg per 100 m).
+  double heading_bias_std_rad_per_m = common::DegToRad(0.3) / 100.0;
+  double heading_bias_correlation_m = 300.0;
+  double heading_drift_std_rad_per_m = common::DegToRad(0.15) / 100.0;
+  double distance_scale_std = 0.005;
+  /// backend.odometry.estimate_distance_scale: estimate s (true) or only count its prior in the
+  /// covariances (false, a consider parameter: PoseGraph::SetScalarConsidered). Loop closures
+  /// say "the same place", which a uniformly scaled trajectory satisfies as well: they hardly
+  /// observe s, and estimating it moved `parallel_lowdrift` (true s -0.0002) to +0.006.
+  bool estimate_distance_scale = false;
   /// backend.odometry.distance_std_ratio / heading_increment_std_deg: the odometry's own noise
   /// (sigma_d = ratio * d per row; sigma_h per row). Negative (the keys' `frontend`): the
   /// front-end's motion noise, frontend.motion.* (the constructor's arguments).
@@ -145,6 +165,13 @@ struct FinalGraph {
   std::vector<int> node_rows;
   G2oGraph graph;
   std::vector<ConstraintResult> results;  ///< one per edge
+  /// The bias states of the final solve (0 where off; BackendOptions::heading_bias_std_rad_per_m
+  /// etc.): the constant heading-rate bias [rad/m], the distance scale error (measured / true -
+  /// 1), and the Gauss-Markov heading-rate bias of each odometry edge [rad/m] (empty when off).
+  /// The exported odometry edges already have them applied.
+  double heading_drift_rad_per_m = 0.0;
+  double distance_scale_error = 0.0;
+  std::vector<double> heading_bias_rad_per_m;
 };
 
 /// What a run drives: a program gets its Smoother from the dynamically loaded solver module
@@ -205,6 +232,10 @@ class Smoother final : public SmootherInterface {
   void AddRow(const common::DrRow& row) override;
   void Reserve(int rows) override;
   common::Pose2 Estimate(int row) const override;
+  /// The last solve's bias states (0 where off): the constant heading-rate bias [rad/m] and the
+  /// distance scale error (measured / true - 1).
+  double heading_drift_rad_per_m() const { return solved_drift_; }
+  double distance_scale_error() const { return solved_scale_; }
   /// The dead reckoning the graph starts from (one pose per processed row).
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
   int num_rows() const override { return num_rows_; }
@@ -257,6 +288,7 @@ class Smoother final : public SmootherInterface {
   std::vector<UncertainPose2> increments_;         // [i]: row i in row i-1's frame (i >= 1)
   std::vector<double> travelled_;                  // cumulative distance per row [m]
   std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
+  std::vector<OdometryBiasJacobians> keyframe_bias_;  // [j]: its bias Jacobians
   /// Keyed by row << 32 | matched_row; node-based, so references stay valid.
   std::unordered_map<uint64_t, CachedClosure> cache_;
   /// Revisits keyed by (first row, first matched row, last row, closure count).
@@ -267,6 +299,12 @@ class Smoother final : public SmootherInterface {
   // The last solution: node rows and their poses.
   std::vector<int> solved_rows_;
   std::vector<common::Pose2> solved_poses_;
+  // ... and the bias states: the constant heading-rate bias, the distance scale, and the
+  // Gauss-Markov heading-rate bias of each odometry factor (solved_rows_[j] -> [j + 1]).
+  double solved_drift_ = 0.0, solved_scale_ = 0.0;
+  std::vector<double> solved_bias_;
+  /// The Gauss-Markov bias of the last solution at a row (0 before any solve).
+  double WarmBias(int row) const;
 
   std::vector<common::Pose2> poses_;
   std::vector<LoopReport> loops_;

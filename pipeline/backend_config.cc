@@ -53,6 +53,20 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   o.lateral_std_m = config.GetDouble("backend.odometry.lateral_std_m", o.lateral_std_m);
   o.heading_scale_std_ratio =
       config.GetDouble("backend.odometry.heading_scale_std_ratio", o.heading_scale_std_ratio);
+  o.heading_bias_std_rad_per_m =
+      common::DegToRad(config.GetDouble("backend.odometry.heading_bias_std_deg_per_100m",
+                                        common::RadToDeg(o.heading_bias_std_rad_per_m) * 100.0)) /
+      100.0;
+  o.heading_bias_correlation_m = config.GetDouble("backend.odometry.heading_bias_correlation_m",
+                                                  o.heading_bias_correlation_m);
+  o.heading_drift_std_rad_per_m =
+      common::DegToRad(config.GetDouble("backend.odometry.heading_drift_std_deg_per_100m",
+                                        common::RadToDeg(o.heading_drift_std_rad_per_m) * 100.0)) /
+      100.0;
+  o.distance_scale_std =
+      config.GetDouble("backend.odometry.distance_scale_std", o.distance_scale_std);
+  o.estimate_distance_scale =
+      config.GetBool("backend.odometry.estimate_distance_scale", o.estimate_distance_scale);
   o.distance_std_ratio = FrontendOrNumber(config, "backend.odometry.distance_std_ratio", 1.0);
   o.heading_increment_std_rad =
       FrontendOrNumber(config, "backend.odometry.heading_increment_std_deg", common::DegToRad(1.0));

@@ -1,5 +1,6 @@
 // `wheelslam posegraph` end to end on a tiny graph: exit codes, output, no partial files.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -19,7 +20,8 @@ class PosegraphCliTest : public ::testing::Test {
   void SetUp() override {
     dir_ = fs::path(::testing::TempDir()) /
            ("posegraph_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" +
+            std::to_string(::getpid()));  // two test runs on one machine must not share it
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     // A square of 4 poses with drifting initial guesses and one loop edge (3 -> 0).

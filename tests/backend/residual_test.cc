@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "backend/angle_manifold.h"
 #include "backend/relative_pose_cost.h"
@@ -124,6 +125,57 @@ TEST(RelativePoseCostTest, JacobiansMatchNumericDifferentiation) {
     EXPECT_NEAR((ra - rn).norm(), 0.0, 1e-9);
     for (int b = 0; b < 2; ++b) {
       EXPECT_NEAR((ja[b] - jn[b]).norm(), 0.0, 1e-6 * (1.0 + jn[b].norm())) << "block " << b;
+    }
+  }
+}
+
+TEST(CoupledRelativePoseCostTest, JacobiansMatchNumericDifferentiation) {
+  // Two coupled scalars (a heading-rate bias and a distance scale) shift the measurement.
+  common::Rng rng(23);
+  for (int trial = 0; trial < 50; ++trial) {
+    Eigen::Matrix3d upper;
+    ASSERT_TRUE(UpperCholesky(RandomInformation(rng), &upper));
+    const common::Pose2 z{2 * rng.Uniform() - 1, 2 * rng.Uniform() - 1, rng.Uniform() - 0.5};
+    const std::vector<Eigen::Vector3d> couplings = {
+        Eigen::Vector3d(rng.Uniform() - 0.5, 3 * rng.Uniform(), -20.0),
+        Eigen::Vector3d(-20.0 * rng.Uniform(), rng.Uniform() - 0.5, 0.0)};
+    double xa[3] = {10 * rng.Uniform(), 10 * rng.Uniform(), rng.Uniform() - 0.5};
+    double xb[3] = {10 * rng.Uniform(), 10 * rng.Uniform(), rng.Uniform() - 0.5};
+    double bias[1] = {0.01 * (rng.Uniform() - 0.5)}, scale[1] = {0.02 * (rng.Uniform() - 0.5)};
+    const CoupledRelativePoseCost cost(z, upper, couplings);
+    ASSERT_EQ(cost.parameter_block_sizes().size(), 4u);
+    const double* params[4] = {xa, xb, bias, scale};
+    Eigen::Vector3d r;
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> jpose[2];
+    Eigen::Vector3d jscalar[2];
+    double* jacobians[4] = {jpose[0].data(), jpose[1].data(), jscalar[0].data(), jscalar[1].data()};
+    ASSERT_TRUE(cost.Evaluate(params, r.data(), jacobians));
+    // The residual is RelativePoseCost's with the measurement z + J b + J s.
+    const double* scalars[2] = {bias, scale};
+    EXPECT_NEAR((r - upper * CoupledRelativePoseCost::Error(xa, xb, z, couplings, scalars)).norm(),
+                0.0, 1e-12);
+    const common::Pose2 shifted{z.north + couplings[0].x() * bias[0] + couplings[1].x() * scale[0],
+                                z.east + couplings[0].y() * bias[0] + couplings[1].y() * scale[0],
+                                z.heading + couplings[0].z() * bias[0]};
+    EXPECT_NEAR((r - upper * RelativePoseCost::Error(xa, xb, shifted)).norm(), 0.0, 1e-12);
+    // Central differences over every parameter.
+    double* blocks[4] = {xa, xb, bias, scale};
+    const int sizes[4] = {3, 3, 1, 1};
+    for (int b = 0; b < 4; ++b) {
+      for (int k = 0; k < sizes[b]; ++k) {
+        const double h = 1e-6, saved = blocks[b][k];
+        Eigen::Vector3d plus, minus;
+        blocks[b][k] = saved + h;
+        ASSERT_TRUE(cost.Evaluate(params, plus.data(), nullptr));
+        blocks[b][k] = saved - h;
+        ASSERT_TRUE(cost.Evaluate(params, minus.data(), nullptr));
+        blocks[b][k] = saved;
+        const Eigen::Vector3d numeric = (plus - minus) / (2 * h);
+        const Eigen::Vector3d analytic =
+            b < 2 ? Eigen::Vector3d(jpose[b].col(k)) : jscalar[b - 2];
+        EXPECT_NEAR((analytic - numeric).norm(), 0.0, 1e-5 * (1.0 + numeric.norm()))
+            << "block " << b << " column " << k;
+      }
     }
   }
 }

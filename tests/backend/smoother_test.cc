@@ -10,6 +10,8 @@
 #include <cstring>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "backend/smoother_io.h"
 #include "backend/trajectory_metrics.h"
@@ -151,6 +153,68 @@ TEST(SmootherTest, ClosuresMakeTheTrajectoryMuchMoreAccurate) {
   }
 }
 
+TEST(OdometryTest, BiasJacobiansMatchPerturbedRows) {
+  // d(composed pose)/d(bias) and /d(scale) against the chain of rows whose heading increments
+  // are read as dphi - b d and distances as d (1 - s).
+  const SyntheticCircuit world(1, 3);
+  OdometryNoise noise;
+  const auto chain = [&](double b, double s, int from, int to) {
+    std::vector<common::DrRow> rows = world.rows;
+    std::vector<UncertainPose2> increments(rows.size());
+    for (size_t i = 1; i < rows.size(); ++i) {
+      rows[i].heading_increment -= b * rows[i].distance;
+      rows[i].distance *= 1.0 - s;
+      increments[i] = RowIncrement(rows[i], noise);
+    }
+    const common::Pose2 p = ChainIncrements(increments, from, to).pose;
+    return Eigen::Vector3d(p.north, p.east, p.heading);
+  };
+  for (const auto& [from, to] : {std::pair{0, 80}, std::pair{150, 230}, std::pair{250, 300}}) {
+    const OdometryBiasJacobians j = ChainBiasJacobians(world.rows, from, to);
+    const double h = 1e-6;
+    const Eigen::Vector3d db = (chain(h, 0, from, to) - chain(-h, 0, from, to)) / (2 * h);
+    const Eigen::Vector3d ds = (chain(0, h, from, to) - chain(0, -h, from, to)) / (2 * h);
+    EXPECT_NEAR((j.heading_rate - db).norm(), 0.0, 1e-4 * db.norm()) << from << ".." << to;
+    EXPECT_NEAR((j.scale - ds).norm(), 0.0, 1e-4 * ds.norm()) << from << ".." << to;
+    double length = 0.0;
+    for (int i = from + 1; i <= to; ++i) length += world.rows[i].distance;
+    EXPECT_DOUBLE_EQ(j.length, length);
+  }
+}
+
+TEST(SmootherTest, BiasStatesRecoverTheGyroBiasAndBendTheFirstLapTheRightWay) {
+  // The circuit's DR has a constant gyro bias (2e-4 rad per 0.5 m row = 2.3 deg per 100 m)
+  // plus white noise. With per-row noise alone the graph spreads each loop's misclosure as a
+  // random walk; with a heading-drift state it finds the bias, and the first lap, which only
+  // the later closures reach, takes the bias's quadratic shape.
+  const double bias_per_row = 2e-4;
+  for (uint64_t seed : {1, 2}) {
+    const SyntheticCircuit world(3, seed, bias_per_row);
+    BackendOptions off = ClosureModel();
+    off.heading_bias_std_rad_per_m = off.heading_drift_std_rad_per_m = off.distance_scale_std = 0.0;
+    BackendOptions on = off;
+    on.heading_drift_std_rad_per_m = common::DegToRad(5.0) / 100.0;
+    on.distance_scale_std = 0.01;
+    const Smoother without = RunOnline(world, off, world.closures);
+    const Smoother with = RunOnline(world, on, world.closures);
+    const double truth_rad_per_m = bias_per_row / 0.5;
+    EXPECT_NEAR(with.heading_drift_rad_per_m(), truth_rad_per_m, 0.1 * truth_rad_per_m)
+        << "seed " << seed;
+    EXPECT_EQ(without.heading_drift_rad_per_m(), 0.0);
+    const int lap = world.rows_per_lap;
+    const std::vector<common::Pose2> truth(world.truth.begin(), world.truth.begin() + lap);
+    const auto first_lap = [&](const Smoother& s) {
+      return CompareTrajectories(
+                 std::vector<common::Pose2>(s.poses().begin(), s.poses().begin() + lap), truth)
+          .position_rmse;
+    };
+    EXPECT_LT(first_lap(with), 0.5 * first_lap(without)) << "seed " << seed;
+    EXPECT_LT(CompareTrajectories(with.poses(), world.truth).position_rmse,
+              CompareTrajectories(without.poses(), world.truth).position_rmse)
+        << "seed " << seed;
+  }
+}
+
 TEST(SmootherTest, SmoothedTrajectoryHasNoJumps) {
   const SyntheticCircuit world(3, 3);
   const Smoother smoother = RunOnline(world, ClosureModel(), world.closures);
@@ -274,6 +338,46 @@ TEST(SmootherTest, FusedLoopFactorsMatchSeparateOnes) {
   const Smoother c = RunOnline(world, fused, world.closures);
   const Smoother d = RunOnline(world, separate, world.closures);
   EXPECT_LT(CompareTrajectories(c.poses(), d.poses()).position_rmse, 1e-6);
+}
+
+TEST(SmootherTest, ConsideredDistanceScaleWidensTheCovarianceWithoutMovingTheSolution) {
+  // A uniformly scaled trajectory satisfies "same place" closures as well, so the graph hardly
+  // observes a distance scale: as a consider parameter it stays 0 in the solve (the poses are
+  // those without it) while its prior widens the covariance in proportion to the distance from
+  // the start; estimated, it moves.
+  const SyntheticCircuit world(2, 7);
+  BackendOptions plain = ClosureModel();
+  plain.compute_covariance = true;
+  plain.distance_scale_std = 0.0;
+  BackendOptions considered = plain;
+  considered.distance_scale_std = 0.01;
+  BackendOptions estimated = considered;
+  estimated.estimate_distance_scale = true;
+  const Smoother a = RunOnline(world, plain, world.closures);
+  const Smoother b = RunOnline(world, considered, world.closures);
+  const Smoother c = RunOnline(world, estimated, world.closures);
+  ASSERT_EQ(a.poses().size(), b.poses().size());
+  for (size_t i = 0; i < a.poses().size(); ++i) {
+    ASSERT_NEAR(a.poses()[i].north, b.poses()[i].north, 1e-9) << i;
+    ASSERT_NEAR(a.poses()[i].east, b.poses()[i].east, 1e-9) << i;
+  }
+  EXPECT_EQ(b.distance_scale_error(), 0.0);
+  EXPECT_NE(c.distance_scale_error(), 0.0);
+  // Far from the start (the circuit's far end, 130 m away) the position variance grows by
+  // about (0.01 x 130 m)^2 = 1.7 m^2; next to the start hardly at all.
+  int far = 0;
+  for (int i = 0; i < world.rows_per_lap; ++i) {
+    if (std::hypot(world.truth[i].north, world.truth[i].east) >
+        std::hypot(world.truth[far].north, world.truth[far].east)) {
+      far = i;
+    }
+  }
+  const auto position_variance = [](const Smoother& s, int row) {
+    return s.covariances()[row](0, 0) + s.covariances()[row](1, 1);
+  };
+  const double far_m = std::hypot(world.truth[far].north, world.truth[far].east);
+  EXPECT_GT(position_variance(b, far) - position_variance(a, far), 0.5 * std::pow(0.01 * far_m, 2));
+  EXPECT_LT(position_variance(b, 5) - position_variance(a, 5), 1e-3);
 }
 
 TEST(SmootherTest, PerRowCovariances) {
