@@ -10,12 +10,15 @@
 namespace wheelslam::apps {
 namespace {
 
+// "+z" for a sensor axis, else the direction as a list (ins.mounting.axle_axis takes both).
 std::string AxisText(const Eigen::Vector3d& a) {
   const char* names = "xyz";
   for (int i = 0; i < 3; ++i) {
-    if (std::abs(std::abs(a[i]) - 1.0) < 1e-12) return std::string(a[i] > 0 ? "+" : "-") + names[i];
+    if (std::abs(std::abs(a[i]) - 1.0) < 1e-12) {
+      return "\"" + std::string(a[i] > 0 ? "+" : "-") + names[i] + "\"";
+    }
   }
-  return "+z";
+  return common::Format("[%.17g, %.17g, %.17g]", a.x(), a.y(), a.z());
 }
 
 }  // namespace
@@ -74,7 +77,7 @@ std::string InsConfigForSimulation(const simulation::Scenario& sc,
   y += "ins:\n";
   y += "  imu_file:\n    format: binary\n";
   y += "  mounting:\n";
-  y += "    axle_axis: \"" + AxisText(o.axle_axis) + "\"\n";
+  y += "    axle_axis: " + AxisText(o.axle_axis) + "\n";
   y += common::Format("    lever_arm_m: [%.17g, %.17g, %.17g]\n", o.lever_arm_m.x(),
                       o.lever_arm_m.y(), o.lever_arm_m.z());
   y += common::Format("    wheel_radius_m: %.17g\n", sc.vehicle.wheel_radius_m);

@@ -5,6 +5,7 @@
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "common/trajectory_io.h"
 
 namespace wheelslam::apps {
 namespace {
@@ -116,8 +117,19 @@ ins::InsOptions ReadInsOptions(common::Config* c) {
 
   // Mounting.
   ins::MountingOptions& m = o.mounting;
-  m.axle_axis = ParseAxis(*c, "ins.mounting.axle_axis",
-                          c->GetString("ins.mounting.axle_axis", "+z"));
+  if (c->IsList("ins.mounting.axle_axis")) {
+    // A measured direction (e.g. the mean rotation axis of the gyro while rolling, when the
+    // sensor sits tilted on the wheel): normalised here.
+    const Eigen::Vector3d a = GetVector3(c, "ins.mounting.axle_axis", Eigen::Vector3d::UnitZ());
+    if (!(a.norm() > 0.5 && a.norm() < 2.0)) {
+      c->Fail("ins.mounting.axle_axis", "a direction [x, y, z] needs a length near 1 (got " +
+                                            common::Format("%.6g", a.norm()) + ")");
+    }
+    m.axle_axis = a.normalized();
+  } else {
+    m.axle_axis = ParseAxis(*c, "ins.mounting.axle_axis",
+                            c->GetString("ins.mounting.axle_axis", "+z"));
+  }
   m.lever_arm_m = GetVector3(c, "ins.mounting.lever_arm_m", m.lever_arm_m);
   m.wheel_radius_m = c->GetDouble("ins.mounting.wheel_radius_m", m.wheel_radius_m);
 

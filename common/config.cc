@@ -116,6 +116,11 @@ std::optional<YAML::Node> Config::Find(const std::string& key) const {
 
 bool Config::Has(const std::string& key) const { return Find(key).has_value(); }
 
+bool Config::IsList(const std::string& key) const {
+  const std::optional<YAML::Node> node = Find(key);
+  return node && node->IsSequence();
+}
+
 void Config::Fail(const std::string& key, const std::string& message) const {
   throw ConfigError(source_ + ": key " + key + ": " + message);
 }

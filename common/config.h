@@ -48,6 +48,8 @@ class Config {
   std::vector<std::string> SectionKeys(const std::string& key) const;
 
   bool Has(const std::string& key) const;
+  /// True when the key is present and holds a list (for keys that take a word or a list).
+  bool IsList(const std::string& key) const;
   /// Throws ConfigError naming the first key of the file that no getter read.
   void CheckAllKeysUsed() const;
 

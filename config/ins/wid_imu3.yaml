@@ -1,5 +1,5 @@
 # Wheel-INS on the WID trials (../shared/data/wid/trialNN/IMU3.csv): an Xsens DOT on a wheel of a
-# Skoda Roomster, 120 Hz, its z axis along the axle (Gyr_Z = +v/r on IMU3, -v/r on IMU1).
+# Skoda Roomster, 120 Hz, its z axis near the axle (Gyr_Z = +v/r on IMU3, -v/r on IMU1).
 #   wheelslam ins --config config/ins/wid_imu3.yaml --imu ../shared/data/wid/trial02/IMU3.csv --output OUT
 # The initial heading: 0 here, fitted by the evaluation (evaluation/wid_evaluate.py); or from the
 # trial's RTK track with --set ins.alignment.initial_heading_deg=auto
@@ -22,7 +22,12 @@ ins:
     drop_saturated: true
     max_gap_s: 0.05
   mounting:
-    axle_axis: "+z"
+    # The wheel's rotation axis in the sensor frame (forward), from the gyro alone: the
+    # sensor sits 0.31 deg off its z axis (0.30 / 0.32 / 0.33 deg on trials 02 / 04 / 08),
+    # so x and y read a constant share of the spin; taken as exactly +z the vehicle frame
+    # wobbles at the wheel rate (ins/README.md, WID trials). The mean of
+    #   evaluation/wid_axle_axis.py ../shared/data/wid/trial0{2,4,8}/IMU3.csv
+    axle_axis: [-0.0045, -0.0029, 1.0000]
     # The wheel centre in the sensor frame, from the IMU data alone: the spin-plane specific force
     # grows as omega^2 x lever arm (centripetal); its slope against Gyr_Z^2 above 5 rad/s is the
     # same on trials 02, 04 and 08 to 1-2 mm. The component along the axle does not matter.

@@ -105,6 +105,8 @@ TEST_F(InsCliTest, BadConfigExitsTwoNamingTheKey) {
   std::string err;
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--set ins.mounting.axle_axis=w", "ins.mounting.axle_axis"},
+      {"--set 'ins.mounting.axle_axis=[0, 0, 0]'", "ins.mounting.axle_axis"},
+      {"--set 'ins.mounting.axle_axis=[0.02, 1]'", "ins.mounting.axle_axis"},
       {"--set ins.mounting.wheel_radius_m=-1", "ins.mounting.wheel_radius_m"},
       {"--set ins.update.speed_std_mps=0", "ins.update.speed_std_mps"},
       {"--set ins.imu_file.gyro_unit=rpm", "ins.imu_file.gyro_unit"},

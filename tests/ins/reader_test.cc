@@ -166,7 +166,14 @@ TEST(InsConfigFiles, ShippedConfigsLoad) {
     EXPECT_NO_THROW(config.CheckAllKeysUsed()) << name;
     EXPECT_EQ(o.file.format, "csv");
     EXPECT_EQ(o.imu.rate_hz, 120.0);
-    EXPECT_EQ(o.mounting.axle_axis.z(), std::string(name) == "wid_imu1" ? -1.0 : 1.0);
+    // The measured directions: near -z (IMU1, 1.4 deg off) and +z (IMU3, 0.3 deg), normalised.
+    EXPECT_NEAR(o.mounting.axle_axis.norm(), 1.0, 1e-12);
+    const double cos_max = std::cos(common::DegToRad(2.0));
+    if (std::string(name) == "wid_imu1") {
+      EXPECT_LT(o.mounting.axle_axis.z(), -cos_max);
+    } else {
+      EXPECT_GT(o.mounting.axle_axis.z(), cos_max);
+    }
   }
 }
 
