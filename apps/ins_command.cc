@@ -80,6 +80,7 @@ int RunIns(const InsArgs& args) {
   j["alignment"] = {{"static_s", s.alignment.duration_s},
                     {"static_samples", s.alignment.static_samples},
                     {"gyro_bias_radps", Vec(s.alignment.gyro_bias)},
+                    {"gyro_bias_std_radps", s.alignment.gyro_bias_std_radps},
                     {"mean_specific_force_mps2", Vec(s.alignment.mean_specific_force)},
                     {"gravity_measured_mps2", s.alignment.mean_specific_force.norm()},
                     {"initial_heading_deg", common::RadToDeg(s.alignment.initial_heading)},

@@ -252,11 +252,28 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
   const auto set_block = [&P](int i, double std) {
     P.block<3, 3>(i, i) = std * std * Eigen::Matrix3d::Identity();
   };
-  set_block(kP, 0.01);
+  // No initial position uncertainty: the origin is the wheel centre at the start, by definition
+  // (a 1 cm std here was half the smaller axis of the position covariance after a 700 m lap of
+  // the simulated drives, whose errors on that axis are about 1 cm).
+  set_block(kP, 0.0);
   set_block(kV, 0.01);
   P(kPhi, kPhi) = P(kPhi + 1, kPhi + 1) = std::pow(options.alignment.attitude_std_rad, 2);
   P(kPhi + 2, kPhi + 2) = std::pow(options.alignment.heading_std_rad, 2);
-  set_block(kBg, io.gyro_bias_std);
+  // The gyro bias starts at the static start's mean rate, so its uncertainty is what that mean
+  // leaves, not the bias instability: the static mean of T seconds of white noise (ARW) has std
+  // ARW / sqrt(T); combined with the prior (the bias instability) the variance is
+  // sb^2 ARW^2 / (ARW^2 + sb^2 T). With the prior alone (10 deg/h where 10 s of the default
+  // 0.24 deg/sqrt(h) leave 4.6 deg/h) the filter's heading and position stds were too large on
+  // the simulated drives (tests PositionNeesIsConsistentOnSimulatedDrives,
+  // StartsWithTheAlignmentsUncertainty).
+  {
+    const double sb2 = io.gyro_bias_std * io.gyro_bias_std;
+    const double arw2 = io.gyro_arw * io.gyro_arw;
+    const double T_static = std::max(0.0, summary.alignment.duration_s);
+    const double var = arw2 > 0.0 ? sb2 * arw2 / (arw2 + sb2 * T_static) : 0.0;
+    summary.alignment.gyro_bias_std_radps = std::sqrt(var);
+    P.block<3, 3>(kBg, kBg) = var * Eigen::Matrix3d::Identity();
+  }
   set_block(kBa, io.accel_bias_std);
   set_block(kSg, io.gyro_scale_std);
   set_block(kSa, io.accel_scale_std);

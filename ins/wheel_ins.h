@@ -34,6 +34,9 @@ struct Alignment {
   size_t static_samples = 0;  ///< samples [0, static_samples) used
   double duration_s = 0.0;
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  /// The filter's initial gyro bias std [rad/s] per axis: the bias instability combined with what
+  /// the static mean leaves (ARW / sqrt(duration_s)); set by the filter.
+  double gyro_bias_std_radps = 0.0;
   Eigen::Vector3d mean_specific_force = Eigen::Vector3d::Zero();
   Eigen::Matrix3d C_bn = Eigen::Matrix3d::Identity();
   double initial_heading = 0.0;  ///< vehicle heading at the start [rad]

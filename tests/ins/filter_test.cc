@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include <Eigen/Dense>
@@ -56,13 +57,16 @@ TEST(WheelInsFilter, PositionNeesIsConsistentOnSimulatedDrives) {
   // One lap of the default scenario (700 m, 2 min) on 12 seeds. With 2 degrees of freedom a
   // consistent filter has E[NEES] = 2; one run's errors are strongly correlated in time (mostly
   // one heading error growing with distance), so the mean over seeds and times is what is
-  // bounded. The wheel-speed and NHC noise (0.05 m/s) are set for real wheels that slip and
-  // whose radius is uncertain; the simulated wheel does neither, so the filter is expected to be
-  // somewhat pessimistic (NEES below 2), never overconfident (above 4).
+  // bounded. The wheel-speed / NHC noise is what the simulated wheel has (no slip, exact radius:
+  // the speed's error is the gyro's, about 1e-4 m/s; 0.002 m/s here): with the 0.05 m/s of real
+  // wheels the smaller axis of the covariance is that noise, absent from the errors, and the
+  // NEES cannot pass 1. Measured (ins/README.md, "EKF consistency"): 0.94 before the filter
+  // started with the alignment's gyro-bias uncertainty and no position uncertainty, 1.40 after
+  // (48 seeds: 0.87 -> 1.25); still pessimistic, never overconfident (above 4).
   double sum = 0.0;
   int runs = 0;
   for (uint64_t seed = 1; seed <= 12; ++seed) {
-    const Nees n = RunAndScore(seed, 0.05);
+    const Nees n = RunAndScore(seed, 0.002);
     SCOPED_TRACE("seed " + std::to_string(seed));
     EXPECT_LT(n.mean, 8.0);
     EXPECT_LT(n.max_error_m / n.distance_m, 0.003);  // drift <= 0.3 %
@@ -71,8 +75,75 @@ TEST(WheelInsFilter, PositionNeesIsConsistentOnSimulatedDrives) {
   }
   const double mean = sum / runs;
   RecordProperty("mean_nees", std::to_string(mean));
-  EXPECT_GT(mean, 0.2);
+  EXPECT_GT(mean, 1.2);
   EXPECT_LT(mean, 4.0);
+}
+
+// The filter starts from what the alignment knows: the position is the origin by definition (no
+// uncertainty), and the gyro bias is the static start's mean rate, whose uncertainty is the bias
+// instability combined with ARW / sqrt(static duration) (10 s of 0.24 deg/sqrt(h) leave 4.6
+// deg/h of the prior 10 deg/h). With the prior alone and 1 cm of initial position std, both stds
+// were pessimistic (NEES 0.94 above).
+TEST(WheelInsFilter, StartsWithTheAlignmentsUncertainty) {
+  simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
+  const simulation::ImuSynthesisOptions imu;  // default noise
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 10);
+  const InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  const InsResult result = RunWheelIns(testing::AsData(sim), options);
+  const double sb = options.imu.gyro_bias_std, arw = options.imu.gyro_arw;
+  const double T = result.summary.alignment.duration_s;
+  EXPECT_GT(T, 8.0);
+  const double expected = sb * arw / std::sqrt(arw * arw + sb * sb * T);
+  EXPECT_NEAR(result.summary.alignment.gyro_bias_std_radps, expected, 1e-12);
+  EXPECT_LT(common::RadToDeg(expected) * 3600.0, 5.0);  // deg/h, against the prior 10
+  EXPECT_EQ(result.navigation.front().p_cov_ne.norm(), 0.0);
+}
+
+// The measurement behind the README's "EKF consistency" figures, not run by default:
+//   NEES_SEEDS=48 NEES_SPEED=0.002 build/tests/ins/ins_test --gtest_also_run_disabled_tests \
+//     --gtest_filter='*NeesByAxis*'
+// The horizontal NEES split along the eigenvectors of the position covariance (each axis
+// averages 1 when consistent) and the heading's NEES, per seed and in the mean.
+TEST(WheelInsFilter, DISABLED_NeesByAxis) {
+  const auto env = [](const char* name, double fallback) {
+    const char* v = std::getenv(name);
+    return v != nullptr ? std::atof(v) : fallback;
+  };
+  const int seeds = static_cast<int>(env("NEES_SEEDS", 12));
+  const double speed_std = env("NEES_SPEED", 0.002);
+  double all = 0.0, minor = 0.0, major = 0.0, heading = 0.0;
+  for (int seed = 1; seed <= seeds; ++seed) {
+    simulation::Scenario sc = testing::LoadScenario(
+        "default", {"plan.laps=1", "simulation.seed=" + std::to_string(seed)});
+    const simulation::ImuSynthesisOptions imu;
+    const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+    InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+    options.update.speed_std_mps = options.update.nhc_std_mps = speed_std;
+    const InsResult result = RunWheelIns(testing::AsData(sim), options);
+    const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
+    double a = 0.0, b = 0.0, c = 0.0, h = 0.0;
+    int n = 0;
+    for (const NavRecord& r : result.navigation) {
+      const long k = std::lround((r.time - t0) / T);
+      if (k < 0 || k >= static_cast<long>(sim.truth.size()) || r.time - t0 < 20.0) continue;
+      const simulation::ImuTruth& t = sim.truth[k];
+      const Eigen::Vector2d e(r.p.x() - t.north, r.p.y() - t.east);
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(r.p_cov_ne);
+      a += std::pow(es.eigenvectors().col(0).dot(e), 2) / es.eigenvalues()[0];
+      b += std::pow(es.eigenvectors().col(1).dot(e), 2) / es.eigenvalues()[1];
+      c += e.dot(r.p_cov_ne.ldlt().solve(e));
+      h += std::pow(common::WrapAngle(r.heading - t.heading) / r.heading_std, 2);
+      ++n;
+    }
+    std::printf("seed %2d: NEES %.3f (minor axis %.3f, major %.3f), heading %.3f\n", seed, c / n,
+                a / n, b / n, h / n);
+    all += c / n;
+    minor += a / n;
+    major += b / n;
+    heading += h / n;
+  }
+  std::printf("mean of %d seeds: NEES %.3f (minor axis %.3f, major %.3f), heading %.3f\n", seeds,
+              all / seeds, minor / seeds, major / seeds, heading / seeds);
 }
 
 // The wheel speed enters without lag: while the vehicle speeds up and slows down at up to
@@ -103,6 +174,40 @@ TEST(WheelInsFilter, WheelSpeedHasNoLag) {
   EXPECT_LT(worst, 0.0015);
 }
 
+
+// A sensor tilted on the wheel (its z axis 1.4 deg off the axle, as IMU1 of the WID trials):
+// the gyro's x axis reads 2.4 % of the spin, constant. Told the axle is exactly +z, the filter
+// takes the coning z axis for the axle, its vehicle frame wobbles by 1.4 deg at the wheel rate
+// and the NHC fights it (one clean lap drifts 1.08 %); given the measured direction (a list in
+// mounting.axle_axis) it is as good as an untilted sensor. On WID trial 02 IMU1 this took the
+// SE(2) final error from 1.64 % to 0.93 % (ins/README.md).
+TEST(WheelInsFilter, TiltedSensorNeedsItsMeasuredAxle) {
+  simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
+  simulation::ImuSynthesisOptions imu = testing::CleanImu();
+  imu.axle_axis = Eigen::Vector3d(0.024, -0.0025, 1.0).normalized();
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+  const auto drift = [&](const InsOptions& options) {
+    const InsResult result = RunWheelIns(testing::AsData(sim), options);
+    const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
+    double worst = 0.0;
+    for (const NavRecord& r : result.navigation) {
+      const long k = std::lround((r.time - t0) / T);
+      if (k < 0 || k >= static_cast<long>(sim.truth.size())) continue;
+      worst = std::max(worst, std::hypot(r.p.x() - sim.truth[k].north, r.p.y() - sim.truth[k].east));
+    }
+    return worst / sim.truth.back().distance;
+  };
+  const InsOptions measured = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  ASSERT_LT((measured.mounting.axle_axis - imu.axle_axis).norm(), 1e-12);  // written as a list
+  InsOptions nominal = measured;
+  nominal.mounting.axle_axis = Eigen::Vector3d::UnitZ();
+  const double d_measured = drift(measured), d_nominal = drift(nominal);
+  RecordProperty("drift_measured_axle_percent", std::to_string(100.0 * d_measured));
+  RecordProperty("drift_nominal_axle_percent", std::to_string(100.0 * d_nominal));
+  // Measured: 0.0013 % with the measured axle, 1.08 % with +z (clean sensor, one lap).
+  EXPECT_LT(d_measured, 0.0002);
+  EXPECT_GT(d_nominal, 0.005);
+}
 
 // Without a heading source the vehicle heading is not observable (no Earth rate here, the wheel
 // speed and the NHC are blind to a rotation about the vertical): the filter's heading std must
