@@ -12,7 +12,12 @@ two figures are reported:
            track over the run: final horizontal error / GNSS path length;
   offset   as aligned, with a constant antenna offset in the vehicle frame fitted too (the
            antenna is not over the wheel: after a U-turn the wheel's track and the antenna's
-           differ by twice their lateral offset, which no rotation absorbs);
+           differ by twice their lateral offset, which no rotation absorbs). Fitted, it also
+           absorbs scale and heading errors: on the WID trials it comes out metres to the side;
+  given    with --antenna-offset-m FORWARD RIGHT (the antenna relative to the wheel, vehicle
+           frame): the ins track moved to the antenna, then as aligned;
+  lateral  how far the wheel is left of the antenna, from the speeds alone (wheel speed - antenna
+           speed = offset x yaw rate), with the distance scale of the speeds (speed_scale);
   raw      the ins track started at the first GNSS fix of the motion and turned by one angle,
            the initial heading fitted on the first straight (the first `--straight-m` metres
            of travel): final horizontal error / path length;
@@ -107,7 +112,25 @@ def se2_offset_fit(src: np.ndarray, dst: np.ndarray, heading: np.ndarray):
     return a, solve(a)[1]
 
 
-def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str, float]:
+def lateral_offset(t_fix, ng, eg, t_ins, nav, min_speed: float = 2.0):
+    """How far the wheel is left of the antenna [m], from the speeds alone: in a turn at yaw rate
+    w (clockwise, NED) a point y metres left of the antenna moves w y faster than it, so the
+    least-squares fit wheel speed = s x antenna speed + y w over the fixes above min_speed gives
+    y (and s, the distance scale). No position fit is involved."""
+    v_gnss = np.hypot(np.gradient(ng, t_fix), np.gradient(eg, t_fix))
+    v_ins = np.interp(t_fix, t_ins, np.hypot(nav.get("v_north"), nav.get("v_east")))
+    heading = np.unwrap(nav.get("heading"))
+    yaw_rate = np.interp(t_fix, t_ins, np.gradient(heading, t_ins))
+    m = v_gnss > min_speed
+    if m.sum() < 20:
+        return float("nan"), float("nan")
+    A = np.column_stack([v_gnss[m], yaw_rate[m]])
+    x = np.linalg.lstsq(A, v_ins[m], rcond=None)[0]
+    return float(x[1]), float(x[0])
+
+
+def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0,
+             antenna_offset: Optional[Sequence[float]] = None) -> Dict[str, float]:
     nav = io.read_csv_table(os.path.join(ins_dir, "navigation.csv"),
                             required=("time", "north", "east", "v_north", "v_east", "distance"))
     # The IMU's device clock starts anywhere: time from its first sample (the README's "IMU t=0").
@@ -141,6 +164,18 @@ def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str
     with_offset = (p_ins @ np.array([[c, -s], [s, c]]).T + x_off[:2] +
                    np.column_stack([ch * x_off[2] - sh * x_off[3], sh * x_off[2] + ch * x_off[3]]))
     err_offset = np.hypot(*(with_offset - p_gnss).T)
+    # SE(2) with a given (not fitted) wheel-to-antenna offset: the ins track moved to the antenna.
+    given = {}
+    if antenna_offset is not None:
+        fwd, right = float(antenna_offset[0]), float(antenna_offset[1])
+        ch, sh = np.cos(heading), np.sin(heading)
+        p_ant = p_ins + np.column_stack([ch * fwd - sh * right, sh * fwd + ch * right])
+        Rg, tg_, _ = se2_fit(p_ant[moving], p_gnss[moving])
+        err_given = np.hypot(*((p_ant @ Rg.T + tg_) - p_gnss).T)
+        given = {"given_antenna_offset_forward_right_m": [fwd, right],
+                 "given_offset_final_error_m": float(err_given[-1]),
+                 "given_offset_final_error_percent": 100.0 * float(err_given[-1]) / path}
+    wheel_left_m, speed_scale = lateral_offset(t_fix, ng, eg, t_ins, nav)
     # Raw: start at the first fix of the motion; heading from the first straight_m metres.
     i0 = int(np.argmax(moving))
     i1 = int(np.argmax(d_ins >= d_ins[i0] + straight_m))
@@ -170,6 +205,9 @@ def evaluate(gnss_path: str, ins_dir: str, straight_m: float = 30.0) -> Dict[str
         "offset_final_error_m": float(err_offset[-1]),
         "offset_final_error_percent": 100.0 * float(err_offset[-1]) / path,
         "antenna_offset_forward_right_m": [float(x_off[2]), float(x_off[3])],
+        "wheel_left_of_antenna_m": wheel_left_m,
+        "speed_scale": speed_scale,
+        **given,
         "raw_final_error_m": float(err_raw[-1]),
         "raw_final_error_percent": 100.0 * float(err_raw[-1]) / path,
         "raw_max_error_m": float(np.max(err_raw)),
@@ -185,18 +223,27 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--ins", required=True, help="output folder of wheelslam ins")
     parser.add_argument("--straight-m", type=float, default=30.0,
                         help="length of the first straight for the heading fit [m]")
+    parser.add_argument("--antenna-offset-m", type=float, nargs=2, metavar=("FORWARD", "RIGHT"),
+                        help="a given wheel-to-antenna offset in the vehicle frame [m]: also "
+                             "report the SE(2) figure with the ins track moved to the antenna")
     parser.add_argument("--json", help="also write the figures to this JSON file")
     args = parser.parse_args(argv)
     if not args.straight_m > 0:
         raise io.UsageError("--straight-m must be > 0")
-    r = evaluate(args.gnss, args.ins, args.straight_m)
+    if args.antenna_offset_m is not None and not all(map(math.isfinite, args.antenna_offset_m)):
+        raise io.UsageError("--antenna-offset-m needs two finite numbers")
+    r = evaluate(args.gnss, args.ins, args.straight_m, args.antenna_offset_m)
     print(f"offset {r['clock_offset_s']:.2f} s (speed correlation {r['speed_correlation']:.3f}), "
           f"path {r['gnss_path_m']:.1f} m (ins {r['ins_distance_m']:.1f} m): final error "
           f"aligned {r['aligned_final_error_m']:.2f} m = {r['aligned_final_error_percent']:.2f} %, "
           f"with antenna offset {r['offset_final_error_percent']:.2f} %, "
           f"raw with fitted heading {r['fitted_heading_deg']:.1f} deg "
           f"{r['raw_final_error_m']:.2f} m = {r['raw_final_error_percent']:.2f} %; "
-          f"similarity scale {r['similarity_scale']:.4f}")
+          f"similarity scale {r['similarity_scale']:.4f}; from the speeds: wheel "
+          f"{r['wheel_left_of_antenna_m']:+.2f} m left of the antenna, speed scale "
+          f"{r['speed_scale']:.4f}" +
+          (f"; with the given antenna offset {r['given_offset_final_error_percent']:.2f} %"
+           if "given_offset_final_error_percent" in r else ""))
     if args.json:
         io.write_text_atomic(args.json, json.dumps(r, indent=2) + "\n")
     return io.EXIT_OK

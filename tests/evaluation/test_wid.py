@@ -3,11 +3,13 @@
 config/ins/wid_imu{1,3}.yaml on trials 02, 04, 08, then evaluation/wid_evaluate.py against the RTK
 track. Skipped, saying why, when the data or the executable is absent.
 
-What is asserted is what this implementation reaches (measured 2026-12-16: SE(2)-aligned final
-error 0.73-1.64 % of the path with the nominal radius; trial 02 is above the issue's 1.0 % goal
-on both wheels, the others below), so a regression fails: the clock offset within the README's 0-8 s with a speed
-correlation >= 0.98, travelled distance within 4 % of the GNSS path, SE(2)-aligned final error
-<= 2.0 % and the raw figure with the fitted initial heading <= 3.5 %.
+What is asserted is what this implementation reaches (measured 2026-12-18, ins/README.md: SE(2)-
+aligned final error 0.74-1.02 % of the path with the nominal radius and the measured axle
+directions; only trial 02 IMU3 is above the issue's 1.0 % goal, by 0.02), so a regression fails:
+the clock offset within the README's 0-8 s with a speed correlation >= 0.98, travelled distance
+within 4 % of the GNSS path, SE(2)-aligned final error <= 1.2 % and the raw figure with the fitted
+initial heading <= 2.5 %; trial 02 IMU1 within the goal with its measured axle and 1.6 % with the
+nominal -z.
 """
 
 import math
@@ -19,6 +21,7 @@ import unittest
 import numpy as np
 
 import support  # noqa: F401  (paths)
+import wid_axle_axis
 import wid_evaluate
 
 TRIALS = ("trial02", "trial04", "trial08")
@@ -60,6 +63,44 @@ class WidEvaluateMathTest(unittest.TestCase):
         self.assertAlmostEqual(a_o, a, delta=1e-4)
         np.testing.assert_allclose(x[2:], o, atol=1e-3)
 
+    def test_lateral_offset_from_the_speeds(self):
+        # The wheel 0.8 m left of the antenna: in turns it is faster by 0.8 m x the yaw rate.
+        y = 0.8
+        right = np.column_stack([-np.sin(self.heading), np.cos(self.heading)])
+        wheel = self.p - y * right
+        v = np.gradient(wheel, self.t, axis=0)
+
+        class Nav:
+            def __init__(self, cols):
+                self.cols = cols
+
+            def get(self, name):
+                return self.cols[name]
+        nav = Nav({"v_north": v[:, 0], "v_east": v[:, 1], "heading": self.heading})
+        found, scale = wid_evaluate.lateral_offset(self.t, self.p[:, 0], self.p[:, 1], self.t, nav)
+        self.assertAlmostEqual(found, y, delta=0.01)
+        self.assertAlmostEqual(scale, 1.0, delta=1e-3)
+
+    def test_axle_axis_recovers_a_tilted_sensor(self):
+        # A wheel spinning at 5-25 rad/s about a = (0.024, -0.0025, -1) (normalised) in the sensor
+        # frame, plus a yaw rate turning with the wheel, a gyro bias and noise.
+        rng = np.random.default_rng(3)
+        a = np.array([0.024, -0.0025, -1.0])
+        a /= np.linalg.norm(a)
+        t = np.arange(0.0, 100.0, 1.0 / 120.0)
+        spin = 15.0 + 10.0 * np.sin(t / 7.0)
+        angle = np.cumsum(spin) / 120.0
+        u = np.cross(a, [1.0, 0.0, 0.0])
+        u /= np.linalg.norm(u)
+        v = np.cross(a, u)
+        yaw = 0.2 * np.sin(t / 3.0)
+        gyro = (spin[:, None] * a + yaw[:, None] * (np.cos(angle)[:, None] * u +
+                                                    np.sin(angle)[:, None] * v) +
+                np.array([0.026, 0.02, 0.009]) + 0.01 * rng.standard_normal((t.size, 3)))
+        found, n = wid_axle_axis.axle_axis(gyro, 8.0)
+        self.assertGreater(n, 1000)
+        self.assertLess(np.linalg.norm(found - a), 2e-4)
+
 
 class WidTrialsTest(unittest.TestCase):
     def setUp(self):
@@ -86,8 +127,31 @@ class WidTrialsTest(unittest.TestCase):
                     self.assertGreater(r["clock_offset_s"], -0.5)
                     self.assertLess(r["clock_offset_s"], 8.0)
                     self.assertLess(abs(r["ins_distance_m"] / r["gnss_path_m"] - 1.0), 0.04)
-                    self.assertLessEqual(r["aligned_final_error_percent"], 2.0)
-                    self.assertLessEqual(r["raw_final_error_percent"], 3.5)
+                    self.assertLessEqual(r["aligned_final_error_percent"], 1.2)
+                    self.assertLessEqual(r["raw_final_error_percent"], 2.5)
+
+    def test_trial02_imu1_needs_its_measured_axle(self):
+        # IMU1 sits 1.4 deg off its z axis (the same on the three trials, from the gyro alone):
+        # with the axle taken as exactly -z trial 02 ends 1.64 % off after the SE(2) fit, with
+        # the measured direction of the shipped config 0.94 % (the issue's goal: 1.0 %).
+        imu1 = [os.path.join(self.wid, t, "IMU1.csv") for t in TRIALS]
+        axes = [wid_axle_axis.axle_axis(wid_axle_axis.read_wid_gyro(f), 8.0)[0] for f in imu1]
+        for a in axes:
+            self.assertGreater(math.degrees(math.acos(abs(a[2]))), 1.2)
+            self.assertLess(np.linalg.norm(a - axes[0]), 0.004)  # the same mounting
+        config = os.path.join(support.SOURCE_DIR, "config", "ins", "wid_imu1.yaml")
+        gnss = os.path.join(self.wid, "trial02", "GNSS.csv")
+        found = {}
+        for name, extra in (("measured", []), ("nominal", ["--set", "ins.mounting.axle_axis=-z"])):
+            with tempfile.TemporaryDirectory() as tmp:
+                out = os.path.join(tmp, "ins")
+                done = subprocess.run(
+                    [support.EXE, "ins", "--config", config, "--imu", imu1[0], "--output", out,
+                     "--quiet"] + extra, capture_output=True, text=True)
+                self.assertEqual(done.returncode, 0, done.stderr)
+                found[name] = wid_evaluate.evaluate(gnss, out)["aligned_final_error_percent"]
+        self.assertLessEqual(found["measured"], 1.0)
+        self.assertGreater(found["nominal"], 1.4)
 
     def test_auto_initial_heading_from_the_gnss_track(self):
         # initial_heading_deg: auto with the trial's GNSS.csv as the heading track: the heading
