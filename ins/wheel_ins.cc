@@ -343,7 +343,17 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
   };
 
   record(0, Correct(s[0], x).gyro, true);
-  for (size_t k = 1; k < n; ++k) {
+  // The static start is the alignment's: its mean rate is the gyro bias and its mean specific
+  // force the tilt, so the aligned state and its covariance describe the end of the static
+  // samples, and the filter starts there. Propagating through those samples again used them
+  // twice: the heading error over them is exactly zero (the rates minus their own mean integrate
+  // to zero), while the filter added ARW^2 T + (ARW^2 / T) T^2 = 2 ARW^2 T to the heading
+  // variance (0.018 deg after 10 s of 0.24 deg/sqrt(h), against 0.02-0.03 deg after a 700 m lap
+  // of the simulated drives: the heading NEES was 0.84 of 1).
+  const size_t first_step = std::max<size_t>(1, summary.alignment.static_samples);
+  for (size_t k = 1; k < first_step; ++k) record(k, Correct(s[k], x).gyro, true);
+  x.time = s[first_step - 1].time;
+  for (size_t k = first_step; k < n; ++k) {
     const double dt = s[k].time - s[k - 1].time;
     const Corrected c = Correct(s[k], x);
     Increment cur{c.gyro * dt, c.accel * dt, dt};
@@ -355,7 +365,7 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
     // factors were estimated against that false heading information (2500 ppm off on robot
     // seed 1) and the heading error reached 8.7 deg while its std said 0.6 deg.
     phi.Step(x.C_bn * ExpSO3(0.5 * cur.dtheta), c.accel, c.gyro, w_ie, dt, tau);
-    StrapdownStep(k == 1 ? Increment{} : prev, cur, gravity_n, w_ie, &x);
+    StrapdownStep(k == first_step ? Increment{} : prev, cur, gravity_n, w_ie, &x);
     prev = cur;
 
     const bool update = phi.elapsed >= uo.interval_s - 1e-9 &&

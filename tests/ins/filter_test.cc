@@ -7,10 +7,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <string>
 
 #include <Eigen/Dense>
 
 #include "common/angles.h"
+#include "common/random.h"
 #include "common/trajectory_io.h"
 #include "ins/wheel_ins.h"
 #include "sim_helpers.h"
@@ -62,7 +64,8 @@ TEST(WheelInsFilter, PositionNeesIsConsistentOnSimulatedDrives) {
   // wheels the smaller axis of the covariance is that noise, absent from the errors, and the
   // NEES cannot pass 1. Measured (ins/README.md, "EKF consistency"): 0.94 before the filter
   // started with the alignment's gyro-bias uncertainty and no position uncertainty, 1.40 after
-  // (48 seeds: 0.87 -> 1.25); still pessimistic, never overconfident (above 4).
+  // (48 seeds: 0.87 -> 1.25), 1.90 once it also started at the end of the static samples
+  // instead of propagating through them again (48 seeds: 1.65; 1.97 at 0.0001 m/s).
   double sum = 0.0;
   int runs = 0;
   for (uint64_t seed = 1; seed <= 12; ++seed) {
@@ -75,7 +78,7 @@ TEST(WheelInsFilter, PositionNeesIsConsistentOnSimulatedDrives) {
   }
   const double mean = sum / runs;
   RecordProperty("mean_nees", std::to_string(mean));
-  EXPECT_GT(mean, 1.2);
+  EXPECT_GT(mean, 1.6);
   EXPECT_LT(mean, 4.0);
 }
 
@@ -97,6 +100,19 @@ TEST(WheelInsFilter, StartsWithTheAlignmentsUncertainty) {
   EXPECT_NEAR(result.summary.alignment.gyro_bias_std_radps, expected, 1e-12);
   EXPECT_LT(common::RadToDeg(expected) * 3600.0, 5.0);  // deg/h, against the prior 10
   EXPECT_EQ(result.navigation.front().p_cov_ne.norm(), 0.0);
+  // The aligned state describes the end of the static samples, so the filter starts there: the
+  // static samples, already used by the alignment, add no heading uncertainty (re-propagating
+  // them added 2 ARW^2 T, 0.018 deg after these 10 s, where the true heading error is zero).
+  const size_t end = result.summary.alignment.static_samples;
+  ASSERT_GT(end, 100u);
+  const NavRecord* last_static = nullptr;
+  for (const NavRecord& r : result.navigation) {
+    if (r.time <= sim.samples[end - 1].time + 1e-9) last_static = &r;
+  }
+  ASSERT_NE(last_static, nullptr);
+  EXPECT_GT(last_static->time - sim.samples.front().time, 8.0);
+  EXPECT_NEAR(last_static->heading_std, options.alignment.heading_std_rad, 1e-15);
+  EXPECT_EQ(last_static->p_cov_ne.norm(), 0.0);
 }
 
 // The measurement behind the README's "EKF consistency" figures, not run by default:
@@ -115,10 +131,23 @@ TEST(WheelInsFilter, DISABLED_NeesByAxis) {
   for (int seed = 1; seed <= seeds; ++seed) {
     simulation::Scenario sc = testing::LoadScenario(
         "default", {"plan.laps=1", "simulation.seed=" + std::to_string(seed)});
-    const simulation::ImuSynthesisOptions imu;
+    simulation::ImuSynthesisOptions imu;
+    if (const char* only = std::getenv("NEES_ONLY")) {  // e.g. "gyro_scale,accel_bias"
+      const std::string list = only;
+      const simulation::ImuSynthesisOptions full;
+      imu = testing::CleanImu();
+      const auto has = [&list](const char* k) { return list.find(k) != std::string::npos; };
+      if (has("gyro_scale")) imu.gyro_scale_ppm = full.gyro_scale_ppm;
+      if (has("accel_scale")) imu.accel_scale_ppm = full.accel_scale_ppm;
+      if (has("gyro_bias")) imu.gyro_bias_deg_per_h = full.gyro_bias_deg_per_h;
+      if (has("accel_bias")) imu.accel_bias_mgal = full.accel_bias_mgal;
+      if (has("arw")) imu.gyro_arw_deg_per_sqrt_h = full.gyro_arw_deg_per_sqrt_h;
+      if (has("vrw")) imu.accel_vrw_mps_per_sqrt_h = full.accel_vrw_mps_per_sqrt_h;
+    }
     const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
     InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
     options.update.speed_std_mps = options.update.nhc_std_mps = speed_std;
+    if (env("NEES_TAU_H", 0) > 0) options.imu.correlation_time_s = env("NEES_TAU_H", 0) * 3600.0;
     const InsResult result = RunWheelIns(testing::AsData(sim), options);
     const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
     double a = 0.0, b = 0.0, c = 0.0, h = 0.0;
@@ -137,6 +166,22 @@ TEST(WheelInsFilter, DISABLED_NeesByAxis) {
     }
     std::printf("seed %2d: NEES %.3f (minor axis %.3f, major %.3f), heading %.3f\n", seed, c / n,
                 a / n, b / n, h / n);
+    if (env("NEES_VERBOSE", 0) != 0) {
+      common::Rng scale_rng(common::HashCombine(sc.seed, 44));
+      Eigen::Vector3d sg;
+      for (int i = 0; i < 3; ++i) {
+        sg[i] = imu.gyro_scale_ppm * scale_rng.Normal();
+        scale_rng.Normal();
+      }
+      const NavRecord& last = result.navigation.back();
+      const simulation::ImuTruth& tl = sim.truth[std::lround((last.time - t0) / T)];
+      std::printf("  final heading err %.4f std %.4f deg; sg true %.0f %.0f %.0f est %.0f %.0f %.0f ppm\n",
+                  common::RadToDeg(common::WrapAngle(last.heading - tl.heading)),
+                  common::RadToDeg(last.heading_std), sg.x(), sg.y(), sg.z(),
+                  1e6 * result.summary.final_state.gyro_scale.x(),
+                  1e6 * result.summary.final_state.gyro_scale.y(),
+                  1e6 * result.summary.final_state.gyro_scale.z());
+    }
     all += c / n;
     minor += a / n;
     major += b / n;
