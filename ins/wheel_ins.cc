@@ -252,11 +252,28 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
   const auto set_block = [&P](int i, double std) {
     P.block<3, 3>(i, i) = std * std * Eigen::Matrix3d::Identity();
   };
-  set_block(kP, 0.01);
+  // No initial position uncertainty: the origin is the wheel centre at the start, by definition
+  // (a 1 cm std here was half the smaller axis of the position covariance after a 700 m lap of
+  // the simulated drives, whose errors on that axis are about 1 cm).
+  set_block(kP, 0.0);
   set_block(kV, 0.01);
   P(kPhi, kPhi) = P(kPhi + 1, kPhi + 1) = std::pow(options.alignment.attitude_std_rad, 2);
   P(kPhi + 2, kPhi + 2) = std::pow(options.alignment.heading_std_rad, 2);
-  set_block(kBg, io.gyro_bias_std);
+  // The gyro bias starts at the static start's mean rate, so its uncertainty is what that mean
+  // leaves, not the bias instability: the static mean of T seconds of white noise (ARW) has std
+  // ARW / sqrt(T); combined with the prior (the bias instability) the variance is
+  // sb^2 ARW^2 / (ARW^2 + sb^2 T). With the prior alone (10 deg/h where 10 s of the default
+  // 0.24 deg/sqrt(h) leave 4.6 deg/h) the filter's heading and position stds were too large on
+  // the simulated drives (tests PositionNeesIsConsistentOnSimulatedDrives,
+  // StartsWithTheAlignmentsUncertainty).
+  {
+    const double sb2 = io.gyro_bias_std * io.gyro_bias_std;
+    const double arw2 = io.gyro_arw * io.gyro_arw;
+    const double T_static = std::max(0.0, summary.alignment.duration_s);
+    const double var = arw2 > 0.0 ? sb2 * arw2 / (arw2 + sb2 * T_static) : 0.0;
+    summary.alignment.gyro_bias_std_radps = std::sqrt(var);
+    P.block<3, 3>(kBg, kBg) = var * Eigen::Matrix3d::Identity();
+  }
   set_block(kBa, io.accel_bias_std);
   set_block(kSg, io.gyro_scale_std);
   set_block(kSa, io.accel_scale_std);
@@ -326,7 +343,17 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
   };
 
   record(0, Correct(s[0], x).gyro, true);
-  for (size_t k = 1; k < n; ++k) {
+  // The static start is the alignment's: its mean rate is the gyro bias and its mean specific
+  // force the tilt, so the aligned state and its covariance describe the end of the static
+  // samples, and the filter starts there. Propagating through those samples again used them
+  // twice: the heading error over them is exactly zero (the rates minus their own mean integrate
+  // to zero), while the filter added ARW^2 T + (ARW^2 / T) T^2 = 2 ARW^2 T to the heading
+  // variance (0.018 deg after 10 s of 0.24 deg/sqrt(h), against 0.02-0.03 deg after a 700 m lap
+  // of the simulated drives: the heading NEES was 0.84 of 1).
+  const size_t first_step = std::max<size_t>(1, summary.alignment.static_samples);
+  for (size_t k = 1; k < first_step; ++k) record(k, Correct(s[k], x).gyro, true);
+  x.time = s[first_step - 1].time;
+  for (size_t k = first_step; k < n; ++k) {
     const double dt = s[k].time - s[k - 1].time;
     const Corrected c = Correct(s[k], x);
     Increment cur{c.gyro * dt, c.accel * dt, dt};
@@ -338,7 +365,7 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
     // factors were estimated against that false heading information (2500 ppm off on robot
     // seed 1) and the heading error reached 8.7 deg while its std said 0.6 deg.
     phi.Step(x.C_bn * ExpSO3(0.5 * cur.dtheta), c.accel, c.gyro, w_ie, dt, tau);
-    StrapdownStep(k == 1 ? Increment{} : prev, cur, gravity_n, w_ie, &x);
+    StrapdownStep(k == first_step ? Increment{} : prev, cur, gravity_n, w_ie, &x);
     prev = cur;
 
     const bool update = phi.elapsed >= uo.interval_s - 1e-9 &&
