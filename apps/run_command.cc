@@ -61,26 +61,40 @@ struct RunArguments {
   bool quiet = false;
 };
 
-/// Progress on stderr, throttled: a rewritten line on a terminal, 10 % steps otherwise.
+/// Progress on stderr, throttled: a rewritten line on a terminal, 10 % steps otherwise. It
+/// shows the back-end's share of the time so far and the time left at the rate so far (the
+/// back-end's cost per re-solve does not grow with the drive, so the rate is steady).
 class Progress {
  public:
   Progress(bool enabled, int total) : enabled_(enabled), total_(total), tty_(isatty(2) != 0) {}
-  void Update(int done) {
+  void Update(const pipeline::RunProgress& p) {
     if (!enabled_) return;
+    const int done = p.done;
     const int percent = static_cast<int>(100.0 * done / total_);
+    const auto now = Clock::now();
     if (tty_) {
-      const auto now = Clock::now();
       if (done != total_ && now - last_ < std::chrono::milliseconds(100)) return;
       last_ = now;
-      std::fprintf(stderr, "\rwheelslam run: %3d%% (row %d/%d)", percent, done, total_);
+      std::fprintf(stderr, "\rwheelslam run: %3d%% (row %d/%d)%s", percent, done, total_,
+                   Details(p).c_str());
       if (done == total_) std::fprintf(stderr, "\n");
     } else if (percent >= next_percent_ || done == total_) {
-      std::fprintf(stderr, "wheelslam run: %d%% (row %d/%d)\n", percent, done, total_);
+      std::fprintf(stderr, "wheelslam run: %d%% (row %d/%d)%s\n", percent, done, total_,
+                   Details(p).c_str());
       next_percent_ = percent / 10 * 10 + 10;
     }
   }
 
  private:
+  static std::string Details(const pipeline::RunProgress& p) {
+    const double spent = p.seconds_frontend + p.seconds_backend;
+    if (!(spent > 0.0) || p.done <= 0) return "";
+    const double share = 100.0 * p.seconds_backend / spent;
+    if (p.done >= p.total) return common::Format(", back-end %.0f%% of %.1f s", share, spent);
+    const double eta = spent / p.done * (p.total - p.done);
+    return common::Format(", back-end %.0f%% of %.1f s, ETA %.0f s", share, spent, eta);
+  }
+
   bool enabled_;
   int total_;
   bool tty_;
@@ -244,7 +258,7 @@ int Run(const RunArguments& args) {
   const int num_rows = pipeline::RowsToProcess(options.input, dr.rows.size());
   Progress progress(!args.quiet, std::max(num_rows, 1));
   const pipeline::PipelineResult result = pipeline::RunPipeline(
-      options, dr, [&progress](int done, int) { progress.Update(done); }, observer);
+      options, dr, [&progress](const pipeline::RunProgress& p) { progress.Update(p); }, observer);
 
   // Results.
   const auto t_write = Clock::now();

@@ -192,6 +192,16 @@ void BackendOptions::Validate() const {
     Invalid("backend.solver.incremental_max_iterations", incremental_max_iterations,
             "must be >= 1");
   }
+  if (incremental_window_nodes < 0) {
+    Invalid("backend.incremental.window_nodes", incremental_window_nodes, "must be >= 0");
+  }
+  if (incremental_revisit_refresh_rows < 0) {
+    Invalid("backend.incremental.revisit_refresh_rows", incremental_revisit_refresh_rows,
+            "must be >= 0");
+  }
+  if (incremental_full_solve_nodes < 1) {
+    Invalid("backend.incremental.full_solve_nodes", incremental_full_solve_nodes, "must be >= 1");
+  }
 }
 
 }  // namespace wheelslam::backend

@@ -162,34 +162,74 @@ struct Profiles {
 
 std::vector<RevisitSpan> GroupRevisits(const std::vector<common::LoopClosure>& closures,
                                        const RevisitModelOptions& options) {
-  std::vector<RevisitSpan> spans;
-  std::vector<int> open;  // indices into spans still accepting closures
-  const int n = static_cast<int>(closures.size());
-  for (int j = 0; j < n; ++j) {
+  RevisitGrouping grouping;
+  grouping.Update(closures, 0, options);
+  return grouping.spans();
+}
+
+void RevisitGrouping::Update(const std::vector<common::LoopClosure>& closures, size_t keep,
+                             const RevisitModelOptions& options, bool one_per_closure) {
+  const size_t n = closures.size();
+  keep = std::min({keep, n, rows_.size()});
+  previous_size_ = static_cast<int>(spans_.size());
+  changed_.clear();
+  // Take the closures after `keep` out of their spans (newest first: each is its span's last).
+  for (size_t j = rows_.size(); j-- > keep;) {
+    RevisitSpan& span = spans_[span_of_[j]];
+    span.members.pop_back();
+    changed_.push_back(span_of_[j]);
+  }
+  // Spans that began after `keep` are the last ones (spans are ordered by their first member).
+  while (!spans_.empty() && spans_.back().members.empty()) spans_.pop_back();
+  rows_.resize(keep);
+  offsets_.resize(keep);
+  span_of_.resize(keep);
+  // The revisits open after closure keep - 1: those with a closure within max_gap_rows of it
+  // (GroupRevisits closes a revisit for good once a closure comes more than that after its
+  // last), in span order as GroupRevisits keeps them.
+  std::vector<int> open;
+  if (!one_per_closure && keep > 0) {
+    const int threshold = rows_[keep - 1] - options.max_gap_rows;
+    for (size_t j = keep; j-- > 0 && rows_[j] >= threshold;) open.push_back(span_of_[j]);
+    std::sort(open.begin(), open.end());
+    open.erase(std::unique(open.begin(), open.end()), open.end());
+  }
+  for (size_t j = keep; j < n; ++j) {
     const common::LoopClosure& c = closures[j];
     const int offset = c.row - c.matched_row;
     int best = -1, best_jump = options.max_offset_jump_rows + 1;
-    for (size_t q = 0; q < open.size();) {
-      const common::LoopClosure& tail = closures[spans[open[q]].last()];
-      if (c.row - tail.row > options.max_gap_rows) {
-        open.erase(open.begin() + static_cast<long>(q));  // closed for good
-        continue;
+    if (!one_per_closure) {
+      for (size_t q = 0; q < open.size();) {
+        const int tail = spans_[open[q]].last();
+        if (c.row - rows_[tail] > options.max_gap_rows) {
+          open.erase(open.begin() + static_cast<long>(q));  // closed for good
+          continue;
+        }
+        const int jump = std::abs(offset - offsets_[tail]);
+        if (jump < best_jump) {
+          best_jump = jump;
+          best = open[q];
+        }
+        ++q;
       }
-      const int jump = std::abs(offset - (tail.row - tail.matched_row));
-      if (jump < best_jump) {
-        best_jump = jump;
-        best = open[q];
-      }
-      ++q;
     }
     if (best >= 0) {
-      spans[best].members.push_back(j);
+      spans_[best].members.push_back(static_cast<int>(j));
     } else {
-      spans.push_back({{j}});
-      open.push_back(static_cast<int>(spans.size()) - 1);
+      spans_.push_back({{static_cast<int>(j)}});
+      best = static_cast<int>(spans_.size()) - 1;
+      if (!one_per_closure) open.push_back(best);
     }
+    rows_.push_back(c.row);
+    offsets_.push_back(offset);
+    span_of_.push_back(best);
+    changed_.push_back(best);
   }
-  return spans;
+  std::sort(changed_.begin(), changed_.end());
+  changed_.erase(std::unique(changed_.begin(), changed_.end()), changed_.end());
+  while (!changed_.empty() && changed_.back() >= static_cast<int>(spans_.size())) {
+    changed_.pop_back();
+  }
 }
 
 RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,

@@ -102,6 +102,39 @@ struct RevisitSpan {
 std::vector<RevisitSpan> GroupRevisits(const std::vector<common::LoopClosure>& closures,
                                        const RevisitModelOptions& options);
 
+/// GroupRevisits kept up to date while a lineage's closure list changes at its tail (new
+/// closures, or a lineage switch that keeps the shared ancestry's prefix): the grouping of a
+/// closure depends only on the closures before it, so the spans of a kept prefix stay, the
+/// revisits still open at its end are found from the closures of its last max_gap_rows rows,
+/// and only the changed suffix is grouped again. Cost per Update: the changed suffix plus
+/// those few closures, not the list. The result equals GroupRevisits of the whole list
+/// (tested).
+class RevisitGrouping {
+ public:
+  /// `closures` is the new list; its first `keep` closures equal (row, matched_row) those of
+  /// the list of the previous Update. `one_per_closure`: every closure its own span (the
+  /// closure model).
+  void Update(const std::vector<common::LoopClosure>& closures, size_t keep,
+              const RevisitModelOptions& options, bool one_per_closure = false);
+  const std::vector<RevisitSpan>& spans() const { return spans_; }
+  /// Closures grouped (the last Update's list).
+  size_t size() const { return rows_.size(); }
+  /// Spans the last Update changed or added (ascending; indices into spans()); spans beyond
+  /// spans().size() that it removed are reported by removed().
+  const std::vector<int>& changed() const { return changed_; }
+  /// How many spans the last Update found before it (spans at index >= spans().size() then
+  /// were removed).
+  int previous_size() const { return previous_size_; }
+
+ private:
+  std::vector<RevisitSpan> spans_;
+  std::vector<int> span_of_;  // closure index -> span index
+  std::vector<int> rows_;     // closure rows, as of the last Update
+  std::vector<int> offsets_;  // row - matched_row of each closure
+  std::vector<int> changed_;
+  int previous_size_ = 0;
+};
+
 /// One constraint of a revisit.
 struct RevisitConstraint {
   /// from = floor(s - D) of the old pass, to = s of the new pass; measurement and the graph's

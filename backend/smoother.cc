@@ -23,6 +23,36 @@ Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
   return 0.5 * (inv + inv.transpose());
 }
 
+// Length of the common prefix of a stored key list and a closure list, by (row, matched_row).
+// A linear scan of two int pairs per closure: a lineage's list changes at its tail, and the
+// caller hands the whole list, so nothing cheaper is exact (a lineage switch may share a
+// prefix of any length).
+size_t CommonPrefix(const std::vector<std::pair<int, int>>& keys,
+                    const std::vector<common::LoopClosure>& closures) {
+  const size_t n = std::min(keys.size(), closures.size());
+  size_t p = 0;
+  while (p < n && keys[p].first == closures[p].row && keys[p].second == closures[p].matched_row) {
+    ++p;
+  }
+  return p;
+}
+
+void StoreKeys(const std::vector<common::LoopClosure>& closures, size_t keep,
+               std::vector<std::pair<int, int>>* keys) {
+  keys->resize(keep);
+  for (size_t j = keep; j < closures.size(); ++j) {
+    keys->emplace_back(closures[j].row, closures[j].matched_row);
+  }
+}
+
+int MaxRow(const std::vector<common::RelativePoseConstraint>& constraints) {
+  int max_row = -1;
+  for (const common::RelativePoseConstraint& c : constraints) {
+    max_row = std::max({max_row, c.from, c.to});
+  }
+  return max_row;
+}
+
 }  // namespace
 
 
@@ -97,6 +127,7 @@ Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closur
     cached.constraints = ClosureConstraints(cached.refined, rows_, options_.constraint);
     cached.snapped.resize(cached.constraints.size());
     cached.rejected.assign(cached.constraints.size(), false);
+    cached.max_row = MaxRow(cached.constraints);
     it = cache_.emplace(key, std::move(cached)).first;
   }
   return it->second;
@@ -105,12 +136,12 @@ Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closur
 Smoother::CachedClosure& Smoother::RevisitConstraints(
     const std::vector<common::LoopClosure>& closures, RevisitSpan span) {
   const common::LoopClosure& first = closures[span.first()];
-  const auto key = std::make_tuple(first.row, first.matched_row, closures[span.last()].row,
-                                   span.size());
+  const RevisitKey key(first.row, first.matched_row, closures[span.last()].row, span.size());
   auto it = revisit_cache_.find(key);
   if (it == revisit_cache_.end()) {
     CachedClosure cached;
     cached.revisit = EstimateRevisit(closures, span, rows_, options_.revisit);
+
     if (!cached.revisit.inconsistent) {
       for (const RevisitConstraint& rc : cached.revisit.constraints) {
         cached.constraints.push_back(rc.constraint);
@@ -118,17 +149,142 @@ Smoother::CachedClosure& Smoother::RevisitConstraints(
     }
     cached.snapped.resize(cached.constraints.size());
     cached.rejected.assign(cached.constraints.size(), false);
+    cached.max_row = MaxRow(cached.constraints);
     it = revisit_cache_.emplace(key, std::move(cached)).first;
   }
   return it->second;
 }
 
-std::vector<int> Smoother::NodeRows(int last_row, int spacing) {
+std::vector<int> Smoother::NodeRows(int first_row, int last_row, int spacing) {
   std::vector<int> nodes;
-  nodes.reserve(last_row / spacing + 2);
-  for (int r = 0; r <= last_row; r += spacing) nodes.push_back(r);
+  nodes.reserve((last_row - first_row) / spacing + 2);
+  for (int r = first_row; r <= last_row; r += spacing) nodes.push_back(r);
   if (nodes.back() != last_row) nodes.push_back(last_row);
   return nodes;
+}
+
+std::vector<common::RelativePoseConstraint> Smoother::OdometryFactors(
+    const std::vector<int>& node_rows, int spacing) {
+  // Odometry between consecutive keyframes of the re-solves' spacing is cached (by keyframe
+  // index, filled in order).
+  const bool cacheable = spacing == options_.keyframe_spacing_rows;
+  std::vector<common::RelativePoseConstraint> factors;
+  factors.reserve(node_rows.size());
+  for (size_t j = 0; j + 1 < node_rows.size(); ++j) {
+    const int a = node_rows[j], b = node_rows[j + 1];
+    const bool between_keyframes = cacheable && a % spacing == 0 && b == a + spacing;
+    UncertainPose2 odo;
+    if (between_keyframes) {
+      const size_t k = static_cast<size_t>(a / spacing);
+      while (keyframe_odometry_.size() <= k) {
+        const int r = static_cast<int>(keyframe_odometry_.size()) * spacing;
+        keyframe_odometry_.push_back(ChainIncrements(increments_, r, r + spacing));
+      }
+      odo = keyframe_odometry_[k];
+    } else {
+      odo = ChainIncrements(increments_, a, b);
+    }
+    common::RelativePoseConstraint c;
+    c.from = static_cast<int>(j);
+    c.to = static_cast<int>(j + 1);
+    c.measurement = odo.pose;
+    c.information = SymmetricInverse(odo.covariance);
+    factors.push_back(c);
+  }
+  return factors;
+}
+
+void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_t keep,
+                         bool final) {
+  ++syncs_;
+  grouping_.Update(closures, keep, options_.revisit, /*one_per_closure=*/!options_.revisit_model);
+  const std::vector<RevisitSpan>& spans = grouping_.spans();
+  const int num_spans = static_cast<int>(spans.size());
+  // The keys of the spans that changed or went: their cache entries retire unless a span of
+  // the new list uses them again (a key names its first closure, so no unchanged span can).
+  std::vector<RevisitKey> old_keys;
+  for (int u : grouping_.changed()) {
+    if (u < static_cast<int>(unit_keys_.size())) old_keys.push_back(unit_keys_[u]);
+  }
+  for (int u = num_spans; u < static_cast<int>(unit_keys_.size()); ++u) {
+    old_keys.push_back(unit_keys_[u]);
+  }
+  units_.resize(num_spans, nullptr);
+  unit_keys_.resize(num_spans);
+  std::vector<RevisitKey> new_keys;
+  const auto key_of = [&closures](const RevisitSpan& span) {
+    const common::LoopClosure& first = closures[span.first()];
+    return RevisitKey(first.row, first.matched_row, closures[span.last()].row, span.size());
+  };
+  const auto use = [&](int u, std::map<RevisitKey, CachedClosure>::iterator it) {
+    it->second.in_use = true;
+    units_[u] = &it->second;
+    unit_keys_[u] = it->first;
+    new_keys.push_back(it->first);
+  };
+  const auto estimate = [&](int u) {
+    RevisitConstraints(closures, spans[u]);
+    use(u, revisit_cache_.find(key_of(spans[u])));
+  };
+  const int refresh = options_.incremental_revisit_refresh_rows;
+  for (int u : grouping_.changed()) {
+    const RevisitSpan& span = spans[u];
+    if (!options_.revisit_model) {
+      units_[u] = &Constraints(closures[span.first()]);
+      continue;
+    }
+    // During the run a revisit keeps an estimate that began at the same closure and ended
+    // within revisit_refresh_rows of its last row: it grew, or the best lineage switched to a
+    // sibling that shares the revisit's start (the best lineage flips between siblings), or back.
+    const common::LoopClosure& first = closures[span.first()];
+    const int last_row = closures[span.last()].row;
+    auto found = revisit_cache_.end();
+    if (!final && refresh > 0) {
+      int best = refresh;
+      for (auto it = revisit_cache_.lower_bound(
+               RevisitKey(first.row, first.matched_row, last_row - refresh + 1, 0));
+           it != revisit_cache_.end() && std::get<0>(it->first) == first.row &&
+           std::get<1>(it->first) == first.matched_row &&
+           std::get<2>(it->first) < last_row + refresh;
+           ++it) {
+        const int distance = std::abs(std::get<2>(it->first) - last_row);
+        if (distance < best) {
+          best = distance;
+          found = it;
+        }
+      }
+    }
+    if (found != revisit_cache_.end()) {
+      use(u, found);
+    } else {
+      estimate(u);
+    }
+  }
+  if (final && options_.revisit_model) {
+    // Units kept from an earlier estimate: estimated from all their closures.
+    for (int u = 0; u < num_spans; ++u) {
+      if (unit_keys_[u] == key_of(spans[u])) continue;
+      old_keys.push_back(unit_keys_[u]);
+      estimate(u);
+    }
+  }
+  if (!options_.revisit_model) return;
+  // Memory follows the lineage, not the number of solves: an entry no span uses retires, and
+  // goes after kRetiredSyncs more syncs unless a span took it up again (siblings that flip).
+  std::sort(new_keys.begin(), new_keys.end());
+  for (const RevisitKey& key : old_keys) {
+    if (std::binary_search(new_keys.begin(), new_keys.end(), key)) continue;
+    const auto it = revisit_cache_.find(key);
+    if (it == revisit_cache_.end() || !it->second.in_use) continue;
+    it->second.in_use = false;
+    retired_.emplace_back(key, syncs_);
+  }
+  constexpr int64_t kRetiredSyncs = 256;
+  while (!retired_.empty() && (final || retired_.front().second + kRetiredSyncs < syncs_)) {
+    const auto it = revisit_cache_.find(retired_.front().first);
+    if (it != revisit_cache_.end() && !it->second.in_use) revisit_cache_.erase(it);
+    retired_.pop_front();
+  }
 }
 
 common::Pose2 Smoother::Interpolate(int r0, const common::Pose2& p0, int r1,
@@ -162,12 +318,21 @@ bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures)
     throw std::invalid_argument("Smoother::Update: row " + std::to_string(row) + " outside [0, " +
                                 std::to_string(num_rows_) + ")");
   }
-  std::vector<ClosureKey> keys;
-  keys.reserve(closures.size());
-  for (const common::LoopClosure& c : closures) keys.emplace_back(c.row, c.matched_row);
-  if (has_update_ && keys == last_keys_) return false;
+  return Update(row, closures, CommonPrefix(last_keys_, closures));
+}
+
+bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures,
+                      size_t unchanged_prefix) {
+  if (row < 0 || row >= num_rows_) {
+    throw std::invalid_argument("Smoother::Update: row " + std::to_string(row) + " outside [0, " +
+                                std::to_string(num_rows_) + ")");
+  }
+  const size_t keep = std::min({unchanged_prefix, last_size_, closures.size()});
+  if (has_update_ && keep == last_size_ && keep == closures.size()) return false;
   has_update_ = true;
-  last_keys_ = std::move(keys);
+  StoreKeys(closures, keep, &last_keys_);
+  last_size_ = closures.size();
+  unchanged_since_solve_ = std::min(unchanged_since_solve_, keep);
   if (!options_.solve_every_update) return false;
   if (closures.empty()) {
     // A lineage without closures: the smoothed trajectory is the dead reckoning.
@@ -180,11 +345,19 @@ bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures)
 }
 
 void Smoother::Finish(const std::vector<common::LoopClosure>& closures) {
+  // Finish may get another list than the last Update: compared once, in full.
+  unchanged_since_solve_ = std::min(unchanged_since_solve_, CommonPrefix(last_keys_, closures));
+  StoreKeys(closures, 0, &last_keys_);
+  last_size_ = closures.size();
   Solve(num_rows_ - 1, closures, /*final=*/true);
 }
 
 void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final) {
-  for (const common::LoopClosure& c : closures) {
+  // Closures before the kept prefix were checked by an earlier solve (whose last row was not
+  // larger).
+  const size_t keep = std::min(unchanged_since_solve_, grouping_.size());
+  for (size_t j = keep; j < closures.size(); ++j) {
+    const common::LoopClosure& c = closures[j];
     if (c.row > last_row || c.matched_row < 0 || c.matched_row >= c.row) {
       throw std::invalid_argument("Smoother: closure (row " + std::to_string(c.row) +
                                   ", matched row " + std::to_string(c.matched_row) +
@@ -193,7 +366,18 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     }
   }
   const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
-  const std::vector<int> node_rows = NodeRows(last_row, spacing);
+  // Windowed re-solve (backend.incremental.*): the newest window_nodes keyframes and the newest
+  // row are free; the keyframe before them (node 0 of this graph, fixed as PoseGraph's gauge)
+  // and the older nodes the window's loop constraints reach are held at the last solution.
+  const int num_keyframes = last_row / spacing + 1;
+  int first_keyframe = 0;
+  if (!final && options_.incremental_window_nodes > 0 && !solved_rows_.empty() &&
+      num_keyframes > options_.incremental_full_solve_nodes) {
+    first_keyframe = std::max(0, num_keyframes - 1 - options_.incremental_window_nodes);
+  }
+  const bool windowed = first_keyframe > 0;
+  const int first_row = first_keyframe * spacing;
+  const std::vector<int> node_rows = NodeRows(first_row, last_row, spacing);
   const int num_nodes = static_cast<int>(node_rows.size());
   PoseGraphOptions graph_options = options_.graph;
   graph_options.max_iterations =
@@ -205,25 +389,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   initial.reserve(node_rows.size());
   for (int r : node_rows) initial.push_back(WarmStart(r));
   std::unique_ptr<PoseGraph> graph_holder;
-
-  // Odometry between consecutive keyframes of the re-solves' spacing is cached.
-  const bool cacheable = spacing == options_.keyframe_spacing_rows;
-  std::vector<common::RelativePoseConstraint> odometry_factors;
-  for (int j = 0; j + 1 < num_nodes; ++j) {
-    const bool between_keyframes = cacheable && node_rows[j + 1] % spacing == 0;
-    if (between_keyframes && j >= static_cast<int>(keyframe_odometry_.size())) {
-      keyframe_odometry_.push_back(ChainIncrements(increments_, node_rows[j], node_rows[j + 1]));
-    }
-    const UncertainPose2 odo = between_keyframes
-                                   ? keyframe_odometry_[j]
-                                   : ChainIncrements(increments_, node_rows[j], node_rows[j + 1]);
-    common::RelativePoseConstraint c;
-    c.from = j;
-    c.to = j + 1;
-    c.measurement = odo.pose;
-    c.information = SymmetricInverse(odo.covariance);
-    odometry_factors.push_back(c);
-  }
+  const std::vector<common::RelativePoseConstraint> odometry_factors =
+      OdometryFactors(node_rows, spacing);
 
   // Nodes sit at multiples of the spacing plus the newest row: the nearest node of a row.
   const int last_keyframe = node_rows[num_nodes - 1] == last_row && last_row % spacing != 0
@@ -237,8 +404,17 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     }
     return above - row < row - below ? above : below;
   };
-  const auto node_index = [spacing, last_row, num_nodes](int node_row) {
-    return node_row == last_row ? num_nodes - 1 : node_row / spacing;
+  // Held nodes before the window (reached by its loop constraints): graph indices from
+  // num_nodes on, in the order first met (the same in every stage).
+  std::unordered_map<int, int> held_index;
+  std::vector<int> held_rows;
+  const auto node_index = [&](int node_row) {
+    if (node_row == last_row) return num_nodes - 1;
+    if (node_row >= first_row) return (node_row - first_row) / spacing;
+    const auto inserted =
+        held_index.emplace(node_row, num_nodes + static_cast<int>(held_rows.size()));
+    if (inserted.second) held_rows.push_back(node_row);
+    return inserted.first->second;
   };
   // Every loop constraint of every closure, moved onto its nearest nodes.
   struct Member {
@@ -264,28 +440,12 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     return RelativeOdometry(increments_, from, to);
   };
   std::vector<Member> members;
-  members.reserve(closures.size() * options_.constraint.pairs);
-  // Units of constraints: one per revisit (revisit model) or per closure (closure model).
-  std::vector<RevisitSpan> spans;
-  if (options_.revisit_model) {
-    spans = GroupRevisits(closures, options_.revisit);
-  } else {
-    for (int j = 0; j < static_cast<int>(closures.size()); ++j) spans.push_back({{j}});
-  }
-  std::vector<CachedClosure*> units;
-  units.reserve(spans.size());
-  for (const RevisitSpan& span : spans) {
-    units.push_back(options_.revisit_model ? &RevisitConstraints(closures, span)
-                                           : &Constraints(closures[span.first()]));
-  }
-  if (options_.revisit_model) {
-    // Revisits this solve did not use (a grown revisit has a new key; a lineage switch drops
-    // some) leave the cache, so memory follows the lineage, not the number of solves.
-    for (auto it = revisit_cache_.begin(); it != revisit_cache_.end();) {
-      const bool used = std::find(units.begin(), units.end(), &it->second) != units.end();
-      it = used ? std::next(it) : revisit_cache_.erase(it);
-    }
-  }
+  // Units of constraints: one per revisit (revisit model) or per closure (closure model),
+  // regrouped and re-estimated only where the closure list changed.
+  SyncUnits(closures, keep, final);
+  unchanged_since_solve_ = closures.size();
+  const std::vector<RevisitSpan>& spans = grouping_.spans();
+  const std::vector<CachedClosure*>& units = units_;
   // Lane hypotheses (final solve of the revisit model): a revisit may have driven another lane
   // than the pass it matched, its true cross-track offset then +-lane_width_m, which the roll
   // cannot tell. A first stage solves with that much more cross-track variance on every revisit
@@ -303,15 +463,19 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     stage_options.compute_covariance = graph_options.compute_covariance && !wide;
     graph_holder = std::make_unique<PoseGraph>(stage_options);
     PoseGraph& graph = *graph_holder;
-    for (const common::Pose2& pose : start) graph.AddNode(pose);
+    for (int j = 0; j < num_nodes; ++j) graph.AddNode(start[j]);
     for (const common::RelativePoseConstraint& c : odometry_factors) graph.AddConstraint(c);
     members.clear();
     for (size_t u = 0; u < units.size(); ++u) {
       CachedClosure& cached = *units[u];
+      // Nearest nodes are at most a spacing after a row: a unit ending that far before the
+      // window's first free node touches none.
+      if (windowed && cached.max_row + spacing <= first_row) continue;
       for (size_t p = 0; p < cached.constraints.size(); ++p) {
         const common::RelativePoseConstraint& c = cached.constraints[p];
         const int na_row = nearest_node_row(c.from), nb_row = nearest_node_row(c.to);
         if (na_row == nb_row) continue;
+        if (windowed && na_row <= first_row && nb_row <= first_row) continue;  // both held
         Snapped& snapped = cached.snapped[p];
         if (snapped.from_node_row != na_row || snapped.to_node_row != nb_row ||
             snapped.lane_offset_m != cached.lane_offset_m || snapped.wide != wide) {
@@ -386,10 +550,15 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
                               common::WrapAngle(m.measurement.heading - z.heading));
       return d.dot(m.information * d);
     };
+    // The held nodes the members reach, at the last solution.
+    for (int j = graph.num_nodes() - num_nodes; j < static_cast<int>(held_rows.size()); ++j) {
+      graph.SetFixed(graph.AddNode(WarmStart(held_rows[j])), true);
+    }
     // Members ordered by node pair, then by their own order (deterministic).
     std::vector<std::pair<uint64_t, int>> order(members.size());
     for (size_t j = 0; j < members.size(); ++j) {
-      order[j] = {static_cast<uint64_t>(members[j].from_node) * num_nodes + members[j].to_node,
+      order[j] = {(static_cast<uint64_t>(members[j].from_node) << 32) |
+                      static_cast<uint32_t>(members[j].to_node),
                   static_cast<int>(j)};
     }
     std::sort(order.begin(), order.end());
@@ -512,8 +681,18 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     m.cached->rejected[m.pair] = rejected;
     num_rejected += rejected ? 1 : 0;
   }
-  solved_rows_ = node_rows;
-  solved_poses_ = graph.poses();
+  if (windowed) {
+    // The held part of the last solution stays; the window's nodes replace its tail.
+    const auto held_end = std::lower_bound(solved_rows_.begin(), solved_rows_.end(), first_row);
+    const size_t kept = static_cast<size_t>(held_end - solved_rows_.begin());
+    solved_rows_.resize(kept);
+    solved_poses_.resize(kept);
+    solved_rows_.insert(solved_rows_.end(), node_rows.begin(), node_rows.end());
+    for (int j = 0; j < num_nodes; ++j) solved_poses_.push_back(graph.pose(j));
+  } else {
+    solved_rows_ = node_rows;
+    solved_poses_ = graph.poses();
+  }
 
   SolveReport report;
   report.row = last_row;
@@ -521,7 +700,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   report.seconds = summary.seconds;
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
-  report.num_nodes = num_nodes;
+  report.num_nodes = graph.num_nodes();
+  report.num_free_nodes = num_nodes - 1;  // node 0 (row 0 or the window's boundary) is fixed
   report.num_loops = static_cast<int>(members.size());
   report.num_loop_factors = num_factors;
   report.num_rejected = num_rejected;

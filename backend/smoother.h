@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <string>
 #include <tuple>
@@ -74,6 +75,23 @@ struct BackendOptions {
   /// of each re-solve during the run (> 0); the final solve uses graph.function_tolerance. A
   /// warm-started re-solve is done when its step gains less than this fraction of the cost.
   double incremental_function_tolerance = 1e-3;
+  /// backend.incremental.window_nodes: once the graph of a re-solve during the run would hold
+  /// more than `full_solve_nodes` keyframe nodes, the re-solve frees only the newest this many
+  /// keyframe nodes and the newest row; the node before them and the older nodes that loop
+  /// constraints of the window reach are held at the last solution (>= 0; 0: every re-solve
+  /// frees the whole history, as before). Finish() always solves all rows.
+  int incremental_window_nodes = 40;
+  /// backend.incremental.full_solve_nodes: re-solves over at most this many keyframe nodes free
+  /// them all (>= 1), so the first laps (a first closure after a long loop bends all of it)
+  /// are solved whole.
+  int incremental_full_solve_nodes = 120;
+  /// backend.incremental.revisit_refresh_rows: during the run a revisit that grew by fewer rows
+  /// than this since its offset was estimated keeps that estimate and its constraints (>= 0;
+  /// 0: re-estimated at every new closure, as before). The revisit model's estimate reads the
+  /// whole revisit's profiles, so re-estimating it at every closure costs its length per
+  /// closure; its constraints come every sample_spacing_rows anyway. Finish() estimates every
+  /// revisit from all its closures.
+  int incremental_revisit_refresh_rows = 40;
   /// backend.fuse_loops: fuse the loop constraints between the same two nodes into one factor
   /// (exact for least squares; the robust treatment still acts per constraint, see
   /// PoseGraph::AddConstraint), so a re-solve's cost follows node pairs, not closures.
@@ -95,7 +113,8 @@ struct SolveReport {
   double seconds = 0.0;  ///< wall time of the whole re-solve (graph construction included)
   double initial_cost = 0.0;
   double final_cost = 0.0;
-  int num_nodes = 0;
+  int num_nodes = 0;       ///< nodes in the graph (free and held)
+  int num_free_nodes = 0;  ///< nodes the solve could move (the others held constant)
   int num_loops = 0;         ///< loop constraints in the graph (pairs of all closures)
   int num_loop_factors = 0;  ///< graph factors carrying them (fused per node pair)
   int num_rejected = 0;
@@ -158,6 +177,12 @@ class SmootherInterface {
   /// closures or a lineage switch) the loop set is rebuilt and the graph over rows [0, row]
   /// re-solved, warm-started from the previous solution. Returns true if it solved.
   virtual bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures) = 0;
+  /// The same, with the caller's word that the first `unchanged_prefix` closures equal (row,
+  /// matched_row) those of the previous call's list (e.g. frontend's UpdateLineageClosures):
+  /// then the change detection and the revisit bookkeeping cost the changed suffix only, where
+  /// the overload above compares the whole list.
+  virtual bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures,
+                      size_t unchanged_prefix) = 0;
   /// The final solve over all num_rows rows; fills poses(), loops() and covariances().
   virtual void Finish(const std::vector<common::LoopClosure>& best_lineage_closures) = 0;
   /// One smoothed pose per processed row (valid after Finish()).
@@ -196,6 +221,8 @@ class Smoother final : public SmootherInterface {
            double initial_heading_rad, double distance_std_ratio, double heading_increment_std_rad);
 
   bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures) override;
+  bool Update(int row, const std::vector<common::LoopClosure>& best_lineage_closures,
+              size_t unchanged_prefix) override;
   void Finish(const std::vector<common::LoopClosure>& best_lineage_closures) override;
   const std::vector<common::Pose2>& poses() const override { return poses_; }
   const std::vector<LoopReport>& loops() const override { return loops_; }
@@ -230,14 +257,29 @@ class Smoother final : public SmootherInterface {
     std::vector<bool> rejected;
     /// Cross-track offset of the lane this revisit is taken in (final solve, 0 or +-lane width).
     double lane_offset_m = 0.0;
+    /// The newest row any of its constraints touches (-1: none): a windowed re-solve skips
+    /// units wholly before its window without looking at their constraints.
+    int max_row = -1;
+    bool in_use = false;  ///< a span of the current lineage uses it (revisit model)
   };
+  using RevisitKey = std::tuple<int, int, int, int>;
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
   CachedClosure& Constraints(const common::LoopClosure& closure);
   CachedClosure& RevisitConstraints(const std::vector<common::LoopClosure>& closures,
                                     RevisitSpan span);
-  /// Node rows of a graph over [0, last_row]: multiples of `spacing` and last_row.
-  static std::vector<int> NodeRows(int last_row, int spacing);
+  /// Node rows of a graph over [first_row, last_row]: multiples of `spacing` from first_row (a
+  /// multiple) and last_row.
+  static std::vector<int> NodeRows(int first_row, int last_row, int spacing);
+  /// The odometry factors between consecutive nodes (node indices 0, 1, ... of node_rows).
+  std::vector<common::RelativePoseConstraint> OdometryFactors(const std::vector<int>& node_rows,
+                                                              int spacing);
+  /// Brings the revisit grouping and the units (one cached constraint set per span) up to date
+  /// with `closures`, regrouping only the suffix that differs from the last call's list, and
+  /// drops the cache entries of the spans that changed; `keep`: the prefix that equals the last
+  /// call's list. During the run (not `final`) a revisit that only grew keeps its estimate until
+  /// it has grown by backend.incremental.revisit_refresh_rows.
+  void SyncUnits(const std::vector<common::LoopClosure>& closures, size_t keep, bool final);
   /// Row r between nodes r0 < r < r1 with poses p0, p1: the forward prediction from r0 and the
   /// backward prediction from r1 along the DR, blended by travelled distance.
   common::Pose2 Interpolate(int r0, const common::Pose2& p0, int r1, const common::Pose2& p1,
@@ -260,9 +302,21 @@ class Smoother final : public SmootherInterface {
   /// Keyed by row << 32 | matched_row; node-based, so references stay valid.
   std::unordered_map<uint64_t, CachedClosure> cache_;
   /// Revisits keyed by (first row, first matched row, last row, closure count).
-  std::map<std::tuple<int, int, int, int>, CachedClosure> revisit_cache_;
+  std::map<RevisitKey, CachedClosure> revisit_cache_;
   std::vector<ClosureKey> last_keys_;
   bool has_update_ = false;
+  // Incremental bookkeeping of the closures as of the last Solve: their grouping into spans,
+  // and per span its unit (cached constraints) and, for the revisit model, its cache key.
+  /// Length of the common prefix of the current closure list (the last Update's) and the list
+  /// of the last Solve.
+  size_t unchanged_since_solve_ = 0;
+  size_t last_size_ = 0;  // of the last Update's list
+  RevisitGrouping grouping_;
+  std::vector<CachedClosure*> units_;
+  std::vector<RevisitKey> unit_keys_;
+  /// Revisit cache entries no span uses, with the sync that let them go (SyncUnits).
+  std::deque<std::pair<RevisitKey, int64_t>> retired_;
+  int64_t syncs_ = 0;
 
   // The last solution: node rows and their poses.
   std::vector<int> solved_rows_;

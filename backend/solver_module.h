@@ -27,7 +27,7 @@ struct G2oSolution {
 G2oSolution SolveG2oGraph(const G2oGraph& graph, const PoseGraphOptions& options);
 
 struct SolverModule {
-  static constexpr int kAbiVersion = 2;  // 2: SmootherInterface grows row by row
+  static constexpr int kAbiVersion = 3;  // 2: grows row by row; 3: SolveReport::num_free_nodes
   int abi_version = kAbiVersion;
   // The layouts both sides must agree on.
   size_t backend_options_size = sizeof(BackendOptions);

@@ -558,6 +558,34 @@ std::vector<common::LoopClosure> ParticleFilter::LineageClosures(int particle) c
   return closures;
 }
 
+size_t ParticleFilter::UpdateLineageClosures(int particle, LineageClosureList* list) const {
+  std::vector<uint32_t> suffix;  // nodes the list lacks, newest first
+  size_t keep = 0;
+  for (uint32_t node = particles_[particle].history; node != 0;
+       node = ClosureAt(node).parent) {
+    const ClosureNode& n = ClosureAt(node);
+    const uint64_t id = static_cast<uint64_t>(n.closure.row) * particles_.size() + n.particle + 1;
+    // A lineage has at most one closure per row, and the list is ordered by row.
+    const auto at = std::lower_bound(
+        list->closures.begin(), list->closures.end(), n.closure.row,
+        [](const common::LoopClosure& c, int row) { return c.row < row; });
+    const size_t k = static_cast<size_t>(at - list->closures.begin());
+    if (k < list->closures.size() && at->row == n.closure.row && list->ids[k] == id) {
+      keep = k + 1;
+      break;
+    }
+    suffix.push_back(node);
+  }
+  list->closures.resize(keep);
+  list->ids.resize(keep);
+  for (size_t j = suffix.size(); j-- > 0;) {
+    const ClosureNode& n = ClosureAt(suffix[j]);
+    list->closures.push_back(n.closure);
+    list->ids.push_back(static_cast<uint64_t>(n.closure.row) * particles_.size() + n.particle + 1);
+  }
+  return keep;
+}
+
 uint64_t ParticleFilter::ClosureHistoryId(int particle) const {
   const uint32_t head = particles_[particle].history;
   if (head == 0) return 0;

@@ -95,6 +95,18 @@ class ParticleFilter {
   std::vector<common::LoopClosure> LineageClosures(int particle) const;
   /// Identifies a particle's closure history: equal ids, equal histories (0 = none yet).
   uint64_t ClosureHistoryId(int particle) const;
+  /// A lineage's closures as a caller keeps them between rows (UpdateLineageClosures).
+  struct LineageClosureList {
+    std::vector<common::LoopClosure> closures;  ///< ordered by row
+    std::vector<uint64_t> ids;                  ///< the history id of each closure's node
+  };
+  /// Makes `list` the closures of `particle`'s lineage (equal to LineageClosures(particle)),
+  /// reading only the closures after the newest one it shares with the list's previous
+  /// content: a closure's node is named by (row, accepting particle) for good and its
+  /// ancestry never changes, so the walk from the head stops at the first node the list holds.
+  /// Returns how many closures of the previous content were kept (the common prefix). Cost: the
+  /// changed suffix (times log n), not the lineage.
+  size_t UpdateLineageClosures(int particle, LineageClosureList* list) const;
   /// The lineage of `particle` re-traced from row 0 with the same draws and arithmetic: its poses
   /// (rows 0..rows()-1), its terrain map with averaged bank values, and its closures.
   struct Lineage {

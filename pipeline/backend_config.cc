@@ -129,6 +129,12 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       config.GetInt("backend.solver.incremental_max_iterations", o.incremental_max_iterations);
   o.incremental_function_tolerance = config.GetDouble(
       "backend.solver.incremental_function_tolerance", o.incremental_function_tolerance);
+  o.incremental_window_nodes =
+      config.GetInt("backend.incremental.window_nodes", o.incremental_window_nodes);
+  o.incremental_full_solve_nodes =
+      config.GetInt("backend.incremental.full_solve_nodes", o.incremental_full_solve_nodes);
+  o.incremental_revisit_refresh_rows = config.GetInt("backend.incremental.revisit_refresh_rows",
+                                                     o.incremental_revisit_refresh_rows);
   g.function_tolerance =
       config.GetDouble("backend.solver.function_tolerance", g.function_tolerance);
   g.gradient_tolerance =

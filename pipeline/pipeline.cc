@@ -133,7 +133,10 @@ void Pipeline::AddRow(const common::DrRow& row) {
     const uint64_t history = particle_filter_->ClosureHistoryId(best);
     if (history != smoothed_history_) {  // new closures or another lineage
       const auto t_backend = Clock::now();
-      smoother_->Update(i, particle_filter_->LineageClosures(best));
+      // Only the closures after the newest one shared with the last list are read and
+      // compared: the cost of a change is its suffix, not the lineage.
+      const size_t kept = particle_filter_->UpdateLineageClosures(best, &lineage_);
+      smoother_->Update(i, lineage_.closures, kept);
       seconds_backend = Since(t_backend);
       smoothed_history_ = history;
     }
@@ -205,7 +208,7 @@ PipelineResult Pipeline::Finish() {
 }
 
 PipelineResult RunPipeline(const PipelineOptions& options, const common::DrSequence& dr,
-                           std::function<void(int done, int total)> progress,
+                           std::function<void(const RunProgress&)> progress,
                            std::function<void(const frontend::LoopEvaluation&)> observer,
                            SmootherFactory smoother_factory) {
   const int num_rows = RowsToProcess(options.input, dr.rows.size());
@@ -225,7 +228,9 @@ PipelineResult RunPipeline(const PipelineOptions& options, const common::DrSeque
   if (observer) pipeline.SetEvaluationObserver(std::move(observer));
   for (int i = 0; i < num_rows; ++i) {
     pipeline.AddRow(dr.rows[i]);
-    if (progress) progress(i + 1, num_rows);
+    if (progress) {
+      progress({i + 1, num_rows, pipeline.seconds_frontend(), pipeline.seconds_backend()});
+    }
   }
   return pipeline.Finish();
 }

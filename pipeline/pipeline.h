@@ -103,6 +103,11 @@ class Pipeline {
   /// odometry); the dead reckoning without the back-end or before its first solve.
   common::Pose2 SmoothedPose() const;
 
+  /// Time spent so far in the front-end and in the back-end (its re-solves, and the lineage
+  /// closures handed to it) [s].
+  double seconds_frontend() const { return seconds_frontend_; }
+  double seconds_backend() const { return seconds_backend_; }
+
   /// The final solve and the results; the pipeline takes no rows after it. Throws
   /// common::DataError with fewer than 2 rows.
   PipelineResult Finish();
@@ -125,16 +130,25 @@ class Pipeline {
   common::Trajectory filter_;
   std::vector<common::Pose2> dead_reckoning_;
   uint64_t smoothed_history_ = 0;
+  frontend::ParticleFilter::LineageClosureList lineage_;  // the last one given to the smoother
   double seconds_frontend_ = 0.0;
   double seconds_backend_ = 0.0;
   bool finished_ = false;
 };
 
+/// What RunPipeline reports after each row.
+struct RunProgress {
+  int done = 0;   ///< rows processed
+  int total = 0;  ///< rows to process
+  double seconds_frontend = 0.0;  ///< so far
+  double seconds_backend = 0.0;   ///< so far (the final solve not yet)
+};
+
 /// The rows of a file as `wheelslam run` processes them: the first RowsToProcess() rows of
 /// `dr` (at least 2, common::DataError otherwise), the map's extent checked before the work,
-/// `progress(done, total)` after each row. `dr.rows` must be valid (common::ValidateDrRows).
+/// `progress` after each row. `dr.rows` must be valid (common::ValidateDrRows).
 PipelineResult RunPipeline(const PipelineOptions& options, const common::DrSequence& dr,
-                           std::function<void(int done, int total)> progress = nullptr,
+                           std::function<void(const RunProgress&)> progress = nullptr,
                            std::function<void(const frontend::LoopEvaluation&)> observer = nullptr,
                            SmootherFactory smoother_factory = nullptr);
 

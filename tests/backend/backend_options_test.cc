@@ -55,6 +55,9 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_DOUBLE_EQ(o.graph.loop_loss_scale, d.graph.loop_loss_scale);
   EXPECT_EQ(o.graph.reject_outliers, d.graph.reject_outliers);
   EXPECT_EQ(o.incremental_max_iterations, d.incremental_max_iterations);
+  EXPECT_EQ(o.incremental_window_nodes, d.incremental_window_nodes);
+  EXPECT_EQ(o.incremental_full_solve_nodes, d.incremental_full_solve_nodes);
+  EXPECT_EQ(o.incremental_revisit_refresh_rows, d.incremental_revisit_refresh_rows);
   EXPECT_EQ(o.graph.max_iterations, d.graph.max_iterations);
   EXPECT_EQ(o.revisit_model, d.revisit_model);
   EXPECT_EQ(o.distance_std_ratio, d.distance_std_ratio);
@@ -121,6 +124,9 @@ TEST(BackendOptionsTest, BadValuesNameTheKey) {
       {"backend.constraint.max_lag_rows=-2", "backend.constraint.max_lag_rows"},
       {"backend.solver.max_iterations=0", "backend.solver.max_iterations"},
       {"backend.solver.incremental_max_iterations=0", "backend.solver.incremental_max_iterations"},
+      {"backend.incremental.window_nodes=-1", "backend.incremental.window_nodes"},
+      {"backend.incremental.full_solve_nodes=0", "backend.incremental.full_solve_nodes"},
+      {"backend.incremental.revisit_refresh_rows=-1", "backend.incremental.revisit_refresh_rows"},
       {"backend.enabled=maybe", "backend.enabled"},
       {"backend.keyframe_spacing_rows=ten", "backend.keyframe_spacing_rows"},
   };

@@ -13,6 +13,7 @@
 
 #include "backend/smoother.h"
 #include "common/angles.h"
+#include "common/random.h"
 
 namespace wheelslam::backend {
 namespace {
@@ -255,6 +256,37 @@ TEST(RevisitModelTest, SmootherUsesTheRevisitModelByDefault) {
     EXPECT_TRUE(r.located);
     EXPECT_EQ(r.status, "used");
     EXPECT_NEAR(r.closure.row - r.matched_position, kLap, 0.3);
+  }
+}
+
+TEST(RevisitModelTest, IncrementalGroupingEqualsGroupingTheWholeList) {
+  // Lineages that grow and switch at random places (the kept prefix of any length), with
+  // interleaved passes (two offsets at once), gaps and offset jumps.
+  common::Rng rng(11);
+  RevisitModelOptions options;
+  std::vector<common::LoopClosure> list;
+  RevisitGrouping grouping;
+  int row = 200;
+  for (int step = 0; step < 400; ++step) {
+    size_t keep = list.size();
+    if (!list.empty() && rng.Uniform() < 0.2) {
+      keep = static_cast<size_t>(rng.Uniform() * static_cast<double>(list.size()));
+      list.resize(keep);
+      row = list.empty() ? 200 : list.back().row;
+    }
+    const int added = 1 + static_cast<int>(rng.Uniform() * 6);
+    for (int a = 0; a < added; ++a) {
+      row += 1 + static_cast<int>(rng.Uniform() * (rng.Uniform() < 0.1 ? 30 : 8));
+      const int offset = (rng.Uniform() < 0.5 ? 150 : 400) + static_cast<int>(rng.Uniform() * 14);
+      list.push_back({row, row - offset, 0.8, 3});
+    }
+    grouping.Update(list, keep, options);
+    const std::vector<RevisitSpan> whole = GroupRevisits(list, options);
+    ASSERT_EQ(grouping.spans().size(), whole.size()) << "step " << step;
+    for (size_t u = 0; u < whole.size(); ++u) {
+      ASSERT_EQ(grouping.spans()[u].members, whole[u].members) << "step " << step << " span " << u;
+    }
+    for (int u : grouping.changed()) ASSERT_LT(u, static_cast<int>(whole.size()));
   }
 }
 

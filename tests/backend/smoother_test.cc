@@ -217,6 +217,65 @@ TEST(SmootherTest, FalseClosureIsRejected) {
               CompareTrajectories(clean.poses(), world.truth).position_rmse, 0.05);
 }
 
+// Windowed re-solves (backend.incremental.*) on a drive many windows long: the final solve is
+// the batch minimum (within 5 cm of a single solve from the dead reckoning over the same
+// closures), and a re-solve's free and held nodes stay bounded while the history grows.
+BackendOptions Windowed() {
+  BackendOptions options = ClosureModel();
+  options.keyframe_spacing_rows = 20;  // 25 keyframes per 254 m lap
+  options.incremental_window_nodes = 12;
+  options.incremental_full_solve_nodes = 30;
+  return options;
+}
+
+TEST(SmootherTest, WindowedResolvesEndAtTheBatchSolution) {
+  const SyntheticCircuit world(8, 6);
+  const Smoother incremental = RunOnline(world, Windowed(), world.closures);
+  BackendOptions batch_options = Windowed();
+  batch_options.solve_every_update = false;  // one solve at Finish(), from the dead reckoning
+  const Smoother batch = RunOnline(world, batch_options, world.closures);
+  ASSERT_EQ(incremental.poses().size(), batch.poses().size());
+  double worst = 0.0;
+  for (size_t i = 0; i < batch.poses().size(); ++i) {
+    const common::Pose2& a = incremental.poses()[i];
+    const common::Pose2& b = batch.poses()[i];
+    worst = std::max(worst, std::hypot(a.north - b.north, a.east - b.east));
+  }
+  EXPECT_LT(worst, 0.05);
+  // And the windowed run's live estimates were smoothed: better than DR on the last lap.
+  const TrajectoryError dr = CompareTrajectories(incremental.dead_reckoning(), world.truth);
+  const TrajectoryError smoothed = CompareTrajectories(incremental.poses(), world.truth);
+  EXPECT_LT(smoothed.position_rmse, 0.2 * dr.position_rmse);
+}
+
+TEST(SmootherTest, WindowedResolvesTouchABoundedNumberOfNodes) {
+  const SyntheticCircuit world(8, 7);
+  const BackendOptions options = Windowed();
+  const Smoother smoother = RunOnline(world, options, world.closures);
+  const int per_lap = world.rows_per_lap / options.keyframe_spacing_rows + 1;
+  int windowed = 0, max_nodes = 0;
+  for (size_t k = 0; k < smoother.solves().size(); ++k) {
+    const SolveReport& s = smoother.solves()[k];
+    if (s.final || k == 0) {  // the first re-solve has no solution to hold nodes at
+      EXPECT_EQ(s.num_free_nodes, s.num_nodes - 1);  // all rows, node 0 fixed
+      continue;
+    }
+    if (s.row / options.keyframe_spacing_rows + 1 <= options.incremental_full_solve_nodes) {
+      EXPECT_EQ(s.num_free_nodes, s.num_nodes - 1) << "row " << s.row;
+      continue;
+    }
+    ++windowed;
+    // The window's keyframes and the newest row; held: its boundary and the first lap's nodes
+    // the closures reach (they all match the first lap).
+    EXPECT_LE(s.num_free_nodes, options.incremental_window_nodes + 1) << "row " << s.row;
+    EXPECT_LE(s.num_nodes, s.num_free_nodes + 1 + per_lap) << "row " << s.row;
+    max_nodes = std::max(max_nodes, s.num_nodes);
+  }
+  EXPECT_GT(windowed, 200);  // most re-solves (a closure every 10 rows from lap 2)
+  // The history is 8 laps (200 keyframes); a re-solve saw a fraction of it.
+  EXPECT_LT(max_nodes, smoother.solves().back().num_nodes / 4);
+}
+
 TEST(SmootherTest, ResolvesOnlyWhenTheClosureSetChanges) {
   const SyntheticCircuit world(3, 5);
   Smoother smoother(ClosureModel(), world.rows, static_cast<int>(world.rows.size()),
