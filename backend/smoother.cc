@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -353,6 +354,7 @@ void Smoother::Finish(const std::vector<common::LoopClosure>& closures) {
 }
 
 void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final) {
+  const auto solve_start = std::chrono::steady_clock::now();
   // Closures before the kept prefix were checked by an earlier solve (whose last row was not
   // larger).
   const size_t keep = std::min(unchanged_since_solve_, grouping_.size());
@@ -422,6 +424,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     CachedClosure* cached;
     int pair;
     int from_node, to_node;
+    /// Rejected by the last re-solve that saw it: it starts outside. Not in the final solve,
+    /// which starts with every constraint in, as a batch solve of the final set would (with
+    /// carried rejections `blocks` ended 0.73 m from that batch solve, 5 mm without).
     bool was_rejected;
     int unit;         // index into spans / units
     int factor = -1;  // index of the graph constraint that carries it
@@ -498,7 +503,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
           snapped.information = SymmetricInverse(moved.covariance);
         }
         members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
-                           node_index(na_row), node_index(nb_row), cached.rejected[p],
+                           node_index(na_row), node_index(nb_row), cached.rejected[p] && !final,
                            static_cast<int>(u)});
       }
     }
@@ -697,7 +702,10 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   SolveReport report;
   report.row = last_row;
   report.iterations = summary.iterations;
-  report.seconds = summary.seconds;
+  // The whole re-solve: bookkeeping, graph construction and Ceres (summary.seconds is Ceres's
+  // part with the problem's construction).
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
   report.initial_cost = summary.initial_cost;
   report.final_cost = summary.final_cost;
   report.num_nodes = graph.num_nodes();

@@ -80,7 +80,7 @@ struct BackendOptions {
   /// keyframe nodes and the newest row; the node before them and the older nodes that loop
   /// constraints of the window reach are held at the last solution (>= 0; 0: every re-solve
   /// frees the whole history, as before). Finish() always solves all rows.
-  int incremental_window_nodes = 40;
+  int incremental_window_nodes = 20;
   /// backend.incremental.full_solve_nodes: re-solves over at most this many keyframe nodes free
   /// them all (>= 1), so the first laps (a first closure after a long loop bends all of it)
   /// are solved whole.

@@ -101,6 +101,6 @@ backend:
     parameter_tolerance: 1e-08  # Ceres's step tolerance [-]
     num_threads: 1              # Jacobian evaluation threads, >= 1
   incremental:
-    window_nodes: 40            # re-solves during the run free the newest this many keyframe nodes; 0: all
+    window_nodes: 20            # re-solves during the run free the newest this many keyframe nodes; 0: all
     full_solve_nodes: 120       # re-solves over at most this many keyframe nodes free them all, >= 1
     revisit_refresh_rows: 40    # during the run a revisit is re-estimated after growing this many rows; 0: every closure

@@ -312,6 +312,38 @@ TEST(ParticleFilterTest, ThreadCountDoesNotChangeAnything) {
   }
 }
 
+TEST(ParticleFilterTest, UpdatedLineageClosuresEqualTheWholeLineage) {
+  // The pipeline's incremental copy of the best lineage's closures (UpdateLineageClosures)
+  // equals LineageClosures after every row, through resamplings, lineage switches and the
+  // closure pools' garbage collection (slots reused), and keeps the shared prefix.
+  const auto rows = MakeCircuitRows(6, 5);
+  FrontendOptions o;
+  o.particles = 200;
+  o.seed = 3;
+  ParticleFilter filter(o);
+  ParticleFilter::LineageClosureList list;
+  size_t previous = 0, switches = 0;
+  for (const auto& row : rows) {
+    filter.Step(row);
+    const int best = filter.BestParticle();
+    const std::vector<common::LoopClosure> whole = filter.LineageClosures(best);
+    const std::vector<common::LoopClosure> before = list.closures;
+    const size_t kept = filter.UpdateLineageClosures(best, &list);
+    ASSERT_EQ(list.closures.size(), whole.size());
+    for (size_t k = 0; k < whole.size(); ++k) {
+      ASSERT_EQ(list.closures[k].row, whole[k].row);
+      ASSERT_EQ(list.closures[k].matched_row, whole[k].matched_row);
+      ASSERT_EQ(list.closures[k].correlation, whole[k].correlation);
+    }
+    ASSERT_LE(kept, std::min(before.size(), whole.size()));
+    for (size_t k = 0; k < kept; ++k) ASSERT_EQ(before[k].row, whole[k].row);
+    switches += kept < previous ? 1 : 0;
+    previous = whole.size();
+  }
+  EXPECT_GT(previous, 10u);
+  EXPECT_GT(switches, 0u);  // the test saw lineage switches that dropped closures
+}
+
 TEST(ParticleFilterTest, ClosuresRaiseWeightsAndFilterBeatsDeadReckoningOnLaps) {
   // Laps of one circuit with a heading drift: accepted closures must appear, resampling must
   // happen, and the terrain map must hold averaged bank values close to the true profile.

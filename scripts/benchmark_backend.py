@@ -1,0 +1,143 @@
+#!/usr/bin/python3
+"""Whole-run cost of the back-end as the drive grows: the `campus` scenario driven N laps.
+
+For each N (--laps, default 2,8,32): `wheelslam simulate --scenario campus --set plan.laps=N
+--seed S`, then `wheelslam run --config config/default.yaml --seed S` on its DR, timed as a whole
+process (wall time, peak RSS of the child from getrusage). From the run's summary.json: the
+front-end and back-end seconds, the number of back-end solves, and the median time of a re-solve
+(Smoother::Solve, bookkeeping and graph construction included) over the first and the last
+tenth of the re-solves during the run, and their ratio (the issue: the last tenth within 2x the
+first), and the final solve. `--check-batch` also runs the same drive with
+`backend.solve_every_update: false` (one batch solve from the dead reckoning over the same final
+closures) and prints the largest distance between the two smoothed trajectories.
+
+The targets (issue 10): 32 laps whole run <= 30 s, peak RSS <= 1 GiB, last/first tenth <= 2.
+Simulations are cached in --work (default a temporary folder). 32 laps take about 20-30 s to
+run and as long to simulate.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run(cmd: list[str]) -> tuple[float, float]:
+    """Runs cmd; returns (wall seconds, peak RSS of this child in MiB)."""
+    # RUSAGE_CHILDREN's ru_maxrss is the largest child so far: each run goes in its own
+    # Python child (a fresh process) so that the figure is this run's.
+    probe = (
+        "import resource, subprocess, sys, time\n"
+        "t = time.perf_counter()\n"
+        "p = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)\n"
+        "w = time.perf_counter() - t\n"
+        "sys.stderr.write(p.stderr[-2000:] if p.returncode else '')\n"
+        "print(w, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0)\n"
+        "sys.exit(p.returncode)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", probe, *cmd], capture_output=True, text=True)
+    if proc.returncode != 0:
+        sys.exit(f"benchmark_backend.py: {' '.join(cmd)} failed: {proc.stderr.strip()}")
+    wall, peak = proc.stdout.split()
+    return float(wall), float(peak)
+
+
+def max_distance(a: Path, b: Path) -> tuple[float, int]:
+    """Largest horizontal distance between two TUM trajectories of the same rows [m], its row."""
+    def read(path: Path) -> list[tuple[float, float]]:
+        out = []
+        for line in path.read_text().splitlines():
+            if line.startswith("#") or not line.strip():
+                continue
+            f = line.split()
+            out.append((float(f[1]), float(f[2])))
+        return out
+    pa, pb = read(a), read(b)
+    if len(pa) != len(pb):
+        sys.exit(f"benchmark_backend.py: {a} and {b} differ in length")
+    worst, at = 0.0, 0
+    for i, ((xa, ya), (xb, yb)) in enumerate(zip(pa, pb)):
+        d = math.hypot(xa - xb, ya - yb)
+        if d > worst:
+            worst, at = d, i
+    return worst, at
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--exe", type=Path, default=ROOT / "build" / "wheelslam")
+    parser.add_argument("--config", type=Path, default=ROOT / "config" / "default.yaml")
+    parser.add_argument("--laps", default="2,8,32", help="comma-separated lap counts")
+    parser.add_argument("--seed", type=int, default=3, help="simulation and filter seed")
+    parser.add_argument("--work", type=Path, help="folder for simulations and runs (kept)")
+    parser.add_argument("--set", action="append", default=[], help="extra KEY=VALUE for the run")
+    parser.add_argument("--check-batch", action="store_true",
+                        help="also solve once from DR over the final closures and compare")
+    args = parser.parse_args()
+    if not args.exe.exists():
+        print(f"benchmark_backend.py: {args.exe} not found (build first)", file=sys.stderr)
+        return 2
+    laps = [int(x) for x in args.laps.split(",") if x]
+    tmp = None
+    if args.work is None:
+        tmp = tempfile.TemporaryDirectory()
+        work = Path(tmp.name)
+    else:
+        work = args.work
+        work.mkdir(parents=True, exist_ok=True)
+    scenario = ROOT / "config" / "scenarios" / "campus.yaml"
+    sets = [x for kv in args.set for x in ("--set", kv)]
+    header = ("| laps | km | rows | front-end [s] | back-end [s] | solves | median re-solve first / "
+              "last tenth [ms] | last/first | final solve [s] | whole run [s] | peak RSS [MiB] |")
+    if args.check_batch:
+        header += " max distance to batch from DR [m] |"
+    print(header)
+    print("|" + "---:|" * (header.count("|") - 1))
+    for n in laps:
+        sim = work / f"campus_{n}_seed{args.seed}"
+        if not (sim / "dr.bin").exists():
+            run([str(args.exe), "simulate", "--scenario", str(scenario), "--output", str(sim),
+                 "--seed", str(args.seed), "--set", f"plan.laps={n}"])
+        out = work / f"run_{n}"
+        wall, peak = run([str(args.exe), "run", "--config", str(args.config), "--input",
+                          str(sim / "dr.bin"), "--output", str(out), "--seed", str(args.seed),
+                          "--quiet", *sets])
+        summary = json.loads((out / "summary.json").read_text())
+        backend = summary["backend"]
+        timings = summary["timings_s"]
+        seconds = backend["solve_seconds"]
+        resolves = seconds[:-1]  # the last one is the final solve
+        tenth = max(1, len(resolves) // 10)
+        first = statistics.median(resolves[:tenth]) * 1e3 if resolves else float("nan")
+        last = statistics.median(resolves[-tenth:]) * 1e3 if resolves else float("nan")
+        km = float("nan")
+        gt = sim / "ground_truth.csv"
+        if gt.exists():
+            with gt.open() as f:
+                rows = list(csv.DictReader(f))
+            km = sum(math.hypot(float(b["north"]) - float(a["north"]), float(b["east"]) - float(a["east"]))
+                     for a, b in zip(rows, rows[1:])) / 1000.0
+        line = (f"| {n} | {km:.1f} | {summary['counts']['rows']:,} | {timings['frontend']:.2f} | "
+                f"{timings['backend']:.2f} | {backend['solves']:,} | {first:.3f} / {last:.3f} | "
+                f"{last / first:.2f} | {backend['final_solve_seconds']:.2f} | {wall:.2f} | {peak:.0f} |")
+        if args.check_batch:
+            batch = work / f"batch_{n}"
+            run([str(args.exe), "run", "--config", str(args.config), "--input", str(sim / "dr.bin"),
+                 "--output", str(batch), "--seed", str(args.seed), "--quiet", *sets,
+                 "--set", "backend.solve_every_update=false"])
+            worst, at = max_distance(out / "trajectory_smoothed.tum", batch / "trajectory_smoothed.tum")
+            line += f" {worst:.3f} (row {at}) |"
+        print(line, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
