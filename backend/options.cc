@@ -199,6 +199,9 @@ void BackendOptions::Validate() const {
     Invalid("backend.incremental.revisit_refresh_rows", incremental_revisit_refresh_rows,
             "must be >= 0");
   }
+  if (!(incremental_full_solve_growth > 0.0) || !std::isfinite(incremental_full_solve_growth)) {
+    Invalid("backend.incremental.full_solve_growth", incremental_full_solve_growth, "must be > 0");
+  }
   if (incremental_full_solve_nodes < 1) {
     Invalid("backend.incremental.full_solve_nodes", incremental_full_solve_nodes, "must be >= 1");
   }

@@ -134,10 +134,21 @@ Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closur
   return it->second;
 }
 
+Smoother::RevisitKey Smoother::KeyOf(const std::vector<common::LoopClosure>& closures,
+                                     const RevisitSpan& span) {
+  uint64_t hash = 1469598103934665603ull;  // FNV-1a over the members' (row, matched_row)
+  for (int j : span.members) {
+    for (const int v : {closures[j].row, closures[j].matched_row}) {
+      hash = (hash ^ static_cast<uint32_t>(v)) * 1099511628211ull;
+    }
+  }
+  const common::LoopClosure& first = closures[span.first()];
+  return RevisitKey(first.row, first.matched_row, closures[span.last()].row, span.size(), hash);
+}
+
 Smoother::CachedClosure& Smoother::RevisitConstraints(
     const std::vector<common::LoopClosure>& closures, RevisitSpan span) {
-  const common::LoopClosure& first = closures[span.first()];
-  const RevisitKey key(first.row, first.matched_row, closures[span.last()].row, span.size());
+  const RevisitKey key = KeyOf(closures, span);
   auto it = revisit_cache_.find(key);
   if (it == revisit_cache_.end()) {
     CachedClosure cached;
@@ -213,11 +224,12 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
   units_.resize(num_spans, nullptr);
   unit_keys_.resize(num_spans);
   std::vector<RevisitKey> new_keys;
-  const auto key_of = [&closures](const RevisitSpan& span) {
-    const common::LoopClosure& first = closures[span.first()];
-    return RevisitKey(first.row, first.matched_row, closures[span.last()].row, span.size());
-  };
+  const auto key_of = [&closures](const RevisitSpan& span) { return KeyOf(closures, span); };
   const auto use = [&](int u, std::map<RevisitKey, CachedClosure>::iterator it) {
+    // An entry taken up again after it retired starts as a new one would: without the
+    // rejections of the solves long ago that last saw it (measured: carrying them moved the
+    // 8-lap campus run's final solution by up to 3.3 m).
+    if (!it->second.in_use) std::fill(it->second.rejected.begin(), it->second.rejected.end(), false);
     it->second.in_use = true;
     units_[u] = &it->second;
     unit_keys_[u] = it->first;
@@ -243,7 +255,7 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
     if (!final && refresh > 0) {
       int best = refresh;
       for (auto it = revisit_cache_.lower_bound(
-               RevisitKey(first.row, first.matched_row, last_row - refresh + 1, 0));
+               RevisitKey(first.row, first.matched_row, last_row - refresh + 1, 0, 0));
            it != revisit_cache_.end() && std::get<0>(it->first) == first.row &&
            std::get<1>(it->first) == first.matched_row &&
            std::get<2>(it->first) < last_row + refresh;
@@ -374,9 +386,11 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   const int num_keyframes = last_row / spacing + 1;
   int first_keyframe = 0;
   if (!final && options_.incremental_window_nodes > 0 && !solved_rows_.empty() &&
-      num_keyframes > options_.incremental_full_solve_nodes) {
+      num_keyframes > options_.incremental_full_solve_nodes &&
+      num_keyframes < last_full_keyframes_ * (1.0 + options_.incremental_full_solve_growth)) {
     first_keyframe = std::max(0, num_keyframes - 1 - options_.incremental_window_nodes);
   }
+  if (!final && first_keyframe == 0) last_full_keyframes_ = num_keyframes;
   const bool windowed = first_keyframe > 0;
   const int first_row = first_keyframe * spacing;
   const std::vector<int> node_rows = NodeRows(first_row, last_row, spacing);
@@ -424,9 +438,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     CachedClosure* cached;
     int pair;
     int from_node, to_node;
-    /// Rejected by the last re-solve that saw it: it starts outside. Not in the final solve,
-    /// which starts with every constraint in, as a batch solve of the final set would (with
-    /// carried rejections `blocks` ended 0.73 m from that batch solve, 5 mm without).
+    /// Rejected by the last solve that saw it: it starts outside (taken back when the solution
+    /// agrees). With backend.incremental.final_fresh_start not in the final solve, which then
+    /// starts with every constraint in, as a batch solve of the final set from DR would.
     bool was_rejected;
     int unit;         // index into spans / units
     int factor = -1;  // index of the graph constraint that carries it
@@ -503,7 +517,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
           snapped.information = SymmetricInverse(moved.covariance);
         }
         members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
-                           node_index(na_row), node_index(nb_row), cached.rejected[p] && !final,
+                           node_index(na_row), node_index(nb_row), cached.rejected[p] && !(final && options_.final_fresh_start),
                            static_cast<int>(u)});
       }
     }

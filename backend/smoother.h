@@ -85,6 +85,11 @@ struct BackendOptions {
   /// them all (>= 1), so the first laps (a first closure after a long loop bends all of it)
   /// are solved whole.
   int incremental_full_solve_nodes = 120;
+  /// backend.incremental.full_solve_growth: a re-solve frees all nodes again once the history
+  /// has grown by this fraction since the last such re-solve (> 0): old history relaxes now and
+  /// then, at a cost that stays proportional to the drive over the run (a geometric series of
+  /// full solves: O(1) amortised per row).
+  double incremental_full_solve_growth = 0.25;
   /// backend.incremental.revisit_refresh_rows: during the run a revisit that grew by fewer rows
   /// than this since its offset was estimated keeps that estimate and its constraints (>= 0;
   /// 0: re-estimated at every new closure, as before). The revisit model's estimate reads the
@@ -92,6 +97,12 @@ struct BackendOptions {
   /// closure; its constraints come every sample_spacing_rows anyway. Finish() estimates every
   /// revisit from all its closures.
   int incremental_revisit_refresh_rows = 40;
+  /// backend.incremental.final_fresh_start: the final solve starts with every constraint in
+  /// (true) instead of leaving out those the last re-solve rejected (false, as before). True
+  /// ends nearer a batch solve of the same constraints from the dead reckoning (`blocks` seed 1:
+  /// 5 mm instead of 0.73 m) but costs rejection rounds over the whole graph (32 campus laps:
+  /// final solve 24 s instead of 4 s).
+  bool final_fresh_start = false;
   /// backend.fuse_loops: fuse the loop constraints between the same two nodes into one factor
   /// (exact for least squares; the robust treatment still acts per constraint, see
   /// PoseGraph::AddConstraint), so a re-solve's cost follows node pairs, not closures.
@@ -262,7 +273,11 @@ class Smoother final : public SmootherInterface {
     int max_row = -1;
     bool in_use = false;  ///< a span of the current lineage uses it (revisit model)
   };
-  using RevisitKey = std::tuple<int, int, int, int>;
+  /// (first row, first matched row, last row, closure count, hash of all members' rows and
+  /// matched rows): sibling lineages' spans may share the first four.
+  using RevisitKey = std::tuple<int, int, int, int, uint64_t>;
+  static RevisitKey KeyOf(const std::vector<common::LoopClosure>& closures,
+                          const RevisitSpan& span);
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
   CachedClosure& Constraints(const common::LoopClosure& closure);
@@ -317,6 +332,7 @@ class Smoother final : public SmootherInterface {
   /// Revisit cache entries no span uses, with the sync that let them go (SyncUnits).
   std::deque<std::pair<RevisitKey, int64_t>> retired_;
   int64_t syncs_ = 0;
+  int last_full_keyframes_ = 0;  // keyframes of the last re-solve that freed them all
 
   // The last solution: node rows and their poses.
   std::vector<int> solved_rows_;

@@ -103,4 +103,6 @@ backend:
   incremental:
     window_nodes: 20            # re-solves during the run free the newest this many keyframe nodes; 0: all
     full_solve_nodes: 120       # re-solves over at most this many keyframe nodes free them all, >= 1
+    full_solve_growth: 0.25     # a re-solve frees all nodes again once the history grew this fraction, > 0
     revisit_refresh_rows: 40    # during the run a revisit is re-estimated after growing this many rows; 0: every closure
+    final_fresh_start: false    # the final solve starts with every constraint in (not the re-solves' rejections)

@@ -133,6 +133,10 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       config.GetInt("backend.incremental.window_nodes", o.incremental_window_nodes);
   o.incremental_full_solve_nodes =
       config.GetInt("backend.incremental.full_solve_nodes", o.incremental_full_solve_nodes);
+  o.incremental_full_solve_growth = config.GetDouble("backend.incremental.full_solve_growth",
+                                                      o.incremental_full_solve_growth);
+  o.final_fresh_start =
+      config.GetBool("backend.incremental.final_fresh_start", o.final_fresh_start);
   o.incremental_revisit_refresh_rows = config.GetInt("backend.incremental.revisit_refresh_rows",
                                                      o.incremental_revisit_refresh_rows);
   g.function_tolerance =

@@ -11,7 +11,8 @@ first), and the final solve. `--check-batch` also runs the same drive with
 `backend.solve_every_update: false` (one batch solve from the dead reckoning over the same final
 closures) and prints the largest distance between the two smoothed trajectories.
 
-The targets (issue 10): 32 laps whole run <= 30 s, peak RSS <= 1 GiB, last/first tenth <= 2.
+The machine may be shared: the CPU column (user + system time of the run) is the figure that
+other processes' load does not inflate. The targets (issue 10): 32 laps whole run <= 30 s, peak RSS <= 1 GiB, last/first tenth <= 2.
 Simulations are cached in --work (default a temporary folder). 32 laps take about 20-30 s to
 run and as long to simulate.
 """
@@ -30,8 +31,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def run(cmd: list[str]) -> tuple[float, float]:
-    """Runs cmd; returns (wall seconds, peak RSS of this child in MiB)."""
+def run(cmd: list[str]) -> tuple[float, float, float]:
+    """Runs cmd; returns (wall seconds, peak RSS of this child in MiB, its CPU seconds)."""
     # RUSAGE_CHILDREN's ru_maxrss is the largest child so far: each run goes in its own
     # Python child (a fresh process) so that the figure is this run's.
     probe = (
@@ -40,14 +41,15 @@ def run(cmd: list[str]) -> tuple[float, float]:
         "p = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)\n"
         "w = time.perf_counter() - t\n"
         "sys.stderr.write(p.stderr[-2000:] if p.returncode else '')\n"
-        "print(w, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0)\n"
+        "u = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
+        "print(w, u.ru_maxrss / 1024.0, u.ru_utime + u.ru_stime)\n"
         "sys.exit(p.returncode)\n"
     )
     proc = subprocess.run([sys.executable, "-c", probe, *cmd], capture_output=True, text=True)
     if proc.returncode != 0:
         sys.exit(f"benchmark_backend.py: {' '.join(cmd)} failed: {proc.stderr.strip()}")
-    wall, peak = proc.stdout.split()
-    return float(wall), float(peak)
+    wall, peak, cpu = proc.stdout.split()
+    return float(wall), float(peak), float(cpu)
 
 
 def max_distance(a: Path, b: Path) -> tuple[float, int]:
@@ -96,7 +98,7 @@ def main() -> int:
     scenario = ROOT / "config" / "scenarios" / "campus.yaml"
     sets = [x for kv in args.set for x in ("--set", kv)]
     header = ("| laps | km | rows | front-end [s] | back-end [s] | solves | median re-solve first / "
-              "last tenth [ms] | last/first | final solve [s] | whole run [s] | peak RSS [MiB] |")
+              "last tenth [ms] | last/first | final solve [s] | whole run [s] | CPU [s] | peak RSS [MiB] |")
     if args.check_batch:
         header += " max distance to batch from DR [m] |"
     print(header)
@@ -107,7 +109,7 @@ def main() -> int:
             run([str(args.exe), "simulate", "--scenario", str(scenario), "--output", str(sim),
                  "--seed", str(args.seed), "--set", f"plan.laps={n}"])
         out = work / f"run_{n}"
-        wall, peak = run([str(args.exe), "run", "--config", str(args.config), "--input",
+        wall, peak, cpu = run([str(args.exe), "run", "--config", str(args.config), "--input",
                           str(sim / "dr.bin"), "--output", str(out), "--seed", str(args.seed),
                           "--quiet", *sets])
         summary = json.loads((out / "summary.json").read_text())
@@ -127,7 +129,8 @@ def main() -> int:
                      for a, b in zip(rows, rows[1:])) / 1000.0
         line = (f"| {n} | {km:.1f} | {summary['counts']['rows']:,} | {timings['frontend']:.2f} | "
                 f"{timings['backend']:.2f} | {backend['solves']:,} | {first:.3f} / {last:.3f} | "
-                f"{last / first:.2f} | {backend['final_solve_seconds']:.2f} | {wall:.2f} | {peak:.0f} |")
+                f"{last / first:.2f} | {backend['final_solve_seconds']:.2f} | {wall:.2f} | {cpu:.2f} | "
+                f"{peak:.0f} |")
         if args.check_batch:
             batch = work / f"batch_{n}"
             run([str(args.exe), "run", "--config", str(args.config), "--input", str(sim / "dr.bin"),

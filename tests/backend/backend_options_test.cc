@@ -58,6 +58,8 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_EQ(o.incremental_window_nodes, d.incremental_window_nodes);
   EXPECT_EQ(o.incremental_full_solve_nodes, d.incremental_full_solve_nodes);
   EXPECT_EQ(o.incremental_revisit_refresh_rows, d.incremental_revisit_refresh_rows);
+  EXPECT_EQ(o.final_fresh_start, d.final_fresh_start);
+  EXPECT_DOUBLE_EQ(o.incremental_full_solve_growth, d.incremental_full_solve_growth);
   EXPECT_EQ(o.graph.max_iterations, d.graph.max_iterations);
   EXPECT_EQ(o.revisit_model, d.revisit_model);
   EXPECT_EQ(o.distance_std_ratio, d.distance_std_ratio);
@@ -126,6 +128,7 @@ TEST(BackendOptionsTest, BadValuesNameTheKey) {
       {"backend.solver.incremental_max_iterations=0", "backend.solver.incremental_max_iterations"},
       {"backend.incremental.window_nodes=-1", "backend.incremental.window_nodes"},
       {"backend.incremental.full_solve_nodes=0", "backend.incremental.full_solve_nodes"},
+      {"backend.incremental.full_solve_growth=0", "backend.incremental.full_solve_growth"},
       {"backend.incremental.revisit_refresh_rows=-1", "backend.incremental.revisit_refresh_rows"},
       {"backend.enabled=maybe", "backend.enabled"},
       {"backend.keyframe_spacing_rows=ten", "backend.keyframe_spacing_rows"},
