@@ -250,7 +250,20 @@ TEST(SmootherTest, WindowedResolvesEndAtTheBatchSolution) {
 
 TEST(SmootherTest, WindowedResolvesTouchABoundedNumberOfNodes) {
   const SyntheticCircuit world(8, 7);
-  const BackendOptions options = Windowed();
+  BackendOptions options = Windowed();
+  // With the default growth a re-solve frees all nodes each 25 % of growth: a few of them.
+  {
+    const Smoother periodic = RunOnline(world, options, world.closures);
+    int full = 0;
+    for (const SolveReport& s : periodic.solves()) {
+      const bool beyond = s.row / options.keyframe_spacing_rows + 1 >
+                          options.incremental_full_solve_nodes;
+      full += !s.final && beyond && s.num_free_nodes == s.num_nodes - 1 ? 1 : 0;
+    }
+    EXPECT_GE(full, 3);   // 30 -> 200 keyframes: 1.25^k
+    EXPECT_LE(full, 10);
+  }
+  options.incremental_full_solve_growth = 1e9;  // windowed only
   const Smoother smoother = RunOnline(world, options, world.closures);
   const int per_lap = world.rows_per_lap / options.keyframe_spacing_rows + 1;
   int windowed = 0, max_nodes = 0;
