@@ -155,7 +155,10 @@ void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* s
   // The odometry's bias states (backend.odometry.heading_bias_* etc.; 0 where off).
   const backend::FinalGraph& graph = result.graph;
   double bias_rms = 0.0;
-  for (double b : graph.heading_bias_rad_per_m) bias_rms += b * b;
+  // The Gauss-Markov part about the constant bias.
+  for (double b : graph.heading_bias_rad_per_m) {
+    bias_rms += (b - graph.heading_drift_rad_per_m) * (b - graph.heading_drift_rad_per_m);
+  }
   if (!graph.heading_bias_rad_per_m.empty()) {
     bias_rms = std::sqrt(bias_rms / static_cast<double>(graph.heading_bias_rad_per_m.size()));
   }

@@ -121,6 +121,10 @@ void BackendOptions::Validate() const {
     Invalid("backend.odometry.heading_bias_correlation_m", heading_bias_correlation_m,
             "must be in [1, 1e7]");
   }
+  if (heading_bias_segment_rows < 1 || heading_bias_segment_rows > kMaxRows) {
+    Invalid("backend.odometry.heading_bias_segment_rows", heading_bias_segment_rows,
+            "must be in [1, 2^30]");
+  }
   if (!(heading_drift_std_rad_per_m >= 0.0 && heading_drift_std_rad_per_m <= kMaxBias)) {
     Invalid("backend.odometry.heading_drift_std_deg_per_100m",
             common::RadToDeg(heading_drift_std_rad_per_m) * 100.0, "must be in [0, 1000]");

@@ -102,15 +102,16 @@ void PoseGraph::CoupleScalar(int constraint, int scalar, const Eigen::Vector3d& 
   list.push_back({scalar, jacobian});
 }
 
-void PoseGraph::AddScalarFactor(int a, int b, double phi, double std) {
-  if (a >= num_scalars() || b < 0 || b >= num_scalars() || a == b) {
+void PoseGraph::AddScalarFactor(int a, int b, double phi, double std, int mean) {
+  if (a >= num_scalars() || b < 0 || b >= num_scalars() || a == b || mean >= num_scalars() ||
+      (mean >= 0 && (mean == a || mean == b))) {
     throw common::DataError("scalar factor: unknown states " + std::to_string(a) + ", " +
                             std::to_string(b));
   }
   if (!(std > 0.0) || !std::isfinite(std) || !std::isfinite(phi)) {
     throw common::DataError("scalar factor: std must be finite and > 0");
   }
-  scalar_factors_.push_back({a < 0 ? -1 : a, b, phi, std});
+  scalar_factors_.push_back({a < 0 ? -1 : a, b, phi, std, mean < 0 ? -1 : mean});
 }
 
 Eigen::Vector3d PoseGraph::Error(int k) const {
@@ -176,7 +177,14 @@ PoseGraphSummary PoseGraph::Solve() {
     if (considered_[k]) problem.SetParameterBlockConstant(&scalars_[k]);
   }
   for (const ScalarFactor& f : scalar_factors_) {
-    if (f.a < 0) {
+    if (f.mean >= 0 && f.a < 0) {
+      // A prior of x_b about the mean: (x_b - 1 x_m) / std.
+      problem.AddResidualBlock(new ScalarStepCost(1.0, f.std), nullptr, &scalars_[f.mean],
+                               &scalars_[f.b]);
+    } else if (f.mean >= 0) {
+      problem.AddResidualBlock(new ScalarStepAboutMeanCost(f.phi, f.std), nullptr,
+                               &scalars_[f.a], &scalars_[f.b], &scalars_[f.mean]);
+    } else if (f.a < 0) {
       problem.AddResidualBlock(new ScalarPriorCost(f.std), nullptr, &scalars_[f.b]);
     } else {
       problem.AddResidualBlock(new ScalarStepCost(f.phi, f.std), nullptr, &scalars_[f.a],

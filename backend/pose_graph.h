@@ -117,7 +117,9 @@ class PoseGraph {
   void CoupleScalar(int constraint, int scalar, const Eigen::Vector3d& jacobian);
   /// A Gaussian factor (x_b - phi x_a) / std on two scalar states (a Gauss-Markov step), or with
   /// a < 0 a zero-mean prior x_b / std. Throws common::DataError for unknown states or std <= 0.
-  void AddScalarFactor(int a, int b, double phi, double std);
+  /// With `mean` >= 0 the step is about that state: ((x_b - x_m) - phi (x_a - x_m)) / std, and
+  /// a < 0 a prior of x_b about x_m.
+  void AddScalarFactor(int a, int b, double phi, double std, int mean = -1);
   /// A considered state (Schmidt's "consider" parameter) stays at its value in the solve but
   /// counts in the covariances: for a state the constraints can barely observe (a distance
   /// scale, which a graph of relative poses only sees through its prior), estimating it moves
@@ -168,6 +170,7 @@ class PoseGraph {
   struct ScalarFactor {
     int a, b;
     double phi, std;
+    int mean;  // -1: zero mean
   };
   std::vector<double> scalars_;
   std::vector<bool> considered_;

@@ -106,6 +106,18 @@ bool ScalarStepCost::Evaluate(double const* const* parameters, double* residuals
   return true;
 }
 
+bool ScalarStepAboutMeanCost::Evaluate(double const* const* parameters, double* residuals,
+                                       double** jacobians) const {
+  const double m = parameters[2][0];
+  residuals[0] = ((parameters[1][0] - m) - phi_ * (parameters[0][0] - m)) * inverse_std_;
+  if (jacobians != nullptr) {
+    if (jacobians[0] != nullptr) jacobians[0][0] = -phi_ * inverse_std_;
+    if (jacobians[1] != nullptr) jacobians[1][0] = inverse_std_;
+    if (jacobians[2] != nullptr) jacobians[2][0] = (phi_ - 1.0) * inverse_std_;
+  }
+  return true;
+}
+
 bool ScalarPriorCost::Evaluate(double const* const* parameters, double* residuals,
                                double** jacobians) const {
   residuals[0] = parameters[0][0] * inverse_std_;

@@ -77,6 +77,18 @@ class ScalarStepCost final : public ceres::SizedCostFunction<1, 1, 1> {
   double phi_, inverse_std_;
 };
 
+/// A Gauss-Markov step about a mean that is itself a state m: r = ((x_b - m) - phi (x_a - m)) /
+/// std; with phi = 0 (and x_a unused) a prior of x_b about m. Blocks: x_a, x_b, m.
+class ScalarStepAboutMeanCost final : public ceres::SizedCostFunction<1, 1, 1, 1> {
+ public:
+  ScalarStepAboutMeanCost(double phi, double std) : phi_(phi), inverse_std_(1.0 / std) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double phi_, inverse_std_;
+};
+
 /// A zero-mean Gaussian prior on one scalar state: r = x / std.
 class ScalarPriorCost final : public ceres::SizedCostFunction<1, 1> {
  public:

@@ -19,6 +19,9 @@
 namespace wheelslam::backend {
 namespace {
 
+// The DR rows' nominal spacing (interfaces.md: a row every 0.5 m of travel).
+constexpr double kNominalRowSpacingM = 0.5;
+
 Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
   const Eigen::Matrix3d inv = m.inverse();
   return 0.5 * (inv + inv.transpose());
@@ -507,8 +510,20 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   const int bias_base = (drift ? 1 : 0) + (scale ? 1 : 0);
   if (drift) scalar_start.push_back(solved_drift_);
   if (scale) scalar_start.push_back(solved_scale_);
+  // One Gauss-Markov bias per heading_bias_segment_rows of rows (factors starting in the same
+  // segment share it): per factor, the final solve's 10 m spacing gave the graph twice its
+  // blocks and 5x its solve time for a process correlated over 300 m.
+  std::vector<int> segment_of(std::max(num_nodes - 1, 0), 0);
+  int num_segments = 0;
   if (gauss_markov) {
-    for (int j = 0; j + 1 < num_nodes; ++j) scalar_start.push_back(WarmBias(node_rows[j]));
+    const int rows_per_segment = options_.heading_bias_segment_rows;
+    for (int j = 0; j + 1 < num_nodes; ++j) {
+      if (j == 0 || node_rows[j] / rows_per_segment != node_rows[j - 1] / rows_per_segment) {
+        scalar_start.push_back(WarmBias(node_rows[j]));
+        ++num_segments;
+      }
+      segment_of[j] = num_segments - 1;
+    }
   }
   const size_t num_states = scalar_start.size();
   const auto add_bias_states = [&](PoseGraph& graph) {
@@ -526,25 +541,40 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     }
     const double sigma = options_.heading_bias_std_rad_per_m;
     const double tau = options_.heading_bias_correlation_m;
+    // With both, the segment biases b_k = c + g_k are the states, a Gauss-Markov process about
+    // the constant c (the same model as c + g_k, each odometry factor coupled to one state
+    // instead of two: a quarter of the final solve's time on 8 campus laps).
+    const int mean = gauss_markov && drift ? drift_index : -1;
+    const auto gauss_markov_step = [&](int from, int to, double step) {
+      const double phi = std::exp(-step / tau);
+      graph.AddScalarFactor(from, to, phi, sigma * std::sqrt(std::max(1.0 - phi * phi, 1e-12)),
+                            mean);
+    };
+    // Distance travelled in the current and the previous segment (the step between their
+    // middles).
+    double length = 0.0, previous_length = 0.0;
     for (int j = 0; j + 1 < num_nodes; ++j) {
       const OdometryBiasJacobians& jb = odometry_bias[j];
       if (gauss_markov) {
-        graph.CoupleScalar(j, bias_base + j, jb.heading_rate);
-        if (j == 0 && before_window >= 0) {
-          const double phi = std::exp(-jb.length / tau);  // from the factor before the window
-          graph.AddScalarFactor(before_window, bias_base, phi,
-                                sigma * std::sqrt(std::max(1.0 - phi * phi, 1e-12)));
-        } else if (j == 0) {
-          graph.AddScalarFactor(-1, bias_base, 1.0, sigma);  // the stationary distribution
-        } else {
-          // From the middle of factor j - 1 to the middle of factor j.
-          const double step = 0.5 * (odometry_bias[j - 1].length + jb.length);
-          const double phi = std::exp(-step / tau);
-          graph.AddScalarFactor(bias_base + j - 1, bias_base + j, phi,
-                                sigma * std::sqrt(std::max(1.0 - phi * phi, 1e-12)));
+        const int g = bias_base + segment_of[j];
+        graph.CoupleScalar(j, g, jb.heading_rate);
+        if (j == 0 || segment_of[j] != segment_of[j - 1]) {
+          if (j > 0) {
+            gauss_markov_step(g - 1, g, 0.5 * (previous_length + length));
+            previous_length = length;
+            length = 0.0;
+          }
+          if (j == 0 && before_window >= 0) {
+            // From the bias before the window, about a segment's distance back.
+            gauss_markov_step(before_window, g,
+                              0.5 * options_.heading_bias_segment_rows * kNominalRowSpacingM);
+          } else if (j == 0) {
+            graph.AddScalarFactor(-1, g, 1.0, sigma, mean);  // the stationary distribution
+          }
         }
+        length += jb.length;
       }
-      if (drift) graph.CoupleScalar(j, drift_index, jb.heading_rate);
+      if (drift && !gauss_markov) graph.CoupleScalar(j, drift_index, jb.heading_rate);
       if (scale) graph.CoupleScalar(j, scale_index, jb.scale);
     }
   };
@@ -777,10 +807,12 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     num_rejected += rejected ? 1 : 0;
   }
   // The Gauss-Markov biases of this graph's odometry factors (node_rows[j] -> [j + 1]).
-  const std::vector<double> window_bias =
-      gauss_markov ? std::vector<double>(graph.scalars().begin() + bias_base,
-                                         graph.scalars().begin() + bias_base + (num_nodes - 1))
-                   : std::vector<double>();
+  std::vector<double> window_bias;
+  if (gauss_markov) {
+    for (int j = 0; j + 1 < num_nodes; ++j) {
+      window_bias.push_back(graph.scalars()[bias_base + segment_of[j]]);
+    }
+  }
   if (drift) solved_drift_ = graph.scalars()[drift_index];  // held in a windowed re-solve
   if (scale) solved_scale_ = graph.scalars()[scale_index];
   if (windowed) {

@@ -65,6 +65,9 @@ struct BackendOptions {
   /// Units: rad per metre travelled (the keys: deg per 100 m).
   double heading_bias_std_rad_per_m = common::DegToRad(0.3) / 100.0;
   double heading_bias_correlation_m = 300.0;
+  /// backend.odometry.heading_bias_segment_rows: the odometry factors starting within one such
+  /// run of rows share one Gauss-Markov bias (>= 1; 200 rows = 100 m).
+  int heading_bias_segment_rows = 200;
   double heading_drift_std_rad_per_m = common::DegToRad(0.15) / 100.0;
   double distance_scale_std = 0.005;
   /// backend.odometry.estimate_distance_scale: estimate s (true) or only count its prior in the
@@ -197,7 +200,8 @@ struct FinalGraph {
   std::vector<ConstraintResult> results;  ///< one per edge
   /// The bias states of the final solve (0 where off; BackendOptions::heading_bias_std_rad_per_m
   /// etc.): the constant heading-rate bias [rad/m], the distance scale error (measured / true -
-  /// 1), and the Gauss-Markov heading-rate bias of each odometry edge [rad/m] (empty when off).
+  /// 1), and the heading-rate bias of each odometry edge [rad/m] (the Gauss-Markov state, which
+  /// with the constant bias on is that constant plus its Gauss-Markov part; empty when off).
   /// The exported odometry edges already have them applied.
   double heading_drift_rad_per_m = 0.0;
   double distance_scale_error = 0.0;

@@ -59,6 +59,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       100.0;
   o.heading_bias_correlation_m = config.GetDouble("backend.odometry.heading_bias_correlation_m",
                                                   o.heading_bias_correlation_m);
+  o.heading_bias_segment_rows = config.GetInt("backend.odometry.heading_bias_segment_rows",
+                                              o.heading_bias_segment_rows);
   o.heading_drift_std_rad_per_m =
       common::DegToRad(config.GetDouble("backend.odometry.heading_drift_std_deg_per_100m",
                                         common::RadToDeg(o.heading_drift_std_rad_per_m) * 100.0)) /
