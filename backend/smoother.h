@@ -63,7 +63,7 @@ struct BackendOptions {
   ///   stationary std `heading_bias_std`, correlation length `heading_bias_correlation_m`;
   /// - s, a distance scale error per run (measured / true - 1), prior std `distance_scale_std`.
   /// Units: rad per metre travelled (the keys: deg per 100 m).
-  double heading_bias_std_rad_per_m = common::DegToRad(0.3) / 100.0;
+  double heading_bias_std_rad_per_m = 0.0;
   double heading_bias_correlation_m = 300.0;
   /// backend.odometry.heading_bias_segment_rows: the odometry factors starting within one such
   /// run of rows share one Gauss-Markov bias (>= 1; 200 rows = 100 m).

@@ -51,7 +51,7 @@ backend:
     heading_scale_std_ratio: 0.0  # extra heading std per row, ratio x |dphi| [-]
     distance_std_ratio: frontend  # odometry distance std per row as ratio x d [-]; frontend: frontend.motion's
     heading_increment_std_deg: frontend  # odometry heading std per row [deg]; frontend: frontend.motion's
-    heading_bias_std_deg_per_100m: 0.3   # Gauss-Markov heading-rate bias state per odometry factor, std [deg/100 m]; 0: off
+    heading_bias_std_deg_per_100m: 0.0   # Gauss-Markov heading-rate bias state per odometry factor, std [deg/100 m]; 0: off
     heading_bias_correlation_m: 300.0    # its correlation length [m], [1, 1e7]
     heading_bias_segment_rows: 200       # odometry factors starting within this many rows share one bias [rows], >= 1
     heading_drift_std_deg_per_100m: 0.15 # constant heading-rate bias state, prior std [deg/100 m]; 0: off
