@@ -64,26 +64,31 @@ CoupledRelativePoseCost::CoupledRelativePoseCost(const common::Pose2& measuremen
   for (size_t j = 0; j < couplings_.size(); ++j) mutable_parameter_block_sizes()->push_back(1);
 }
 
+namespace {
+
+// z + sum_j J_j x_j (heading not wrapped: RelativePoseCost wraps the whole difference).
+common::Pose2 Shifted(const common::Pose2& z, const std::vector<Eigen::Vector3d>& jacobians,
+                      const double* const* scalars) {
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  for (size_t j = 0; j < jacobians.size(); ++j) shift += jacobians[j] * scalars[j][0];
+  return {z.north + shift.x(), z.east + shift.y(), z.heading + shift.z()};
+}
+
+}  // namespace
+
 Eigen::Vector3d CoupledRelativePoseCost::Error(const double* x_a, const double* x_b,
                                                const common::Pose2& z,
                                                const std::vector<Eigen::Vector3d>& jacobians,
                                                const double* const* scalars) {
-  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
-  for (size_t j = 0; j < jacobians.size(); ++j) shift += jacobians[j] * scalars[j][0];
-  const common::Pose2 shifted{z.north + shift.x(), z.east + shift.y(), z.heading + shift.z()};
-  return RelativePoseCost::Error(x_a, x_b, shifted);
+  return RelativePoseCost::Error(x_a, x_b, Shifted(z, jacobians, scalars));
 }
 
 bool CoupledRelativePoseCost::Evaluate(double const* const* parameters, double* residuals,
                                        double** jacobians) const {
   // The pose part is RelativePoseCost's with the shifted measurement; each scalar enters the
   // error as -J_j x_j, so its whitened Jacobian is -U J_j.
-  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
-  for (size_t j = 0; j < couplings_.size(); ++j) shift += couplings_[j] * parameters[2 + j][0];
-  const RelativePoseCost pose_cost(
-      {measurement_.north + shift.x(), measurement_.east + shift.y(),
-       measurement_.heading + shift.z()},
-      sqrt_information_);
+  const RelativePoseCost pose_cost(Shifted(measurement_, couplings_, parameters + 2),
+                                   sqrt_information_);
   double* pose_jacobians[2] = {jacobians != nullptr ? jacobians[0] : nullptr,
                                jacobians != nullptr ? jacobians[1] : nullptr};
   pose_cost.Evaluate(parameters, residuals, jacobians != nullptr ? pose_jacobians : nullptr);

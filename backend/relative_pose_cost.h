@@ -78,7 +78,7 @@ class ScalarStepCost final : public ceres::SizedCostFunction<1, 1, 1> {
 };
 
 /// A Gauss-Markov step about a mean that is itself a state m: r = ((x_b - m) - phi (x_a - m)) /
-/// std; with phi = 0 (and x_a unused) a prior of x_b about m. Blocks: x_a, x_b, m.
+/// std. Blocks: x_a, x_b, m. (A prior of x_b about m is ScalarStepCost(1, std) on (m, x_b).)
 class ScalarStepAboutMeanCost final : public ceres::SizedCostFunction<1, 1, 1, 1> {
  public:
   ScalarStepAboutMeanCost(double phi, double std) : phi_(phi), inverse_std_(1.0 / std) {}

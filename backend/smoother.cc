@@ -198,10 +198,15 @@ std::vector<common::RelativePoseConstraint> Smoother::OdometryFactors(
       while (keyframe_odometry_.size() <= k) {
         const int r = static_cast<int>(keyframe_odometry_.size()) * spacing;
         keyframe_odometry_.push_back(ChainIncrements(increments_, r, r + spacing));
-        keyframe_bias_.push_back(ChainBiasJacobians(rows_, r, r + spacing));
       }
       odo = keyframe_odometry_[k];
-      if (bias != nullptr) bias->push_back(keyframe_bias_[k]);
+      if (bias != nullptr) {
+        while (keyframe_bias_.size() <= k) {
+          const int r = static_cast<int>(keyframe_bias_.size()) * spacing;
+          keyframe_bias_.push_back(ChainBiasJacobians(rows_, r, r + spacing));
+        }
+        bias->push_back(keyframe_bias_[k]);
+      }
     } else {
       odo = ChainIncrements(increments_, a, b);
       if (bias != nullptr) bias->push_back(ChainBiasJacobians(rows_, a, b));
@@ -426,7 +431,10 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   std::unique_ptr<PoseGraph> graph_holder;
   const bool gauss_markov = options_.heading_bias_std_rad_per_m > 0.0;
   const bool drift = options_.heading_drift_std_rad_per_m > 0.0;
-  const bool scale = options_.distance_scale_std > 0.0;
+  // A considered scale is held at 0 and only counts in covariances, which only the final solve
+  // computes (its own and the lane stage's joint ones): the re-solves leave it out.
+  const bool scale =
+      options_.distance_scale_std > 0.0 && (final || options_.estimate_distance_scale);
   const bool biased = gauss_markov || drift || scale;
   std::vector<OdometryBiasJacobians> odometry_bias;
   const std::vector<common::RelativePoseConstraint> odometry_factors =
@@ -501,7 +509,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   for (CachedClosure* unit : units) unit->lane_offset_m = 0.0;
   // Returns the graph solved in one stage (wide: the lane stage's inflated cross variance).
   // Bias states (BackendOptions::heading_bias_std_rad_per_m etc.): [drift], [scale], then one
-  // Gauss-Markov bias per odometry factor; warm-started from the last solution.
+  // Gauss-Markov bias per segment of odometry factors; warm-started from the last solution.
   // In a windowed re-solve the constant bias and the bias of the factor before the window are
   // held at the last solution, and the window's first bias follows that one.
   std::vector<double> scalar_start;

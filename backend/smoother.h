@@ -351,7 +351,7 @@ class Smoother final : public SmootherInterface {
   std::vector<UncertainPose2> increments_;         // [i]: row i in row i-1's frame (i >= 1)
   std::vector<double> travelled_;                  // cumulative distance per row [m]
   std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
-  std::vector<OdometryBiasJacobians> keyframe_bias_;  // [j]: its bias Jacobians
+  std::vector<OdometryBiasJacobians> keyframe_bias_;  // [j]: its bias Jacobians (when used)
   /// Keyed by row << 32 | matched_row; node-based, so references stay valid.
   std::unordered_map<uint64_t, CachedClosure> cache_;
   /// Revisits keyed by (first row, first matched row, last row, closure count).
