@@ -8,6 +8,7 @@
 add_library(wheelslam_backend_core STATIC
   false_loops.cc
   g2o_io.cc
+  linear_initialization.cc
   loop_constraints.cc
   revisit_model.cc
   odometry.cc

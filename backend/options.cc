@@ -78,6 +78,10 @@ void PoseGraphOptions::Validate() const {
     Invalid("backend.robust.gnc_stage_iterations", gnc_stage_iterations, "must be >= 1");
   }
   if (max_iterations < 1) Invalid("backend.solver.max_iterations", max_iterations, "must be >= 1");
+  if (!PositiveFinite(intermediate_function_tolerance)) {
+    Invalid("backend.solver.intermediate_function_tolerance", intermediate_function_tolerance,
+            "must be > 0");
+  }
   if (!PositiveFinite(function_tolerance)) {
     Invalid("backend.solver.function_tolerance", function_tolerance, "must be > 0");
   }

@@ -14,6 +14,7 @@
 #include <utility>
 
 #include "backend/angle_manifold.h"
+#include "backend/linear_initialization.h"
 #include "backend/relative_pose_cost.h"
 #include "common/error.h"
 
@@ -121,6 +122,22 @@ Eigen::Vector3d PoseGraph::Error(int k) const {
   }
   return RelativePoseCost::Error(poses_[c.from].data(), poses_[c.to].data(),
                                  EffectiveMeasurement(k));
+}
+
+void PoseGraph::InitializeLinear() {
+  std::vector<common::Pose2> guess;
+  guess.reserve(poses_.size());
+  for (const auto& p : poses_) guess.push_back({p[0], p[1], p[2]});
+  std::vector<common::RelativePoseConstraint> effective = constraints_;
+  std::vector<bool> use(constraints_.size());
+  for (size_t k = 0; k < constraints_.size(); ++k) {
+    effective[k].measurement = EffectiveMeasurement(static_cast<int>(k));
+    use[k] = !initially_rejected_[k];
+  }
+  const std::vector<common::Pose2> solved = LinearInitialization(guess, fixed_, effective, use);
+  for (size_t i = 0; i < poses_.size(); ++i) {
+    poses_[i] = {solved[i].north, solved[i].east, solved[i].heading};
+  }
 }
 
 common::Pose2 PoseGraph::EffectiveMeasurement(int k) const {
@@ -279,19 +296,34 @@ PoseGraphSummary PoseGraph::Solve() {
   if (graduated) set_scale(1.0);
   ++summary.stages;
 
+  // Solve-and-reject rounds. A round that changes the loop set only decides the next round's
+  // set: it converges to intermediate_function_tolerance, and the solution of the final set to
+  // function_tolerance (its set checked once more while rounds are left). When the rounds run
+  // out with the set still changing, one more solve without a check: the output is always the
+  // minimum of the loops it reports as in.
   const int rounds = options_.reject_outliers ? options_.max_rejection_rounds : 1;
-  for (int round = 0; round < rounds; ++round) {
+  const double tight = options_.function_tolerance;
+  const double coarse = std::max(tight, options_.intermediate_function_tolerance);
+  bool tight_next = !options_.reject_outliers || coarse == tight;
+  bool done = false;  // the last solve was tight and left the set as it was
+  const auto solve = [&](bool first) {
+    solver_options.function_tolerance = tight_next ? tight : coarse;
     ceres::Solver::Summary ceres_summary;
     ceres::Solve(solver_options, &problem, &ceres_summary);
-    if (round == 0 && initial_cost_from_first_round) {
-      summary.initial_cost = ceres_summary.initial_cost;
-    }
+    if (first && initial_cost_from_first_round) summary.initial_cost = ceres_summary.initial_cost;
     summary.final_cost = ceres_summary.final_cost;
     summary.iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
     summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
     summary.message = ceres_summary.message;
+  };
+  for (int round = 0; round < rounds; ++round) {
+    const bool was_tight = tight_next;
+    solve(round == 0);
     summary.rounds = round + 1;
-    if (!options_.reject_outliers) break;
+    if (!options_.reject_outliers) {
+      done = true;
+      break;
+    }
     // Reject what disagrees; take back loops rejected before this Solve() that now agree (a
     // loop rejected in this Solve() stays out, so the rounds cannot oscillate).
     int changes = 0;
@@ -311,13 +343,16 @@ PoseGraphSummary PoseGraph::Solve() {
         ++changes;
       }
     }
-    if (changes == 0) break;
-    if (round + 1 == rounds) {
-      // The last round changed the loop set without re-solving: report the cost of what is in.
-      double cost = 0.0;
-      problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-      summary.final_cost = cost;
+    if (changes == 0 && was_tight) {
+      done = true;
+      break;
     }
+    // With the set changed the next round may stop early (unless both tolerances are one).
+    tight_next = changes == 0 || coarse == tight;
+  }
+  if (!done) {
+    tight_next = true;
+    solve(false);
   }
 
   for (int k = 0; k < num_constraints(); ++k) {

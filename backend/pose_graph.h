@@ -52,10 +52,19 @@ struct PoseGraphOptions {
   int max_rejection_rounds = 4;
   /// Levenberg-Marquardt iterations per round (>= 1).
   int max_iterations = 100;
-  /// Ceres convergence tolerances (> 0): relative cost decrease, gradient, step.
-  double function_tolerance = 1e-6;
+  /// Ceres convergence tolerances (> 0): relative cost decrease, gradient, step. The minimum of
+  /// a long drive's graph can be flat along a weakly observed direction (the heading-bias and
+  /// scale states, a tail after the last loop): at 1e-10 / 1e-8 a solve stopped 1.1 m from it
+  /// where the cost still differed by 6.5e-7 of itself (`car_route` seed 3, backend/README.md).
+  double function_tolerance = 1e-11;
+  /// The relative cost-decrease tolerance of a rejection round that changes the loop set (> 0):
+  /// its solution only decides the next round's set, so only the last round, after which no
+  /// loop changes, converges to function_tolerance (when that is tighter). A batch solve and a
+  /// warm-started one of the same final set then meet at the same minimum, which a loose
+  /// tolerance left up to 10 cm apart on a 12 km drive (backend/README.md).
+  double intermediate_function_tolerance = 1e-6;
   double gradient_tolerance = 1e-10;
-  double parameter_tolerance = 1e-8;
+  double parameter_tolerance = 1e-10;
   /// Threads for Jacobian evaluation (>= 1).
   int num_threads = 1;
   /// Also compute each node's marginal covariance (ceres::Covariance) after the solve.
@@ -129,6 +138,11 @@ class PoseGraph {
   const std::vector<double>& scalars() const { return scalars_; }
   /// Constraint k's measurement with its scalar couplings at the current values.
   common::Pose2 EffectiveMeasurement(int k) const;
+  /// Replaces the free nodes' guesses by the graph's linear approximation (headings, then
+  /// positions: LinearInitialization, linear_initialization.h) over every constraint not
+  /// added as rejected, measurements at the current scalar states. For a batch solve from a
+  /// drifted dead reckoning.
+  void InitializeLinear();
 
   /// Solves from the current node values and leaves the solution in them.
   PoseGraphSummary Solve();

@@ -586,10 +586,32 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       if (scale) graph.CoupleScalar(j, scale_index, jb.scale);
     }
   };
+  // backend.incremental.final_fresh_start: the final solve's first stage starts with every
+  // constraint in, as a batch solve of the final set from DR would.
+  bool fresh = final && options_.final_fresh_start;
+  // With no earlier solution the first stage starts from the linear approximation.
+  bool linear_start = options_.linear_initialization && solved_rows_.empty();
+  // kFixedSet: the loops rejected so far are left out and no rejection round runs (the set
+  // is the last stage's); kCovariance: the same with one iteration, for the joint covariances
+  // at `start`.
+  enum class Mode { kSolve, kFixedSet, kCovariance };
   const auto stage = [&](bool wide, const std::vector<common::Pose2>& start,
-                         std::vector<std::pair<int, int>> covariance_pairs) {
+                         std::vector<std::pair<int, int>> covariance_pairs,
+                         Mode mode = Mode::kSolve) {
+    const bool covariance_only = mode == Mode::kCovariance;
     PoseGraphOptions stage_options = graph_options;
     stage_options.compute_covariance = graph_options.compute_covariance && !wide;
+    // The lane stage only has to say which lane a revisit is nearer: it need not converge as
+    // far as the output.
+    if (wide) {
+      stage_options.function_tolerance =
+          std::max(graph_options.function_tolerance, graph_options.intermediate_function_tolerance);
+    }
+    if (mode != Mode::kSolve) stage_options.reject_outliers = false;
+    if (covariance_only) {
+      stage_options.max_iterations = 1;
+      stage_options.graduated = false;
+    }
     graph_holder = std::make_unique<PoseGraph>(stage_options);
     PoseGraph& graph = *graph_holder;
     for (int j = 0; j < num_nodes; ++j) graph.AddNode(start[j]);
@@ -606,6 +628,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
         const int na_row = nearest_node_row(c.from), nb_row = nearest_node_row(c.to);
         if (na_row == nb_row) continue;
         if (windowed && na_row <= first_row && nb_row <= first_row) continue;  // both held
+        if (mode != Mode::kSolve && cached.rejected[p]) continue;
         Snapped& snapped = cached.snapped[p];
         if (snapped.from_node_row != na_row || snapped.to_node_row != nb_row ||
             snapped.lane_offset_m != cached.lane_offset_m || snapped.wide != wide) {
@@ -628,7 +651,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
           snapped.information = SymmetricInverse(moved.covariance);
         }
         members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
-                           node_index(na_row), node_index(nb_row), cached.rejected[p] && !(final && options_.final_fresh_start),
+                           node_index(na_row), node_index(nb_row), cached.rejected[p] && !fresh,
                            static_cast<int>(u)});
       }
     }
@@ -729,7 +752,14 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     }
     const int num_factors = graph.num_constraints() - num_factors_before;
     graph.RequestJointCovariances(std::move(covariance_pairs));
+    if (linear_start) graph.InitializeLinear();
+    linear_start = false;
     const PoseGraphSummary solved = graph.Solve();
+    // The next stage starts from this one's rejections (taken back there when they agree):
+    // without them each lane stage re-ran the rejection rounds from the re-solves' set, which
+    // was most of the final solve's iterations.
+    for (const Member& m : members) m.cached->rejected[m.pair] = graph.results()[m.factor].rejected;
+    fresh = false;
     // The next stage starts from this one's biases (not the held one before the window).
     scalar_start.assign(graph.scalars().begin(), graph.scalars().begin() + num_states);
     return std::make_pair(solved, num_factors);
@@ -766,7 +796,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     std::vector<int> candidate_units;
     std::vector<double> mean_residual;
     std::vector<std::pair<int, int>> pairs;
-    std::vector<int> representative;
+    // Copies: the covariance stage below builds its own member list.
+    std::vector<Member> representative;
     std::vector<std::vector<int>> of_unit(units.size());
     for (size_t j = 0; j < members.size(); ++j) of_unit[members[j].unit].push_back(j);
     for (size_t u = 0; u < units.size(); ++u) {
@@ -778,16 +809,16 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       const int middle = own[own.size() / 2];
       candidate_units.push_back(static_cast<int>(u));
       mean_residual.push_back(sum / own.size());
-      representative.push_back(middle);
+      representative.push_back(members[middle]);
       pairs.emplace_back(members[middle].from_node, members[middle].to_node);
     }
     if (!candidate_units.empty()) {
-      // The wide stage once more from its own solution (converged at once), with the joint
-      // covariances of the candidates' node pairs.
-      std::tie(summary, num_factors) = stage(true, wide, pairs);
+      // The joint covariances of the candidates' node pairs at the wide solution (a graph
+      // without the rejected loops).
+      std::tie(summary, num_factors) = stage(true, wide, pairs, Mode::kCovariance);
       const std::vector<Eigen::Matrix<double, 6, 6>>& joint = graph_holder->joint_covariances();
       for (size_t q = 0; q < candidate_units.size(); ++q) {
-        const Member& m = members[representative[q]];
+        const Member& m = representative[q];
         Eigen::Matrix<double, 6, 1> g;
         cross_residual(m, &g);
         const double predicted = joint.size() == pairs.size() ? g.dot(joint[q] * g) : 0.0;
@@ -808,12 +839,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     std::tie(summary, num_factors) = stage(false, wide, {});
   }
   PoseGraph& graph = *graph_holder;
+  // (stage() stored each member's rejection in its cache entry.)
   int num_rejected = 0;
-  for (const Member& m : members) {
-    const bool rejected = graph.results()[m.factor].rejected;
-    m.cached->rejected[m.pair] = rejected;
-    num_rejected += rejected ? 1 : 0;
-  }
+  for (const Member& m : members) num_rejected += m.cached->rejected[m.pair] ? 1 : 0;
   // The Gauss-Markov biases of this graph's odometry factors (node_rows[j] -> [j + 1]).
   std::vector<double> window_bias;
   if (gauss_markov) {
@@ -955,6 +983,42 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   RecoverRows(
       node_rows, solved_poses_,
       graph_options.compute_covariance && summary.covariance_ok ? &graph.covariances() : nullptr);
+
+  if (options_.check_final_batch) {
+    // The final constraint set (the loops the final solve kept, with their lane offsets)
+    // solved once more from scratch: from the dead reckoning (then the linear approximation
+    // when that is on), the bias states from 0, without rejection rounds (which would make
+    // it another set). The output stays the final solve's; the check says whether the final
+    // solve found that set's minimum.
+    const std::vector<common::Pose2> output_rows = poses_;
+    const std::vector<Eigen::Matrix3d> output_covariances = covariances_;
+    const std::vector<common::Pose2> output_nodes = graph.poses();
+    graph_options.compute_covariance = false;
+    // The output's cost in that problem (evaluated once: no graduation, no rejection), to set
+    // against the cost the solve from scratch reaches: a robust problem can have more than one
+    // minimum, and the costs say which of two different answers fits its constraints better.
+    // stage() replaces graph_holder: `graph` is not used after this.
+    final_graph_.batch_check_output_cost =
+        stage(false, output_nodes, {}, Mode::kCovariance).first.initial_cost;
+    std::vector<common::Pose2> scratch;
+    scratch.reserve(node_rows.size());
+    for (int r : node_rows) scratch.push_back(dr_[r]);
+    std::fill(scalar_start.begin(), scalar_start.end(), 0.0);
+    linear_start = options_.linear_initialization;
+    final_graph_.batch_check_cost = stage(false, scratch, {}, Mode::kFixedSet).first.final_cost;
+    RecoverRows(node_rows, graph_holder->poses(), nullptr);
+    final_graph_.batch_check_max_m = 0.0;
+    for (int r = 0; r < num_rows_; ++r) {
+      const double d = std::hypot(poses_[r].north - output_rows[r].north,
+                                  poses_[r].east - output_rows[r].east);
+      if (d > final_graph_.batch_check_max_m) {
+        final_graph_.batch_check_max_m = d;
+        final_graph_.batch_check_row = r;
+      }
+    }
+    poses_ = output_rows;
+    covariances_ = output_covariances;
+  }
 }
 
 void Smoother::RecoverRows(const std::vector<int>& node_rows,

@@ -126,6 +126,15 @@ struct BackendOptions {
   /// 5 mm instead of 0.73 m) but costs rejection rounds over the whole graph (32 campus laps:
   /// final solve 24 s instead of 4 s).
   bool final_fresh_start = false;
+  /// backend.linear_initialization: a solve with no earlier solution to start from (the first;
+  /// with solve_every_update false, the batch solve of the whole drive) starts from the graph's
+  /// linear approximation (PoseGraph::InitializeLinear) instead of the dead reckoning.
+  bool linear_initialization = true;
+  /// backend.check_final_batch: after the final solve, solve its final constraint set once
+  /// more from scratch and report the largest distance between the two solutions
+  /// (FinalGraph::batch_check_max_m; summary.json backend.batch_check_max_m). Costs a second
+  /// final solve; the output is unchanged.
+  bool check_final_batch = false;
   /// backend.fuse_loops: fuse the loop constraints between the same two nodes into one factor
   /// (exact for least squares; the robust treatment still acts per constraint, see
   /// PoseGraph::AddConstraint), so a re-solve's cost follows node pairs, not closures.
@@ -206,6 +215,14 @@ struct FinalGraph {
   double heading_drift_rad_per_m = 0.0;
   double distance_scale_error = 0.0;
   std::vector<double> heading_bias_rad_per_m;
+  /// With BackendOptions::check_final_batch: the largest horizontal distance between the output
+  /// and the final constraint set solved again from scratch [m], and its row; -1 without.
+  double batch_check_max_m = -1.0;
+  int batch_check_row = -1;
+  /// The cost (Ceres's 1/2 sum rho(r^T r), rejected loops out) of that problem at the output
+  /// and at the solution from scratch: where the two solutions differ, which fits better.
+  double batch_check_output_cost = -1.0;
+  double batch_check_cost = -1.0;
 };
 
 /// What a run drives: a program gets its Smoother from the dynamically loaded solver module

@@ -43,6 +43,8 @@ backend:
   final_keyframe_spacing_rows: 20  # rows between graph nodes in the final solve [rows], >= 1
   solve_every_update: true      # re-solve after every row that changes the closures; false: only at the end
   fuse_loops: true              # one factor per node pair
+  linear_initialization: true   # a solve with no earlier solution (the batch one) starts from the linear approximation (headings, then positions), not the DR
+  check_final_batch: false      # also solve the final constraint set from scratch and report the distance (summary.json backend.batch_check_max_m)
   compute_covariance: false     # per-pose marginal covariance after the final solve (covariance_smoothed.csv)
   odometry:
     min_distance_std_m: 0.01    # floor of the per-row distance std [m]
@@ -102,9 +104,10 @@ backend:
     max_iterations: 100         # Levenberg-Marquardt iterations of the final solve
     incremental_max_iterations: 10  # iterations of each re-solve during the run
     incremental_function_tolerance: 0.001  # cost-decrease tolerance of each re-solve [-]
-    function_tolerance: 1e-06   # Ceres's relative cost-decrease tolerance [-]
+    intermediate_function_tolerance: 1e-06  # the same for the final solve's rejection rounds that change the loop set and its lane stage [-]
+    function_tolerance: 1e-11   # Ceres's relative cost-decrease tolerance of the final solve's output [-]
     gradient_tolerance: 1e-10   # Ceres's gradient tolerance [-]
-    parameter_tolerance: 1e-08  # Ceres's step tolerance [-]
+    parameter_tolerance: 1e-10  # Ceres's step tolerance [-]
     num_threads: 1              # Jacobian evaluation threads, >= 1
   incremental:
     window_nodes: 20            # re-solves during the run free the newest this many keyframe nodes; 0: all

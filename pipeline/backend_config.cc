@@ -43,6 +43,9 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       config.GetInt("backend.final_keyframe_spacing_rows", o.final_keyframe_spacing_rows);
   o.solve_every_update = config.GetBool("backend.solve_every_update", o.solve_every_update);
   o.fuse_loops = config.GetBool("backend.fuse_loops", o.fuse_loops);
+  o.linear_initialization =
+      config.GetBool("backend.linear_initialization", o.linear_initialization);
+  o.check_final_batch = config.GetBool("backend.check_final_batch", o.check_final_batch);
   o.compute_covariance = config.GetBool("backend.compute_covariance", o.compute_covariance);
 
   o.min_distance_std_m =
@@ -155,6 +158,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       config.GetBool("backend.incremental.final_fresh_start", o.final_fresh_start);
   o.incremental_revisit_refresh_rows = config.GetInt("backend.incremental.revisit_refresh_rows",
                                                      o.incremental_revisit_refresh_rows);
+  g.intermediate_function_tolerance = config.GetDouble(
+      "backend.solver.intermediate_function_tolerance", g.intermediate_function_tolerance);
   g.function_tolerance =
       config.GetDouble("backend.solver.function_tolerance", g.function_tolerance);
   g.gradient_tolerance =

@@ -7,9 +7,13 @@ process (wall time, peak RSS of the child from getrusage). From the run's summar
 front-end and back-end seconds, the number of back-end solves, and the median time of a re-solve
 (Smoother::Solve, bookkeeping and graph construction included) over the first and the last
 tenth of the re-solves during the run, and their ratio (the issue: the last tenth within 2x the
-first), and the final solve. `--check-batch` also runs the same drive with
-`backend.solve_every_update: false` (one batch solve from the dead reckoning over the same final
-closures) and prints the largest distance between the two smoothed trajectories.
+first), and the final solve. `--check-batch` also runs the same drive twice more: with
+`backend.check_final_batch: true` (the final constraint set, i.e. the loops the final solve
+kept with their lane offsets, solved again from the dead reckoning via the linear
+initialization: the distance says whether the final solve found that set's minimum), and with
+`backend.solve_every_update: false` (one batch solve from the dead reckoning that makes its own
+rejection and lane decisions over the same final closures); it prints the largest distance
+over rows between each and the timed run's smoothed trajectory.
 
 The machine may be shared: the CPU column (user + system time of the run) is the figure that
 other processes' load does not inflate. The targets (issue 10): 32 laps whole run <= 30 s, peak RSS <= 1 GiB, last/first tenth <= 2.
@@ -100,7 +104,7 @@ def main() -> int:
     header = ("| laps | km | rows | front-end [s] | back-end [s] | solves | median re-solve first / "
               "last tenth [ms] | last/first | final solve [s] | whole run [s] | CPU [s] | peak RSS [MiB] |")
     if args.check_batch:
-        header += " max distance to batch from DR [m] |"
+        header += " max distance to its final set from scratch [m] | to a batch from DR [m] |"
     print(header)
     print("|" + "---:|" * (header.count("|") - 1))
     for n in laps:
@@ -132,6 +136,12 @@ def main() -> int:
                 f"{last / first:.2f} | {backend['final_solve_seconds']:.2f} | {wall:.2f} | {cpu:.2f} | "
                 f"{peak:.0f} |")
         if args.check_batch:
+            checked = work / f"checked_{n}"
+            run([str(args.exe), "run", "--config", str(args.config), "--input", str(sim / "dr.bin"),
+                 "--output", str(checked), "--seed", str(args.seed), "--quiet", *sets,
+                 "--set", "backend.check_final_batch=true"])
+            check = json.loads((checked / "summary.json").read_text())["backend"]
+            line += f" {check['batch_check_max_m']:.3f} (row {check['batch_check_row']}) |"
             batch = work / f"batch_{n}"
             run([str(args.exe), "run", "--config", str(args.config), "--input", str(sim / "dr.bin"),
                  "--output", str(batch), "--seed", str(args.seed), "--quiet", *sets,

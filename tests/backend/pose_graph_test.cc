@@ -185,6 +185,60 @@ TEST(PoseGraphTest, GraduatedSolveRecoversFromALargeDrift) {
   EXPECT_LT(rmse, 0.5 * PositionRmse(world.dead_reckoning, world.truth));
 }
 
+TEST(PoseGraphTest, OutputIsTheMinimumOfTheLoopsItKeeps) {
+  // One solve-and-reject round only, and no robust loss: the false closure bends the first
+  // solve and is rejected after it (with the true loops it bent beyond the gate), when no
+  // round is left. The output must still be the minimum of the loops it keeps (one more
+  // solve): the same as a graph of only those.
+  const SquareWorld world(3, 5);
+  PoseGraphOptions options;
+  options.loop_loss = LossKind::kNone;
+  options.max_rejection_rounds = 1;
+  options.function_tolerance = 1e-12;
+  PoseGraph graph = world.Build(options, true);
+  const int false_index = graph.AddConstraint(FalseClosure(world));
+  graph.Solve();
+  ASSERT_TRUE(graph.results()[false_index].rejected);
+  PoseGraphOptions fixed_set = options;
+  fixed_set.reject_outliers = false;
+  PoseGraph kept = world.Build(fixed_set, false);
+  const int first_loop = static_cast<int>(world.odometry.size());
+  for (size_t i = 0; i < world.loops.size(); ++i) {
+    if (!graph.results()[first_loop + static_cast<int>(i)].rejected) {
+      kept.AddConstraint(world.loops[i]);
+    }
+  }
+  kept.Solve();
+  double worst = 0.0;
+  for (int i = 0; i < kept.num_nodes(); ++i) {
+    worst = std::max(worst, std::hypot(graph.pose(i).north - kept.pose(i).north,
+                                       graph.pose(i).east - kept.pose(i).east));
+  }
+  EXPECT_LT(worst, 1e-4);
+}
+
+TEST(PoseGraphTest, LinearInitializationUndoesALargeHeadingDrift) {
+  // Heading noise 0.06 rad per metre: the dead reckoning turns by tens of degrees over the
+  // laps. The linear approximation (headings, then positions) lands next to the truth, and the
+  // non-linear solve from it at least as well as from the dead reckoning.
+  const SquareWorld world(4, 11, 0.05, 0.06);
+  PoseGraphOptions options;
+  PoseGraph from_dr = world.Build(options, true);
+  from_dr.Solve();
+  PoseGraph linear = world.Build(options, true);
+  linear.InitializeLinear();
+  const double dr_rmse = PositionRmse(world.dead_reckoning, world.truth);
+  const double linear_rmse = PositionRmse(linear.poses(), world.truth);
+  EXPECT_GT(dr_rmse, 2.0);
+  EXPECT_LT(linear_rmse, 0.2 * dr_rmse);
+  EXPECT_EQ(linear.pose(0).north, world.dead_reckoning[0].north);  // the fixed node stays
+  const PoseGraphSummary summary = linear.Solve();
+  EXPECT_EQ(summary.num_rejected, 0);
+  EXPECT_LE(PositionRmse(linear.poses(), world.truth),
+            PositionRmse(from_dr.poses(), world.truth) + 0.01);
+  EXPECT_LT(PositionRmse(linear.poses(), world.truth), 0.5);
+}
+
 TEST(PoseGraphTest, FusedLoopWithMultiplicityActsLikeItsMembers) {
   // n copies of each loop, or one loop with n times the information and multiplicity n: the
   // same solution, weights and rejections under the robust default (including a false loop).
@@ -282,6 +336,9 @@ TEST(PoseGraphOptionsTest, DefaultsValidateAndBadValuesNameTheKey) {
   o = PoseGraphOptions();
   o.num_threads = 0;
   expect_key(o, "backend.solver.num_threads");
+  o = PoseGraphOptions();
+  o.intermediate_function_tolerance = 0.0;
+  expect_key(o, "backend.solver.intermediate_function_tolerance");
 }
 
 TEST(TrajectoryMetricsTest, AlignmentUndoesARigidMotion) {

@@ -312,6 +312,30 @@ TEST(SmootherTest, WindowedResolvesEndAtTheBatchSolution) {
   EXPECT_LT(smoothed.position_rmse, 0.2 * dr.position_rmse);
 }
 
+TEST(SmootherTest, FinalBatchCheckFindsTheSameMinimumAndLeavesTheOutput) {
+  // backend.check_final_batch solves the final set again from the dead reckoning: on a drive
+  // of windowed re-solves the two meet, and the output is bit for bit the one without it.
+  const SyntheticCircuit world(8, 6);
+  const Smoother plain = RunOnline(world, Windowed(), world.closures);
+  BackendOptions checked_options = Windowed();
+  checked_options.check_final_batch = true;
+  const Smoother checked = RunOnline(world, checked_options, world.closures);
+  EXPECT_EQ(plain.final_graph().batch_check_max_m, -1.0);
+  EXPECT_GE(checked.final_graph().batch_check_max_m, 0.0);
+  EXPECT_LT(checked.final_graph().batch_check_max_m, 0.05);
+  // The costs of that problem at the output and at the scratch solution: positive, and equal
+  // to far below the cost's own scale when both are its minimum.
+  const FinalGraph& g = checked.final_graph();
+  EXPECT_EQ(plain.final_graph().batch_check_cost, -1.0);
+  EXPECT_GT(g.batch_check_cost, 0.0);
+  EXPECT_GT(g.batch_check_output_cost, 0.0);
+  EXPECT_NEAR(g.batch_check_output_cost, g.batch_check_cost, 1e-6 * g.batch_check_cost);
+  ASSERT_EQ(plain.poses().size(), checked.poses().size());
+  for (size_t i = 0; i < plain.poses().size(); ++i) {
+    ASSERT_TRUE(SameBits(plain.poses()[i], checked.poses()[i])) << "row " << i;
+  }
+}
+
 TEST(SmootherTest, WindowedResolvesTouchABoundedNumberOfNodes) {
   const SyntheticCircuit world(8, 7);
   BackendOptions options = Windowed();
