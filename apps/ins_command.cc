@@ -58,7 +58,8 @@ int RunIns(const InsArgs& args) {
     throw common::ConfigError(std::string("--output: ") + e.what());
   }
   common::OutputSet& out = *output_set;
-  ins::WriteNavigationCsv(out.Open("navigation.csv"), result.navigation);
+  ins::WriteNavigationCsv(out.Open("navigation.csv"), result.navigation,
+                          options.mounting.wheel_radius_scale_std > 0.0);
   out.Write("dr.bin", common::EncodeDrBinary(rows));
   out.Write("config_effective.yaml",
             "# wheelslam ins: the config after defaults and --set; loadable with --config.\n" +
@@ -91,7 +92,11 @@ int RunIns(const InsArgs& args) {
                 {"gyro_bias_radps", Vec(x.gyro_bias)},
                 {"accel_bias_mps2", Vec(x.accel_bias)},
                 {"gyro_scale", Vec(x.gyro_scale)},
-                {"accel_scale", Vec(x.accel_scale)}};
+                {"gyro_scale_std", Vec(s.gyro_scale_std)},
+                {"accel_scale", Vec(x.accel_scale)},
+                {"wheel_radius_scale", s.wheel_radius_scale},
+                {"wheel_radius_scale_std", s.wheel_radius_scale_std},
+                {"wheel_radius_m", options.mounting.wheel_radius_m * (1.0 + s.wheel_radius_scale)}};
   j["timing_s"] = {{"read", std::chrono::duration<double>(t_read - t_start).count()},
                    {"filter_and_resample", std::chrono::duration<double>(t_run - t_read).count()}};
   out.Write("summary.json", j.dump(2) + "\n");

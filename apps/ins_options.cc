@@ -132,6 +132,8 @@ ins::InsOptions ReadInsOptions(common::Config* c) {
   }
   m.lever_arm_m = GetVector3(c, "ins.mounting.lever_arm_m", m.lever_arm_m);
   m.wheel_radius_m = c->GetDouble("ins.mounting.wheel_radius_m", m.wheel_radius_m);
+  m.wheel_radius_scale_std =
+      c->GetDouble("ins.mounting.wheel_radius_scale_std", m.wheel_radius_scale_std);
 
   // Sensor error model, converted to SI.
   ins::ImuErrorOptions& e = o.imu;
@@ -165,6 +167,7 @@ ins::InsOptions ReadInsOptions(common::Config* c) {
       c->GetDouble("ins.alignment.heading_track.max_deviation_m", ht.max_deviation_m);
   a.attitude_std_rad = DegToRad(c->GetDouble("ins.alignment.attitude_std_deg", 0.1));
   a.heading_std_rad = DegToRad(c->GetDouble("ins.alignment.heading_std_deg", 0.1));
+  a.tilt_from_accel_bias = c->GetBool("ins.alignment.tilt_from_accel_bias", a.tilt_from_accel_bias);
   const double latitude_deg = GetNumberOr(c, "ins.alignment.latitude_deg", "none", kNaN);
   a.latitude_rad = std::isnan(latitude_deg) ? kNaN : DegToRad(latitude_deg);
   a.gravity_mps2 = c->GetDouble("ins.alignment.gravity_mps2", a.gravity_mps2);

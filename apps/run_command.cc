@@ -166,6 +166,12 @@ void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* s
       common::RadToDeg(graph.heading_drift_rad_per_m) * 100.0;
   (*summary)["backend"]["heading_bias_rms_deg_per_100m"] = common::RadToDeg(bias_rms) * 100.0;
   (*summary)["backend"]["distance_scale_error"] = graph.distance_scale_error;
+  if (graph.batch_check_max_m >= 0.0) {
+    (*summary)["backend"]["batch_check_max_m"] = graph.batch_check_max_m;
+    (*summary)["backend"]["batch_check_row"] = graph.batch_check_row;
+    (*summary)["backend"]["batch_check_output_cost"] = graph.batch_check_output_cost;
+    (*summary)["backend"]["batch_check_cost"] = graph.batch_check_cost;
+  }
   if (solve.not_converged > 0) {
     warnings->push_back(std::to_string(solve.not_converged) +
                         " back-end solves stopped at their iteration cap");
@@ -283,7 +289,8 @@ int Run(const RunArguments& args) {
   }
   out.Write("config_effective.yaml", config.EffectiveYaml());
   if (ins_result) {  // what Wheel-INS made of the raw IMU
-    ins::WriteNavigationCsv(out.Open("ins_navigation.csv"), ins_result->navigation);
+    ins::WriteNavigationCsv(out.Open("ins_navigation.csv"), ins_result->navigation,
+                            ins_options->mounting.wheel_radius_scale_std > 0.0);
     out.Write("ins_dr.bin", common::EncodeDrBinary(dr.rows));
   }
   const double seconds_write = Since(t_write);

@@ -23,6 +23,9 @@ void InsOptions::Validate() const {
         mounting.lever_arm_m.cwiseAbs().maxCoeff(), "each component must be within +-1 m");
   Check(mounting.wheel_radius_m > 0.0 && mounting.wheel_radius_m <= 2.0, "mounting.wheel_radius_m",
         mounting.wheel_radius_m, "must be in (0, 2]");
+  Check(mounting.wheel_radius_scale_std >= 0.0 && mounting.wheel_radius_scale_std <= 0.2,
+        "mounting.wheel_radius_scale_std", mounting.wheel_radius_scale_std,
+        "must be in [0, 0.2] (a fraction of the radius; 0 = no radius-scale state)");
   Check(imu.rate_hz > 0.0 && imu.rate_hz <= 10000.0, "imu.rate_hz", imu.rate_hz,
         "must be in (0, 10000]");
   Check(imu.gyro_arw >= 0.0, "imu.gyro_arw_deg_per_sqrt_h", imu.gyro_arw, "must be >= 0");

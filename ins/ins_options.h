@@ -22,6 +22,9 @@ struct MountingOptions {
   /// The wheel centre in the sensor frame [m] (the lever arm), each |.| <= 1.
   Eigen::Vector3d lever_arm_m = Eigen::Vector3d::Zero();
   double wheel_radius_m = 0.3;  ///< effective rolling radius [m], (0, 2]
+  /// Prior std of the radius scale error k (true radius = wheel_radius_m x (1 + k)) [-], [0, 0.2]:
+  /// > 0 adds it to the filter as a 22nd state (a random constant); 0 = the 21-state filter.
+  double wheel_radius_scale_std = 0.0;
 };
 
 /// The IMU error model as first-order Gauss-Markov processes (SI: rad/s, m/s^2, s).
@@ -49,6 +52,10 @@ struct AlignmentOptions {
   HeadingTrackOptions heading_track;        ///< the position track of `auto` (file empty: none)
   double attitude_std_rad = 0.0017;         ///< initial roll/pitch std [rad], > 0 (0.1 deg)
   double heading_std_rad = 0.0017;          ///< initial heading std [rad], > 0
+  /// The static alignment's roll / pitch take up the horizontal accelerometer bias (tilt error =
+  /// bias / g): with true, the initial covariance says so (attitude and accel bias correlated,
+  /// the tilt variance grown by the bias's); false: independent (attitude_std_rad alone).
+  bool tilt_from_accel_bias = false;
   /// Earth rotation: latitude [rad]; NaN = ignored (simulated data).
   double latitude_rad = std::numeric_limits<double>::quiet_NaN();
   double gravity_mps2 = 9.80665;            ///< local gravity [m/s^2], [9.7, 9.9]

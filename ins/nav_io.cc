@@ -4,11 +4,13 @@
 
 namespace wheelslam::ins {
 
-void WriteNavigationCsv(std::ostream& out, const std::vector<NavRecord>& records) {
+void WriteNavigationCsv(std::ostream& out, const std::vector<NavRecord>& records,
+                        bool radius_columns) {
   common::TextWriter w(out);
   w.Text(
       "time,north,east,down,v_north,v_east,v_down,roll,pitch,heading,distance,std_north,"
-      "std_east,std_down,std_v_north,std_v_east,std_v_down,std_roll,std_heading\n");
+      "std_east,std_down,std_v_north,std_v_east,std_v_down,std_roll,std_heading");
+  w.Text(radius_columns ? ",wheel_radius_scale,std_wheel_radius_scale\n" : "\n");
   for (const NavRecord& r : records) {
     const double values[] = {r.p.x(),     r.p.y(),     r.p.z(),     r.v.x(),      r.v.y(),
                              r.v.z(),     r.roll,      r.pitch,     r.heading,    r.distance,
@@ -19,6 +21,12 @@ void WriteNavigationCsv(std::ostream& out, const std::vector<NavRecord>& records
     for (size_t i = 0; i < sizeof values / sizeof values[0]; ++i) {
       w.Char(',');
       w.Fixed(values[i], precision[i]);
+    }
+    if (radius_columns) {
+      w.Char(',');
+      w.Fixed(r.wheel_radius_scale, 6);
+      w.Char(',');
+      w.Fixed(r.wheel_radius_scale_std, 6);
     }
     w.Char('\n');
   }

@@ -2,7 +2,9 @@
 //   time,north,east,down,v_north,v_east,v_down,roll,pitch,heading,distance,
 //   std_north,std_east,std_down,std_v_north,std_v_east,std_v_down,std_roll,std_heading
 // [s, m, m/s, rad]: the wheel centre in the local NED frame of the start; vehicle roll (FRD,
-// right side down positive), pitch of the velocity, heading from north towards east.
+// right side down positive), pitch of the velocity, heading from north towards east. With
+// radius_columns (the filter has the wheel-radius scale state) two more columns follow:
+// wheel_radius_scale,std_wheel_radius_scale [-].
 #pragma once
 
 #include <ostream>
@@ -12,6 +14,7 @@
 
 namespace wheelslam::ins {
 
-void WriteNavigationCsv(std::ostream& out, const std::vector<NavRecord>& records);
+void WriteNavigationCsv(std::ostream& out, const std::vector<NavRecord>& records,
+                        bool radius_columns = false);
 
 }  // namespace wheelslam::ins

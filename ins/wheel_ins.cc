@@ -13,10 +13,9 @@
 namespace wheelslam::ins {
 namespace {
 
-using Matrix21 = Eigen::Matrix<double, 21, 21>;
-using Matrix3x21 = Eigen::Matrix<double, 3, 21>;
-using Vector21 = Eigen::Matrix<double, 21, 1>;
-enum : int { kP = 0, kV = 3, kPhi = 6, kBg = 9, kBa = 12, kSg = 15, kSa = 18 };
+// kK: the wheel-radius scale error, the 22nd state (only with mounting.wheel_radius_scale_std > 0;
+// without it the filter is the 21-state one, the same code instantiated for N = 21).
+enum : int { kP = 0, kV = 3, kPhi = 6, kBg = 9, kBa = 12, kSg = 15, kSa = 18, kK = 21 };
 
 constexpr double kEarthRate = 7.292115e-5;  // [rad/s]
 
@@ -226,7 +225,13 @@ InsResult RunWheelIns(const ImuData& data, const InsOptions& options) {
 }
 
 namespace {
-InsResult RunFilter(const ImuData& data, const InsOptions& options) {
+template <int N>
+InsResult RunFilterN(const ImuData& data, const InsOptions& options) {
+  static_assert(N == 21 || N == 22, "21 states, or 22 with the wheel-radius scale");
+  constexpr bool kRadius = N == 22;
+  using MatrixN = Eigen::Matrix<double, N, N>;
+  using Matrix3xN = Eigen::Matrix<double, 3, N>;
+  using VectorN = Eigen::Matrix<double, N, 1>;
   const std::vector<ImuSample>& s = data.samples;
   const size_t n = s.size();
   const MountingOptions& mo = options.mounting;
@@ -248,9 +253,9 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
   x.gyro_bias = summary.alignment.gyro_bias;
   x.p = -(x.C_bn * lever);  // the wheel centre starts at the origin
 
-  Matrix21 P = Matrix21::Zero();
+  MatrixN P = MatrixN::Zero();
   const auto set_block = [&P](int i, double std) {
-    P.block<3, 3>(i, i) = std * std * Eigen::Matrix3d::Identity();
+    P.template block<3, 3>(i, i) = std * std * Eigen::Matrix3d::Identity();
   };
   // No initial position uncertainty: the origin is the wheel centre at the start, by definition
   // (a 1 cm std here was half the smaller axis of the position covariance after a 700 m lap of
@@ -272,18 +277,42 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
     const double T_static = std::max(0.0, summary.alignment.duration_s);
     const double var = arw2 > 0.0 ? sb2 * arw2 / (arw2 + sb2 * T_static) : 0.0;
     summary.alignment.gyro_bias_std_radps = std::sqrt(var);
-    P.block<3, 3>(kBg, kBg) = var * Eigen::Matrix3d::Identity();
+    P.template block<3, 3>(kBg, kBg) = var * Eigen::Matrix3d::Identity();
   }
   set_block(kBa, io.accel_bias_std);
+  // The alignment levels the sensor on the mean specific force, so the horizontal part of the
+  // accelerometer bias becomes a tilt error: with C f = -g_n + C b, the estimate takes
+  // phi x (0, 0, -g) = (C b)_horizontal, i.e. phi_N = (C b)_E / g, phi_E = -(C b)_N / g. Once the
+  // wheel turns, the bias is seen (it turns with the sensor, gravity does not) and, correlated,
+  // corrects the tilt with it. Without the correlation, a 10 mg bias prior (the WID configs)
+  // leaves a 0.57 deg tilt error the filter believes to be 0.1 deg: in the vehicle frame it is a
+  // steady g phi along x, which during the first acceleration from standstill is read as a
+  // radius error (simulated: -4.7 % at 20 m against the true -1.5 %).
+  if (options.alignment.tilt_from_accel_bias) {
+    const double g = options.alignment.gravity_mps2;
+    Eigen::Matrix<double, 2, 3> M = Eigen::Matrix<double, 2, 3>::Zero();
+    M(0, 1) = 1.0 / g;
+    M(1, 0) = -1.0 / g;
+    const Eigen::Matrix<double, 2, 3> J = M * x.C_bn;  // d phi_NE / d b_a
+    const double sb2 = io.accel_bias_std * io.accel_bias_std;
+    P.template block<2, 2>(kPhi, kPhi) += sb2 * J * J.transpose();
+    P.template block<2, 3>(kPhi, kBa) = sb2 * J;
+    P.template block<3, 2>(kBa, kPhi) = sb2 * J.transpose();
+  }
   set_block(kSg, io.gyro_scale_std);
   set_block(kSa, io.accel_scale_std);
-  Vector21 q = Vector21::Zero();  // noise densities per second
-  q.segment<3>(kV).setConstant(io.accel_vrw * io.accel_vrw);
-  q.segment<3>(kPhi).setConstant(io.gyro_arw * io.gyro_arw);
-  q.segment<3>(kBg).setConstant(2.0 * io.gyro_bias_std * io.gyro_bias_std / tau);
-  q.segment<3>(kBa).setConstant(2.0 * io.accel_bias_std * io.accel_bias_std / tau);
-  q.segment<3>(kSg).setConstant(2.0 * io.gyro_scale_std * io.gyro_scale_std / tau);
-  q.segment<3>(kSa).setConstant(2.0 * io.accel_scale_std * io.accel_scale_std / tau);
+  // The wheel-radius scale k (true radius = configured x (1 + k)): a random constant (a tyre's
+  // rolling radius changes with pressure, load and wear, slowly against one drive), no process
+  // noise; its prior is the configured std.
+  double radius_scale = 0.0;
+  if constexpr (kRadius) P(kK, kK) = std::pow(mo.wheel_radius_scale_std, 2);
+  VectorN q = VectorN::Zero();  // noise densities per second
+  q.template segment<3>(kV).setConstant(io.accel_vrw * io.accel_vrw);
+  q.template segment<3>(kPhi).setConstant(io.gyro_arw * io.gyro_arw);
+  q.template segment<3>(kBg).setConstant(2.0 * io.gyro_bias_std * io.gyro_bias_std / tau);
+  q.template segment<3>(kBa).setConstant(2.0 * io.accel_bias_std * io.accel_bias_std / tau);
+  q.template segment<3>(kSg).setConstant(2.0 * io.gyro_scale_std * io.gyro_scale_std / tau);
+  q.template segment<3>(kSa).setConstant(2.0 * io.accel_scale_std * io.accel_scale_std / tau);
   const Eigen::Matrix3d R = Eigen::Vector3d(uo.speed_std_mps * uo.speed_std_mps,
                                             uo.nhc_std_mps * uo.nhc_std_mps,
                                             uo.nhc_std_mps * uo.nhc_std_mps)
@@ -333,12 +362,16 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
     const double vh = std::hypot(v_c.x(), v_c.y());
     rec.pitch = vh > 0.1 ? std::atan2(-v_c.z(), vh) : 0.0;
     rec.distance = distance;
-    rec.p_std = P.block<3, 3>(kP, kP).diagonal().cwiseSqrt();
-    rec.v_std = P.block<3, 3>(kV, kV).diagonal().cwiseSqrt();
-    const Eigen::Matrix3d Pphi = P.block<3, 3>(kPhi, kPhi);
+    rec.p_std = P.template block<3, 3>(kP, kP).diagonal().cwiseSqrt();
+    rec.v_std = P.template block<3, 3>(kV, kV).diagonal().cwiseSqrt();
+    const Eigen::Matrix3d Pphi = P.template block<3, 3>(kPhi, kPhi);
     rec.roll_std = std::sqrt(std::max(0.0, ax.x.dot(Pphi * ax.x)));
     rec.heading_std = std::sqrt(std::max(0.0, down.dot(Pphi * down)));
-    rec.p_cov_ne = P.block<2, 2>(kP, kP);
+    rec.p_cov_ne = P.template block<2, 2>(kP, kP);
+    if constexpr (kRadius) {
+      rec.wheel_radius_scale = radius_scale;
+      rec.wheel_radius_scale_std = std::sqrt(std::max(0.0, P(kK, kK)));
+    }
     result.navigation.push_back(rec);
   };
 
@@ -374,11 +407,12 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
     Eigen::Vector3d w_now = c.gyro;
     if (update) {
       // Covariance over the interval: P = Phi (P + Q T/2) Phi^T + Q T/2.
-      Matrix21 Phi = Matrix21::Zero();
-      Phi.block<9, 9>(0, 0) = phi.A;
-      Phi.block<9, 12>(0, 9) = phi.B;
-      Phi.block<12, 12>(9, 9).diagonal().setConstant(phi.d);
-      const Vector21 half_q = 0.5 * phi.elapsed * q;
+      MatrixN Phi = MatrixN::Zero();
+      Phi.template block<9, 9>(0, 0) = phi.A;
+      Phi.template block<9, 12>(0, 9) = phi.B;
+      Phi.template block<12, 12>(9, 9).diagonal().setConstant(phi.d);
+      if constexpr (kRadius) Phi(kK, kK) = 1.0;  // a random constant
+      const VectorN half_q = 0.5 * phi.elapsed * q;
       P.diagonal() += half_q;
       P = (Phi * P * Phi.transpose()).eval();
       P.diagonal() += half_q;
@@ -417,11 +451,14 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
       const Eigen::Vector3d a_n = C * axle;
       const Eigen::Vector3d h_axle = a_n - a_n.z() * down;
       const Eigen::Vector3d g_axle = C.transpose() * h_axle / h_axle.squaredNorm();
-      const Eigen::Vector3d z(r_wheel * g_axle.dot(w_mean), 0.0, 0.0);
+      // The radius in use: the configured one, times (1 + k) with the radius-scale state.
+      const double r_eff = kRadius ? r_wheel * (1.0 + radius_scale) : r_wheel;
+      const double spin = g_axle.dot(w_mean);
+      const Eigen::Vector3d z(r_eff * spin, 0.0, 0.0);
       const Eigen::Vector3d innovation = z - h;
 
-      Matrix3x21 H = Matrix3x21::Zero();
-      H.block<3, 3>(0, kV) = C_nv;
+      Matrix3xN H = Matrix3xN::Zero();
+      H.template block<3, 3>(0, kV) = C_nv;
       // Attitude: y = -C a rotates with phi (dy = phi x y); x = unit(y x down) and z = x x y
       // follow; C (w x l) rotates too.
       const Eigen::Vector3d w_raw = ax.y.cross(down);
@@ -431,33 +468,41 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
       const Eigen::Matrix3d dy_dphi = -Skew(ax.y);                   // dy = phi x y
       const Eigen::Matrix3d dz_dphi = -Skew(ax.y) * dx_dphi + Skew(ax.x) * dy_dphi;
       const Eigen::Matrix3d du_dphi = -Skew(u);                      // du = phi x u
-      H.block<1, 3>(0, kPhi) = v_c.transpose() * dx_dphi + ax.x.transpose() * du_dphi;
-      H.block<1, 3>(1, kPhi) = v_c.transpose() * dy_dphi + ax.y.transpose() * du_dphi;
-      H.block<1, 3>(2, kPhi) = v_c.transpose() * dz_dphi + ax.z.transpose() * du_dphi;
+      H.template block<1, 3>(0, kPhi) = v_c.transpose() * dx_dphi + ax.x.transpose() * du_dphi;
+      H.template block<1, 3>(1, kPhi) = v_c.transpose() * dy_dphi + ax.y.transpose() * du_dphi;
+      H.template block<1, 3>(2, kPhi) = v_c.transpose() * dz_dphi + ax.z.transpose() * du_dphi;
       // Gyro errors: w = raw - bg - sg .* raw enters u (du/dbg = C [l x]) and the measured speed.
       const Eigen::Matrix3d du_dbg = C * Skew(lever);
-      H.block<3, 3>(0, kBg) = C_nv * du_dbg;
-      H.block<3, 3>(0, kSg) = C_nv * du_dbg * raw_c.asDiagonal();
-      H.block<1, 3>(0, kBg) += r_wheel * g_axle.transpose();
-      H.block<1, 3>(0, kSg) += r_wheel * g_axle.cwiseProduct(raw_mean).transpose();
+      H.template block<3, 3>(0, kBg) = C_nv * du_dbg;
+      H.template block<3, 3>(0, kSg) = C_nv * du_dbg * raw_c.asDiagonal();
+      H.template block<1, 3>(0, kBg) += r_eff * g_axle.transpose();
+      H.template block<1, 3>(0, kSg) += r_eff * g_axle.cwiseProduct(raw_mean).transpose();
+      // The radius scale enters the measured speed only: z = r (1 + k) spin, so H = -r spin.
+      // It is told apart from the axle gyro's scale factor (which scales the speed the same
+      // way) because that one also turns the wheel angle the INS integrates, which gravity in
+      // the rotating accelerometers shows; and the INS's own velocity change (accelerometers
+      // whose biases the rotation averages out) is compared with r (1 + k) spin whenever the
+      // speed changes.
+      if constexpr (kRadius) H(0, kK) = -r_wheel * spin;
 
-      const Eigen::Matrix<double, 21, 3> PHt = P * H.transpose();
+      const Eigen::Matrix<double, N, 3> PHt = P * H.transpose();
       const Eigen::Matrix3d S = H * PHt + R;
       const Eigen::Matrix3d S_inv = S.inverse();
-      const Eigen::Matrix<double, 21, 3> K = PHt * S_inv;
-      const Vector21 dx = K * innovation;
+      const Eigen::Matrix<double, N, 3> K = PHt * S_inv;
+      const VectorN dx = K * innovation;
       nis_sum += innovation.dot(S_inv * innovation);
-      const Matrix21 IKH = Matrix21::Identity() - K * H;
+      const MatrixN IKH = MatrixN::Identity() - K * H;
       P = (IKH * P * IKH.transpose() + K * R * K.transpose()).eval();
       P = (0.5 * (P + P.transpose())).eval();
 
-      x.p += dx.segment<3>(kP);
-      x.v += dx.segment<3>(kV);
-      x.C_bn = ExpSO3(dx.segment<3>(kPhi)) * x.C_bn;
-      x.gyro_bias += dx.segment<3>(kBg);
-      x.accel_bias += dx.segment<3>(kBa);
-      x.gyro_scale += dx.segment<3>(kSg);
-      x.accel_scale += dx.segment<3>(kSa);
+      x.p += dx.template segment<3>(kP);
+      x.v += dx.template segment<3>(kV);
+      x.C_bn = ExpSO3(dx.template segment<3>(kPhi)) * x.C_bn;
+      x.gyro_bias += dx.template segment<3>(kBg);
+      x.accel_bias += dx.template segment<3>(kBa);
+      x.gyro_scale += dx.template segment<3>(kSg);
+      x.accel_scale += dx.template segment<3>(kSa);
+      if constexpr (kRadius) radius_scale += dx(kK);
       ++summary.updates;
     }
     record(k, w_now, update);
@@ -467,7 +512,17 @@ InsResult RunFilter(const ImuData& data, const InsOptions& options) {
   summary.distance_m = distance;
   summary.mean_nis = summary.updates > 0 ? nis_sum / static_cast<double>(summary.updates) : 0.0;
   summary.final_state = x;
+  summary.gyro_scale_std = P.template block<3, 3>(kSg, kSg).diagonal().cwiseSqrt();
+  if constexpr (kRadius) {
+    summary.wheel_radius_scale = radius_scale;
+    summary.wheel_radius_scale_std = std::sqrt(std::max(0.0, P(kK, kK)));
+  }
   return result;
+}
+
+InsResult RunFilter(const ImuData& data, const InsOptions& options) {
+  return options.mounting.wheel_radius_scale_std > 0.0 ? RunFilterN<22>(data, options)
+                                                       : RunFilterN<21>(data, options);
 }
 }  // namespace
 

@@ -1,5 +1,6 @@
 // Wheel-INS (paper Sec. III-A; Niu et al., "Wheel-INS", IEEE Sensors J. 2021): a wheel-mounted
-// IMU mechanized as an INS, corrected by an error-state EKF with 21 states
+// IMU mechanized as an INS, corrected by an error-state EKF with 21 states (22 with the optional
+// wheel-radius scale, mounting.wheel_radius_scale_std)
 //   [dp, dv, phi, gyro bias, accel bias, gyro scale, accel scale]   (3 each, NED / sensor frame)
 // where the truth is C_bn = (I + [phi x]) C_bn_est, and the sensor errors are first-order
 // Gauss-Markov processes. Updates every update.interval_s: the velocity of the wheel centre in
@@ -61,6 +62,8 @@ struct NavRecord {
   Eigen::Vector3d p_std = Eigen::Vector3d::Zero(), v_std = Eigen::Vector3d::Zero();
   double roll_std = 0.0, heading_std = 0.0;
   Eigen::Matrix2d p_cov_ne = Eigen::Matrix2d::Zero();  ///< north/east covariance [m^2]
+  /// The wheel-radius scale estimate and its std [-] (0 without the radius-scale state).
+  double wheel_radius_scale = 0.0, wheel_radius_scale_std = 0.0;
 };
 
 /// Per-sample track for the DR resampling.
@@ -77,6 +80,10 @@ struct InsSummary {
   double max_speed_mps = 0.0;
   double mean_nis = 0.0;  ///< mean normalised innovation squared of the 3-row updates (3 ideal)
   NavState final_state;
+  /// The final wheel-radius scale estimate k (radius = wheel_radius_m x (1 + k)) and its std [-];
+  /// both 0 without the radius-scale state.
+  double wheel_radius_scale = 0.0, wheel_radius_scale_std = 0.0;
+  Eigen::Vector3d gyro_scale_std = Eigen::Vector3d::Zero();  ///< final std of the gyro scales [-]
 };
 
 struct InsResult {

@@ -26,6 +26,8 @@ def main() -> int:
     parser.add_argument("--exe", default=str(ROOT / "build" / "wheelslam"))
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--laps", type=int, default=5, help="campus laps (5: about one hour)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="an ins config override, e.g. ins.mounting.wheel_radius_scale_std=0.02")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="wheelslam_ins_bench_") as tmp:
         sim = Path(tmp) / "sim"
@@ -39,13 +41,14 @@ def main() -> int:
             start = time.perf_counter()
             subprocess.run([args.exe, "ins", "--config", str(sim / "ins.yaml"), "--imu",
                             str(sim / "imu.bin"), "--output", str(Path(tmp) / f"ins{i}"),
-                            "--quiet"], check=True)
+                            "--quiet"] + [x for kv in args.set for x in ("--set", kv)], check=True)
             walls.append(time.perf_counter() - start)
     median = statistics.median(walls)
     per_hour = median / hours
     print("| case | samples | hours | median [s] | best [s] | per hour of data [s] | target |")
     print("|---|---:|---:|---:|---:|---:|---|")
-    print(f"| ins, campus x{args.laps} | {samples} | {hours:.2f} | {median:.3f} | {min(walls):.3f} "
+    case = f"ins, campus x{args.laps}" + "".join(f", {kv}" for kv in args.set)
+    print(f"| {case} | {samples} | {hours:.2f} | {median:.3f} | {min(walls):.3f} "
           f"| {per_hour:.3f} | <= {TARGET_S} s per hour: {'met' if per_hour <= TARGET_S else 'MISSED'} |")
     return 0
 

@@ -33,6 +33,10 @@ ins:
     # same on trials 02, 04 and 08 to 1-2 mm. The component along the axle does not matter.
     lever_arm_m: [-0.0045, 0.0077, 0.0]
     wheel_radius_m: 0.29          # effective rolling radius (WID README)
+    # The wheel-radius scale state: off (0). With a prior std (e.g. 0.02) the filter estimates
+    # the radius error from the IMU; on these 530 m trials its std stays 0.7-1.0 % and not all
+    # six runs improve (ins/README.md, "The wheel-radius scale state"; scripts/wid_radius_scale.sh).
+    wheel_radius_scale_std: 0.0
   imu:
     rate_hz: 120
     gyro_arw_deg_per_sqrt_h: 0.42        # Xsens DOT: 0.007 deg/s/sqrt(Hz)
@@ -46,6 +50,9 @@ ins:
     static_duration_s: auto       # 10-21 s standing still at the start of each trial
     min_static_s: 5.0
     initial_heading_deg: 0.0
+    # true: the initial tilt correlated with the accelerometer bias (10 mg here, 0.57 deg of tilt
+    # at the static start); needed with the radius-scale state, neutral without it (ins/README.md).
+    tilt_from_accel_bias: false
     latitude_deg: 32.77           # Haifa area (GNSS.csv)
     gravity_mps2: 9.7935
   update:

@@ -93,7 +93,9 @@ TEST(ProvenanceTest, SummaryHasCommandLineTimeAndInputChecksum) {
       << p.at("utc_time");
   EXPECT_FALSE(p.at("libraries").at("ceres").get<std::string>().empty());
   EXPECT_EQ(p.at("version"), summary.at("version"));
-  if (!GitHead().empty()) EXPECT_TRUE(IsHeadOrAncestor(p.at("git_commit").get<std::string>()));
+  if (!GitHead().empty()) {
+    EXPECT_TRUE(IsHeadOrAncestor(p.at("git_commit").get<std::string>()));
+  }
   fs::remove_all(dir);
 }
 

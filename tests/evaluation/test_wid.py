@@ -9,7 +9,9 @@ directions; only trial 02 IMU3 is above the issue's 1.0 % goal, by 0.02), so a r
 the clock offset within the README's 0-8 s with a speed correlation >= 0.98, travelled distance
 within 4 % of the GNSS path, SE(2)-aligned final error <= 1.2 % and the raw figure with the fitted
 initial heading <= 2.5 %; trial 02 IMU1 within the goal with its measured axle and 1.6 % with the
-nominal -z.
+nominal -z. With the wheel radius calibrated leave-one-out (each trial with 0.29 m x the mean
+similarity scale of the other two trials' nominal runs, so no trial uses its own GNSS track;
+measured 2026-12-19: 0.06-0.57 %), all six within the issue's 1.0 %.
 """
 
 import math
@@ -110,19 +112,50 @@ class WidTrialsTest(unittest.TestCase):
         if not os.path.exists(support.EXE):
             self.skipTest(f"{support.EXE} is absent: build wheelslam first")
 
+    # The shipped configs' results per (trial, IMU), shared by the tests that start from them.
+    _nominal = {}
+
+    def nominal(self, trial, imu):
+        """run_ins with the shipped config alone, once per trial and IMU for the whole class."""
+        if (trial, imu) not in WidTrialsTest._nominal:
+            WidTrialsTest._nominal[(trial, imu)] = self.run_ins(trial, imu)
+        return WidTrialsTest._nominal[(trial, imu)]
+
+    def run_ins(self, trial, imu, extra=()):
+        """`wheelslam ins` with the shipped config on one trial; its wid_evaluate figures."""
+        with tempfile.TemporaryDirectory() as tmp:
+            config = os.path.join(support.SOURCE_DIR, "config", "ins", f"wid_{imu.lower()}.yaml")
+            out = os.path.join(tmp, "ins")
+            done = subprocess.run(
+                [support.EXE, "ins", "--config", config, "--imu",
+                 os.path.join(self.wid, trial, f"{imu}.csv"), "--output", out, "--quiet"] +
+                list(extra), capture_output=True, text=True)
+            self.assertEqual(done.returncode, 0, done.stderr)
+            return wid_evaluate.evaluate(os.path.join(self.wid, trial, "GNSS.csv"), out)
+
+    def test_radius_calibrated_on_the_other_trials(self):
+        # The README's nominal 0.29 m leaves trial 02 IMU3 at 1.02 %; the effective rolling
+        # radius is 1.5-2 % smaller. Calibrated on the other two trials of the same wheel, every
+        # trial is within the issue's 1.0 % after the SE(2) fit, and the raw figure with the
+        # fitted heading improves on the nominal one's bound.
+        scale = {(t, imu): self.nominal(t, imu)["similarity_scale"]
+                 for t in TRIALS for imu in ("IMU1", "IMU3")}
+        for trial in TRIALS:
+            for imu in ("IMU1", "IMU3"):
+                with self.subTest(trial=trial, imu=imu):
+                    others = [scale[(t, imu)] for t in TRIALS if t != trial]
+                    radius = 0.29 * sum(others) / len(others)
+                    self.assertLess(radius, 0.29)
+                    r = self.run_ins(trial, imu,
+                                     ["--set", f"ins.mounting.wheel_radius_m={radius:.5f}"])
+                    self.assertLessEqual(r["aligned_final_error_percent"], 1.0)
+                    self.assertLessEqual(r["raw_final_error_percent"], 1.5)
+
     def test_trials_within_the_measured_accuracy(self):
         for trial in TRIALS:
             for imu in ("IMU1", "IMU3"):
-                with self.subTest(trial=trial, imu=imu), tempfile.TemporaryDirectory() as tmp:
-                    config = os.path.join(support.SOURCE_DIR, "config", "ins",
-                                          f"wid_{imu.lower()}.yaml")
-                    out = os.path.join(tmp, "ins")
-                    done = subprocess.run(
-                        [support.EXE, "ins", "--config", config, "--imu",
-                         os.path.join(self.wid, trial, f"{imu}.csv"), "--output", out,
-                         "--quiet"], capture_output=True, text=True)
-                    self.assertEqual(done.returncode, 0, done.stderr)
-                    r = wid_evaluate.evaluate(os.path.join(self.wid, trial, "GNSS.csv"), out)
+                with self.subTest(trial=trial, imu=imu):
+                    r = self.nominal(trial, imu)
                     self.assertGreaterEqual(r["speed_correlation"], 0.98)
                     self.assertGreater(r["clock_offset_s"], -0.5)
                     self.assertLess(r["clock_offset_s"], 8.0)

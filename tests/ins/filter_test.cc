@@ -115,82 +115,6 @@ TEST(WheelInsFilter, StartsWithTheAlignmentsUncertainty) {
   EXPECT_EQ(last_static->p_cov_ne.norm(), 0.0);
 }
 
-// The measurement behind the README's "EKF consistency" figures, not run by default:
-//   NEES_SEEDS=48 NEES_SPEED=0.002 build/tests/ins/ins_test --gtest_also_run_disabled_tests \
-//     --gtest_filter='*NeesByAxis*'
-// The horizontal NEES split along the eigenvectors of the position covariance (each axis
-// averages 1 when consistent) and the heading's NEES, per seed and in the mean.
-TEST(WheelInsFilter, DISABLED_NeesByAxis) {
-  const auto env = [](const char* name, double fallback) {
-    const char* v = std::getenv(name);
-    return v != nullptr ? std::atof(v) : fallback;
-  };
-  const int seeds = static_cast<int>(env("NEES_SEEDS", 12));
-  const double speed_std = env("NEES_SPEED", 0.002);
-  double all = 0.0, minor = 0.0, major = 0.0, heading = 0.0;
-  for (int seed = 1; seed <= seeds; ++seed) {
-    simulation::Scenario sc = testing::LoadScenario(
-        "default", {"plan.laps=1", "simulation.seed=" + std::to_string(seed)});
-    simulation::ImuSynthesisOptions imu;
-    if (const char* only = std::getenv("NEES_ONLY")) {  // e.g. "gyro_scale,accel_bias"
-      const std::string list = only;
-      const simulation::ImuSynthesisOptions full;
-      imu = testing::CleanImu();
-      const auto has = [&list](const char* k) { return list.find(k) != std::string::npos; };
-      if (has("gyro_scale")) imu.gyro_scale_ppm = full.gyro_scale_ppm;
-      if (has("accel_scale")) imu.accel_scale_ppm = full.accel_scale_ppm;
-      if (has("gyro_bias")) imu.gyro_bias_deg_per_h = full.gyro_bias_deg_per_h;
-      if (has("accel_bias")) imu.accel_bias_mgal = full.accel_bias_mgal;
-      if (has("arw")) imu.gyro_arw_deg_per_sqrt_h = full.gyro_arw_deg_per_sqrt_h;
-      if (has("vrw")) imu.accel_vrw_mps_per_sqrt_h = full.accel_vrw_mps_per_sqrt_h;
-    }
-    const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
-    InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
-    options.update.speed_std_mps = options.update.nhc_std_mps = speed_std;
-    if (env("NEES_TAU_H", 0) > 0) options.imu.correlation_time_s = env("NEES_TAU_H", 0) * 3600.0;
-    const InsResult result = RunWheelIns(testing::AsData(sim), options);
-    const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
-    double a = 0.0, b = 0.0, c = 0.0, h = 0.0;
-    int n = 0;
-    for (const NavRecord& r : result.navigation) {
-      const long k = std::lround((r.time - t0) / T);
-      if (k < 0 || k >= static_cast<long>(sim.truth.size()) || r.time - t0 < 20.0) continue;
-      const simulation::ImuTruth& t = sim.truth[k];
-      const Eigen::Vector2d e(r.p.x() - t.north, r.p.y() - t.east);
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(r.p_cov_ne);
-      a += std::pow(es.eigenvectors().col(0).dot(e), 2) / es.eigenvalues()[0];
-      b += std::pow(es.eigenvectors().col(1).dot(e), 2) / es.eigenvalues()[1];
-      c += e.dot(r.p_cov_ne.ldlt().solve(e));
-      h += std::pow(common::WrapAngle(r.heading - t.heading) / r.heading_std, 2);
-      ++n;
-    }
-    std::printf("seed %2d: NEES %.3f (minor axis %.3f, major %.3f), heading %.3f\n", seed, c / n,
-                a / n, b / n, h / n);
-    if (env("NEES_VERBOSE", 0) != 0) {
-      common::Rng scale_rng(common::HashCombine(sc.seed, 44));
-      Eigen::Vector3d sg;
-      for (int i = 0; i < 3; ++i) {
-        sg[i] = imu.gyro_scale_ppm * scale_rng.Normal();
-        scale_rng.Normal();
-      }
-      const NavRecord& last = result.navigation.back();
-      const simulation::ImuTruth& tl = sim.truth[std::lround((last.time - t0) / T)];
-      std::printf("  final heading err %.4f std %.4f deg; sg true %.0f %.0f %.0f est %.0f %.0f %.0f ppm\n",
-                  common::RadToDeg(common::WrapAngle(last.heading - tl.heading)),
-                  common::RadToDeg(last.heading_std), sg.x(), sg.y(), sg.z(),
-                  1e6 * result.summary.final_state.gyro_scale.x(),
-                  1e6 * result.summary.final_state.gyro_scale.y(),
-                  1e6 * result.summary.final_state.gyro_scale.z());
-    }
-    all += c / n;
-    minor += a / n;
-    major += b / n;
-    heading += h / n;
-  }
-  std::printf("mean of %d seeds: NEES %.3f (minor axis %.3f, major %.3f), heading %.3f\n", seeds,
-              all / seeds, minor / seeds, major / seeds, heading / seeds);
-}
-
 // The wheel speed enters without lag: while the vehicle speeds up and slows down at up to
 // 1-1.5 m/s^2 (the default scenario's limits), the filter's speed follows the true speed to
 // millimetres per second; a 0.1 s trailing mean (50 ms late) would be 50-75 mm/s off.
@@ -219,6 +143,17 @@ TEST(WheelInsFilter, WheelSpeedHasNoLag) {
   EXPECT_LT(worst, 0.0015);
 }
 
+// Max horizontal error over the run / distance driven, against the simulator's truth.
+double MaxDrift(const InsResult& result, const simulation::ImuSynthesisResult& sim, double rate) {
+  const double t0 = sim.truth.front().time, T = 1.0 / rate;
+  double worst = 0.0;
+  for (const NavRecord& r : result.navigation) {
+    const long k = std::lround((r.time - t0) / T);
+    if (k < 0 || k >= static_cast<long>(sim.truth.size())) continue;
+    worst = std::max(worst, std::hypot(r.p.x() - sim.truth[k].north, r.p.y() - sim.truth[k].east));
+  }
+  return worst / sim.truth.back().distance;
+}
 
 // A sensor tilted on the wheel (its z axis 1.4 deg off the axle, as IMU1 of the WID trials):
 // the gyro's x axis reads 2.4 % of the spin, constant. Told the axle is exactly +z, the filter
@@ -232,15 +167,7 @@ TEST(WheelInsFilter, TiltedSensorNeedsItsMeasuredAxle) {
   imu.axle_axis = Eigen::Vector3d(0.024, -0.0025, 1.0).normalized();
   const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
   const auto drift = [&](const InsOptions& options) {
-    const InsResult result = RunWheelIns(testing::AsData(sim), options);
-    const double t0 = sim.truth.front().time, T = 1.0 / imu.rate_hz;
-    double worst = 0.0;
-    for (const NavRecord& r : result.navigation) {
-      const long k = std::lround((r.time - t0) / T);
-      if (k < 0 || k >= static_cast<long>(sim.truth.size())) continue;
-      worst = std::max(worst, std::hypot(r.p.x() - sim.truth[k].north, r.p.y() - sim.truth[k].east));
-    }
-    return worst / sim.truth.back().distance;
+    return MaxDrift(RunWheelIns(testing::AsData(sim), options), sim, imu.rate_hz);
   };
   const InsOptions measured = testing::OptionsFor(sc, imu, sim.truth.front().heading);
   ASSERT_LT((measured.mounting.axle_axis - imu.axle_axis).norm(), 1e-12);  // written as a list
@@ -346,6 +273,105 @@ TEST(WheelInsFilter, AutoHeadingFromATrackMatchesTheTruth) {
     EXPECT_LT(std::abs(common::RadToDeg(err)), 0.1);
     EXPECT_EQ(result.summary.alignment.heading_source, "heading_track " + path);
   }
+}
+
+// The wheel-radius scale state (mounting.wheel_radius_scale_std): the filter is told a radius
+// 1.5 % too large (the nominal radius of the WID trials is 1.3-1.7 % too large on two of them).
+// The axle gyro's scale factor cannot take the error up: it also turns the wheel angle the INS
+// integrates, which gravity in the rotating accelerometers shows; the radius scale is seen
+// where the speed changes (the INS's velocity change against r (1 + k) spin). Default scenario,
+// one lap (700 m), the default IMU errors, seed 1. Measured: without the state 0.73 % drift;
+// with it k = -1.53 +- 0.26 % (true -1.478 %), within 0.3 % of the truth from 9 m on, and
+// 0.10 % drift (ins/README.md).
+TEST(WheelInsFilter, RadiusScaleStateRecoversAWrongRadius) {
+  simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
+  const simulation::ImuSynthesisOptions imu;  // default noise
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+  InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  const double r_true = options.mounting.wheel_radius_m;
+  options.mounting.wheel_radius_m = 1.015 * r_true;
+  const double k_true = r_true / options.mounting.wheel_radius_m - 1.0;  // -1.478 %
+  const InsResult off = RunWheelIns(testing::AsData(sim), options);
+  options.mounting.wheel_radius_scale_std = 0.02;
+  const InsResult on = RunWheelIns(testing::AsData(sim), options);
+  const double k = on.summary.wheel_radius_scale, k_std = on.summary.wheel_radius_scale_std;
+  const double d_off = MaxDrift(off, sim, imu.rate_hz), d_on = MaxDrift(on, sim, imu.rate_hz);
+  // How far it takes: the first record within 0.3 % of the truth and staying there.
+  double settled_m = 0.0;
+  for (const NavRecord& r : on.navigation) {
+    if (std::abs(r.wheel_radius_scale - k_true) > 0.003) settled_m = r.distance;
+  }
+  RecordProperty("radius_scale_percent", std::to_string(100.0 * k));
+  RecordProperty("radius_scale_std_percent", std::to_string(100.0 * k_std));
+  RecordProperty("settled_within_0.3_percent_after_m", std::to_string(settled_m));
+  RecordProperty("drift_without_percent", std::to_string(100.0 * d_off));
+  RecordProperty("drift_with_percent", std::to_string(100.0 * d_on));
+  EXPECT_EQ(off.summary.wheel_radius_scale, 0.0);
+  EXPECT_EQ(off.summary.wheel_radius_scale_std, 0.0);
+  EXPECT_LT(std::abs(k - k_true), 3.0 * k_std);
+  EXPECT_LT(std::abs(k - k_true), 0.003);
+  EXPECT_LT(k_std, 0.005);  // from the 2 % prior
+  EXPECT_LT(settled_m, 100.0);
+  EXPECT_GT(d_off, 0.002);
+  EXPECT_LT(d_on, 0.5 * d_off);
+  EXPECT_LT(d_on, 0.0015);
+}
+
+// With a prior std near zero the 22-state filter is the 21-state one (the extra state is the
+// only difference between the two instantiations); with 0 the state is absent.
+TEST(WheelInsFilter, RadiusScaleStateWithNoPriorIsThe21StateFilter) {
+  simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
+  const simulation::ImuSynthesisOptions imu;
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+  InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  const InsResult a = RunWheelIns(testing::AsData(sim), options);
+  options.mounting.wheel_radius_scale_std = 1e-12;
+  const InsResult b = RunWheelIns(testing::AsData(sim), options);
+  ASSERT_EQ(a.navigation.size(), b.navigation.size());
+  double worst = 0.0;
+  for (size_t i = 0; i < a.navigation.size(); ++i) {
+    worst = std::max(worst, (a.navigation[i].p - b.navigation[i].p).norm());
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_GT(b.summary.wheel_radius_scale_std, 0.0);
+  EXPECT_EQ(a.summary.wheel_radius_scale_std, 0.0);
+}
+
+// A poor accelerometer (10 mg bias prior, as the WID configs): the static alignment levels the
+// sensor on the biased specific force, a tilt error of up to bias / g = 0.57 deg which the
+// initial covariance (attitude_std 0.1 deg, uncorrelated) does not admit. In the vehicle frame
+// it is a steady g phi along x, and during the first acceleration from standstill the radius
+// state reads it as a radius error. alignment.tilt_from_accel_bias correlates the tilt with the
+// bias as the alignment made them. Measured (default scenario, one lap, seed 1, radius 1.5 % too
+// large): radius scale error at 50 m 4.57 % uncorrelated, 0.54 % correlated; at the end 0.03 %
+// correlated (ins/README.md).
+TEST(WheelInsFilter, TiltFromAccelBiasKeepsTheFirstAccelerationFromTheRadius) {
+  simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
+  simulation::ImuSynthesisOptions imu;
+  imu.accel_bias_mgal = 10000.0;
+  const simulation::ImuSynthesisResult sim = simulation::SynthesizeImu(sc, imu, 1);
+  InsOptions options = testing::OptionsFor(sc, imu, sim.truth.front().heading);
+  const double r_true = options.mounting.wheel_radius_m;
+  options.mounting.wheel_radius_m = 1.015 * r_true;
+  options.mounting.wheel_radius_scale_std = 0.02;
+  const double k_true = r_true / options.mounting.wheel_radius_m - 1.0;
+  const auto error_at = [&](const InsResult& r, double distance) {
+    for (const NavRecord& n : r.navigation) {
+      if (n.distance >= distance) return std::abs(n.wheel_radius_scale - k_true);
+    }
+    return 1.0;
+  };
+  const InsResult plain = RunWheelIns(testing::AsData(sim), options);
+  options.alignment.tilt_from_accel_bias = true;
+  const InsResult correlated = RunWheelIns(testing::AsData(sim), options);
+  const double e_plain = error_at(plain, 50.0), e_corr = error_at(correlated, 50.0);
+  RecordProperty("radius_error_at_50m_uncorrelated_percent", std::to_string(100.0 * e_plain));
+  RecordProperty("radius_error_at_50m_correlated_percent", std::to_string(100.0 * e_corr));
+  RecordProperty("final_radius_error_correlated_percent",
+                 std::to_string(100.0 * std::abs(correlated.summary.wheel_radius_scale - k_true)));
+  EXPECT_LT(e_corr, 0.5 * e_plain);
+  EXPECT_LT(std::abs(correlated.summary.wheel_radius_scale - k_true),
+            3.0 * correlated.summary.wheel_radius_scale_std);
 }
 }  // namespace
 }  // namespace wheelslam::ins

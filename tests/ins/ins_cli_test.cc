@@ -78,6 +78,31 @@ TEST_F(InsCliTest, WritesItsFilesAndTheEffectiveConfigReproducesThem) {
   EXPECT_EQ(Slurp(a / "navigation.csv"), Slurp(b / "navigation.csv"));
 }
 
+// The wheel-radius scale state: off (the default) navigation.csv has its 19 columns and
+// summary.json a zero radius scale; on, two more columns and the estimate with its std.
+TEST_F(InsCliTest, RadiusScaleStateAddsTwoColumnsAndItsEstimate) {
+  const fs::path off = dir_ / "off", on = dir_ / "on";
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + off.string()), 0);
+  ASSERT_EQ(Run("--config " + Config() + " --imu " + Imu() + " --output " + on.string() +
+                " --set ins.mounting.wheel_radius_scale_std=0.02"),
+            0);
+  const auto header = [](const fs::path& p) {
+    const std::string text = Slurp(p);
+    return text.substr(0, text.find('\n'));
+  };
+  const std::string h_off = header(off / "navigation.csv"), h_on = header(on / "navigation.csv");
+  EXPECT_EQ(h_off.find("wheel_radius_scale"), std::string::npos) << h_off;
+  EXPECT_EQ(h_on, h_off + ",wheel_radius_scale,std_wheel_radius_scale");
+  EXPECT_NE(Slurp(off / "summary.json").find("\"wheel_radius_scale_std\": 0.0"),
+            std::string::npos);
+  const std::string summary_on = Slurp(on / "summary.json");
+  const size_t at = summary_on.find("\"wheel_radius_scale_std\": ");
+  ASSERT_NE(at, std::string::npos);
+  const double std_on = std::atof(summary_on.c_str() + at + 26);
+  EXPECT_GT(std_on, 0.0);
+  EXPECT_LT(std_on, 0.02);  // the data did inform it
+}
+
 TEST_F(InsCliTest, BadDataExitsThreeWithOneLineAndNoOutput) {
   const fs::path out = dir_ / "out";
   std::string err;
@@ -108,6 +133,10 @@ TEST_F(InsCliTest, BadConfigExitsTwoNamingTheKey) {
       {"--set 'ins.mounting.axle_axis=[0, 0, 0]'", "ins.mounting.axle_axis"},
       {"--set 'ins.mounting.axle_axis=[0.02, 1]'", "ins.mounting.axle_axis"},
       {"--set ins.mounting.wheel_radius_m=-1", "ins.mounting.wheel_radius_m"},
+      {"--set ins.mounting.wheel_radius_scale_std=-0.01", "ins.mounting.wheel_radius_scale_std"},
+      {"--set ins.mounting.wheel_radius_scale_std=0.5", "ins.mounting.wheel_radius_scale_std"},
+      {"--set ins.mounting.wheel_radius_scale_std=big", "ins.mounting.wheel_radius_scale_std"},
+      {"--set ins.alignment.tilt_from_accel_bias=maybe", "ins.alignment.tilt_from_accel_bias"},
       {"--set ins.update.speed_std_mps=0", "ins.update.speed_std_mps"},
       {"--set ins.imu_file.gyro_unit=rpm", "ins.imu_file.gyro_unit"},
       {"--set ins.no_such_key=1", "ins.no_such_key"},
