@@ -138,8 +138,10 @@ def smoothing_checks(gt_path: str, run_dir: str, truth: wio.Trajectory,
     if "smoothed" not in trajectories or truth.row is None:
         return out
     try:
-        floor, _ = oracle.oracle_trajectory(run_dir, gt_path)
+        floor, info = oracle.oracle_trajectory(run_dir, gt_path)
         out["oracle"] = metrics.trajectory_metrics(floor, truth)
+        out["oracle"]["converged"] = info["converged"]
+        out["oracle"]["iterations"] = info["iterations"]
     except wio.DataFileError as error:
         # Not the simulator's own rows (e.g. a DR file made by `wheelslam ins`): the checks
         # that pair rows with the truth do not apply.
@@ -302,7 +304,9 @@ def markdown_tables(result: Dict[str, object]) -> str:
         checks.append(f"oracle floor (the run's own constraints with true relative poses): "
                       f"{_fmt(trajectories['oracle']['position_rmse_m'])} m; smoothed / oracle "
                       + _fmt(trajectories.get("smoothed", {}).get("position_rmse_m", math.nan) /
-                             max(trajectories["oracle"]["position_rmse_m"], 1e-9)))
+                             max(trajectories["oracle"]["position_rmse_m"], 1e-9))
+                      + ("" if trajectories["oracle"].get("converged", True) else
+                         " (the oracle's solve did NOT converge: not a floor)"))
     if "row_checks_skipped" in result:
         checks.append("oracle, loop residuals and first lap not computed: "
                       + str(result["row_checks_skipped"]))

@@ -12,9 +12,10 @@ back-end. The gap between the smoothed output and the oracle is what the estimat
 relative poses lose against the truth; the gap between the oracle and zero is what the closures
 themselves (where, how many, how much weight) and the odometry allow.
 
-The solver is an independent Gauss-Newton / Levenberg-Marquardt over SE(2) with a sparse
-Cholesky-free direct solve (scipy.sparse.linalg.spsolve), not the Ceres back-end, so the floor is
-not tied to the back-end's code.
+The solver is an independent Levenberg-Marquardt over SE(2) with a sparse direct solve
+(scipy.sparse.linalg.spsolve), started from the linear approximation of the minimum (headings,
+then positions; LAGO), not the Ceres back-end, so the floor is not tied to the back-end's code.
+It reports whether it converged.
 
 Usage: oracle.py --gt GT.csv --run RUN_DIR [--output FILE.csv] [--json FILE]
 Prints the oracle's horizontal and heading RMSE beside the run's own trajectories. Exit codes:
@@ -91,10 +92,91 @@ def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.column_stack([c * dn + s * de, -s * dn + c * de, wio.wrap_angle(b[:, 2] - a[:, 2])])
 
 
+def linear_initialization(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.ndarray,
+                          measurements: np.ndarray, sqrt_information: np.ndarray,
+                          max_rounds: int = 10) -> np.ndarray:
+    """The linear approximation of the graph's minimum, node 0 held (after LAGO: Carlone et al.,
+    IJRR 2014): headings first, each relative heading unwrapped by 2 pi k, k chosen against the
+    current headings (the guess's unwrapped turning first, then the solved headings until no k
+    changes); then positions given the headings, each edge's translation information rotated by
+    the solved heading of its first node. The heading-translation correlation is dropped.
+
+    Why: from a guess whose heading has drifted by tens of degrees (32 campus laps: DR 366 m)
+    Gauss-Newton on SE(2) goes to another minimum or stops far from one; the positions given
+    the headings are linear, so the non-linear solve then starts next to the minimum.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import spsolve
+
+    n = initial.shape[0]
+    a, b = edges_from, edges_to
+    m = a.size
+    # Marginal covariance of each edge (heading std, translation block).
+    information = np.einsum("kji,kjl->kil", sqrt_information, sqrt_information)
+    covariance = np.linalg.inv(information)
+    heading_weight = 1.0 / covariance[:, 2, 2]
+    # Unwrapped headings of the guess along the chain of consecutive nodes (odometry edges).
+    theta = initial[0, 2] + np.concatenate(
+        [[0.0], np.cumsum(wio.wrap_angle(np.diff(initial[:, 2])))])
+    free = np.arange(1, n)
+    index = np.full(n, -1)
+    index[free] = np.arange(n - 1)
+
+    def solve(rows_a, rows_b, blocks, rhs, width):
+        """Weighted linear least squares x_b - x_a = rhs (x of node 0 held at zero offset)."""
+        entries_r, entries_c, entries_v = [], [], []
+        for nodes, sign in ((rows_a, -1.0), (rows_b, 1.0)):
+            keep = index[nodes] >= 0
+            for i in range(width):
+                for j in range(width):
+                    entries_r.append((np.arange(m) * width + i)[keep])
+                    entries_c.append(index[nodes][keep] * width + j)
+                    entries_v.append(sign * blocks[keep, i, j])
+        jac = coo_matrix((np.concatenate(entries_v),
+                          (np.concatenate(entries_r), np.concatenate(entries_c))),
+                         shape=(m * width, (n - 1) * width)).tocsc()
+        whitened = np.einsum("kij,kj->ki", blocks, rhs).ravel()
+        step = spsolve((jac.T @ jac).tocsc(), jac.T @ whitened)
+        return np.asarray(step).reshape(-1, width)
+
+    h_sqrt = np.sqrt(heading_weight)[:, None, None]
+    k = None
+    for _ in range(max_rounds):
+        turn = theta[b] - theta[a]
+        new_k = np.round((turn - measurements[:, 2]) / (2.0 * math.pi))
+        if k is not None and np.array_equal(new_k, k):
+            break
+        k = new_k
+        target = measurements[:, 2] + 2.0 * math.pi * k
+        # Offsets from node 0's heading: the rows of node 0 move its known value to the rhs.
+        rhs = target - np.where(a == 0, -theta[0], 0.0) - np.where(b == 0, theta[0], 0.0)
+        solved = solve(a, b, h_sqrt, rhs[:, None], 1)[:, 0]
+        theta = np.concatenate([[theta[0]], solved])
+    # Positions: p_b - p_a = R(theta_a) z_p with the translation information rotated likewise.
+    c, s = np.cos(theta[a]), np.sin(theta[a])
+    rotation = np.zeros((m, 2, 2))
+    rotation[:, 0, 0], rotation[:, 0, 1], rotation[:, 1, 0], rotation[:, 1, 1] = c, -s, s, c
+    world = np.einsum("kij,kj->ki", rotation, measurements[:, :2])
+    translation_information = np.linalg.inv(covariance[:, :2, :2])
+    rotated = np.einsum("kij,kjl,kml->kim", rotation, translation_information, rotation)
+    blocks = np.transpose(np.linalg.cholesky(rotated), (0, 2, 1))  # U^T U = rotated
+    p0 = initial[0, :2]
+    rhs = world - np.where((a == 0)[:, None], -p0, 0.0) - np.where((b == 0)[:, None], p0, 0.0)
+    positions = solve(a, b, blocks, rhs, 2)
+    out = np.empty_like(initial)
+    out[0] = initial[0]
+    out[1:, :2] = positions
+    out[1:, 2] = theta[1:]
+    out[:, 2] = wio.wrap_angle(out[:, 2])
+    return out
+
+
 def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.ndarray,
                      measurements: np.ndarray, sqrt_information: np.ndarray,
-                     max_iterations: int = 30) -> Tuple[np.ndarray, int]:
-    """Levenberg-Marquardt on an SE(2) pose graph, node 0 fixed. Returns (poses, iterations).
+                     max_iterations: int = 100) -> Tuple[np.ndarray, int, bool]:
+    """Levenberg-Marquardt on an SE(2) pose graph, node 0 fixed. Returns (poses, iterations,
+    converged): converged when the relative cost decrease or the largest step fell below its
+    tolerance before max_iterations (or the damping gave up).
 
     Residual of edge (a, b): U [R(h_a)^T (p_b - p_a) - z_p ; wrap(h_b - h_a - z_h)], U upper
     triangular with U^T U = information (the back-end's residual, relative_pose_cost.h).
@@ -142,6 +224,7 @@ def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.n
     r, jac = residuals_and_jacobian(x)
     cost = float(np.sum(r * r))
     iterations = 0
+    converged = False
     for iterations in range(1, max_iterations + 1):
         h = (jac.T @ jac).tocsc()
         g = jac.T @ r.ravel()
@@ -158,12 +241,14 @@ def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.n
             lam = max(lam / 10.0, 1e-12)
             r, jac = residuals_and_jacobian(x)
             if decrease < 1e-10 or np.max(np.abs(step)) < 1e-9:
+                converged = True
                 break
         else:
             lam *= 10.0
             if lam > 1e8:
+                converged = True  # no step decreases the cost: at a minimum to rounding
                 break
-    return x, iterations
+    return x, iterations, converged
 
 
 def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[str, object]]:
@@ -230,11 +315,13 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
     edges_to = np.concatenate([np.arange(1, n), pairs[:, 0]])
     z = np.vstack([inc, loop_z])
     sqrt_information = np.concatenate([odo_sqrt, loop_sqrt])
-    poses, iterations = solve_pose_graph(dr, edges_from, edges_to, z, sqrt_information)
+    start = linear_initialization(dr, edges_from, edges_to, z, sqrt_information)
+    poses, iterations, converged = solve_pose_graph(start, edges_from, edges_to, z,
+                                                    sqrt_information)
     trajectory = wio.Trajectory("oracle", time, poses[:, 0], poses[:, 1], poses[:, 2],
                                 trajectories_path, rows)
     return trajectory, {"loop_edges": int(pairs.shape[0]), "iterations": iterations,
-                        "rows": int(n), "loop_source": source}
+                        "converged": bool(converged), "rows": int(n), "loop_source": source}
 
 
 def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
@@ -254,7 +341,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     trajectories = wio.read_run_trajectories(args.run)
     print(f"Oracle floor of {args.run}: {info['loop_edges']} true-pose loop edges "
           f"({info['loop_source']}) over "
-          f"{info['rows']} rows ({info['iterations']} iterations)")
+          f"{info['rows']} rows ({info['iterations']} iterations"
+          + ("" if info["converged"] else ", NOT converged: the floor is not a minimum") + ")")
     print("| trajectory | pos RMSE [m] | heading RMSE [deg] | / oracle |")
     print("|---|---:|---:|---:|")
     floor = result["oracle"]["position_rmse_m"]

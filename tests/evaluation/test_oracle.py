@@ -47,7 +47,7 @@ class OracleSolverTest(unittest.TestCase):
         z = np.vstack([drifted, oracle.between(truth[loops[:, 0]], truth[loops[:, 1]])])
         sqrt_information = np.concatenate(
             [odo_sqrt, np.tile(np.diag([100.0, 100.0, 1000.0]), (3, 1, 1))])
-        poses, iterations = oracle.solve_pose_graph(
+        poses, iterations, converged = oracle.solve_pose_graph(
             dr, np.concatenate([np.arange(199), loops[:, 0]]),
             np.concatenate([np.arange(1, 200), loops[:, 1]]), z, sqrt_information)
         dr_error = np.hypot(*(dr[:, :2] - truth[:, :2]).T).max()
@@ -55,7 +55,58 @@ class OracleSolverTest(unittest.TestCase):
         self.assertGreater(dr_error, 1.0)
         self.assertLess(error, 0.1 * dr_error)
         self.assertLess(iterations, 30)
+        self.assertTrue(converged)
         np.testing.assert_allclose(poses[0], dr[0])  # the first node is held
+
+    def laps_with_a_large_heading_drift(self, laps: int = 6, per_lap: int = 120):
+        """A circle driven `laps` times, the DR's heading drifting by 1 deg a step (120 deg a lap,
+        720 deg over the drive), with an exact loop edge from each lap to the next at every 10th
+        row."""
+        one = circle(per_lap, 25.0)
+        n = laps * per_lap
+        truth = np.vstack([one] * laps)
+        increments = oracle.between(truth[:-1], truth[1:])
+        drifted = increments.copy()
+        drifted[:, 2] += math.radians(1.0)
+        dr = [truth[0]]
+        for inc in drifted:
+            p = dr[-1]
+            c, s = math.cos(p[2]), math.sin(p[2])
+            dr.append([p[0] + c * inc[0] - s * inc[1], p[1] + s * inc[0] + c * inc[1],
+                       oracle.wio.wrap_angle(p[2] + inc[2])])
+        dr = np.asarray(dr)
+        later = np.array([i for i in range(per_lap, n) if i % 10 == 0])
+        loops = np.column_stack([later - per_lap, later])
+        edges_from = np.concatenate([np.arange(n - 1), loops[:, 0]])
+        edges_to = np.concatenate([np.arange(1, n), loops[:, 1]])
+        z = np.vstack([drifted, oracle.between(truth[loops[:, 0]], truth[loops[:, 1]])])
+        sqrt_information = np.concatenate(
+            [np.tile(np.diag([1 / 0.02, 1 / 0.02, 1 / math.radians(0.4)]), (n - 1, 1, 1)),
+             np.tile(np.diag([100.0, 100.0, 1000.0]), (loops.shape[0], 1, 1))])
+        return truth, dr, edges_from, edges_to, z, sqrt_information
+
+    def test_the_linear_start_reaches_the_minimum_where_the_dr_heading_wraps(self):
+        truth, dr, a, b, z, sqrt_information = self.laps_with_a_large_heading_drift()
+        error = lambda poses: np.hypot(*(poses[:, :2] - truth[:, :2]).T).max()
+        start = oracle.linear_initialization(dr, a, b, z, sqrt_information)
+        poses, iterations, converged = oracle.solve_pose_graph(start, a, b, z, sqrt_information)
+        self.assertGreater(error(dr), 40.0)  # the DR is off by more than the circle's radius
+        self.assertLess(error(start), 2.0)
+        self.assertLess(error(poses), 1.5)
+        self.assertTrue(converged)
+        self.assertLess(iterations, 10)
+        # From the DR itself the same solver does not get there (67 m off after 100 iterations).
+        from_dr, _, _ = oracle.solve_pose_graph(dr, a, b, z, sqrt_information)
+        self.assertGreater(error(from_dr), 10.0)
+        np.testing.assert_allclose(start[0], dr[0])
+        np.testing.assert_allclose(poses[0], dr[0])
+
+    def test_a_solve_stopped_by_the_iteration_cap_says_so(self):
+        truth, dr, a, b, z, sqrt_information = self.laps_with_a_large_heading_drift()
+        _, iterations, converged = oracle.solve_pose_graph(dr, a, b, z, sqrt_information,
+                                                           max_iterations=2)
+        self.assertEqual(iterations, 2)
+        self.assertFalse(converged)
 
     def test_odometry_model_follows_the_back_end(self):
         config = {"frontend": {"motion": {"distance_std_ratio": 0.05,
