@@ -2,7 +2,9 @@
 """The oracle floor of a run: what its own closures would give if each were measured perfectly.
 
 A pose graph over EVERY DR row of the run, with the back-end's own odometry model (the per-row
-increment covariance of backend/odometry.h, read from the run's summary.json), plus the run's
+increment covariance of backend/odometry.h, read from the run's summary.json, and its constant
+heading-rate bias state with the same prior; its Gauss-Markov bias, off by default, is not
+modelled and is reported where a run has it on), plus the run's
 own loop constraints (loop_constraints.csv: the same row pairs, the same information as the
 graph used them, rejected ones left out) each carrying the TRUE relative pose of its two rows
 (from the simulator's ground truth) instead of its estimate. Runs without loop_constraints.csv
@@ -67,6 +69,11 @@ class OdometryModel:
             # Optional terms of newer back-ends (absent = 0).
             self.heading_std_per_sqrt_m = math.radians(
                 float(odometry.get("heading_std_deg_per_sqrt_m", 0.0)))
+            # The constant heading-rate bias state [rad/m] (its prior std; 0: off) and the
+            # Gauss-Markov one, which the oracle does not model (reported).
+            self.heading_drift_std = math.radians(
+                float(odometry.get("heading_drift_std_deg_per_100m", 0.0))) / 100.0
+            self.gauss_markov_std = float(odometry.get("heading_bias_std_deg_per_100m", 0.0))
         except (KeyError, TypeError, ValueError) as error:
             raise wio.DataFileError(f"summary.json: config lacks the odometry keys ({error})")
 
@@ -83,6 +90,15 @@ class OdometryModel:
         cov[:, 1, 1] = s * s * vd + vl
         cov[:, 2, 2] = sh2
         return cov
+
+    @staticmethod
+    def heading_rate_jacobians(distance: np.ndarray, dphi: np.ndarray) -> np.ndarray:
+        """(n, 3) d(increment)/db of each row for a heading-rate bias b [rad/m], each heading
+        increment read as dphi - b d (backend/odometry.h's ChainBiasJacobians for one row)."""
+        half = 0.5 * dphi
+        dphi_db = -0.5 * distance
+        return np.column_stack([-distance * np.sin(half) * dphi_db,
+                                distance * np.cos(half) * dphi_db, -distance])
 
 
 def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -173,41 +189,49 @@ def linear_initialization(initial: np.ndarray, edges_from: np.ndarray, edges_to:
 
 def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.ndarray,
                      measurements: np.ndarray, sqrt_information: np.ndarray,
-                     max_iterations: int = 100) -> Tuple[np.ndarray, int, bool]:
+                     max_iterations: int = 200, bias_jacobian: Optional[np.ndarray] = None,
+                     bias_prior_std: float = 0.0) -> Tuple[np.ndarray, int, bool]:
     """Levenberg-Marquardt on an SE(2) pose graph, node 0 fixed. Returns (poses, iterations,
     converged): converged when the relative cost decrease or the largest step fell below its
     tolerance before max_iterations (or the damping gave up).
 
     Residual of edge (a, b): U [R(h_a)^T (p_b - p_a) - z_p ; wrap(h_b - h_a - z_h)], U upper
     triangular with U^T U = information (the back-end's residual, relative_pose_cost.h).
+    With `bias_jacobian` ((m, 3)) and `bias_prior_std` > 0 a constant bias state c joins the
+    solve, as the back-end's constant heading-rate bias (backend/odometry.h): edge k's
+    measurement is z_k + bias_jacobian[k] c, with a zero-mean prior c / bias_prior_std.
     """
     from scipy.sparse import coo_matrix, diags
-    from scipy.sparse.linalg import spsolve
+    from scipy.sparse.linalg import splu
 
     x = initial.copy()
     n = x.shape[0]
     m = edges_from.size
     a, b = edges_from, edges_to
+    biased = bias_jacobian is not None and bias_prior_std > 0.0
 
-    def residuals_and_jacobian(x: np.ndarray, with_jacobian: bool = True):
+    def residuals_and_jacobian(x: np.ndarray, c: float, with_jacobian: bool = True):
+        z = measurements + bias_jacobian * c if biased else measurements
         pa, pb = x[a], x[b]
-        c, s = np.cos(pa[:, 2]), np.sin(pa[:, 2])
+        cos, sin = np.cos(pa[:, 2]), np.sin(pa[:, 2])
         dn, de = pb[:, 0] - pa[:, 0], pb[:, 1] - pa[:, 1]
-        e = np.column_stack([c * dn + s * de - measurements[:, 0],
-                             -s * dn + c * de - measurements[:, 1],
-                             wio.wrap_angle(pb[:, 2] - pa[:, 2] - measurements[:, 2])])
-        r = np.einsum("kij,kj->ki", sqrt_information, e)
+        e = np.column_stack([cos * dn + sin * de - z[:, 0],
+                             -sin * dn + cos * de - z[:, 1],
+                             wio.wrap_angle(pb[:, 2] - pa[:, 2] - z[:, 2])])
+        r = np.einsum("kij,kj->ki", sqrt_information, e).ravel()
+        if biased:
+            r = np.concatenate([r, [c / bias_prior_std]])
         if not with_jacobian:
             return r, None
         ja = np.zeros((m, 3, 3))
         jb = np.zeros((m, 3, 3))
-        ja[:, 0, 0], ja[:, 0, 1] = -c, -s
-        ja[:, 1, 0], ja[:, 1, 1] = s, -c
-        ja[:, 0, 2] = -s * dn + c * de
-        ja[:, 1, 2] = -c * dn - s * de
+        ja[:, 0, 0], ja[:, 0, 1] = -cos, -sin
+        ja[:, 1, 0], ja[:, 1, 1] = sin, -cos
+        ja[:, 0, 2] = -sin * dn + cos * de
+        ja[:, 1, 2] = -cos * dn - sin * de
         ja[:, 2, 2] = -1.0
-        jb[:, 0, 0], jb[:, 0, 1] = c, s
-        jb[:, 1, 0], jb[:, 1, 1] = -s, c
+        jb[:, 0, 0], jb[:, 0, 1] = cos, sin
+        jb[:, 1, 0], jb[:, 1, 1] = -sin, cos
         jb[:, 2, 2] = 1.0
         ja = np.einsum("kij,kjl->kil", sqrt_information, ja)
         jb = np.einsum("kij,kjl->kil", sqrt_information, jb)
@@ -218,28 +242,51 @@ def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.n
         jr = np.concatenate([rows.ravel(), rows.ravel()])
         jc = np.concatenate([cols_a.ravel(), cols_b.ravel()])
         jacobian = coo_matrix((data, (jr, jc)), shape=(3 * m, 3 * n)).tocsc()[:, 3:]
-        return r, jacobian
+        # The bias state's column (dense: every odometry edge), kept apart from the sparse part.
+        column = None
+        if biased:
+            column = np.concatenate([
+                -np.einsum("kij,kj->ki", sqrt_information, bias_jacobian).ravel(),
+                [1.0 / bias_prior_std]])
+        return r, (jacobian, column)
+
+    def lm_step(jac, r, lam):
+        """The damped Gauss-Newton step; with the bias state by the Schur complement of its
+        dense row and column (a sparse factorization of the poses' block only)."""
+        sparse, column = jac
+        poses_r = r[:3 * m]
+        h = (sparse.T @ sparse).tocsc()
+        g = sparse.T @ poses_r
+        factor = splu((h + diags(lam * h.diagonal() + 1e-12)).tocsc())
+        if column is None:
+            return factor.solve(-g)
+        u = sparse.T @ column[:3 * m]
+        d = float(column @ column)
+        gb = float(column @ r)
+        y1, y2 = factor.solve(-g), factor.solve(u)
+        step_b = (-gb - u @ y1) / (d * (1.0 + lam) + 1e-300 - u @ y2)
+        return np.concatenate([y1 - y2 * step_b, [step_b]])
 
     lam = 1e-6
-    r, jac = residuals_and_jacobian(x)
+    bias = 0.0
+    r, jac = residuals_and_jacobian(x, bias)
     cost = float(np.sum(r * r))
     iterations = 0
     converged = False
     for iterations in range(1, max_iterations + 1):
-        h = (jac.T @ jac).tocsc()
-        g = jac.T @ r.ravel()
-        step = spsolve(h + diags(lam * h.diagonal() + 1e-12), -g)
+        step = lm_step(jac, r, lam)
         candidate = x.copy()
-        candidate[1:] += step.reshape(-1, 3)
+        candidate[1:] += step[:3 * (n - 1)].reshape(-1, 3)
         candidate[:, 2] = wio.wrap_angle(candidate[:, 2])
-        r_new, _ = residuals_and_jacobian(candidate, with_jacobian=False)
+        candidate_bias = bias + (float(step[-1]) if biased else 0.0)
+        r_new, _ = residuals_and_jacobian(candidate, candidate_bias, with_jacobian=False)
         new_cost = float(np.sum(r_new * r_new))
         if new_cost < cost:
-            x = candidate
+            x, bias = candidate, candidate_bias
             decrease = (cost - new_cost) / max(cost, 1e-300)
             cost = new_cost
             lam = max(lam / 10.0, 1e-12)
-            r, jac = residuals_and_jacobian(x)
+            r, jac = residuals_and_jacobian(x, bias)
             if decrease < 1e-10 or np.max(np.abs(step)) < 1e-9:
                 converged = True
                 break
@@ -316,12 +363,18 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
     z = np.vstack([inc, loop_z])
     sqrt_information = np.concatenate([odo_sqrt, loop_sqrt])
     start = linear_initialization(dr, edges_from, edges_to, z, sqrt_information)
-    poses, iterations, converged = solve_pose_graph(start, edges_from, edges_to, z,
-                                                    sqrt_information)
+    # The back-end's constant heading-rate bias state, on the odometry edges.
+    bias_jacobian = np.vstack([model.heading_rate_jacobians(distance, inc[:, 2]),
+                               np.zeros((pairs.shape[0], 3))])
+    poses, iterations, converged = solve_pose_graph(
+        start, edges_from, edges_to, z, sqrt_information, bias_jacobian=bias_jacobian,
+        bias_prior_std=model.heading_drift_std)
     trajectory = wio.Trajectory("oracle", time, poses[:, 0], poses[:, 1], poses[:, 2],
                                 trajectories_path, rows)
     return trajectory, {"loop_edges": int(pairs.shape[0]), "iterations": iterations,
-                        "converged": bool(converged), "rows": int(n), "loop_source": source}
+                        "converged": bool(converged), "rows": int(n), "loop_source": source,
+                        "heading_drift_state": model.heading_drift_std > 0.0,
+                        "gauss_markov_bias_not_modelled": model.gauss_markov_std > 0.0}
 
 
 def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
@@ -342,7 +395,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(f"Oracle floor of {args.run}: {info['loop_edges']} true-pose loop edges "
           f"({info['loop_source']}) over "
           f"{info['rows']} rows ({info['iterations']} iterations"
-          + ("" if info["converged"] else ", NOT converged: the floor is not a minimum") + ")")
+          + ("" if info["converged"] else ", NOT converged: the floor is not a minimum") + ")"
+          + ("; the run's Gauss-Markov heading bias is not modelled"
+             if info["gauss_markov_bias_not_modelled"] else ""))
     print("| trajectory | pos RMSE [m] | heading RMSE [deg] | / oracle |")
     print("|---|---:|---:|---:|")
     floor = result["oracle"]["position_rmse_m"]

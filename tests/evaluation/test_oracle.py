@@ -58,7 +58,8 @@ class OracleSolverTest(unittest.TestCase):
         self.assertTrue(converged)
         np.testing.assert_allclose(poses[0], dr[0])  # the first node is held
 
-    def laps_with_a_large_heading_drift(self, laps: int = 6, per_lap: int = 120):
+    def laps_with_a_large_heading_drift(self, laps: int = 6, per_lap: int = 120,
+                                        drift_deg: float = 1.0):
         """A circle driven `laps` times, the DR's heading drifting by 1 deg a step (120 deg a lap,
         720 deg over the drive), with an exact loop edge from each lap to the next at every 10th
         row."""
@@ -67,7 +68,7 @@ class OracleSolverTest(unittest.TestCase):
         truth = np.vstack([one] * laps)
         increments = oracle.between(truth[:-1], truth[1:])
         drifted = increments.copy()
-        drifted[:, 2] += math.radians(1.0)
+        drifted[:, 2] += math.radians(drift_deg)
         dr = [truth[0]]
         for inc in drifted:
             p = dr[-1]
@@ -95,11 +96,41 @@ class OracleSolverTest(unittest.TestCase):
         self.assertLess(error(poses), 1.5)
         self.assertTrue(converged)
         self.assertLess(iterations, 10)
-        # From the DR itself the same solver does not get there (67 m off after 100 iterations).
-        from_dr, _, _ = oracle.solve_pose_graph(dr, a, b, z, sqrt_information)
+        # From the DR itself, in the 30 iterations the floor had before, the same solver does
+        # not get there (67 m off; converged after 100 of the 200 it has now).
+        from_dr, _, _ = oracle.solve_pose_graph(dr, a, b, z, sqrt_information, max_iterations=30)
         self.assertGreater(error(from_dr), 10.0)
         np.testing.assert_allclose(start[0], dr[0])
         np.testing.assert_allclose(poses[0], dr[0])
+
+    def test_the_heading_rate_jacobian_is_the_derivative_of_a_row(self):
+        distance = np.array([0.5, 0.5, 0.7])
+        dphi = np.array([0.0, 0.02, -0.3])
+        row = lambda b: np.column_stack([distance * np.cos(0.5 * (dphi - b * distance)),
+                                         distance * np.sin(0.5 * (dphi - b * distance)),
+                                         dphi - b * distance])
+        numeric = (row(1e-6) - row(-1e-6)) / 2e-6
+        np.testing.assert_allclose(oracle.OdometryModel.heading_rate_jacobians(distance, dphi),
+                                   numeric, atol=1e-8)
+
+    def test_the_heading_rate_bias_state_takes_up_a_constant_drift(self):
+        # Six laps with a constant heading drift and exact loops every half lap: the per-row
+        # odometry alone spreads the correction evenly between loops, the bias state follows it.
+        truth, dr, a, b, z, sqrt_information = self.laps_with_a_large_heading_drift(drift_deg=0.05)
+        keep = (np.arange(a.size) < truth.shape[0] - 1) | ((b % 60) == 0)
+        a, b, z, sqrt_information = a[keep], b[keep], z[keep], sqrt_information[keep]
+        distance = np.hypot(z[:, 0], z[:, 1])
+        jacobian = oracle.OdometryModel.heading_rate_jacobians(distance, z[:, 2])
+        jacobian[truth.shape[0] - 1:] = 0.0  # loop edges carry no bias
+        error = lambda poses: np.sqrt(np.mean(np.sum((poses[:, :2] - truth[:, :2]) ** 2, 1)))
+        start = oracle.linear_initialization(dr, a, b, z, sqrt_information)
+        plain, _, _ = oracle.solve_pose_graph(start, a, b, z, sqrt_information)
+        biased, _, converged = oracle.solve_pose_graph(
+            start, a, b, z, sqrt_information, bias_jacobian=jacobian,
+            bias_prior_std=math.radians(10.0) / 100.0)
+        self.assertTrue(converged)
+        self.assertGreater(error(plain), 0.05)
+        self.assertLess(error(biased), 0.3 * error(plain))  # 0.015 m against 0.21 m
 
     def test_a_solve_stopped_by_the_iteration_cap_says_so(self):
         truth, dr, a, b, z, sqrt_information = self.laps_with_a_large_heading_drift()
