@@ -15,7 +15,7 @@ relative poses lose against the truth; the gap between the oracle and zero is wh
 themselves (where, how many, how much weight) and the odometry allow.
 
 The solver is an independent Levenberg-Marquardt over SE(2) with a sparse direct solve
-(scipy.sparse.linalg.spsolve), started from the linear approximation of the minimum (headings,
+(SuperLU through scipy.sparse.linalg), started from the linear approximation of the minimum (headings,
 then positions; LAGO), not the Ceres back-end, so the floor is not tied to the back-end's code.
 It reports whether it converged.
 
@@ -108,6 +108,22 @@ def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.column_stack([c * dn + s * de, -s * dn + c * de, wio.wrap_angle(b[:, 2] - a[:, 2])])
 
 
+def edge_jacobian(a: np.ndarray, b: np.ndarray, ja: np.ndarray, jb: np.ndarray, n: int):
+    """The sparse Jacobian of m edge residuals ((m, w) each) over n nodes of w unknowns, edge k
+    depending on node a[k] through ja[k] and on node b[k] through jb[k] ((m, w, w) each), with
+    node 0's columns left out (it is held)."""
+    from scipy.sparse import coo_matrix
+
+    m, w = ja.shape[0], ja.shape[1]
+    rows = np.repeat(np.arange(w * m).reshape(m, w, 1), w, axis=2)
+    cols_a = np.repeat((w * a[:, None] + np.arange(w)[None, :])[:, None, :], w, axis=1)
+    cols_b = np.repeat((w * b[:, None] + np.arange(w)[None, :])[:, None, :], w, axis=1)
+    data = np.concatenate([ja.ravel(), jb.ravel()])
+    jr = np.concatenate([rows.ravel(), rows.ravel()])
+    jc = np.concatenate([cols_a.ravel(), cols_b.ravel()])
+    return coo_matrix((data, (jr, jc)), shape=(w * m, w * n)).tocsc()[:, w:]
+
+
 def linear_initialization(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.ndarray,
                           measurements: np.ndarray, sqrt_information: np.ndarray,
                           max_rounds: int = 10) -> np.ndarray:
@@ -121,7 +137,6 @@ def linear_initialization(initial: np.ndarray, edges_from: np.ndarray, edges_to:
     Gauss-Newton on SE(2) goes to another minimum or stops far from one; the positions given
     the headings are linear, so the non-linear solve then starts next to the minimum.
     """
-    from scipy.sparse import coo_matrix
     from scipy.sparse.linalg import spsolve
 
     n = initial.shape[0]
@@ -134,26 +149,13 @@ def linear_initialization(initial: np.ndarray, edges_from: np.ndarray, edges_to:
     # Unwrapped headings of the guess along the chain of consecutive nodes (odometry edges).
     theta = initial[0, 2] + np.concatenate(
         [[0.0], np.cumsum(wio.wrap_angle(np.diff(initial[:, 2])))])
-    free = np.arange(1, n)
-    index = np.full(n, -1)
-    index[free] = np.arange(n - 1)
-
-    def solve(rows_a, rows_b, blocks, rhs, width):
-        """Weighted linear least squares x_b - x_a = rhs (x of node 0 held at zero offset)."""
-        entries_r, entries_c, entries_v = [], [], []
-        for nodes, sign in ((rows_a, -1.0), (rows_b, 1.0)):
-            keep = index[nodes] >= 0
-            for i in range(width):
-                for j in range(width):
-                    entries_r.append((np.arange(m) * width + i)[keep])
-                    entries_c.append(index[nodes][keep] * width + j)
-                    entries_v.append(sign * blocks[keep, i, j])
-        jac = coo_matrix((np.concatenate(entries_v),
-                          (np.concatenate(entries_r), np.concatenate(entries_c))),
-                         shape=(m * width, (n - 1) * width)).tocsc()
+    def solve(blocks, rhs):
+        """Weighted linear least squares x_b - x_a = rhs over the free nodes (node 0's known
+        value already moved to rhs), U^T U = blocks' weights: (n - 1, w)."""
+        jac = edge_jacobian(a, b, -blocks, blocks, n)
         whitened = np.einsum("kij,kj->ki", blocks, rhs).ravel()
         step = spsolve((jac.T @ jac).tocsc(), jac.T @ whitened)
-        return np.asarray(step).reshape(-1, width)
+        return np.asarray(step).reshape(n - 1, -1)
 
     h_sqrt = np.sqrt(heading_weight)[:, None, None]
     k = None
@@ -166,7 +168,7 @@ def linear_initialization(initial: np.ndarray, edges_from: np.ndarray, edges_to:
         target = measurements[:, 2] + 2.0 * math.pi * k
         # Offsets from node 0's heading: the rows of node 0 move its known value to the rhs.
         rhs = target - np.where(a == 0, -theta[0], 0.0) - np.where(b == 0, theta[0], 0.0)
-        solved = solve(a, b, h_sqrt, rhs[:, None], 1)[:, 0]
+        solved = solve(h_sqrt, rhs[:, None])[:, 0]
         theta = np.concatenate([[theta[0]], solved])
     # Positions: p_b - p_a = R(theta_a) z_p with the translation information rotated likewise.
     c, s = np.cos(theta[a]), np.sin(theta[a])
@@ -178,7 +180,7 @@ def linear_initialization(initial: np.ndarray, edges_from: np.ndarray, edges_to:
     blocks = np.transpose(np.linalg.cholesky(rotated), (0, 2, 1))  # U^T U = rotated
     p0 = initial[0, :2]
     rhs = world - np.where((a == 0)[:, None], -p0, 0.0) - np.where((b == 0)[:, None], p0, 0.0)
-    positions = solve(a, b, blocks, rhs, 2)
+    positions = solve(blocks, rhs)
     out = np.empty_like(initial)
     out[0] = initial[0]
     out[1:, :2] = positions
@@ -201,7 +203,7 @@ def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.n
     solve, as the back-end's constant heading-rate bias (backend/odometry.h): edge k's
     measurement is z_k + bias_jacobian[k] c, with a zero-mean prior c / bias_prior_std.
     """
-    from scipy.sparse import coo_matrix, diags
+    from scipy.sparse import diags
     from scipy.sparse.linalg import splu
 
     x = initial.copy()
@@ -235,13 +237,7 @@ def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.n
         jb[:, 2, 2] = 1.0
         ja = np.einsum("kij,kjl->kil", sqrt_information, ja)
         jb = np.einsum("kij,kjl->kil", sqrt_information, jb)
-        rows = np.repeat(np.arange(3 * m).reshape(m, 3, 1), 3, axis=2)
-        cols_a = np.repeat((3 * a[:, None] + np.arange(3)[None, :])[:, None, :], 3, axis=1)
-        cols_b = np.repeat((3 * b[:, None] + np.arange(3)[None, :])[:, None, :], 3, axis=1)
-        data = np.concatenate([ja.ravel(), jb.ravel()])
-        jr = np.concatenate([rows.ravel(), rows.ravel()])
-        jc = np.concatenate([cols_a.ravel(), cols_b.ravel()])
-        jacobian = coo_matrix((data, (jr, jc)), shape=(3 * m, 3 * n)).tocsc()[:, 3:]
+        jacobian = edge_jacobian(a, b, ja, jb, n)
         # The bias state's column (dense: every odometry edge), kept apart from the sparse part.
         column = None
         if biased:

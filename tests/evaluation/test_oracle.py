@@ -18,6 +18,17 @@ def circle(n: int, radius: float) -> np.ndarray:
     return np.column_stack([north, east, oracle.wio.wrap_angle(angle)])
 
 
+def integrate(start: np.ndarray, increments: np.ndarray) -> np.ndarray:
+    """The poses of a chain of relative poses from `start` (heading wrapped)."""
+    poses = [start]
+    for inc in increments:
+        p = poses[-1]
+        c, s = math.cos(p[2]), math.sin(p[2])
+        poses.append([p[0] + c * inc[0] - s * inc[1], p[1] + s * inc[0] + c * inc[1],
+                      oracle.wio.wrap_angle(p[2] + inc[2])])
+    return np.asarray(poses)
+
+
 class OracleSolverTest(unittest.TestCase):
     def test_between_inverts_composition(self):
         a = np.array([[1.0, 2.0, 0.3], [-4.0, 0.5, -2.9]])
@@ -35,13 +46,7 @@ class OracleSolverTest(unittest.TestCase):
         increments = oracle.between(truth[:-1], truth[1:])
         drifted = increments.copy()
         drifted[:, 2] += math.radians(0.05)  # a heading bias per step
-        dr = [truth[0]]
-        for inc in drifted:
-            p = dr[-1]
-            c, s = math.cos(p[2]), math.sin(p[2])
-            dr.append([p[0] + c * inc[0] - s * inc[1], p[1] + s * inc[0] + c * inc[1],
-                       p[2] + inc[2]])
-        dr = np.asarray(dr)
+        dr = integrate(truth[0], drifted)
         odo_sqrt = np.tile(np.diag([1 / 0.02, 1 / 0.02, 1 / math.radians(0.05)]), (199, 1, 1))
         loops = np.array([[0, 199], [50, 150], [20, 120]])
         z = np.vstack([drifted, oracle.between(truth[loops[:, 0]], truth[loops[:, 1]])])
@@ -69,13 +74,7 @@ class OracleSolverTest(unittest.TestCase):
         increments = oracle.between(truth[:-1], truth[1:])
         drifted = increments.copy()
         drifted[:, 2] += math.radians(drift_deg)
-        dr = [truth[0]]
-        for inc in drifted:
-            p = dr[-1]
-            c, s = math.cos(p[2]), math.sin(p[2])
-            dr.append([p[0] + c * inc[0] - s * inc[1], p[1] + s * inc[0] + c * inc[1],
-                       oracle.wio.wrap_angle(p[2] + inc[2])])
-        dr = np.asarray(dr)
+        dr = integrate(truth[0], drifted)
         later = np.array([i for i in range(per_lap, n) if i % 10 == 0])
         loops = np.column_stack([later - per_lap, later])
         edges_from = np.concatenate([np.arange(n - 1), loops[:, 0]])
@@ -97,7 +96,7 @@ class OracleSolverTest(unittest.TestCase):
         self.assertTrue(converged)
         self.assertLess(iterations, 10)
         # From the DR itself, in the 30 iterations the floor had before, the same solver does
-        # not get there (67 m off; converged after 100 of the 200 it has now).
+        # not get there (36 m off; it converges only after 122 iterations).
         from_dr, _, _ = oracle.solve_pose_graph(dr, a, b, z, sqrt_information, max_iterations=30)
         self.assertGreater(error(from_dr), 10.0)
         np.testing.assert_allclose(start[0], dr[0])
