@@ -188,6 +188,10 @@ void BackendOptions::Validate() const {
   positive("backend.revisit.lag_std_scale", r.lag_std_scale, 1e3);
   positive("backend.revisit.curvature_clamp_deg", common::RadToDeg(r.curvature_clamp_rad), 180.0);
   positive("backend.revisit.fallback_along_std_m", r.fallback_along_std_m, 1e3);
+  if (!(r.fallback_along_fraction >= 0.0 && r.fallback_along_fraction <= 1.0)) {
+    Invalid("backend.revisit.fallback_along_fraction", r.fallback_along_fraction,
+            "must be in [0, 1] (0: the fixed std alone)");
+  }
   positive("backend.revisit.min_along_std_m", r.min_along_std_m, 1e3);
   positive("backend.revisit.cross_track_std_m", r.cross_track_std_m, 1e3);
   positive("backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad), 90.0);

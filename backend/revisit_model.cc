@@ -262,6 +262,10 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   const int lag = std::clamp(static_cast<int>(std::lround(options.lag_fraction * d0)),
                              options.min_lag_rows, std::max(options.min_lag_rows,
                                                             options.max_lag_rows));
+  // The along std where the profiles do not locate D: the DR drift between the passes bounds
+  // the particle's misplacement.
+  const double fallback_std_m = std::max(options.fallback_along_std_m,
+                                         options.fallback_along_fraction * d0 * step);
   const int d_min = std::max(d0 - lag, 1);
   const int d_max = d0 + lag;
   Profiles p;
@@ -348,7 +352,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
                           : ssr_r[k] / sorted_r[count / 2];
         const bool narrowed = std::sqrt(variance) < 0.5 * lag / std::sqrt(3.0) &&
                               contrast < kMaxResidualRatio;
-        if (narrowed && std_m <= options.fallback_along_std_m) {
+        if (narrowed && std_m <= fallback_std_m) {
           out.located = true;
           out.offset_rows = d_best + delta;
           out.offset_std_m = std_m;
@@ -373,7 +377,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   }
   if (!out.located) {
     out.offset_rows = out.initial_offset_rows;
-    out.offset_std_m = options.fallback_along_std_m;
+    out.offset_std_m = fallback_std_m;
   }
 
   // Constraints every sample_spacing_rows along the revisit (anchored at its first closure).

@@ -27,7 +27,8 @@
 //     widens it), times lag_std_scale (3, calibrated against the truth on the simulated scenarios,
 //     evaluation/closure_study.py). Where the minimum is flat (L'' <= 0,
 //     on the search boundary, or sigma_D beyond the fallback) the median offset is kept with
-//     `fallback_along_std_m`.
+//     the fallback std: `fallback_along_std_m`, or `fallback_along_fraction` of the distance
+//     between the passes where that is larger.
 //  3. Rejects a revisit whose profiles do not support it (roll correlation below
 //     `min_roll_correlation` at the estimated offset, or curvature residual above
 //     `max_curvature_rms_deg` per row): the front-end's closure was a coincidence of the roll.
@@ -71,7 +72,12 @@ struct RevisitModelOptions {
   /// The smoothed heading increments are clamped to +-this before they are compared [rad/row].
   double curvature_clamp_rad = common::DegToRad(3.0);
   double lag_std_scale = 3.0;
+  /// Along std where the profiles do not locate the offset: the larger of
+  /// `fallback_along_std_m` and `fallback_along_fraction` of the distance between the two passes
+  /// (the particle's misplacement is the DR drift between them; 0.01 is half the +-2 % search
+  /// bound, taken as 2 sigma). A 10 m std alone read 41 m errors as 4 sigma after a 3.9 km loop.
   double fallback_along_std_m = 10.0;
+  double fallback_along_fraction = 0.01;
   /// Floor of the along std [m]: the revisits' along errors were 2-5 x stds below 0.2 m
   /// (evaluation/closure_study.py), about 1.3 x above.
   double min_along_std_m = 0.2;

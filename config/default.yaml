@@ -82,6 +82,7 @@ backend:
     curvature_clamp_deg: 3.0    # clamp of the compared curvature [deg/row]
     lag_std_scale: 3.0          # calibration of the offset std [-]
     fallback_along_std_m: 10.0  # along std where the profiles do not locate the offset [m]
+    fallback_along_fraction: 0.01  # ... or this fraction of the distance between the passes, if larger [-]; 0: off
     min_along_std_m: 0.2        # floor of the along std [m]
     cross_track_std_m: 0.4      # cross-track std between two passes [m]
     heading_std_deg: 0.3        # heading std between two passes [deg]

@@ -99,6 +99,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.lag_std_scale = config.GetDouble("backend.revisit.lag_std_scale", r.lag_std_scale);
   r.fallback_along_std_m =
       config.GetDouble("backend.revisit.fallback_along_std_m", r.fallback_along_std_m);
+  r.fallback_along_fraction =
+      config.GetDouble("backend.revisit.fallback_along_fraction", r.fallback_along_fraction);
   r.min_along_std_m = config.GetDouble("backend.revisit.min_along_std_m", r.min_along_std_m);
   r.cross_track_std_m = config.GetDouble("backend.revisit.cross_track_std_m", r.cross_track_std_m);
   r.heading_std_rad = common::DegToRad(config.GetDouble(

@@ -167,6 +167,26 @@ TEST(RevisitModelTest, FallsBackWhereTheProfilesAreFlat) {
   EXPECT_DOUBLE_EQ(e.offset_std_m, options.fallback_along_std_m);
 }
 
+TEST(RevisitModelTest, TheFallbackStdGrowsWithTheDistanceBetweenThePasses) {
+  // An offset the profiles do not locate is the particle's, whose misplacement is the DR drift
+  // between the passes: the fallback std is the larger of the fixed std and that fraction of
+  // the distance (796 rows of 0.5 m here).
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/true, 2);
+  const auto closures = Closures(kLap + 300, kLap + 340, 1, 4);
+  RevisitModelOptions options;
+  options.min_roll_correlation = -1.0;
+  options.fallback_along_fraction = 0.05;
+  const RevisitEstimate wide = EstimateRevisit(closures, All(closures), rows, options);
+  EXPECT_FALSE(wide.located);
+  EXPECT_NEAR(wide.offset_std_m, 0.05 * (kLap - 4) * 0.5, 1e-9);
+  options.fallback_along_fraction = 0.0;
+  const RevisitEstimate fixed = EstimateRevisit(closures, All(closures), rows, options);
+  EXPECT_DOUBLE_EQ(fixed.offset_std_m, options.fallback_along_std_m);
+  // The constraints carry it as their along std.
+  ASSERT_FALSE(wide.constraints.empty());
+  EXPECT_NEAR(wide.constraints.front().marginal_std.x(), wide.offset_std_m, 1e-9);
+}
+
 TEST(RevisitModelTest, RejectsARevisitWhoseRollDisagrees) {
   const std::vector<common::DrRow> rows =
       TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 3, /*scramble_second_roll=*/true);
