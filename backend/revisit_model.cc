@@ -232,9 +232,50 @@ void RevisitGrouping::Update(const std::vector<common::LoopClosure>& closures, s
   }
 }
 
+std::vector<std::vector<int>> ChainRevisits(const std::vector<common::LoopClosure>& closures,
+                                            const std::vector<RevisitSpan>& spans,
+                                            const RevisitModelOptions& options) {
+  std::vector<std::vector<int>> chains;
+  std::vector<double> chain_offset;  // median offset of each chain's last span
+  std::vector<int> chain_end;        // last closure row of each chain
+  std::vector<int> order(spans.size());
+  for (size_t u = 0; u < spans.size(); ++u) order[u] = static_cast<int>(u);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return closures[spans[a].first()].row < closures[spans[b].first()].row;
+  });
+  for (int u : order) {
+    std::vector<double> offsets;
+    for (int j : spans[u].members) offsets.push_back(closures[j].row - closures[j].matched_row);
+    const double d0 = Median(offsets);
+    const double lag = std::clamp(options.lag_fraction * d0, double(options.min_lag_rows),
+                                  double(std::max(options.min_lag_rows, options.max_lag_rows)));
+    const int first_row = closures[spans[u].first()].row;
+    int best = -1;
+    double best_jump = lag;
+    for (size_t c = 0; c < chains.size(); ++c) {
+      if (first_row - chain_end[c] > options.chain_gap_rows) continue;
+      const double jump = std::abs(d0 - chain_offset[c]);
+      if (jump <= best_jump) {
+        best_jump = jump;
+        best = static_cast<int>(c);
+      }
+    }
+    if (best < 0) {
+      chains.emplace_back();
+      chain_offset.push_back(d0);
+      chain_end.push_back(0);
+      best = static_cast<int>(chains.size()) - 1;
+    }
+    chains[best].push_back(u);
+    chain_offset[best] = d0;
+    chain_end[best] = std::max(chain_end[best], closures[spans[u].last()].row);
+  }
+  return chains;
+}
+
 RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
                                 const std::vector<common::DrRow>& rows,
-                                const RevisitModelOptions& options) {
+                                const RevisitModelOptions& options, const GivenOffset* given) {
   RevisitEstimate out;
   const common::LoopClosure& first = closures[span.first()];
   const common::LoopClosure& last = closures[span.last()];
@@ -258,8 +299,9 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   // Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
   // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
   const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
-  const int d0 = static_cast<int>(std::lround(out.initial_offset_rows));
-  const int lag = std::clamp(static_cast<int>(std::lround(options.lag_fraction * d0)),
+  const int d0 = static_cast<int>(std::lround(given != nullptr ? given->offset_rows
+                                                                 : out.initial_offset_rows));
+  const int lag = given != nullptr ? options.min_lag_rows : std::clamp(static_cast<int>(std::lround(options.lag_fraction * d0)),
                              options.min_lag_rows, std::max(options.min_lag_rows,
                                                             options.max_lag_rows));
   // The along std where the profiles do not locate D: the DR drift between the passes bounds
@@ -322,7 +364,9 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     const double tau_k = use_curvature ? AutocorrelationTime(curv_diff) : off;
     k = minimise(tau_r, tau_k);
     d_best = d_min + k;
-    if (k > 0 && k + 1 < count) {
+    if (given != nullptr) {
+      d_best = std::clamp(static_cast<int>(std::lround(given->offset_rows)), d_min, d_max);
+    } else if (k > 0 && k + 1 < count) {
       const double c = cost[k - 1] - 2.0 * cost[k] + cost[k + 1];
       if (c > 0.0) {
         const double delta = std::clamp(0.5 * (cost[k - 1] - cost[k + 1]) / c, -0.5, 0.5);
@@ -375,7 +419,11 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
                    std::to_string(common::RadToDeg(out.curvature_rms_rad)) + " deg per row)";
     }
   }
-  if (!out.located) {
+  if (given != nullptr) {
+    out.located = given->located;
+    out.offset_rows = given->offset_rows;
+    out.offset_std_m = given->std_m;
+  } else if (!out.located) {
     out.offset_rows = out.initial_offset_rows;
     out.offset_std_m = fallback_std_m;
   }
@@ -438,9 +486,11 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     } else if (d > 0.0) {
       kappa = dphi / d;
     }
-    Eigen::Matrix3d shared;
-    shared << sa * sa, 0.0, kappa * sa * sa, 0.0, sc * sc, 0.0, kappa * sa * sa, 0.0,
+    Eigen::Matrix3d along, cross = Eigen::Matrix3d::Zero();
+    along << sa * sa, 0.0, kappa * sa * sa, 0.0, 0.0, 0.0, kappa * sa * sa, 0.0,
         kappa * kappa * sa * sa;
+    cross(1, 1) = sc * sc;
+    const Eigen::Matrix3d shared = along + cross;
     // Where the passes take different lines (out of a tight turn) their true headings differ.
     const int d_line = std::clamp(static_cast<int>(std::lround(out.offset_rows)), d_min, d_max);
     const double line =
@@ -449,7 +499,8 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     own(2, 2) = sh * sh + line * line;
     const Eigen::Matrix3d marginal = shared + own;
     rc.marginal_std = marginal.diagonal().cwiseSqrt();
-    const Eigen::Matrix3d graph = share * shared + own;
+    const int along_share = given != nullptr ? std::max(given->along_share, share) : share;
+    const Eigen::Matrix3d graph = along_share * along + share * cross + own;
     const Eigen::Matrix3d information = graph.inverse();
     rc.constraint.information = 0.5 * (information + information.transpose());
     out.constraints.push_back(rc);

@@ -93,6 +93,10 @@ struct RevisitModelOptions {
   double lane_width_m = 3.5;
   /// Prior probability of a revisit in another lane (either side), in (0, 1).
   double lane_change_probability = 0.1;
+  /// Final solve: revisits of the same two passes (the next one starts at most this many rows
+  /// after the last one ends, their offsets within each other's search) estimate one offset
+  /// from all their profiles [rows]; 0: each its own.
+  int chain_gap_rows = 0;
   double min_roll_correlation = 0.5;
   double max_curvature_rms_rad = common::DegToRad(0.5);
 };
@@ -170,10 +174,32 @@ struct RevisitEstimate {
   std::vector<RevisitConstraint> constraints;
 };
 
+/// Chains of revisits of the same two passes (backend.revisit.chain_gap_rows): in order of
+/// their first rows, a span joins the chain whose last span ended at most chain_gap_rows before
+/// it began and whose median offset i - k is within the span's search (+-lag_fraction x D0,
+/// clamped) of its own, the nearest if several; a pass matching two older passes makes two
+/// chains. Between the revisits of one chain the particle's misplacement may jump, the true
+/// offset (the distance driven between the two passes) hardly moves. Every span is in one chain.
+std::vector<std::vector<int>> ChainRevisits(const std::vector<common::LoopClosure>& closures,
+                                            const std::vector<RevisitSpan>& spans,
+                                            const RevisitModelOptions& options);
+
+/// An offset estimated from more than the span's own profiles (a chain of revisits of the same
+/// two passes, PoolRevisitChains): it replaces the span's search; `along_share` is the number of
+/// constraints that share its error (all of the chain's), the cross-track error stays the span's.
+struct GivenOffset {
+  double offset_rows = 0.0;
+  double std_m = 0.0;
+  bool located = false;
+  int along_share = 1;
+};
+
 /// Steps 2-4 for the closures of one span; `rows` are the DR rows (at least up to the newest
-/// closure row), `dr` their dead reckoning.
+/// closure row), `dr` their dead reckoning. With `given`, D and its std are taken from it and
+/// only the consistency checks and the constraints are the span's own.
 RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
                                 const std::vector<common::DrRow>& rows,
-                                const RevisitModelOptions& options);
+                                const RevisitModelOptions& options,
+                                const GivenOffset* given = nullptr);
 
 }  // namespace wheelslam::backend
