@@ -28,6 +28,21 @@ double Median(std::vector<double> v) {
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// Median of i - k over a span's closures: the particle's offset.
+double MedianOffset(const std::vector<common::LoopClosure>& closures, const RevisitSpan& span) {
+  std::vector<double> offsets;
+  offsets.reserve(span.members.size());
+  for (int j : span.members) offsets.push_back(closures[j].row - closures[j].matched_row);
+  return Median(offsets);
+}
+
+// Half-width of the offset search about an offset of d0 rows: +-lag_fraction x d0, clamped to
+// [min_lag_rows, max_lag_rows].
+double SearchHalfWidthRows(const RevisitModelOptions& options, double d0) {
+  return std::clamp(options.lag_fraction * d0, double(options.min_lag_rows),
+                    double(std::max(options.min_lag_rows, options.max_lag_rows)));
+}
+
 // Integrated autocorrelation time (rows per independent sample) of a residual series: 1 + 2 sum
 // of its autocorrelation up to the first lag where it falls below 0.05 (Sokal's window).
 double AutocorrelationTime(const std::vector<double>& e) {
@@ -238,17 +253,9 @@ std::vector<std::vector<int>> ChainRevisits(const std::vector<common::LoopClosur
   std::vector<std::vector<int>> chains;
   std::vector<double> chain_offset;  // median offset of each chain's last span
   std::vector<int> chain_end;        // last closure row of each chain
-  std::vector<int> order(spans.size());
-  for (size_t u = 0; u < spans.size(); ++u) order[u] = static_cast<int>(u);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return closures[spans[a].first()].row < closures[spans[b].first()].row;
-  });
-  for (int u : order) {
-    std::vector<double> offsets;
-    for (int j : spans[u].members) offsets.push_back(closures[j].row - closures[j].matched_row);
-    const double d0 = Median(offsets);
-    const double lag = std::clamp(options.lag_fraction * d0, double(options.min_lag_rows),
-                                  double(std::max(options.min_lag_rows, options.max_lag_rows)));
+  for (int u = 0; u < static_cast<int>(spans.size()); ++u) {
+    const double d0 = MedianOffset(closures, spans[u]);
+    const double lag = SearchHalfWidthRows(options, d0);
     const int first_row = closures[spans[u].first()].row;
     int best = -1;
     double best_jump = lag;
@@ -283,11 +290,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   out.first_row = i0;
   out.last_row = i1;
   out.num_closures = span.size();
-  std::vector<double> offsets;
-  for (int j : span.members) {
-    offsets.push_back(closures[j].row - closures[j].matched_row);
-  }
-  out.initial_offset_rows = Median(offsets);
+  out.initial_offset_rows = MedianOffset(closures, span);
   out.offset_rows = out.initial_offset_rows;
 
   // Mean row step of the revisit (0.5 m in Wheel-INS files).
@@ -295,15 +298,16 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   for (int r = std::max(i0, 1); r <= i1; ++r) step += rows[r].distance;
   step = i1 >= std::max(i0, 1) ? step / (i1 - std::max(i0, 1) + 1) : rows[i1].distance;
   if (!(step > 0.0)) step = 0.5;
+  out.row_step_m = step;
 
   // Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
   // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
   const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
   const int d0 = static_cast<int>(std::lround(given != nullptr ? given->offset_rows
                                                                  : out.initial_offset_rows));
-  const int lag = given != nullptr ? options.min_lag_rows : std::clamp(static_cast<int>(std::lround(options.lag_fraction * d0)),
-                             options.min_lag_rows, std::max(options.min_lag_rows,
-                                                            options.max_lag_rows));
+  const int lag = given != nullptr
+                      ? options.min_lag_rows
+                      : static_cast<int>(std::lround(SearchHalfWidthRows(options, d0)));
   // The along std where the profiles do not locate D: the DR drift between the passes bounds
   // the particle's misplacement.
   const double fallback_std_m = std::max(options.fallback_along_std_m,

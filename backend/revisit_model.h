@@ -163,6 +163,7 @@ struct RevisitEstimate {
   double initial_offset_rows = 0.0;  ///< median of i - k over the closures
   double offset_rows = 0.0;          ///< D
   double offset_std_m = 0.0;         ///< sigma_D times the row step
+  double row_step_m = 0.5;           ///< mean row step of the revisit [m]
   bool located = false;              ///< the profiles located D (else the median was kept)
   double roll_correlation = 0.0;     ///< Pearson correlation of the roll at D
   double curvature_rms_rad = 0.0;    ///< RMS difference of the smoothed heading increments at D
@@ -174,8 +175,8 @@ struct RevisitEstimate {
   std::vector<RevisitConstraint> constraints;
 };
 
-/// Chains of revisits of the same two passes (backend.revisit.chain_gap_rows): in order of
-/// their first rows, a span joins the chain whose last span ended at most chain_gap_rows before
+/// Chains of revisits of the same two passes (backend.revisit.chain_gap_rows): `spans` in order
+/// of their first rows (as GroupRevisits returns them), a span joins the chain whose last span ended at most chain_gap_rows before
 /// it began and whose median offset i - k is within the span's search (+-lag_fraction x D0,
 /// clamped) of its own, the nearest if several; a pass matching two older passes makes two
 /// chains. Between the revisits of one chain the particle's misplacement may jump, the true
@@ -185,7 +186,7 @@ std::vector<std::vector<int>> ChainRevisits(const std::vector<common::LoopClosur
                                             const RevisitModelOptions& options);
 
 /// An offset estimated from more than the span's own profiles (a chain of revisits of the same
-/// two passes, PoolRevisitChains): it replaces the span's search; `along_share` is the number of
+/// two passes, ChainRevisits): it replaces the span's search; `along_share` is the number of
 /// constraints that share its error (all of the chain's), the cross-track error stays the span's.
 struct GivenOffset {
   double offset_rows = 0.0;

@@ -58,6 +58,9 @@ int MaxRow(const std::vector<common::RelativePoseConstraint>& constraints) {
   return max_row;
 }
 
+// One FNV-1a step: the revisit cache's keys hash their members (and a chain's given offset).
+uint64_t FnvMix(uint64_t hash, uint64_t value) { return (hash ^ value) * 1099511628211ull; }
+
 }  // namespace
 
 
@@ -143,7 +146,7 @@ Smoother::RevisitKey Smoother::KeyOf(const std::vector<common::LoopClosure>& clo
   uint64_t hash = 1469598103934665603ull;  // FNV-1a over the members' (row, matched_row)
   for (int j : span.members) {
     for (const int v : {closures[j].row, closures[j].matched_row}) {
-      hash = (hash ^ static_cast<uint32_t>(v)) * 1099511628211ull;
+      hash = FnvMix(hash, static_cast<uint32_t>(v));
     }
   }
   const common::LoopClosure& first = closures[span.first()];
@@ -159,10 +162,9 @@ Smoother::CachedClosure& Smoother::RevisitConstraints(
     for (const double v : {given->offset_rows, given->std_m}) {
       uint64_t bits = 0;
       std::memcpy(&bits, &v, sizeof(bits));
-      hash = (hash ^ bits) * 1099511628211ull;
+      hash = FnvMix(hash, bits);
     }
-    hash = (hash ^ (static_cast<uint64_t>(given->along_share) << 1 | given->located)) *
-           1099511628211ull;
+    hash = FnvMix(hash, static_cast<uint64_t>(given->along_share) << 1 | given->located);
   }
   if (key_out != nullptr) *key_out = key;
   auto it = revisit_cache_.find(key);
@@ -329,8 +331,7 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
         for (int u : chain) {
           const RevisitEstimate& own = units_[u]->revisit;
           if (!own.located) continue;
-          const double step = rows_[own.first_row].distance > 0.0 ? rows_[own.first_row].distance : 0.5;
-          spread += std::pow((own.offset_rows - pooled.offset_rows) * step, 2);
+          spread += std::pow((own.offset_rows - pooled.offset_rows) * own.row_step_m, 2);
           ++located;
         }
         const double std_m =
