@@ -194,6 +194,10 @@ void BackendOptions::Validate() const {
             "must be in [0, 1] (0: the fixed std alone)");
   }
   positive("backend.revisit.min_along_std_m", r.min_along_std_m, 1e3);
+  if (!(r.along_drift_fraction >= 0.0 && r.along_drift_fraction <= 0.1)) {
+    Invalid("backend.revisit.along_drift_fraction", r.along_drift_fraction,
+            "must be in [0, 0.1] (0: one offset per revisit)");
+  }
   positive("backend.revisit.cross_track_std_m", r.cross_track_std_m, 1e3);
   positive("backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad), 90.0);
   positive("backend.revisit.max_curvature_rms_deg", common::RadToDeg(r.max_curvature_rms_rad),

@@ -466,6 +466,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     if (m >= 0.0 && std::floor(m) + 1 < chosen) valid.push_back(chosen);
   }
   const int share = static_cast<int>(valid.size());
+  const double middle = valid.empty() ? 0.0 : 0.5 * (valid.front() + valid.back());
   const double sa = out.offset_std_m, sc = options.cross_track_std_m;
   // Heading: the floor. (Adding the scatter of the passes' heading difference, heading_scatter,
   // made the robot route 1.05 -> 2.17 m and circuit 1.13 -> 3.31 m: it is reported, not used.)
@@ -490,10 +491,19 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     } else if (d > 0.0) {
       kappa = dphi / d;
     }
-    Eigen::Matrix3d along, cross = Eigen::Matrix3d::Zero();
-    along << sa * sa, 0.0, kappa * sa * sa, 0.0, 0.0, 0.0, kappa * sa * sa, 0.0,
-        kappa * kappa * sa * sa;
-    cross(1, 1) = sc * sc;
+    // An along error e is (e, 0, kappa e) in (along, cross, heading).
+    const auto along_error = [kappa](double variance) {
+      Eigen::Matrix3d m;
+      m << variance, 0.0, kappa * variance, 0.0, 0.0, 0.0, kappa * variance, 0.0,
+          kappa * kappa * variance;
+      return m;
+    };
+    const Eigen::Matrix3d along = along_error(sa * sa);
+    // The revisit's own errors, shared by its constraints (not by a chain): the lateral offset
+    // of the two passes and the drift of the along offset away from the revisit's middle.
+    const double drift = options.along_drift_fraction * std::abs(s - middle) * step;
+    Eigen::Matrix3d cross = along_error(drift * drift);
+    cross(1, 1) += sc * sc;
     const Eigen::Matrix3d shared = along + cross;
     // Where the passes take different lines (out of a tight turn) their true headings differ.
     const int d_line = std::clamp(static_cast<int>(std::lround(out.offset_rows)), d_min, d_max);

@@ -35,7 +35,8 @@
 //  4. Places a constraint every `sample_spacing_rows` along the revisit (at least one): row s of
 //     the new pass in the frame of the old pass at fractional row s - D is
 //     (along 0, cross 0, heading 0), written as the fractional advance along the old pass from row
-//     floor(s - D). Its marginal stds: along sigma_D (times the row step), cross `cross_track_std_m`
+//     floor(s - D). Its marginal stds: along sigma_D (times the row step) and the offset's drift
+//     away from the revisit's middle (`along_drift_fraction` of that distance), cross `cross_track_std_m`
 //     (lane offset and wander between passes), heading `heading_std_deg` plus the along error
 //     turned by the local curvature, plus the RMS variation of the passes' DR heading difference
 //     within +-heading_window_rows (where the two passes take different lines, out of a tight
@@ -81,6 +82,13 @@ struct RevisitModelOptions {
   /// Floor of the along std [m]: the revisits' along errors were 2-5 x stds below 0.2 m
   /// (evaluation/closure_study.py), about 1.3 x above.
   double min_along_std_m = 0.2;
+  /// The true offset drifts along a revisit (the passes' path lengths differ: other lines through
+  /// the bends, lane wander): a constraint this far from the revisit's middle [m] gets
+  /// along_drift_fraction x that distance of along std more, shared by the revisit's constraints
+  /// like the offset itself. Measured against the truth (evaluation/closure_study.py, the slope
+  /// of the constraints' along error across each revisit): RMS 0.1-0.6 % on the simulated
+  /// scenarios, 0.42 % on the real car route. 0: one offset for the whole revisit.
+  double along_drift_fraction = 0.004;
   double cross_track_std_m = 0.4;
   double heading_std_rad = common::DegToRad(0.3);
   /// Half-width of the window around each constraint over which the two passes' DR heading

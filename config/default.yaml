@@ -84,6 +84,7 @@ backend:
     fallback_along_std_m: 10.0  # along std where the profiles do not locate the offset [m]
     fallback_along_fraction: 0.01  # ... or this fraction of the distance between the passes, if larger [-]; 0: off
     min_along_std_m: 0.2        # floor of the along std [m]
+    along_drift_fraction: 0.004 # the along offset drifts by this fraction of the distance from the revisit's middle [-]; 0: off
     cross_track_std_m: 0.4      # cross-track std between two passes [m]
     heading_std_deg: 0.3        # heading std between two passes [deg]
     heading_window_rows: 10     # window whose DR heading-difference variation adds to the heading variance [rows]; 0: off

@@ -8,7 +8,11 @@ T = T_gt(a)^-1 T_gt(b) (b in a's frame: along-track, cross-track, heading):
   of one revisit (lag-1 correlation within a revisit; the number of closures per revisit);
 - the constraints the back-end built (loop_constraints.csv): measurement minus truth in each
   axis, the same whitened by the measurement's own stds, and r^T r (its mean is 3 when the
-  stds are honest); the revisits the model rejected as inconsistent and their true offsets.
+  stds are honest); the revisits the model rejected as inconsistent and their true offsets;
+  and how the along error drifts across one revisit (the slope of its constraints' along errors
+  against the distance driven, per revisit spanning at least 40 m: the true offset between two
+  passes moves where their path lengths differ, which backend.revisit.along_drift_fraction
+  models).
 
 Usage: closure_study.py --pair GT.csv RUN_DIR [--pair ...] [--output DIR] [--no-plots]
 Prints a markdown table and writes OUT/closure_study.json (and closure_errors.png). Exit codes:
@@ -74,6 +78,27 @@ def lag1_correlation(values: np.ndarray, groups: np.ndarray) -> float:
     return float(np.corrcoef(x, y)[0, 1])
 
 
+def path_distance(truth: np.ndarray) -> np.ndarray:
+    """Distance driven [m] up to each row along the true path (rows without truth: none added)."""
+    step = np.hypot(np.diff(truth[:, 0]), np.diff(truth[:, 1]))
+    return np.concatenate([[0.0], np.cumsum(np.nan_to_num(step))])
+
+
+def along_drift_slopes(along_error: np.ndarray, distance: np.ndarray, groups: np.ndarray,
+                       min_span_m: float = 40.0, min_constraints: int = 3) -> np.ndarray:
+    """Per group (revisit) with at least `min_constraints` spanning `min_span_m`: the least-squares
+    slope of the along error against the distance [m/m]."""
+    slopes = []
+    for g in np.unique(groups):
+        m = groups == g
+        x, y = distance[m], along_error[m]
+        if x.size < min_constraints or np.ptp(x) < min_span_m:
+            continue
+        x = x - x.mean()
+        slopes.append(float(np.dot(x, y - y.mean()) / np.dot(x, x)))
+    return np.asarray(slopes)
+
+
 def study_pair(gt_path: str, run_dir: str) -> Dict[str, object]:
     truth = truth_by_row(gt_path)
     loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
@@ -133,14 +158,23 @@ def study_pair(gt_path: str, run_dir: str) -> Dict[str, object]:
                 "rejected_true_error_median": float(np.median(np.hypot(
                     e["error"][~used, 0], e["error"][~used, 1]))) if np.any(~used) else None,
             }
+            slopes = along_drift_slopes(e["error"][:, 0],
+                                        path_distance(truth)[table.get("to_row").astype(np.int64)],
+                                        e["revisit"])
+            result["along_drift"] = {
+                "revisits": int(slopes.size),
+                "rms": float(np.sqrt(np.mean(slopes ** 2))) if slopes.size else None,
+                "abs_median": float(np.median(np.abs(slopes))) if slopes.size else None,
+                "slopes": slopes.tolist()}
     return result
 
 
 def markdown(results: List[Dict[str, object]]) -> str:
     lines = ["| run | closures | revisits | raw along/cross/heading abs median [m, m, deg] | "
              "raw lag-1 corr (a/c/h) | refined along median / rms [m] | constraints used | "
-             "error rms a/c/h [m, m, deg] | whitened rms a/c/h | mean r^T r |",
-             "|---|---:|---:|---|---|---|---:|---|---|---:|"]
+             "error rms a/c/h [m, m, deg] | whitened rms a/c/h | mean r^T r | "
+             "along drift rms / median [%] (revisits) |",
+             "|---|---:|---:|---|---|---|---:|---|---|---:|---|"]
     for r in results:
         c = r.get("closures", {})
         k = r.get("constraints", {})
@@ -156,8 +190,19 @@ def markdown(results: List[Dict[str, object]]) -> str:
             + f"{k.get('used', 0)}/{k.get('count', 0)} | "
             + " / ".join(f(v) for v in k.get("error_rms", [math.nan] * 3)) + " | "
             + " / ".join(f(v) for v in k.get("whitened_rms", [math.nan] * 3)) + " | "
-            + f"{f(k.get('mean_chi2'))} |")
+            + f"{f(k.get('mean_chi2'))} | "
+            + f"{drift_cell(r.get('along_drift', {}).get('slopes', []))} |")
+    pooled = [v for r in results for v in r.get("along_drift", {}).get("slopes", [])]
+    lines.append(f"| all | | | | | | | | | | {drift_cell(pooled)} |")
     return "\n".join(lines)
+
+
+def drift_cell(slopes: Sequence[float]) -> str:
+    """RMS and median |slope| of the along error across the revisits, in percent."""
+    if len(slopes) == 0:
+        return "-"
+    x = np.abs(np.asarray(slopes)) * 100.0
+    return f"{math.sqrt(float(np.mean(x ** 2))):.2f} / {float(np.median(x)):.2f} ({x.size})"
 
 
 def plot(path: str, results: List[Dict[str, object]]) -> None:

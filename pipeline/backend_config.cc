@@ -102,6 +102,8 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.fallback_along_fraction =
       config.GetDouble("backend.revisit.fallback_along_fraction", r.fallback_along_fraction);
   r.min_along_std_m = config.GetDouble("backend.revisit.min_along_std_m", r.min_along_std_m);
+  r.along_drift_fraction =
+      config.GetDouble("backend.revisit.along_drift_fraction", r.along_drift_fraction);
   r.cross_track_std_m = config.GetDouble("backend.revisit.cross_track_std_m", r.cross_track_std_m);
   r.heading_std_rad = common::DegToRad(config.GetDouble(
       "backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad)));

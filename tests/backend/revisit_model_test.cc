@@ -176,6 +176,7 @@ TEST(RevisitModelTest, TheFallbackStdGrowsWithTheDistanceBetweenThePasses) {
   RevisitModelOptions options;
   options.min_roll_correlation = -1.0;
   options.fallback_along_fraction = 0.05;
+  options.along_drift_fraction = 0.0;  // the offset's std alone (the drift: the test below)
   const RevisitEstimate wide = EstimateRevisit(closures, All(closures), rows, options);
   EXPECT_FALSE(wide.located);
   EXPECT_NEAR(wide.offset_std_m, 0.05 * (kLap - 4) * 0.5, 1e-9);
@@ -185,6 +186,37 @@ TEST(RevisitModelTest, TheFallbackStdGrowsWithTheDistanceBetweenThePasses) {
   // The constraints carry it as their along std.
   ASSERT_FALSE(wide.constraints.empty());
   EXPECT_NEAR(wide.constraints.front().marginal_std.x(), wide.offset_std_m, 1e-9);
+}
+
+TEST(RevisitModelTest, TheAlongStdGrowsWithTheDistanceFromTheRevisitsMiddle) {
+  // One offset for a 200 m revisit, and the true offset drifts along it: a constraint d metres
+  // from the revisit's middle has along_drift_fraction x d more along std, the middle one none.
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 5);
+  const auto closures = Closures(kLap + 100, kLap + 500, 1, 0);
+  RevisitModelOptions options;
+  options.along_drift_fraction = 0.0;
+  const RevisitEstimate fixed = EstimateRevisit(closures, All(closures), rows, options);
+  options.along_drift_fraction = 0.004;
+  const RevisitEstimate drifting = EstimateRevisit(closures, All(closures), rows, options);
+  ASSERT_TRUE(fixed.located);
+  ASSERT_GE(fixed.constraints.size(), 5u);
+  ASSERT_EQ(drifting.constraints.size(), fixed.constraints.size());
+  EXPECT_DOUBLE_EQ(drifting.offset_std_m, fixed.offset_std_m);
+  const double middle =
+      0.5 * (fixed.constraints.front().constraint.to + fixed.constraints.back().constraint.to);
+  double largest = 0.0;
+  for (size_t j = 0; j < fixed.constraints.size(); ++j) {
+    const RevisitConstraint& a = fixed.constraints[j];
+    const RevisitConstraint& b = drifting.constraints[j];
+    EXPECT_NEAR(a.marginal_std.x(), fixed.offset_std_m, 1e-12);
+    const double drift = 0.004 * std::abs(b.constraint.to - middle) * 0.5;
+    EXPECT_NEAR(b.marginal_std.x() * b.marginal_std.x(),
+                a.marginal_std.x() * a.marginal_std.x() + drift * drift, 1e-9);
+    largest = std::max(largest, drift);
+    // The cross-track std is not touched (straight road: no heading coupling either).
+    EXPECT_NEAR(b.marginal_std.y(), a.marginal_std.y(), 1e-12);
+  }
+  EXPECT_GT(largest, 0.3);  // the ends, ~190 m from the middle: 0.38 m
 }
 
 TEST(RevisitModelTest, RejectsARevisitWhoseRollDisagrees) {
@@ -199,6 +231,7 @@ TEST(RevisitModelTest, RejectsARevisitWhoseRollDisagrees) {
 TEST(RevisitModelTest, InformationDoesNotGrowWithTheClosures) {
   const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 4);
   RevisitModelOptions options;
+  options.along_drift_fraction = 0.0;  // one offset, exactly (the drift: its own test)
   double along_information[2] = {0.0, 0.0};
   double along_std[2] = {0.0, 0.0};
   size_t constraints[2] = {0, 0};
@@ -251,7 +284,8 @@ TEST(RevisitModelTest, ChainsRevisitsOfTheSameTwoPasses) {
 TEST(RevisitModelTest, AGivenOffsetSharesItsAlongErrorWithTheWholeChain) {
   const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 4);
   const auto closures = Closures(kLap + 200, kLap + 360, 1, 3);
-  const RevisitModelOptions options;
+  RevisitModelOptions options;
+  options.along_drift_fraction = 0.0;  // one offset, exactly (the drift: its own test)
   const RevisitEstimate own = EstimateRevisit(closures, All(closures), rows, options);
   ASSERT_TRUE(own.located);
   const int k = static_cast<int>(own.constraints.size());

@@ -207,6 +207,21 @@ class ClosureStudyTest(unittest.TestCase):
         self.assertGreater(closure_study.lag1_correlation(values, groups), 0.9)
         self.assertTrue(math.isnan(closure_study.lag1_correlation(values[:2], groups[:2])))
 
+    def test_along_drift_slope_per_revisit(self):
+        # Revisit 0 drifts by 1 % over 100 m, revisit 1 is too short to tell (20 m), revisit 2
+        # holds one offset with noise about it.
+        distance = np.concatenate([np.linspace(0, 100, 6), np.linspace(500, 520, 5),
+                                   np.linspace(900, 1000, 6)])
+        error = np.concatenate([0.3 + 0.01 * (distance[:6] - 50), np.full(5, 2.0),
+                                np.array([0.1, -0.1, 0.1, -0.1, 0.1, -0.1])])
+        groups = np.repeat([0, 1, 2], [6, 5, 6])
+        slopes = closure_study.along_drift_slopes(error, distance, groups)
+        self.assertEqual(slopes.size, 2)
+        self.assertAlmostEqual(slopes[0], 0.01, places=12)
+        self.assertLess(abs(slopes[1]), 0.003)
+        truth = np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 0.0], [3.0, 4.0, 0.0], [3.0, 10.0, 0.0]])
+        np.testing.assert_allclose(closure_study.path_distance(truth), [0, 5, 5, 11])
+
 
 if __name__ == "__main__":
     unittest.main()
