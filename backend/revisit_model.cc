@@ -502,9 +502,9 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     // The revisit's own errors, shared by its constraints (not by a chain): the lateral offset
     // of the two passes and the drift of the along offset away from the revisit's middle.
     const double drift = options.along_drift_fraction * std::abs(s - middle) * step;
-    Eigen::Matrix3d cross = along_error(drift * drift);
-    cross(1, 1) += sc * sc;
-    const Eigen::Matrix3d shared = along + cross;
+    Eigen::Matrix3d span_errors = along_error(drift * drift);
+    span_errors(1, 1) += sc * sc;
+    const Eigen::Matrix3d shared = along + span_errors;
     // Where the passes take different lines (out of a tight turn) their true headings differ.
     const int d_line = std::clamp(static_cast<int>(std::lround(out.offset_rows)), d_min, d_max);
     const double line =
@@ -514,7 +514,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     const Eigen::Matrix3d marginal = shared + own;
     rc.marginal_std = marginal.diagonal().cwiseSqrt();
     const int along_share = given != nullptr ? std::max(given->along_share, share) : share;
-    const Eigen::Matrix3d graph = along_share * along + share * cross + own;
+    const Eigen::Matrix3d graph = along_share * along + share * span_errors + own;
     const Eigen::Matrix3d information = graph.inverse();
     rc.constraint.information = 0.5 * (information + information.transpose());
     out.constraints.push_back(rc);

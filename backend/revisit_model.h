@@ -85,9 +85,10 @@ struct RevisitModelOptions {
   /// The true offset drifts along a revisit (the passes' path lengths differ: other lines through
   /// the bends, lane wander): a constraint this far from the revisit's middle [m] gets
   /// along_drift_fraction x that distance of along std more, shared by the revisit's constraints
-  /// like the offset itself. Measured against the truth (evaluation/closure_study.py, the slope
-  /// of the constraints' along error across each revisit): RMS 0.1-0.6 % on the simulated
-  /// scenarios, 0.42 % on the real car route. 0: one offset for the whole revisit.
+  /// like its cross-track error (not by a chain). Measured against the truth
+  /// (evaluation/closure_study.py, the slope of the constraints' along error across each
+  /// revisit): RMS 0.32 % pooled over the scenarios (0.11-0.59 % each), 0.44 % on `car_route`,
+  /// the real route's laps. 0: one offset for the whole revisit.
   double along_drift_fraction = 0.004;
   double cross_track_std_m = 0.4;
   double heading_std_rad = common::DegToRad(0.3);

@@ -99,6 +99,13 @@ def along_drift_slopes(along_error: np.ndarray, distance: np.ndarray, groups: np
     return np.asarray(slopes)
 
 
+def drift_summary(slopes: np.ndarray):
+    """(RMS, median |slope|) of the along-drift slopes; (None, None) without any."""
+    if slopes.size == 0:
+        return None, None
+    return float(np.sqrt(np.mean(slopes ** 2))), float(np.median(np.abs(slopes)))
+
+
 def study_pair(gt_path: str, run_dir: str) -> Dict[str, object]:
     truth = truth_by_row(gt_path)
     loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
@@ -161,11 +168,9 @@ def study_pair(gt_path: str, run_dir: str) -> Dict[str, object]:
             slopes = along_drift_slopes(e["error"][:, 0],
                                         path_distance(truth)[table.get("to_row").astype(np.int64)],
                                         e["revisit"])
-            result["along_drift"] = {
-                "revisits": int(slopes.size),
-                "rms": float(np.sqrt(np.mean(slopes ** 2))) if slopes.size else None,
-                "abs_median": float(np.median(np.abs(slopes))) if slopes.size else None,
-                "slopes": slopes.tolist()}
+            rms, abs_median = drift_summary(slopes)
+            result["along_drift"] = {"revisits": int(slopes.size), "rms": rms,
+                                     "abs_median": abs_median, "slopes": slopes.tolist()}
     return result
 
 
@@ -201,8 +206,8 @@ def drift_cell(slopes: Sequence[float]) -> str:
     """RMS and median |slope| of the along error across the revisits, in percent."""
     if len(slopes) == 0:
         return "-"
-    x = np.abs(np.asarray(slopes)) * 100.0
-    return f"{math.sqrt(float(np.mean(x ** 2))):.2f} / {float(np.median(x)):.2f} ({x.size})"
+    rms, abs_median = drift_summary(np.asarray(slopes))
+    return f"{100.0 * rms:.2f} / {100.0 * abs_median:.2f} ({len(slopes)})"
 
 
 def plot(path: str, results: List[Dict[str, object]]) -> None:
