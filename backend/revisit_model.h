@@ -102,6 +102,9 @@ struct RevisitModelOptions {
   double lane_width_m = 3.5;
   /// Prior probability of a revisit in another lane (either side), in (0, 1).
   double lane_change_probability = 0.1;
+  /// Lane hypotheses: the choice is made again at the graph solved with it, and a revisit the
+  /// solved graph leaves nearer its own lane goes back to it (max-mixture at the solution).
+  bool verify_lanes = true;
   /// Final solve: revisits of the same two passes (the next one starts at most this many rows
   /// after the last one ends, their offsets within each other's search) estimate one offset
   /// from all their profiles [rows]; 0: each its own.

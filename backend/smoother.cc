@@ -826,10 +826,11 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     const std::vector<common::Pose2> wide = graph_holder->poses();
     // Cross-track residual of a constraint at the wide solution (its rows placed along the
     // odometry from their nodes), and its gradient with respect to the two nodes' poses.
-    const auto cross_residual = [&](const Member& m, Eigen::Matrix<double, 6, 1>* gradient) {
+    const auto cross_residual = [&](const std::vector<common::Pose2>& at, const Member& m,
+                                    Eigen::Matrix<double, 6, 1>* gradient) {
       const common::RelativePoseConstraint& c = m.cached->constraints[m.pair];
-      const common::Pose2& na = wide[m.from_node];
-      const common::Pose2& nb = wide[m.to_node];
+      const common::Pose2& na = at[m.from_node];
+      const common::Pose2& nb = at[m.to_node];
       const common::Pose2 from = common::Compose(na, odometry(node_rows[m.from_node], c.from).pose);
       const common::Pose2 to = common::Compose(nb, odometry(node_rows[m.to_node], c.to).pose);
       if (gradient != nullptr) {
@@ -855,7 +856,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       const std::vector<int>& own = of_unit[u];
       if (own.empty()) continue;
       double sum = 0.0;
-      for (int j : own) sum += cross_residual(members[j], nullptr);
+      for (int j : own) sum += cross_residual(wide, members[j], nullptr);
       if (std::abs(sum / own.size()) < 0.5 * lane_width) continue;
       const int middle = own[own.size() / 2];
       candidate_units.push_back(static_cast<int>(u));
@@ -871,7 +872,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       for (size_t q = 0; q < candidate_units.size(); ++q) {
         const Member& m = representative[q];
         Eigen::Matrix<double, 6, 1> g;
-        cross_residual(m, &g);
+        cross_residual(wide, m, &g);
         const double predicted = joint.size() == pairs.size() ? g.dot(joint[q] * g) : 0.0;
         const double sigma = m.cached->revisit.constraints[m.pair].marginal_std.y();
         const double variance = sigma * sigma + std::max(predicted, 0.0);
@@ -888,6 +889,34 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       }
     }
     std::tie(summary, num_factors) = stage(false, wide, {});
+    if (options_.revisit.verify_lanes) {
+      // The max-mixture's choice again at the solution: a revisit taken a lane aside whose
+      // constraints the graph, solved with that lane, still leaves nearer its own lane goes
+      // back to it (its own std, the same prior odds), and the graph is solved again.
+      for (int round = 0; round < 3; ++round) {
+        const std::vector<common::Pose2> solved = graph_holder->poses();
+        std::vector<std::vector<int>> of_solved(units.size());
+        for (size_t j = 0; j < members.size(); ++j) of_solved[members[j].unit].push_back(j);
+        bool changed = false;
+        for (size_t u = 0; u < units.size(); ++u) {
+          const double offset = units[u]->lane_offset_m;
+          const std::vector<int>& own = of_solved[u];
+          if (offset == 0.0 || own.empty()) continue;
+          double sum = 0.0;
+          for (int j : own) sum += cross_residual(solved, members[j], nullptr);
+          const double e = sum / own.size();
+          const Member& m = members[own[own.size() / 2]];
+          const double sigma = m.cached->revisit.constraints[m.pair].marginal_std.y();
+          const double variance = sigma * sigma;
+          if (e * e / variance < (e - offset) * (e - offset) / variance + penalty) {
+            units[u]->lane_offset_m = 0.0;
+            changed = true;
+          }
+        }
+        if (!changed) break;
+        std::tie(summary, num_factors) = stage(false, solved, {});
+      }
+    }
   }
   PoseGraph& graph = *graph_holder;
   // (stage() stored each member's rejection in its cache entry.)

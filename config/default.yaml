@@ -91,6 +91,7 @@ backend:
     chain_gap_rows: 0           # final solve: revisits of the same two passes at most this far apart share one offset estimate [rows]; 0: off
     lane_width_m: 3.5           # lane hypotheses of the final solve: a revisit may be +- this aside [m]; 0: off
     lane_change_probability: 0.1  # prior probability of a revisit in another lane [-], (0, 1)
+    verify_lanes: true  # re-check each lane choice at the graph solved with it
     min_roll_correlation: 0.5   # below: the revisit is inconsistent [-1, 1]
     max_curvature_rms_deg: 0.5  # above: the revisit is inconsistent [deg/row]
   robust:

@@ -110,6 +110,7 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.lane_width_m = config.GetDouble("backend.revisit.lane_width_m", r.lane_width_m);
   r.lane_change_probability =
       config.GetDouble("backend.revisit.lane_change_probability", r.lane_change_probability);
+  r.verify_lanes = config.GetBool("backend.revisit.verify_lanes", r.verify_lanes);
   r.heading_window_rows =
       config.GetInt("backend.revisit.heading_window_rows", r.heading_window_rows);
   r.chain_gap_rows = config.GetInt("backend.revisit.chain_gap_rows", r.chain_gap_rows);

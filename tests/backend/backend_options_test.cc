@@ -77,6 +77,7 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_DOUBLE_EQ(o.revisit.fallback_along_fraction, d.revisit.fallback_along_fraction);
   EXPECT_DOUBLE_EQ(o.revisit.along_drift_fraction, d.revisit.along_drift_fraction);
   EXPECT_EQ(o.revisit.chain_gap_rows, d.revisit.chain_gap_rows);
+  EXPECT_EQ(o.revisit.verify_lanes, d.revisit.verify_lanes);
 }
 
 TEST(BackendOptionsTest, ConstraintModelAndOdometryOverrides) {
@@ -88,7 +89,10 @@ TEST(BackendOptionsTest, ConstraintModelAndOdometryOverrides) {
   EXPECT_FALSE(o.revisit_model);
   EXPECT_DOUBLE_EQ(o.distance_std_ratio, 0.01);
   EXPECT_NEAR(o.heading_increment_std_rad, common::DegToRad(0.1), 1e-15);
-  for (const char* bad : {"backend: {constraint: {model: pairs}}",
+  common::Config unchecked =
+      common::Config::FromString("backend: {revisit: {verify_lanes: false}}", "test");
+  EXPECT_FALSE(ReadBackendOptions(unchecked).revisit.verify_lanes);
+  for (const char* bad : {"backend: {revisit: {verify_lanes: 2}}","backend: {constraint: {model: pairs}}",
                           "backend: {odometry: {distance_std_ratio: -1}}",
                           "backend: {odometry: {heading_increment_std_deg: fast}}",
                           "backend: {revisit: {max_lag_rows: 0}}",

@@ -23,6 +23,32 @@ import metrics  # noqa: E402
 
 CONFIG = os.path.join(support.SOURCE_DIR, "config", "default.yaml")
 SCENARIOS = os.path.join(support.SOURCE_DIR, "config", "scenarios")
+SEQ1_CONFIG = os.path.join(support.SOURCE_DIR, "config", "seq1.yaml")
+SEQ1_DR = os.path.join(support.SHARED_DATA, "wheelslam-seq1", "wheel-ins_DR.bin")
+
+
+def solved_lane_offsets(out):
+    """For each revisit the final solve took a lane aside: (its lane offset, the mean cross-track
+    offset the smoothed trajectory leaves between its constraints' two rows, measured from the
+    pass it matched, i.e. against the constraint without the lane offset)."""
+    table = wio.read_csv_table(os.path.join(out, "loop_constraints.csv"))
+    rows = wio.read_csv_table(os.path.join(out, "trajectories.csv"))
+    north, east, heading = (rows.get("smoothed_north"), rows.get("smoothed_east"),
+                            rows.get("smoothed_heading"))
+    index = {int(r): i for i, r in enumerate(rows.get("row"))}
+    a = np.array([index[int(r)] for r in table.get("from_row")], dtype=int)
+    b = np.array([index[int(r)] for r in table.get("to_row")], dtype=int)
+    # The east (cross-track, to the right) component of row b in the frame of row a.
+    cross = (-np.sin(heading[a]) * (north[b] - north[a]) +
+             np.cos(heading[a]) * (east[b] - east[a]))
+    lane = table.get("lane_offset_m")
+    error = cross - (table.get("z_cross") - lane)
+    revisit = table.get("revisit")
+    result = []
+    for r in np.unique(revisit[lane != 0.0]):
+        own = revisit == r
+        result.append((float(lane[own][0]), float(np.mean(error[own]))))
+    return result
 
 
 class LaneHypothesesTest(unittest.TestCase):
@@ -78,6 +104,37 @@ class LaneHypothesesTest(unittest.TestCase):
         self.assertTrue(set(offsets.tolist()) <= {-3.5, 0.0, 3.5}, offsets)
         self.assertGreater(np.count_nonzero(table.get("lane_offset_m")), 0)
         self.assertLess(rmse, 0.7 * rmse_off)
+
+    def assert_solved_in_their_lanes(self, out):
+        for lane, solved in solved_lane_offsets(out):
+            self.assertLess(abs(solved - lane), abs(solved),
+                            f"a revisit taken {lane} m aside, solved {solved:.2f} m from its pass")
+
+    def test_the_solved_graph_follows_every_lane_it_chose(self):
+        # The max-mixture's choice is made again at the solution (backend.revisit.verify_lanes):
+        # a revisit stays a lane aside only where the graph solved with that lane lies nearer
+        # the lane than the revisit's own.
+        sim = self.simulate("circuit", 1)
+        out = os.path.join(self.dir, "circuit_lanes_verified")
+        self.wheelslam("run", "--config", CONFIG, "--input", os.path.join(sim, "dr.bin"),
+                       "--output", out, "--set", "frontend.seed=1")
+        self.assertGreater(len(solved_lane_offsets(out)), 0)
+        self.assert_solved_in_their_lanes(out)
+
+    @unittest.skipUnless(os.path.exists(SEQ1_DR), f"shared data absent: {SEQ1_DR}")
+    def test_a_lane_the_real_laps_do_not_follow_is_taken_back(self):
+        # Real Seq. 1, seed 9: one shot of the max-mixture takes an 8-constraint revisit (rows
+        # 4168-4432 over lap 1) 3.5 m aside, and the solved graph leaves it 0.4-0.9 m from the
+        # pass it matched; the check at the solution takes it back.
+        runs = {}
+        for verify in ("false", "true"):
+            out = os.path.join(self.dir, f"seq1_verify_{verify}")
+            self.wheelslam("run", "--config", SEQ1_CONFIG, "--seed", "9", "--output", out,
+                           "--set", f"backend.revisit.verify_lanes={verify}")
+            runs[verify] = solved_lane_offsets(out)
+        self.assertTrue(any(abs(solved - lane) >= abs(solved) for lane, solved in runs["false"]),
+                        runs["false"])
+        self.assert_solved_in_their_lanes(os.path.join(self.dir, "seq1_verify_true"))
 
     def test_no_lane_is_invented_on_a_single_lane_route(self):
         sim = self.simulate("robot", 1)
