@@ -25,6 +25,20 @@ namespace {
 // distance and heading terms; measured: lateral_std_m = 1e8 solves, 1e9 leaves the information
 // matrix not positive definite in double precision. [1e-6, 1e6] keeps two decades of margin.
 constexpr double kMinStd = 1e-6, kMaxStd = 1e6;
+
+// A bound as a user writes it: 0.5, 1000, 1e+07.
+std::string Bound(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+// value in [lo, hi] (NaN is not), else one error line; `note` says what an end value means.
+void CheckClosed(const char* key, double value, double lo, double hi, const char* note = "") {
+  if (!(value >= lo && value <= hi)) {
+    Invalid(key, value, "must be in [" + Bound(lo) + ", " + Bound(hi) + "]" + note);
+  }
+}
 bool StdOk(double v) { return v >= kMinStd && v <= kMaxStd; }
 const char* kStdRule = "must be in [1e-6, 1e6]";
 bool PositiveFinite(double v) { return v > 0.0 && std::isfinite(v); }
@@ -111,31 +125,19 @@ void BackendOptions::Validate() const {
             common::RadToDeg(min_heading_increment_std_rad), "must be in [5.7e-5, 5.7e7] (1e-6..1e6 rad)");
   }
   if (!StdOk(lateral_std_m)) Invalid("backend.odometry.lateral_std_m", lateral_std_m, kStdRule);
-  if (!(heading_scale_std_ratio >= 0.0 && heading_scale_std_ratio <= kMaxStd)) {
-    Invalid("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio,
-            "must be in [0, 1e6]");
-  }
+  CheckClosed("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio, 0.0, kMaxStd);
   // Per 100 m: 1e3 deg per 100 m is a turn of 10 deg per metre, more than any gyro bias.
-  const double kMaxBias = common::DegToRad(1e3) / 100.0;
-  if (!(heading_bias_std_rad_per_m >= 0.0 && heading_bias_std_rad_per_m <= kMaxBias)) {
-    Invalid("backend.odometry.heading_bias_std_deg_per_100m",
-            common::RadToDeg(heading_bias_std_rad_per_m) * 100.0, "must be in [0, 1000]");
-  }
-  if (!(heading_bias_correlation_m >= 1.0 && heading_bias_correlation_m <= 1e7)) {
-    Invalid("backend.odometry.heading_bias_correlation_m", heading_bias_correlation_m,
-            "must be in [1, 1e7]");
-  }
+  const double kMaxBiasDegPer100m = 1e3;
+  CheckClosed("backend.odometry.heading_bias_std_deg_per_100m",
+              common::RadToDeg(heading_bias_std_rad_per_m) * 100.0, 0.0, kMaxBiasDegPer100m);
+  CheckClosed("backend.odometry.heading_bias_correlation_m", heading_bias_correlation_m, 1.0, 1e7);
   if (heading_bias_segment_rows < 1 || heading_bias_segment_rows > kMaxRows) {
     Invalid("backend.odometry.heading_bias_segment_rows", heading_bias_segment_rows,
             "must be in [1, 2^30]");
   }
-  if (!(heading_drift_std_rad_per_m >= 0.0 && heading_drift_std_rad_per_m <= kMaxBias)) {
-    Invalid("backend.odometry.heading_drift_std_deg_per_100m",
-            common::RadToDeg(heading_drift_std_rad_per_m) * 100.0, "must be in [0, 1000]");
-  }
-  if (!(distance_scale_std >= 0.0 && distance_scale_std <= 0.5)) {
-    Invalid("backend.odometry.distance_scale_std", distance_scale_std, "must be in [0, 0.5]");
-  }
+  CheckClosed("backend.odometry.heading_drift_std_deg_per_100m",
+              common::RadToDeg(heading_drift_std_rad_per_m) * 100.0, 0.0, kMaxBiasDegPer100m);
+  CheckClosed("backend.odometry.distance_scale_std", distance_scale_std, 0.0, 0.5);
   const ConstraintModelOptions& c = constraint;
   if (c.sequence_length < 3 || c.sequence_length > kMaxRows) {
     Invalid("backend.constraint.sequence_length", c.sequence_length, "must be in [3, 2^30]");
@@ -173,9 +175,7 @@ void BackendOptions::Validate() const {
   rows_in("backend.revisit.max_offset_jump_rows", r.max_offset_jump_rows, 0, 100000);
   rows_in("backend.revisit.min_lag_rows", r.min_lag_rows, 1, 10000);
   rows_in("backend.revisit.max_lag_rows", r.max_lag_rows, 1, 10000);
-  if (!(r.lag_fraction >= 0.0 && r.lag_fraction <= 1.0)) {
-    Invalid("backend.revisit.lag_fraction", r.lag_fraction, "must be in [0, 1]");
-  }
+  CheckClosed("backend.revisit.lag_fraction", r.lag_fraction, 0.0, 1.0);
   rows_in("backend.revisit.profile_margin_rows", r.profile_margin_rows, 0, 100000);
   rows_in("backend.revisit.sample_spacing_rows", r.sample_spacing_rows, 1, 100000);
   rows_in("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows, 1, 101);
@@ -183,32 +183,23 @@ void BackendOptions::Validate() const {
   rows_in("backend.revisit.chain_gap_rows", r.chain_gap_rows, 0, 1 << 30);
   const auto positive = [](const char* key, double value, double hi) {
     if (!(value > 0.0 && value <= hi)) {
-      Invalid(key, value, "must be in (0, " + std::to_string(hi) + "]");
+      Invalid(key, value, "must be in (0, " + Bound(hi) + "]");
     }
   };
   positive("backend.revisit.lag_std_scale", r.lag_std_scale, 1e3);
   positive("backend.revisit.curvature_clamp_deg", common::RadToDeg(r.curvature_clamp_rad), 180.0);
   positive("backend.revisit.fallback_along_std_m", r.fallback_along_std_m, 1e3);
-  if (!(r.fallback_along_fraction >= 0.0 && r.fallback_along_fraction <= 1.0)) {
-    Invalid("backend.revisit.fallback_along_fraction", r.fallback_along_fraction,
-            "must be in [0, 1] (0: the fixed std alone)");
-  }
+  CheckClosed("backend.revisit.fallback_along_fraction", r.fallback_along_fraction, 0.0, 1.0,
+              " (0: the fixed std alone)");
   positive("backend.revisit.min_along_std_m", r.min_along_std_m, 1e3);
-  if (!(r.along_drift_fraction >= 0.0 && r.along_drift_fraction <= 0.1)) {
-    Invalid("backend.revisit.along_drift_fraction", r.along_drift_fraction,
-            "must be in [0, 0.1] (0: one offset per revisit)");
-  }
+  CheckClosed("backend.revisit.along_drift_fraction", r.along_drift_fraction, 0.0, 0.1,
+              " (0: one offset per revisit)");
   positive("backend.revisit.cross_track_std_m", r.cross_track_std_m, 1e3);
   positive("backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad), 90.0);
   positive("backend.revisit.max_curvature_rms_deg", common::RadToDeg(r.max_curvature_rms_rad),
            180.0);
-  if (!(r.min_roll_correlation >= -1.0 && r.min_roll_correlation <= 1.0)) {
-    Invalid("backend.revisit.min_roll_correlation", r.min_roll_correlation,
-            "must be in [-1, 1]");
-  }
-  if (!(r.lane_width_m >= 0.0 && r.lane_width_m <= 100.0)) {
-    Invalid("backend.revisit.lane_width_m", r.lane_width_m, "must be in [0, 100] (0: off)");
-  }
+  CheckClosed("backend.revisit.min_roll_correlation", r.min_roll_correlation, -1.0, 1.0);
+  CheckClosed("backend.revisit.lane_width_m", r.lane_width_m, 0.0, 100.0, " (0: off)");
   if (!(r.lane_change_probability > 0.0 && r.lane_change_probability < 1.0)) {
     Invalid("backend.revisit.lane_change_probability", r.lane_change_probability,
             "must be in (0, 1)");
