@@ -39,6 +39,7 @@ void CheckClosed(const char* key, double value, double lo, double hi, const char
     Invalid(key, value, "must be in [" + Bound(lo) + ", " + Bound(hi) + "]" + note);
   }
 }
+
 bool StdOk(double v) { return v >= kMinStd && v <= kMaxStd; }
 const char* kStdRule = "must be in [1e-6, 1e6]";
 bool PositiveFinite(double v) { return v > 0.0 && std::isfinite(v); }

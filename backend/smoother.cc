@@ -824,7 +824,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     const double p = options_.revisit.lane_change_probability;
     const double penalty = 2.0 * std::log(2.0 * (1.0 - p) / p);
     const std::vector<common::Pose2> wide = graph_holder->poses();
-    // Cross-track residual of a constraint at the wide solution (its rows placed along the
+    // Cross-track residual of a constraint at the node poses `at` (its rows placed along the
     // odometry from their nodes), and its gradient with respect to the two nodes' poses.
     const auto cross_residual = [&](const std::vector<common::Pose2>& at, const Member& m,
                                     Eigen::Matrix<double, 6, 1>* gradient) {
@@ -841,6 +841,22 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       }
       return common::Between(from, to).east - c.measurement.east;
     };
+    // The last stage's members of each unit, and the mean cross residual of some of them.
+    const auto members_of_units = [&]() {
+      std::vector<std::vector<int>> of_unit(units.size());
+      for (size_t j = 0; j < members.size(); ++j) of_unit[members[j].unit].push_back(j);
+      return of_unit;
+    };
+    const auto mean_cross_residual = [&](const std::vector<common::Pose2>& at,
+                                         const std::vector<int>& own) {
+      double sum = 0.0;
+      for (int j : own) sum += cross_residual(at, members[j], nullptr);
+      return sum / own.size();
+    };
+    // The max-mixture's cost of a lane offset for a mean cross residual e of that variance.
+    const auto lane_cost = [&](double e, double offset, double variance) {
+      return (e - offset) * (e - offset) / variance + (offset != 0.0 ? penalty : 0.0);
+    };
     // Candidates: revisits whose mean cross residual is nearer a neighbouring lane than their
     // own. For each, the solution's uncertainty of that offset (joint covariance of one
     // member's nodes) decides how much the residual says: a graph that barely knows where the
@@ -850,17 +866,15 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     std::vector<std::pair<int, int>> pairs;
     // Copies: the covariance stage below builds its own member list.
     std::vector<Member> representative;
-    std::vector<std::vector<int>> of_unit(units.size());
-    for (size_t j = 0; j < members.size(); ++j) of_unit[members[j].unit].push_back(j);
+    const std::vector<std::vector<int>> of_unit = members_of_units();
     for (size_t u = 0; u < units.size(); ++u) {
       const std::vector<int>& own = of_unit[u];
       if (own.empty()) continue;
-      double sum = 0.0;
-      for (int j : own) sum += cross_residual(wide, members[j], nullptr);
-      if (std::abs(sum / own.size()) < 0.5 * lane_width) continue;
+      const double e = mean_cross_residual(wide, own);
+      if (std::abs(e) < 0.5 * lane_width) continue;
       const int middle = own[own.size() / 2];
       candidate_units.push_back(static_cast<int>(u));
-      mean_residual.push_back(sum / own.size());
+      mean_residual.push_back(e);
       representative.push_back(members[middle]);
       pairs.emplace_back(members[middle].from_node, members[middle].to_node);
     }
@@ -877,9 +891,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
         const double sigma = m.cached->revisit.constraints[m.pair].marginal_std.y();
         const double variance = sigma * sigma + std::max(predicted, 0.0);
         const double e = mean_residual[q];
-        double best_cost = e * e / variance, best_offset = 0.0;
+        double best_cost = lane_cost(e, 0.0, variance), best_offset = 0.0;
         for (const double offset : {-lane_width, lane_width}) {
-          const double cost = (e - offset) * (e - offset) / variance + penalty;
+          const double cost = lane_cost(e, offset, variance);
           if (cost < best_cost) {
             best_cost = cost;
             best_offset = offset;
@@ -895,20 +909,17 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       // back to it (its own std, the same prior odds), and the graph is solved again.
       for (int round = 0; round < 3; ++round) {
         const std::vector<common::Pose2> solved = graph_holder->poses();
-        std::vector<std::vector<int>> of_solved(units.size());
-        for (size_t j = 0; j < members.size(); ++j) of_solved[members[j].unit].push_back(j);
+        const std::vector<std::vector<int>> of_solved = members_of_units();
         bool changed = false;
         for (size_t u = 0; u < units.size(); ++u) {
           const double offset = units[u]->lane_offset_m;
           const std::vector<int>& own = of_solved[u];
           if (offset == 0.0 || own.empty()) continue;
-          double sum = 0.0;
-          for (int j : own) sum += cross_residual(solved, members[j], nullptr);
-          const double e = sum / own.size();
+          const double e = mean_cross_residual(solved, own);
           const Member& m = members[own[own.size() / 2]];
           const double sigma = m.cached->revisit.constraints[m.pair].marginal_std.y();
           const double variance = sigma * sigma;
-          if (e * e / variance < (e - offset) * (e - offset) / variance + penalty) {
+          if (lane_cost(e, 0.0, variance) < lane_cost(e, offset, variance)) {
             units[u]->lane_offset_m = 0.0;
             changed = true;
           }

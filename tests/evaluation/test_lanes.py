@@ -33,14 +33,12 @@ def solved_lane_offsets(out):
     pass it matched, i.e. against the constraint without the lane offset)."""
     table = wio.read_csv_table(os.path.join(out, "loop_constraints.csv"))
     rows = wio.read_csv_table(os.path.join(out, "trajectories.csv"))
-    north, east, heading = (rows.get("smoothed_north"), rows.get("smoothed_east"),
-                            rows.get("smoothed_heading"))
-    index = {int(r): i for i, r in enumerate(rows.get("row"))}
-    a = np.array([index[int(r)] for r in table.get("from_row")], dtype=int)
-    b = np.array([index[int(r)] for r in table.get("to_row")], dtype=int)
-    # The east (cross-track, to the right) component of row b in the frame of row a.
-    cross = (-np.sin(heading[a]) * (north[b] - north[a]) +
-             np.cos(heading[a]) * (east[b] - east[a]))
+    smoothed = np.full((int(rows.get("row").max()) + 1, 3), np.nan)
+    smoothed[rows.get("row").astype(np.int64)] = np.column_stack(
+        [rows.get("smoothed_north"), rows.get("smoothed_east"), rows.get("smoothed_heading")])
+    # The cross-track component (to the right) of row b in the frame of row a.
+    cross = closure_study.relative(smoothed, table.get("from_row").astype(np.int64),
+                                   table.get("to_row").astype(np.int64))[:, 1]
     lane = table.get("lane_offset_m")
     error = cross - (table.get("z_cross") - lane)
     revisit = table.get("revisit")
