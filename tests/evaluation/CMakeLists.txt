@@ -18,6 +18,7 @@ set(_evaluation_tests
     metrics test_metrics
     oracle test_oracle
     lanes test_lanes
+    odometry_check test_odometry_check
     io_and_cli test_io_and_cli
     hostile_inputs test_hostile_inputs
     lap_consistency test_lap_consistency

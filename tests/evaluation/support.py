@@ -3,8 +3,11 @@
 
 import math
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
+import unittest
 from typing import List, Optional
 
 import numpy as np
@@ -55,3 +58,24 @@ def run_script(script: str, args: List[str], cwd: Optional[str] = None):
     return subprocess.run([PYTHON, os.path.join(EVALUATION_DIR, script)] + args,
                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd,
                           check=False)
+
+
+class ProgramTest(unittest.TestCase):
+    """Tests that run the built program, each class in a temporary folder of its own (`dir`);
+    skipped, saying why, without the program."""
+    prefix = "wheelslam_test_"
+
+    @classmethod
+    def setUpClass(cls):
+        if not os.access(EXE, os.X_OK):
+            raise unittest.SkipTest(f"{EXE} not built")
+        cls.dir = tempfile.mkdtemp(prefix=cls.prefix)
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def wheelslam(self, *args):
+        done = subprocess.run([EXE, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, check=False)
+        self.assertEqual(done.returncode, 0, done.stderr[-2000:])

@@ -6,10 +6,7 @@ smoothed trajectory is closer to the truth than without them. On the single-lane
 revisit is shifted. Skipped (saying why) without the built program."""
 
 import os
-import shutil
-import subprocess
 import sys
-import tempfile
 import unittest
 
 import numpy as np
@@ -49,21 +46,8 @@ def solved_lane_offsets(out):
     return result
 
 
-class LaneHypothesesTest(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        if not os.access(support.EXE, os.X_OK):
-            raise unittest.SkipTest(f"{support.EXE} not built")
-        cls.dir = tempfile.mkdtemp(prefix="wheelslam_lanes_test_")
-
-    @classmethod
-    def tearDownClass(cls):
-        shutil.rmtree(cls.dir, ignore_errors=True)
-
-    def wheelslam(self, *args):
-        done = subprocess.run([support.EXE, *args], stdout=subprocess.PIPE,
-                              stderr=subprocess.PIPE, text=True, check=False)
-        self.assertEqual(done.returncode, 0, done.stderr[-2000:])
+class LaneHypothesesTest(support.ProgramTest):
+    prefix = "wheelslam_lanes_test_"
 
     def simulate(self, scenario, seed):
         sim = os.path.join(self.dir, f"{scenario}_{seed}")
