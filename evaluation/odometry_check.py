@@ -188,19 +188,14 @@ def revisit_innovations(run_dir: str, truth: Optional[np.ndarray] = None) -> Dic
     table = wio.read_csv_table(os.path.join(run_dir, "loop_constraints.csv"),
                                required=("revisit", "from_row", "to_row", "z_heading",
                                          "std_heading", "rejected"))
-    rows = wio.read_csv_table(os.path.join(run_dir, "trajectories.csv"),
-                              required=("row", "dr_north", "dr_east", "dr_heading"))
-    row = rows.get("row").astype(np.int64)
-    if row.size == 0 or row[0] != 0 or np.any(np.diff(row) != 1):
-        raise wio.DataFileError(f"{run_dir}/trajectories.csv: rows are not 0, 1, 2, ...")
-    for name in ("dr_north", "dr_east", "dr_heading"):
-        bad = np.flatnonzero(~np.isfinite(rows.get(name)))
-        if bad.size:
-            raise wio.DataFileError(f"{run_dir}/trajectories.csv: data row {bad[0] + 1}, column "
-                                    f"'{name}': not a finite number")
-    psi = np.unwrap(rows.get("dr_heading"))
-    step = np.concatenate([[0.0], np.hypot(np.diff(rows.get("dr_north")),
-                                           np.diff(rows.get("dr_east")))])
+    # The DR of the run (trajectories.csv, or its TUM files), its columns checked by the reader.
+    dr = wio.read_run_trajectories(run_dir).get("dr")
+    if dr is None or dr.row is None or dr.row.size == 0 or dr.row[0] != 0 or np.any(
+            np.diff(dr.row) != 1):
+        raise wio.DataFileError(f"{run_dir}/trajectories.csv: no DR trajectory with rows "
+                                f"0, 1, 2, ...")
+    psi = np.unwrap(dr.heading)
+    step = np.concatenate([[0.0], np.hypot(np.diff(dr.north), np.diff(dr.east))])
     travelled = np.cumsum(step)
     used = table.get("rejected") == 0
     for name in ("revisit", "from_row", "to_row", "z_heading", "std_heading"):
