@@ -15,8 +15,8 @@ The jobs (each skipped with a message where its data is absent):
 - `wheelslam posegraph` on the four benchmark graphs of ../shared/data/posegraph;
 - `wheelslam ins` on the WID trials (../shared/data/wid, IMU1 and IMU3 of trials 02, 04, 08).
 
-Normalization: summary.json and the posegraph summaries lose what is not a result of the
-computation: timings (`timings_s`, every key ending in `seconds`), `provenance`, `version`, the
+Normalization: every file has the output folder's own path replaced by `<out>`; summary.json and the posegraph summaries lose what is not a result of the
+computation: timings (`timings_s`, `timing_s`, every key ending in `seconds`), `provenance`, `version`, the
 effective `config` (its own file is compared as an informational one), and the per-solve arrays
 that moved to solves.csv (`solve_rows`, `solve_iterations`, `solve_seconds`). solves.csv keeps its
 row, iteration, node and window columns (not seconds). config_effective.yaml is reported apart
@@ -44,7 +44,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SHARED = ROOT.parent / "shared" / "data"
 SCENARIOS = ["default", "parallel_roads", "circuit", "robot", "robot_route", "parallel_lowdrift",
              "blocks", "campus", "car_route"]
-DROPPED_KEYS = {"timings_s", "provenance", "version", "config", "solve_rows", "solve_iterations",
+DROPPED_KEYS = {"timings_s", "timing_s", "provenance", "version", "config", "solve_rows", "solve_iterations",
                 "solve_seconds"}
 INFO_FILES = {"config_effective.yaml"}
 
@@ -102,7 +102,7 @@ def run_job(exe: Path, folder: Path, commands: list[list[str]]) -> str:
         argv = [a.replace("{exe}", str(exe)).replace("{out}", str(folder)) for a in command]
         proc = subprocess.run(argv, capture_output=True, text=True)
         if proc.returncode != 0:
-            return f"{' '.join(argv)}: exit {proc.returncode}: {proc.stderr.strip()[-500:]}"
+            return f"{' '.join(argv)}: exit {proc.returncode}: {proc.stderr.strip()[-300:]}"
     return ""
 
 
@@ -116,8 +116,9 @@ def strip(value):
     return value
 
 
-def normalized(path: Path) -> bytes:
-    data = path.read_bytes()
+def normalized(path: Path, root: Path) -> bytes:
+    """The file's bytes as compared: the output folder's own path replaced by '<out>'."""
+    data = path.read_bytes().replace(str(root).encode(), b"<out>")
     if path.suffix == ".json":
         return json.dumps(strip(json.loads(data)), indent=1, sort_keys=True).encode()
     if path.name == "solves.csv":
@@ -164,6 +165,7 @@ def main() -> int:
     parser.add_argument("--work", type=Path, help="compare: folder for the new outputs (kept)")
     parser.add_argument("--jobs", type=int, default=2, help="jobs run at once")
     args = parser.parse_args()
+    args.record = args.record.resolve()
     if not args.exe.exists():
         print(f"regression.py: {args.exe} not found (build first)", file=sys.stderr)
         return 2
@@ -174,7 +176,7 @@ def main() -> int:
         if not args.record.is_dir():
             print(f"regression.py: no record at {args.record}", file=sys.stderr)
             return 2
-        target = args.work or Path(tempfile.mkdtemp(prefix="wheelslam-regression-"))
+        target = (args.work or Path(tempfile.mkdtemp(prefix="wheelslam-regression-"))).resolve()
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         failures = dict(zip([n for n, _ in selected], pool.map(
             lambda job: run_job(args.exe.resolve(), target / job[0], job[1]), selected)))
@@ -201,7 +203,7 @@ def main() -> int:
             elif rel not in old:
                 print(f"NEW  {label}")
             else:
-                a, b = normalized(old[rel]), normalized(new[rel])
+                a, b = normalized(old[rel], args.record), normalized(new[rel], target)
                 if a == b:
                     same += 1
                 elif Path(rel).name in INFO_FILES:
