@@ -21,9 +21,8 @@ UncertainPose2 RowIncrement(const common::DrRow& row, const OdometryNoise& noise
   inc.pose = {row.distance * c, row.distance * s, row.heading_increment};
   const double sd = std::max(noise.distance_std_ratio * row.distance, noise.min_distance_std_m);
   const double sh = std::max(noise.heading_increment_std_rad, noise.min_heading_increment_std_rad);
-  const double sk = noise.heading_scale_std_ratio * row.heading_increment;
   const double vd = sd * sd, vl = noise.lateral_std_m * noise.lateral_std_m;
-  const double vh = sh * sh + sk * sk;
+  const double vh = sh * sh;
   inc.covariance << c * c * vd, c * s * vd, 0.0, c * s * vd, s * s * vd + vl, 0.0, 0.0, 0.0, vh;
   return inc;
 }

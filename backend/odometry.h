@@ -8,8 +8,7 @@
 // std sigma_d = distance_std_ratio * d_i and dphi_i with sigma_h, the midpoint angle staying
 // nominal, so the increment's covariance is J diag(sigma_d^2, sigma_h^2) J^T with
 // J = [cos(dphi/2) 0; sin(dphi/2) 0; 0 1], plus a small lateral term sigma_l^2 on y. Each std is
-// floored (the front-end may run noise-free, and a graph needs positive-definite information),
-// and sigma_h can grow with the turn (heading_scale_std_ratio).
+// floored (the front-end may run noise-free, and a graph needs positive-definite information).
 #pragma once
 
 #include <Eigen/Core>
@@ -28,9 +27,6 @@ struct OdometryNoise {
   double min_distance_std_m = 0.01;                               ///< floor of sigma_d [m], > 0
   double min_heading_increment_std_rad = common::DegToRad(0.02);  ///< floor of sigma_h [rad], > 0
   double lateral_std_m = 0.002;                                   ///< sigma_l per row [m], > 0
-  /// Heading-increment std proportional to the turn, sigma_h^2 += (ratio * dphi)^2 [-], >= 0:
-  /// a gyro scale-factor error, which the front-end's motion model does not have.
-  double heading_scale_std_ratio = 0.0;
 };
 
 /// The reference dead reckoning of rows [0, num_rows): row 0 at the origin with heading h0.

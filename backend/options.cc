@@ -126,45 +126,11 @@ void BackendOptions::Validate() const {
             common::RadToDeg(min_heading_increment_std_rad), "must be in [5.7e-5, 5.7e7] (1e-6..1e6 rad)");
   }
   if (!StdOk(lateral_std_m)) Invalid("backend.odometry.lateral_std_m", lateral_std_m, kStdRule);
-  CheckClosed("backend.odometry.heading_scale_std_ratio", heading_scale_std_ratio, 0.0, kMaxStd);
   // Per 100 m: 1e3 deg per 100 m is a turn of 10 deg per metre, more than any gyro bias.
   const double kMaxBiasDegPer100m = 1e3;
-  CheckClosed("backend.odometry.heading_bias_std_deg_per_100m",
-              common::RadToDeg(heading_bias_std_rad_per_m) * 100.0, 0.0, kMaxBiasDegPer100m);
-  CheckClosed("backend.odometry.heading_bias_correlation_m", heading_bias_correlation_m, 1.0, 1e7);
-  if (heading_bias_segment_rows < 1 || heading_bias_segment_rows > kMaxRows) {
-    Invalid("backend.odometry.heading_bias_segment_rows", heading_bias_segment_rows,
-            "must be in [1, 2^30]");
-  }
   CheckClosed("backend.odometry.heading_drift_std_deg_per_100m",
               common::RadToDeg(heading_drift_std_rad_per_m) * 100.0, 0.0, kMaxBiasDegPer100m);
   CheckClosed("backend.odometry.distance_scale_std", distance_scale_std, 0.0, 0.5);
-  const ConstraintModelOptions& c = constraint;
-  if (c.sequence_length < 3 || c.sequence_length > kMaxRows) {
-    Invalid("backend.constraint.sequence_length", c.sequence_length, "must be in [3, 2^30]");
-  }
-  if (c.max_lag_rows < 0 || c.max_lag_rows > kMaxRows) {
-    Invalid("backend.constraint.max_lag_rows", c.max_lag_rows, "must be in [0, 2^30]");
-  }
-  if (c.pairs < 1) Invalid("backend.constraint.pairs", c.pairs, "must be >= 1");
-  if (c.pair_spacing_rows < 1) {
-    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows, "must be >= 1");
-  }
-  if (int64_t{c.pairs - 1} * c.pair_spacing_rows >= c.sequence_length) {
-    Invalid("backend.constraint.pair_spacing_rows", c.pair_spacing_rows,
-            "must keep (pairs - 1) * spacing below backend.constraint.sequence_length (" +
-                std::to_string(c.sequence_length) + ") with " + std::to_string(c.pairs) + " pairs");
-  }
-  if (!StdOk(c.along_track_std_m)) {
-    Invalid("backend.constraint.along_track_std_m", c.along_track_std_m, kStdRule);
-  }
-  if (!StdOk(c.cross_track_std_m)) {
-    Invalid("backend.constraint.cross_track_std_m", c.cross_track_std_m, kStdRule);
-  }
-  if (!StdOk(c.heading_std_rad)) {
-    Invalid("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad),
-            "must be in [5.7e-5, 5.7e7] (1e-6..1e6 rad)");
-  }
   const RevisitModelOptions& r = revisit;
   // Row counts stay far below INT_MAX / 4 so that index sums cannot overflow.
   const auto rows_in = [](const char* key, int value, int lo, int hi) {

@@ -86,7 +86,6 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
   noise_.min_distance_std_m = options_.min_distance_std_m;
   noise_.min_heading_increment_std_rad = options_.min_heading_increment_std_rad;
   noise_.lateral_std_m = options_.lateral_std_m;
-  noise_.heading_scale_std_ratio = options_.heading_scale_std_ratio;
   rows_.assign(rows.begin(), rows.begin() + num_rows);
   dr_ = DeadReckon(rows_, num_rows, initial_heading_rad);
   increments_.resize(num_rows);
@@ -239,7 +238,7 @@ std::vector<common::RelativePoseConstraint> Smoother::OdometryFactors(
 void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_t keep,
                          bool final) {
   ++syncs_;
-  grouping_.Update(closures, keep, options_.revisit, /*one_per_closure=*/!options_.revisit_model);
+  grouping_.Update(closures, keep, options_.revisit, /*one_per_closure=*/!RevisitModel());
   const std::vector<RevisitSpan>& spans = grouping_.spans();
   const int num_spans = static_cast<int>(spans.size());
   // The keys of the spans that changed or went: their cache entries retire unless a span of
@@ -272,7 +271,7 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
   const int refresh = options_.incremental_revisit_refresh_rows;
   for (int u : grouping_.changed()) {
     const RevisitSpan& span = spans[u];
-    if (!options_.revisit_model) {
+    if (!RevisitModel()) {
       units_[u] = &Constraints(closures[span.first()]);
       continue;
     }
@@ -303,7 +302,7 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
       estimate(u);
     }
   }
-  if (final && options_.revisit_model) {
+  if (final && RevisitModel()) {
     // Units kept from an earlier estimate: estimated from all their closures.
     for (int u = 0; u < num_spans; ++u) {
       if (unit_keys_[u] == key_of(spans[u])) continue;
@@ -347,7 +346,7 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
       }
     }
   }
-  if (!options_.revisit_model) return;
+  if (!RevisitModel()) return;
   // Memory follows the lineage, not the number of solves: an entry no span uses retires, and
   // goes after kRetiredSyncs more syncs unless a span took it up again (siblings that flip).
   std::sort(new_keys.begin(), new_keys.end());
@@ -392,13 +391,6 @@ common::Pose2 Smoother::WarmStart(int row) const {
   return common::Compose(solved_poses_[j], common::Between(dr_[base], dr_[row]));
 }
 
-double Smoother::WarmBias(int row) const {
-  if (solved_bias_.empty()) return 0.0;
-  const auto it = std::upper_bound(solved_rows_.begin(), solved_rows_.end(), row);
-  const size_t j = static_cast<size_t>(std::max<ptrdiff_t>(it - solved_rows_.begin() - 1, 0));
-  return solved_bias_[std::min(j, solved_bias_.size() - 1)];
-}
-
 bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures) {
   if (row < 0 || row >= num_rows_) {
     throw std::invalid_argument("Smoother::Update: row " + std::to_string(row) + " outside [0, " +
@@ -424,8 +416,7 @@ bool Smoother::Update(int row, const std::vector<common::LoopClosure>& closures,
     // A lineage without closures: the smoothed trajectory is the dead reckoning.
     solved_rows_.clear();
     solved_poses_.clear();
-    solved_bias_.clear();
-    solved_drift_ = solved_scale_ = 0.0;
+    solved_drift_ = 0.0;
     return false;
   }
   Solve(row, closures, /*final=*/false);
@@ -480,13 +471,11 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   initial.reserve(node_rows.size());
   for (int r : node_rows) initial.push_back(WarmStart(r));
   std::unique_ptr<PoseGraph> graph_holder;
-  const bool gauss_markov = options_.heading_bias_std_rad_per_m > 0.0;
   const bool drift = options_.heading_drift_std_rad_per_m > 0.0;
-  // A considered scale is held at 0 and only counts in covariances, which only the final solve
-  // computes (its own and the lane stage's joint ones): the re-solves leave it out.
-  const bool scale =
-      options_.distance_scale_std > 0.0 && (final || options_.estimate_distance_scale);
-  const bool biased = gauss_markov || drift || scale;
+  // The distance scale is considered (held at 0, it only counts in covariances), which only the
+  // final solve computes (its own and the lane stage's joint ones): the re-solves leave it out.
+  const bool scale = options_.distance_scale_std > 0.0 && final;
+  const bool biased = drift || scale;
   std::vector<OdometryBiasJacobians> odometry_bias;
   const std::vector<common::RelativePoseConstraint> odometry_factors =
       OdometryFactors(node_rows, spacing, biased ? &odometry_bias : nullptr);
@@ -522,8 +511,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     int pair;
     int from_node, to_node;
     /// Rejected by the last solve that saw it: it starts outside (taken back when the solution
-    /// agrees). With backend.incremental.final_fresh_start not in the final solve, which then
-    /// starts with every constraint in, as a batch solve of the final set from DR would.
+    /// agrees).
     bool was_rejected;
     int unit;         // index into spans / units
     int factor = -1;  // index of the graph constraint that carries it
@@ -556,90 +544,32 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   // Olson and Agarwal, RSS 2012), and the graph is solved again with the chosen offsets, until
   // no choice changes. During the run every revisit is taken in its own lane.
   const double lane_width = options_.revisit.lane_width_m;
-  const bool lanes = final && options_.revisit_model && lane_width > 0.0;
+  const bool lanes = final && RevisitModel() && lane_width > 0.0;
   for (CachedClosure* unit : units) unit->lane_offset_m = 0.0;
   // Returns the graph solved in one stage (wide: the lane stage's inflated cross variance).
-  // Bias states (BackendOptions::heading_bias_std_rad_per_m etc.): [drift], [scale], then one
-  // Gauss-Markov bias per segment of odometry factors; warm-started from the last solution.
-  // In a windowed re-solve the constant bias and the bias of the factor before the window are
-  // held at the last solution, and the window's first bias follows that one.
+  // Bias states (BackendOptions::heading_drift_std_rad_per_m, distance_scale_std): [drift],
+  // [scale], warm-started from the last solution. In a windowed re-solve the constant bias is
+  // held at the last solution.
   std::vector<double> scalar_start;
   const int drift_index = drift ? 0 : -1;
   const int scale_index = scale ? (drift ? 1 : 0) : -1;
-  const int bias_base = (drift ? 1 : 0) + (scale ? 1 : 0);
   if (drift) scalar_start.push_back(solved_drift_);
-  if (scale) scalar_start.push_back(solved_scale_);
-  // One Gauss-Markov bias per heading_bias_segment_rows of rows (factors starting in the same
-  // segment share it): per factor, the final solve's 10 m spacing gave the graph twice its
-  // blocks and 5x its solve time for a process correlated over 300 m.
-  std::vector<int> segment_of(std::max(num_nodes - 1, 0), 0);
-  int num_segments = 0;
-  if (gauss_markov) {
-    const int rows_per_segment = options_.heading_bias_segment_rows;
-    for (int j = 0; j + 1 < num_nodes; ++j) {
-      if (j == 0 || node_rows[j] / rows_per_segment != node_rows[j - 1] / rows_per_segment) {
-        scalar_start.push_back(WarmBias(node_rows[j]));
-        ++num_segments;
-      }
-      segment_of[j] = num_segments - 1;
-    }
-  }
+  if (scale) scalar_start.push_back(0.0);
   const size_t num_states = scalar_start.size();
   const auto add_bias_states = [&](PoseGraph& graph) {
     for (double x : scalar_start) graph.AddScalar(x);
     if (drift) graph.AddScalarFactor(-1, drift_index, 1.0, options_.heading_drift_std_rad_per_m);
     if (drift && windowed) graph.SetScalarConsidered(drift_index, true);
-    int before_window = -1;
-    if (gauss_markov && windowed) {
-      before_window = graph.AddScalar(WarmBias(first_row - 1));
-      graph.SetScalarConsidered(before_window, true);
-    }
     if (scale) {
       graph.AddScalarFactor(-1, scale_index, 1.0, options_.distance_scale_std);
-      graph.SetScalarConsidered(scale_index, !options_.estimate_distance_scale);
+      graph.SetScalarConsidered(scale_index, true);
     }
-    const double sigma = options_.heading_bias_std_rad_per_m;
-    const double tau = options_.heading_bias_correlation_m;
-    // With both, the segment biases b_k = c + g_k are the states, a Gauss-Markov process about
-    // the constant c (the same model as c + g_k, each odometry factor coupled to one state
-    // instead of two: a quarter of the final solve's time on 8 campus laps).
-    const int mean = gauss_markov && drift ? drift_index : -1;
-    const auto gauss_markov_step = [&](int from, int to, double step) {
-      const double phi = std::exp(-step / tau);
-      graph.AddScalarFactor(from, to, phi, sigma * std::sqrt(std::max(1.0 - phi * phi, 1e-12)),
-                            mean);
-    };
-    // Distance travelled in the current and the previous segment (the step between their
-    // middles).
-    double length = 0.0, previous_length = 0.0;
     for (int j = 0; j + 1 < num_nodes; ++j) {
       const OdometryBiasJacobians& jb = odometry_bias[j];
-      if (gauss_markov) {
-        const int g = bias_base + segment_of[j];
-        graph.CoupleScalar(j, g, jb.heading_rate);
-        if (j == 0 || segment_of[j] != segment_of[j - 1]) {
-          if (j > 0) {
-            gauss_markov_step(g - 1, g, 0.5 * (previous_length + length));
-            previous_length = length;
-            length = 0.0;
-          }
-          if (j == 0 && before_window >= 0) {
-            // From the bias before the window, about a segment's distance back.
-            gauss_markov_step(before_window, g,
-                              0.5 * options_.heading_bias_segment_rows * kNominalRowSpacingM);
-          } else if (j == 0) {
-            graph.AddScalarFactor(-1, g, 1.0, sigma, mean);  // the stationary distribution
-          }
-        }
-        length += jb.length;
-      }
-      if (drift && !gauss_markov) graph.CoupleScalar(j, drift_index, jb.heading_rate);
+      if (drift) graph.CoupleScalar(j, drift_index, jb.heading_rate);
       if (scale) graph.CoupleScalar(j, scale_index, jb.scale);
     }
   };
-  // backend.incremental.final_fresh_start: the final solve's first stage starts with every
-  // constraint in, as a batch solve of the final set from DR would.
-  bool fresh = final && options_.final_fresh_start;
   // With no earlier solution the first stage starts from the linear approximation.
   bool linear_start = options_.linear_initialization && solved_rows_.empty();
   // kFixedSet: the loops rejected so far are left out and no rejection round runs (the set
@@ -702,7 +632,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
           snapped.information = SymmetricInverse(moved.covariance);
         }
         members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
-                           node_index(na_row), node_index(nb_row), cached.rejected[p] && !fresh,
+                           node_index(na_row), node_index(nb_row), cached.rejected[p],
                            static_cast<int>(u)});
       }
     }
@@ -810,7 +740,6 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     // without them each lane stage re-ran the rejection rounds from the re-solves' set, which
     // was most of the final solve's iterations.
     for (const Member& m : members) m.cached->rejected[m.pair] = graph.results()[m.factor].rejected;
-    fresh = false;
     // The next stage starts from this one's biases (not the held one before the window).
     scalar_start.assign(graph.scalars().begin(), graph.scalars().begin() + num_states);
     return std::make_pair(solved, num_factors);
@@ -933,15 +862,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   // (stage() stored each member's rejection in its cache entry.)
   int num_rejected = 0;
   for (const Member& m : members) num_rejected += m.cached->rejected[m.pair] ? 1 : 0;
-  // The Gauss-Markov biases of this graph's odometry factors (node_rows[j] -> [j + 1]).
-  std::vector<double> window_bias;
-  if (gauss_markov) {
-    for (int j = 0; j + 1 < num_nodes; ++j) {
-      window_bias.push_back(graph.scalars()[bias_base + segment_of[j]]);
-    }
-  }
   if (drift) solved_drift_ = graph.scalars()[drift_index];  // held in a windowed re-solve
-  if (scale) solved_scale_ = graph.scalars()[scale_index];
   if (windowed) {
     // The held part of the last solution stays; the window's nodes replace its tail.
     const auto held_end = std::lower_bound(solved_rows_.begin(), solved_rows_.end(), first_row);
@@ -950,17 +871,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     solved_poses_.resize(kept);
     solved_rows_.insert(solved_rows_.end(), node_rows.begin(), node_rows.end());
     for (int j = 0; j < num_nodes; ++j) solved_poses_.push_back(graph.pose(j));
-    if (gauss_markov) {
-      // Segment k of solved_rows_ runs from solved_rows_[k] to [k + 1]: the held ones up to
-      // first_row, then the window's.
-      const double last = solved_bias_.empty() ? 0.0 : solved_bias_.back();
-      solved_bias_.resize(kept, last);
-      solved_bias_.insert(solved_bias_.end(), window_bias.begin(), window_bias.end());
-    }
   } else {
     solved_rows_ = node_rows;
     solved_poses_ = graph.poses();
-    solved_bias_ = window_bias;
   }
 
   SolveReport report;
@@ -997,8 +910,6 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   }
   final_graph_.results = graph.results();
   final_graph_.heading_drift_rad_per_m = solved_drift_;
-  final_graph_.distance_scale_error = solved_scale_;
-  final_graph_.heading_bias_rad_per_m = solved_bias_;
   loops_.clear();
   std::vector<double> unit_weight(units.size(), 0.0);
   std::vector<int> unit_members(units.size(), 0), unit_rejected(units.size(), 0);
@@ -1019,7 +930,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     loop.measurement = c.measurement;
     loop.measurement.east += m.cached->lane_offset_m;
     loop.lane_offset_m = m.cached->lane_offset_m;
-    if (options_.revisit_model) {
+    if (RevisitModel()) {
       loop.matched_row = static_cast<int>(std::floor(m.cached->revisit.constraints[m.pair].matched_position));
       loop.refined_correlation = m.cached->revisit.roll_correlation;
       loop.marginal_std = m.cached->revisit.constraints[m.pair].marginal_std;
@@ -1046,13 +957,13 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   closure_reports_.clear();
   for (size_t u = 0; u < units.size(); ++u) {
     const CachedClosure& cached = *units[u];
-    const bool inconsistent = options_.revisit_model && cached.revisit.inconsistent;
+    const bool inconsistent = RevisitModel() && cached.revisit.inconsistent;
     const double weight = unit_members[u] > 0 ? unit_weight[u] / unit_members[u] : 0.0;
     for (int j : spans[u].members) {
       ClosureReport report;
       report.closure = closures[j];
       report.revisit = static_cast<int>(u);
-      if (options_.revisit_model) {
+      if (RevisitModel()) {
         report.matched_position = closures[j].row - cached.revisit.offset_rows;
         report.offset_std_m = cached.revisit.offset_std_m;
         report.located = cached.revisit.located;

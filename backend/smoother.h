@@ -35,6 +35,9 @@
 namespace wheelslam::backend {
 
 /// Options of the back-end (config keys backend.*, pipeline/backend_config.cc).
+/// How loop closures become graph constraints (BackendOptions::constraint_model).
+enum class ConstraintModel { kRevisit, kClosure };
+
 struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
@@ -50,44 +53,34 @@ struct BackendOptions {
   /// floor of the heading std per row [rad], > 0 (0.02 deg)
   double min_heading_increment_std_rad = common::DegToRad(0.02);
   double lateral_std_m = 0.002;  ///< lateral std per row [m], > 0
-  /// Extra heading std per row in proportion to the row's turn |dphi| [-], >= 0 (gyro scale).
-  double heading_scale_std_ratio = 0.0;
-  /// backend.odometry.heading_bias_*, heading_drift_std_*, distance_scale_std: Wheel-INS's
+  /// backend.odometry.heading_drift_std_deg_per_100m, distance_scale_std: Wheel-INS's
   /// correlated errors as states of the graph (0 = that state off). Per-row noise is
   /// independent from row to row, while a residual gyro bias turns every row of hundreds of
   /// metres the same way and a wheel-radius error scales every distance: the odometry factor
-  /// between two nodes reads its heading increments as dphi - (c + g_j) d and its distances as
+  /// between two nodes reads its heading increments as dphi - c d and its distances as
   /// d (1 - s) (backend/odometry.h, ChainBiasJacobians), with
-  /// - c, a constant heading-rate bias per run, zero-mean prior std `heading_drift_std`;
-  /// - g_j, one per odometry factor, a first-order Gauss-Markov process along the distance,
-  ///   stationary std `heading_bias_std`, correlation length `heading_bias_correlation_m`;
-  /// - s, a distance scale error per run (measured / true - 1), prior std `distance_scale_std`.
-  /// Units: rad per metre travelled (the keys: deg per 100 m).
-  double heading_bias_std_rad_per_m = 0.0;
-  double heading_bias_correlation_m = 300.0;
-  /// backend.odometry.heading_bias_segment_rows: the odometry factors starting within one such
-  /// run of rows share one Gauss-Markov bias (>= 1; 200 rows = 100 m).
-  int heading_bias_segment_rows = 200;
+  /// - c, a constant heading-rate bias per run, zero-mean prior std `heading_drift_std`
+  ///   [rad per metre travelled; the key: deg per 100 m];
+  /// - s, a distance scale error per run (measured / true - 1), prior std `distance_scale_std`,
+  ///   only counted in the final solve's covariances, not estimated (a consider parameter:
+  ///   PoseGraph::SetScalarConsidered): loop closures say "the same place", which a uniformly
+  ///   scaled trajectory satisfies as well, so they hardly observe s.
   double heading_drift_std_rad_per_m = common::DegToRad(0.15) / 100.0;
   double distance_scale_std = 0.005;
-  /// backend.odometry.estimate_distance_scale: estimate s (true) or only count its prior in the
-  /// covariances (false, a consider parameter: PoseGraph::SetScalarConsidered). Loop closures
-  /// say "the same place", which a uniformly scaled trajectory satisfies as well: they hardly
-  /// observe s, and estimating it moved `parallel_lowdrift` (true s -0.0002) to +0.006.
-  bool estimate_distance_scale = false;
   /// backend.odometry.distance_std_ratio / heading_increment_std_deg: the odometry's own noise
   /// (sigma_d = ratio * d per row; sigma_h per row). Negative (the keys' `frontend`): the
   /// front-end's motion noise, frontend.motion.* (the constructor's arguments).
   double distance_std_ratio = -1.0;
   double heading_increment_std_rad = -1.0;
-  /// backend.constraint.model: `revisit` (true, the default): closures grouped into revisits,
-  /// one offset estimated per revisit from the roll and curvature profiles, information that
-  /// does not grow with the closures (backend/revisit_model.h, backend.revisit.*); `closure`
-  /// (false): every closure is its own constraint pair (backend/loop_constraints.h).
-  bool revisit_model = true;
+  /// How closures become constraints: kRevisit, the model of the program (closures grouped
+  /// into revisits, one offset estimated per revisit from the roll and curvature profiles,
+  /// information that does not grow with the closures; backend/revisit_model.h); kClosure,
+  /// every closure its own constraint pairs (backend/loop_constraints.h), a simpler model the
+  /// tests use to check the graph's bookkeeping. Not a config key.
+  ConstraintModel constraint_model = ConstraintModel::kRevisit;
   /// backend.revisit.*: the revisit model.
   RevisitModelOptions revisit;
-  /// backend.constraint.*: closure to constraint (the closure model).
+  /// The closure model's options (constraint_model kClosure only).
   ConstraintModelOptions constraint;
   /// backend.robust.* and backend.solver.*: loss, rejection and limits (for the final solve).
   PoseGraphOptions graph;
@@ -120,12 +113,6 @@ struct BackendOptions {
   /// closure; its constraints come every sample_spacing_rows anyway. Finish() estimates every
   /// revisit from all its closures.
   int incremental_revisit_refresh_rows = 40;
-  /// backend.incremental.final_fresh_start: the final solve starts with every constraint in
-  /// (true) instead of leaving out those the last re-solve rejected (false, as before). True
-  /// ends nearer a batch solve of the same constraints from the dead reckoning (`blocks` seed 1:
-  /// 5 mm instead of 0.73 m) but costs rejection rounds over the whole graph (32 campus laps:
-  /// final solve 24 s instead of 4 s).
-  bool final_fresh_start = false;
   /// backend.linear_initialization: a solve with no earlier solution to start from (the first;
   /// with solve_every_update false, the batch solve of the whole drive) starts from the graph's
   /// linear approximation (PoseGraph::InitializeLinear) instead of the dead reckoning.
@@ -207,14 +194,13 @@ struct FinalGraph {
   std::vector<int> node_rows;
   G2oGraph graph;
   std::vector<ConstraintResult> results;  ///< one per edge
-  /// The bias states of the final solve (0 where off; BackendOptions::heading_bias_std_rad_per_m
-  /// etc.): the constant heading-rate bias [rad/m], the distance scale error (measured / true -
-  /// 1), and the heading-rate bias of each odometry edge [rad/m] (the Gauss-Markov state, which
-  /// with the constant bias on is that constant plus its Gauss-Markov part; empty when off).
-  /// The exported odometry edges already have them applied.
+  /// The bias states of the final solve (0 where off; BackendOptions::heading_drift_std_rad_per_m
+  /// and distance_scale_std): the constant heading-rate bias [rad/m] and the distance scale
+  /// error (measured / true - 1, held at 0: only considered). The exported odometry edges
+  /// already have them applied.
   double heading_drift_rad_per_m = 0.0;
   double distance_scale_error = 0.0;
-  std::vector<double> heading_bias_rad_per_m;
+  std::vector<double> heading_bias_rad_per_m;  // always empty: goes with summary.json's key
   /// With BackendOptions::check_final_batch: the largest horizontal distance between the output
   /// and the final constraint set solved again from scratch [m], and its row; -1 without.
   double batch_check_max_m = -1.0;
@@ -291,10 +277,8 @@ class Smoother final : public SmootherInterface {
   void AddRow(const common::DrRow& row) override;
   void Reserve(int rows) override;
   common::Pose2 Estimate(int row) const override;
-  /// The last solve's bias states (0 where off): the constant heading-rate bias [rad/m] and the
-  /// distance scale error (measured / true - 1).
+  /// The last solve's constant heading-rate bias [rad/m] (0 where off).
   double heading_drift_rad_per_m() const { return solved_drift_; }
-  double distance_scale_error() const { return solved_scale_; }
   /// The dead reckoning the graph starts from (one pose per processed row).
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
   int num_rows() const override { return num_rows_; }
@@ -331,6 +315,7 @@ class Smoother final : public SmootherInterface {
   static RevisitKey KeyOf(const std::vector<common::LoopClosure>& closures,
                           const RevisitSpan& span);
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
+  bool RevisitModel() const { return options_.constraint_model == ConstraintModel::kRevisit; }
 
   CachedClosure& Constraints(const common::LoopClosure& closure);
   /// The span's estimate (cached); with `given` (a chain's pooled offset, final solve) under
@@ -395,12 +380,8 @@ class Smoother final : public SmootherInterface {
   // The last solution: node rows and their poses.
   std::vector<int> solved_rows_;
   std::vector<common::Pose2> solved_poses_;
-  // ... and the bias states: the constant heading-rate bias, the distance scale, and the
-  // Gauss-Markov heading-rate bias of each odometry factor (solved_rows_[j] -> [j + 1]).
-  double solved_drift_ = 0.0, solved_scale_ = 0.0;
-  std::vector<double> solved_bias_;
-  /// The Gauss-Markov bias of the last solution at a row (0 before any solve).
-  double WarmBias(int row) const;
+  // ... and the constant heading-rate bias state.
+  double solved_drift_ = 0.0;
 
   std::vector<common::Pose2> poses_;
   std::vector<LoopReport> loops_;

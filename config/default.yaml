@@ -50,26 +50,10 @@ backend:
     min_distance_std_m: 0.01    # floor of the per-row distance std [m]
     min_heading_increment_std_deg: 0.02  # floor of the per-row heading std [deg]
     lateral_std_m: 0.002        # lateral std per row [m]
-    heading_scale_std_ratio: 0.0  # extra heading std per row, ratio x |dphi| [-]
     distance_std_ratio: frontend  # odometry distance std per row as ratio x d [-]; frontend: frontend.motion's
     heading_increment_std_deg: frontend  # odometry heading std per row [deg]; frontend: frontend.motion's
-    heading_bias_std_deg_per_100m: 0.0   # Gauss-Markov heading-rate bias state per odometry factor, std [deg/100 m]; 0: off
-    heading_bias_correlation_m: 300.0    # its correlation length [m], [1, 1e7]
-    heading_bias_segment_rows: 200       # odometry factors starting within this many rows share one bias [rows], >= 1
     heading_drift_std_deg_per_100m: 0.15 # constant heading-rate bias state, prior std [deg/100 m]; 0: off
     distance_scale_std: 0.005            # distance scale error state, prior std [-], [0, 0.5]; 0: off
-    estimate_distance_scale: false       # estimate it (true) or only count it in the covariances (false)
-  constraint:
-    model: revisit              # closure-to-constraint model: revisit or closure (the keys below model are closure's)
-    sequence_length: 100        # roll rows compared by the refinement [rows], >= 3
-    max_lag_rows: 0             # lag search of the refinement [rows]; 0: off
-    subsample: true             # parabolic sub-row peak in the refinement
-    pairs: 2                    # row pairs per closure across the matched profiles, >= 1
-    pair_spacing_rows: 90       # spacing of the pairs [rows]
-    along_track_std_m: 0.6      # along-track std of a closure [m]
-    cross_track_std_m: 0.75     # cross-track std of a closure [m]
-    heading_std_deg: 2.0        # relative heading std of a closure [deg]
-    split_information: true     # each pair gets 1/pairs of the information
   revisit:
     max_gap_rows: 12            # a closure further after a revisit's last starts a new one [rows]
     max_offset_jump_rows: 10    # largest change of i - k within one revisit [rows]
@@ -118,4 +102,3 @@ backend:
     full_solve_nodes: 120       # re-solves over at most this many keyframe nodes free them all, >= 1
     full_solve_growth: 0.25     # a re-solve frees all nodes again once the history grew this fraction, > 0
     revisit_refresh_rows: 40    # during the run a revisit is re-estimated after growing this many rows; 0: every closure
-    final_fresh_start: false    # the final solve starts with every constraint in (not the re-solves' rejections)

@@ -54,33 +54,16 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       common::DegToRad(config.GetDouble("backend.odometry.min_heading_increment_std_deg",
                                         common::RadToDeg(o.min_heading_increment_std_rad)));
   o.lateral_std_m = config.GetDouble("backend.odometry.lateral_std_m", o.lateral_std_m);
-  o.heading_scale_std_ratio =
-      config.GetDouble("backend.odometry.heading_scale_std_ratio", o.heading_scale_std_ratio);
-  o.heading_bias_std_rad_per_m =
-      common::DegToRad(config.GetDouble("backend.odometry.heading_bias_std_deg_per_100m",
-                                        common::RadToDeg(o.heading_bias_std_rad_per_m) * 100.0)) /
-      100.0;
-  o.heading_bias_correlation_m = config.GetDouble("backend.odometry.heading_bias_correlation_m",
-                                                  o.heading_bias_correlation_m);
-  o.heading_bias_segment_rows = config.GetInt("backend.odometry.heading_bias_segment_rows",
-                                              o.heading_bias_segment_rows);
   o.heading_drift_std_rad_per_m =
       common::DegToRad(config.GetDouble("backend.odometry.heading_drift_std_deg_per_100m",
                                         common::RadToDeg(o.heading_drift_std_rad_per_m) * 100.0)) /
       100.0;
   o.distance_scale_std =
       config.GetDouble("backend.odometry.distance_scale_std", o.distance_scale_std);
-  o.estimate_distance_scale =
-      config.GetBool("backend.odometry.estimate_distance_scale", o.estimate_distance_scale);
   o.distance_std_ratio = FrontendOrNumber(config, "backend.odometry.distance_std_ratio", 1.0);
   o.heading_increment_std_rad =
       FrontendOrNumber(config, "backend.odometry.heading_increment_std_deg", common::DegToRad(1.0));
 
-  const std::string model = config.GetString("backend.constraint.model", "revisit");
-  if (model != "revisit" && model != "closure") {
-    config.Fail("backend.constraint.model", "got '" + model + "', expected revisit or closure");
-  }
-  o.revisit_model = model == "revisit";
   backend::RevisitModelOptions& r = o.revisit;
   r.max_gap_rows = config.GetInt("backend.revisit.max_gap_rows", r.max_gap_rows);
   r.max_offset_jump_rows =
@@ -119,20 +102,6 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.max_curvature_rms_rad = common::DegToRad(config.GetDouble(
       "backend.revisit.max_curvature_rms_deg", common::RadToDeg(r.max_curvature_rms_rad)));
 
-  backend::ConstraintModelOptions& c = o.constraint;
-  c.sequence_length = config.GetInt("backend.constraint.sequence_length", c.sequence_length);
-  c.max_lag_rows = config.GetInt("backend.constraint.max_lag_rows", c.max_lag_rows);
-  c.subsample = config.GetBool("backend.constraint.subsample", c.subsample);
-  c.pairs = config.GetInt("backend.constraint.pairs", c.pairs);
-  c.pair_spacing_rows = config.GetInt("backend.constraint.pair_spacing_rows", c.pair_spacing_rows);
-  c.along_track_std_m =
-      config.GetDouble("backend.constraint.along_track_std_m", c.along_track_std_m);
-  c.cross_track_std_m =
-      config.GetDouble("backend.constraint.cross_track_std_m", c.cross_track_std_m);
-  c.heading_std_rad = common::DegToRad(
-      config.GetDouble("backend.constraint.heading_std_deg", common::RadToDeg(c.heading_std_rad)));
-  c.split_information = config.GetBool("backend.constraint.split_information", c.split_information);
-
   backend::PoseGraphOptions& g = o.graph;
   const std::string loss =
       config.GetString("backend.robust.loss", backend::LossKindName(g.loop_loss));
@@ -160,8 +129,6 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       config.GetInt("backend.incremental.full_solve_nodes", o.incremental_full_solve_nodes);
   o.incremental_full_solve_growth = config.GetDouble("backend.incremental.full_solve_growth",
                                                       o.incremental_full_solve_growth);
-  o.final_fresh_start =
-      config.GetBool("backend.incremental.final_fresh_start", o.final_fresh_start);
   o.incremental_revisit_refresh_rows = config.GetInt("backend.incremental.revisit_refresh_rows",
                                                      o.incremental_revisit_refresh_rows);
   g.intermediate_function_tolerance = config.GetDouble(

@@ -330,20 +330,15 @@ TEST_F(HardeningTest, ValuesThatPassValidationButFailLaterAreNamedUpFront) {
                                   Path("far.bin")) + "--set input.spacing=resample" + out),
                 3, "far.bin: row 5: 3e+09 m travelled would resample to more than 1e+08 rows",
                 "3e9 m row resampled");
-  ExpectOneLine(Cli(Run("--set backend.constraint.along_track_std_m=1e-200" + out)), 2,
-                "key backend.constraint.along_track_std_m: 1e-200 must be in [1e-6, 1e6]", "std");
+  ExpectOneLine(Cli(Run("--set backend.revisit.lane_width_m=1e200" + out)), 2,
+                "key backend.revisit.lane_width_m: 1e+200 must be in [0, 100]", "lane width");
   ExpectOneLine(Cli(Run("--set backend.odometry.lateral_std_m=1e200" + out)), 2,
                 "key backend.odometry.lateral_std_m: 1e+200 must be in", "lateral");
-  ExpectOneLine(Cli(Run("--set backend.constraint.pairs=65537 --set "
-                        "backend.constraint.pair_spacing_rows=32768" + out)),
-                2, "key backend.constraint.pair_spacing_rows", "pairs x spacing");
-  ExpectOneLine(Cli(Run("--set backend.constraint.max_lag_rows=2147483647" + out)), 2,
-                "key backend.constraint.max_lag_rows", "max lag");
   ExpectOneLine(Cli("simulate --scenario default --set vehicle.speed_mps=1e-9" + out), 2,
                 "key vehicle.speed_mps: got 1e-09", "speed");
   // The ends of the ranges work.
   const Result edge = Cli(Run("--set backend.odometry.lateral_std_m=1e6 --set "
-                              "backend.constraint.along_track_std_m=1e-6 --set "
+                              "backend.revisit.lane_width_m=100 --set "
                               "backend.compute_covariance=true" + out));
   EXPECT_EQ(edge.status, 0) << edge.err;
 }

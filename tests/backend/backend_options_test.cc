@@ -46,11 +46,7 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_NO_THROW(config.CheckAllKeysUsed());
   const backend::BackendOptions d;
   EXPECT_EQ(o.keyframe_spacing_rows, d.keyframe_spacing_rows);
-  EXPECT_DOUBLE_EQ(o.constraint.cross_track_std_m, d.constraint.cross_track_std_m);
-  EXPECT_NEAR(o.constraint.heading_std_rad, d.constraint.heading_std_rad, 1e-12);
   EXPECT_NEAR(o.min_heading_increment_std_rad, d.min_heading_increment_std_rad, 1e-12);
-  EXPECT_EQ(o.constraint.pairs, d.constraint.pairs);
-  EXPECT_EQ(o.constraint.max_lag_rows, d.constraint.max_lag_rows);
   EXPECT_EQ(o.graph.loop_loss, d.graph.loop_loss);
   EXPECT_DOUBLE_EQ(o.graph.loop_loss_scale, d.graph.loop_loss_scale);
   EXPECT_EQ(o.graph.reject_outliers, d.graph.reject_outliers);
@@ -58,10 +54,8 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_EQ(o.incremental_window_nodes, d.incremental_window_nodes);
   EXPECT_EQ(o.incremental_full_solve_nodes, d.incremental_full_solve_nodes);
   EXPECT_EQ(o.incremental_revisit_refresh_rows, d.incremental_revisit_refresh_rows);
-  EXPECT_EQ(o.final_fresh_start, d.final_fresh_start);
   EXPECT_DOUBLE_EQ(o.incremental_full_solve_growth, d.incremental_full_solve_growth);
   EXPECT_EQ(o.graph.max_iterations, d.graph.max_iterations);
-  EXPECT_EQ(o.revisit_model, d.revisit_model);
   EXPECT_EQ(o.distance_std_ratio, d.distance_std_ratio);
   EXPECT_EQ(o.heading_increment_std_rad, d.heading_increment_std_rad);
   EXPECT_EQ(o.revisit.max_lag_rows, d.revisit.max_lag_rows);
@@ -80,19 +74,16 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_EQ(o.revisit.verify_lanes, d.revisit.verify_lanes);
 }
 
-TEST(BackendOptionsTest, ConstraintModelAndOdometryOverrides) {
+TEST(BackendOptionsTest, OdometryOverrides) {
   common::Config config = common::Config::FromString(
-      "backend: {constraint: {model: closure}, odometry: {distance_std_ratio: 0.01, "
-      "heading_increment_std_deg: 0.1}}",
-      "test");
+      "backend: {odometry: {distance_std_ratio: 0.01, heading_increment_std_deg: 0.1}}", "test");
   const backend::BackendOptions o = ReadBackendOptions(config);
-  EXPECT_FALSE(o.revisit_model);
   EXPECT_DOUBLE_EQ(o.distance_std_ratio, 0.01);
   EXPECT_NEAR(o.heading_increment_std_rad, common::DegToRad(0.1), 1e-15);
   common::Config unchecked =
       common::Config::FromString("backend: {revisit: {verify_lanes: false}}", "test");
   EXPECT_FALSE(ReadBackendOptions(unchecked).revisit.verify_lanes);
-  for (const char* bad : {"backend: {revisit: {verify_lanes: 2}}","backend: {constraint: {model: pairs}}",
+  for (const char* bad : {"backend: {revisit: {verify_lanes: 2}}",
                           "backend: {odometry: {distance_std_ratio: -1}}",
                           "backend: {odometry: {heading_increment_std_deg: fast}}",
                           "backend: {revisit: {max_lag_rows: 0}}",
@@ -109,11 +100,11 @@ TEST(BackendOptionsTest, ConstraintModelAndOdometryOverrides) {
 
 TEST(BackendOptionsTest, DegreesAndOverrides) {
   common::Config config = common::Config::FromString(
-      "backend:\n  constraint:\n    heading_std_deg: 4.0\n", "test.yaml");
+      "backend:\n  revisit:\n    heading_std_deg: 4.0\n", "test.yaml");
   config.Override("backend.robust.loss=cauchy");
   config.Override("backend.enabled=false");
   const backend::BackendOptions o = ReadBackendOptions(config);
-  EXPECT_NEAR(o.constraint.heading_std_rad, common::DegToRad(4.0), 1e-15);
+  EXPECT_NEAR(o.revisit.heading_std_rad, common::DegToRad(4.0), 1e-15);
   EXPECT_EQ(o.graph.loop_loss, backend::LossKind::kCauchy);
   EXPECT_FALSE(o.enabled);
   EXPECT_NO_THROW(config.CheckAllKeysUsed());
@@ -128,19 +119,9 @@ TEST(BackendOptionsTest, BadValuesNameTheKey) {
       {"backend.odometry.min_distance_std_m=0", "backend.odometry.min_distance_std_m"},
       {"backend.odometry.min_heading_increment_std_deg=-1",
        "backend.odometry.min_heading_increment_std_deg"},
-      {"backend.odometry.heading_scale_std_ratio=-0.1", "backend.odometry.heading_scale_std_ratio"},
-      {"backend.odometry.heading_bias_std_deg_per_100m=-0.3",
-       "backend.odometry.heading_bias_std_deg_per_100m"},
-      {"backend.odometry.heading_bias_correlation_m=0", "backend.odometry.heading_bias_correlation_m"},
       {"backend.odometry.heading_drift_std_deg_per_100m=nan",
        "backend.odometry.heading_drift_std_deg_per_100m"},
       {"backend.odometry.distance_scale_std=0.9", "backend.odometry.distance_scale_std"},
-      {"backend.odometry.estimate_distance_scale=2", "backend.odometry.estimate_distance_scale"},
-      {"backend.constraint.pairs=0", "backend.constraint.pairs"},
-      {"backend.constraint.pair_spacing_rows=200", "backend.constraint.pair_spacing_rows"},
-      {"backend.constraint.cross_track_std_m=-1", "backend.constraint.cross_track_std_m"},
-      {"backend.constraint.heading_std_deg=0", "backend.constraint.heading_std_deg"},
-      {"backend.constraint.max_lag_rows=-2", "backend.constraint.max_lag_rows"},
       {"backend.solver.max_iterations=0", "backend.solver.max_iterations"},
       {"backend.solver.incremental_max_iterations=0", "backend.solver.incremental_max_iterations"},
       {"backend.incremental.window_nodes=-1", "backend.incremental.window_nodes"},

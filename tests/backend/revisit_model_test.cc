@@ -345,7 +345,7 @@ TEST(RevisitModelTest, HeadingStdGrowsWhereThePassesTakeDifferentLines) {
 }
 
 TEST(RevisitModelTest, SmootherUsesTheRevisitModelByDefault) {
-  EXPECT_TRUE(BackendOptions().revisit_model);
+  EXPECT_EQ(BackendOptions().constraint_model, ConstraintModel::kRevisit);
   // Two passes, closures at every row of the second pass's middle: one revisit, a handful of
   // constraints, the closure reports all belonging to it.
   const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 5);

@@ -11,7 +11,7 @@ namespace wheelslam::backend {
 namespace {
 
 // The lap consistency of the smoothed trajectory (and the rejections) with the given model.
-void CheckSeq1(bool revisit_model, double max_rms, double max_p95, double max_rejected_share) {
+void CheckSeq1(ConstraintModel model, double max_rms, double max_p95, double max_rejected_share) {
   if (!testing::Seq1Available()) {
     GTEST_SKIP() << "shared data absent: " << testing::Seq1Dir();
   }
@@ -22,7 +22,7 @@ void CheckSeq1(bool revisit_model, double max_rms, double max_p95, double max_re
   const int n = static_cast<int>(seq.rows.size() * 0.5);
   ASSERT_EQ(n, 5848);
   BackendOptions options;
-  options.revisit_model = revisit_model;
+  options.constraint_model = model;
   // The odometry noise of a run with config/seq1.yaml: the front-end's motion noise (the
   // reference's 0.05 and 0.05 deg per row).
   Smoother smoother(options, seq.rows, n, common::DegToRad(27.58), 0.05, common::DegToRad(0.05));
@@ -53,7 +53,7 @@ void CheckSeq1(bool revisit_model, double max_rms, double max_p95, double max_re
 }
 
 TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistentClosureModel) {
-  CheckSeq1(/*revisit_model=*/false, 0.55, 1.2, 0.05);  // measured 0.472 m, p95 1.06 m
+  CheckSeq1(ConstraintModel::kClosure, 0.55, 1.2, 0.05);  // measured 0.472 m, p95 1.06 m
 }
 
 // The revisit model gives each revisit one measurement's weight: the laps are snapped together
@@ -64,7 +64,7 @@ TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistentRevisitModel) {
   // Measured 0.719 m, p95 1.46 m (without the bias states 0.683 m, p95 1.40 m; with the motion
   // noise of the golden test, 0 and the floors, it was 0.615 m: then the bias states are the
   // odometry's only freedom, 0.813 m).
-  CheckSeq1(/*revisit_model=*/true, 0.8, 1.6, 0.3);
+  CheckSeq1(ConstraintModel::kRevisit, 0.8, 1.6, 0.3);
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ using testing::SyntheticCircuit;
 // model has its own tests (revisit_model_test.cc).
 BackendOptions ClosureModel() {
   BackendOptions options;
-  options.revisit_model = false;
+  options.constraint_model = ConstraintModel::kClosure;
   return options;
 }
 
@@ -100,10 +100,10 @@ bool SameBits(const common::Pose2& a, const common::Pose2& b) {
 }
 
 TEST(SmootherTest, GrownRowByRowEqualsMadeAtOnce) {
-  for (const bool revisit_model : {false, true}) {
+  for (const ConstraintModel model : {ConstraintModel::kClosure, ConstraintModel::kRevisit}) {
     const SyntheticCircuit world(3, 4);
     BackendOptions options = ClosureModel();
-    options.revisit_model = revisit_model;
+    options.constraint_model = model;
     const Smoother batch = RunOnline(world, options, world.closures);
     std::vector<common::Pose2> live;
     const Smoother grown = RunStreaming(world, options, world.closures, &live);
@@ -191,7 +191,7 @@ TEST(SmootherTest, BiasStatesRecoverTheGyroBiasAndBendTheFirstLapTheRightWay) {
   for (uint64_t seed : {1, 2}) {
     const SyntheticCircuit world(3, seed, bias_per_row);
     BackendOptions off = ClosureModel();
-    off.heading_bias_std_rad_per_m = off.heading_drift_std_rad_per_m = off.distance_scale_std = 0.0;
+    off.heading_drift_std_rad_per_m = off.distance_scale_std = 0.0;
     BackendOptions on = off;
     on.heading_drift_std_rad_per_m = common::DegToRad(5.0) / 100.0;
     on.distance_scale_std = 0.01;
@@ -440,25 +440,21 @@ TEST(SmootherTest, ConsideredDistanceScaleWidensTheCovarianceWithoutMovingTheSol
   // A uniformly scaled trajectory satisfies "same place" closures as well, so the graph hardly
   // observes a distance scale: as a consider parameter it stays 0 in the solve (the poses are
   // those without it) while its prior widens the covariance in proportion to the distance from
-  // the start; estimated, it moves.
+  // the start.
   const SyntheticCircuit world(2, 7);
   BackendOptions plain = ClosureModel();
   plain.compute_covariance = true;
   plain.distance_scale_std = 0.0;
   BackendOptions considered = plain;
   considered.distance_scale_std = 0.01;
-  BackendOptions estimated = considered;
-  estimated.estimate_distance_scale = true;
   const Smoother a = RunOnline(world, plain, world.closures);
   const Smoother b = RunOnline(world, considered, world.closures);
-  const Smoother c = RunOnline(world, estimated, world.closures);
   ASSERT_EQ(a.poses().size(), b.poses().size());
   for (size_t i = 0; i < a.poses().size(); ++i) {
     ASSERT_NEAR(a.poses()[i].north, b.poses()[i].north, 1e-9) << i;
     ASSERT_NEAR(a.poses()[i].east, b.poses()[i].east, 1e-9) << i;
   }
-  EXPECT_EQ(b.distance_scale_error(), 0.0);
-  EXPECT_NE(c.distance_scale_error(), 0.0);
+  EXPECT_EQ(b.final_graph().distance_scale_error, 0.0);
   // Far from the start (the circuit's far end, 130 m away) the position variance grows by
   // about (0.01 x 130 m)^2 = 1.7 m^2; next to the start hardly at all.
   int far = 0;
