@@ -27,10 +27,14 @@ set_target_properties(wheelslam_backend_core PROPERTIES POSITION_INDEPENDENT_COD
 
 add_library(wheelslam_backend STATIC
   g2o_solve.cc
+  graph_stage.cc
+  lane_stage.cc
+  loop_factors.cc
   pose_graph.cc
   relative_pose_cost.cc
   robust_loss.cc
   smoother.cc
+  solve_window.cc
 )
 add_library(wheelslam::backend ALIAS wheelslam_backend)
 target_link_libraries(wheelslam_backend PUBLIC wheelslam::backend_core Ceres::ceres)

@@ -12,7 +12,9 @@
 #include <tuple>
 #include <utility>
 
+#include "backend/lane_stage.h"
 #include "backend/relative_pose_cost.h"
+#include "backend/solve_window.h"
 #include "common/angles.h"
 #include "common/dead_reckoning.h"
 #include "common/error.h"
@@ -124,12 +126,12 @@ common::Pose2 Smoother::Estimate(int row) const {
   return WarmStart(row);
 }
 
-Smoother::CachedClosure& Smoother::Constraints(const common::LoopClosure& closure) {
+ConstraintUnit& Smoother::Constraints(const common::LoopClosure& closure) {
   const uint64_t key =
       (static_cast<uint64_t>(closure.row) << 32) | static_cast<uint32_t>(closure.matched_row);
   auto it = cache_.find(key);
   if (it == cache_.end()) {
-    CachedClosure cached;
+    ConstraintUnit cached;
     cached.refined = RefineClosure(closure, rows_, options_.constraint);
     cached.constraints = ClosureConstraints(cached.refined, rows_, options_.constraint);
     cached.snapped.resize(cached.constraints.size());
@@ -152,7 +154,7 @@ Smoother::RevisitKey Smoother::KeyOf(const std::vector<common::LoopClosure>& clo
   return RevisitKey(first.row, first.matched_row, closures[span.last()].row, span.size(), hash);
 }
 
-Smoother::CachedClosure& Smoother::RevisitConstraints(
+ConstraintUnit& Smoother::RevisitConstraints(
     const std::vector<common::LoopClosure>& closures, RevisitSpan span, const GivenOffset* given,
     RevisitKey* key_out) {
   RevisitKey key = KeyOf(closures, span);
@@ -168,7 +170,7 @@ Smoother::CachedClosure& Smoother::RevisitConstraints(
   if (key_out != nullptr) *key_out = key;
   auto it = revisit_cache_.find(key);
   if (it == revisit_cache_.end()) {
-    CachedClosure cached;
+    ConstraintUnit cached;
     cached.revisit = EstimateRevisit(closures, span, rows_, options_.revisit, given);
 
     if (!cached.revisit.inconsistent) {
@@ -182,14 +184,6 @@ Smoother::CachedClosure& Smoother::RevisitConstraints(
     it = revisit_cache_.emplace(key, std::move(cached)).first;
   }
   return it->second;
-}
-
-std::vector<int> Smoother::NodeRows(int first_row, int last_row, int spacing) {
-  std::vector<int> nodes;
-  nodes.reserve((last_row - first_row) / spacing + 2);
-  for (int r = first_row; r <= last_row; r += spacing) nodes.push_back(r);
-  if (nodes.back() != last_row) nodes.push_back(last_row);
-  return nodes;
 }
 
 std::vector<common::RelativePoseConstraint> Smoother::OdometryFactors(
@@ -254,7 +248,7 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
   unit_keys_.resize(num_spans);
   std::vector<RevisitKey> new_keys;
   const auto key_of = [&closures](const RevisitSpan& span) { return KeyOf(closures, span); };
-  const auto use = [&](int u, std::map<RevisitKey, CachedClosure>::iterator it) {
+  const auto use = [&](int u, std::map<RevisitKey, ConstraintUnit>::iterator it) {
     // An entry taken up again after it retired starts as a new one would: without the
     // rejections of the solves long ago that last saw it (measured: carrying them moved the
     // 8-lap campus run's final solution by up to 3.3 m).
@@ -433,9 +427,41 @@ void Smoother::Finish(const std::vector<common::LoopClosure>& closures) {
 
 void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final) {
   const auto solve_start = std::chrono::steady_clock::now();
-  // Closures before the kept prefix were checked by an earlier solve (whose last row was not
-  // larger).
+  // 1. The closures new since the last solve lie within the rows processed so far (those before
+  //    the kept prefix were checked by an earlier solve, whose last row was not larger).
   const size_t keep = std::min(unchanged_since_solve_, grouping_.size());
+  CheckClosures(closures, keep, last_row);
+  // 2. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
+  const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
+  SolveWindow window(FirstWindowRow(last_row, spacing, final), last_row, spacing, increments_);
+  // 3. The loop units: regrouped and re-estimated only where the closure list changed.
+  SyncUnits(closures, keep, final);
+  unchanged_since_solve_ = closures.size();
+  for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
+  // 4. The odometry factors, the bias states and the loop factors, built in every stage.
+  GraphStages stages(StageSetupOf(window, final), &window, BiasStart(final),
+                     options_.linear_initialization && solved_rows_.empty());
+  // 5. Solve with the robust schedule; in the final solve with the lane stage (choose, verify).
+  std::vector<common::Pose2> initial;
+  initial.reserve(window.node_rows().size());
+  for (int r : window.node_rows()) initial.push_back(WarmStart(r));
+  const LaneOptions lanes{options_.revisit.lane_width_m, options_.revisit.lane_change_probability,
+                          options_.revisit.verify_lanes};
+  const StageResult result = final && RevisitModel() && lanes.lane_width_m > 0.0
+                                 ? SolveWithLanes(lanes, initial, &stages)
+                                 : stages.Run(false, initial, {});
+  // 6. Store the solution: the warm start of the next solve.
+  StoreSolution(window, stages);
+  // 7. Report the solve.
+  solves_.push_back(ReportOf(result, stages, last_row, final, solve_start));
+  if (!final) return;
+  // 8. The final outputs, and the batch check of the final constraint set.
+  ReportFinal(closures, result, stages);
+  if (options_.check_final_batch) CheckFinalBatch(&stages);
+}
+
+void Smoother::CheckClosures(const std::vector<common::LoopClosure>& closures, size_t keep,
+                             int last_row) const {
   for (size_t j = keep; j < closures.size(); ++j) {
     const common::LoopClosure& c = closures[j];
     if (c.row > last_row || c.matched_row < 0 || c.matched_row >= c.row) {
@@ -445,7 +471,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
                                   std::to_string(last_row) + ")");
     }
   }
-  const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
+}
+
+int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
   // Windowed re-solve (backend.incremental.*): the newest window_nodes keyframes and the newest
   // row are free; the keyframe before them (node 0 of this graph, fixed as PoseGraph's gauge)
   // and the older nodes the window's loop constraints reach are held at the last solution.
@@ -457,444 +485,97 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     first_keyframe = std::max(0, num_keyframes - 1 - options_.incremental_window_nodes);
   }
   if (!final && first_keyframe == 0) last_full_keyframes_ = num_keyframes;
-  const bool windowed = first_keyframe > 0;
-  const int first_row = first_keyframe * spacing;
-  const std::vector<int> node_rows = NodeRows(first_row, last_row, spacing);
-  const int num_nodes = static_cast<int>(node_rows.size());
-  PoseGraphOptions graph_options = options_.graph;
+  return first_keyframe * spacing;
+}
+
+StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
+  StageSetup setup;
+  PoseGraphOptions& graph_options = setup.graph_options;
+  graph_options = options_.graph;
   graph_options.max_iterations =
       final ? options_.graph.max_iterations : options_.incremental_max_iterations;
   graph_options.function_tolerance =
       final ? options_.graph.function_tolerance : options_.incremental_function_tolerance;
   graph_options.compute_covariance = final && options_.compute_covariance;
-  std::vector<common::Pose2> initial;
-  initial.reserve(node_rows.size());
-  for (int r : node_rows) initial.push_back(WarmStart(r));
-  std::unique_ptr<PoseGraph> graph_holder;
-  const bool drift = options_.heading_drift_std_rad_per_m > 0.0;
+  BiasStates& bias = setup.bias;
+  bias.drift = options_.heading_drift_std_rad_per_m > 0.0;
   // The distance scale is considered (held at 0, it only counts in covariances), which only the
   // final solve computes (its own and the lane stage's joint ones): the re-solves leave it out.
-  const bool scale = options_.distance_scale_std > 0.0 && final;
-  const bool biased = drift || scale;
-  std::vector<OdometryBiasJacobians> odometry_bias;
-  const std::vector<common::RelativePoseConstraint> odometry_factors =
-      OdometryFactors(node_rows, spacing, biased ? &odometry_bias : nullptr);
+  bias.scale = options_.distance_scale_std > 0.0 && final;
+  bias.drift_index = bias.drift ? 0 : -1;
+  bias.scale_index = bias.scale ? (bias.drift ? 1 : 0) : -1;
+  bias.drift_std = options_.heading_drift_std_rad_per_m;
+  bias.scale_std = options_.distance_scale_std;
+  bias.hold_drift = window.windowed();
+  setup.odometry_factors = OdometryFactors(window.node_rows(), window.spacing(),
+                                           bias.any() ? &bias.jacobians : nullptr);
+  setup.units = units_;
+  setup.fuse_loops = options_.fuse_loops;
+  setup.rejection_chi2 = options_.graph.rejection_chi2;
+  setup.lane_width_m = options_.revisit.lane_width_m;
+  setup.held_pose = [this](int row) { return WarmStart(row); };
+  return setup;
+}
 
-  // Nodes sit at multiples of the spacing plus the newest row: the nearest node of a row.
-  const int last_keyframe = node_rows[num_nodes - 1] == last_row && last_row % spacing != 0
-                                ? node_rows[num_nodes - 2]
-                                : last_row;
-  const auto nearest_node_row = [&](int row) {
-    const int below = row - row % spacing;
-    const int above = below + spacing;
-    if (above > last_keyframe) {
-      return last_row - row < row - below ? last_row : below;
-    }
-    return above - row < row - below ? above : below;
-  };
-  // Held nodes before the window (reached by its loop constraints): graph indices from
-  // num_nodes on, in the order first met (the same in every stage).
-  std::unordered_map<int, int> held_index;
-  std::vector<int> held_rows;
-  const auto node_index = [&](int node_row) {
-    if (node_row == last_row) return num_nodes - 1;
-    if (node_row >= first_row) return (node_row - first_row) / spacing;
-    const auto inserted =
-        held_index.emplace(node_row, num_nodes + static_cast<int>(held_rows.size()));
-    if (inserted.second) held_rows.push_back(node_row);
-    return inserted.first->second;
-  };
-  // Every loop constraint of every closure, moved onto its nearest nodes.
-  struct Member {
-    const common::LoopClosure* closure;
-    CachedClosure* cached;
-    int pair;
-    int from_node, to_node;
-    /// Rejected by the last solve that saw it: it starts outside (taken back when the solution
-    /// agrees).
-    bool was_rejected;
-    int unit;         // index into spans / units
-    int factor = -1;  // index of the graph constraint that carries it
-  };
-  // Rows snapped to the newest node (it moves every solve, so those snaps are not cached) need
-  // the odometry from each row near it to it: composed once per solve, backwards.
-  const int tail_begin = std::max(0, last_row - spacing);
-  std::vector<UncertainPose2> to_tail(last_row - tail_begin + 1);  // [r - tail_begin]: r -> last
-  for (int r = last_row - 1; r >= tail_begin; --r) {
-    to_tail[r - tail_begin] = ComposeUncertain(increments_[r + 1], to_tail[r + 1 - tail_begin]);
-  }
-  // The pose of row `to` in the frame of row `from`, one of them a node.
-  const auto odometry = [&](int from, int to) {
-    if (to == last_row && from >= tail_begin) return to_tail[from - tail_begin];
-    if (from == last_row && to >= tail_begin) return InverseUncertain(to_tail[to - tail_begin]);
-    return RelativeOdometry(increments_, from, to);
-  };
-  std::vector<Member> members;
-  // Units of constraints: one per revisit (revisit model) or per closure (closure model),
-  // regrouped and re-estimated only where the closure list changed.
-  SyncUnits(closures, keep, final);
-  unchanged_since_solve_ = closures.size();
-  const std::vector<RevisitSpan>& spans = grouping_.spans();
-  const std::vector<CachedClosure*>& units = units_;
-  // Lane hypotheses (final solve of the revisit model): a revisit may have driven another lane
-  // than the pass it matched, its true cross-track offset then +-lane_width_m, which the roll
-  // cannot tell. A first stage solves with that much more cross-track variance on every revisit
-  // constraint (no revisit can bend the graph sideways), each revisit then takes the lane
-  // offset its constraints' cross-track residuals favour against the prior odds (max-mixture,
-  // Olson and Agarwal, RSS 2012), and the graph is solved again with the chosen offsets, until
-  // no choice changes. During the run every revisit is taken in its own lane.
-  const double lane_width = options_.revisit.lane_width_m;
-  const bool lanes = final && RevisitModel() && lane_width > 0.0;
-  for (CachedClosure* unit : units) unit->lane_offset_m = 0.0;
-  // Returns the graph solved in one stage (wide: the lane stage's inflated cross variance).
-  // Bias states (BackendOptions::heading_drift_std_rad_per_m, distance_scale_std): [drift],
-  // [scale], warm-started from the last solution. In a windowed re-solve the constant bias is
-  // held at the last solution.
-  std::vector<double> scalar_start;
-  const int drift_index = drift ? 0 : -1;
-  const int scale_index = scale ? (drift ? 1 : 0) : -1;
-  if (drift) scalar_start.push_back(solved_drift_);
-  if (scale) scalar_start.push_back(0.0);
-  const size_t num_states = scalar_start.size();
-  const auto add_bias_states = [&](PoseGraph& graph) {
-    for (double x : scalar_start) graph.AddScalar(x);
-    if (drift) graph.AddScalarFactor(-1, drift_index, 1.0, options_.heading_drift_std_rad_per_m);
-    if (drift && windowed) graph.SetScalarConsidered(drift_index, true);
-    if (scale) {
-      graph.AddScalarFactor(-1, scale_index, 1.0, options_.distance_scale_std);
-      graph.SetScalarConsidered(scale_index, true);
-    }
-    for (int j = 0; j + 1 < num_nodes; ++j) {
-      const OdometryBiasJacobians& jb = odometry_bias[j];
-      if (drift) graph.CoupleScalar(j, drift_index, jb.heading_rate);
-      if (scale) graph.CoupleScalar(j, scale_index, jb.scale);
-    }
-  };
-  // With no earlier solution the first stage starts from the linear approximation.
-  bool linear_start = options_.linear_initialization && solved_rows_.empty();
-  // kFixedSet: the loops rejected so far are left out and no rejection round runs (the set
-  // is the last stage's); kCovariance: the same with one iteration, for the joint covariances
-  // at `start`.
-  enum class Mode { kSolve, kFixedSet, kCovariance };
-  const auto stage = [&](bool wide, const std::vector<common::Pose2>& start,
-                         std::vector<std::pair<int, int>> covariance_pairs,
-                         Mode mode = Mode::kSolve) {
-    const bool covariance_only = mode == Mode::kCovariance;
-    PoseGraphOptions stage_options = graph_options;
-    stage_options.compute_covariance = graph_options.compute_covariance && !wide;
-    // The lane stage only has to say which lane a revisit is nearer: it need not converge as
-    // far as the output.
-    if (wide) {
-      stage_options.function_tolerance =
-          std::max(graph_options.function_tolerance, graph_options.intermediate_function_tolerance);
-    }
-    if (mode != Mode::kSolve) stage_options.reject_outliers = false;
-    if (covariance_only) {
-      stage_options.max_iterations = 1;
-      stage_options.graduated = false;
-    }
-    graph_holder = std::make_unique<PoseGraph>(stage_options);
-    PoseGraph& graph = *graph_holder;
-    for (int j = 0; j < num_nodes; ++j) graph.AddNode(start[j]);
-    for (const common::RelativePoseConstraint& c : odometry_factors) graph.AddConstraint(c);
-    if (biased) add_bias_states(graph);
-    members.clear();
-    for (size_t u = 0; u < units.size(); ++u) {
-      CachedClosure& cached = *units[u];
-      // Nearest nodes are at most a spacing after a row: a unit ending that far before the
-      // window's first free node touches none.
-      if (windowed && cached.max_row + spacing <= first_row) continue;
-      for (size_t p = 0; p < cached.constraints.size(); ++p) {
-        const common::RelativePoseConstraint& c = cached.constraints[p];
-        const int na_row = nearest_node_row(c.from), nb_row = nearest_node_row(c.to);
-        if (na_row == nb_row) continue;
-        if (windowed && na_row <= first_row && nb_row <= first_row) continue;  // both held
-        if (mode != Mode::kSolve && cached.rejected[p]) continue;
-        Snapped& snapped = cached.snapped[p];
-        if (snapped.from_node_row != na_row || snapped.to_node_row != nb_row ||
-            snapped.lane_offset_m != cached.lane_offset_m || snapped.wide != wide) {
-          // T_na_nb = T_na_a * T_a_b * T_b_nb, each with its covariance.
-          UncertainPose2 z;
-          z.pose = c.measurement;
-          z.pose.east += cached.lane_offset_m;
-          z.covariance = SymmetricInverse(c.information);
-          if (wide) {
-            const int share = cached.revisit.constraints[p].share;
-            z.covariance(1, 1) += share * lane_width * lane_width;
-          }
-          snapped.lane_offset_m = cached.lane_offset_m;
-          snapped.wide = wide;
-          const UncertainPose2 moved =
-              ComposeUncertain(ComposeUncertain(odometry(na_row, c.from), z), odometry(c.to, nb_row));
-          snapped.from_node_row = na_row;
-          snapped.to_node_row = nb_row;
-          snapped.measurement = moved.pose;
-          snapped.information = SymmetricInverse(moved.covariance);
-        }
-        members.push_back({&closures[spans[u].first()], &cached, static_cast<int>(p),
-                           node_index(na_row), node_index(nb_row), cached.rejected[p],
-                           static_cast<int>(u)});
-      }
-    }
+std::vector<double> Smoother::BiasStart(bool final) const {
+  // [drift], [scale]: warm-started from the last solution (the scale is held at 0).
+  std::vector<double> start;
+  if (options_.heading_drift_std_rad_per_m > 0.0) start.push_back(solved_drift_);
+  if (options_.distance_scale_std > 0.0 && final) start.push_back(0.0);
+  return start;
+}
 
-    // Graph factors. Members between the same two nodes differ only in their measurement, so one
-    // factor with the summed information and the information-weighted mean measurement has the
-    // same least-squares cost up to a constant; it carries their count as multiplicity so that
-    // the robust treatment acts per member (pose_graph.h). A member that disagrees with its
-    // group's mean beyond the gate, or that an earlier solve rejected, stays a factor of its own.
-    const auto snapped_of = [](const Member& m) -> const Snapped& {
-      return m.cached->snapped[m.pair];
-    };
-    // The fused measurement and information of members (deviations from the first member's
-    // measurement, heading wrapped, information-weighted).
-    const auto fuse = [&](const std::vector<int>& group) {
-      const common::Pose2& z0 = snapped_of(members[group[0]]).measurement;
-      Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-      for (int j : group) {
-        const Snapped& m = snapped_of(members[j]);
-        const Eigen::Vector3d d(m.measurement.north - z0.north, m.measurement.east - z0.east,
-                                common::WrapAngle(m.measurement.heading - z0.heading));
-        information += m.information;
-        weighted += m.information * d;
-      }
-      const Eigen::Vector3d mean = information.ldlt().solve(weighted);
-      return std::make_pair(common::Pose2{z0.north + mean.x(), z0.east + mean.y(),
-                                          common::WrapAngle(z0.heading + mean.z())},
-                            Eigen::Matrix3d(0.5 * (information + information.transpose())));
-    };
-    const auto add_fused = [&](const std::vector<int>& group,
-                               const std::pair<common::Pose2, Eigen::Matrix3d>& fused,
-                               bool rejected) {
-      common::RelativePoseConstraint g;
-      g.from = members[group[0]].from_node;
-      g.to = members[group[0]].to_node;
-      g.is_loop = true;
-      std::tie(g.measurement, g.information) = fused;
-      const int factor = graph.AddConstraint(g, rejected, static_cast<int>(group.size()));
-      for (int j : group) members[j].factor = factor;
-    };
-    const auto add_factor = [&](const std::vector<int>& group, bool rejected) {
-      add_fused(group, fuse(group), rejected);
-    };
-    // r^T r of member j against a measurement, with the member's information.
-    const auto deviation = [&](int j, const common::Pose2& z) {
-      const Snapped& m = snapped_of(members[j]);
-      const Eigen::Vector3d d(m.measurement.north - z.north, m.measurement.east - z.east,
-                              common::WrapAngle(m.measurement.heading - z.heading));
-      return d.dot(m.information * d);
-    };
-    // The held nodes the members reach, at the last solution.
-    for (int j = graph.num_nodes() - num_nodes; j < static_cast<int>(held_rows.size()); ++j) {
-      graph.SetFixed(graph.AddNode(WarmStart(held_rows[j])), true);
-    }
-    // Members ordered by node pair, then by their own order (deterministic).
-    std::vector<std::pair<uint64_t, int>> order(members.size());
-    for (size_t j = 0; j < members.size(); ++j) {
-      order[j] = {(static_cast<uint64_t>(members[j].from_node) << 32) |
-                      static_cast<uint32_t>(members[j].to_node),
-                  static_cast<int>(j)};
-    }
-    std::sort(order.begin(), order.end());
-    const int num_factors_before = graph.num_constraints();
-    std::vector<int> group, agreeing;
-    for (size_t begin = 0; begin < order.size();) {
-      size_t end = begin;
-      while (end < order.size() && order[end].first == order[begin].first) ++end;
-      group.clear();
-      for (size_t k = begin; k < end; ++k) {
-        const int j = order[k].second;
-        if (members[j].was_rejected || !options_.fuse_loops) {
-          add_factor({j}, members[j].was_rejected);
-        } else {
-          group.push_back(j);
-        }
-      }
-      if (group.size() > 1) {
-        // One pass of the consistency check against the group's fused mean.
-        const auto fused = fuse(group);
-        agreeing.clear();
-        for (int j : group) {
-          if (deviation(j, fused.first) > options_.graph.rejection_chi2) {
-            add_factor({j}, false);
-          } else {
-            agreeing.push_back(j);
-          }
-        }
-        if (agreeing.size() == group.size()) {
-          add_fused(group, fused, false);
-        } else if (!agreeing.empty()) {
-          add_factor(agreeing, false);
-        }
-      } else if (group.size() == 1) {
-        add_factor(group, false);
-      }
-      begin = end;
-    }
-    const int num_factors = graph.num_constraints() - num_factors_before;
-    graph.RequestJointCovariances(std::move(covariance_pairs));
-    if (linear_start) graph.InitializeLinear();
-    linear_start = false;
-    const PoseGraphSummary solved = graph.Solve();
-    // The next stage starts from this one's rejections (taken back there when they agree):
-    // without them each lane stage re-ran the rejection rounds from the re-solves' set, which
-    // was most of the final solve's iterations.
-    for (const Member& m : members) m.cached->rejected[m.pair] = graph.results()[m.factor].rejected;
-    // The next stage starts from this one's biases (not the held one before the window).
-    scalar_start.assign(graph.scalars().begin(), graph.scalars().begin() + num_states);
-    return std::make_pair(solved, num_factors);
-  };
-
-  PoseGraphSummary summary;
-  int num_factors = 0;
-  std::tie(summary, num_factors) = stage(lanes, initial, {});
-  if (lanes) {
-    // -2 log of the prior odds: (1 - p) for the same lane, p / 2 for either neighbour.
-    const double p = options_.revisit.lane_change_probability;
-    const double penalty = 2.0 * std::log(2.0 * (1.0 - p) / p);
-    const std::vector<common::Pose2> wide = graph_holder->poses();
-    // Cross-track residual of a constraint at the node poses `at` (its rows placed along the
-    // odometry from their nodes), and its gradient with respect to the two nodes' poses.
-    const auto cross_residual = [&](const std::vector<common::Pose2>& at, const Member& m,
-                                    Eigen::Matrix<double, 6, 1>* gradient) {
-      const common::RelativePoseConstraint& c = m.cached->constraints[m.pair];
-      const common::Pose2& na = at[m.from_node];
-      const common::Pose2& nb = at[m.to_node];
-      const common::Pose2 from = common::Compose(na, odometry(node_rows[m.from_node], c.from).pose);
-      const common::Pose2 to = common::Compose(nb, odometry(node_rows[m.to_node], c.to).pose);
-      if (gradient != nullptr) {
-        // d/d(node a, node b) of the east component of Between(a, b), a stand-in for the rows'.
-        const double sa = std::sin(na.heading), ca = std::cos(na.heading);
-        const double dn = nb.north - na.north, de = nb.east - na.east;
-        *gradient << sa, -ca, -(ca * dn + sa * de), -sa, ca, 0.0;
-      }
-      return common::Between(from, to).east - c.measurement.east;
-    };
-    // The last stage's members of each unit, and the mean cross residual of some of them.
-    const auto members_of_units = [&]() {
-      std::vector<std::vector<int>> of_unit(units.size());
-      for (size_t j = 0; j < members.size(); ++j) of_unit[members[j].unit].push_back(j);
-      return of_unit;
-    };
-    const auto mean_cross_residual = [&](const std::vector<common::Pose2>& at,
-                                         const std::vector<int>& own) {
-      double sum = 0.0;
-      for (int j : own) sum += cross_residual(at, members[j], nullptr);
-      return sum / own.size();
-    };
-    // The max-mixture's cost of a lane offset for a mean cross residual e of that variance.
-    const auto lane_cost = [&](double e, double offset, double variance) {
-      return (e - offset) * (e - offset) / variance + (offset != 0.0 ? penalty : 0.0);
-    };
-    // Candidates: revisits whose mean cross residual is nearer a neighbouring lane than their
-    // own. For each, the solution's uncertainty of that offset (joint covariance of one
-    // member's nodes) decides how much the residual says: a graph that barely knows where the
-    // two passes lie relative to each other cannot tell a lane from drift.
-    std::vector<int> candidate_units;
-    std::vector<double> mean_residual;
-    std::vector<std::pair<int, int>> pairs;
-    // Copies: the covariance stage below builds its own member list.
-    std::vector<Member> representative;
-    const std::vector<std::vector<int>> of_unit = members_of_units();
-    for (size_t u = 0; u < units.size(); ++u) {
-      const std::vector<int>& own = of_unit[u];
-      if (own.empty()) continue;
-      const double e = mean_cross_residual(wide, own);
-      if (std::abs(e) < 0.5 * lane_width) continue;
-      const int middle = own[own.size() / 2];
-      candidate_units.push_back(static_cast<int>(u));
-      mean_residual.push_back(e);
-      representative.push_back(members[middle]);
-      pairs.emplace_back(members[middle].from_node, members[middle].to_node);
-    }
-    if (!candidate_units.empty()) {
-      // The joint covariances of the candidates' node pairs at the wide solution (a graph
-      // without the rejected loops).
-      std::tie(summary, num_factors) = stage(true, wide, pairs, Mode::kCovariance);
-      const std::vector<Eigen::Matrix<double, 6, 6>>& joint = graph_holder->joint_covariances();
-      for (size_t q = 0; q < candidate_units.size(); ++q) {
-        const Member& m = representative[q];
-        Eigen::Matrix<double, 6, 1> g;
-        cross_residual(wide, m, &g);
-        const double predicted = joint.size() == pairs.size() ? g.dot(joint[q] * g) : 0.0;
-        const double sigma = m.cached->revisit.constraints[m.pair].marginal_std.y();
-        const double variance = sigma * sigma + std::max(predicted, 0.0);
-        const double e = mean_residual[q];
-        double best_cost = lane_cost(e, 0.0, variance), best_offset = 0.0;
-        for (const double offset : {-lane_width, lane_width}) {
-          const double cost = lane_cost(e, offset, variance);
-          if (cost < best_cost) {
-            best_cost = cost;
-            best_offset = offset;
-          }
-        }
-        units[candidate_units[q]]->lane_offset_m = best_offset;
-      }
-    }
-    std::tie(summary, num_factors) = stage(false, wide, {});
-    if (options_.revisit.verify_lanes) {
-      // The max-mixture's choice again at the solution: a revisit taken a lane aside whose
-      // constraints the graph, solved with that lane, still leaves nearer its own lane goes
-      // back to it (its own std, the same prior odds), and the graph is solved again.
-      for (int round = 0; round < 3; ++round) {
-        const std::vector<common::Pose2> solved = graph_holder->poses();
-        const std::vector<std::vector<int>> of_solved = members_of_units();
-        bool changed = false;
-        for (size_t u = 0; u < units.size(); ++u) {
-          const double offset = units[u]->lane_offset_m;
-          const std::vector<int>& own = of_solved[u];
-          if (offset == 0.0 || own.empty()) continue;
-          const double e = mean_cross_residual(solved, own);
-          const Member& m = members[own[own.size() / 2]];
-          const double sigma = m.cached->revisit.constraints[m.pair].marginal_std.y();
-          const double variance = sigma * sigma;
-          if (lane_cost(e, 0.0, variance) < lane_cost(e, offset, variance)) {
-            units[u]->lane_offset_m = 0.0;
-            changed = true;
-          }
-        }
-        if (!changed) break;
-        std::tie(summary, num_factors) = stage(false, solved, {});
-      }
-    }
-  }
-  PoseGraph& graph = *graph_holder;
-  // (stage() stored each member's rejection in its cache entry.)
-  int num_rejected = 0;
-  for (const Member& m : members) num_rejected += m.cached->rejected[m.pair] ? 1 : 0;
-  if (drift) solved_drift_ = graph.scalars()[drift_index];  // held in a windowed re-solve
-  if (windowed) {
+void Smoother::StoreSolution(const SolveWindow& window, const GraphStages& stages) {
+  const PoseGraph& graph = stages.graph();
+  const BiasStates& bias = stages.setup().bias;
+  if (bias.drift) solved_drift_ = graph.scalars()[bias.drift_index];  // held in a windowed re-solve
+  const std::vector<int>& node_rows = window.node_rows();
+  if (window.windowed()) {
     // The held part of the last solution stays; the window's nodes replace its tail.
-    const auto held_end = std::lower_bound(solved_rows_.begin(), solved_rows_.end(), first_row);
+    const auto held_end =
+        std::lower_bound(solved_rows_.begin(), solved_rows_.end(), window.first_row());
     const size_t kept = static_cast<size_t>(held_end - solved_rows_.begin());
     solved_rows_.resize(kept);
     solved_poses_.resize(kept);
     solved_rows_.insert(solved_rows_.end(), node_rows.begin(), node_rows.end());
-    for (int j = 0; j < num_nodes; ++j) solved_poses_.push_back(graph.pose(j));
+    for (int j = 0; j < window.num_nodes(); ++j) solved_poses_.push_back(graph.pose(j));
   } else {
     solved_rows_ = node_rows;
     solved_poses_ = graph.poses();
   }
+}
 
+SolveReport Smoother::ReportOf(const StageResult& result, const GraphStages& stages, int last_row,
+                               bool final,
+                               std::chrono::steady_clock::time_point solve_start) const {
+  // (Each stage stored its members' rejections in their units.)
+  int num_rejected = 0;
+  for (const LoopMember& m : stages.members()) num_rejected += m.unit->rejected[m.pair] ? 1 : 0;
   SolveReport report;
   report.row = last_row;
-  report.iterations = summary.iterations;
+  report.iterations = result.summary.iterations;
   // The whole re-solve: bookkeeping, graph construction and Ceres (summary.seconds is Ceres's
   // part with the problem's construction).
   report.seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
-  report.initial_cost = summary.initial_cost;
-  report.final_cost = summary.final_cost;
-  report.num_nodes = graph.num_nodes();
-  report.num_free_nodes = num_nodes - 1;  // node 0 (row 0 or the window's boundary) is fixed
-  report.num_loops = static_cast<int>(members.size());
-  report.num_loop_factors = num_factors;
+  report.initial_cost = result.summary.initial_cost;
+  report.final_cost = result.summary.final_cost;
+  report.num_nodes = stages.graph().num_nodes();
+  // Node 0 (row 0 or the window's boundary) is fixed.
+  report.num_free_nodes = stages.window().num_nodes() - 1;
+  report.num_loops = static_cast<int>(stages.members().size());
+  report.num_loop_factors = result.num_factors;
   report.num_rejected = num_rejected;
-  report.converged = summary.converged;
+  report.converged = result.summary.converged;
   report.final = final;
-  solves_.push_back(report);
+  return report;
+}
 
-  if (!final) return;
+void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
+                           const StageResult& result, const GraphStages& stages) {
+  const PoseGraph& graph = stages.graph();
+  const std::vector<int>& node_rows = stages.window().node_rows();
+  const int num_nodes = stages.window().num_nodes();
   final_graph_ = FinalGraph();
   final_graph_.node_rows = node_rows;
   G2oGraph& exported = final_graph_.graph;
@@ -910,34 +591,48 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   }
   final_graph_.results = graph.results();
   final_graph_.heading_drift_rad_per_m = solved_drift_;
+  ReportLoops(closures, stages);
+  RecoverRows(node_rows, solved_poses_,
+              stages.setup().graph_options.compute_covariance && result.summary.covariance_ok
+                  ? &graph.covariances()
+                  : nullptr);
+}
+
+void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
+                           const GraphStages& stages) {
+  const PoseGraph& graph = stages.graph();
+  const std::vector<RevisitSpan>& spans = grouping_.spans();
+  const size_t num_units = stages.setup().units.size();
   loops_.clear();
-  std::vector<double> unit_weight(units.size(), 0.0);
-  std::vector<int> unit_members(units.size(), 0), unit_rejected(units.size(), 0);
-  for (const Member& m : members) {
+  // Per unit: the sum of its constraints' robust weights, their count and the rejected ones.
+  std::vector<double> unit_weight(num_units, 0.0);
+  std::vector<int> unit_members(num_units, 0), unit_rejected(num_units, 0);
+  for (const LoopMember& m : stages.members()) {
     const ConstraintResult& result = graph.results()[m.factor];
-    const common::RelativePoseConstraint& c = m.cached->constraints[m.pair];
-    const Snapped& snapped = m.cached->snapped[m.pair];
+    const common::RelativePoseConstraint& c = m.constraint();
+    const SnappedConstraint& snapped = m.snapped();
     const common::Pose2 a = solved_poses_[m.from_node], b = solved_poses_[m.to_node];
     const double xa[3] = {a.north, a.east, a.heading}, xb[3] = {b.north, b.east, b.heading};
     const Eigen::Vector3d e = RelativePoseCost::Error(xa, xb, snapped.measurement);
     LoopReport loop;
     // The closure at (or last before) the constraint's newer row.
-    const RevisitSpan& span = spans[m.unit];
+    const RevisitSpan& span = spans[m.unit_index];
     size_t at = 0;
     while (at + 1 < span.members.size() && closures[span.members[at + 1]].row <= c.to) ++at;
     loop.closure = closures[span.members[at]];
-    loop.revisit = m.unit;
+    loop.revisit = m.unit_index;
     loop.measurement = c.measurement;
-    loop.measurement.east += m.cached->lane_offset_m;
-    loop.lane_offset_m = m.cached->lane_offset_m;
+    loop.measurement.east += m.unit->lane_offset_m;
+    loop.lane_offset_m = m.unit->lane_offset_m;
     if (RevisitModel()) {
-      loop.matched_row = static_cast<int>(std::floor(m.cached->revisit.constraints[m.pair].matched_position));
-      loop.refined_correlation = m.cached->revisit.roll_correlation;
-      loop.marginal_std = m.cached->revisit.constraints[m.pair].marginal_std;
-      loop.share = m.cached->revisit.constraints[m.pair].share;
+      const RevisitConstraint& rc = m.unit->revisit.constraints[m.pair];
+      loop.matched_row = static_cast<int>(std::floor(rc.matched_position));
+      loop.refined_correlation = m.unit->revisit.roll_correlation;
+      loop.marginal_std = rc.marginal_std;
+      loop.share = rc.share;
     } else {
-      loop.matched_row = m.cached->refined.matched_row;
-      loop.refined_correlation = m.cached->refined.correlation;
+      loop.matched_row = m.unit->refined.matched_row;
+      loop.refined_correlation = m.unit->refined.correlation;
       loop.marginal_std = SymmetricInverse(c.information).diagonal().cwiseSqrt();
       loop.share = 1;
     }
@@ -947,28 +642,28 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
     loop.weight = result.weight;
     loop.rejected = result.rejected;
     loops_.push_back(loop);
-    unit_weight[m.unit] += result.rejected ? 0.0 : result.weight;
-    unit_members[m.unit] += 1;
-    unit_rejected[m.unit] += result.rejected ? 1 : 0;
+    unit_weight[m.unit_index] += result.rejected ? 0.0 : result.weight;
+    unit_members[m.unit_index] += 1;
+    unit_rejected[m.unit_index] += result.rejected ? 1 : 0;
   }
   std::stable_sort(loops_.begin(), loops_.end(), [](const LoopReport& x, const LoopReport& y) {
     return x.to_row < y.to_row;
   });
   closure_reports_.clear();
-  for (size_t u = 0; u < units.size(); ++u) {
-    const CachedClosure& cached = *units[u];
-    const bool inconsistent = RevisitModel() && cached.revisit.inconsistent;
+  for (size_t u = 0; u < num_units; ++u) {
+    const ConstraintUnit& unit = *stages.setup().units[u];
+    const bool inconsistent = RevisitModel() && unit.revisit.inconsistent;
     const double weight = unit_members[u] > 0 ? unit_weight[u] / unit_members[u] : 0.0;
     for (int j : spans[u].members) {
       ClosureReport report;
       report.closure = closures[j];
       report.revisit = static_cast<int>(u);
       if (RevisitModel()) {
-        report.matched_position = closures[j].row - cached.revisit.offset_rows;
-        report.offset_std_m = cached.revisit.offset_std_m;
-        report.located = cached.revisit.located;
+        report.matched_position = closures[j].row - unit.revisit.offset_rows;
+        report.offset_std_m = unit.revisit.offset_std_m;
+        report.located = unit.revisit.located;
       } else {
-        report.matched_position = cached.refined.matched_row + cached.refined.fraction;
+        report.matched_position = unit.refined.matched_row + unit.refined.fraction;
         report.offset_std_m = options_.constraint.along_track_std_m;
         report.located = options_.constraint.max_lag_rows > 0;
       }
@@ -982,45 +677,42 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
       closure_reports_.push_back(report);
     }
   }
-  RecoverRows(
-      node_rows, solved_poses_,
-      graph_options.compute_covariance && summary.covariance_ok ? &graph.covariances() : nullptr);
+}
 
-  if (options_.check_final_batch) {
-    // The final constraint set (the loops the final solve kept, with their lane offsets)
-    // solved once more from scratch: from the dead reckoning (then the linear approximation
-    // when that is on), the bias states from 0, without rejection rounds (which would make
-    // it another set). The output stays the final solve's; the check says whether the final
-    // solve found that set's minimum.
-    const std::vector<common::Pose2> output_rows = poses_;
-    const std::vector<Eigen::Matrix3d> output_covariances = covariances_;
-    const std::vector<common::Pose2> output_nodes = graph.poses();
-    graph_options.compute_covariance = false;
-    // The output's cost in that problem (evaluated once: no graduation, no rejection), to set
-    // against the cost the solve from scratch reaches: a robust problem can have more than one
-    // minimum, and the costs say which of two different answers fits its constraints better.
-    // stage() replaces graph_holder: `graph` is not used after this.
-    final_graph_.batch_check_output_cost =
-        stage(false, output_nodes, {}, Mode::kCovariance).first.initial_cost;
-    std::vector<common::Pose2> scratch;
-    scratch.reserve(node_rows.size());
-    for (int r : node_rows) scratch.push_back(dr_[r]);
-    std::fill(scalar_start.begin(), scalar_start.end(), 0.0);
-    linear_start = options_.linear_initialization;
-    final_graph_.batch_check_cost = stage(false, scratch, {}, Mode::kFixedSet).first.final_cost;
-    RecoverRows(node_rows, graph_holder->poses(), nullptr);
-    final_graph_.batch_check_max_m = 0.0;
-    for (int r = 0; r < num_rows_; ++r) {
-      const double d = std::hypot(poses_[r].north - output_rows[r].north,
-                                  poses_[r].east - output_rows[r].east);
-      if (d > final_graph_.batch_check_max_m) {
-        final_graph_.batch_check_max_m = d;
-        final_graph_.batch_check_row = r;
-      }
+void Smoother::CheckFinalBatch(GraphStages* stages) {
+  // The final constraint set (the loops the final solve kept, with their lane offsets) solved
+  // once more from scratch: from the dead reckoning (then the linear approximation when that is
+  // on), the bias states from 0, without rejection rounds (which would make it another set). The
+  // output stays the final solve's; the check says whether the final solve found that set's
+  // minimum.
+  const std::vector<common::Pose2> output_rows = poses_;
+  const std::vector<Eigen::Matrix3d> output_covariances = covariances_;
+  const std::vector<common::Pose2> output_nodes = stages->graph().poses();
+  stages->DisableCovariances();
+  // The output's cost in that problem (evaluated once: no graduation, no rejection), to set
+  // against the cost the solve from scratch reaches: a robust problem can have more than one
+  // minimum, and the costs say which of two different answers fits its constraints better.
+  final_graph_.batch_check_output_cost =
+      stages->Run(false, output_nodes, {}, StageMode::kCovariance).summary.initial_cost;
+  const std::vector<int>& node_rows = stages->window().node_rows();
+  std::vector<common::Pose2> scratch;
+  scratch.reserve(node_rows.size());
+  for (int r : node_rows) scratch.push_back(dr_[r]);
+  stages->Restart(options_.linear_initialization);
+  final_graph_.batch_check_cost =
+      stages->Run(false, scratch, {}, StageMode::kFixedSet).summary.final_cost;
+  RecoverRows(node_rows, stages->graph().poses(), nullptr);
+  final_graph_.batch_check_max_m = 0.0;
+  for (int r = 0; r < num_rows_; ++r) {
+    const double d =
+        std::hypot(poses_[r].north - output_rows[r].north, poses_[r].east - output_rows[r].east);
+    if (d > final_graph_.batch_check_max_m) {
+      final_graph_.batch_check_max_m = d;
+      final_graph_.batch_check_row = r;
     }
-    poses_ = output_rows;
-    covariances_ = output_covariances;
   }
+  poses_ = output_rows;
+  covariances_ = output_covariances;
 }
 
 void Smoother::RecoverRows(const std::vector<int>& node_rows,

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -22,7 +23,9 @@
 #include <utility>
 #include <vector>
 
+#include "backend/constraint_unit.h"
 #include "backend/g2o_io.h"
+#include "backend/graph_stage.h"
 #include "backend/loop_constraints.h"
 #include "backend/odometry.h"
 #include "backend/pose_graph.h"
@@ -285,30 +288,6 @@ class Smoother final : public SmootherInterface {
   const FinalGraph& final_graph() const override { return final_graph_; }
 
  private:
-  /// A row constraint moved onto its nearest nodes (cached while those nodes stay the same).
-  struct Snapped {
-    int from_node_row = -1, to_node_row = -1;
-    double lane_offset_m = 0.0;  ///< the lane offset and stage it was snapped with
-    bool wide = false;
-    common::Pose2 measurement;
-    Eigen::Matrix3d information;
-  };
-  /// The constraints of one closure (closure model) or of one revisit (revisit model).
-  struct CachedClosure {
-    RefinedClosure refined;
-    RevisitEstimate revisit;  // revisit model only
-    std::vector<common::RelativePoseConstraint> constraints;  // between rows
-    std::vector<Snapped> snapped;                             // one per constraint
-    /// Per constraint: the last solve that saw it rejected it. It starts the next solve
-    /// outside the graph and comes back in when the solution agrees with it.
-    std::vector<bool> rejected;
-    /// Cross-track offset of the lane this revisit is taken in (final solve, 0 or +-lane width).
-    double lane_offset_m = 0.0;
-    /// The newest row any of its constraints touches (-1: none): a windowed re-solve skips
-    /// units wholly before its window without looking at their constraints.
-    int max_row = -1;
-    bool in_use = false;  ///< a span of the current lineage uses it (revisit model)
-  };
   /// (first row, first matched row, last row, closure count, hash of all members' rows and
   /// matched rows): sibling lineages' spans may share the first four.
   using RevisitKey = std::tuple<int, int, int, int, uint64_t>;
@@ -317,15 +296,12 @@ class Smoother final : public SmootherInterface {
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
   bool RevisitModel() const { return options_.constraint_model == ConstraintModel::kRevisit; }
 
-  CachedClosure& Constraints(const common::LoopClosure& closure);
+  ConstraintUnit& Constraints(const common::LoopClosure& closure);
   /// The span's estimate (cached); with `given` (a chain's pooled offset, final solve) under
   /// `key` with the offset folded into its hash.
-  CachedClosure& RevisitConstraints(const std::vector<common::LoopClosure>& closures,
+  ConstraintUnit& RevisitConstraints(const std::vector<common::LoopClosure>& closures,
                                     RevisitSpan span, const GivenOffset* given = nullptr,
                                     RevisitKey* key = nullptr);
-  /// Node rows of a graph over [first_row, last_row]: multiples of `spacing` from first_row (a
-  /// multiple) and last_row.
-  static std::vector<int> NodeRows(int first_row, int last_row, int spacing);
   /// The odometry factors between consecutive nodes (node indices 0, 1, ... of node_rows), and
   /// with `bias` their bias Jacobians (ChainBiasJacobians).
   std::vector<common::RelativePoseConstraint> OdometryFactors(
@@ -341,8 +317,30 @@ class Smoother final : public SmootherInterface {
   /// backward prediction from r1 along the DR, blended by travelled distance.
   common::Pose2 Interpolate(int r0, const common::Pose2& p0, int r1, const common::Pose2& p1,
                             int r) const;
-  /// Solves the graph over [0, last_row] with the given closures.
+  /// Solves the graph over [0, last_row] with the given closures (the steps below).
   void Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final);
+  /// Throws std::invalid_argument for a closure from `keep` on outside rows [0, last_row].
+  void CheckClosures(const std::vector<common::LoopClosure>& closures, size_t keep,
+                     int last_row) const;
+  /// The first row of the solve's window: 0, or in a windowed re-solve the keyframe before the
+  /// newest backend.incremental.window_nodes ones.
+  int FirstWindowRow(int last_row, int spacing, bool final);
+  /// What the stages of a solve over `window` share: the solver options, the odometry factors,
+  /// the bias states and the loop units.
+  StageSetup StageSetupOf(const SolveWindow& window, bool final);
+  /// The bias states' start: the last solution's.
+  std::vector<double> BiasStart(bool final) const;
+  /// Keeps the last stage's solution (the held part of the last one stays).
+  void StoreSolution(const SolveWindow& window, const GraphStages& stages);
+  SolveReport ReportOf(const StageResult& result, const GraphStages& stages, int last_row,
+                       bool final, std::chrono::steady_clock::time_point solve_start) const;
+  /// The final solve's outputs: the exported graph, loops(), closure_reports(), poses() and
+  /// covariances().
+  void ReportFinal(const std::vector<common::LoopClosure>& closures, const StageResult& result,
+                   const GraphStages& stages);
+  void ReportLoops(const std::vector<common::LoopClosure>& closures, const GraphStages& stages);
+  /// BackendOptions::check_final_batch: FinalGraph's batch_check_* figures.
+  void CheckFinalBatch(GraphStages* stages);
   /// Current estimate of a row's pose for the warm start.
   common::Pose2 WarmStart(int row) const;
   void RecoverRows(const std::vector<int>& node_rows, const std::vector<common::Pose2>& nodes,
@@ -358,9 +356,9 @@ class Smoother final : public SmootherInterface {
   std::vector<UncertainPose2> keyframe_odometry_;  // [j]: keyframe j+1 in keyframe j's frame
   std::vector<OdometryBiasJacobians> keyframe_bias_;  // [j]: its bias Jacobians (when used)
   /// Keyed by row << 32 | matched_row; node-based, so references stay valid.
-  std::unordered_map<uint64_t, CachedClosure> cache_;
+  std::unordered_map<uint64_t, ConstraintUnit> cache_;
   /// Revisits keyed by (first row, first matched row, last row, closure count).
-  std::map<RevisitKey, CachedClosure> revisit_cache_;
+  std::map<RevisitKey, ConstraintUnit> revisit_cache_;
   std::vector<ClosureKey> last_keys_;
   bool has_update_ = false;
   // Incremental bookkeeping of the closures as of the last Solve: their grouping into spans,
@@ -370,7 +368,7 @@ class Smoother final : public SmootherInterface {
   size_t unchanged_since_solve_ = 0;
   size_t last_size_ = 0;  // of the last Update's list
   RevisitGrouping grouping_;
-  std::vector<CachedClosure*> units_;
+  std::vector<ConstraintUnit*> units_;
   std::vector<RevisitKey> unit_keys_;
   /// Revisit cache entries no span uses, with the sync that let them go (SyncUnits).
   std::deque<std::pair<RevisitKey, int64_t>> retired_;

@@ -1,0 +1,78 @@
+#include "backend/graph_stage.h"
+
+#include <algorithm>
+
+namespace wheelslam::backend {
+
+void BiasStates::AddTo(const std::vector<double>& start, PoseGraph* graph) const {
+  for (double x : start) graph->AddScalar(x);
+  if (drift) graph->AddScalarFactor(-1, drift_index, 1.0, drift_std);
+  if (drift && hold_drift) graph->SetScalarConsidered(drift_index, true);
+  if (scale) {
+    graph->AddScalarFactor(-1, scale_index, 1.0, scale_std);
+    graph->SetScalarConsidered(scale_index, true);
+  }
+  for (size_t j = 0; j < jacobians.size(); ++j) {
+    const OdometryBiasJacobians& jb = jacobians[j];
+    if (drift) graph->CoupleScalar(static_cast<int>(j), drift_index, jb.heading_rate);
+    if (scale) graph->CoupleScalar(static_cast<int>(j), scale_index, jb.scale);
+  }
+}
+
+GraphStages::GraphStages(StageSetup setup, SolveWindow* window, std::vector<double> scalar_start,
+                         bool linear_start)
+    : setup_(std::move(setup)),
+      window_(window),
+      scalar_start_(std::move(scalar_start)),
+      linear_start_(linear_start) {}
+
+void GraphStages::Restart(bool linear_start) {
+  std::fill(scalar_start_.begin(), scalar_start_.end(), 0.0);
+  linear_start_ = linear_start;
+}
+
+StageResult GraphStages::Run(bool wide, const std::vector<common::Pose2>& start,
+                             std::vector<std::pair<int, int>> covariance_pairs, StageMode mode) {
+  const PoseGraphOptions& solve_options = setup_.graph_options;
+  PoseGraphOptions options = solve_options;
+  options.compute_covariance = solve_options.compute_covariance && !wide;
+  // The lane stage only has to say which lane a revisit is nearer: it need not converge as far
+  // as the output.
+  if (wide) {
+    options.function_tolerance =
+        std::max(solve_options.function_tolerance, solve_options.intermediate_function_tolerance);
+  }
+  if (mode != StageMode::kSolve) options.reject_outliers = false;
+  if (mode == StageMode::kCovariance) {
+    options.max_iterations = 1;
+    options.graduated = false;
+  }
+  graph_ = std::make_unique<PoseGraph>(options);
+  PoseGraph& graph = *graph_;
+  const int num_nodes = window_->num_nodes();
+  for (int j = 0; j < num_nodes; ++j) graph.AddNode(start[j]);
+  for (const common::RelativePoseConstraint& c : setup_.odometry_factors) graph.AddConstraint(c);
+  if (setup_.bias.any()) setup_.bias.AddTo(scalar_start_, &graph);
+  members_ = SnapLoopMembers(setup_.units, wide, /*skip_rejected=*/mode != StageMode::kSolve,
+                             setup_.lane_width_m, window_);
+  // The held nodes the members reach, at the last solution.
+  const std::vector<int>& held_rows = window_->held_rows();
+  for (int j = graph.num_nodes() - num_nodes; j < static_cast<int>(held_rows.size()); ++j) {
+    graph.SetFixed(graph.AddNode(setup_.held_pose(held_rows[j])), true);
+  }
+  StageResult result;
+  result.num_factors = AddLoopFactors(setup_.fuse_loops, setup_.rejection_chi2, &members_, &graph);
+  graph.RequestJointCovariances(std::move(covariance_pairs));
+  if (linear_start_) graph.InitializeLinear();
+  linear_start_ = false;
+  result.summary = graph.Solve();
+  // The next stage starts from this one's rejections (taken back there when they agree):
+  // without them each lane stage re-ran the rejection rounds from the re-solves' set, which was
+  // most of the final solve's iterations.
+  for (const LoopMember& m : members_) m.unit->rejected[m.pair] = graph.results()[m.factor].rejected;
+  // The next stage starts from this one's biases.
+  scalar_start_.assign(graph.scalars().begin(), graph.scalars().begin() + scalar_start_.size());
+  return result;
+}
+
+}  // namespace wheelslam::backend

@@ -1,0 +1,50 @@
+// The nodes of one solve of the smoother's graph: keyframes at multiples of the spacing from the
+// window's first row, plus the newest row. A windowed re-solve (first row > 0) frees only those;
+// its node 0 (PoseGraph's gauge) and the older nodes its loop constraints reach are held at the
+// last solution ("held nodes", graph indices from num_nodes() on in the order first met).
+#pragma once
+
+#include <unordered_map>
+#include <vector>
+
+#include "backend/se2_covariance.h"
+
+namespace wheelslam::backend {
+
+class SolveWindow {
+ public:
+  /// Nodes over [first_row, last_row] (first_row a multiple of spacing) along `increments`
+  /// ([i]: row i in row i - 1's frame).
+  SolveWindow(int first_row, int last_row, int spacing,
+              const std::vector<UncertainPose2>& increments);
+
+  int first_row() const { return first_row_; }
+  int last_row() const { return last_row_; }
+  int spacing() const { return spacing_; }
+  bool windowed() const { return first_row_ > 0; }
+  const std::vector<int>& node_rows() const { return node_rows_; }
+  int num_nodes() const { return static_cast<int>(node_rows_.size()); }
+
+  /// The node row nearest a row (keyframes, or the newest row past the last keyframe).
+  int NearestNodeRow(int row) const;
+  /// The graph index of a node row; a row before the window becomes a held node.
+  int NodeIndex(int node_row);
+  /// The rows of the held nodes, by graph index - num_nodes().
+  const std::vector<int>& held_rows() const { return held_rows_; }
+  /// The pose of row `to` in the frame of row `from`, one of them a node, along the odometry.
+  UncertainPose2 Odometry(int from, int to) const;
+
+ private:
+  int first_row_, last_row_, spacing_;
+  const std::vector<UncertainPose2>& increments_;
+  std::vector<int> node_rows_;
+  int last_keyframe_;
+  std::unordered_map<int, int> held_index_;
+  std::vector<int> held_rows_;
+  // Rows snapped to the newest node (it moves every solve, so those snaps are not cached) need
+  // the odometry from each row near it to it: composed once per solve, backwards.
+  int tail_begin_;
+  std::vector<UncertainPose2> to_tail_;  // [r - tail_begin_]: row r -> the newest row
+};
+
+}  // namespace wheelslam::backend
