@@ -9,9 +9,8 @@ a < b, measured relative heading z, std R^(1/2)) the innovation is
 
 and under the run's odometry model (its config_effective.yaml) nu has the variance f P + R:
 
-    P = sum over rows a+1..b of max(h, h_min)^2 + (k dphi)^2     (per-row heading noise)
-        + (sigma_c L)^2                                            (constant heading-rate bias)
-        + 2 sigma_g^2 tau^2 (L / tau - 1 + exp(-L / tau))          (Gauss-Markov bias, if on)
+    P = sum over rows a+1..b of max(h, h_min)^2     (per-row heading noise)
+        + (sigma_c L)^2                             (constant heading-rate bias)
 
 with L the distance driven from a to b. f = 1 when the model fits the DR. The maximum-likelihood f
 over the run's revisits (a one-dimensional search) says whether the DR drifts more (f > 1) or less
@@ -47,6 +46,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import wheelslam_io as wio  # noqa: E402
 
 LOG_F_RANGE = (-7.0, 7.0)  # search of ln f (f from 1e-3 to 1e3)
+
+#: Floor of the back-end's per-row heading std [deg] (the front-end may run noise-free). Mirrors
+#: the C++ constant kMinHeadingIncrementStdDeg (backend/odometry.h; it was the key
+#: backend.odometry.min_heading_increment_std_deg, docs/experiments/backend-calibration.md).
+MIN_HEADING_INCREMENT_STD_DEG = 0.02
 
 
 def read_effective_config(path: str) -> Dict[str, str]:
@@ -99,14 +103,9 @@ def odometry_model(config_path: str) -> Dict[str, float]:
     per_100m = math.radians(1.0) / 100.0
     return {
         "heading_std_rad": math.radians(heading_deg),
-        "min_heading_std_rad": math.radians(
-            _number(keys, odometry + "min_heading_increment_std_deg", config_path)),
-        "heading_scale_std_ratio": _number(keys, odometry + "heading_scale_std_ratio", config_path),
+        "min_heading_std_rad": math.radians(MIN_HEADING_INCREMENT_STD_DEG),
         "drift_std_rad_per_m": per_100m * _number(
             keys, odometry + "heading_drift_std_deg_per_100m", config_path),
-        "bias_std_rad_per_m": per_100m * _number(
-            keys, odometry + "heading_bias_std_deg_per_100m", config_path),
-        "bias_correlation_m": _number(keys, odometry + "heading_bias_correlation_m", config_path),
     }
 
 
@@ -115,15 +114,9 @@ def predicted_variance(model: Dict[str, float], heading_increments: np.ndarray,
     """P: the model's variance of the DR heading change over rows with these heading increments
     [rad] and this distance driven [m] (f = 1)."""
     per_row = max(model["heading_std_rad"], model["min_heading_std_rad"])
-    white = heading_increments.size * per_row ** 2 + np.sum(
-        (model["heading_scale_std_ratio"] * heading_increments) ** 2)
+    white = heading_increments.size * per_row ** 2
     drift = (model["drift_std_rad_per_m"] * distance_m) ** 2
-    tau, sigma = model["bias_correlation_m"], model["bias_std_rad_per_m"]
-    gauss_markov = 0.0
-    if sigma > 0 and tau > 0:
-        x = distance_m / tau
-        gauss_markov = 2.0 * sigma ** 2 * tau ** 2 * (x - 1.0 + math.exp(-x))
-    return float(white + drift + gauss_markov)
+    return float(white + drift)
 
 
 PAIR_GAP_ROWS = 400  # a revisit further after a pass pair's last one starts a new pair

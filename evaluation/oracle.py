@@ -2,9 +2,8 @@
 """The oracle floor of a run: what its own closures would give if each were measured perfectly.
 
 A pose graph over EVERY DR row of the run, with the back-end's own odometry model (the per-row
-increment covariance of backend/odometry.h, read from the run's summary.json, and its constant
-heading-rate bias state with the same prior; its Gauss-Markov bias, off by default, is not
-modelled and is reported where a run has it on), plus the run's
+increment covariance of backend/odometry.h, with the noise keys of the run's summary.json and the
+back-end's floors, and its constant heading-rate bias state with the same prior), plus the run's
 own loop constraints (loop_constraints.csv: the same row pairs, the same information as the
 graph used them, rejected ones left out) each carrying the TRUE relative pose of its two rows
 (from the simulator's ground truth) instead of its estimate. Runs without loop_constraints.csv
@@ -47,6 +46,16 @@ ROW_TIME_TOLERANCE_S = 0.01
 #: Stds of the loop edges when the run has no loop_constraints.csv (the closure model's defaults).
 ORACLE_STD = (0.6, 0.75, math.radians(2.0))
 
+# The back-end's odometry floors, constants of backend/odometry.h (they were the keys
+# backend.odometry.min_distance_std_m, min_heading_increment_std_deg and lateral_std_m; how they
+# were chosen: docs/experiments/backend-calibration.md).
+#: Floor of the per-row distance std [m]; mirrors kMinDistanceStdM.
+MIN_DISTANCE_STD_M = 0.01
+#: Floor of the per-row heading std [deg]; mirrors kMinHeadingIncrementStdDeg.
+MIN_HEADING_INCREMENT_STD_DEG = 0.02
+#: Lateral std per row [m]; mirrors kLateralStdM.
+LATERAL_STD_M = 0.002
+
 
 class OdometryModel:
     """backend/odometry.h's RowIncrement covariance, with the keys of the run's config."""
@@ -62,18 +71,12 @@ class OdometryModel:
                                             else ratio)
             self.heading_std = math.radians(float(motion["heading_increment_std_deg"]
                                                   if heading == "frontend" else heading))
-            self.min_distance_std = float(odometry["min_distance_std_m"])
-            self.min_heading_std = math.radians(float(odometry["min_heading_increment_std_deg"]))
-            self.lateral_std = float(odometry["lateral_std_m"])
-            self.heading_scale = float(odometry.get("heading_scale_std_ratio", 0.0))
-            # Optional terms of newer back-ends (absent = 0).
-            self.heading_std_per_sqrt_m = math.radians(
-                float(odometry.get("heading_std_deg_per_sqrt_m", 0.0)))
-            # The constant heading-rate bias state [rad/m] (its prior std; 0: off) and the
-            # Gauss-Markov one, which the oracle does not model (reported).
+            self.min_distance_std = MIN_DISTANCE_STD_M
+            self.min_heading_std = math.radians(MIN_HEADING_INCREMENT_STD_DEG)
+            self.lateral_std = LATERAL_STD_M
+            # The constant heading-rate bias state [rad/m] (its prior std; 0: off).
             self.heading_drift_std = math.radians(
                 float(odometry.get("heading_drift_std_deg_per_100m", 0.0))) / 100.0
-            self.gauss_markov_std = float(odometry.get("heading_bias_std_deg_per_100m", 0.0))
         except (KeyError, TypeError, ValueError) as error:
             raise wio.DataFileError(f"summary.json: config lacks the odometry keys ({error})")
 
@@ -81,8 +84,7 @@ class OdometryModel:
         """(n, 3, 3) covariance of each row's increment (north/east/heading of the relative pose)."""
         c, s = np.cos(0.5 * dphi), np.sin(0.5 * dphi)
         sd = np.maximum(self.distance_std_ratio * distance, self.min_distance_std)
-        sh2 = (np.maximum(self.heading_std, self.min_heading_std) ** 2 +
-               (self.heading_scale * dphi) ** 2 + self.heading_std_per_sqrt_m ** 2 * distance)
+        sh2 = np.full(distance.size, max(self.heading_std, self.min_heading_std) ** 2)
         vd, vl = sd * sd, self.lateral_std ** 2
         cov = np.zeros((distance.size, 3, 3))
         cov[:, 0, 0] = c * c * vd
@@ -369,8 +371,7 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
                                 trajectories_path, rows)
     return trajectory, {"loop_edges": int(pairs.shape[0]), "iterations": iterations,
                         "converged": bool(converged), "rows": int(n), "loop_source": source,
-                        "heading_drift_state": model.heading_drift_std > 0.0,
-                        "gauss_markov_bias_not_modelled": model.gauss_markov_std > 0.0}
+                        "heading_drift_state": model.heading_drift_std > 0.0}
 
 
 def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
@@ -391,9 +392,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     print(f"Oracle floor of {args.run}: {info['loop_edges']} true-pose loop edges "
           f"({info['loop_source']}) over "
           f"{info['rows']} rows ({info['iterations']} iterations"
-          + ("" if info["converged"] else ", NOT converged: the floor is not a minimum") + ")"
-          + ("; the run's Gauss-Markov heading bias is not modelled"
-             if info["gauss_markov_bias_not_modelled"] else ""))
+          + ("" if info["converged"] else ", NOT converged: the floor is not a minimum") + ")")
     print("| trajectory | pos RMSE [m] | heading RMSE [deg] | / oracle |")
     print("|---|---:|---:|---:|")
     floor = result["oracle"]["position_rmse_m"]

@@ -26,8 +26,7 @@ SCENARIOS = os.path.join(support.SOURCE_DIR, "config", "scenarios")
 SCRIPT = os.path.join(support.SOURCE_DIR, "evaluation", "odometry_check.py")
 
 MODEL = {"heading_std_rad": math.radians(0.05), "min_heading_std_rad": math.radians(0.02),
-         "heading_scale_std_ratio": 0.0, "drift_std_rad_per_m": math.radians(0.15) / 100.0,
-         "bias_std_rad_per_m": 0.0, "bias_correlation_m": 300.0}
+         "drift_std_rad_per_m": math.radians(0.15) / 100.0}
 
 
 class EstimatorTest(unittest.TestCase):
@@ -69,20 +68,10 @@ class EstimatorTest(unittest.TestCase):
         floored = dict(MODEL, heading_std_rad=0.0)
         self.assertAlmostEqual(oc.predicted_variance(floored, dphi, 100.0),
                                200 * math.radians(0.02) ** 2 + drift, places=15)
-        scaled = dict(MODEL, heading_scale_std_ratio=0.01)
-        turn = np.full(200, math.radians(0.9))  # a 180 deg turn
-        self.assertAlmostEqual(oc.predicted_variance(scaled, turn, 100.0) -
-                               oc.predicted_variance(MODEL, turn, 100.0),
-                               200 * (0.01 * math.radians(0.9)) ** 2, places=15)
-        # The Gauss-Markov bias: integrated over much less than its correlation length it is a
-        # constant bias (sigma L)^2, over much more a random walk 2 sigma^2 tau L.
-        sigma = math.radians(0.3) / 100.0
-        gm = dict(MODEL, heading_std_rad=0.0, min_heading_std_rad=0.0, drift_std_rad_per_m=0.0,
-                  bias_std_rad_per_m=sigma)
-        self.assertAlmostEqual(oc.predicted_variance(gm, np.zeros(0), 3.0) / (sigma * 3.0) ** 2,
-                               1.0, delta=0.01)
-        self.assertAlmostEqual(oc.predicted_variance(gm, np.zeros(0), 3e5) /
-                               (2 * sigma ** 2 * 300.0 * 3e5), 1.0, delta=0.01)
+        # The constant bias grows with the distance, not with the rows.
+        still = dict(MODEL, heading_std_rad=0.0, min_heading_std_rad=0.0)
+        self.assertAlmostEqual(oc.predicted_variance(still, np.zeros(0), 300.0),
+                               9.0 * drift, places=15)
 
     def test_revisits_of_the_same_two_passes_count_as_one_pair(self):
         # Offsets of one lap (1444 rows) along a lap, the same offset a lap later (another pair:
@@ -108,19 +97,23 @@ class EffectiveConfigTest(unittest.TestCase):
 
     def test_the_front_end_heading_noise_is_taken_where_the_back_end_says_so(self):
         path = self.write("frontend:\n  motion:\n    heading_increment_std_deg: 0.08  # c\n"
-                          "backend:\n  odometry:\n    min_heading_increment_std_deg: 0.02\n"
-                          "    heading_scale_std_ratio: 0.0\n"
-                          "    heading_bias_std_deg_per_100m: 0.3\n"
-                          "    heading_bias_correlation_m: 300.0\n"
+                          "backend:\n  odometry:\n"
                           "    heading_drift_std_deg_per_100m: 0.15\n"
                           "    heading_increment_std_deg: frontend\n")
         model = oc.odometry_model(path)
         self.assertAlmostEqual(model["heading_std_rad"], math.radians(0.08))
-        self.assertAlmostEqual(model["bias_std_rad_per_m"], math.radians(0.3) / 100.0)
+        self.assertAlmostEqual(model["drift_std_rad_per_m"], math.radians(0.15) / 100.0)
+        # The floor is the back-end's constant, not a key.
+        self.assertAlmostEqual(model["min_heading_std_rad"], math.radians(0.02))
+        own = oc.odometry_model(self.write("backend:\n  odometry:\n"
+                                           "    heading_drift_std_deg_per_100m: 0.5\n"
+                                           "    heading_increment_std_deg: 0.03\n"))
+        self.assertAlmostEqual(own["heading_std_rad"], math.radians(0.03))
+        self.assertAlmostEqual(own["drift_std_rad_per_m"], math.radians(0.5) / 100.0)
 
     def test_a_missing_or_bad_key_names_the_file_and_the_key(self):
         path = self.write("backend:\n  odometry:\n    heading_increment_std_deg: 0.05\n")
-        with self.assertRaisesRegex(wio.DataFileError, "min_heading_increment_std_deg"):
+        with self.assertRaisesRegex(wio.DataFileError, "heading_drift_std_deg_per_100m"):
             oc.odometry_model(path)
         path = self.write("backend:\n  odometry:\n    heading_increment_std_deg: nan\n")
         with self.assertRaisesRegex(wio.DataFileError, "config_effective.yaml: key "

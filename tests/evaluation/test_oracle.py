@@ -141,15 +141,19 @@ class OracleSolverTest(unittest.TestCase):
     def test_odometry_model_follows_the_back_end(self):
         config = {"frontend": {"motion": {"distance_std_ratio": 0.05,
                                           "heading_increment_std_deg": 0.05}},
-                  "backend": {"odometry": {"min_distance_std_m": 0.01,
-                                           "min_heading_increment_std_deg": 0.02,
-                                           "lateral_std_m": 0.002,
-                                           "heading_increment_std_deg": 0.1}}}
+                  "backend": {"odometry": {"heading_increment_std_deg": 0.1}}}
         model = oracle.OdometryModel(config)
         cov = model.covariances(np.array([0.5]), np.array([0.0]))[0]
         self.assertAlmostEqual(cov[0, 0], 0.025 ** 2)
-        self.assertAlmostEqual(cov[1, 1], 0.002 ** 2)
+        self.assertAlmostEqual(cov[1, 1], 0.002 ** 2)  # the back-end's lateral std
         self.assertAlmostEqual(cov[2, 2], math.radians(0.1) ** 2)  # the back-end's override
+        # The back-end's floors: 0.01 m per row, 0.02 deg per row.
+        quiet = oracle.OdometryModel({"frontend": {"motion": {"distance_std_ratio": 0.0,
+                                                              "heading_increment_std_deg": 0.0}},
+                                      "backend": {"odometry": {}}})
+        cov = quiet.covariances(np.array([0.5]), np.array([0.0]))[0]
+        self.assertAlmostEqual(cov[0, 0], 0.01 ** 2)
+        self.assertAlmostEqual(cov[2, 2], math.radians(0.02) ** 2)
         with self.assertRaises(oracle.wio.DataFileError):
             oracle.OdometryModel({"frontend": {}})
 
@@ -169,9 +173,7 @@ class OracleRunFolderTest(unittest.TestCase):
             out.write("\n".join(lines) + "\n")
         config = {"frontend": {"motion": {"distance_std_ratio": 0.05,
                                           "heading_increment_std_deg": 0.05}},
-                  "backend": {"odometry": {"min_distance_std_m": 0.01,
-                                           "min_heading_increment_std_deg": 0.02,
-                                           "lateral_std_m": 0.002}}}
+                  "backend": {"odometry": {}}}
         with open(os.path.join(directory, "summary.json"), "w") as out:
             json.dump({"config": config}, out)
         with open(os.path.join(directory, "loops.csv"), "w") as out:
