@@ -31,7 +31,8 @@ struct ConstraintModelOptions {
   int sequence_length = 100;
   /// Search the matched row within +- this many rows (>= 0; 0, the default, disables the
   /// refinement: on Seq. 1 the roll correlation is too flat along the track to locate the
-  /// match, and any lag made the smoothed laps less consistent, see backend/README.md).
+  /// match, and any lag made the smoothed laps less consistent,
+  /// docs/experiments/backend-closure-model.md).
   int max_lag_rows = 0;
   /// Interpolate the correlation peak for a fractional offset.
   bool subsample = true;

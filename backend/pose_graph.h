@@ -27,7 +27,7 @@ struct PoseGraphOptions {
   /// whitened residual (> 0). 7.81, the 95 % chi-square quantile for 3 degrees of freedom,
   /// keeps loops that agree with the graph at full weight when their information is honest
   /// (DCS's authors use 1 on graphs whose information is conservative; with calibrated
-  /// information 1 down-weights true loops, see backend/README.md).
+  /// information 1 down-weights true loops, docs/experiments/backend-robust-schedule.md).
   double loop_loss_scale = 7.81;
   /// Graduated non-convexity (after Yang et al., RA-L 2020) for the dcs and cauchy losses: solve
   /// first with the loss's scale widened by mu until the `gnc_quantile` quantile of the loops'
@@ -55,13 +55,14 @@ struct PoseGraphOptions {
   /// Ceres convergence tolerances (> 0): relative cost decrease, gradient, step. The minimum of
   /// a long drive's graph can be flat along a weakly observed direction (the heading-bias and
   /// scale states, a tail after the last loop): at 1e-10 / 1e-8 a solve stopped 1.1 m from it
-  /// where the cost still differed by 6.5e-7 of itself (`car_route` seed 3, backend/README.md).
+  /// where the cost still differed by 6.5e-7 of itself (`car_route` seed 3,
+  /// docs/experiments/backend-batch-check.md).
   double function_tolerance = 1e-11;
   /// The relative cost-decrease tolerance of a rejection round that changes the loop set (> 0):
   /// its solution only decides the next round's set, so only the last round, after which no
   /// loop changes, converges to function_tolerance (when that is tighter). A batch solve and a
   /// warm-started one of the same final set then meet at the same minimum, which a loose
-  /// tolerance left up to 10 cm apart on a 12 km drive (backend/README.md).
+  /// tolerance left up to 10 cm apart on a 12 km drive (docs/experiments/backend-batch-check.md).
   double intermediate_function_tolerance = 1e-6;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;

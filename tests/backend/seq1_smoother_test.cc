@@ -59,7 +59,7 @@ TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistentClosureModel) {
 // The revisit model gives each revisit one measurement's weight: the laps are snapped together
 // less tightly than with the closure model (which counts every closure of a revisit as
 // independent), so lap consistency, which rewards snapping, reads higher; accuracy against ground
-// truth is what it is tuned for (backend/README.md).
+// truth is what it is tuned for (docs/experiments/backend-closure-model.md).
 TEST(Seq1SmootherTest, ReferenceClosuresMakeTheLapsConsistentRevisitModel) {
   // Measured 0.719 m, p95 1.46 m (without the bias states 0.683 m, p95 1.40 m; with the motion
   // noise of the golden test, 0 and the floors, it was 0.615 m: then the bias states are the
