@@ -12,6 +12,7 @@ add_library(wheelslam_ins
   nav_reader.cc
   strapdown.cc
   wheel_ins.cc
+  wheel_velocity_measurement.cc
 )
 add_library(wheelslam::ins ALIAS wheelslam_ins)
 target_include_directories(wheelslam_ins PUBLIC ${PROJECT_SOURCE_DIR})

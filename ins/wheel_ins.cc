@@ -9,6 +9,7 @@
 #include "common/angles.h"
 #include "common/error.h"
 #include "common/trajectory_io.h"
+#include "ins/wheel_velocity_measurement.h"
 
 namespace wheelslam::ins {
 namespace {
@@ -225,35 +226,66 @@ InsResult RunWheelIns(const ImuData& data, const InsOptions& options) {
 }
 
 namespace {
+
+// The filter's constants: gravity, the Earth rate, the sensor errors' correlation time, the
+// process noise densities per second q (of the N error states), the measurement noise R of the
+// wheel speed and the NHC, and the half width of the wheel-speed window in samples.
 template <int N>
-InsResult RunFilterN(const ImuData& data, const InsOptions& options) {
-  static_assert(N == 21 || N == 22, "21 states, or 22 with the wheel-radius scale");
-  constexpr bool kRadius = N == 22;
-  using MatrixN = Eigen::Matrix<double, N, N>;
-  using Matrix3xN = Eigen::Matrix<double, 3, N>;
-  using VectorN = Eigen::Matrix<double, N, 1>;
-  const std::vector<ImuSample>& s = data.samples;
-  const size_t n = s.size();
-  const MountingOptions& mo = options.mounting;
+struct FilterModel {
+  Eigen::Vector3d gravity_n = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_ie = Eigen::Vector3d::Zero();
+  double tau = 0.0;
+  Eigen::Matrix<double, N, 1> q = Eigen::Matrix<double, N, 1>::Zero();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+  double update_interval_s = 0.0;
+  long half_window = 1;
+};
+
+template <int N>
+FilterModel<N> MakeFilterModel(const InsOptions& options) {
   const ImuErrorOptions& io = options.imu;
   const UpdateOptions& uo = options.update;
-  const Eigen::Vector3d& axle = mo.axle_axis;
-  const Eigen::Vector3d& lever = mo.lever_arm_m;
-  const double r_wheel = mo.wheel_radius_m;
-  const Eigen::Vector3d gravity_n(0.0, 0.0, options.alignment.gravity_mps2);
-  const Eigen::Vector3d w_ie = EarthRate(options.alignment);
+  FilterModel<N> model;
+  model.gravity_n = Eigen::Vector3d(0.0, 0.0, options.alignment.gravity_mps2);
+  model.w_ie = EarthRate(options.alignment);
   const double tau = io.correlation_time_s;
+  model.tau = tau;
+  auto& q = model.q;
+  q.template segment<3>(kV).setConstant(io.accel_vrw * io.accel_vrw);
+  q.template segment<3>(kPhi).setConstant(io.gyro_arw * io.gyro_arw);
+  q.template segment<3>(kBg).setConstant(2.0 * io.gyro_bias_std * io.gyro_bias_std / tau);
+  q.template segment<3>(kBa).setConstant(2.0 * io.accel_bias_std * io.accel_bias_std / tau);
+  q.template segment<3>(kSg).setConstant(2.0 * io.gyro_scale_std * io.gyro_scale_std / tau);
+  q.template segment<3>(kSa).setConstant(2.0 * io.accel_scale_std * io.accel_scale_std / tau);
+  model.R = Eigen::Vector3d(uo.speed_std_mps * uo.speed_std_mps, uo.nhc_std_mps * uo.nhc_std_mps,
+                            uo.nhc_std_mps * uo.nhc_std_mps)
+                .asDiagonal();
+  model.update_interval_s = uo.interval_s;
+  const double nominal_dt = 1.0 / io.rate_hz;
+  model.half_window = std::max(1L, std::lround(uo.speed_window_s / (2.0 * nominal_dt)));
+  return model;
+}
 
-  InsResult result;
-  InsSummary& summary = result.summary;
-  summary.alignment = AlignStatic(data, options);
+// What the filter carries from sample to sample: the navigation state, its error covariance,
+// the wheel-radius scale k (the 22nd state; 0 in the 21-state filter), the transition and the
+// previous increments since the last update, and the update count and NIS sum of the summary.
+template <int N>
+struct FilterState {
   NavState x;
-  x.time = s.front().time;
-  x.C_bn = summary.alignment.C_bn;
-  x.gyro_bias = summary.alignment.gyro_bias;
-  x.p = -(x.C_bn * lever);  // the wheel centre starts at the origin
+  Eigen::Matrix<double, N, N> P = Eigen::Matrix<double, N, N>::Zero();
+  double radius_scale = 0.0;
+  Transition phi;
+  Increment prev;
+  long updates = 0;
+  double nis_sum = 0.0;
+};
 
-  MatrixN P = MatrixN::Zero();
+// The initial covariance: what the alignment knows. Sets alignment->gyro_bias_std_radps.
+template <int N>
+Eigen::Matrix<double, N, N> InitialCovariance(const InsOptions& options,
+                                              const Eigen::Matrix3d& C_bn, Alignment* alignment) {
+  const ImuErrorOptions& io = options.imu;
+  Eigen::Matrix<double, N, N> P = Eigen::Matrix<double, N, N>::Zero();
   const auto set_block = [&P](int i, double std) {
     P.template block<3, 3>(i, i) = std * std * Eigen::Matrix3d::Identity();
   };
@@ -274,9 +306,9 @@ InsResult RunFilterN(const ImuData& data, const InsOptions& options) {
   {
     const double sb2 = io.gyro_bias_std * io.gyro_bias_std;
     const double arw2 = io.gyro_arw * io.gyro_arw;
-    const double T_static = std::max(0.0, summary.alignment.duration_s);
+    const double T_static = std::max(0.0, alignment->duration_s);
     const double var = arw2 > 0.0 ? sb2 * arw2 / (arw2 + sb2 * T_static) : 0.0;
-    summary.alignment.gyro_bias_std_radps = std::sqrt(var);
+    alignment->gyro_bias_std_radps = std::sqrt(var);
     P.template block<3, 3>(kBg, kBg) = var * Eigen::Matrix3d::Identity();
   }
   set_block(kBa, io.accel_bias_std);
@@ -293,7 +325,7 @@ InsResult RunFilterN(const ImuData& data, const InsOptions& options) {
     Eigen::Matrix<double, 2, 3> M = Eigen::Matrix<double, 2, 3>::Zero();
     M(0, 1) = 1.0 / g;
     M(1, 0) = -1.0 / g;
-    const Eigen::Matrix<double, 2, 3> J = M * x.C_bn;  // d phi_NE / d b_a
+    const Eigen::Matrix<double, 2, 3> J = M * C_bn;  // d phi_NE / d b_a
     const double sb2 = io.accel_bias_std * io.accel_bias_std;
     P.template block<2, 2>(kPhi, kPhi) += sb2 * J * J.transpose();
     P.template block<2, 3>(kPhi, kBa) = sb2 * J;
@@ -304,219 +336,266 @@ InsResult RunFilterN(const ImuData& data, const InsOptions& options) {
   // The wheel-radius scale k (true radius = configured x (1 + k)): a random constant (a tyre's
   // rolling radius changes with pressure, load and wear, slowly against one drive), no process
   // noise; its prior is the configured std.
-  double radius_scale = 0.0;
-  if constexpr (kRadius) P(kK, kK) = std::pow(mo.wheel_radius_scale_std, 2);
-  VectorN q = VectorN::Zero();  // noise densities per second
-  q.template segment<3>(kV).setConstant(io.accel_vrw * io.accel_vrw);
-  q.template segment<3>(kPhi).setConstant(io.gyro_arw * io.gyro_arw);
-  q.template segment<3>(kBg).setConstant(2.0 * io.gyro_bias_std * io.gyro_bias_std / tau);
-  q.template segment<3>(kBa).setConstant(2.0 * io.accel_bias_std * io.accel_bias_std / tau);
-  q.template segment<3>(kSg).setConstant(2.0 * io.gyro_scale_std * io.gyro_scale_std / tau);
-  q.template segment<3>(kSa).setConstant(2.0 * io.accel_scale_std * io.accel_scale_std / tau);
-  const Eigen::Matrix3d R = Eigen::Vector3d(uo.speed_std_mps * uo.speed_std_mps,
-                                            uo.nhc_std_mps * uo.nhc_std_mps,
-                                            uo.nhc_std_mps * uo.nhc_std_mps)
-                                .asDiagonal();
-  const double nominal_dt = 1.0 / io.rate_hz;
-  const long half_window =
-      std::max(1L, std::lround(uo.speed_window_s / (2.0 * nominal_dt)));
+  if constexpr (N == 22) P(kK, kK) = std::pow(options.mounting.wheel_radius_scale_std, 2);
+  return P;
+}
 
-  Transition phi;
-  Increment prev;
-  Track& track = result.track;
-  track.time.reserve(n);
-  track.distance.reserve(n);
-  track.heading.reserve(n);
-  track.roll.reserve(n);
-  double distance = 0.0, forward_prev = 0.0, heading_prev = 0.0, nis_sum = 0.0;
-  double next_nav = s.front().time;
-  const double nav_step = options.output.navigation_rate_hz > 0.0
-                              ? 1.0 / options.output.navigation_rate_hz
-                              : 0.0;
-  const Eigen::Vector3d down(0.0, 0.0, 1.0);
+// The filter at the first sample: the aligned attitude and gyro bias, the wheel centre at the
+// origin, and the alignment's covariance.
+template <int N>
+FilterState<N> StartFilter(const ImuData& data, const InsOptions& options, Alignment* alignment) {
+  FilterState<N> f;
+  f.x.time = data.samples.front().time;
+  f.x.C_bn = alignment->C_bn;
+  f.x.gyro_bias = alignment->gyro_bias;
+  f.x.p = -(f.x.C_bn * options.mounting.lever_arm_m);  // the wheel centre starts at the origin
+  f.P = InitialCovariance<N>(options, f.x.C_bn, alignment);
+  return f;
+}
 
-  const auto record = [&](size_t k, const Eigen::Vector3d& w_b, bool after_update) {
-    const VehicleAxes ax = ComputeVehicleAxes(x.C_bn, axle);
-    const Eigen::Vector3d u = x.C_bn * w_b.cross(lever);
-    const Eigen::Vector3d v_c = x.v + u;
+// Keeps the track of every sample (travelled distance, unwrapped heading, roll) and, at
+// output.navigation_rate_hz, the navigation rows of the wheel centre; the maximum speed of the
+// summary.
+class NavRecorder {
+ public:
+  NavRecorder(const std::vector<ImuSample>& samples, const InsOptions& options, InsResult* result)
+      : s_(samples),
+        axle_(options.mounting.axle_axis),
+        lever_(options.mounting.lever_arm_m),
+        result_(result),
+        next_nav_(samples.front().time),
+        nav_step_(options.output.navigation_rate_hz > 0.0
+                      ? 1.0 / options.output.navigation_rate_hz
+                      : 0.0) {
+    Track& track = result_->track;
+    track.time.reserve(s_.size());
+    track.distance.reserve(s_.size());
+    track.heading.reserve(s_.size());
+    track.roll.reserve(s_.size());
+  }
+
+  // Sample k with the corrected rate w_b; a navigation row only after an update (or at sample 0,
+  // or at every sample with navigation_rate_hz 0).
+  template <int N>
+  void Record(size_t k, const Eigen::Vector3d& w_b, bool after_update, const FilterState<N>& f) {
+    const VehicleAxes ax = ComputeVehicleAxes(f.x.C_bn, axle_);
+    const Eigen::Vector3d u = f.x.C_bn * w_b.cross(lever_);
+    const Eigen::Vector3d v_c = f.x.v + u;
     const double forward = ax.x.dot(v_c);
-    if (k > 0) distance += 0.5 * (forward + forward_prev) * (s[k].time - s[k - 1].time);
-    forward_prev = forward;
+    if (k > 0) distance_ += 0.5 * (forward + forward_prev_) * (s_[k].time - s_[k - 1].time);
+    forward_prev_ = forward;
     const double h = k == 0 ? ax.heading
-                            : heading_prev + common::WrapAngle(ax.heading - heading_prev);
-    heading_prev = h;
-    track.time.push_back(s[k].time);
-    track.distance.push_back(distance);
+                            : heading_prev_ + common::WrapAngle(ax.heading - heading_prev_);
+    heading_prev_ = h;
+    Track& track = result_->track;
+    track.time.push_back(s_[k].time);
+    track.distance.push_back(distance_);
     track.heading.push_back(h);
     track.roll.push_back(ax.roll);
+    InsSummary& summary = result_->summary;
     summary.max_speed_mps = std::max(summary.max_speed_mps, std::abs(forward));
-    const bool emit = nav_step == 0.0 || k == 0 || (after_update && s[k].time >= next_nav - 1e-9);
+    const bool emit =
+        nav_step_ == 0.0 || k == 0 || (after_update && s_[k].time >= next_nav_ - 1e-9);
     if (!emit) return;
-    next_nav = s[k].time + nav_step;
+    next_nav_ = s_[k].time + nav_step_;
+    result_->navigation.push_back(Row(k, ax, v_c, f));
+  }
+
+  double distance() const { return distance_; }
+
+ private:
+  template <int N>
+  NavRecord Row(size_t k, const VehicleAxes& ax, const Eigen::Vector3d& v_c,
+                const FilterState<N>& f) const {
+    const Eigen::Matrix<double, N, N>& P = f.P;
+    const Eigen::Vector3d down(0.0, 0.0, 1.0);
     NavRecord rec;
-    rec.time = s[k].time;
-    rec.p = x.p + x.C_bn * lever;
+    rec.time = s_[k].time;
+    rec.p = f.x.p + f.x.C_bn * lever_;
     rec.v = v_c;
     rec.roll = ax.roll;
     rec.heading = common::WrapAngle(ax.heading);
     const double vh = std::hypot(v_c.x(), v_c.y());
     rec.pitch = vh > 0.1 ? std::atan2(-v_c.z(), vh) : 0.0;
-    rec.distance = distance;
+    rec.distance = distance_;
     rec.p_std = P.template block<3, 3>(kP, kP).diagonal().cwiseSqrt();
     rec.v_std = P.template block<3, 3>(kV, kV).diagonal().cwiseSqrt();
     const Eigen::Matrix3d Pphi = P.template block<3, 3>(kPhi, kPhi);
     rec.roll_std = std::sqrt(std::max(0.0, ax.x.dot(Pphi * ax.x)));
     rec.heading_std = std::sqrt(std::max(0.0, down.dot(Pphi * down)));
     rec.p_cov_ne = P.template block<2, 2>(kP, kP);
-    if constexpr (kRadius) {
-      rec.wheel_radius_scale = radius_scale;
+    if constexpr (N == 22) {
+      rec.wheel_radius_scale = f.radius_scale;
       rec.wheel_radius_scale_std = std::sqrt(std::max(0.0, P(kK, kK)));
     }
-    result.navigation.push_back(rec);
-  };
+    return rec;
+  }
 
-  record(0, Correct(s[0], x).gyro, true);
-  // The static start is the alignment's: its mean rate is the gyro bias and its mean specific
-  // force the tilt, so the aligned state and its covariance describe the end of the static
-  // samples, and the filter starts there. Propagating through those samples again used them
-  // twice: the heading error over them is exactly zero (the rates minus their own mean integrate
-  // to zero), while the filter added ARW^2 T + (ARW^2 / T) T^2 = 2 ARW^2 T to the heading
-  // variance (0.018 deg after 10 s of 0.24 deg/sqrt(h), against 0.02-0.03 deg after a 700 m lap
-  // of the simulated drives: the heading NEES was 0.84 of 1).
-  const size_t first_step = std::max<size_t>(1, summary.alignment.static_samples);
-  for (size_t k = 1; k < first_step; ++k) record(k, Correct(s[k], x).gyro, true);
-  x.time = s[first_step - 1].time;
+  const std::vector<ImuSample>& s_;
+  const Eigen::Vector3d axle_, lever_;
+  InsResult* result_;
+  double distance_ = 0.0, forward_prev_ = 0.0, heading_prev_ = 0.0;
+  double next_nav_;
+  const double nav_step_;
+};
+
+// Records the static start with the aligned state and returns the first sample the filter
+// mechanizes. The static start is the alignment's: its mean rate is the gyro bias and its mean
+// specific force the tilt, so the aligned state and its covariance describe the end of the
+// static samples, and the filter starts there. Propagating through those samples again used
+// them twice: the heading error over them is exactly zero (the rates minus their own mean
+// integrate to zero), while the filter added ARW^2 T + (ARW^2 / T) T^2 = 2 ARW^2 T to the
+// heading variance (0.018 deg after 10 s of 0.24 deg/sqrt(h), against 0.02-0.03 deg after a
+// 700 m lap of the simulated drives: the heading NEES was 0.84 of 1).
+template <int N>
+size_t RecordStaticStart(const std::vector<ImuSample>& s, const Alignment& alignment,
+                         NavRecorder* recorder, FilterState<N>* f) {
+  recorder->Record(0, Correct(s[0], f->x).gyro, true, *f);
+  const size_t first_step = std::max<size_t>(1, alignment.static_samples);
+  for (size_t k = 1; k < first_step; ++k) recorder->Record(k, Correct(s[k], f->x).gyro, true, *f);
+  f->x.time = s[first_step - 1].time;
+  return first_step;
+}
+
+// The strapdown step of sample k (corrected rates c) and its error-state transition.
+template <int N>
+void Mechanize(const std::vector<ImuSample>& s, size_t k, bool first_step, const Corrected& c,
+               const FilterModel<N>& model, FilterState<N>* f) {
+  const double dt = s[k].time - s[k - 1].time;
+  Increment cur{c.gyro * dt, c.accel * dt, dt};
+  // The error dynamics over the interval see the attitude at its middle: the sensor turns by
+  // omega dt during it (0.07 rad at 14 rad/s, 200 Hz), and with the start-of-interval
+  // attitude C f_b carries a spurious horizontal g omega dt / 2 (0.35 m/s^2 at 14 rad/s,
+  // along the vehicle's x, steady while the wheel spins) through which the filter "observed"
+  // the heading: an initial heading std of 5 deg fell to 0.02 deg in 90 s, the gyro scale
+  // factors were estimated against that false heading information (2500 ppm off on robot
+  // seed 1) and the heading error reached 8.7 deg while its std said 0.6 deg.
+  f->phi.Step(f->x.C_bn * ExpSO3(0.5 * cur.dtheta), c.accel, c.gyro, model.w_ie, dt, model.tau);
+  StrapdownStep(first_step ? Increment{} : f->prev, cur, model.gravity_n, model.w_ie, &f->x);
+  f->prev = cur;
+}
+
+// An update is due every update.interval_s, where the wheel-speed window fits in the record.
+template <int N>
+bool UpdateDue(const FilterState<N>& f, size_t k, size_t n, const FilterModel<N>& model) {
+  const size_t half_window = static_cast<size_t>(model.half_window);
+  return f.phi.elapsed >= model.update_interval_s - 1e-9 && k + half_window < n &&
+         k + 1 >= half_window;
+}
+
+// The covariance over the interval since the last update: P = Phi (P + Q T/2) Phi^T + Q T/2.
+template <int N>
+void PropagateCovariance(const FilterModel<N>& model, FilterState<N>* f) {
+  using MatrixN = Eigen::Matrix<double, N, N>;
+  using VectorN = Eigen::Matrix<double, N, 1>;
+  const Transition& phi = f->phi;
+  MatrixN& P = f->P;
+  MatrixN Phi = MatrixN::Zero();
+  Phi.template block<9, 9>(0, 0) = phi.A;
+  Phi.template block<9, 12>(0, 9) = phi.B;
+  Phi.template block<12, 12>(9, 9).diagonal().setConstant(phi.d);
+  if constexpr (N == 22) Phi(kK, kK) = 1.0;  // a random constant
+  const VectorN half_q = 0.5 * phi.elapsed * model.q;
+  P.diagonal() += half_q;
+  P = (Phi * P * Phi.transpose()).eval();
+  P.diagonal() += half_q;
+  f->phi = Transition();
+}
+
+// The wheel-speed / NHC update: Joseph form, closed-loop feedback (C <- Exp(phi) C).
+template <int N>
+void UpdateWithWheelVelocity(const WheelVelocityMeasurement& m, const Eigen::Matrix3d& R,
+                             FilterState<N>* f) {
+  using MatrixN = Eigen::Matrix<double, N, N>;
+  using VectorN = Eigen::Matrix<double, N, 1>;
+  Eigen::Matrix<double, 3, N> H = Eigen::Matrix<double, 3, N>::Zero();
+  H.template block<3, 3>(0, kV) = m.H_v;
+  H.template block<3, 3>(0, kPhi) = m.H_phi;
+  H.template block<3, 3>(0, kBg) = m.H_bg;
+  H.template block<3, 3>(0, kSg) = m.H_sg;
+  if constexpr (N == 22) H(0, kK) = m.H_k;
+  const Eigen::Vector3d& innovation = m.innovation;
+
+  MatrixN& P = f->P;
+  const Eigen::Matrix<double, N, 3> PHt = P * H.transpose();
+  const Eigen::Matrix3d S = H * PHt + R;
+  const Eigen::Matrix3d S_inv = S.inverse();
+  const Eigen::Matrix<double, N, 3> K = PHt * S_inv;
+  const VectorN dx = K * innovation;
+  f->nis_sum += innovation.dot(S_inv * innovation);
+  const MatrixN IKH = MatrixN::Identity() - K * H;
+  P = (IKH * P * IKH.transpose() + K * R * K.transpose()).eval();
+  P = (0.5 * (P + P.transpose())).eval();
+
+  NavState& x = f->x;
+  x.p += dx.template segment<3>(kP);
+  x.v += dx.template segment<3>(kV);
+  x.C_bn = ExpSO3(dx.template segment<3>(kPhi)) * x.C_bn;
+  x.gyro_bias += dx.template segment<3>(kBg);
+  x.accel_bias += dx.template segment<3>(kBa);
+  x.gyro_scale += dx.template segment<3>(kSg);
+  x.accel_scale += dx.template segment<3>(kSa);
+  if constexpr (N == 22) f->radius_scale += dx(kK);
+  ++f->updates;
+}
+
+// The summary's figures at the end of the record.
+template <int N>
+void Summarize(const std::vector<ImuSample>& s, const FilterState<N>& f, double distance_m,
+               InsSummary* summary) {
+  summary->samples = static_cast<long>(s.size());
+  summary->updates = f.updates;
+  summary->duration_s = s.back().time - s.front().time;
+  summary->distance_m = distance_m;
+  summary->mean_nis =
+      summary->updates > 0 ? f.nis_sum / static_cast<double>(summary->updates) : 0.0;
+  summary->final_state = f.x;
+  summary->gyro_scale_std = f.P.template block<3, 3>(kSg, kSg).diagonal().cwiseSqrt();
+  if constexpr (N == 22) {
+    summary->wheel_radius_scale = f.radius_scale;
+    summary->wheel_radius_scale_std = std::sqrt(std::max(0.0, f.P(kK, kK)));
+  }
+}
+
+// The filter over the whole record, N = 21 error states or 22 with the wheel-radius scale.
+template <int N>
+InsResult RunFilterN(const ImuData& data, const InsOptions& options) {
+  static_assert(N == 21 || N == 22, "21 states, or 22 with the wheel-radius scale");
+  const std::vector<ImuSample>& s = data.samples;
+  const size_t n = s.size();
+  InsResult result;
+  InsSummary& summary = result.summary;
+
+  // 1. The static start: the alignment, and the filter's state and covariance from it.
+  summary.alignment = AlignStatic(data, options);
+  FilterState<N> f = StartFilter<N>(data, options, &summary.alignment);
+  const FilterModel<N> model = MakeFilterModel<N>(options);
+
+  // 2. The static samples are recorded with the aligned state; the filter starts at their end.
+  NavRecorder recorder(s, options, &result);
+  const size_t first_step = RecordStaticStart(s, summary.alignment, &recorder, &f);
+
   for (size_t k = first_step; k < n; ++k) {
-    const double dt = s[k].time - s[k - 1].time;
-    const Corrected c = Correct(s[k], x);
-    Increment cur{c.gyro * dt, c.accel * dt, dt};
-    // The error dynamics over the interval see the attitude at its middle: the sensor turns by
-    // omega dt during it (0.07 rad at 14 rad/s, 200 Hz), and with the start-of-interval
-    // attitude C f_b carries a spurious horizontal g omega dt / 2 (0.35 m/s^2 at 14 rad/s,
-    // along the vehicle's x, steady while the wheel spins) through which the filter "observed"
-    // the heading: an initial heading std of 5 deg fell to 0.02 deg in 90 s, the gyro scale
-    // factors were estimated against that false heading information (2500 ppm off on robot
-    // seed 1) and the heading error reached 8.7 deg while its std said 0.6 deg.
-    phi.Step(x.C_bn * ExpSO3(0.5 * cur.dtheta), c.accel, c.gyro, w_ie, dt, tau);
-    StrapdownStep(k == first_step ? Increment{} : prev, cur, gravity_n, w_ie, &x);
-    prev = cur;
-
-    const bool update = phi.elapsed >= uo.interval_s - 1e-9 &&
-                        k + static_cast<size_t>(half_window) < n &&
-                        k + 1 >= static_cast<size_t>(half_window);
+    // 3. The mechanization and the error-state transition of sample k.
+    const Corrected c = Correct(s[k], f.x);
+    Mechanize(s, k, k == first_step, c, model, &f);
+    // 4. Every update.interval_s: the covariance over the interval, then the wheel speed and
+    //    the NHC as one update of the wheel-centre velocity.
+    const bool update = UpdateDue(f, k, n, model);
     Eigen::Vector3d w_now = c.gyro;
     if (update) {
-      // Covariance over the interval: P = Phi (P + Q T/2) Phi^T + Q T/2.
-      MatrixN Phi = MatrixN::Zero();
-      Phi.template block<9, 9>(0, 0) = phi.A;
-      Phi.template block<9, 12>(0, 9) = phi.B;
-      Phi.template block<12, 12>(9, 9).diagonal().setConstant(phi.d);
-      if constexpr (kRadius) Phi(kK, kK) = 1.0;  // a random constant
-      const VectorN half_q = 0.5 * phi.elapsed * q;
-      P.diagonal() += half_q;
-      P = (Phi * P * Phi.transpose()).eval();
-      P.diagonal() += half_q;
-      phi = Transition();
-
-      // The wheel speed: the axle rate over samples k-m+1 .. k+m (mean-rate intervals centred on
-      // t_k); the lever-arm rate: samples k and k+1 (centred on t_k).
-      Eigen::Vector3d raw_mean = Eigen::Vector3d::Zero();
-      for (long j = static_cast<long>(k) - half_window + 1; j <= static_cast<long>(k) + half_window;
-           ++j) {
-        raw_mean += s[j].gyro;
-      }
-      raw_mean /= static_cast<double>(2 * half_window);
-      const Eigen::Vector3d raw_c = 0.5 * (s[k].gyro + s[k + 1].gyro);
-      const Eigen::Vector3d w_c = raw_c - x.gyro_bias - x.gyro_scale.cwiseProduct(raw_c);
-      const Eigen::Vector3d w_mean =
-          raw_mean - x.gyro_bias - x.gyro_scale.cwiseProduct(raw_mean);
-      w_now = w_c;
-
-      const Eigen::Matrix3d& C = x.C_bn;
-      const VehicleAxes ax = ComputeVehicleAxes(C, axle);
-      const Eigen::Vector3d u = C * w_c.cross(lever);
-      const Eigen::Vector3d v_c = x.v + u;
-      Eigen::Matrix3d C_nv;
-      C_nv.row(0) = ax.x.transpose();
-      C_nv.row(1) = ax.y.transpose();
-      C_nv.row(2) = ax.z.transpose();
-      const Eigen::Vector3d h = C_nv * v_c;
-      // The wheel speed is r times the wheel's spin relative to the vehicle, not the whole rate
-      // about the axle: in a turn on a banked road the yaw rate has a component sin(bank) psi'
-      // along the tilted axle (on the robot's 0.6 m U-turns with 1 deg crown: r psi' sin(bank)
-      // = 0.28 % of the speed, which the filter otherwise explains as a 2800 ppm yaw-gyro scale
-      // factor through the centripetal acceleration). The vehicle's yaw rate (about down) and
-      // roll rate (about x) are both perpendicular to the axle's horizontal part h, so
-      // spin = (C w) . h / |h|^2 (the vehicle's pitch rate is not separable from the spin).
-      const Eigen::Vector3d a_n = C * axle;
-      const Eigen::Vector3d h_axle = a_n - a_n.z() * down;
-      const Eigen::Vector3d g_axle = C.transpose() * h_axle / h_axle.squaredNorm();
-      // The radius in use: the configured one, times (1 + k) with the radius-scale state.
-      const double r_eff = kRadius ? r_wheel * (1.0 + radius_scale) : r_wheel;
-      const double spin = g_axle.dot(w_mean);
-      const Eigen::Vector3d z(r_eff * spin, 0.0, 0.0);
-      const Eigen::Vector3d innovation = z - h;
-
-      Matrix3xN H = Matrix3xN::Zero();
-      H.template block<3, 3>(0, kV) = C_nv;
-      // Attitude: y = -C a rotates with phi (dy = phi x y); x = unit(y x down) and z = x x y
-      // follow; C (w x l) rotates too.
-      const Eigen::Vector3d w_raw = ax.y.cross(down);
-      const Eigen::Matrix3d Px =
-          (Eigen::Matrix3d::Identity() - ax.x * ax.x.transpose()) / w_raw.norm();
-      const Eigen::Matrix3d dx_dphi = Px * Skew(down) * Skew(ax.y);  // dx = (..) phi
-      const Eigen::Matrix3d dy_dphi = -Skew(ax.y);                   // dy = phi x y
-      const Eigen::Matrix3d dz_dphi = -Skew(ax.y) * dx_dphi + Skew(ax.x) * dy_dphi;
-      const Eigen::Matrix3d du_dphi = -Skew(u);                      // du = phi x u
-      H.template block<1, 3>(0, kPhi) = v_c.transpose() * dx_dphi + ax.x.transpose() * du_dphi;
-      H.template block<1, 3>(1, kPhi) = v_c.transpose() * dy_dphi + ax.y.transpose() * du_dphi;
-      H.template block<1, 3>(2, kPhi) = v_c.transpose() * dz_dphi + ax.z.transpose() * du_dphi;
-      // Gyro errors: w = raw - bg - sg .* raw enters u (du/dbg = C [l x]) and the measured speed.
-      const Eigen::Matrix3d du_dbg = C * Skew(lever);
-      H.template block<3, 3>(0, kBg) = C_nv * du_dbg;
-      H.template block<3, 3>(0, kSg) = C_nv * du_dbg * raw_c.asDiagonal();
-      H.template block<1, 3>(0, kBg) += r_eff * g_axle.transpose();
-      H.template block<1, 3>(0, kSg) += r_eff * g_axle.cwiseProduct(raw_mean).transpose();
-      // The radius scale enters the measured speed only: z = r (1 + k) spin, so H = -r spin.
-      // It is told apart from the axle gyro's scale factor (which scales the speed the same
-      // way) because that one also turns the wheel angle the INS integrates, which gravity in
-      // the rotating accelerometers shows; and the INS's own velocity change (accelerometers
-      // whose biases the rotation averages out) is compared with r (1 + k) spin whenever the
-      // speed changes.
-      if constexpr (kRadius) H(0, kK) = -r_wheel * spin;
-
-      const Eigen::Matrix<double, N, 3> PHt = P * H.transpose();
-      const Eigen::Matrix3d S = H * PHt + R;
-      const Eigen::Matrix3d S_inv = S.inverse();
-      const Eigen::Matrix<double, N, 3> K = PHt * S_inv;
-      const VectorN dx = K * innovation;
-      nis_sum += innovation.dot(S_inv * innovation);
-      const MatrixN IKH = MatrixN::Identity() - K * H;
-      P = (IKH * P * IKH.transpose() + K * R * K.transpose()).eval();
-      P = (0.5 * (P + P.transpose())).eval();
-
-      x.p += dx.template segment<3>(kP);
-      x.v += dx.template segment<3>(kV);
-      x.C_bn = ExpSO3(dx.template segment<3>(kPhi)) * x.C_bn;
-      x.gyro_bias += dx.template segment<3>(kBg);
-      x.accel_bias += dx.template segment<3>(kBa);
-      x.gyro_scale += dx.template segment<3>(kSg);
-      x.accel_scale += dx.template segment<3>(kSa);
-      if constexpr (kRadius) radius_scale += dx(kK);
-      ++summary.updates;
+      PropagateCovariance(model, &f);
+      const WheelVelocityMeasurement m =
+          MeasureWheelVelocity(s, k, model.half_window, f.x, options.mounting, f.radius_scale);
+      w_now = m.gyro_centred;
+      UpdateWithWheelVelocity(m, model.R, &f);
     }
-    record(k, w_now, update);
+    // 5. The output: the track, and a navigation row at its rate.
+    recorder.Record(k, w_now, update, f);
   }
-  summary.samples = static_cast<long>(n);
-  summary.duration_s = s.back().time - s.front().time;
-  summary.distance_m = distance;
-  summary.mean_nis = summary.updates > 0 ? nis_sum / static_cast<double>(summary.updates) : 0.0;
-  summary.final_state = x;
-  summary.gyro_scale_std = P.template block<3, 3>(kSg, kSg).diagonal().cwiseSqrt();
-  if constexpr (kRadius) {
-    summary.wheel_radius_scale = radius_scale;
-    summary.wheel_radius_scale_std = std::sqrt(std::max(0.0, P(kK, kK)));
-  }
+
+  // 6. The summary.
+  Summarize(s, f, recorder.distance(), &summary);
   return result;
 }
 
