@@ -5,7 +5,8 @@
 # the raw final error with the fitted heading, the speed scale against the GNSS speeds
 # (wid_evaluate.py), the estimated radius scale with its std, and the axle gyro's scale factor
 # with its std. The radius scale the GNSS speeds imply is about 1 / speed scale - 1 of the run
-# without the state (ins/README.md). Usage: scripts/wid_radius_scale.sh OUT_DIR
+# without the state (docs/experiments/ins-wheel-radius-scale.md).
+# Usage: scripts/wid_radius_scale.sh OUT_DIR
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 exe="$root/build/wheelslam"

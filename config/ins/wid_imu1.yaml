@@ -25,7 +25,7 @@ ins:
     # The wheel's rotation axis in the sensor frame (forward), from the gyro alone: the
     # sensor sits 1.38 deg off its z axis (1.31 / 1.40 / 1.43 deg on trials 02 / 04 / 08),
     # so x and y read a constant share of the spin; taken as exactly -z the vehicle frame
-    # wobbles at the wheel rate (ins/README.md, WID trials). The mean of
+    # wobbles at the wheel rate (docs/experiments/ins-wid-trials.md). The mean of
     #   evaluation/wid_axle_axis.py ../shared/data/wid/trial0{2,4,8}/IMU1.csv
     axle_axis: [0.0240, -0.0025, -0.9997]
     # The wheel centre in the sensor frame, from the IMU data alone: the spin-plane specific force
@@ -35,7 +35,7 @@ ins:
     wheel_radius_m: 0.29          # effective rolling radius (WID README)
     # The wheel-radius scale state: off (0). With a prior std (e.g. 0.02) the filter estimates
     # the radius error from the IMU; on these 530 m trials its std stays 0.7-1.0 % and not all
-    # six runs improve (ins/README.md, "The wheel-radius scale state"; scripts/wid_radius_scale.sh).
+    # six runs improve (docs/experiments/ins-wheel-radius-scale.md).
     wheel_radius_scale_std: 0.0
   imu:
     rate_hz: 120
@@ -51,7 +51,8 @@ ins:
     min_static_s: 5.0
     initial_heading_deg: 0.0
     # true: the initial tilt correlated with the accelerometer bias (10 mg here, 0.57 deg of tilt
-    # at the static start); needed with the radius-scale state, neutral without it (ins/README.md).
+    # at the static start); needed with the radius-scale state, neutral without it
+    # (docs/experiments/ins-wheel-radius-scale.md).
     tilt_from_accel_bias: false
     latitude_deg: 32.77           # Haifa area (GNSS.csv)
     gravity_mps2: 9.7935

@@ -3,8 +3,8 @@
 config/ins/wid_imu{1,3}.yaml on trials 02, 04, 08, then evaluation/wid_evaluate.py against the RTK
 track. Skipped, saying why, when the data or the executable is absent.
 
-What is asserted is what this implementation reaches (measured 2026-12-18, ins/README.md: SE(2)-
-aligned final error 0.74-1.02 % of the path with the nominal radius and the measured axle
+What this implementation reaches is asserted (docs/experiments/ins-wid-trials.md, 2026-12-18:
+SE(2)-aligned final error 0.74-1.02 % of the path with the nominal radius and the measured axle
 directions; only trial 02 IMU3 is above the issue's 1.0 % goal, by 0.02), so a regression fails:
 the clock offset within the README's 0-8 s with a speed correlation >= 0.98, travelled distance
 within 4 % of the GNSS path, SE(2)-aligned final error <= 1.2 % and the raw figure with the fitted

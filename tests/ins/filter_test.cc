@@ -62,7 +62,7 @@ TEST(WheelInsFilter, PositionNeesIsConsistentOnSimulatedDrives) {
   // bounded. The wheel-speed / NHC noise is what the simulated wheel has (no slip, exact radius:
   // the speed's error is the gyro's, about 1e-4 m/s; 0.002 m/s here): with the 0.05 m/s of real
   // wheels the smaller axis of the covariance is that noise, absent from the errors, and the
-  // NEES cannot pass 1. Measured (ins/README.md, "EKF consistency"): 0.94 before the filter
+  // NEES cannot pass 1. Measured (docs/experiments/ins-nees-consistency.md): 0.94 before the filter
   // started with the alignment's gyro-bias uncertainty and no position uncertainty, 1.40 after
   // (48 seeds: 0.87 -> 1.25), 1.90 once it also started at the end of the static samples
   // instead of propagating through them again (48 seeds: 1.65; 1.97 at 0.0001 m/s).
@@ -160,7 +160,7 @@ double MaxDrift(const InsResult& result, const simulation::ImuSynthesisResult& s
 // takes the coning z axis for the axle, its vehicle frame wobbles by 1.4 deg at the wheel rate
 // and the NHC fights it (one clean lap drifts 1.08 %); given the measured direction (a list in
 // mounting.axle_axis) it is as good as an untilted sensor. On WID trial 02 IMU1 this took the
-// SE(2) final error from 1.64 % to 0.93 % (ins/README.md).
+// SE(2) final error from 1.64 % to 0.93 % (docs/experiments/ins-wid-trials.md).
 TEST(WheelInsFilter, TiltedSensorNeedsItsMeasuredAxle) {
   simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
   simulation::ImuSynthesisOptions imu = testing::CleanImu();
@@ -282,7 +282,7 @@ TEST(WheelInsFilter, AutoHeadingFromATrackMatchesTheTruth) {
 // where the speed changes (the INS's velocity change against r (1 + k) spin). Default scenario,
 // one lap (700 m), the default IMU errors, seed 1. Measured: without the state 0.73 % drift;
 // with it k = -1.53 +- 0.26 % (true -1.478 %), within 0.3 % of the truth from 9 m on, and
-// 0.10 % drift (ins/README.md).
+// 0.10 % drift (docs/experiments/ins-wheel-radius-scale.md).
 TEST(WheelInsFilter, RadiusScaleStateRecoversAWrongRadius) {
   simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
   const simulation::ImuSynthesisOptions imu;  // default noise
@@ -344,7 +344,7 @@ TEST(WheelInsFilter, RadiusScaleStateWithNoPriorIsThe21StateFilter) {
 // state reads it as a radius error. alignment.tilt_from_accel_bias correlates the tilt with the
 // bias as the alignment made them. Measured (default scenario, one lap, seed 1, radius 1.5 % too
 // large): radius scale error at 50 m 4.57 % uncorrelated, 0.54 % correlated; at the end 0.03 %
-// correlated (ins/README.md).
+// correlated (docs/experiments/ins-wheel-radius-scale.md).
 TEST(WheelInsFilter, TiltFromAccelBiasKeepsTheFirstAccelerationFromTheRadius) {
   simulation::Scenario sc = testing::LoadScenario("default", {"plan.laps=1"});
   simulation::ImuSynthesisOptions imu;

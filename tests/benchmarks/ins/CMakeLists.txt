@@ -1,5 +1,5 @@
 # A measurement program (not a test): the Wheel-INS filter's NEES by axis over many seeds
-# (ins/README.md, "EKF consistency"). The YAML mappings of apps/ are compiled in, as in ins_test.
+# (docs/experiments/ins-nees-consistency.md). The YAML mappings of apps/ are compiled in, as in ins_test.
 add_executable(ins_nees_study ins_nees_study.cc
   ${PROJECT_SOURCE_DIR}/apps/imu_synthesis_options.cc
   ${PROJECT_SOURCE_DIR}/apps/ins_options.cc

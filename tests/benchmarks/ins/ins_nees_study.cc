@@ -1,4 +1,4 @@
-// The measurement behind ins/README.md's "EKF consistency" figures (a study, not a test):
+// The measurement behind docs/experiments/ins-nees-consistency.md (a study, not a test):
 //   NEES_SEEDS=48 NEES_SPEED=0.002 build/tests/benchmarks/ins/ins_nees_study
 // The horizontal NEES of one lap of the default scenario per seed (from 20 s on), split along
 // the eigenvectors of the position covariance (each axis averages 1 when consistent), and the
