@@ -21,12 +21,21 @@
 
 namespace wheelslam::backend {
 
+// The floors and the lateral term, calibrations (docs/experiments/backend-calibration.md): a
+// graph needs positive-definite information when the front-end runs noise-free, and the floors
+// sit below every Wheel-INS's per-row noise measured on the simulator and Seq. 1 (0.02 deg per
+// row is also the heading noise evaluation/odometry_check.py reads from real revisits).
+constexpr double kMinDistanceStdM = 0.01;           ///< floor of sigma_d [m]
+constexpr double kMinHeadingIncrementStdDeg = 0.02;  ///< floor of sigma_h [deg]
+constexpr double kLateralStdM = 0.002;              ///< sigma_l per row [m]
+
 struct OdometryNoise {
-  double distance_std_ratio = 0.05;                               ///< sigma_d = ratio * d [-], >= 0
-  double heading_increment_std_rad = common::DegToRad(0.05);      ///< sigma_h per row [rad], >= 0
-  double min_distance_std_m = 0.01;                               ///< floor of sigma_d [m], > 0
-  double min_heading_increment_std_rad = common::DegToRad(0.02);  ///< floor of sigma_h [rad], > 0
-  double lateral_std_m = 0.002;                                   ///< sigma_l per row [m], > 0
+  double distance_std_ratio = 0.05;                           ///< sigma_d = ratio * d [-], >= 0
+  double heading_increment_std_rad = common::DegToRad(0.05);  ///< sigma_h per row [rad], >= 0
+  double min_distance_std_m = kMinDistanceStdM;               ///< floor of sigma_d [m], > 0
+  /// floor of sigma_h [rad], > 0
+  double min_heading_increment_std_rad = common::DegToRad(kMinHeadingIncrementStdDeg);
+  double lateral_std_m = kLateralStdM;  ///< sigma_l per row [m], > 0
 };
 
 /// The reference dead reckoning of rows [0, num_rows): row 0 at the origin with heading h0.

@@ -20,11 +20,6 @@ namespace {
   throw common::ConfigError(out.str());
 }
 
-// Standard deviations become information 1/std^2 (1e-200 gave an infinite information, 1e200 a
-// zero one: "non-finite measurement" in the solver). An odometry edge mixes them with the
-// distance and heading terms; measured: lateral_std_m = 1e8 solves, 1e9 leaves the information
-// matrix not positive definite in double precision. [1e-6, 1e6] keeps two decades of margin.
-constexpr double kMinStd = 1e-6, kMaxStd = 1e6;
 
 // A bound as a user writes it: 0.5, 1000, 1e+07.
 std::string Bound(double v) {
@@ -40,8 +35,6 @@ void CheckClosed(const char* key, double value, double lo, double hi, const char
   }
 }
 
-bool StdOk(double v) { return v >= kMinStd && v <= kMaxStd; }
-const char* kStdRule = "must be in [1e-6, 1e6]";
 bool PositiveFinite(double v) { return v > 0.0 && std::isfinite(v); }
 // Row counts and offsets stay far from int overflow (rows + lag, pairs * spacing): rows < 2^30.
 constexpr int kMaxRows = 1 << 30;
@@ -118,14 +111,6 @@ void BackendOptions::Validate() const {
     Invalid("backend.final_keyframe_spacing_rows", final_keyframe_spacing_rows,
             "must be in [1, 2^30]");
   }
-  if (!StdOk(min_distance_std_m)) {
-    Invalid("backend.odometry.min_distance_std_m", min_distance_std_m, kStdRule);
-  }
-  if (!StdOk(min_heading_increment_std_rad)) {
-    Invalid("backend.odometry.min_heading_increment_std_deg",
-            common::RadToDeg(min_heading_increment_std_rad), "must be in [5.7e-5, 5.7e7] (1e-6..1e6 rad)");
-  }
-  if (!StdOk(lateral_std_m)) Invalid("backend.odometry.lateral_std_m", lateral_std_m, kStdRule);
   // Per 100 m: 1e3 deg per 100 m is a turn of 10 deg per metre, more than any gyro bias.
   const double kMaxBiasDegPer100m = 1e3;
   CheckClosed("backend.odometry.heading_drift_std_deg_per_100m",
@@ -176,26 +161,8 @@ void BackendOptions::Validate() const {
             "must not exceed backend.revisit.fallback_along_std_m");
   }
   graph.Validate();
-  if (!PositiveFinite(incremental_function_tolerance)) {
-    Invalid("backend.solver.incremental_function_tolerance", incremental_function_tolerance,
-            "must be > 0");
-  }
-  if (incremental_max_iterations < 1) {
-    Invalid("backend.solver.incremental_max_iterations", incremental_max_iterations,
-            "must be >= 1");
-  }
   if (incremental_window_nodes < 0) {
     Invalid("backend.incremental.window_nodes", incremental_window_nodes, "must be >= 0");
-  }
-  if (incremental_revisit_refresh_rows < 0) {
-    Invalid("backend.incremental.revisit_refresh_rows", incremental_revisit_refresh_rows,
-            "must be >= 0");
-  }
-  if (!(incremental_full_solve_growth > 0.0) || !std::isfinite(incremental_full_solve_growth)) {
-    Invalid("backend.incremental.full_solve_growth", incremental_full_solve_growth, "must be > 0");
-  }
-  if (incremental_full_solve_nodes < 1) {
-    Invalid("backend.incremental.full_solve_nodes", incremental_full_solve_nodes, "must be >= 1");
   }
 }
 

@@ -22,8 +22,19 @@
 namespace wheelslam::backend {
 namespace {
 
-// The DR rows' nominal spacing (interfaces.md: a row every 0.5 m of travel).
-constexpr double kNominalRowSpacingM = 0.5;
+// Calibrations of the re-solves during the run (docs/experiments/backend-incremental.md and
+// backend-calibration.md), measured on the simulated scenarios and the 32-lap campus drive:
+// - a re-solve's Levenberg-Marquardt iteration cap and relative cost-decrease tolerance (the
+//   final solve's are PoseGraphOptions'): a warm-started re-solve is done when its step gains
+//   less than this fraction of the cost;
+constexpr int kResolveMaxIterations = 10;
+constexpr double kResolveFunctionTolerance = 1e-3;
+// - a revisit that grew by fewer rows than this since its offset was estimated keeps that
+//   estimate and its constraints during the run: the estimate reads the whole revisit's
+//   profiles, so re-estimating it at every closure costs its length per closure, and its
+//   constraints come every sample_spacing_rows anyway. Finish() estimates every revisit from all
+//   its closures.
+constexpr int kRevisitRefreshRows = 40;
 
 Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
   const Eigen::Matrix3d inv = m.inverse();
@@ -85,9 +96,6 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
   noise_.heading_increment_std_rad = options_.heading_increment_std_rad >= 0.0
                                          ? options_.heading_increment_std_rad
                                          : heading_increment_std_rad;
-  noise_.min_distance_std_m = options_.min_distance_std_m;
-  noise_.min_heading_increment_std_rad = options_.min_heading_increment_std_rad;
-  noise_.lateral_std_m = options_.lateral_std_m;
   rows_.assign(rows.begin(), rows.begin() + num_rows);
   dr_ = DeadReckon(rows_, num_rows, initial_heading_rad);
   increments_.resize(num_rows);
@@ -262,7 +270,7 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
     RevisitConstraints(closures, spans[u]);
     use(u, revisit_cache_.find(key_of(spans[u])));
   };
-  const int refresh = options_.incremental_revisit_refresh_rows;
+  const int refresh = kRevisitRefreshRows;
   for (int u : grouping_.changed()) {
     const RevisitSpan& span = spans[u];
     if (!RevisitModel()) {
@@ -440,7 +448,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
   // 4. The odometry factors, the bias states and the loop factors, built in every stage.
   GraphStages stages(StageSetupOf(window, final), &window, BiasStart(final),
-                     options_.linear_initialization && solved_rows_.empty());
+                     /*linear_start=*/solved_rows_.empty());
   // 5. Solve with the robust schedule; in the final solve with the lane stage (choose, verify).
   std::vector<common::Pose2> initial;
   initial.reserve(window.node_rows().size());
@@ -493,9 +501,9 @@ StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
   PoseGraphOptions& graph_options = setup.graph_options;
   graph_options = options_.graph;
   graph_options.max_iterations =
-      final ? options_.graph.max_iterations : options_.incremental_max_iterations;
+      final ? options_.graph.max_iterations : kResolveMaxIterations;
   graph_options.function_tolerance =
-      final ? options_.graph.function_tolerance : options_.incremental_function_tolerance;
+      final ? options_.graph.function_tolerance : kResolveFunctionTolerance;
   graph_options.compute_covariance = final && options_.compute_covariance;
   BiasStates& bias = setup.bias;
   bias.drift = options_.heading_drift_std_rad_per_m > 0.0;
@@ -698,7 +706,7 @@ void Smoother::CheckFinalBatch(GraphStages* stages) {
   std::vector<common::Pose2> scratch;
   scratch.reserve(node_rows.size());
   for (int r : node_rows) scratch.push_back(dr_[r]);
-  stages->Restart(options_.linear_initialization);
+  stages->Restart(/*linear_start=*/true);
   final_graph_.batch_check_cost =
       stages->Run(false, scratch, {}, StageMode::kFixedSet).summary.final_cost;
   RecoverRows(node_rows, stages->graph().poses(), nullptr);

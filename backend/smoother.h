@@ -37,10 +37,11 @@
 
 namespace wheelslam::backend {
 
-/// Options of the back-end (config keys backend.*, pipeline/backend_config.cc).
 /// How loop closures become graph constraints (BackendOptions::constraint_model).
 enum class ConstraintModel { kRevisit, kClosure };
 
+/// Options of the back-end: the config keys backend.* (pipeline/backend_config.cc), and a few
+/// members that are not keys (said so in their docs): calibrations that the tests vary.
 struct BackendOptions {
   /// backend.enabled: run the back-end at all.
   bool enabled = true;
@@ -51,11 +52,6 @@ struct BackendOptions {
   /// warm-started from the last re-solve: the re-solves during the run stay cheap, the
   /// trajectory written at the end has the finer resolution.
   int final_keyframe_spacing_rows = 20;
-  /// backend.odometry.*: floors of the odometry stds (the front-end's motion noise may be 0).
-  double min_distance_std_m = 0.01;  ///< floor of the distance std per row [m], > 0
-  /// floor of the heading std per row [rad], > 0 (0.02 deg)
-  double min_heading_increment_std_rad = common::DegToRad(0.02);
-  double lateral_std_m = 0.002;  ///< lateral std per row [m], > 0
   /// backend.odometry.heading_drift_std_deg_per_100m, distance_scale_std: Wheel-INS's
   /// correlated errors as states of the graph (0 = that state off). Per-row noise is
   /// independent from row to row, while a residual gyro bias turns every row of hundreds of
@@ -87,47 +83,30 @@ struct BackendOptions {
   ConstraintModelOptions constraint;
   /// backend.robust.* and backend.solver.*: loss, rejection and limits (for the final solve).
   PoseGraphOptions graph;
-  /// backend.solver.incremental_max_iterations: LM iteration cap of each re-solve during the
-  /// run (>= 1); the final solve uses graph.max_iterations.
-  int incremental_max_iterations = 10;
-  /// backend.solver.incremental_function_tolerance: Ceres's relative cost-decrease tolerance
-  /// of each re-solve during the run (> 0); the final solve uses graph.function_tolerance. A
-  /// warm-started re-solve is done when its step gains less than this fraction of the cost.
-  double incremental_function_tolerance = 1e-3;
   /// backend.incremental.window_nodes: once the graph of a re-solve during the run would hold
   /// more than `full_solve_nodes` keyframe nodes, the re-solve frees only the newest this many
   /// keyframe nodes and the newest row; the node before them and the older nodes that loop
   /// constraints of the window reach are held at the last solution (>= 0; 0: every re-solve
   /// frees the whole history, as before). Finish() always solves all rows.
   int incremental_window_nodes = 20;
-  /// backend.incremental.full_solve_nodes: re-solves over at most this many keyframe nodes free
-  /// them all (>= 1), so the first laps (a first closure after a long loop bends all of it)
-  /// are solved whole.
+  /// Not a key (a calibration, docs/experiments/backend-incremental.md): re-solves over at most
+  /// this many keyframe nodes free them all (>= 1), so the first laps (a first closure after a
+  /// long loop bends all of it) are solved whole.
   int incremental_full_solve_nodes = 120;
-  /// backend.incremental.full_solve_growth: a re-solve frees all nodes again once the history
-  /// has grown by this fraction since the last such re-solve (> 0): old history relaxes now and
-  /// then, at a cost that stays proportional to the drive over the run (a geometric series of
-  /// full solves: O(1) amortised per row).
+  /// Not a key (the same): a re-solve frees all nodes again once the history has grown by this
+  /// fraction since the last such re-solve (> 0): old history relaxes now and then, at a cost
+  /// that stays proportional to the drive over the run (a geometric series of full solves: O(1)
+  /// amortised per row).
   double incremental_full_solve_growth = 0.25;
-  /// backend.incremental.revisit_refresh_rows: during the run a revisit that grew by fewer rows
-  /// than this since its offset was estimated keeps that estimate and its constraints (>= 0;
-  /// 0: re-estimated at every new closure, as before). The revisit model's estimate reads the
-  /// whole revisit's profiles, so re-estimating it at every closure costs its length per
-  /// closure; its constraints come every sample_spacing_rows anyway. Finish() estimates every
-  /// revisit from all its closures.
-  int incremental_revisit_refresh_rows = 40;
-  /// backend.linear_initialization: a solve with no earlier solution to start from (the first;
-  /// with solve_every_update false, the batch solve of the whole drive) starts from the graph's
-  /// linear approximation (PoseGraph::InitializeLinear) instead of the dead reckoning.
-  bool linear_initialization = true;
   /// backend.check_final_batch: after the final solve, solve its final constraint set once
   /// more from scratch and report the largest distance between the two solutions
   /// (FinalGraph::batch_check_max_m; summary.json backend.batch_check_max_m). Costs a second
   /// final solve; the output is unchanged.
   bool check_final_batch = false;
-  /// backend.fuse_loops: fuse the loop constraints between the same two nodes into one factor
-  /// (exact for least squares; the robust treatment still acts per constraint, see
-  /// PoseGraph::AddConstraint), so a re-solve's cost follows node pairs, not closures.
+  /// Not a key (the tests compare it with separate factors): fuse the loop constraints between
+  /// the same two nodes into one factor (exact for least squares; the robust treatment still
+  /// acts per constraint, see PoseGraph::AddConstraint), so a re-solve's cost follows node
+  /// pairs, not closures.
   bool fuse_loops = true;
   /// backend.solve_every_update: re-solve after every row that changes the closure set; false
   /// solves only at Finish().

@@ -42,63 +42,28 @@ backend:
   keyframe_spacing_rows: 80     # rows between graph nodes in the re-solves [rows], >= 1
   final_keyframe_spacing_rows: 20  # rows between graph nodes in the final solve [rows], >= 1
   solve_every_update: true      # re-solve after every row that changes the closures; false: only at the end
-  fuse_loops: true              # one factor per node pair
-  linear_initialization: true   # a solve with no earlier solution (the batch one) starts from the linear approximation (headings, then positions), not the DR
   check_final_batch: false      # also solve the final constraint set from scratch and report the distance (summary.json backend.batch_check_max_m)
   compute_covariance: false     # per-pose marginal covariance after the final solve (covariance_smoothed.csv)
   odometry:
-    min_distance_std_m: 0.01    # floor of the per-row distance std [m]
-    min_heading_increment_std_deg: 0.02  # floor of the per-row heading std [deg]
-    lateral_std_m: 0.002        # lateral std per row [m]
     distance_std_ratio: frontend  # odometry distance std per row as ratio x d [-]; frontend: frontend.motion's
     heading_increment_std_deg: frontend  # odometry heading std per row [deg]; frontend: frontend.motion's
     heading_drift_std_deg_per_100m: 0.15 # constant heading-rate bias state, prior std [deg/100 m]; 0: off
     distance_scale_std: 0.005            # distance scale error state, prior std [-], [0, 0.5]; 0: off
   revisit:
-    max_gap_rows: 12            # a closure further after a revisit's last starts a new one [rows]
-    max_offset_jump_rows: 10    # largest change of i - k within one revisit [rows]
-    lag_fraction: 0.02          # offset search +- this fraction of the distance between the passes [-]
-    min_lag_rows: 12            # lower bound of the search half-width [rows]
-    max_lag_rows: 80            # upper bound of the search half-width [rows]
-    profile_margin_rows: 60     # rows before the revisit compared too [rows]
-    sample_spacing_rows: 40     # one constraint every this many rows of a revisit [rows]
-    curvature_smoothing_rows: 5 # box filter of the heading increments [rows]
     curvature_clamp_deg: 3.0    # clamp of the compared curvature [deg/row]
-    lag_std_scale: 3.0          # calibration of the offset std [-]
-    fallback_along_std_m: 10.0  # along std where the profiles do not locate the offset [m]
-    fallback_along_fraction: 0.01  # ... or this fraction of the distance between the passes, if larger [-]; 0: off
-    min_along_std_m: 0.2        # floor of the along std [m]
-    along_drift_fraction: 0.004 # the along offset drifts by this fraction of the distance from the revisit's middle [-]; 0: off
     cross_track_std_m: 0.4      # cross-track std between two passes [m]
     heading_std_deg: 0.3        # heading std between two passes [deg]
-    heading_window_rows: 10     # window whose DR heading-difference variation adds to the heading variance [rows]; 0: off
     chain_gap_rows: 0           # final solve: revisits of the same two passes at most this far apart share one offset estimate [rows]; 0: off
     lane_width_m: 3.5           # lane hypotheses of the final solve: a revisit may be +- this aside [m]; 0: off
     lane_change_probability: 0.1  # prior probability of a revisit in another lane [-], (0, 1)
-    verify_lanes: true  # re-check each lane choice at the graph solved with it
     min_roll_correlation: 0.5   # below: the revisit is inconsistent [-1, 1]
-    max_curvature_rms_deg: 0.5  # above: the revisit is inconsistent [deg/row]
   robust:
     loss: dcs                   # loss on loop constraints: none, huber, cauchy, dcs
     scale: 7.81                 # DCS Phi (on r^T r); Huber/Cauchy a (on |r|)
-    graduated: true             # graduated non-convexity for dcs and cauchy
-    gnc_quantile: 0.5           # quantile of the initial loop r^T r the first stage admits, (0, 1]
-    gnc_factor: 4.0             # divisor of the widening per stage, > 1
-    gnc_stage_iterations: 5     # iterations per intermediate stage, >= 1
     reject_outliers: true       # chi-square gate after the robust solve
     rejection_chi2: 16.27       # the gate on r^T r (99.9 %, 3 dof)
-    max_rejection_rounds: 4     # solve-and-reject rounds per solve, >= 1
   solver:
     max_iterations: 100         # Levenberg-Marquardt iterations of the final solve
-    incremental_max_iterations: 10  # iterations of each re-solve during the run
-    incremental_function_tolerance: 0.001  # cost-decrease tolerance of each re-solve [-]
-    intermediate_function_tolerance: 1e-06  # the same for the final solve's rejection rounds that change the loop set and its lane stage [-]
-    function_tolerance: 1e-11   # Ceres's relative cost-decrease tolerance of the final solve's output [-]
-    gradient_tolerance: 1e-10   # Ceres's gradient tolerance [-]
-    parameter_tolerance: 1e-10  # Ceres's step tolerance [-]
     num_threads: 1              # Jacobian evaluation threads, >= 1
   incremental:
     window_nodes: 20            # re-solves during the run free the newest this many keyframe nodes; 0: all
-    full_solve_nodes: 120       # re-solves over at most this many keyframe nodes free them all, >= 1
-    full_solve_growth: 0.25     # a re-solve frees all nodes again once the history grew this fraction, > 0
-    revisit_refresh_rows: 40    # during the run a revisit is re-estimated after growing this many rows; 0: every closure

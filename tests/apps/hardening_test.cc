@@ -332,12 +332,12 @@ TEST_F(HardeningTest, ValuesThatPassValidationButFailLaterAreNamedUpFront) {
                 "3e9 m row resampled");
   ExpectOneLine(Cli(Run("--set backend.revisit.lane_width_m=1e200" + out)), 2,
                 "key backend.revisit.lane_width_m: 1e+200 must be in [0, 100]", "lane width");
-  ExpectOneLine(Cli(Run("--set backend.odometry.lateral_std_m=1e200" + out)), 2,
-                "key backend.odometry.lateral_std_m: 1e+200 must be in", "lateral");
+  ExpectOneLine(Cli(Run("--set backend.revisit.cross_track_std_m=1e200" + out)), 2,
+                "key backend.revisit.cross_track_std_m: 1e+200 must be in", "cross-track");
   ExpectOneLine(Cli("simulate --scenario default --set vehicle.speed_mps=1e-9" + out), 2,
                 "key vehicle.speed_mps: got 1e-09", "speed");
   // The ends of the ranges work.
-  const Result edge = Cli(Run("--set backend.odometry.lateral_std_m=1e6 --set "
+  const Result edge = Cli(Run("--set backend.revisit.cross_track_std_m=1000 --set "
                               "backend.revisit.lane_width_m=100 --set "
                               "backend.compute_covariance=true" + out));
   EXPECT_EQ(edge.status, 0) << edge.err;

@@ -46,32 +46,17 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_NO_THROW(config.CheckAllKeysUsed());
   const backend::BackendOptions d;
   EXPECT_EQ(o.keyframe_spacing_rows, d.keyframe_spacing_rows);
-  EXPECT_NEAR(o.min_heading_increment_std_rad, d.min_heading_increment_std_rad, 1e-12);
   EXPECT_EQ(o.graph.loop_loss, d.graph.loop_loss);
   EXPECT_DOUBLE_EQ(o.graph.loop_loss_scale, d.graph.loop_loss_scale);
   EXPECT_EQ(o.graph.reject_outliers, d.graph.reject_outliers);
-  EXPECT_EQ(o.incremental_max_iterations, d.incremental_max_iterations);
   EXPECT_EQ(o.incremental_window_nodes, d.incremental_window_nodes);
-  EXPECT_EQ(o.incremental_full_solve_nodes, d.incremental_full_solve_nodes);
-  EXPECT_EQ(o.incremental_revisit_refresh_rows, d.incremental_revisit_refresh_rows);
-  EXPECT_DOUBLE_EQ(o.incremental_full_solve_growth, d.incremental_full_solve_growth);
   EXPECT_EQ(o.graph.max_iterations, d.graph.max_iterations);
   EXPECT_EQ(o.distance_std_ratio, d.distance_std_ratio);
   EXPECT_EQ(o.heading_increment_std_rad, d.heading_increment_std_rad);
-  EXPECT_EQ(o.revisit.max_lag_rows, d.revisit.max_lag_rows);
-  EXPECT_EQ(o.revisit.min_lag_rows, d.revisit.min_lag_rows);
-  EXPECT_DOUBLE_EQ(o.revisit.lag_fraction, d.revisit.lag_fraction);
-  EXPECT_EQ(o.revisit.sample_spacing_rows, d.revisit.sample_spacing_rows);
-  EXPECT_DOUBLE_EQ(o.revisit.lag_std_scale, d.revisit.lag_std_scale);
   EXPECT_DOUBLE_EQ(o.revisit.cross_track_std_m, d.revisit.cross_track_std_m);
   EXPECT_NEAR(o.revisit.heading_std_rad, d.revisit.heading_std_rad, 1e-12);
   EXPECT_NEAR(o.revisit.curvature_clamp_rad, d.revisit.curvature_clamp_rad, 1e-12);
-  EXPECT_NEAR(o.revisit.max_curvature_rms_rad, d.revisit.max_curvature_rms_rad, 1e-12);
-  EXPECT_DOUBLE_EQ(o.revisit.fallback_along_std_m, d.revisit.fallback_along_std_m);
-  EXPECT_DOUBLE_EQ(o.revisit.fallback_along_fraction, d.revisit.fallback_along_fraction);
-  EXPECT_DOUBLE_EQ(o.revisit.along_drift_fraction, d.revisit.along_drift_fraction);
   EXPECT_EQ(o.revisit.chain_gap_rows, d.revisit.chain_gap_rows);
-  EXPECT_EQ(o.revisit.verify_lanes, d.revisit.verify_lanes);
 }
 
 TEST(BackendOptionsTest, OdometryOverrides) {
@@ -80,17 +65,9 @@ TEST(BackendOptionsTest, OdometryOverrides) {
   const backend::BackendOptions o = ReadBackendOptions(config);
   EXPECT_DOUBLE_EQ(o.distance_std_ratio, 0.01);
   EXPECT_NEAR(o.heading_increment_std_rad, common::DegToRad(0.1), 1e-15);
-  common::Config unchecked =
-      common::Config::FromString("backend: {revisit: {verify_lanes: false}}", "test");
-  EXPECT_FALSE(ReadBackendOptions(unchecked).revisit.verify_lanes);
-  for (const char* bad : {"backend: {revisit: {verify_lanes: 2}}",
-                          "backend: {odometry: {distance_std_ratio: -1}}",
+  for (const char* bad : {"backend: {odometry: {distance_std_ratio: -1}}",
                           "backend: {odometry: {heading_increment_std_deg: fast}}",
-                          "backend: {revisit: {max_lag_rows: 0}}",
-                          "backend: {revisit: {lag_fraction: 2}}",
-                          "backend: {revisit: {fallback_along_fraction: -0.01}}",
-                          "backend: {revisit: {along_drift_fraction: 0.5}}",
-                          "backend: {revisit: {chain_gap_rows: -1}}",
+                          "backend: {revisit: {lane_change_probability: 1}}",
                           "backend: {revisit: {cross_track_std_m: 0}}",
                           "backend: {revisit: {min_roll_correlation: 1.5}}"}) {
     common::Config c = common::Config::FromString(bad, "test");
@@ -114,20 +91,15 @@ TEST(BackendOptionsTest, BadValuesNameTheKey) {
   const std::pair<const char*, const char*> cases[] = {
       {"backend.robust.loss=tukey", "backend.robust.loss"},
       {"backend.robust.scale=0", "backend.robust.scale"},
-      {"backend.robust.gnc_quantile=0", "backend.robust.gnc_quantile"},
+      {"backend.robust.rejection_chi2=0", "backend.robust.rejection_chi2"},
       {"backend.keyframe_spacing_rows=0", "backend.keyframe_spacing_rows"},
-      {"backend.odometry.min_distance_std_m=0", "backend.odometry.min_distance_std_m"},
-      {"backend.odometry.min_heading_increment_std_deg=-1",
-       "backend.odometry.min_heading_increment_std_deg"},
+      {"backend.revisit.heading_std_deg=-1", "backend.revisit.heading_std_deg"},
       {"backend.odometry.heading_drift_std_deg_per_100m=nan",
        "backend.odometry.heading_drift_std_deg_per_100m"},
       {"backend.odometry.distance_scale_std=0.9", "backend.odometry.distance_scale_std"},
       {"backend.solver.max_iterations=0", "backend.solver.max_iterations"},
-      {"backend.solver.incremental_max_iterations=0", "backend.solver.incremental_max_iterations"},
       {"backend.incremental.window_nodes=-1", "backend.incremental.window_nodes"},
-      {"backend.incremental.full_solve_nodes=0", "backend.incremental.full_solve_nodes"},
-      {"backend.incremental.full_solve_growth=0", "backend.incremental.full_solve_growth"},
-      {"backend.incremental.revisit_refresh_rows=-1", "backend.incremental.revisit_refresh_rows"},
+      {"backend.solver.num_threads=0", "backend.solver.num_threads"},
       {"backend.enabled=maybe", "backend.enabled"},
       {"backend.keyframe_spacing_rows=ten", "backend.keyframe_spacing_rows"},
   };

@@ -93,7 +93,7 @@ class LaneHypothesesTest(support.ProgramTest):
                             f"a revisit taken {lane} m aside, solved {solved:.2f} m from its pass")
 
     def test_the_solved_graph_follows_every_lane_it_chose(self):
-        # The max-mixture's choice is made again at the solution (backend.revisit.verify_lanes):
+        # The max-mixture's choice is made again at the solution (backend/lane_stage.h):
         # a revisit stays a lane aside only where the graph solved with that lane lies nearer
         # the lane than the revisit's own.
         sim = self.simulate("circuit", 1)
@@ -107,16 +107,11 @@ class LaneHypothesesTest(support.ProgramTest):
     def test_a_lane_the_real_laps_do_not_follow_is_taken_back(self):
         # Real Seq. 1, seed 9: one shot of the max-mixture takes an 8-constraint revisit (rows
         # 4168-4432 over lap 1) 3.5 m aside, and the solved graph leaves it 0.4-0.9 m from the
-        # pass it matched; the check at the solution takes it back.
-        runs = {}
-        for verify in ("false", "true"):
-            out = os.path.join(self.dir, f"seq1_verify_{verify}")
-            self.wheelslam("run", "--config", SEQ1_CONFIG, "--seed", "9", "--output", out,
-                           "--set", f"backend.revisit.verify_lanes={verify}")
-            runs[verify] = solved_lane_offsets(out)
-        self.assertTrue(any(abs(solved - lane) >= abs(solved) for lane, solved in runs["false"]),
-                        runs["false"])
-        self.assert_solved_in_their_lanes(os.path.join(self.dir, "seq1_verify_true"))
+        # pass it matched (measured without the check at the solution, which takes it back:
+        # docs/experiments/backend-lane-hypotheses.md).
+        out = os.path.join(self.dir, "seq1_verified")
+        self.wheelslam("run", "--config", SEQ1_CONFIG, "--seed", "9", "--output", out)
+        self.assert_solved_in_their_lanes(out)
 
     def test_no_lane_is_invented_on_a_single_lane_route(self):
         sim = self.simulate("robot", 1)
