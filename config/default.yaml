@@ -50,7 +50,6 @@ backend:
     heading_drift_std_deg_per_100m: 0.15 # constant heading-rate bias state, prior std [deg/100 m]; 0: off
     distance_scale_std: 0.005            # distance scale error state, prior std [-], [0, 0.5]; 0: off
   revisit:
-    curvature_clamp_deg: 3.0    # clamp of the compared curvature [deg/row]
     cross_track_std_m: 0.4      # cross-track std between two passes [m]
     heading_std_deg: 0.3        # heading std between two passes [deg]
     chain_gap_rows: 0           # final solve: revisits of the same two passes at most this far apart share one offset estimate [rows]; 0: off

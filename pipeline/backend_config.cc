@@ -56,8 +56,6 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
       FrontendOrNumber(config, "backend.odometry.heading_increment_std_deg", common::DegToRad(1.0));
 
   backend::RevisitModelOptions& r = o.revisit;
-  r.curvature_clamp_rad = common::DegToRad(config.GetDouble(
-      "backend.revisit.curvature_clamp_deg", common::RadToDeg(r.curvature_clamp_rad)));
   r.cross_track_std_m = config.GetDouble("backend.revisit.cross_track_std_m", r.cross_track_std_m);
   r.heading_std_rad = common::DegToRad(config.GetDouble(
       "backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad)));

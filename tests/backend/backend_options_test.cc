@@ -55,7 +55,6 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_EQ(o.heading_increment_std_rad, d.heading_increment_std_rad);
   EXPECT_DOUBLE_EQ(o.revisit.cross_track_std_m, d.revisit.cross_track_std_m);
   EXPECT_NEAR(o.revisit.heading_std_rad, d.revisit.heading_std_rad, 1e-12);
-  EXPECT_NEAR(o.revisit.curvature_clamp_rad, d.revisit.curvature_clamp_rad, 1e-12);
   EXPECT_EQ(o.revisit.chain_gap_rows, d.revisit.chain_gap_rows);
 }
 
