@@ -57,8 +57,6 @@ class Config {
   const YAML::Node& Effective() const { return effective_; }
   std::string EffectiveYaml() const;
   const std::string& source() const { return source_; }
-  /// Folder of the config file ("" for a config not read from a file).
-  const std::string& base_dir() const { return base_dir_; }
 
   /// "SOURCE: key K: MESSAGE" as a ConfigError.
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const;
@@ -68,7 +66,7 @@ class Config {
   YAML::Node Scalar(const std::string& key, const char* expected);
 
   std::string source_;
-  std::string base_dir_;
+  std::string base_dir_;  ///< the config file's folder: GetPath reads relative paths from it
   YAML::Node root_;
   YAML::Node effective_;
   std::set<std::string> used_;
