@@ -1,3 +1,4 @@
+// The Smoother's output files and solve statistics (smoother_io.h).
 #include "backend/smoother_io.h"
 
 #include <algorithm>
@@ -6,17 +7,42 @@
 
 namespace wheelslam::backend {
 
+namespace {
+
+constexpr char kClosureColumns[] = "row,time,matched_row,matched_time,correlation,n_above";
+constexpr char kBackendColumns[] =
+    ",revisit,matched_position,offset_std_m,located,status,weight,rejected";
+
+// A loops.csv line: the closure's columns, then the back-end's word on it (`report`; nullptr when
+// the back-end did not run). The correlation has 12 decimals alone and 12 significant digits
+// beside the back-end's columns: the two writers this one replaced printed it so, and the files
+// stay as they were.
+void WriteLoopsLine(std::ostream& out, const common::LoopClosure& c, const ClosureReport* report,
+                    const std::vector<common::DrRow>& rows) {
+  out << common::Format(report != nullptr ? "%d,%.6f,%d,%.6f,%.12g,%d" : "%d,%.6f,%d,%.6f,%.12f,%d",
+                        c.row, rows[c.row].time, c.matched_row, rows[c.matched_row].time,
+                        c.correlation, c.n_above);
+  if (report != nullptr) {
+    const ClosureReport& r = *report;
+    out << common::Format(",%d,%.4f,%.4g,%d,%s,%.6g,%d", r.revisit, r.matched_position,
+                          r.offset_std_m, r.located ? 1 : 0, r.status.c_str(), r.weight,
+                          r.rejected ? 1 : 0);
+  }
+  out << '\n';
+}
+
+}  // namespace
+
 void WriteLoopsCsv(std::ostream& out, const std::vector<ClosureReport>& closures,
                    const std::vector<common::DrRow>& rows) {
-  out << "row,time,matched_row,matched_time,correlation,n_above,revisit,matched_position,"
-         "offset_std_m,located,status,weight,rejected\n";
-  for (const ClosureReport& r : closures) {
-    const common::LoopClosure& c = r.closure;
-    out << common::Format("%d,%.6f,%d,%.6f,%.12g,%d,%d,%.4f,%.4g,%d,%s,%.6g,%d\n", c.row,
-                          rows[c.row].time, c.matched_row, rows[c.matched_row].time, c.correlation,
-                          c.n_above, r.revisit, r.matched_position, r.offset_std_m,
-                          r.located ? 1 : 0, r.status.c_str(), r.weight, r.rejected ? 1 : 0);
-  }
+  out << kClosureColumns << kBackendColumns << '\n';
+  for (const ClosureReport& r : closures) WriteLoopsLine(out, r.closure, &r, rows);
+}
+
+void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& closures,
+                   const std::vector<common::DrRow>& rows) {
+  out << kClosureColumns << '\n';
+  for (const common::LoopClosure& c : closures) WriteLoopsLine(out, c, nullptr, rows);
 }
 
 void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,

@@ -1,6 +1,6 @@
 // Output helpers for the Smoother's reports (the apps own the files; the columns live here):
-// loops.csv (interfaces.md: the closure columns, then the back-end's) and solve statistics for
-// summary.json.
+// loops.csv (interfaces.md: the closure columns, then the back-end's), loop_constraints.csv and
+// the solve statistics of summary.json.
 #pragma once
 
 #include <ostream>
@@ -11,11 +11,15 @@
 
 namespace wheelslam::backend {
 
-/// loops.csv: one line per closure of the final lineage: row,time,matched_row,matched_time,
-/// correlation,n_above (interfaces.md: the closure as accepted), then its revisit,
-/// matched_position (the old pass's fractional row it matches), offset_std_m, located (0/1),
-/// status (used | downweighted | rejected | inconsistent | unused), weight, rejected (0/1).
+/// loops.csv: a header and one line per closure of the final lineage: row,time,matched_row,
+/// matched_time,correlation,n_above (interfaces.md: the closure as accepted), then, when the
+/// back-end ran (the overload of its reports), its revisit, matched_position (the old pass's
+/// fractional row it matches), offset_std_m, located (0/1), status (used | downweighted |
+/// rejected | inconsistent | unused), weight, rejected (0/1).
 void WriteLoopsCsv(std::ostream& out, const std::vector<ClosureReport>& closures,
+                   const std::vector<common::DrRow>& rows);
+/// loops.csv without the back-end: the closure columns alone.
+void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& closures,
                    const std::vector<common::DrRow>& rows);
 
 /// loop_constraints.csv: one line per loop constraint of the final graph: revisit, from_row,

@@ -39,15 +39,6 @@ void WriteTrajectoriesCsv(
   }
 }
 
-void WriteClosuresCsv(std::ostream& csv, const std::vector<common::LoopClosure>& closures,
-                      const std::vector<common::DrRow>& rows) {
-  csv << "row,time,matched_row,matched_time,correlation,n_above\n";
-  for (const common::LoopClosure& c : closures) {
-    csv << c.row << Format(",%.6f,", rows[c.row].time) << c.matched_row
-        << Format(",%.6f,%.12f,", rows[c.matched_row].time, c.correlation) << c.n_above << '\n';
-  }
-}
-
 std::string CovarianceCsv(const std::vector<double>& times,
                           const std::vector<Eigen::Matrix3d>& covariances) {
   std::string csv = "row,time,cov_nn,cov_ne,cov_nh,cov_ee,cov_eh,cov_hh\n";
@@ -125,7 +116,7 @@ void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrR
     backend::WriteLoopsCsv(out->Open("loops.csv"), result.closure_reports, rows);
     backend::WriteLoopConstraintsCsv(out->Open("loop_constraints.csv"), result.loops, rows);
   } else {
-    WriteClosuresCsv(out->Open("loops.csv"), result.closures, rows);
+    backend::WriteLoopsCsv(out->Open("loops.csv"), result.closures, rows);
   }
   if (result.has_smoothed && !result.covariances.empty()) {
     out->Write("covariance_smoothed.csv", CovarianceCsv(result.filter.times, result.covariances));

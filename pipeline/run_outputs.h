@@ -23,10 +23,6 @@ void WriteTrajectoriesCsv(
     std::ostream& out,
     const std::vector<std::pair<std::string, const common::Trajectory*>>& columns);
 
-/// loops.csv without the back-end: the best lineage's closures as accepted.
-void WriteClosuresCsv(std::ostream& csv, const std::vector<common::LoopClosure>& closures,
-                      const std::vector<common::DrRow>& rows);
-
 /// covariance_smoothed.csv: the upper triangle of each row's (north, east, heading) covariance.
 std::string CovarianceCsv(const std::vector<double>& times,
                           const std::vector<Eigen::Matrix3d>& covariances);
