@@ -2,7 +2,7 @@
 # apps/command.h); the <module>_options.cc files map YAML keys to each module's options (the
 # run's own keys, input.*, frontend.* and backend.*, are pipeline/'s).
 set(WHEELSLAM_APP_SOURCES main.cc build_info.cc ${PROJECT_BINARY_DIR}/generated/build_info.cc)
-foreach(source run_command.cc simulate_command.cc simulation_options.cc
+foreach(source run_command.cc run_summary.cc simulate_command.cc simulation_options.cc
                imu_synthesis_options.cc
                posegraph_command.cc ins_command.cc ins_options.cc
                convert_command.cc)

@@ -43,12 +43,13 @@ struct PosegraphArgs {
   bool quiet = false;
 };
 
-int RunPosegraph(const PosegraphArgs& args) {
+// The solver's options from the command line; the options' own checks name backend.* keys, so
+// the typed options are checked here first.
+backend::PoseGraphOptions PosegraphOptions(const PosegraphArgs& args) {
   backend::PoseGraphOptions options;
   if (!backend::ParseLossKind(args.loss, &options.loop_loss)) {
     throw common::ConfigError("--loss " + args.loss + ": expected none, huber, cauchy or dcs");
   }
-  // The options' own checks name backend.* keys; here the user typed options.
   const auto check = [](bool ok, const char* option, double value, const char* rule) {
     if (!ok) {
       throw common::ConfigError(std::string(option) + " " + common::Format("%g", value) + ": " +
@@ -68,109 +69,156 @@ int RunPosegraph(const PosegraphArgs& args) {
   options.rejection_chi2 = args.rejection_chi2;
   options.max_iterations = args.max_iterations;
   options.Validate();
+  return options;
+}
 
+// The graph to solve (with --add-false-loops' random loops) and the true poses if given.
+struct PosegraphInput {
+  backend::G2oGraph graph;
+  std::vector<common::Pose2> truth;
+  int false_loops_added = 0;
+};
+
+PosegraphInput ReadPosegraphInput(const PosegraphArgs& args) {
+  PosegraphInput in;
+  in.graph = backend::ReadG2oFile(args.input);
+  if (!args.ground_truth.empty()) {
+    in.truth = backend::ReadGroundTruthPoses(args.ground_truth, in.graph);
+  }
+  // About 1 KiB per edge and 0.5 KiB per node with the solver's blocks (a lower estimate).
+  const double edges = static_cast<double>(in.graph.edges.size()) + args.false_loops;
+  common::CheckMemory(1024.0 * edges + 512.0 * static_cast<double>(in.graph.ids.size()),
+                      "--add-false-loops",
+                      common::Format("a graph of %zu nodes and %.0f edges", in.graph.ids.size(),
+                                     edges));
+  in.false_loops_added = backend::AddRandomFalseLoops(&in.graph, args.false_loops, args.seed);
+  return in;
+}
+
+// The solution against the true poses, as solved and after an SE(2) alignment.
+struct TruthErrors {
+  backend::TrajectoryError raw, aligned;
+};
+
+TruthErrors CompareToTruth(const std::vector<common::Pose2>& solution,
+                           const std::vector<common::Pose2>& truth) {
+  TruthErrors e;
+  if (truth.empty()) return e;
+  e.raw = backend::CompareTrajectories(solution, truth);
+  e.aligned = backend::CompareTrajectories(solution, truth, backend::AlignSE2(solution, truth));
+  return e;
+}
+
+// --summary's JSON: the graph, the options, the solve, every loop's chi2, weight and status, and
+// the ground-truth errors when known.
+nlohmann::json PosegraphSummary(const PosegraphArgs& args, const backend::PoseGraphOptions& options,
+                                const PosegraphInput& in, const backend::G2oSolution& solved,
+                                const TruthErrors& errors) {
+  const backend::G2oGraph& graph = in.graph;
+  nlohmann::json loops = nlohmann::json::array();
+  int used = 0, downweighted = 0, rejected = 0;
+  for (size_t k = 0; k < graph.edges.size(); ++k) {
+    const common::RelativePoseConstraint& e = graph.edges[k];
+    if (!e.is_loop) continue;
+    const backend::ConstraintResult& r = solved.results[k];
+    const std::string status = backend::LoopStatus(r);
+    (status == "used" ? used : status == "rejected" ? rejected : downweighted) += 1;
+    loops.push_back({{"from", graph.ids[e.from]}, {"to", graph.ids[e.to]}, {"chi2", r.chi2},
+                     {"weight", r.weight}, {"status", status}});
+  }
+  const backend::PoseGraphSummary& summary = solved.summary;
+  nlohmann::json j;
+  j["version"] = Version();
+  j["provenance"] = Provenance(args.input);
+  j["input"] = args.input;
+  j["output"] = args.output;
+  j["graph"] = {{"nodes", graph.ids.size()},
+                {"edges", graph.edges.size()},
+                {"loops", graph.num_loops()},
+                {"false_loops_added", in.false_loops_added}};
+  j["options"] = {{"loss", backend::LossKindName(options.loop_loss)},
+                  {"scale", options.loop_loss_scale},
+                  {"graduated", options.graduated},
+                  {"gnc_quantile", options.gnc_quantile},
+                  {"reject_outliers", options.reject_outliers},
+                  {"rejection_chi2", options.rejection_chi2},
+                  {"max_iterations", options.max_iterations}};
+  j["solve"] = {{"iterations", summary.iterations},
+                {"stages", summary.stages},
+                {"rounds", summary.rounds},
+                {"seconds", summary.seconds},
+                {"initial_cost", summary.initial_cost},
+                {"final_cost", summary.final_cost},
+                {"converged", summary.converged},
+                {"message", summary.message}};
+  j["loop_counts"] = {{"used", used}, {"downweighted", downweighted}, {"rejected", rejected}};
+  j["loops"] = loops;
+  if (!in.truth.empty()) {
+    j["ground_truth"] = {{"position_rmse_m", errors.raw.position_rmse},
+                         {"position_rmse_aligned_m", errors.aligned.position_rmse},
+                         {"heading_rmse_deg", common::RadToDeg(errors.raw.heading_rmse)},
+                         {"heading_rmse_aligned_deg", common::RadToDeg(errors.aligned.heading_rmse)}};
+  }
+  return j;
+}
+
+// The outcome on stdout.
+void ReportPosegraph(const PosegraphArgs& args, const backend::PoseGraphOptions& options,
+                     const PosegraphInput& in, const backend::PoseGraphSummary& summary,
+                     const TruthErrors& errors) {
+  const backend::G2oGraph& graph = in.graph;
+  std::cout << common::Format(
+      "posegraph: %s: %zu nodes, %zu edges (%d loops%s), loss %s\n", args.input.c_str(),
+      graph.ids.size(), graph.edges.size(), graph.num_loops(),
+      in.false_loops_added > 0
+          ? common::Format(", %d of them random false loops", in.false_loops_added).c_str()
+          : "",
+      backend::LossKindName(options.loop_loss).c_str());
+  std::cout << common::Format(
+      "solved: %d iterations (%d graduated stage(s), %d round(s)), %.3f s, cost %.6g -> %.6g, "
+      "%s; %d loops "
+      "rejected\n",
+      summary.iterations, summary.stages - 1, summary.rounds, summary.seconds,
+      summary.initial_cost, summary.final_cost, summary.converged ? "converged" : "NOT converged",
+      summary.num_rejected);
+  if (!summary.converged) std::cout << "warning: " << summary.message << "\n";
+  if (!in.truth.empty()) {
+    std::cout << common::Format(
+        "ground truth: position RMSE %.3f m (after SE(2) alignment %.3f m), heading RMSE "
+        "%.3f deg (aligned %.3f deg)\n",
+        errors.raw.position_rmse, errors.aligned.position_rmse,
+        common::RadToDeg(errors.raw.heading_rmse), common::RadToDeg(errors.aligned.heading_rmse));
+  }
+  std::cout << "wrote " << args.output << "\n";
+}
+
+int RunPosegraph(const PosegraphArgs& args) {
+  // 1. The options, the inputs and the outputs, checked before any work (the outputs are
+  //    renamed in place at the end).
+  const backend::PoseGraphOptions options = PosegraphOptions(args);
   common::CheckInputPath(args.input, "--input");
   if (!args.ground_truth.empty()) common::CheckInputPath(args.ground_truth, "--ground-truth");
-  common::OutputFile output(args.output);  // checked before any work, renamed in place at the end
+  common::OutputFile output(args.output);
   std::unique_ptr<common::OutputFile> summary_file;
   if (!args.summary_json.empty()) {
     summary_file = std::make_unique<common::OutputFile>(args.summary_json, "--summary");
   }
-  backend::G2oGraph graph = backend::ReadG2oFile(args.input);
-  std::vector<common::Pose2> truth;
-  if (!args.ground_truth.empty()) truth = backend::ReadGroundTruthPoses(args.ground_truth, graph);
-  // About 1 KiB per edge and 0.5 KiB per node with the solver's blocks (a lower estimate).
-  common::CheckMemory(1024.0 * (static_cast<double>(graph.edges.size()) + args.false_loops) +
-                          512.0 * static_cast<double>(graph.ids.size()),
-                      "--add-false-loops",
-                      common::Format("a graph of %zu nodes and %.0f edges", graph.ids.size(),
-                                     static_cast<double>(graph.edges.size()) + args.false_loops));
-  const int added = backend::AddRandomFalseLoops(&graph, args.false_loops, args.seed);
-
-  const backend::G2oSolution solved =
-      backend::LoadSolverModule().solve_g2o(graph, options);  // Ceres lives in the module
-  const backend::PoseGraphSummary& summary = solved.summary;
-  const std::vector<common::Pose2>& solution = solved.poses;
-
-  backend::WriteG2o(output.stream(), graph, solution, &solved.results);
-  backend::TrajectoryError raw, aligned;
-  if (!truth.empty()) {
-    raw = backend::CompareTrajectories(solution, truth);
-    aligned = backend::CompareTrajectories(solution, truth, backend::AlignSE2(solution, truth));
-  }
+  // 2. The graph.
+  const PosegraphInput in = ReadPosegraphInput(args);
+  // 3. The solve (Ceres lives in the solver module).
+  const backend::G2oSolution solved = backend::LoadSolverModule().solve_g2o(in.graph, options);
+  // 4. The solution, its errors against the truth and the summary.
+  backend::WriteG2o(output.stream(), in.graph, solved.poses, &solved.results);
+  const TruthErrors errors = CompareToTruth(solved.poses, in.truth);
   if (summary_file) {
-    nlohmann::json loops = nlohmann::json::array();
-    int used = 0, downweighted = 0, rejected = 0;
-    for (size_t k = 0; k < graph.edges.size(); ++k) {
-      const common::RelativePoseConstraint& e = graph.edges[k];
-      if (!e.is_loop) continue;
-      const backend::ConstraintResult& r = solved.results[k];
-      const std::string status = backend::LoopStatus(r);
-      (status == "used" ? used : status == "rejected" ? rejected : downweighted) += 1;
-      loops.push_back({{"from", graph.ids[e.from]}, {"to", graph.ids[e.to]}, {"chi2", r.chi2},
-                       {"weight", r.weight}, {"status", status}});
-    }
-    nlohmann::json j;
-    j["version"] = Version();
-    j["provenance"] = Provenance(args.input);
-    j["input"] = args.input;
-    j["output"] = args.output;
-    j["graph"] = {{"nodes", graph.ids.size()},
-                  {"edges", graph.edges.size()},
-                  {"loops", graph.num_loops()},
-                  {"false_loops_added", added}};
-    j["options"] = {{"loss", backend::LossKindName(options.loop_loss)},
-                    {"scale", options.loop_loss_scale},
-                    {"graduated", options.graduated},
-                    {"gnc_quantile", options.gnc_quantile},
-                    {"reject_outliers", options.reject_outliers},
-                    {"rejection_chi2", options.rejection_chi2},
-                    {"max_iterations", options.max_iterations}};
-    j["solve"] = {{"iterations", summary.iterations},
-                  {"stages", summary.stages},
-                  {"rounds", summary.rounds},
-                  {"seconds", summary.seconds},
-                  {"initial_cost", summary.initial_cost},
-                  {"final_cost", summary.final_cost},
-                  {"converged", summary.converged},
-                  {"message", summary.message}};
-    j["loop_counts"] = {{"used", used}, {"downweighted", downweighted}, {"rejected", rejected}};
-    j["loops"] = loops;
-    if (!truth.empty()) {
-      j["ground_truth"] = {{"position_rmse_m", raw.position_rmse},
-                           {"position_rmse_aligned_m", aligned.position_rmse},
-                           {"heading_rmse_deg", common::RadToDeg(raw.heading_rmse)},
-                           {"heading_rmse_aligned_deg", common::RadToDeg(aligned.heading_rmse)}};
-    }
-    summary_file->stream() << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
+    summary_file->stream() << PosegraphSummary(args, options, in, solved, errors)
+                                  .dump(2, ' ', false, nlohmann::json::error_handler_t::replace)
                            << "\n";
     summary_file->Commit();
   }
   output.Commit();
-
-  if (!args.quiet) {
-    std::cout << common::Format(
-        "posegraph: %s: %zu nodes, %zu edges (%d loops%s), loss %s\n", args.input.c_str(),
-        graph.ids.size(), graph.edges.size(), graph.num_loops(),
-        added > 0 ? common::Format(", %d of them random false loops", added).c_str() : "",
-        backend::LossKindName(options.loop_loss).c_str());
-    std::cout << common::Format(
-        "solved: %d iterations (%d graduated stage(s), %d round(s)), %.3f s, cost %.6g -> %.6g, "
-        "%s; %d loops "
-        "rejected\n",
-        summary.iterations, summary.stages - 1, summary.rounds, summary.seconds,
-        summary.initial_cost, summary.final_cost, summary.converged ? "converged" : "NOT converged",
-        summary.num_rejected);
-    if (!summary.converged) std::cout << "warning: " << summary.message << "\n";
-    if (!truth.empty()) {
-      std::cout << common::Format(
-          "ground truth: position RMSE %.3f m (after SE(2) alignment %.3f m), heading RMSE "
-          "%.3f deg (aligned %.3f deg)\n",
-          raw.position_rmse, aligned.position_rmse, common::RadToDeg(raw.heading_rmse),
-          common::RadToDeg(aligned.heading_rmse));
-    }
-    std::cout << "wrote " << args.output << "\n";
-  }
+  // 5. The report.
+  if (!args.quiet) ReportPosegraph(args, options, in, solved.summary, errors);
   return 0;
 }
 

@@ -1,29 +1,25 @@
 // `wheelslam run`: the pipeline (pipeline/pipeline.h: the front-end and, when enabled, the
 // pose-graph back-end) on a DR file, or on raw wheel-IMU data through Wheel-INS first (--imu),
 // writing the output folder of interfaces.md. Owns the arguments, the config, the output folder,
-// summary.json and the console: progress on stderr.
+// summary.json (run_summary.h) and the console: progress on stderr.
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
-#include "apps/build_info.h"
 #include "apps/command.h"
 #include "apps/ins_options.h"
-#include "backend/smoother_io.h"
-#include "common/angles.h"
+#include "apps/run_summary.h"
 #include "common/config.h"
 #include "common/dr_io.h"
 #include "common/error.h"
@@ -103,99 +99,31 @@ class Progress {
   Clock::time_point last_{};
 };
 
-nlohmann::json YamlToJson(const YAML::Node& node) {
-  if (node.IsMap()) {
-    nlohmann::json j = nlohmann::json::object();
-    for (const auto& kv : node) j[kv.first.as<std::string>()] = YamlToJson(kv.second);
-    return j;
-  }
-  if (node.IsSequence()) {
-    nlohmann::json j = nlohmann::json::array();
-    for (const auto& v : node) j.push_back(YamlToJson(v));
-    return j;
-  }
-  if (!node.IsScalar()) return nullptr;
-  const std::string s = node.Scalar();
-  if (s == "true") return true;
-  if (s == "false") return false;
-  char* end = nullptr;
-  const long long i = std::strtoll(s.c_str(), &end, 10);
-  if (!s.empty() && *end == '\0') return i;
-  const double d = std::strtod(s.c_str(), &end);
-  if (!s.empty() && *end == '\0') return d;
-  return s;
-}
+// The run's settings: the config (the file, then --set in order, then the shorthands), the
+// pipeline's options and, with --imu, Wheel-INS's; every key used, every input file present.
+struct RunSetup {
+  common::Config config;
+  pipeline::PipelineOptions options;
+  std::optional<ins::InsOptions> ins;  ///< with --imu
+};
 
-// The back-end's counts, totals and per-solve arrays in summary.json.
-void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* summary,
-                       nlohmann::json* warnings) {
-  const backend::SolveStatistics solve = backend::SummarizeSolves(result.solves);
-  (*summary)["counts"]["loop_constraints"] = solve.num_loops;
-  (*summary)["counts"]["loop_constraints_rejected"] = solve.num_rejected;
-  (*summary)["counts"]["optimizations"] = solve.solves;
-  nlohmann::json rows = nlohmann::json::array(), iterations = nlohmann::json::array(),
-                 seconds = nlohmann::json::array();
-  for (const backend::SolveReport& r : result.solves) {
-    rows.push_back(r.row);
-    iterations.push_back(r.iterations);
-    seconds.push_back(r.seconds);
-  }
-  (*summary)["backend"] = {{"solves", solve.solves},
-                           {"iterations", solve.iterations},
-                           {"max_iterations_per_solve", solve.max_iterations},
-                           {"not_converged", solve.not_converged},
-                           {"seconds", solve.seconds},
-                           {"max_solve_seconds", solve.max_seconds},
-                           {"final_solve_seconds", solve.final_seconds},
-                           {"final_iterations", solve.final_iterations},
-                           {"num_nodes", solve.num_nodes},
-                           {"solve_rows", rows},
-                           {"solve_iterations", iterations},
-                           {"solve_seconds", seconds}};
-  // The odometry's bias states (backend.odometry.heading_bias_* etc.; 0 where off).
-  const backend::FinalGraph& graph = result.graph;
-  double bias_rms = 0.0;
-  // The Gauss-Markov part about the constant bias.
-  for (double b : graph.heading_bias_rad_per_m) {
-    bias_rms += (b - graph.heading_drift_rad_per_m) * (b - graph.heading_drift_rad_per_m);
-  }
-  if (!graph.heading_bias_rad_per_m.empty()) {
-    bias_rms = std::sqrt(bias_rms / static_cast<double>(graph.heading_bias_rad_per_m.size()));
-  }
-  (*summary)["backend"]["heading_drift_deg_per_100m"] =
-      common::RadToDeg(graph.heading_drift_rad_per_m) * 100.0;
-  (*summary)["backend"]["heading_bias_rms_deg_per_100m"] = common::RadToDeg(bias_rms) * 100.0;
-  (*summary)["backend"]["distance_scale_error"] = graph.distance_scale_error;
-  if (graph.batch_check_max_m >= 0.0) {
-    (*summary)["backend"]["batch_check_max_m"] = graph.batch_check_max_m;
-    (*summary)["backend"]["batch_check_row"] = graph.batch_check_row;
-    (*summary)["backend"]["batch_check_output_cost"] = graph.batch_check_output_cost;
-    (*summary)["backend"]["batch_check_cost"] = graph.batch_check_cost;
-  }
-  if (solve.not_converged > 0) {
-    warnings->push_back(std::to_string(solve.not_converged) +
-                        " back-end solves stopped at their iteration cap");
-  }
-}
-
-int Run(const RunArguments& args) {
-  const auto t_start = Clock::now();
-  // Config: file, then --set in order, then the shorthands; unknown keys are errors.
+RunSetup LoadRunSetup(const RunArguments& args) {
   common::CheckInputPath(args.config_path, "--config");
   if (args.input_path) common::CheckInputPath(*args.input_path, "--input");
-  common::Config config = common::Config::FromFile(args.config_path);
+  RunSetup setup{common::Config::FromFile(args.config_path), {}, {}};
+  common::Config& config = setup.config;
   for (const std::string& assignment : args.overrides) config.Override(assignment);
   if (args.particles) config.Override("frontend.particles=" + std::to_string(*args.particles));
   if (args.seed) config.Override("frontend.seed=" + std::to_string(*args.seed));
   if (args.columns) config.Override("input.columns=" + *args.columns);
-  pipeline::PipelineOptions options = pipeline::ReadPipelineOptions(config);
-  std::optional<ins::InsOptions> ins_options;
+  pipeline::PipelineOptions& options = setup.options;
+  options = pipeline::ReadPipelineOptions(config);
   if (!args.imu_path.empty()) {
     if (args.ins_config_path.empty()) {
-      ins_options = ReadInsOptions(&config);
+      setup.ins = ReadInsOptions(&config);
     } else {
       common::Config ins_config = common::Config::FromFile(args.ins_config_path);
-      ins_options = ReadInsOptions(&ins_config);
+      setup.ins = ReadInsOptions(&ins_config);
       ins_config.CheckAllKeysUsed();
     }
   }
@@ -204,10 +132,10 @@ int Run(const RunArguments& args) {
     options.input.path = std::filesystem::absolute(*args.input_path).lexically_normal().string();
     config.RecordEffective("input.path", YAML::Node(options.input.path));
   }
-  if (options.input.path.empty() && !ins_options) {
+  if (options.input.path.empty() && !setup.ins) {
     throw common::ConfigError(config.source() + ": key input.path: no DR file (set it or use --input)");
   }
-  if (ins_options) {
+  if (setup.ins) {
     common::CheckInputPath(args.imu_path, "--imu");
   } else {
     common::CheckInputPath(options.input.path, "input.path");
@@ -216,141 +144,144 @@ int Run(const RunArguments& args) {
     common::CheckInputPath(options.replay_normals, "frontend.random.replay_normals");
     common::CheckInputPath(options.replay_uniforms, "frontend.random.replay_uniforms");
   }
-  // The output folder is checked (and its hidden sibling created) before any work; it replaces
-  // the previous folder as a whole at the end, or nothing changes.
+  return setup;
+}
+
+// --export-graph's file, checked before any work (nullptr without the option).
+std::unique_ptr<common::OutputFile> OpenGraphFile(const RunArguments& args,
+                                                  const RunSetup& setup) {
+  if (args.export_graph.empty()) return nullptr;
+  if (!setup.options.backend.enabled) {
+    throw common::ConfigError("--export-graph: the back-end is disabled (backend.enabled: false)");
+  }
+  return std::make_unique<common::OutputFile>(args.export_graph, "--export-graph");
+}
+
+// The memory a binary DR file's rows need, known from its size before reading it.
+void CheckMemoryBeforeReading(const RunSetup& setup) {
+  const std::string& path = setup.options.input.path;
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  if (!setup.ins && !ec && !common::IsTextDrFile(path)) {
+    pipeline::CheckRunMemory(setup.options, static_cast<double>(bytes / 32), setup.config.source());
+  }
+}
+
+// The DR rows the pipeline runs on: the DR file's, or Wheel-INS's from the raw IMU (--imu).
+struct RunInput {
+  common::DrSequence dr;
+  std::optional<ins::InsResult> ins;  ///< what Wheel-INS made of the raw IMU
+  std::string path;                   ///< the file read
+  double seconds = 0.0;
+};
+
+RunInput ReadRunInput(const RunArguments& args, const RunSetup& setup) {
+  const auto t_read = Clock::now();
+  RunInput input;
+  if (setup.ins) {  // Wheel-INS first: raw IMU -> navigation -> DR rows
+    const ins::ImuData imu = ins::ReadImuFile(args.imu_path, setup.ins->file);
+    input.ins = ins::RunWheelIns(imu, *setup.ins);
+    input.dr.source = args.imu_path;
+    input.dr.rows = ins::ResampleToDr(input.ins->track, setup.ins->output, args.imu_path);
+    input.path = args.imu_path;
+  } else {
+    input.dr = common::ReadDrFile(setup.options.input.path, setup.options.input.dr);
+    input.path = setup.options.input.path;
+  }
+  pipeline::CheckRunMemory(setup.options, static_cast<double>(input.dr.rows.size()),
+                           setup.config.source());
+  input.seconds = Since(t_read);
+  return input;
+}
+
+// --trace: every loop evaluation of the filter as a line of loop_evaluations.csv.
+std::function<void(const frontend::LoopEvaluation&)> TraceObserver(common::OutputSet* out) {
+  std::ostream* trace = &out->Open("loop_evaluations.csv");
+  *trace << "row,particle,revisit_row,corr,window_fill,n_above,accepted,weight\n";
+  return [trace](const frontend::LoopEvaluation& e) {
+    std::string line = std::to_string(e.row) + ',' + std::to_string(e.particle) + ',' +
+                       std::to_string(e.revisit_row) + ',';
+    if (std::isnan(e.correlation)) {
+      line += "nan";
+    } else {
+      common::AppendFixed(&line, e.correlation, 12);
+    }
+    line += ',' + std::to_string(e.window_fill) + ',' + std::to_string(e.n_above) + ',' +
+            (e.accepted ? '1' : '0') + ',';
+    common::AppendGeneral(&line, e.weight, 15);
+    line += '\n';
+    *trace << line;
+  };
+}
+
+// The result files (pipeline/run_outputs.h), the effective config and Wheel-INS's files with
+// --imu; returns the seconds spent.
+double WriteOutputs(const RunSetup& setup, const RunInput& input,
+                    const pipeline::PipelineResult& result, common::OutputSet* out) {
+  const auto t_write = Clock::now();
+  pipeline::WriteRunOutputs(result, input.dr.rows, out);
+  if (setup.options.input.origin) {
+    pipeline::WriteGeoOutputs(result, *setup.options.input.origin,
+                              setup.options.frontend.cell_size_m, out);
+  }
+  out->Write("config_effective.yaml", setup.config.EffectiveYaml());
+  if (input.ins) {  // what Wheel-INS made of the raw IMU
+    ins::WriteNavigationCsv(out->Open("ins_navigation.csv"), input.ins->navigation,
+                            setup.ins->mounting.wheel_radius_scale_std > 0.0);
+    out->Write("ins_dr.bin", common::EncodeDrBinary(input.dr.rows));
+  }
+  return Since(t_write);
+}
+
+// The one line of a run's outcome on stderr.
+void ReportRun(const RunSetup& setup, int num_rows, const pipeline::PipelineResult& result,
+               double seconds, const std::string& output_dir) {
+  std::fprintf(stderr,
+               "wheelslam run: %d rows, %d particles: %lld closures accepted (%zu in the best "
+               "lineage), %d resamplings, final Neff %.1f%s, %.3f s; outputs in %s\n",
+               num_rows, setup.options.frontend.particles, result.stats.accepted,
+               result.closures.size(), result.stats.resamplings, result.final_neff,
+               result.has_smoothed
+                   ? Format(", %d back-end solves", static_cast<int>(result.solves.size())).c_str()
+                   : "",
+               seconds, output_dir.c_str());
+}
+
+int Run(const RunArguments& args) {
+  const auto t_start = Clock::now();
+  // 1. The settings, and the outputs checked before any work: the output folder (with its hidden
+  //    sibling) replaces the previous one as a whole at the end, or nothing changes.
+  const RunSetup setup = LoadRunSetup(args);
   const std::string output_dir =
       args.output_dir ? *args.output_dir
                       : "runs/" + std::filesystem::path(args.config_path).stem().string();
   common::OutputSet out(output_dir, "summary.json");
-  std::unique_ptr<common::OutputFile> graph_file;
-  if (!args.export_graph.empty()) {
-    if (!options.backend.enabled) {
-      throw common::ConfigError("--export-graph: the back-end is disabled (backend.enabled: false)");
-    }
-    graph_file = std::make_unique<common::OutputFile>(args.export_graph, "--export-graph");
-  }
-
-  // Memory, before the work (a binary file's rows are known from its size), and again after.
-  {
-    std::error_code ec;
-    const auto bytes = std::filesystem::file_size(options.input.path, ec);
-    if (!ins_options && !ec && !common::IsTextDrFile(options.input.path)) {
-      pipeline::CheckRunMemory(options, static_cast<double>(bytes / 32), config.source());
-    }
-  }
-
-  // Input.
-  const auto t_read = Clock::now();
-  std::optional<ins::InsResult> ins_result;
-  common::DrSequence dr;
-  if (ins_options) {  // Wheel-INS first: raw IMU -> navigation -> DR rows
-    const ins::ImuData imu = ins::ReadImuFile(args.imu_path, ins_options->file);
-    ins_result = ins::RunWheelIns(imu, *ins_options);
-    dr.source = args.imu_path;
-    dr.rows = ins::ResampleToDr(ins_result->track, ins_options->output, args.imu_path);
-  } else {
-    dr = common::ReadDrFile(options.input.path, options.input.dr);
-  }
-  pipeline::CheckRunMemory(options, static_cast<double>(dr.rows.size()), config.source());
-  const double seconds_read = Since(t_read);
-
-  std::ostream* trace = nullptr;
-  if (args.trace) {
-    trace = &out.Open("loop_evaluations.csv");
-    *trace << "row,particle,revisit_row,corr,window_fill,n_above,accepted,weight\n";
-  }
-  std::function<void(const frontend::LoopEvaluation&)> observer;
-  if (trace != nullptr) {
-    observer = [trace](const frontend::LoopEvaluation& e) {
-      std::string line = std::to_string(e.row) + ',' + std::to_string(e.particle) + ',' +
-                         std::to_string(e.revisit_row) + ',';
-      if (std::isnan(e.correlation)) {
-        line += "nan";
-      } else {
-        common::AppendFixed(&line, e.correlation, 12);
-      }
-      line += ',' + std::to_string(e.window_fill) + ',' + std::to_string(e.n_above) + ',' +
-              (e.accepted ? '1' : '0') + ',';
-      common::AppendGeneral(&line, e.weight, 15);
-      line += '\n';
-      *trace << line;
-    };
-  }
-  const int num_rows = pipeline::RowsToProcess(options.input, dr.rows.size());
+  const std::unique_ptr<common::OutputFile> graph_file = OpenGraphFile(args, setup);
+  // 2. The input (memory checked before and after reading).
+  CheckMemoryBeforeReading(setup);
+  const RunInput input = ReadRunInput(args, setup);
+  // 3. The pipeline, with progress on stderr.
+  const int num_rows = pipeline::RowsToProcess(setup.options.input, input.dr.rows.size());
   Progress progress(!args.quiet, std::max(num_rows, 1));
   const pipeline::PipelineResult result = pipeline::RunPipeline(
-      options, dr, [&progress](const pipeline::RunProgress& p) { progress.Update(p); }, observer);
-
-  // Results.
-  const auto t_write = Clock::now();
-  pipeline::WriteRunOutputs(result, dr.rows, &out);
-  if (options.input.origin) {
-    pipeline::WriteGeoOutputs(result, *options.input.origin, options.frontend.cell_size_m, &out);
-  }
-  out.Write("config_effective.yaml", config.EffectiveYaml());
-  if (ins_result) {  // what Wheel-INS made of the raw IMU
-    ins::WriteNavigationCsv(out.Open("ins_navigation.csv"), ins_result->navigation,
-                            ins_options->mounting.wheel_radius_scale_std > 0.0);
-    out.Write("ins_dr.bin", common::EncodeDrBinary(dr.rows));
-  }
-  const double seconds_write = Since(t_write);
-
-  const frontend::FilterStats& stats = result.stats;
-  nlohmann::json summary;
-  summary["version"] = Version();
-  summary["provenance"] = Provenance(ins_result ? args.imu_path : options.input.path);
-  summary["config"] = YamlToJson(config.Effective());
-  summary["input"] = {{"path", ins_result ? args.imu_path : options.input.path},
-                      {"rows_in_file", dr.rows.size()},
-                      {"rows_processed", num_rows}};
-  summary["seed"] = options.frontend.seed;
-  summary["counts"] = {{"rows", num_rows},
-                       {"particles", options.frontend.particles},
-                       {"resamplings", stats.resamplings},
-                       {"evaluations", stats.evaluations},
-                       {"accepted_closures", stats.accepted},
-                       {"best_lineage_closures", result.closures.size()},
-                       {"loop_constraints", 0},
-                       {"loop_constraints_rejected", 0},
-                       {"optimizations", 0}};
-  nlohmann::json warnings = nlohmann::json::array();
-  if (stats.degenerate_weight_rows > 0) {
-    warnings.push_back(std::to_string(stats.degenerate_weight_rows) +
-                       " rows with weights summing to zero or overflowing");
-  }
-  if (result.has_smoothed) AddBackendSummary(result, &summary, &warnings);
-  summary["warnings"] = warnings;
-  summary["final_neff"] = result.final_neff;
-  summary["best_particle"] = {{"index", result.best_particle},
-                              {"weight", result.best_weight},
-                              {"closures", result.best_particle_closures}};
-  summary["timings_s"] = {{"read_input", seconds_read},
-                          {"frontend", result.seconds_frontend},
-                          {"frontend_particles", stats.seconds_particles},
-                          {"frontend_resampling", stats.seconds_resampling},
-                          {"frontend_output", stats.seconds_output},
-                          {"backend", result.seconds_backend},
-                          {"write_outputs", seconds_write},
-                          {"total", Since(t_start)}};
-  // Paths need not be UTF-8 (Linux); JSON must be: invalid bytes become U+FFFD there.
+      setup.options, input.dr, [&progress](const pipeline::RunProgress& p) { progress.Update(p); },
+      args.trace ? TraceObserver(&out) : nullptr);
+  // 4. The result files.
+  const double seconds_write = WriteOutputs(setup, input, result, &out);
+  // 5. The summary. Paths need not be UTF-8 (Linux); JSON must be: invalid bytes become U+FFFD.
+  const nlohmann::json summary = RunSummary({&setup.config, &setup.options, input.path,
+                                             input.dr.rows.size(), num_rows, &result,
+                                             input.seconds, seconds_write, t_start});
   out.Write("summary.json",
             summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
-  if (graph_file) {  // renamed in place just before the folder is swapped in
+  // 6. Everything in place: --export-graph's file renamed just before the folder is swapped in.
+  if (graph_file) {
     pipeline::WriteFinalGraph(graph_file->stream(), result);
     graph_file->Commit();
   }
   out.Commit();
-  if (!args.quiet) {
-    std::fprintf(stderr,
-                 "wheelslam run: %d rows, %d particles: %lld closures accepted (%zu in the best "
-                 "lineage), %d resamplings, final Neff %.1f%s, %.3f s; outputs in %s\n",
-                 num_rows, options.frontend.particles, stats.accepted, result.closures.size(),
-                 stats.resamplings, result.final_neff,
-                 result.has_smoothed
-                     ? Format(", %d back-end solves", static_cast<int>(result.solves.size())).c_str()
-                     : "",
-                 Since(t_start), output_dir.c_str());
-  }
+  // 7. The report.
+  if (!args.quiet) ReportRun(setup, num_rows, result, Since(t_start), output_dir);
   return 0;
 }
 

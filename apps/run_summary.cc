@@ -1,0 +1,137 @@
+// summary.json of `wheelslam run` (run_summary.h).
+#include "apps/run_summary.h"
+
+#include <cmath>
+#include <cstdlib>
+
+#include "apps/build_info.h"
+#include "apps/command.h"
+#include "backend/smoother_io.h"
+#include "common/angles.h"
+
+namespace wheelslam::apps {
+namespace {
+
+nlohmann::json YamlToJson(const YAML::Node& node) {
+  if (node.IsMap()) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& kv : node) j[kv.first.as<std::string>()] = YamlToJson(kv.second);
+    return j;
+  }
+  if (node.IsSequence()) {
+    nlohmann::json j = nlohmann::json::array();
+    for (const auto& v : node) j.push_back(YamlToJson(v));
+    return j;
+  }
+  if (!node.IsScalar()) return nullptr;
+  const std::string s = node.Scalar();
+  if (s == "true") return true;
+  if (s == "false") return false;
+  char* end = nullptr;
+  const long long i = std::strtoll(s.c_str(), &end, 10);
+  if (!s.empty() && *end == '\0') return i;
+  const double d = std::strtod(s.c_str(), &end);
+  if (!s.empty() && *end == '\0') return d;
+  return s;
+}
+
+// The back-end's counts, totals and per-solve arrays.
+void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* summary,
+                       nlohmann::json* warnings) {
+  const backend::SolveStatistics solve = backend::SummarizeSolves(result.solves);
+  (*summary)["counts"]["loop_constraints"] = solve.num_loops;
+  (*summary)["counts"]["loop_constraints_rejected"] = solve.num_rejected;
+  (*summary)["counts"]["optimizations"] = solve.solves;
+  nlohmann::json rows = nlohmann::json::array(), iterations = nlohmann::json::array(),
+                 seconds = nlohmann::json::array();
+  for (const backend::SolveReport& r : result.solves) {
+    rows.push_back(r.row);
+    iterations.push_back(r.iterations);
+    seconds.push_back(r.seconds);
+  }
+  (*summary)["backend"] = {{"solves", solve.solves},
+                           {"iterations", solve.iterations},
+                           {"max_iterations_per_solve", solve.max_iterations},
+                           {"not_converged", solve.not_converged},
+                           {"seconds", solve.seconds},
+                           {"max_solve_seconds", solve.max_seconds},
+                           {"final_solve_seconds", solve.final_seconds},
+                           {"final_iterations", solve.final_iterations},
+                           {"num_nodes", solve.num_nodes},
+                           {"solve_rows", rows},
+                           {"solve_iterations", iterations},
+                           {"solve_seconds", seconds}};
+  // The odometry's bias states (backend.odometry.heading_bias_* etc.; 0 where off).
+  const backend::FinalGraph& graph = result.graph;
+  double bias_rms = 0.0;
+  // The Gauss-Markov part about the constant bias.
+  for (double b : graph.heading_bias_rad_per_m) {
+    bias_rms += (b - graph.heading_drift_rad_per_m) * (b - graph.heading_drift_rad_per_m);
+  }
+  if (!graph.heading_bias_rad_per_m.empty()) {
+    bias_rms = std::sqrt(bias_rms / static_cast<double>(graph.heading_bias_rad_per_m.size()));
+  }
+  (*summary)["backend"]["heading_drift_deg_per_100m"] =
+      common::RadToDeg(graph.heading_drift_rad_per_m) * 100.0;
+  (*summary)["backend"]["heading_bias_rms_deg_per_100m"] = common::RadToDeg(bias_rms) * 100.0;
+  (*summary)["backend"]["distance_scale_error"] = graph.distance_scale_error;
+  if (graph.batch_check_max_m >= 0.0) {
+    (*summary)["backend"]["batch_check_max_m"] = graph.batch_check_max_m;
+    (*summary)["backend"]["batch_check_row"] = graph.batch_check_row;
+    (*summary)["backend"]["batch_check_output_cost"] = graph.batch_check_output_cost;
+    (*summary)["backend"]["batch_check_cost"] = graph.batch_check_cost;
+  }
+  if (solve.not_converged > 0) {
+    warnings->push_back(std::to_string(solve.not_converged) +
+                        " back-end solves stopped at their iteration cap");
+  }
+}
+
+}  // namespace
+
+nlohmann::json RunSummary(const RunRecord& run) {
+  const pipeline::PipelineResult& result = *run.result;
+  const pipeline::PipelineOptions& options = *run.options;
+  const frontend::FilterStats& stats = result.stats;
+  nlohmann::json summary;
+  summary["version"] = Version();
+  summary["provenance"] = Provenance(run.input_path);
+  summary["config"] = YamlToJson(run.config->Effective());
+  summary["input"] = {{"path", run.input_path},
+                      {"rows_in_file", run.rows_in_file},
+                      {"rows_processed", run.rows_processed}};
+  summary["seed"] = options.frontend.seed;
+  summary["counts"] = {{"rows", run.rows_processed},
+                       {"particles", options.frontend.particles},
+                       {"resamplings", stats.resamplings},
+                       {"evaluations", stats.evaluations},
+                       {"accepted_closures", stats.accepted},
+                       {"best_lineage_closures", result.closures.size()},
+                       {"loop_constraints", 0},
+                       {"loop_constraints_rejected", 0},
+                       {"optimizations", 0}};
+  nlohmann::json warnings = nlohmann::json::array();
+  if (stats.degenerate_weight_rows > 0) {
+    warnings.push_back(std::to_string(stats.degenerate_weight_rows) +
+                       " rows with weights summing to zero or overflowing");
+  }
+  if (result.has_smoothed) AddBackendSummary(result, &summary, &warnings);
+  summary["warnings"] = warnings;
+  summary["final_neff"] = result.final_neff;
+  summary["best_particle"] = {{"index", result.best_particle},
+                              {"weight", result.best_weight},
+                              {"closures", result.best_particle_closures}};
+  summary["timings_s"] = {{"read_input", run.seconds_read},
+                          {"frontend", result.seconds_frontend},
+                          {"frontend_particles", stats.seconds_particles},
+                          {"frontend_resampling", stats.seconds_resampling},
+                          {"frontend_output", stats.seconds_output},
+                          {"backend", result.seconds_backend},
+                          {"write_outputs", run.seconds_write},
+                          {"total", std::chrono::duration<double>(
+                                        std::chrono::steady_clock::now() - run.start)
+                                        .count()}};
+  return summary;
+}
+
+}  // namespace wheelslam::apps
