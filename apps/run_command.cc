@@ -1,7 +1,7 @@
 // `wheelslam run`: the pipeline (pipeline/pipeline.h: the front-end and, when enabled, the
 // pose-graph back-end) on a DR file, or on raw wheel-IMU data through Wheel-INS first (--imu),
 // writing the output folder of interfaces.md. Owns the arguments, the config, the output folder,
-// summary.json (run_summary.h) and the console: progress on stderr.
+// summary.json (run_summary.h), solves.csv and the console: progress on stderr.
 #include <unistd.h>
 
 #include <algorithm>
@@ -20,6 +20,7 @@
 #include "apps/command.h"
 #include "apps/ins_options.h"
 #include "apps/run_summary.h"
+#include "backend/smoother_io.h"
 #include "common/config.h"
 #include "common/dr_io.h"
 #include "common/error.h"
@@ -214,8 +215,8 @@ std::function<void(const frontend::LoopEvaluation&)> TraceObserver(common::Outpu
   };
 }
 
-// The result files (pipeline/run_outputs.h), the effective config and Wheel-INS's files with
-// --imu; returns the seconds spent.
+// The result files (pipeline/run_outputs.h), the effective config, Wheel-INS's files with --imu
+// and, when the back-end ran, solves.csv; returns the seconds spent.
 double WriteOutputs(const RunSetup& setup, const RunInput& input,
                     const pipeline::PipelineResult& result, common::OutputSet* out) {
   const auto t_write = Clock::now();
@@ -230,6 +231,7 @@ double WriteOutputs(const RunSetup& setup, const RunInput& input,
                             setup.ins->mounting.wheel_radius_scale_std > 0.0);
     out->Write("ins_dr.bin", common::EncodeDrBinary(input.dr.rows));
   }
+  if (result.has_smoothed) backend::WriteSolvesCsv(out->Open("solves.csv"), result.solves);
   return Since(t_write);
 }
 

@@ -35,32 +35,23 @@ nlohmann::json YamlToJson(const YAML::Node& node) {
   return s;
 }
 
-// The back-end's counts, totals and per-solve arrays.
+// The back-end's counts and solve totals (the per-solve lines are solves.csv's).
 void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* summary,
                        nlohmann::json* warnings) {
   const backend::SolveStatistics solve = backend::SummarizeSolves(result.solves);
   (*summary)["counts"]["loop_constraints"] = solve.num_loops;
   (*summary)["counts"]["loop_constraints_rejected"] = solve.num_rejected;
   (*summary)["counts"]["optimizations"] = solve.solves;
-  nlohmann::json rows = nlohmann::json::array(), iterations = nlohmann::json::array(),
-                 seconds = nlohmann::json::array();
-  for (const backend::SolveReport& r : result.solves) {
-    rows.push_back(r.row);
-    iterations.push_back(r.iterations);
-    seconds.push_back(r.seconds);
-  }
   (*summary)["backend"] = {{"solves", solve.solves},
                            {"iterations", solve.iterations},
                            {"max_iterations_per_solve", solve.max_iterations},
                            {"not_converged", solve.not_converged},
                            {"seconds", solve.seconds},
                            {"max_solve_seconds", solve.max_seconds},
+                           {"median_resolve_seconds", solve.median_resolve_seconds},
                            {"final_solve_seconds", solve.final_seconds},
                            {"final_iterations", solve.final_iterations},
-                           {"num_nodes", solve.num_nodes},
-                           {"solve_rows", rows},
-                           {"solve_iterations", iterations},
-                           {"solve_seconds", seconds}};
+                           {"num_nodes", solve.num_nodes}};
   // The odometry's bias states (backend.odometry.heading_bias_* etc.; 0 where off).
   const backend::FinalGraph& graph = result.graph;
   double bias_rms = 0.0;

@@ -1,6 +1,7 @@
 // summary.json of `wheelslam run` (interfaces.md): the version and provenance, the effective
 // config, the input, the counts, the back-end's solve totals, the warnings, the best particle and
-// the timings.
+// the timings. The per-solve figures are solves.csv's (backend/smoother_io.h), not the summary's:
+// its arrays stay short (the warnings and what the config holds).
 #pragma once
 
 #include <chrono>

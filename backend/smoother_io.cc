@@ -59,9 +59,20 @@ void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& l
   }
 }
 
+void WriteSolvesCsv(std::ostream& out, const std::vector<SolveReport>& solves) {
+  out << "row,final,seconds,iterations,converged,nodes,window,loops,loop_factors,rejected\n";
+  for (const SolveReport& r : solves) {
+    out << common::Format("%d,%d,%.9f,%d,%d,%d,%d,%d,%d,%d\n", r.row, r.final ? 1 : 0,
+                          r.seconds, r.iterations, r.converged ? 1 : 0, r.num_nodes,
+                          r.num_free_nodes, r.num_loops, r.num_loop_factors, r.num_rejected);
+  }
+}
+
 SolveStatistics SummarizeSolves(const std::vector<SolveReport>& solves) {
   SolveStatistics s;
   s.solves = static_cast<int>(solves.size());
+  std::vector<double> resolve_seconds;
+  resolve_seconds.reserve(solves.size());
   for (const SolveReport& r : solves) {
     s.iterations += r.iterations;
     s.max_iterations = std::max(s.max_iterations, r.iterations);
@@ -74,6 +85,17 @@ SolveStatistics SummarizeSolves(const std::vector<SolveReport>& solves) {
       s.num_nodes = r.num_nodes;
       s.num_loops = r.num_loops;
       s.num_rejected = r.num_rejected;
+    } else {
+      resolve_seconds.push_back(r.seconds);
+    }
+  }
+  if (!resolve_seconds.empty()) {  // the middle one, or the mean of the middle two
+    const size_t half = resolve_seconds.size() / 2;
+    std::nth_element(resolve_seconds.begin(), resolve_seconds.begin() + half, resolve_seconds.end());
+    s.median_resolve_seconds = resolve_seconds[half];
+    if (resolve_seconds.size() % 2 == 0) {
+      const double below = *std::max_element(resolve_seconds.begin(), resolve_seconds.begin() + half);
+      s.median_resolve_seconds = 0.5 * (below + s.median_resolve_seconds);
     }
   }
   return s;

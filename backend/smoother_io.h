@@ -1,6 +1,6 @@
 // Output helpers for the Smoother's reports (the apps own the files; the columns live here):
-// loops.csv (interfaces.md: the closure columns, then the back-end's), loop_constraints.csv and
-// the solve statistics of summary.json.
+// loops.csv (interfaces.md: the closure columns, then the back-end's), loop_constraints.csv,
+// solves.csv (one line per solve) and the solve statistics of summary.json.
 #pragma once
 
 #include <ostream>
@@ -30,6 +30,13 @@ void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& cl
 void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
                              const std::vector<common::DrRow>& rows);
 
+/// solves.csv: a header and one line per solve of Smoother::solves(), in order: row (the
+/// newest row in the graph), final (0/1: the solve of Finish()), seconds (wall time, graph
+/// construction included), iterations (LM), converged (0/1: 0 at the iteration cap), nodes (in
+/// the graph), window (of them the nodes the solve could move), loops (loop constraints),
+/// loop_factors (the factors carrying them), rejected (loop constraints rejected).
+void WriteSolvesCsv(std::ostream& out, const std::vector<SolveReport>& solves);
+
 /// Totals over Smoother::solves() (the re-solves during the run and the final one).
 struct SolveStatistics {
   int solves = 0;            ///< all solves, the final one included
@@ -38,6 +45,7 @@ struct SolveStatistics {
   int not_converged = 0;     ///< solves that hit their iteration cap
   double seconds = 0.0;      ///< wall time of all solves
   double max_seconds = 0.0;  ///< of one solve
+  double median_resolve_seconds = 0.0;  ///< of the solves during the run (not the final one)
   double final_seconds = 0.0;
   int final_iterations = 0;
   int num_nodes = 0;     ///< of the final graph

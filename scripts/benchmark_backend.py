@@ -4,13 +4,14 @@
 For each N (--laps, default 2,8,32): `wheelslam simulate --scenario campus --set plan.laps=N
 --seed S`, then `wheelslam run --config config/default.yaml --seed S` on its DR, timed as a whole
 process (wall time, peak RSS of the child from getrusage). From the run's summary.json: the
-front-end and back-end seconds, the number of back-end solves, and the median time of a re-solve
-(Smoother::Solve, bookkeeping and graph construction included) over the first and the last
-tenth of the re-solves during the run, and their ratio (the issue: the last tenth within 2x the
-first), and the final solve. `--check-batch` also runs the same drive twice more: with
-`backend.check_final_batch: true` (the final constraint set, i.e. the loops the final solve
-kept with their lane offsets, solved again from the dead reckoning via the linear
-initialization: the distance says whether the final solve found that set's minimum), and with
+front-end and back-end seconds, the number of back-end solves and the final solve's time; from
+its solves.csv (one line per solve): the median time of a re-solve (Smoother::Solve, bookkeeping
+and graph construction included) over the first and the last tenth of the re-solves during the
+run, and their ratio (the issue: the last tenth within 2x the first). `--check-batch` also runs
+the same drive twice more: with `backend.check_final_batch: true` (the final constraint set,
+i.e. the loops the final solve kept with their lane offsets, solved again from the dead
+reckoning via the linear initialization: the distance says whether the final solve found that
+set's minimum), and with
 `backend.solve_every_update: false` (one batch solve from the dead reckoning that makes its own
 rejection and lane decisions over the same final closures); it prints the largest distance
 over rows between each and the timed run's smoothed trajectory.
@@ -119,8 +120,8 @@ def main() -> int:
         summary = json.loads((out / "summary.json").read_text())
         backend = summary["backend"]
         timings = summary["timings_s"]
-        seconds = backend["solve_seconds"]
-        resolves = seconds[:-1]  # the last one is the final solve
+        with (out / "solves.csv").open() as f:  # the re-solves during the run, not the final one
+            resolves = [float(r["seconds"]) for r in csv.DictReader(f) if r["final"] == "0"]
         tenth = max(1, len(resolves) // 10)
         first = statistics.median(resolves[:tenth]) * 1e3 if resolves else float("nan")
         last = statistics.median(resolves[-tenth:]) * 1e3 if resolves else float("nan")

@@ -63,11 +63,30 @@ std::map<std::string, std::string> Snapshot(const fs::path& dir) {
   return files;
 }
 
-// summary.json holds timings: equal file sets, equal bytes except there.
+// solves.csv without its seconds column (the third).
+std::string WithoutSeconds(const std::string& csv) {
+  std::istringstream lines(csv);
+  std::string out;
+  for (std::string line; std::getline(lines, line);) {
+    const size_t second = line.find(',', line.find(',') + 1);
+    const size_t third = line.find(',', second + 1);
+    out += (second == std::string::npos || third == std::string::npos)
+               ? line
+               : line.substr(0, second) + line.substr(third);
+    out += '\n';
+  }
+  return out;
+}
+
+// summary.json and solves.csv hold timings: equal file sets, equal bytes except there.
 bool SameOutputs(std::map<std::string, std::string> a, std::map<std::string, std::string> b) {
   if (a.count("summary.json") && b.count("summary.json")) {
     if (a["summary.json"].empty() || b["summary.json"].empty()) return false;
     a["summary.json"] = b["summary.json"] = "";
+  }
+  if (a.count("solves.csv") && b.count("solves.csv")) {
+    a["solves.csv"] = WithoutSeconds(a["solves.csv"]);
+    b["solves.csv"] = WithoutSeconds(b["solves.csv"]);
   }
   return a == b;
 }

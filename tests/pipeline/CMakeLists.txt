@@ -1,6 +1,6 @@
 # The pipeline library: the files of `wheelslam run` from the API, streaming, options, bad input.
 wheelslam_add_test(pipeline_test SOURCES pipeline_test.cc
-                   LIBS wheelslam::pipeline wheelslam::backend)
+                   LIBS wheelslam::pipeline wheelslam::backend nlohmann_json::nlohmann_json)
 target_include_directories(pipeline_test PRIVATE ${PROJECT_SOURCE_DIR})
 # The solver module is found through the RUNPATH (backend/solver_module.h), as an installed
 # program's is.

@@ -1,12 +1,15 @@
 // The pipeline library (pipeline/pipeline.h): the same files as `wheelslam run` from the API
-// (batch and row by row, the solver module and the linked Smoother), the live poses while rows
-// arrive, options from the config with overrides, and bad rows, options and calls rejected.
+// (batch and row by row, the solver module and the linked Smoother), solves.csv, the live poses
+// while rows arrive, options from the config with overrides, and bad rows, options and calls
+// rejected.
 #include "pipeline/pipeline.h"
 
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -16,6 +19,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "backend/smoother.h"
 #include "common/dr_io.h"
@@ -112,6 +116,69 @@ TEST_F(PipelineTest, WritesTheFilesOfWheelslamRun) {
   EXPECT_EQ(compared, 9);  // 4 TUM, trajectories, loops, constraints, covariance, terrain
   EXPECT_GT(result.closures.size(), 10u);
   EXPECT_GT(result.solves.size(), 10u);
+}
+
+// The largest array anywhere in a JSON value (0 for none).
+size_t LargestArray(const nlohmann::json& j) {
+  size_t largest = j.is_array() ? j.size() : 0;
+  if (j.is_structured()) {
+    for (const nlohmann::json& v : j) largest = std::max(largest, LargestArray(v));
+  }
+  return largest;
+}
+
+// solves.csv of `wheelslam run`: its header and one line per back-end solve, the API's solves in
+// order; summary.json keeps their totals and no long array (the per-solve lines are not its).
+// Without the back-end there is no solves.csv.
+TEST_F(PipelineTest, SolvesCsvHasOneLinePerSolve) {
+  const PipelineOptions options = Options();
+  const common::DrSequence dr = common::ReadDrFile(options.input.path);
+  const PipelineResult result = RunPipeline(options, dr);
+  ASSERT_GT(result.solves.size(), 100u);  // more than a summary's array may hold
+  std::istringstream csv(Slurp(*dir_ / "run" / "solves.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "row,final,seconds,iterations,converged,nodes,window,loops,loop_factors,rejected");
+  size_t n = 0;
+  int iterations = 0;
+  for (; std::getline(csv, line); ++n) {
+    ASSERT_LT(n, result.solves.size()) << line;
+    const backend::SolveReport& r = result.solves[n];
+    int row, final, its, converged, nodes, window, loops, factors, rejected;
+    double seconds;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%d,%d,%lf,%d,%d,%d,%d,%d,%d,%d", &row, &final, &seconds,
+                          &its, &converged, &nodes, &window, &loops, &factors, &rejected),
+              10)
+        << line;
+    EXPECT_EQ(row, r.row) << line;
+    EXPECT_EQ(final, r.final ? 1 : 0) << line;
+    EXPECT_GE(seconds, 0.0) << line;
+    EXPECT_EQ(its, r.iterations) << line;
+    EXPECT_EQ(converged, r.converged ? 1 : 0) << line;
+    EXPECT_EQ(nodes, r.num_nodes) << line;
+    EXPECT_EQ(window, r.num_free_nodes) << line;
+    EXPECT_LE(window, nodes) << line;
+    EXPECT_EQ(loops, r.num_loops) << line;
+    EXPECT_EQ(factors, r.num_loop_factors) << line;
+    EXPECT_EQ(rejected, r.num_rejected) << line;
+    iterations += its;
+  }
+  EXPECT_EQ(n, result.solves.size());
+  EXPECT_TRUE(result.solves.back().final);
+  const nlohmann::json summary = nlohmann::json::parse(Slurp(*dir_ / "run" / "summary.json"));
+  EXPECT_EQ(summary["backend"]["solves"], n);
+  EXPECT_EQ(summary["backend"]["iterations"], iterations);
+  EXPECT_LE(LargestArray(summary), 100u);
+  EXPECT_FALSE(summary["backend"].contains("solve_seconds"));
+
+  const fs::path front = *dir_ / "front";
+  ASSERT_EQ(Shell(std::string(WHEELSLAM_EXE_PATH) + " run --config " + WHEELSLAM_SOURCE_DIR +
+                  "/config/default.yaml --input " + options.input.path +
+                  " --particles 30 --set backend.enabled=false --quiet --output " +
+                  front.string()),
+            0);
+  EXPECT_TRUE(fs::exists(front / "loops.csv"));
+  EXPECT_FALSE(fs::exists(front / "solves.csv"));
 }
 
 TEST_F(PipelineTest, RowByRowEqualsTheBatchAndTheLinkedBackend) {
