@@ -52,20 +52,11 @@ void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* s
                            {"final_solve_seconds", solve.final_seconds},
                            {"final_iterations", solve.final_iterations},
                            {"num_nodes", solve.num_nodes}};
-  // The odometry's bias states (backend.odometry.heading_bias_* etc.; 0 where off).
+  // The constant heading-rate bias state (backend.odometry.heading_drift_std_deg_per_100m; 0
+  // where off).
   const backend::FinalGraph& graph = result.graph;
-  double bias_rms = 0.0;
-  // The Gauss-Markov part about the constant bias.
-  for (double b : graph.heading_bias_rad_per_m) {
-    bias_rms += (b - graph.heading_drift_rad_per_m) * (b - graph.heading_drift_rad_per_m);
-  }
-  if (!graph.heading_bias_rad_per_m.empty()) {
-    bias_rms = std::sqrt(bias_rms / static_cast<double>(graph.heading_bias_rad_per_m.size()));
-  }
   (*summary)["backend"]["heading_drift_deg_per_100m"] =
       common::RadToDeg(graph.heading_drift_rad_per_m) * 100.0;
-  (*summary)["backend"]["heading_bias_rms_deg_per_100m"] = common::RadToDeg(bias_rms) * 100.0;
-  (*summary)["backend"]["distance_scale_error"] = graph.distance_scale_error;
   if (graph.batch_check_max_m >= 0.0) {
     (*summary)["backend"]["batch_check_max_m"] = graph.batch_check_max_m;
     (*summary)["backend"]["batch_check_row"] = graph.batch_check_row;

@@ -176,13 +176,10 @@ struct FinalGraph {
   std::vector<int> node_rows;
   G2oGraph graph;
   std::vector<ConstraintResult> results;  ///< one per edge
-  /// The bias states of the final solve (0 where off; BackendOptions::heading_drift_std_rad_per_m
-  /// and distance_scale_std): the constant heading-rate bias [rad/m] and the distance scale
-  /// error (measured / true - 1, held at 0: only considered). The exported odometry edges
-  /// already have them applied.
+  /// The constant heading-rate bias state of the final solve [rad/m] (0 where off;
+  /// BackendOptions::heading_drift_std_rad_per_m). The exported odometry edges already have it
+  /// applied. (The distance scale error is only considered: it stays 0.)
   double heading_drift_rad_per_m = 0.0;
-  double distance_scale_error = 0.0;
-  std::vector<double> heading_bias_rad_per_m;  // always empty: goes with summary.json's key
   /// With BackendOptions::check_final_batch: the largest horizontal distance between the output
   /// and the final constraint set solved again from scratch [m], and its row; -1 without.
   double batch_check_max_m = -1.0;

@@ -18,7 +18,8 @@ The jobs (each skipped with a message where its data is absent):
 Normalization: every file has the output folder's own path replaced by `<out>`; summary.json and the posegraph summaries lose what is not a result of the
 computation: timings (`timings_s`, `timing_s`, every key ending in `seconds`), `provenance`, `version`, the
 effective `config` (its own file is compared as an informational one), and the per-solve arrays
-that moved to solves.csv (`solve_rows`, `solve_iterations`, `solve_seconds`). solves.csv keeps its
+that moved to solves.csv (`solve_rows`, `solve_iterations`, `solve_seconds`), and the keys
+retired with their experiments (RETIRED_KEYS: always 0 before they went). solves.csv keeps its
 row, iteration, node and window columns (not seconds). config_effective.yaml is reported apart
 ("info"): retiring a key changes it by design. Files that exist in only one side are reported.
 
@@ -46,6 +47,10 @@ SCENARIOS = ["default", "parallel_roads", "circuit", "robot", "robot_route", "pa
              "blocks", "campus", "car_route"]
 DROPPED_KEYS = {"timings_s", "timing_s", "provenance", "version", "config", "solve_rows", "solve_iterations",
                 "solve_seconds"}
+# Keys of summary.json that issue 22 removed with the experiments they reported, always 0 since
+# (the Gauss-Markov bias state's RMS; the distance scale error, a consider parameter held at 0).
+RETIRED_KEYS = {"heading_bias_rms_deg_per_100m", "distance_scale_error"}
+DROPPED_KEYS |= RETIRED_KEYS
 INFO_FILES = {"config_effective.yaml"}
 
 

@@ -454,7 +454,6 @@ TEST(SmootherTest, ConsideredDistanceScaleWidensTheCovarianceWithoutMovingTheSol
     ASSERT_NEAR(a.poses()[i].north, b.poses()[i].north, 1e-9) << i;
     ASSERT_NEAR(a.poses()[i].east, b.poses()[i].east, 1e-9) << i;
   }
-  EXPECT_EQ(b.final_graph().distance_scale_error, 0.0);
   // Far from the start (the circuit's far end, 130 m away) the position variance grows by
   // about (0.01 x 130 m)^2 = 1.7 m^2; next to the start hardly at all.
   int far = 0;
