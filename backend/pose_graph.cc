@@ -30,10 +30,6 @@ int PoseGraph::AddNode(const common::Pose2& initial_guess) {
 
 void PoseGraph::SetFixed(int node, bool fixed) { fixed_.at(node) = fixed; }
 
-void PoseGraph::SetPose(int node, const common::Pose2& pose) {
-  poses_.at(node) = {pose.north, pose.east, common::WrapAngle(pose.heading)};
-}
-
 common::Pose2 PoseGraph::pose(int node) const {
   return {poses_[node][0], poses_[node][1], poses_[node][2]};
 }
@@ -151,42 +147,115 @@ common::Pose2 PoseGraph::EffectiveMeasurement(int k) const {
   return z;
 }
 
-PoseGraphSummary PoseGraph::Solve() {
-  const auto start = std::chrono::steady_clock::now();
-  PoseGraphSummary summary;
+namespace {
 
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+ceres::Problem::Options ProblemOptions() {
+  ceres::Problem::Options options;
+  options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   // Rejections are rare: linear-time removal beats maintaining a hash set on every solve.
-  problem_options.enable_fast_removal = false;
+  options.enable_fast_removal = false;
   // Every block is built here from validated input (AddConstraint); Ceres's per-block checks
   // (aliasing, sizes) cost a measurable share of a Smoother re-solve.
-  problem_options.disable_all_safety_checks = true;
-  ceres::Problem problem(problem_options);
-  Pose2Manifold pose_manifold;
-  // One loss per multiplicity n (the scale of n fused loops is n times larger on the r^T r
-  // axis); wrappers let the graduated stages change the scale between solves.
-  const bool has_loss = options_.loop_loss != LossKind::kNone;
-  // The scale parameter of the loss for r^T r widened by `factor`: Phi * factor for DCS,
-  // a * sqrt(factor) for Huber and Cauchy (whose a^2 is the scale on r^T r).
-  const auto scale_for = [this](double factor) {
-    return options_.loop_loss == LossKind::kDcs ? options_.loop_loss_scale * factor
-                                                : options_.loop_loss_scale * std::sqrt(factor);
-  };
-  std::map<int, std::unique_ptr<ceres::LossFunctionWrapper>> losses;
-  const auto loss_of = [&](int n) -> ceres::LossFunctionWrapper* {
+  options.disable_all_safety_checks = true;
+  return options;
+}
+
+ceres::Solver::Options SolverOptions(const PoseGraphOptions& o) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  options.max_num_iterations = o.max_iterations;
+  options.function_tolerance = o.function_tolerance;
+  options.gradient_tolerance = o.gradient_tolerance;
+  options.parameter_tolerance = o.parameter_tolerance;
+  options.num_threads = o.num_threads;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  return options;
+}
+
+// Ceres's covariance of the parameter block pairs `pairs` of `problem` (SPARSE_QR on
+// SuiteSparse); nullptr when Ceres cannot compute it (a rank-deficient problem).
+std::unique_ptr<ceres::Covariance> ComputeCovariance(
+    const std::vector<std::pair<const double*, const double*>>& pairs, ceres::Problem* problem,
+    int num_threads) {
+  ceres::Covariance::Options options;
+  options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  options.algorithm_type = ceres::SPARSE_QR;
+  options.num_threads = num_threads;
+  auto covariance = std::make_unique<ceres::Covariance>(options);
+  if (!covariance->Compute(pairs, problem)) return nullptr;
+  return covariance;
+}
+
+// The scale parameter of the loop loss for r^T r widened by `factor`: Phi * factor for DCS,
+// a * sqrt(factor) for Huber and Cauchy (whose a^2 is the scale on r^T r).
+double LossScale(const PoseGraphOptions& o, double factor) {
+  return o.loop_loss == LossKind::kDcs ? o.loop_loss_scale * factor
+                                       : o.loop_loss_scale * std::sqrt(factor);
+}
+
+}  // namespace
+
+// The Ceres problem of one Solve(), over poses_ and scalars_. One loss per loop multiplicity n
+// (the scale of n fused loops is n times larger on the r^T r axis); wrappers let the graduated
+// stages change the scale between solves. blocks[k] is constraint k's residual block, nullptr
+// while the constraint is rejected.
+struct PoseGraph::SolveProblem {
+  explicit SolveProblem(const PoseGraphOptions& o) : options(o), solver_options(SolverOptions(o)) {}
+
+  // The loss of loops of multiplicity n (made at the scale of the loss's own: mu = 1).
+  ceres::LossFunction* LossOf(int n) {
     std::unique_ptr<ceres::LossFunctionWrapper>& loss = losses[n];
     if (!loss) {
       loss = std::make_unique<ceres::LossFunctionWrapper>(
-          MakeLoss(options_.loop_loss, scale_for(n)).release(), ceres::TAKE_OWNERSHIP);
+          MakeLoss(options.loop_loss, LossScale(options, n)).release(), ceres::TAKE_OWNERSHIP);
     }
     return loss.get();
-  };
+  }
+  // Every loss widened by mu on the r^T r axis.
+  void SetLossScale(double mu) {
+    for (auto& [n, loss] : losses) {
+      loss->Reset(MakeLoss(options.loop_loss, LossScale(options, mu * n)).release(),
+                  ceres::TAKE_OWNERSHIP);
+    }
+  }
 
+  const PoseGraphOptions& options;
+  Pose2Manifold pose_manifold;
+  std::map<int, std::unique_ptr<ceres::LossFunctionWrapper>> losses;
+  ceres::Problem problem{ProblemOptions()};
+  ceres::Solver::Options solver_options;
+  std::vector<ceres::ResidualBlockId> blocks;
+};
+
+PoseGraphSummary PoseGraph::Solve() {
+  const auto start = std::chrono::steady_clock::now();
+  PoseGraphSummary summary;
+  // 1. The problem: every node and scalar state, the scalar factors, the constraints not
+  //    rejected before this Solve().
+  SolveProblem p(options_);
+  BuildProblem(&p);
+  // 2. The graduated robust schedule: the loop loss widened, then shrunk to its own scale.
+  const bool staged = SolveGraduatedStages(&p, &summary);
+  // 3. Solve-and-reject rounds, the last converged to function_tolerance.
+  SolveRejectionRounds(&p, /*initial_cost_from_first_round=*/!staged, &summary);
+  // 4. Each constraint's r^T r and robust weight at the solution.
+  StoreResults(&summary);
+  // 5. The covariances requested.
+  ComputeCovariances(&p, &summary);
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return summary;
+}
+
+double PoseGraph::Chi2(int k) const { return (sqrt_information_[k] * Error(k)).squaredNorm(); }
+
+void PoseGraph::BuildProblem(SolveProblem* p) {
+  ceres::Problem& problem = p->problem;
   for (int i = 0; i < num_nodes(); ++i) {
-    problem.AddParameterBlock(poses_[i].data(), 3, &pose_manifold);
+    problem.AddParameterBlock(poses_[i].data(), 3, &p->pose_manifold);
     if (fixed_[i]) problem.SetParameterBlockConstant(poses_[i].data());
   }
   for (size_t k = 0; k < scalars_.size(); ++k) {
@@ -208,232 +277,213 @@ PoseGraphSummary PoseGraph::Solve() {
                                &scalars_[f.b]);
     }
   }
-  std::vector<ceres::ResidualBlockId> blocks(num_constraints(), nullptr);
-  const auto add_block = [&](int k) {
-    const common::RelativePoseConstraint& c = constraints_[k];
-    if (!couplings_[k].empty()) {
-      // Odometry (never robust) whose measurement moves with scalar states.
-      std::vector<Eigen::Vector3d> jacobians;
-      std::vector<double*> blocks_of{poses_[c.from].data(), poses_[c.to].data()};
-      for (const Coupling& coupling : couplings_[k]) {
-        jacobians.push_back(coupling.jacobian);
-        blocks_of.push_back(&scalars_[coupling.scalar]);
-      }
-      blocks[k] = problem.AddResidualBlock(
-          new CoupledRelativePoseCost(c.measurement, sqrt_information_[k], std::move(jacobians)),
-          nullptr, blocks_of);
-      return;
-    }
-    blocks[k] =
-        problem.AddResidualBlock(new RelativePoseCost(c.measurement, sqrt_information_[k]),
-                                 c.is_loop && has_loss ? loss_of(multiplicity_[k]) : nullptr,
-                                 poses_[c.from].data(), poses_[c.to].data());
-  };
+  p->blocks.assign(num_constraints(), nullptr);
   for (int k = 0; k < num_constraints(); ++k) {
     results_[k] = ConstraintResult();
     results_[k].rejected = options_.reject_outliers && initially_rejected_[k];
-    if (!results_[k].rejected) add_block(k);
+    if (!results_[k].rejected) AddResidual(p, k);
   }
+}
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-  solver_options.max_num_iterations = options_.max_iterations;
-  solver_options.function_tolerance = options_.function_tolerance;
-  solver_options.gradient_tolerance = options_.gradient_tolerance;
-  solver_options.parameter_tolerance = options_.parameter_tolerance;
-  solver_options.num_threads = options_.num_threads;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
+void PoseGraph::AddResidual(SolveProblem* p, int k) {
+  const common::RelativePoseConstraint& c = constraints_[k];
+  if (!couplings_[k].empty()) {
+    // Odometry (never robust) whose measurement moves with scalar states.
+    std::vector<Eigen::Vector3d> jacobians;
+    std::vector<double*> blocks_of{poses_[c.from].data(), poses_[c.to].data()};
+    for (const Coupling& coupling : couplings_[k]) {
+      jacobians.push_back(coupling.jacobian);
+      blocks_of.push_back(&scalars_[coupling.scalar]);
+    }
+    p->blocks[k] = p->problem.AddResidualBlock(
+        new CoupledRelativePoseCost(c.measurement, sqrt_information_[k], std::move(jacobians)),
+        nullptr, blocks_of);
+    return;
+  }
+  const bool robust = c.is_loop && options_.loop_loss != LossKind::kNone;
+  p->blocks[k] = p->problem.AddResidualBlock(
+      new RelativePoseCost(c.measurement, sqrt_information_[k]),
+      robust ? p->LossOf(multiplicity_[k]) : nullptr, poses_[c.from].data(), poses_[c.to].data());
+}
 
-  const auto chi2_of = [&](int k) { return (sqrt_information_[k] * Error(k)).squaredNorm(); };
+double PoseGraph::GraduationStart() const {
+  // The scale enters the loss as Phi (dcs) or a^2 (cauchy), so both widen by mu on the r^T r
+  // axis.
+  const double scale2 = options_.loop_loss == LossKind::kDcs
+                            ? options_.loop_loss_scale
+                            : options_.loop_loss_scale * options_.loop_loss_scale;
+  std::vector<double> chi2;
+  for (int k = 0; k < num_constraints(); ++k) {
+    if (constraints_[k].is_loop && !results_[k].rejected) chi2.push_back(Chi2(k) / multiplicity_[k]);
+  }
+  if (chi2.empty()) return 1.0;
+  const size_t q = std::min(
+      chi2.size() - 1, static_cast<size_t>(std::ceil(options_.gnc_quantile * chi2.size())) - 1);
+  std::nth_element(chi2.begin(), chi2.begin() + q, chi2.end());
+  return std::max(1.0, chi2[q] / scale2);
+}
 
-  // Graduated stages: scale * mu with mu from (quantile of the initial loop chi2) / scale down
-  // to 1. The scale enters the loss as Phi (dcs) or a^2 (cauchy), so both widen by mu on the
-  // r^T r axis.
+bool PoseGraph::SolveGraduatedStages(SolveProblem* p, PoseGraphSummary* summary) {
+  // Stages at scale * mu with mu from (quantile of the initial loop chi2) / scale down to 1.
   const bool graduated = options_.graduated && (options_.loop_loss == LossKind::kDcs ||
                                                 options_.loop_loss == LossKind::kCauchy);
-  double mu = 1.0;
-  if (graduated) {
-    const double scale2 = options_.loop_loss == LossKind::kDcs
-                              ? options_.loop_loss_scale
-                              : options_.loop_loss_scale * options_.loop_loss_scale;
-    std::vector<double> chi2;
-    for (int k = 0; k < num_constraints(); ++k) {
-      if (constraints_[k].is_loop && !results_[k].rejected) {
-        chi2.push_back(chi2_of(k) / multiplicity_[k]);
-      }
-    }
-    if (!chi2.empty()) {
-      const size_t q = std::min(
-          chi2.size() - 1, static_cast<size_t>(std::ceil(options_.gnc_quantile * chi2.size())) - 1);
-      std::nth_element(chi2.begin(), chi2.begin() + q, chi2.end());
-      mu = std::max(1.0, chi2[q] / scale2);
-    }
-  }
-  const auto set_scale = [&](double m) {
-    for (auto& [n, loss] : losses) {
-      loss->Reset(MakeLoss(options_.loop_loss, scale_for(m * n)).release(), ceres::TAKE_OWNERSHIP);
-    }
-  };
-  if (mu > 1.0) {
+  double mu = graduated ? GraduationStart() : 1.0;
+  const bool staged = mu > 1.0;
+  if (staged) {
     // The cost of the initial guess under the final loss, before the stages move it.
     double cost = 0.0;
-    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-    summary.initial_cost = cost;
+    p->problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    summary->initial_cost = cost;
   }
-  const bool initial_cost_from_first_round = mu <= 1.0;
   while (mu > 1.0) {
-    set_scale(mu);
-    ceres::Solver::Options stage_options = solver_options;
+    p->SetLossScale(mu);
+    ceres::Solver::Options stage_options = p->solver_options;
     stage_options.max_num_iterations = options_.gnc_stage_iterations;
     ceres::Solver::Summary ceres_summary;
-    ceres::Solve(stage_options, &problem, &ceres_summary);
-    summary.iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
-    ++summary.stages;
+    ceres::Solve(stage_options, &p->problem, &ceres_summary);
+    summary->iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
+    ++summary->stages;
     mu = std::max(1.0, mu / options_.gnc_factor);
   }
-  if (graduated) set_scale(1.0);
-  ++summary.stages;
+  if (graduated) p->SetLossScale(1.0);
+  ++summary->stages;
+  return staged;
+}
 
-  // Solve-and-reject rounds. A round that changes the loop set only decides the next round's
-  // set: it converges to intermediate_function_tolerance, and the solution of the final set to
-  // function_tolerance (its set checked once more while rounds are left). When the rounds run
-  // out with the set still changing, one more solve without a check: the output is always the
-  // minimum of the loops it reports as in.
+void PoseGraph::SolveRejectionRounds(SolveProblem* p, bool initial_cost_from_first_round,
+                                     PoseGraphSummary* summary) {
+  // A round that changes the loop set only decides the next round's set: it converges to
+  // intermediate_function_tolerance, and the solution of the final set to function_tolerance
+  // (its set checked once more while rounds are left). When the rounds run out with the set
+  // still changing, one more solve without a check: the output is always the minimum of the
+  // loops it reports as in.
   const int rounds = options_.reject_outliers ? options_.max_rejection_rounds : 1;
   const double tight = options_.function_tolerance;
   const double coarse = std::max(tight, options_.intermediate_function_tolerance);
   bool tight_next = !options_.reject_outliers || coarse == tight;
-  bool done = false;  // the last solve was tight and left the set as it was
-  const auto solve = [&](bool first) {
-    solver_options.function_tolerance = tight_next ? tight : coarse;
-    ceres::Solver::Summary ceres_summary;
-    ceres::Solve(solver_options, &problem, &ceres_summary);
-    if (first && initial_cost_from_first_round) summary.initial_cost = ceres_summary.initial_cost;
-    summary.final_cost = ceres_summary.final_cost;
-    summary.iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
-    summary.converged = ceres_summary.termination_type == ceres::CONVERGENCE;
-    summary.message = ceres_summary.message;
-  };
   for (int round = 0; round < rounds; ++round) {
     const bool was_tight = tight_next;
-    solve(round == 0);
-    summary.rounds = round + 1;
-    if (!options_.reject_outliers) {
-      done = true;
-      break;
-    }
-    // Reject what disagrees; take back loops rejected before this Solve() that now agree (a
-    // loop rejected in this Solve() stays out, so the rounds cannot oscillate).
-    int changes = 0;
-    for (int k = 0; k < num_constraints(); ++k) {
-      if (!constraints_[k].is_loop) continue;
-      const double chi2 = chi2_of(k);
-      const double gate = options_.rejection_chi2 * multiplicity_[k];
-      if (!results_[k].rejected && chi2 > gate) {
-        results_[k].rejected = true;
-        problem.RemoveResidualBlock(blocks[k]);
-        blocks[k] = nullptr;
-        ++changes;
-      } else if (results_[k].rejected && initially_rejected_[k] && chi2 <= gate) {
-        results_[k].rejected = false;
-        initially_rejected_[k] = false;
-        add_block(k);
-        ++changes;
-      }
-    }
-    if (changes == 0 && was_tight) {
-      done = true;
-      break;
-    }
+    SolveRound(p, tight_next ? tight : coarse, round == 0 && initial_cost_from_first_round,
+               summary);
+    summary->rounds = round + 1;
+    if (!options_.reject_outliers) return;
+    const int changes = UpdateRejections(p);
+    if (changes == 0 && was_tight) return;  // the last solve was tight and left the set as it was
     // With the set changed the next round may stop early (unless both tolerances are one).
     tight_next = changes == 0 || coarse == tight;
   }
-  if (!done) {
-    tight_next = true;
-    solve(false);
-  }
+  SolveRound(p, tight, /*take_initial_cost=*/false, summary);
+}
 
+void PoseGraph::SolveRound(SolveProblem* p, double function_tolerance, bool take_initial_cost,
+                           PoseGraphSummary* summary) {
+  p->solver_options.function_tolerance = function_tolerance;
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(p->solver_options, &p->problem, &ceres_summary);
+  if (take_initial_cost) summary->initial_cost = ceres_summary.initial_cost;
+  summary->final_cost = ceres_summary.final_cost;
+  summary->iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
+  summary->converged = ceres_summary.termination_type == ceres::CONVERGENCE;
+  summary->message = ceres_summary.message;
+}
+
+int PoseGraph::UpdateRejections(SolveProblem* p) {
+  // Reject what disagrees; take back loops rejected before this Solve() that now agree (a loop
+  // rejected in this Solve() stays out, so the rounds cannot oscillate).
+  int changes = 0;
+  for (int k = 0; k < num_constraints(); ++k) {
+    if (!constraints_[k].is_loop) continue;
+    const double chi2 = Chi2(k);
+    const double gate = options_.rejection_chi2 * multiplicity_[k];
+    if (!results_[k].rejected && chi2 > gate) {
+      results_[k].rejected = true;
+      p->problem.RemoveResidualBlock(p->blocks[k]);
+      p->blocks[k] = nullptr;
+      ++changes;
+    } else if (results_[k].rejected && initially_rejected_[k] && chi2 <= gate) {
+      results_[k].rejected = false;
+      initially_rejected_[k] = false;
+      AddResidual(p, k);
+      ++changes;
+    }
+  }
+  return changes;
+}
+
+void PoseGraph::StoreResults(PoseGraphSummary* summary) {
   for (int k = 0; k < num_constraints(); ++k) {
     ConstraintResult& r = results_[k];
-    summary.num_rejected += r.rejected ? 1 : 0;
-    r.chi2 = chi2_of(k);
+    summary->num_rejected += r.rejected ? 1 : 0;
+    r.chi2 = Chi2(k);
     r.weight = r.rejected ? 0.0
                : constraints_[k].is_loop
-                   ? LossWeight(options_.loop_loss, scale_for(multiplicity_[k]), r.chi2)
+                   ? LossWeight(options_.loop_loss, LossScale(options_, multiplicity_[k]), r.chi2)
                    : 1.0;
   }
+}
 
+void PoseGraph::ComputeCovariances(SolveProblem* p, PoseGraphSummary* summary) {
   // Considered states count in the covariances (their blocks free, with their priors).
   if (options_.compute_covariance || !joint_pairs_.empty()) {
     for (size_t k = 0; k < scalars_.size(); ++k) {
-      if (considered_[k]) problem.SetParameterBlockVariable(&scalars_[k]);
+      if (considered_[k]) p->problem.SetParameterBlockVariable(&scalars_[k]);
     }
   }
   covariances_.clear();
-  if (options_.compute_covariance) {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-    covariance_options.algorithm_type = ceres::SPARSE_QR;
-    covariance_options.num_threads = options_.num_threads;
-    ceres::Covariance covariance(covariance_options);
-    std::vector<std::pair<const double*, const double*>> pairs;
-    for (int i = 0; i < num_nodes(); ++i) pairs.emplace_back(poses_[i].data(), poses_[i].data());
-    summary.covariance_ok = covariance.Compute(pairs, &problem);
-    covariances_.assign(num_nodes(), Eigen::Matrix3d::Zero());
-    if (summary.covariance_ok) {
-      for (int i = 0; i < num_nodes(); ++i) {
-        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m;
-        covariance.GetCovarianceBlock(poses_[i].data(), poses_[i].data(), m.data());
-        covariances_[i] = m;
-      }
-    }
-  }
-
+  if (options_.compute_covariance) summary->covariance_ok = ComputeNodeCovariances(p);
   joint_covariances_.clear();
-  if (!joint_pairs_.empty()) {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-    covariance_options.algorithm_type = ceres::SPARSE_QR;
-    covariance_options.num_threads = options_.num_threads;
-    ceres::Covariance covariance(covariance_options);
-    // Each block pair once (Ceres refuses (x, y) next to (y, x)), fixed nodes left out.
-    std::set<std::pair<int, int>> blocks;
-    for (const auto& [a, b] : joint_pairs_) {
-      for (int i : {a, b}) {
-        if (!fixed_[i]) blocks.insert({i, i});
-      }
-      if (!fixed_[a] && !fixed_[b]) blocks.insert({std::min(a, b), std::max(a, b)});
-    }
-    std::vector<std::pair<const double*, const double*>> pairs;
-    for (const auto& [a, b] : blocks) pairs.emplace_back(poses_[a].data(), poses_[b].data());
-    if (covariance.Compute(pairs, &problem)) {
-      const auto block = [&](int a, int b) {
-        Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m = Eigen::Matrix3d::Zero();
-        if (!fixed_[a] && !fixed_[b]) {
-          if (a <= b) {
-            covariance.GetCovarianceBlock(poses_[a].data(), poses_[b].data(), m.data());
-          } else {
-            covariance.GetCovarianceBlock(poses_[b].data(), poses_[a].data(), m.data());
-            m.transposeInPlace();
-          }
-        }
-        return Eigen::Matrix3d(m);
-      };
-      for (const auto& [a, b] : joint_pairs_) {
-        Eigen::Matrix<double, 6, 6> joint;
-        joint.topLeftCorner<3, 3>() = block(a, a);
-        joint.bottomRightCorner<3, 3>() = block(b, b);
-        joint.topRightCorner<3, 3>() = block(a, b);
-        joint.bottomLeftCorner<3, 3>() = joint.topRightCorner<3, 3>().transpose();
-        joint_covariances_.push_back(joint);
-      }
-    }
-  }
+  if (!joint_pairs_.empty()) ComputeJointCovariances(p);
+}
 
-  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return summary;
+bool PoseGraph::ComputeNodeCovariances(SolveProblem* p) {
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (int i = 0; i < num_nodes(); ++i) pairs.emplace_back(poses_[i].data(), poses_[i].data());
+  const std::unique_ptr<ceres::Covariance> covariance =
+      ComputeCovariance(pairs, &p->problem, options_.num_threads);
+  covariances_.assign(num_nodes(), Eigen::Matrix3d::Zero());
+  if (covariance == nullptr) return false;
+  for (int i = 0; i < num_nodes(); ++i) {
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m;
+    covariance->GetCovarianceBlock(poses_[i].data(), poses_[i].data(), m.data());
+    covariances_[i] = m;
+  }
+  return true;
+}
+
+void PoseGraph::ComputeJointCovariances(SolveProblem* p) {
+  // Each block pair once (Ceres refuses (x, y) next to (y, x)), fixed nodes left out.
+  std::set<std::pair<int, int>> blocks;
+  for (const auto& [a, b] : joint_pairs_) {
+    for (int i : {a, b}) {
+      if (!fixed_[i]) blocks.insert({i, i});
+    }
+    if (!fixed_[a] && !fixed_[b]) blocks.insert({std::min(a, b), std::max(a, b)});
+  }
+  std::vector<std::pair<const double*, const double*>> pairs;
+  for (const auto& [a, b] : blocks) pairs.emplace_back(poses_[a].data(), poses_[b].data());
+  const std::unique_ptr<ceres::Covariance> covariance =
+      ComputeCovariance(pairs, &p->problem, options_.num_threads);
+  if (covariance == nullptr) return;
+  const auto block = [&](int a, int b) {
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> m = Eigen::Matrix3d::Zero();
+    if (!fixed_[a] && !fixed_[b]) {
+      if (a <= b) {
+        covariance->GetCovarianceBlock(poses_[a].data(), poses_[b].data(), m.data());
+      } else {
+        covariance->GetCovarianceBlock(poses_[b].data(), poses_[a].data(), m.data());
+        m.transposeInPlace();
+      }
+    }
+    return Eigen::Matrix3d(m);
+  };
+  for (const auto& [a, b] : joint_pairs_) {
+    Eigen::Matrix<double, 6, 6> joint;
+    joint.topLeftCorner<3, 3>() = block(a, a);
+    joint.bottomRightCorner<3, 3>() = block(b, b);
+    joint.topRightCorner<3, 3>() = block(a, b);
+    joint.bottomLeftCorner<3, 3>() = joint.topRightCorner<3, 3>().transpose();
+    joint_covariances_.push_back(joint);
+  }
 }
 
 void PoseGraph::RequestJointCovariances(std::vector<std::pair<int, int>> pairs) {

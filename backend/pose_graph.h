@@ -102,7 +102,6 @@ class PoseGraph {
   int AddNode(const common::Pose2& initial_guess);
   /// Node 0 is fixed by default; any node can be fixed or freed.
   void SetFixed(int node, bool fixed);
-  void SetPose(int node, const common::Pose2& pose);
   /// Throws common::DataError for unknown nodes, from == to, or an information matrix that is
   /// not symmetric positive definite. Returns the constraint's index. A loop added as
   /// `rejected` (e.g. rejected by an earlier solve of the same loop) starts outside the graph
@@ -194,6 +193,38 @@ class PoseGraph {
   Eigen::Vector3d Error(int k) const;
   std::vector<std::pair<int, int>> joint_pairs_;
   std::vector<Eigen::Matrix<double, 6, 6>> joint_covariances_;
+
+  // The steps of Solve() (pose_graph.cc) on one Ceres problem.
+  struct SolveProblem;
+  /// r^T r of constraint k at the current values.
+  double Chi2(int k) const;
+  /// Adds every node and scalar state, the scalar factors and each constraint not rejected
+  /// before this Solve() (resetting results_).
+  void BuildProblem(SolveProblem* p);
+  /// Constraint k's residual block (robust for loops).
+  void AddResidual(SolveProblem* p, int k);
+  /// mu of the first graduated stage: the gnc_quantile quantile of the loops' r^T r / n over
+  /// the loss's scale on the r^T r axis, at least 1.
+  double GraduationStart() const;
+  /// The graduated stages, then the loss at its own scale; true when a stage was solved (then
+  /// summary->initial_cost is the initial guess's cost under the final loss).
+  bool SolveGraduatedStages(SolveProblem* p, PoseGraphSummary* summary);
+  /// The solve-and-reject rounds; with `initial_cost_from_first_round` the first round's
+  /// initial cost is the summary's.
+  void SolveRejectionRounds(SolveProblem* p, bool initial_cost_from_first_round,
+                            PoseGraphSummary* summary);
+  /// One Ceres solve to `function_tolerance`, its figures into the summary.
+  void SolveRound(SolveProblem* p, double function_tolerance, bool take_initial_cost,
+                  PoseGraphSummary* summary);
+  /// Rejects the loops beyond the gate, takes back those added as rejected within it; returns
+  /// how many changed.
+  int UpdateRejections(SolveProblem* p);
+  /// Each constraint's r^T r and weight, and the number rejected.
+  void StoreResults(PoseGraphSummary* summary);
+  /// The marginal (compute_covariance) and joint (RequestJointCovariances) covariances.
+  void ComputeCovariances(SolveProblem* p, PoseGraphSummary* summary);
+  bool ComputeNodeCovariances(SolveProblem* p);
+  void ComputeJointCovariances(SolveProblem* p);
 };
 
 }  // namespace wheelslam::backend
