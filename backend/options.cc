@@ -181,7 +181,6 @@ void BackendOptions::Validate() const {
   rows_in("backend.revisit.sample_spacing_rows", r.sample_spacing_rows, 1, 100000);
   rows_in("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows, 1, 101);
   rows_in("backend.revisit.heading_window_rows", r.heading_window_rows, 0, 10000);
-  rows_in("backend.revisit.chain_gap_rows", r.chain_gap_rows, 0, 1 << 30);
   const auto positive = [](const char* key, double value, double hi) {
     if (!(value > 0.0 && value <= hi)) {
       Invalid(key, value, "must be in (0, " + Bound(hi) + "]");

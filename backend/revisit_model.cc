@@ -247,42 +247,9 @@ void RevisitGrouping::Update(const std::vector<common::LoopClosure>& closures, s
   }
 }
 
-std::vector<std::vector<int>> ChainRevisits(const std::vector<common::LoopClosure>& closures,
-                                            const std::vector<RevisitSpan>& spans,
-                                            const RevisitModelOptions& options) {
-  std::vector<std::vector<int>> chains;
-  std::vector<double> chain_offset;  // median offset of each chain's last span
-  std::vector<int> chain_end;        // last closure row of each chain
-  for (int u = 0; u < static_cast<int>(spans.size()); ++u) {
-    const double d0 = MedianOffset(closures, spans[u]);
-    const double lag = SearchHalfWidthRows(options, d0);
-    const int first_row = closures[spans[u].first()].row;
-    int best = -1;
-    double best_jump = lag;
-    for (size_t c = 0; c < chains.size(); ++c) {
-      if (first_row - chain_end[c] > options.chain_gap_rows) continue;
-      const double jump = std::abs(d0 - chain_offset[c]);
-      if (jump <= best_jump) {
-        best_jump = jump;
-        best = static_cast<int>(c);
-      }
-    }
-    if (best < 0) {
-      chains.emplace_back();
-      chain_offset.push_back(d0);
-      chain_end.push_back(0);
-      best = static_cast<int>(chains.size()) - 1;
-    }
-    chains[best].push_back(u);
-    chain_offset[best] = d0;
-    chain_end[best] = std::max(chain_end[best], closures[spans[u].last()].row);
-  }
-  return chains;
-}
-
 RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
                                 const std::vector<common::DrRow>& rows,
-                                const RevisitModelOptions& options, const GivenOffset* given) {
+                                const RevisitModelOptions& options) {
   RevisitEstimate out;
   const common::LoopClosure& first = closures[span.first()];
   const common::LoopClosure& last = closures[span.last()];
@@ -303,11 +270,8 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   // Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
   // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
   const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
-  const int d0 = static_cast<int>(std::lround(given != nullptr ? given->offset_rows
-                                                                 : out.initial_offset_rows));
-  const int lag = given != nullptr
-                      ? options.min_lag_rows
-                      : static_cast<int>(std::lround(SearchHalfWidthRows(options, d0)));
+  const int d0 = static_cast<int>(std::lround(out.initial_offset_rows));
+  const int lag = static_cast<int>(std::lround(SearchHalfWidthRows(options, d0)));
   // The along std where the profiles do not locate D: the DR drift between the passes bounds
   // the particle's misplacement.
   const double fallback_std_m = std::max(options.fallback_along_std_m,
@@ -368,9 +332,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     const double tau_k = use_curvature ? AutocorrelationTime(curv_diff) : off;
     k = minimise(tau_r, tau_k);
     d_best = d_min + k;
-    if (given != nullptr) {
-      d_best = std::clamp(static_cast<int>(std::lround(given->offset_rows)), d_min, d_max);
-    } else if (k > 0 && k + 1 < count) {
+    if (k > 0 && k + 1 < count) {
       const double c = cost[k - 1] - 2.0 * cost[k] + cost[k + 1];
       if (c > 0.0) {
         const double delta = std::clamp(0.5 * (cost[k - 1] - cost[k + 1]) / c, -0.5, 0.5);
@@ -423,11 +385,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
                    std::to_string(common::RadToDeg(out.curvature_rms_rad)) + " deg per row)";
     }
   }
-  if (given != nullptr) {
-    out.located = given->located;
-    out.offset_rows = given->offset_rows;
-    out.offset_std_m = given->std_m;
-  } else if (!out.located) {
+  if (!out.located) {
     out.offset_rows = out.initial_offset_rows;
     out.offset_std_m = fallback_std_m;
   }
@@ -499,7 +457,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
       return m;
     };
     const Eigen::Matrix3d along = along_error(sa * sa);
-    // The revisit's own errors, shared by its constraints (not by a chain): the lateral offset
+    // The revisit's own errors, shared by its constraints: the lateral offset
     // of the two passes and the drift of the along offset away from the revisit's middle.
     const double drift = options.along_drift_fraction * std::abs(s - middle) * step;
     Eigen::Matrix3d span_errors = along_error(drift * drift);
@@ -513,8 +471,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     own(2, 2) = sh * sh + line * line;
     const Eigen::Matrix3d marginal = shared + own;
     rc.marginal_std = marginal.diagonal().cwiseSqrt();
-    const int along_share = given != nullptr ? std::max(given->along_share, share) : share;
-    const Eigen::Matrix3d graph = along_share * along + share * span_errors + own;
+    const Eigen::Matrix3d graph = share * along + share * span_errors + own;
     const Eigen::Matrix3d information = graph.inverse();
     rc.constraint.information = 0.5 * (information + information.transpose());
     out.constraints.push_back(rc);

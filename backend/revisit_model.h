@@ -85,7 +85,7 @@ struct RevisitModelOptions {
   /// The true offset drifts along a revisit (the passes' path lengths differ: other lines through
   /// the bends, lane wander): a constraint this far from the revisit's middle [m] gets
   /// along_drift_fraction x that distance of along std more, shared by the revisit's constraints
-  /// like its cross-track error (not by a chain). Measured against the truth
+  /// like its cross-track error. Measured against the truth
   /// (evaluation/closure_study.py, the slope of the constraints' along error across each
   /// revisit): RMS 0.32 % pooled over the scenarios (0.11-0.59 % each), 0.44 % on `car_route`,
   /// the real route's laps. 0: one offset for the whole revisit.
@@ -105,10 +105,6 @@ struct RevisitModelOptions {
   /// Lane hypotheses: the choice is made again at the graph solved with it, and a revisit the
   /// solved graph leaves nearer its own lane goes back to it (max-mixture at the solution).
   bool verify_lanes = true;
-  /// Final solve: revisits of the same two passes (the next one starts at most this many rows
-  /// after the last one ends, their offsets within each other's search) estimate one offset
-  /// from all their profiles [rows]; 0: each its own.
-  int chain_gap_rows = 0;
   double min_roll_correlation = 0.5;
   double max_curvature_rms_rad = common::DegToRad(0.5);
 };
@@ -187,32 +183,10 @@ struct RevisitEstimate {
   std::vector<RevisitConstraint> constraints;
 };
 
-/// Chains of revisits of the same two passes (backend.revisit.chain_gap_rows): `spans` in order
-/// of their first rows (as GroupRevisits returns them), a span joins the chain whose last span ended at most chain_gap_rows before
-/// it began and whose median offset i - k is within the span's search (+-lag_fraction x D0,
-/// clamped) of its own, the nearest if several; a pass matching two older passes makes two
-/// chains. Between the revisits of one chain the particle's misplacement may jump, the true
-/// offset (the distance driven between the two passes) hardly moves. Every span is in one chain.
-std::vector<std::vector<int>> ChainRevisits(const std::vector<common::LoopClosure>& closures,
-                                            const std::vector<RevisitSpan>& spans,
-                                            const RevisitModelOptions& options);
-
-/// An offset estimated from more than the span's own profiles (a chain of revisits of the same
-/// two passes, ChainRevisits): it replaces the span's search; `along_share` is the number of
-/// constraints that share its error (all of the chain's), the cross-track error stays the span's.
-struct GivenOffset {
-  double offset_rows = 0.0;
-  double std_m = 0.0;
-  bool located = false;
-  int along_share = 1;
-};
-
 /// Steps 2-4 for the closures of one span; `rows` are the DR rows (at least up to the newest
-/// closure row), `dr` their dead reckoning. With `given`, D and its std are taken from it and
-/// only the consistency checks and the constraints are the span's own.
+/// closure row) with their dead reckoning.
 RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
                                 const std::vector<common::DrRow>& rows,
-                                const RevisitModelOptions& options,
-                                const GivenOffset* given = nullptr);
+                                const RevisitModelOptions& options);
 
 }  // namespace wheelslam::backend

@@ -154,23 +154,12 @@ Smoother::RevisitKey Smoother::KeyOf(const std::vector<common::LoopClosure>& clo
 }
 
 Smoother::CachedClosure& Smoother::RevisitConstraints(
-    const std::vector<common::LoopClosure>& closures, RevisitSpan span, const GivenOffset* given,
-    RevisitKey* key_out) {
-  RevisitKey key = KeyOf(closures, span);
-  if (given != nullptr) {
-    uint64_t& hash = std::get<4>(key);
-    for (const double v : {given->offset_rows, given->std_m}) {
-      uint64_t bits = 0;
-      std::memcpy(&bits, &v, sizeof(bits));
-      hash = FnvMix(hash, bits);
-    }
-    hash = FnvMix(hash, static_cast<uint64_t>(given->along_share) << 1 | given->located);
-  }
-  if (key_out != nullptr) *key_out = key;
+    const std::vector<common::LoopClosure>& closures, RevisitSpan span) {
+  const RevisitKey key = KeyOf(closures, span);
   auto it = revisit_cache_.find(key);
   if (it == revisit_cache_.end()) {
     CachedClosure cached;
-    cached.revisit = EstimateRevisit(closures, span, rows_, options_.revisit, given);
+    cached.revisit = EstimateRevisit(closures, span, rows_, options_.revisit);
 
     if (!cached.revisit.inconsistent) {
       for (const RevisitConstraint& rc : cached.revisit.constraints) {
@@ -309,42 +298,6 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
       if (unit_keys_[u] == key_of(spans[u])) continue;
       old_keys.push_back(unit_keys_[u]);
       estimate(u);
-    }
-    // Revisits of the same two passes: one offset from all their profiles.
-    if (options_.revisit.chain_gap_rows > 0) {
-      for (const std::vector<int>& chain : ChainRevisits(closures, spans, options_.revisit)) {
-        if (chain.size() < 2) continue;
-        RevisitSpan merged;
-        int constraints = 0;
-        for (int u : chain) {
-          merged.members.insert(merged.members.end(), spans[u].members.begin(),
-                                spans[u].members.end());
-          constraints += static_cast<int>(units_[u]->revisit.constraints.size());
-        }
-        std::sort(merged.members.begin(), merged.members.end());
-        const RevisitEstimate pooled = EstimateRevisit(closures, merged, rows_, options_.revisit);
-        if (pooled.inconsistent || !pooled.located) continue;
-        // The true offset moves a little along a chain (the passes' lines differ): the spread
-        // of the spans' own located offsets about the pooled one is the least its std can be.
-        double spread = 0.0;
-        int located = 0;
-        for (int u : chain) {
-          const RevisitEstimate& own = units_[u]->revisit;
-          if (!own.located) continue;
-          spread += std::pow((own.offset_rows - pooled.offset_rows) * own.row_step_m, 2);
-          ++located;
-        }
-        const double std_m =
-            located > 0 ? std::max(pooled.offset_std_m, std::sqrt(spread / located))
-                        : pooled.offset_std_m;
-        const GivenOffset given{pooled.offset_rows, std_m, true, std::max(constraints, 1)};
-        for (int u : chain) {
-          RevisitKey key;
-          RevisitConstraints(closures, spans[u], &given, &key);
-          old_keys.push_back(unit_keys_[u]);
-          use(u, revisit_cache_.find(key));
-        }
-      }
     }
   }
   if (!options_.revisit_model) return;

@@ -333,11 +333,9 @@ class Smoother final : public SmootherInterface {
   using ClosureKey = std::pair<int, int>;  // (row, matched_row)
 
   CachedClosure& Constraints(const common::LoopClosure& closure);
-  /// The span's estimate (cached); with `given` (a chain's pooled offset, final solve) under
-  /// `key` with the offset folded into its hash.
+  /// The span's estimate (cached).
   CachedClosure& RevisitConstraints(const std::vector<common::LoopClosure>& closures,
-                                    RevisitSpan span, const GivenOffset* given = nullptr,
-                                    RevisitKey* key = nullptr);
+                                    RevisitSpan span);
   /// Node rows of a graph over [first_row, last_row]: multiples of `spacing` from first_row (a
   /// multiple) and last_row.
   static std::vector<int> NodeRows(int first_row, int last_row, int spacing);

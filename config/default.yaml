@@ -88,7 +88,6 @@ backend:
     cross_track_std_m: 0.4      # cross-track std between two passes [m]
     heading_std_deg: 0.3        # heading std between two passes [deg]
     heading_window_rows: 10     # window whose DR heading-difference variation adds to the heading variance [rows]; 0: off
-    chain_gap_rows: 0           # final solve: revisits of the same two passes at most this far apart share one offset estimate [rows]; 0: off
     lane_width_m: 3.5           # lane hypotheses of the final solve: a revisit may be +- this aside [m]; 0: off
     lane_change_probability: 0.1  # prior probability of a revisit in another lane [-], (0, 1)
     verify_lanes: true  # re-check each lane choice at the graph solved with it

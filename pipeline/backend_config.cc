@@ -113,7 +113,6 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.verify_lanes = config.GetBool("backend.revisit.verify_lanes", r.verify_lanes);
   r.heading_window_rows =
       config.GetInt("backend.revisit.heading_window_rows", r.heading_window_rows);
-  r.chain_gap_rows = config.GetInt("backend.revisit.chain_gap_rows", r.chain_gap_rows);
   r.min_roll_correlation =
       config.GetDouble("backend.revisit.min_roll_correlation", r.min_roll_correlation);
   r.max_curvature_rms_rad = common::DegToRad(config.GetDouble(

@@ -76,7 +76,6 @@ TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults
   EXPECT_DOUBLE_EQ(o.revisit.fallback_along_std_m, d.revisit.fallback_along_std_m);
   EXPECT_DOUBLE_EQ(o.revisit.fallback_along_fraction, d.revisit.fallback_along_fraction);
   EXPECT_DOUBLE_EQ(o.revisit.along_drift_fraction, d.revisit.along_drift_fraction);
-  EXPECT_EQ(o.revisit.chain_gap_rows, d.revisit.chain_gap_rows);
   EXPECT_EQ(o.revisit.verify_lanes, d.revisit.verify_lanes);
 }
 
@@ -99,7 +98,6 @@ TEST(BackendOptionsTest, ConstraintModelAndOdometryOverrides) {
                           "backend: {revisit: {lag_fraction: 2}}",
                           "backend: {revisit: {fallback_along_fraction: -0.01}}",
                           "backend: {revisit: {along_drift_fraction: 0.5}}",
-                          "backend: {revisit: {chain_gap_rows: -1}}",
                           "backend: {revisit: {cross_track_std_m: 0}}",
                           "backend: {revisit: {min_roll_correlation: 1.5}}"}) {
     common::Config c = common::Config::FromString(bad, "test");

@@ -258,57 +258,6 @@ TEST(RevisitModelTest, InformationDoesNotGrowWithTheClosures) {
   }
 }
 
-TEST(RevisitModelTest, ChainsRevisitsOfTheSameTwoPasses) {
-  // Three revisits of the second pass: two of the first pass 100 rows apart, the particle's
-  // misplacement jumping by 5 rows between them, and one of an older pass (offset 1600)
-  // interleaved with the second.
-  std::vector<common::LoopClosure> closures;
-  for (int i = 2000; i <= 2040; ++i) closures.push_back({i, i - 800, 0.9, 3});
-  for (int i = 2140; i <= 2180; ++i) {
-    closures.push_back({i, i - 805, 0.9, 3});
-    if (i % 4 == 0) closures.push_back({i, i - 1600, 0.9, 3});
-  }
-  RevisitModelOptions options;
-  const std::vector<RevisitSpan> spans = GroupRevisits(closures, options);
-  ASSERT_EQ(spans.size(), 3u);
-  options.chain_gap_rows = 200;
-  std::vector<std::vector<int>> chains = ChainRevisits(closures, spans, options);
-  ASSERT_EQ(chains.size(), 2u);
-  EXPECT_EQ(chains[0], (std::vector<int>{0, 1}));
-  EXPECT_EQ(chains[1], (std::vector<int>{2}));
-  options.chain_gap_rows = 50;  // the gap of 99 rows ends the chain
-  chains = ChainRevisits(closures, spans, options);
-  EXPECT_EQ(chains.size(), 3u);
-}
-
-TEST(RevisitModelTest, AGivenOffsetSharesItsAlongErrorWithTheWholeChain) {
-  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 4);
-  const auto closures = Closures(kLap + 200, kLap + 360, 1, 3);
-  RevisitModelOptions options;
-  options.along_drift_fraction = 0.0;  // one offset, exactly (the drift: its own test)
-  const RevisitEstimate own = EstimateRevisit(closures, All(closures), rows, options);
-  ASSERT_TRUE(own.located);
-  const int k = static_cast<int>(own.constraints.size());
-  const GivenOffset given{kLap + 0.25, 0.7, true, 4 * k};
-  const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, options, &given);
-  EXPECT_TRUE(e.located);
-  EXPECT_FALSE(e.inconsistent) << e.reason;
-  EXPECT_DOUBLE_EQ(e.offset_rows, kLap + 0.25);
-  EXPECT_DOUBLE_EQ(e.offset_std_m, 0.7);
-  ASSERT_EQ(static_cast<int>(e.constraints.size()), k);
-  for (const RevisitConstraint& c : e.constraints) {
-    EXPECT_NEAR(c.matched_position, c.constraint.to - (kLap + 0.25), 1e-9);
-    EXPECT_NEAR(c.marginal_std.x(), 0.7, 1e-9);  // what its error should show
-    EXPECT_NEAR(c.marginal_std.y(), options.cross_track_std_m, 1e-9);
-    // In the graph: the along error counted once over the chain's 4 k constraints, the
-    // cross-track error once over the span's k (straight road: no along-heading coupling).
-    const Eigen::Matrix3d covariance = c.constraint.information.inverse();
-    EXPECT_NEAR(covariance(0, 0), 4.0 * k * 0.7 * 0.7, 1e-3 * covariance(0, 0));
-    EXPECT_NEAR(covariance(1, 1), k * options.cross_track_std_m * options.cross_track_std_m,
-                1e-6);
-  }
-}
-
 TEST(RevisitModelTest, HeadingStdGrowsWhereThePassesTakeDifferentLines) {
   // The second pass wiggles (6 deg out and back over 20 m) where the first drove straight: near
   // the wiggle the passes' true headings differ at one place, and the constraints there say so.
@@ -363,30 +312,22 @@ TEST(RevisitModelTest, SmootherUsesTheRevisitModelByDefault) {
   }
 }
 
-TEST(RevisitModelTest, TheFinalSolvePoolsAChainsOffset) {
+TEST(RevisitModelTest, TheFinalSolveLocatesTwoRevisitsOfTheSamePassesEach) {
   // Two short revisits of the same two passes 120 rows apart, the particle's misplacement
-  // different in each: with chains on, both take one offset, the truth's.
+  // different in each: each revisit takes its own offset, near the truth's.
   const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 5);
   std::vector<common::LoopClosure> closures = Closures(kLap + 430, kLap + 470, 1, 6);
   for (const common::LoopClosure& c : Closures(kLap + 590, kLap + 630, 1, 2)) closures.push_back(c);
-  for (const int gap : {0, 200}) {
-    BackendOptions options;
-    options.revisit.chain_gap_rows = gap;
-    Smoother smoother(options, rows, static_cast<int>(rows.size()), 0.0, 0.05,
-                      common::DegToRad(0.05));
-    smoother.Finish(closures);
-    ASSERT_EQ(smoother.closure_reports().size(), closures.size());
-    const ClosureReport& a = smoother.closure_reports().front();
-    const ClosureReport& b = smoother.closure_reports().back();
-    EXPECT_NE(a.revisit, b.revisit);
-    const double da = a.closure.row - a.matched_position, db = b.closure.row - b.matched_position;
-    if (gap > 0) {
-      EXPECT_DOUBLE_EQ(da, db);
-      EXPECT_TRUE(a.located && b.located);
-    }
-    EXPECT_NEAR(da, kLap, 0.5) << gap;
-    EXPECT_NEAR(db, kLap, 0.5) << gap;
-  }
+  BackendOptions options;
+  Smoother smoother(options, rows, static_cast<int>(rows.size()), 0.0, 0.05,
+                    common::DegToRad(0.05));
+  smoother.Finish(closures);
+  ASSERT_EQ(smoother.closure_reports().size(), closures.size());
+  const ClosureReport& a = smoother.closure_reports().front();
+  const ClosureReport& b = smoother.closure_reports().back();
+  EXPECT_NE(a.revisit, b.revisit);
+  EXPECT_NEAR(a.closure.row - a.matched_position, kLap, 0.5);
+  EXPECT_NEAR(b.closure.row - b.matched_position, kLap, 0.5);
 }
 
 TEST(RevisitModelTest, IncrementalGroupingEqualsGroupingTheWholeList) {
