@@ -73,6 +73,7 @@ struct Profiles {
   std::vector<double> raw_curvature;  // the smoothed heading increments before the clamp
   int base = 0;
   int j0 = 0, j1 = 0;
+  bool comparable = false;  // long enough and a search of more than one offset
 
   double kappa(int r) const { return curvature[r - base]; }
   double roll(int r) const { return (*rows)[r].roll; }
@@ -132,13 +133,6 @@ struct Profiles {
     const double cty = sty - st * sy / count;
     return std::max(vt > 0.0 ? vy - cty * cty / vt : vy, 0.0);
   }
-  // Std of the two passes' DR heading difference at offset d about its linear trend (the
-  // drift): what the true headings of the two passes differ by at one place.
-  double HeadingScatter(int d) const {
-    const double ss = DetrendedSumOfSquares(
-        [&](int j) { return heading[j - base] - heading[j - d - base]; });
-    return std::sqrt(ss / std::max(n() - 2, 1));
-  }
   // RMS variation of the passes' DR heading difference at integer offset d over rows
   // [s - w, s + w] of the new pass (clipped to the profile) about its value at s: the drift
   // between the passes is nearly constant over a few metres, a different line is not.
@@ -173,224 +167,174 @@ struct Profiles {
   }
 };
 
-}  // namespace
-
-std::vector<RevisitSpan> GroupRevisits(const std::vector<common::LoopClosure>& closures,
-                                       const RevisitModelOptions& options) {
-  RevisitGrouping grouping;
-  grouping.Update(closures, 0, options);
-  return grouping.spans();
-}
-
-void RevisitGrouping::Update(const std::vector<common::LoopClosure>& closures, size_t keep,
-                             const RevisitModelOptions& options, bool one_per_closure) {
-  const size_t n = closures.size();
-  keep = std::min({keep, n, rows_.size()});
-  previous_size_ = static_cast<int>(spans_.size());
-  changed_.clear();
-  // Take the closures after `keep` out of their spans (newest first: each is its span's last).
-  for (size_t j = rows_.size(); j-- > keep;) {
-    RevisitSpan& span = spans_[span_of_[j]];
-    span.members.pop_back();
-    changed_.push_back(span_of_[j]);
-  }
-  // Spans that began after `keep` are the last ones (spans are ordered by their first member).
-  while (!spans_.empty() && spans_.back().members.empty()) spans_.pop_back();
-  rows_.resize(keep);
-  offsets_.resize(keep);
-  span_of_.resize(keep);
-  // The revisits open after closure keep - 1: those with a closure within max_gap_rows of it
-  // (GroupRevisits closes a revisit for good once a closure comes more than that after its
-  // last), in span order as GroupRevisits keeps them.
-  std::vector<int> open;
-  if (!one_per_closure && keep > 0) {
-    const int threshold = rows_[keep - 1] - options.max_gap_rows;
-    for (size_t j = keep; j-- > 0 && rows_[j] >= threshold;) open.push_back(span_of_[j]);
-    std::sort(open.begin(), open.end());
-    open.erase(std::unique(open.begin(), open.end()), open.end());
-  }
-  for (size_t j = keep; j < n; ++j) {
-    const common::LoopClosure& c = closures[j];
-    const int offset = c.row - c.matched_row;
-    int best = -1, best_jump = options.max_offset_jump_rows + 1;
-    if (!one_per_closure) {
-      for (size_t q = 0; q < open.size();) {
-        const int tail = spans_[open[q]].last();
-        if (c.row - rows_[tail] > options.max_gap_rows) {
-          open.erase(open.begin() + static_cast<long>(q));  // closed for good
-          continue;
-        }
-        const int jump = std::abs(offset - offsets_[tail]);
-        if (jump < best_jump) {
-          best_jump = jump;
-          best = open[q];
-        }
-        ++q;
-      }
-    }
-    if (best >= 0) {
-      spans_[best].members.push_back(static_cast<int>(j));
-    } else {
-      spans_.push_back({{static_cast<int>(j)}});
-      best = static_cast<int>(spans_.size()) - 1;
-      if (!one_per_closure) open.push_back(best);
-    }
-    rows_.push_back(c.row);
-    offsets_.push_back(offset);
-    span_of_.push_back(best);
-    changed_.push_back(best);
-  }
-  std::sort(changed_.begin(), changed_.end());
-  changed_.erase(std::unique(changed_.begin(), changed_.end()), changed_.end());
-  while (!changed_.empty() && changed_.back() >= static_cast<int>(spans_.size())) {
-    changed_.pop_back();
-  }
-}
-
-RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
-                                const std::vector<common::DrRow>& rows,
-                                const RevisitModelOptions& options) {
-  RevisitEstimate out;
-  const common::LoopClosure& first = closures[span.first()];
-  const common::LoopClosure& last = closures[span.last()];
-  const int i0 = first.row, i1 = last.row;
-  out.first_row = i0;
-  out.last_row = i1;
-  out.num_closures = span.size();
-  out.initial_offset_rows = MedianOffset(closures, span);
-  out.offset_rows = out.initial_offset_rows;
-
-  // Mean row step of the revisit (0.5 m in Wheel-INS files).
+// Mean row step of the revisit's rows (0.5 m in Wheel-INS files).
+double MeanRowStep(const std::vector<common::DrRow>& rows, int i0, int i1) {
   double step = 0.0;
   for (int r = std::max(i0, 1); r <= i1; ++r) step += rows[r].distance;
   step = i1 >= std::max(i0, 1) ? step / (i1 - std::max(i0, 1) + 1) : rows[i1].distance;
   if (!(step > 0.0)) step = 0.5;
-  out.row_step_m = step;
+  return step;
+}
 
-  // Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
-  // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
-  const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
-  const int d0 = static_cast<int>(std::lround(out.initial_offset_rows));
-  const int lag = static_cast<int>(std::lround(SearchHalfWidthRows(options, d0)));
+// The integer offsets searched, [d_min, d_max] about d0, the closures' median offset.
+struct SearchWindow {
+  int d0 = 0, lag = 0, d_min = 0, d_max = 0;
   // The along std where the profiles do not locate D: the DR drift between the passes bounds
   // the particle's misplacement.
-  const double fallback_std_m = std::max(options.fallback_along_std_m,
-                                         options.fallback_along_fraction * d0 * step);
-  const int d_min = std::max(d0 - lag, 1);
-  const int d_max = d0 + lag;
+  double fallback_std_m = 0.0;
+  int count() const { return d_max - d_min + 1; }
+};
+
+SearchWindow Search(const RevisitModelOptions& options, double initial_offset_rows, double step) {
+  SearchWindow w;
+  w.d0 = static_cast<int>(std::lround(initial_offset_rows));
+  w.lag = static_cast<int>(std::lround(SearchHalfWidthRows(options, w.d0)));
+  w.fallback_std_m =
+      std::max(options.fallback_along_std_m, options.fallback_along_fraction * w.d0 * step);
+  w.d_min = std::max(w.d0 - w.lag, 1);
+  w.d_max = w.d0 + w.lag;
+  return w;
+}
+
+// Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
+// increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
+Profiles MakeProfiles(const std::vector<common::DrRow>& rows, int i0, int i1,
+                      const SearchWindow& w, const RevisitModelOptions& options) {
+  const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
   Profiles p;
   p.rows = &rows;
   p.j1 = i1;
-  p.j0 = std::max(i0 - options.profile_margin_rows, d_max + 1 + h);
-  const bool comparable = p.j0 + 8 <= p.j1 && d_min < d_max;
-  if (comparable) {
-    p.base = p.j0 - d_max - h;
-    const int top = i1;
-    std::vector<double> prefix(top - p.base + 2, 0.0);  // prefix[r - base + 1] = sum up to r
-    for (int r = p.base; r <= top; ++r) {
-      prefix[r - p.base + 1] = prefix[r - p.base] + (r >= 1 ? rows[r].heading_increment : 0.0);
-    }
-    p.curvature.resize(top - p.base + 1);
-    p.heading.resize(top - p.base + 1);
-    p.raw_curvature.resize(top - p.base + 1);
-    for (int r = p.base; r <= top; ++r) p.heading[r - p.base] = prefix[r - p.base + 1];
-    for (int r = p.base; r <= top; ++r) {
-      const int lo = std::max({r - h, p.base, 1}), hi = std::min(r + h, top);
-      // Clamped: a tight turn (a robot's U-turn turns tens of degrees per row, and differently
-      // on every lap) must not outweigh the rest of the profile; its start and end still show.
-      p.raw_curvature[r - p.base] =
-          hi >= lo ? (prefix[hi - p.base + 1] - prefix[lo - p.base]) / (hi - lo + 1) : 0.0;
-      p.curvature[r - p.base] = std::clamp(p.raw_curvature[r - p.base],
-                                           -options.curvature_clamp_rad,
-                                           options.curvature_clamp_rad);
-    }
+  p.j0 = std::max(i0 - options.profile_margin_rows, w.d_max + 1 + h);
+  p.comparable = p.j0 + 8 <= p.j1 && w.d_min < w.d_max;
+  if (!p.comparable) return p;
+  p.base = p.j0 - w.d_max - h;
+  const int top = i1;
+  std::vector<double> prefix(top - p.base + 2, 0.0);  // prefix[r - base + 1] = sum up to r
+  for (int r = p.base; r <= top; ++r) {
+    prefix[r - p.base + 1] = prefix[r - p.base] + (r >= 1 ? rows[r].heading_increment : 0.0);
   }
+  p.curvature.resize(top - p.base + 1);
+  p.heading.resize(top - p.base + 1);
+  p.raw_curvature.resize(top - p.base + 1);
+  for (int r = p.base; r <= top; ++r) p.heading[r - p.base] = prefix[r - p.base + 1];
+  for (int r = p.base; r <= top; ++r) {
+    const int lo = std::max({r - h, p.base, 1}), hi = std::min(r + h, top);
+    // Clamped: a tight turn (a robot's U-turn turns tens of degrees per row, and differently
+    // on every lap) must not outweigh the rest of the profile; its start and end still show.
+    p.raw_curvature[r - p.base] =
+        hi >= lo ? (prefix[hi - p.base + 1] - prefix[lo - p.base]) / (hi - lo + 1) : 0.0;
+    p.curvature[r - p.base] = std::clamp(p.raw_curvature[r - p.base],
+                                         -options.curvature_clamp_rad, options.curvature_clamp_rad);
+  }
+  return p;
+}
 
-  int d_best = d0;
-  if (comparable) {
-    const int count = d_max - d_min + 1;
-    std::vector<double> ssr_r(count), ssr_k(count), cost(count);
-    for (int d = d_min; d <= d_max; ++d) p.Residuals(d, &ssr_r[d - d_min], &ssr_k[d - d_min]);
-    const auto minimise = [&](double tau_r, double tau_k) {
-      const double n = p.n();
-      for (int k = 0; k < count; ++k) {
-        cost[k] = 0.5 * n / tau_r * std::log(ssr_r[k]) + 0.5 * n / tau_k * std::log(ssr_k[k]);
-      }
-      return static_cast<int>(std::min_element(cost.begin(), cost.end()) - cost.begin());
-    };
-    // The curvature counts only where the path bends within the profile. On a straight road the
-    // smoothed heading increments hold noise and the wheel-rotation jitter (periodic in the
-    // distance travelled): matching its phase between two passes located offsets 45 m off the
-    // truth on `campus`, against a clear roll minimum. A bend shows in the DR heading itself:
-    // its RMS about the straight-line trend over the profile, where jitter and noise average out.
-    const bool use_curvature = p.BendRms() > kMinBendRad;
-    const double off = std::numeric_limits<double>::infinity();
-    int k = minimise(1.0, use_curvature ? 1.0 : off);
-    std::vector<double> roll_diff, curv_diff;
-    p.Series(d_min + k, &roll_diff, &curv_diff);
-    const double tau_r = AutocorrelationTime(roll_diff);
-    const double tau_k = use_curvature ? AutocorrelationTime(curv_diff) : off;
-    k = minimise(tau_r, tau_k);
-    d_best = d_min + k;
-    if (k > 0 && k + 1 < count) {
-      const double c = cost[k - 1] - 2.0 * cost[k] + cost[k + 1];
-      if (c > 0.0) {
-        const double delta = std::clamp(0.5 * (cost[k - 1] - cost[k + 1]) / c, -0.5, 0.5);
-        // The spread of exp(-L) over the whole search (a second minimum widens it), and at
-        // least the local curvature's.
-        double mass = 0.0, mean = 0.0, second = 0.0;
-        for (int q = 0; q < count; ++q) {
-          const double w = std::exp(-(cost[q] - cost[k]));
-          mass += w;
-          mean += w * q;
-          second += w * q * q;
-        }
-        mean /= mass;
-        const double spread = std::max(second / mass - mean * mean, 0.0);
-        const double variance = std::max(spread, 1.0 / c);
-        const double std_m =
-            std::max(options.lag_std_scale * std::sqrt(variance) * step, options.min_along_std_m);
-        // Located: the profiles narrow the offset well below the search window's own spread
-        // (uniform over +-lag: lag / sqrt 3) and below the fallback.
-        // And the best offset must explain the profiles much better than a typical one: noise
-        // alone (a flat road, white roll) also has a sharp minimum somewhere, at a random place.
-        std::vector<double> sorted_r = ssr_r, sorted_k = ssr_k;
-        std::nth_element(sorted_r.begin(), sorted_r.begin() + count / 2, sorted_r.end());
-        std::nth_element(sorted_k.begin(), sorted_k.begin() + count / 2, sorted_k.end());
-        const double contrast =
-            use_curvature ? std::min(ssr_r[k] / sorted_r[count / 2], ssr_k[k] / sorted_k[count / 2])
-                          : ssr_r[k] / sorted_r[count / 2];
-        const bool narrowed = std::sqrt(variance) < 0.5 * lag / std::sqrt(3.0) &&
-                              contrast < kMaxResidualRatio;
-        if (narrowed && std_m <= fallback_std_m) {
-          out.located = true;
-          out.offset_rows = d_best + delta;
-          out.offset_std_m = std_m;
-        }
-      }
-    }
-    out.roll_correlation = p.RollCorrelation(d_best);
-    out.heading_scatter_rad = p.HeadingScatter(d_best);
-    out.curvature_rms_rad = p.CurvatureRms(d_best);
-    if (out.roll_correlation < options.min_roll_correlation) {
-      out.inconsistent = true;
-      out.reason = "roll correlation " + std::to_string(out.roll_correlation) + " below " +
-                   std::to_string(options.min_roll_correlation);
-    } else if (out.curvature_rms_rad > options.max_curvature_rms_rad &&
-               out.curvature_rms_rad > 0.5 * p.CurvatureSignalRms()) {
-      // Paths of different shape: the residual exceeds the floor AND half the new pass's own
-      // curvature signal (tight robot turns make any residual large in absolute terms).
-      out.inconsistent = true;
-      out.reason = "paths differ in shape (curvature RMS " +
-                   std::to_string(common::RadToDeg(out.curvature_rms_rad)) + " deg per row)";
-    }
-  }
-  if (!out.located) {
-    out.offset_rows = out.initial_offset_rows;
-    out.offset_std_m = fallback_std_m;
-  }
+// The profile log-likelihood L(d) over the search window and its minimum.
+struct Likelihood {
+  std::vector<double> ssr_r, ssr_k, cost;  // per offset d_min + index
+  bool use_curvature = false;
+  int k = 0;  // index of the minimum
+};
 
-  // Constraints every sample_spacing_rows along the revisit (anchored at its first closure).
+Likelihood ProfileLikelihood(const Profiles& p, const SearchWindow& w) {
+  const int count = w.count();
+  Likelihood l;
+  l.ssr_r.resize(count);
+  l.ssr_k.resize(count);
+  l.cost.resize(count);
+  for (int d = w.d_min; d <= w.d_max; ++d) {
+    p.Residuals(d, &l.ssr_r[d - w.d_min], &l.ssr_k[d - w.d_min]);
+  }
+  const auto minimise = [&](double tau_r, double tau_k) {
+    const double n = p.n();
+    for (int k = 0; k < count; ++k) {
+      l.cost[k] = 0.5 * n / tau_r * std::log(l.ssr_r[k]) + 0.5 * n / tau_k * std::log(l.ssr_k[k]);
+    }
+    return static_cast<int>(std::min_element(l.cost.begin(), l.cost.end()) - l.cost.begin());
+  };
+  // The curvature counts only where the path bends within the profile. On a straight road the
+  // smoothed heading increments hold noise and the wheel-rotation jitter (periodic in the
+  // distance travelled): matching its phase between two passes located offsets 45 m off the
+  // truth on `campus`, against a clear roll minimum. A bend shows in the DR heading itself:
+  // its RMS about the straight-line trend over the profile, where jitter and noise average out.
+  l.use_curvature = p.BendRms() > kMinBendRad;
+  const double off = std::numeric_limits<double>::infinity();
+  const int first = minimise(1.0, l.use_curvature ? 1.0 : off);
+  std::vector<double> roll_diff, curv_diff;
+  p.Series(w.d_min + first, &roll_diff, &curv_diff);
+  const double tau_r = AutocorrelationTime(roll_diff);
+  const double tau_k = l.use_curvature ? AutocorrelationTime(curv_diff) : off;
+  l.k = minimise(tau_r, tau_k);
+  return l;
+}
+
+// The located offset (sub-row, from a parabola through the minimum) and its std, into
+// *offset_rows and *std_m; false (and nothing written) where the minimum is flat or on the
+// search's boundary, does not narrow the search, or its std exceeds the fallback.
+bool LocateOffset(const Likelihood& l, const SearchWindow& w, double step,
+                  const RevisitModelOptions& options, double* offset_rows, double* std_m) {
+  const int k = l.k, count = w.count();
+  const std::vector<double>& cost = l.cost;
+  if (!(k > 0 && k + 1 < count)) return false;
+  const double c = cost[k - 1] - 2.0 * cost[k] + cost[k + 1];
+  if (!(c > 0.0)) return false;
+  const double delta = std::clamp(0.5 * (cost[k - 1] - cost[k + 1]) / c, -0.5, 0.5);
+  // The spread of exp(-L) over the whole search (a second minimum widens it), and at least the
+  // local curvature's.
+  double mass = 0.0, mean = 0.0, second = 0.0;
+  for (int q = 0; q < count; ++q) {
+    const double weight = std::exp(-(cost[q] - cost[k]));
+    mass += weight;
+    mean += weight * q;
+    second += weight * q * q;
+  }
+  mean /= mass;
+  const double spread = std::max(second / mass - mean * mean, 0.0);
+  const double variance = std::max(spread, 1.0 / c);
+  const double std_located_m =
+      std::max(options.lag_std_scale * std::sqrt(variance) * step, options.min_along_std_m);
+  // Located: the profiles narrow the offset well below the search window's own spread (uniform
+  // over +-lag: lag / sqrt 3) and below the fallback. And the best offset must explain the
+  // profiles much better than a typical one: noise alone (a flat road, white roll) also has a
+  // sharp minimum somewhere, at a random place.
+  std::vector<double> sorted_r = l.ssr_r, sorted_k = l.ssr_k;
+  std::nth_element(sorted_r.begin(), sorted_r.begin() + count / 2, sorted_r.end());
+  std::nth_element(sorted_k.begin(), sorted_k.begin() + count / 2, sorted_k.end());
+  const double contrast = l.use_curvature ? std::min(l.ssr_r[k] / sorted_r[count / 2],
+                                                     l.ssr_k[k] / sorted_k[count / 2])
+                                          : l.ssr_r[k] / sorted_r[count / 2];
+  const bool narrowed =
+      std::sqrt(variance) < 0.5 * w.lag / std::sqrt(3.0) && contrast < kMaxResidualRatio;
+  if (!(narrowed && std_located_m <= w.fallback_std_m)) return false;
+  *offset_rows = w.d_min + k + delta;
+  *std_m = std_located_m;
+  return true;
+}
+
+// Step 3: the profiles at the best integer offset d must support the revisit (else it is
+// inconsistent, with the reason).
+void CheckConsistency(const Profiles& p, int d, const RevisitModelOptions& options,
+                      RevisitEstimate* out) {
+  out->roll_correlation = p.RollCorrelation(d);
+  out->curvature_rms_rad = p.CurvatureRms(d);
+  if (out->roll_correlation < options.min_roll_correlation) {
+    out->inconsistent = true;
+    out->reason = "roll correlation " + std::to_string(out->roll_correlation) + " below " +
+                  std::to_string(options.min_roll_correlation);
+  } else if (out->curvature_rms_rad > options.max_curvature_rms_rad &&
+             out->curvature_rms_rad > 0.5 * p.CurvatureSignalRms()) {
+    // Paths of different shape: the residual exceeds the floor AND half the new pass's own
+    // curvature signal (tight robot turns make any residual large in absolute terms).
+    out->inconsistent = true;
+    out->reason = "paths differ in shape (curvature RMS " +
+                  std::to_string(common::RadToDeg(out->curvature_rms_rad)) + " deg per row)";
+  }
+}
+
+// The rows of the new pass that get a constraint: every sample_spacing_rows along the revisit
+// [i0, i1] (anchored at its first closure), and its last row if far enough from the last.
+std::vector<int> ConstraintRows(const Profiles& p, int i0, int i1, double offset_rows,
+                                const RevisitModelOptions& options) {
   std::vector<int> samples;
   const int spacing = std::max(options.sample_spacing_rows, 1);
   for (int s = i0; s <= i1; s += spacing) samples.push_back(s);
@@ -399,8 +343,8 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   // calmest row within half a spacing: there an along-track error is a large heading error and
   // two passes' lines differ most. Samples with no calm row nearby are left out.
   const auto turning = [&](int s) {
-    if (!comparable) return 0.0;
-    const double m = s - out.offset_rows;
+    if (!p.comparable) return 0.0;
+    const double m = s - offset_rows;
     const int b = static_cast<int>(std::floor(m)) + 1;
     if (s > i1 || s < p.base || b < p.base) return 0.0;
     return std::max(std::abs(p.raw_curvature[s - p.base]), std::abs(p.raw_curvature[b - p.base]));
@@ -420,17 +364,26 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
       }
     }
     if (chosen < 0 || (!valid.empty() && chosen <= valid.back())) continue;
-    const double m = chosen - out.offset_rows;
+    const double m = chosen - offset_rows;
     if (m >= 0.0 && std::floor(m) + 1 < chosen) valid.push_back(chosen);
   }
-  const int share = static_cast<int>(valid.size());
-  const double middle = valid.empty() ? 0.0 : 0.5 * (valid.front() + valid.back());
-  const double sa = out.offset_std_m, sc = options.cross_track_std_m;
-  // Heading: the floor. (Adding the scatter of the passes' heading difference, heading_scatter,
-  // made the robot route 1.05 -> 2.17 m and circuit 1.13 -> 3.31 m: it is reported, not used.)
+  return valid;
+}
+
+// Step 4: a constraint at each of `samples` (ConstraintRows) at the estimate's offset and std.
+void AddConstraints(const std::vector<int>& samples, const Profiles& p, const SearchWindow& w,
+                    double step, const std::vector<common::DrRow>& rows,
+                    const RevisitModelOptions& options, RevisitEstimate* out) {
+  const int share = static_cast<int>(samples.size());
+  const double middle = samples.empty() ? 0.0 : 0.5 * (samples.front() + samples.back());
+  const double sa = out->offset_std_m, sc = options.cross_track_std_m;
+  // Heading: the floor. (Adding the std of the passes' DR heading difference about its trend
+  // over the profile made the robot route 1.05 -> 2.17 m and circuit 1.13 -> 3.31 m.)
   const double sh = options.heading_std_rad;
-  for (int s : valid) {
-    const double m = s - out.offset_rows;
+  // The integer offset at which the passes' DR headings are compared.
+  const int d_line = std::clamp(static_cast<int>(std::lround(out->offset_rows)), w.d_min, w.d_max);
+  for (int s : samples) {
+    const double m = s - out->offset_rows;
     const int b = static_cast<int>(std::floor(m));
     const double f = m - b;
     const double d = rows[b + 1].distance, dphi = rows[b + 1].heading_increment;
@@ -444,29 +397,28 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
                                  f * dphi};
     // Curvature of the old pass at the match [rad/m]: an along error there is a heading error.
     double kappa = 0.0;
-    if (comparable && b + 1 >= p.base && b + 1 - p.base < static_cast<int>(p.curvature.size())) {
+    if (p.comparable && b + 1 >= p.base && b + 1 - p.base < static_cast<int>(p.curvature.size())) {
       kappa = p.kappa(b + 1) / step;
     } else if (d > 0.0) {
       kappa = dphi / d;
     }
     // An along error e is (e, 0, kappa e) in (along, cross, heading).
     const auto along_error = [kappa](double variance) {
-      Eigen::Matrix3d m;
-      m << variance, 0.0, kappa * variance, 0.0, 0.0, 0.0, kappa * variance, 0.0,
+      Eigen::Matrix3d e;
+      e << variance, 0.0, kappa * variance, 0.0, 0.0, 0.0, kappa * variance, 0.0,
           kappa * kappa * variance;
-      return m;
+      return e;
     };
     const Eigen::Matrix3d along = along_error(sa * sa);
-    // The revisit's own errors, shared by its constraints: the lateral offset
-    // of the two passes and the drift of the along offset away from the revisit's middle.
+    // The revisit's own errors, shared by its constraints: the lateral offset of the two passes
+    // and the drift of the along offset away from the revisit's middle.
     const double drift = options.along_drift_fraction * std::abs(s - middle) * step;
     Eigen::Matrix3d span_errors = along_error(drift * drift);
     span_errors(1, 1) += sc * sc;
     const Eigen::Matrix3d shared = along + span_errors;
     // Where the passes take different lines (out of a tight turn) their true headings differ.
-    const int d_line = std::clamp(static_cast<int>(std::lround(out.offset_rows)), d_min, d_max);
     const double line =
-        comparable ? p.LocalHeadingVariation(s, d_line, options.heading_window_rows) : 0.0;
+        p.comparable ? p.LocalHeadingVariation(s, d_line, options.heading_window_rows) : 0.0;
     Eigen::Matrix3d own = Eigen::Matrix3d::Zero();
     own(2, 2) = sh * sh + line * line;
     const Eigen::Matrix3d marginal = shared + own;
@@ -474,8 +426,128 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
     const Eigen::Matrix3d graph = share * along + share * span_errors + own;
     const Eigen::Matrix3d information = graph.inverse();
     rc.constraint.information = 0.5 * (information + information.transpose());
-    out.constraints.push_back(rc);
+    out->constraints.push_back(rc);
   }
+}
+
+}  // namespace
+
+std::vector<RevisitSpan> GroupRevisits(const std::vector<common::LoopClosure>& closures,
+                                       const RevisitModelOptions& options) {
+  RevisitGrouping grouping;
+  grouping.Update(closures, 0, options);
+  return grouping.spans();
+}
+
+void RevisitGrouping::Update(const std::vector<common::LoopClosure>& closures, size_t keep,
+                             const RevisitModelOptions& options, bool one_per_closure) {
+  const size_t n = closures.size();
+  keep = std::min({keep, n, rows_.size()});
+  changed_.clear();
+  Truncate(keep);
+  std::vector<int> open;
+  if (!one_per_closure) open = OpenSpans(options);
+  for (size_t j = keep; j < n; ++j) {
+    const common::LoopClosure& c = closures[j];
+    const int offset = c.row - c.matched_row;
+    int best = one_per_closure ? -1 : JoinedSpan(c.row, offset, options, &open);
+    if (best >= 0) {
+      spans_[best].members.push_back(static_cast<int>(j));
+    } else {
+      spans_.push_back({{static_cast<int>(j)}});
+      best = static_cast<int>(spans_.size()) - 1;
+      if (!one_per_closure) open.push_back(best);
+    }
+    rows_.push_back(c.row);
+    offsets_.push_back(offset);
+    span_of_.push_back(best);
+    changed_.push_back(best);
+  }
+  std::sort(changed_.begin(), changed_.end());
+  changed_.erase(std::unique(changed_.begin(), changed_.end()), changed_.end());
+  while (!changed_.empty() && changed_.back() >= static_cast<int>(spans_.size())) {
+    changed_.pop_back();
+  }
+}
+
+void RevisitGrouping::Truncate(size_t keep) {
+  // Take the closures after `keep` out of their spans (newest first: each is its span's last).
+  for (size_t j = rows_.size(); j-- > keep;) {
+    RevisitSpan& span = spans_[span_of_[j]];
+    span.members.pop_back();
+    changed_.push_back(span_of_[j]);
+  }
+  // Spans that began after `keep` are the last ones (spans are ordered by their first member).
+  while (!spans_.empty() && spans_.back().members.empty()) spans_.pop_back();
+  rows_.resize(keep);
+  offsets_.resize(keep);
+  span_of_.resize(keep);
+}
+
+std::vector<int> RevisitGrouping::OpenSpans(const RevisitModelOptions& options) const {
+  // The revisits open after the last closure kept: those with a closure within max_gap_rows of
+  // it (GroupRevisits closes a revisit for good once a closure comes more than that after its
+  // last), in span order as GroupRevisits keeps them.
+  std::vector<int> open;
+  const size_t keep = rows_.size();
+  if (keep == 0) return open;
+  const int threshold = rows_[keep - 1] - options.max_gap_rows;
+  for (size_t j = keep; j-- > 0 && rows_[j] >= threshold;) open.push_back(span_of_[j]);
+  std::sort(open.begin(), open.end());
+  open.erase(std::unique(open.begin(), open.end()), open.end());
+  return open;
+}
+
+int RevisitGrouping::JoinedSpan(int row, int offset, const RevisitModelOptions& options,
+                                std::vector<int>* open) const {
+  int best = -1, best_jump = options.max_offset_jump_rows + 1;
+  for (size_t q = 0; q < open->size();) {
+    const int tail = spans_[(*open)[q]].last();
+    if (row - rows_[tail] > options.max_gap_rows) {
+      open->erase(open->begin() + static_cast<long>(q));  // closed for good
+      continue;
+    }
+    const int jump = std::abs(offset - offsets_[tail]);
+    if (jump < best_jump) {
+      best_jump = jump;
+      best = (*open)[q];
+    }
+    ++q;
+  }
+  return best;
+}
+
+RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
+                                const std::vector<common::DrRow>& rows,
+                                const RevisitModelOptions& options) {
+  RevisitEstimate out;
+  const int i0 = closures[span.first()].row, i1 = closures[span.last()].row;
+  out.first_row = i0;
+  out.last_row = i1;
+  out.num_closures = span.size();
+  out.initial_offset_rows = MedianOffset(closures, span);
+  out.offset_rows = out.initial_offset_rows;
+  const double step = MeanRowStep(rows, i0, i1);
+  out.row_step_m = step;
+  // Step 2 (the file comment of revisit_model.h): the search window about the closures' median
+  // offset, the two passes' profiles over it, and D where their likelihood locates it.
+  const SearchWindow window = Search(options, out.initial_offset_rows, step);
+  const Profiles p = MakeProfiles(rows, i0, i1, window, options);
+  if (p.comparable) {
+    const Likelihood likelihood = ProfileLikelihood(p, window);
+    out.located =
+        LocateOffset(likelihood, window, step, options, &out.offset_rows, &out.offset_std_m);
+    // Step 3: the consistency gates at the best integer offset.
+    CheckConsistency(p, window.d_min + likelihood.k, options, &out);
+  }
+  // Step 2 where the profiles do not locate D: the median offset with the fallback std.
+  if (!out.located) {
+    out.offset_rows = out.initial_offset_rows;
+    out.offset_std_m = window.fallback_std_m;
+  }
+  // Step 4: the constraints along the revisit.
+  AddConstraints(ConstraintRows(p, i0, i1, out.offset_rows, options), p, window, step, rows,
+                 options, &out);
   return out;
 }
 

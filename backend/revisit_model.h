@@ -137,12 +137,9 @@ class RevisitGrouping {
   const std::vector<RevisitSpan>& spans() const { return spans_; }
   /// Closures grouped (the last Update's list).
   size_t size() const { return rows_.size(); }
-  /// Spans the last Update changed or added (ascending; indices into spans()); spans beyond
-  /// spans().size() that it removed are reported by removed().
+  /// Spans the last Update changed or added (ascending; indices into spans()); the spans it
+  /// removed (the last ones, beyond spans().size()) are not listed.
   const std::vector<int>& changed() const { return changed_; }
-  /// How many spans the last Update found before it (spans at index >= spans().size() then
-  /// were removed).
-  int previous_size() const { return previous_size_; }
 
  private:
   std::vector<RevisitSpan> spans_;
@@ -150,7 +147,15 @@ class RevisitGrouping {
   std::vector<int> rows_;     // closure rows, as of the last Update
   std::vector<int> offsets_;  // row - matched_row of each closure
   std::vector<int> changed_;
-  int previous_size_ = 0;
+
+  /// Takes the closures from `keep` on out of their spans (and drops the spans left empty).
+  void Truncate(size_t keep);
+  /// The spans still open after the last closure grouped.
+  std::vector<int> OpenSpans(const RevisitModelOptions& options) const;
+  /// The open span a closure at `row` with offset `offset` joins (the smallest offset jump
+  /// within max_offset_jump_rows), -1 for none; spans it finds closed leave `open`.
+  int JoinedSpan(int row, int offset, const RevisitModelOptions& options,
+                 std::vector<int>* open) const;
 };
 
 /// One constraint of a revisit.
@@ -175,9 +180,6 @@ struct RevisitEstimate {
   bool located = false;              ///< the profiles located D (else the median was kept)
   double roll_correlation = 0.0;     ///< Pearson correlation of the roll at D
   double curvature_rms_rad = 0.0;    ///< RMS difference of the smoothed heading increments at D
-  /// Std of the two passes' DR heading difference about its linear trend at D [rad]: how much
-  /// their true headings differ at one place (lane wander, a different line through a turn).
-  double heading_scatter_rad = 0.0;
   bool inconsistent = false;         ///< rejected by the model (step 3)
   std::string reason;                ///< why, when inconsistent
   std::vector<RevisitConstraint> constraints;
