@@ -273,11 +273,9 @@ class Smoother final : public SmootherInterface {
   bool RevisitModel() const { return options_.constraint_model == ConstraintModel::kRevisit; }
 
   ConstraintUnit& Constraints(const common::LoopClosure& closure);
-  /// The span's estimate (cached); with `given` (a chain's pooled offset, final solve) under
-  /// `key` with the offset folded into its hash.
+  /// The span's estimate (cached).
   ConstraintUnit& RevisitConstraints(const std::vector<common::LoopClosure>& closures,
-                                    RevisitSpan span, const GivenOffset* given = nullptr,
-                                    RevisitKey* key = nullptr);
+                                    RevisitSpan span);
   /// The odometry factors between consecutive nodes (node indices 0, 1, ... of node_rows), and
   /// with `bias` their bias Jacobians (ChainBiasJacobians).
   std::vector<common::RelativePoseConstraint> OdometryFactors(

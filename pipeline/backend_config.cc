@@ -62,7 +62,6 @@ backend::BackendOptions ReadBackendOptions(common::Config& config) {
   r.lane_width_m = config.GetDouble("backend.revisit.lane_width_m", r.lane_width_m);
   r.lane_change_probability =
       config.GetDouble("backend.revisit.lane_change_probability", r.lane_change_probability);
-  r.chain_gap_rows = config.GetInt("backend.revisit.chain_gap_rows", r.chain_gap_rows);
   r.min_roll_correlation =
       config.GetDouble("backend.revisit.min_roll_correlation", r.min_roll_correlation);
 
