@@ -117,47 +117,18 @@ void BackendOptions::Validate() const {
               common::RadToDeg(heading_drift_std_rad_per_m) * 100.0, 0.0, kMaxBiasDegPer100m);
   CheckClosed("backend.odometry.distance_scale_std", distance_scale_std, 0.0, 0.5);
   const RevisitModelOptions& r = revisit;
-  // Row counts stay far below INT_MAX / 4 so that index sums cannot overflow.
-  const auto rows_in = [](const char* key, int value, int lo, int hi) {
-    if (value < lo || value > hi) {
-      Invalid(key, value, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    }
-  };
-  rows_in("backend.revisit.max_gap_rows", r.max_gap_rows, 1, 100000);
-  rows_in("backend.revisit.max_offset_jump_rows", r.max_offset_jump_rows, 0, 100000);
-  rows_in("backend.revisit.min_lag_rows", r.min_lag_rows, 1, 10000);
-  rows_in("backend.revisit.max_lag_rows", r.max_lag_rows, 1, 10000);
-  CheckClosed("backend.revisit.lag_fraction", r.lag_fraction, 0.0, 1.0);
-  rows_in("backend.revisit.profile_margin_rows", r.profile_margin_rows, 0, 100000);
-  rows_in("backend.revisit.sample_spacing_rows", r.sample_spacing_rows, 1, 100000);
-  rows_in("backend.revisit.curvature_smoothing_rows", r.curvature_smoothing_rows, 1, 101);
-  rows_in("backend.revisit.heading_window_rows", r.heading_window_rows, 0, 10000);
   const auto positive = [](const char* key, double value, double hi) {
     if (!(value > 0.0 && value <= hi)) {
       Invalid(key, value, "must be in (0, " + Bound(hi) + "]");
     }
   };
-  positive("backend.revisit.lag_std_scale", r.lag_std_scale, 1e3);
-  positive("backend.revisit.curvature_clamp_deg", common::RadToDeg(r.curvature_clamp_rad), 180.0);
-  positive("backend.revisit.fallback_along_std_m", r.fallback_along_std_m, 1e3);
-  CheckClosed("backend.revisit.fallback_along_fraction", r.fallback_along_fraction, 0.0, 1.0,
-              " (0: the fixed std alone)");
-  positive("backend.revisit.min_along_std_m", r.min_along_std_m, 1e3);
-  CheckClosed("backend.revisit.along_drift_fraction", r.along_drift_fraction, 0.0, 0.1,
-              " (0: one offset per revisit)");
   positive("backend.revisit.cross_track_std_m", r.cross_track_std_m, 1e3);
   positive("backend.revisit.heading_std_deg", common::RadToDeg(r.heading_std_rad), 90.0);
-  positive("backend.revisit.max_curvature_rms_deg", common::RadToDeg(r.max_curvature_rms_rad),
-           180.0);
   CheckClosed("backend.revisit.min_roll_correlation", r.min_roll_correlation, -1.0, 1.0);
   CheckClosed("backend.revisit.lane_width_m", r.lane_width_m, 0.0, 100.0, " (0: off)");
   if (!(r.lane_change_probability > 0.0 && r.lane_change_probability < 1.0)) {
     Invalid("backend.revisit.lane_change_probability", r.lane_change_probability,
             "must be in (0, 1)");
-  }
-  if (r.min_along_std_m > r.fallback_along_std_m) {
-    Invalid("backend.revisit.min_along_std_m", r.min_along_std_m,
-            "must not exceed backend.revisit.fallback_along_std_m");
   }
   graph.Validate();
   if (incremental_window_nodes < 0) {

@@ -56,9 +56,28 @@
 
 namespace wheelslam::backend {
 
-/// backend.revisit.* (pipeline/backend_config.cc); Validate() lives in options.cc.
+/// The revisit model's parameters; Validate() (options.cc) checks those that are keys.
 struct RevisitModelOptions {
+  // The keys backend.revisit.* (pipeline/backend_config.cc): what a road and a driver make.
+  /// Cross-track std between two passes of one lane [m] (lane-keeping wander, the lane's
+  /// width; wider for a robot on a path, narrower on a rail track).
+  double cross_track_std_m = 0.4;
+  /// Heading std between two passes [rad] (backend.revisit.heading_std_deg).
+  double heading_std_rad = common::DegToRad(0.3);
+  /// Lane hypotheses of the final solve (lane_stage.h): a revisit may have driven the next lane,
+  /// +-lane_width_m to the side of the matched pass [m]; 0: off (single-lane roads, paths).
+  double lane_width_m = 3.5;
+  /// Prior probability of a revisit in another lane (either side), in (0, 1).
+  double lane_change_probability = 0.1;
+  /// A revisit whose roll correlation at its offset is below this is inconsistent [-1, 1]
+  /// (lower on roads whose bank barely varies).
+  double min_roll_correlation = 0.5;
+
+  // Calibrations, not keys: each measured on the simulated scenarios, Seq. 1 and the truth
+  // (evaluation/closure_study.py); docs/experiments/backend-calibration.md gives the figures.
+  /// A closure further than this after a revisit's last starts a new revisit [rows].
   int max_gap_rows = 12;
+  /// Largest change of i - k within one revisit [rows] (a pass matching two older ones at once).
   int max_offset_jump_rows = 10;
   /// The offset is searched within +-lag_fraction x D0 rows of the closures' median offset D0
   /// (the particle's along-track misplacement is at most the drift between the two passes,
@@ -66,12 +85,16 @@ struct RevisitModelOptions {
   double lag_fraction = 0.02;
   int min_lag_rows = 12;
   int max_lag_rows = 80;
+  /// Rows before the revisit whose profiles are compared too.
   int profile_margin_rows = 60;
+  /// One constraint every this many rows of a revisit.
   int sample_spacing_rows = 40;
   /// Rows of the box filter on the heading increments before they are compared (>= 1, odd).
   int curvature_smoothing_rows = 5;
   /// The smoothed heading increments are clamped to +-this before they are compared [rad/row].
   double curvature_clamp_rad = common::DegToRad(3.0);
+  /// The offset's std from the profile likelihood times this (1 left the along errors 2.5-3.5 x
+  /// their stds against the truth).
   double lag_std_scale = 3.0;
   /// Along std where the profiles do not locate the offset: the larger of
   /// `fallback_along_std_m` and `fallback_along_fraction` of the distance between the two passes
@@ -90,22 +113,15 @@ struct RevisitModelOptions {
   /// revisit): RMS 0.32 % pooled over the scenarios (0.11-0.59 % each), 0.44 % on `car_route`,
   /// the real route's laps. 0: one offset for the whole revisit.
   double along_drift_fraction = 0.004;
-  double cross_track_std_m = 0.4;
-  double heading_std_rad = common::DegToRad(0.3);
   /// Half-width of the window around each constraint over which the two passes' DR heading
   /// difference is compared with its value at the constraint [rows]; its RMS variation there (the
   /// passes took different lines, e.g. out of a tight turn) is added to the heading variance.
   /// 0: off.
   int heading_window_rows = 10;
-  /// Lane hypotheses of the final solve (smoother.cc): a revisit may have driven the next lane,
-  /// +-lane_width_m to the side of the matched pass [m]; 0: off.
-  double lane_width_m = 3.5;
-  /// Prior probability of a revisit in another lane (either side), in (0, 1).
-  double lane_change_probability = 0.1;
   /// Lane hypotheses: the choice is made again at the graph solved with it, and a revisit the
   /// solved graph leaves nearer its own lane goes back to it (max-mixture at the solution).
   bool verify_lanes = true;
-  double min_roll_correlation = 0.5;
+  /// A revisit whose curvature residual at its offset is above this is inconsistent [rad/row].
   double max_curvature_rms_rad = common::DegToRad(0.5);
 };
 
