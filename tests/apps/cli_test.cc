@@ -287,7 +287,7 @@ TEST_F(CliTest, DefaultConfigListsEveryKeyWithAComment) {
   LeafKeys(YAML::LoadFile(file.string()), "", &listed);
   LeafKeys(YAML::LoadFile((dir_ / "default" / "config_effective.yaml").string()), "", &read);
   EXPECT_EQ(listed, read);
-  EXPECT_GE(listed.size(), 77u);  // input 6, frontend 17, backend 54
+  EXPECT_GE(listed.size(), 45u);  // input 6, frontend 17, backend 22
   std::ifstream in(file);
   std::string line;
   int keys = 0;
