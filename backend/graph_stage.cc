@@ -47,21 +47,23 @@ StageResult GraphStages::Run(bool wide, const std::vector<common::Pose2>& start,
     options.max_iterations = 1;
     options.graduated = false;
   }
-  graph_ = std::make_unique<PoseGraph>(options);
-  PoseGraph& graph = *graph_;
+  StageResult result;
+  result.graph = std::make_unique<PoseGraph>(options);
+  PoseGraph& graph = *result.graph;
   const int num_nodes = window_->num_nodes();
   for (int j = 0; j < num_nodes; ++j) graph.AddNode(start[j]);
   for (const common::RelativePoseConstraint& c : setup_.odometry_factors) graph.AddConstraint(c);
   if (setup_.bias.any()) setup_.bias.AddTo(scalar_start_, &graph);
-  members_ = SnapLoopMembers(setup_.units, wide, /*skip_rejected=*/mode != StageMode::kSolve,
-                             setup_.lane_width_m, window_);
+  result.members = SnapLoopMembers(setup_.units, wide,
+                                   /*skip_rejected=*/mode != StageMode::kSolve,
+                                   setup_.lane_width_m, window_);
   // The held nodes the members reach, at the last solution.
   const std::vector<int>& held_rows = window_->held_rows();
   for (int j = graph.num_nodes() - num_nodes; j < static_cast<int>(held_rows.size()); ++j) {
     graph.SetFixed(graph.AddNode(setup_.held_pose(held_rows[j])), true);
   }
-  StageResult result;
-  result.num_factors = AddLoopFactors(setup_.fuse_loops, setup_.rejection_chi2, &members_, &graph);
+  result.num_factors =
+      AddLoopFactors(setup_.fuse_loops, setup_.rejection_chi2, &result.members, &graph);
   graph.RequestJointCovariances(std::move(covariance_pairs));
   if (linear_start_) graph.InitializeLinear();
   linear_start_ = false;
@@ -69,7 +71,9 @@ StageResult GraphStages::Run(bool wide, const std::vector<common::Pose2>& start,
   // The next stage starts from this one's rejections (taken back there when they agree):
   // without them each lane stage re-ran the rejection rounds from the re-solves' set, which was
   // most of the final solve's iterations.
-  for (const LoopMember& m : members_) m.unit->rejected[m.pair] = graph.results()[m.factor].rejected;
+  for (const LoopMember& m : result.members) {
+    m.unit->rejected[m.pair] = graph.results()[m.factor].rejected;
+  }
   // The next stage starts from this one's biases.
   scalar_start_.assign(graph.scalars().begin(), graph.scalars().begin() + scalar_start_.size());
   return result;

@@ -50,7 +50,10 @@ struct StageSetup {
 /// with one iteration, for the joint covariances at the start.
 enum class StageMode { kSolve, kFixedSet, kCovariance };
 
+/// What a stage built and what its solve gave.
 struct StageResult {
+  std::unique_ptr<PoseGraph> graph;  ///< solved
+  std::vector<LoopMember> members;   ///< the loop constraints in it (LoopMember::factor)
   PoseGraphSummary summary;
   int num_factors = 0;  ///< loop factors of the graph (members fused per node pair)
 };
@@ -62,8 +65,8 @@ class GraphStages {
   GraphStages(StageSetup setup, SolveWindow* window, std::vector<double> scalar_start,
               bool linear_start);
 
-  /// Builds the graph from `start` (one pose per window node) and solves it; `wide`: the lane
-  /// stage's inflated cross-track variance; `covariance_pairs`: node pairs whose joint
+  /// Builds a graph from `start` (one pose per window node), solves it and returns it; `wide`:
+  /// the lane stage's inflated cross-track variance; `covariance_pairs`: node pairs whose joint
   /// covariances to compute.
   StageResult Run(bool wide, const std::vector<common::Pose2>& start,
                   std::vector<std::pair<int, int>> covariance_pairs,
@@ -74,8 +77,6 @@ class GraphStages {
   /// The later stages compute no covariances.
   void DisableCovariances() { setup_.graph_options.compute_covariance = false; }
 
-  const PoseGraph& graph() const { return *graph_; }
-  const std::vector<LoopMember>& members() const { return members_; }
   const StageSetup& setup() const { return setup_; }
   const SolveWindow& window() const { return *window_; }
 
@@ -84,8 +85,6 @@ class GraphStages {
   SolveWindow* window_;
   std::vector<double> scalar_start_;
   bool linear_start_;
-  std::unique_ptr<PoseGraph> graph_;
-  std::vector<LoopMember> members_;
 };
 
 }  // namespace wheelslam::backend

@@ -25,19 +25,20 @@ double CrossResidual(const SolveWindow& window, const std::vector<common::Pose2>
   return common::Between(from, to).east - c.measurement.east;
 }
 
-// The members of each unit in the last stage.
-std::vector<std::vector<int>> MembersOfUnits(const GraphStages& stages) {
-  std::vector<std::vector<int>> of_unit(stages.setup().units.size());
-  const std::vector<LoopMember>& members = stages.members();
-  for (size_t j = 0; j < members.size(); ++j) of_unit[members[j].unit_index].push_back(j);
+// The members of each unit in a stage.
+std::vector<std::vector<int>> MembersOfUnits(const StageResult& stage, size_t num_units) {
+  std::vector<std::vector<int>> of_unit(num_units);
+  for (size_t j = 0; j < stage.members.size(); ++j) {
+    of_unit[stage.members[j].unit_index].push_back(j);
+  }
   return of_unit;
 }
 
-// The mean cross residual of some members at `at`.
-double MeanCrossResidual(const GraphStages& stages, const std::vector<common::Pose2>& at,
-                         const std::vector<int>& own) {
+// The mean cross residual of some of a stage's members at `at`.
+double MeanCrossResidual(const SolveWindow& window, const StageResult& stage,
+                         const std::vector<common::Pose2>& at, const std::vector<int>& own) {
   double sum = 0.0;
-  for (int j : own) sum += CrossResidual(stages.window(), at, stages.members()[j], nullptr);
+  for (int j : own) sum += CrossResidual(window, at, stage.members[j], nullptr);
   return sum / own.size();
 }
 
@@ -80,20 +81,20 @@ class LaneChoice {
 // than their own. For each, the solution's uncertainty of that offset (joint covariance of one
 // member's nodes) decides how much the residual says: a graph that barely knows where the two
 // passes lie relative to each other cannot tell a lane from drift.
-void ChooseLanes(const LaneChoice& choice, const std::vector<common::Pose2>& wide,
-                 GraphStages* stages) {
+void ChooseLanes(const LaneChoice& choice, const StageResult& wide_stage, GraphStages* stages) {
+  const std::vector<common::Pose2> wide = wide_stage.graph->poses();
   std::vector<int> candidate_units;
   std::vector<double> mean_residual;
   std::vector<std::pair<int, int>> pairs;
-  // Copies: the covariance stage below builds its own member list.
   std::vector<LoopMember> representative;
-  const std::vector<std::vector<int>> of_unit = MembersOfUnits(*stages);
+  const std::vector<std::vector<int>> of_unit =
+      MembersOfUnits(wide_stage, stages->setup().units.size());
   for (size_t u = 0; u < of_unit.size(); ++u) {
     const std::vector<int>& own = of_unit[u];
     if (own.empty()) continue;
-    const double e = MeanCrossResidual(*stages, wide, own);
+    const double e = MeanCrossResidual(stages->window(), wide_stage, wide, own);
     if (std::abs(e) < 0.5 * choice.width()) continue;
-    const LoopMember& middle = stages->members()[own[own.size() / 2]];
+    const LoopMember& middle = wide_stage.members[own[own.size() / 2]];
     candidate_units.push_back(static_cast<int>(u));
     mean_residual.push_back(e);
     representative.push_back(middle);
@@ -102,8 +103,8 @@ void ChooseLanes(const LaneChoice& choice, const std::vector<common::Pose2>& wid
   if (candidate_units.empty()) return;
   // The joint covariances of the candidates' node pairs at the wide solution (a graph without
   // the rejected loops).
-  stages->Run(true, wide, pairs, StageMode::kCovariance);
-  const std::vector<Eigen::Matrix<double, 6, 6>>& joint = stages->graph().joint_covariances();
+  const StageResult covariance = stages->Run(true, wide, pairs, StageMode::kCovariance);
+  const std::vector<Eigen::Matrix<double, 6, 6>>& joint = covariance.graph->joint_covariances();
   for (size_t q = 0; q < candidate_units.size(); ++q) {
     const LoopMember& m = representative[q];
     Eigen::Matrix<double, 6, 1> g;
@@ -119,17 +120,17 @@ void ChooseLanes(const LaneChoice& choice, const std::vector<common::Pose2>& wid
 // The max-mixture's choice again at the solution: a unit taken a lane aside goes back to its own
 // lane where the solution leaves its constraints nearer it (its own std, the same prior odds).
 // Returns whether a choice changed.
-bool VerifyLanes(const LaneChoice& choice, const std::vector<common::Pose2>& solved,
-                 const GraphStages& stages) {
-  const std::vector<std::vector<int>> of_solved = MembersOfUnits(stages);
+bool VerifyLanes(const LaneChoice& choice, const StageResult& stage, const GraphStages& stages) {
+  const std::vector<common::Pose2> solved = stage.graph->poses();
+  const std::vector<std::vector<int>> of_solved = MembersOfUnits(stage, stages.setup().units.size());
   bool changed = false;
   for (size_t u = 0; u < of_solved.size(); ++u) {
     ConstraintUnit& unit = *stages.setup().units[u];
     const double offset = unit.lane_offset_m;
     const std::vector<int>& own = of_solved[u];
     if (offset == 0.0 || own.empty()) continue;
-    const double e = MeanCrossResidual(stages, solved, own);
-    const double sigma = CrossStd(stages.members()[own[own.size() / 2]]);
+    const double e = MeanCrossResidual(stages.window(), stage, solved, own);
+    const double sigma = CrossStd(stage.members[own[own.size() / 2]]);
     const double variance = sigma * sigma;
     if (choice.Cost(e, 0.0, variance) < choice.Cost(e, offset, variance)) {
       unit.lane_offset_m = 0.0;
@@ -144,14 +145,12 @@ bool VerifyLanes(const LaneChoice& choice, const std::vector<common::Pose2>& sol
 StageResult SolveWithLanes(const LaneOptions& options, const std::vector<common::Pose2>& initial,
                            GraphStages* stages) {
   const LaneChoice choice(options);
-  stages->Run(true, initial, {});
-  const std::vector<common::Pose2> wide = stages->graph().poses();
+  const StageResult wide = stages->Run(true, initial, {});
   ChooseLanes(choice, wide, stages);
-  StageResult result = stages->Run(false, wide, {});
+  StageResult result = stages->Run(false, wide.graph->poses(), {});
   for (int round = 0; options.verify && round < 3; ++round) {
-    const std::vector<common::Pose2> solved = stages->graph().poses();
-    if (!VerifyLanes(choice, solved, *stages)) break;
-    result = stages->Run(false, solved, {});
+    if (!VerifyLanes(choice, result, *stages)) break;
+    result = stages->Run(false, result.graph->poses(), {});
   }
   return result;
 }

@@ -24,7 +24,7 @@ struct LaneOptions {
 
 /// Runs the wide stage from `initial`, chooses each unit's lane offset (ConstraintUnit::
 /// lane_offset_m), runs the output stage with them and verifies the choice. Returns the last
-/// stage's result; `stages` holds its graph.
+/// stage, its graph solved.
 StageResult SolveWithLanes(const LaneOptions& options, const std::vector<common::Pose2>& initial,
                            GraphStages* stages);
 

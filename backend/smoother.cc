@@ -411,13 +411,13 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
                                  ? SolveWithLanes(lanes, initial, &stages)
                                  : stages.Run(false, initial, {});
   // 6. Store the solution: the warm start of the next solve.
-  StoreSolution(window, stages);
+  StoreSolution(window, stages.setup().bias, *result.graph);
   // 7. Report the solve.
   solves_.push_back(ReportOf(result, stages, last_row, final, solve_start));
   if (!final) return;
   // 8. The final outputs, and the batch check of the final constraint set.
   ReportFinal(closures, result, stages);
-  if (options_.check_final_batch) CheckFinalBatch(&stages);
+  if (options_.check_final_batch) CheckFinalBatch(result, &stages);
 }
 
 void Smoother::CheckClosures(const std::vector<common::LoopClosure>& closures, size_t keep,
@@ -485,9 +485,8 @@ std::vector<double> Smoother::BiasStart(bool final) const {
   return start;
 }
 
-void Smoother::StoreSolution(const SolveWindow& window, const GraphStages& stages) {
-  const PoseGraph& graph = stages.graph();
-  const BiasStates& bias = stages.setup().bias;
+void Smoother::StoreSolution(const SolveWindow& window, const BiasStates& bias,
+                             const PoseGraph& graph) {
   if (bias.drift) solved_drift_ = graph.scalars()[bias.drift_index];  // held in a windowed re-solve
   const std::vector<int>& node_rows = window.node_rows();
   if (window.windowed()) {
@@ -510,7 +509,7 @@ SolveReport Smoother::ReportOf(const StageResult& result, const GraphStages& sta
                                std::chrono::steady_clock::time_point solve_start) const {
   // (Each stage stored its members' rejections in their units.)
   int num_rejected = 0;
-  for (const LoopMember& m : stages.members()) num_rejected += m.unit->rejected[m.pair] ? 1 : 0;
+  for (const LoopMember& m : result.members) num_rejected += m.unit->rejected[m.pair] ? 1 : 0;
   SolveReport report;
   report.row = last_row;
   report.iterations = result.summary.iterations;
@@ -520,10 +519,10 @@ SolveReport Smoother::ReportOf(const StageResult& result, const GraphStages& sta
       std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
   report.initial_cost = result.summary.initial_cost;
   report.final_cost = result.summary.final_cost;
-  report.num_nodes = stages.graph().num_nodes();
+  report.num_nodes = result.graph->num_nodes();
   // Node 0 (row 0 or the window's boundary) is fixed.
   report.num_free_nodes = stages.window().num_nodes() - 1;
-  report.num_loops = static_cast<int>(stages.members().size());
+  report.num_loops = static_cast<int>(result.members.size());
   report.num_loop_factors = result.num_factors;
   report.num_rejected = num_rejected;
   report.converged = result.summary.converged;
@@ -533,7 +532,7 @@ SolveReport Smoother::ReportOf(const StageResult& result, const GraphStages& sta
 
 void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
                            const StageResult& result, const GraphStages& stages) {
-  const PoseGraph& graph = stages.graph();
+  const PoseGraph& graph = *result.graph;
   const std::vector<int>& node_rows = stages.window().node_rows();
   const int num_nodes = stages.window().num_nodes();
   final_graph_ = FinalGraph();
@@ -551,7 +550,7 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
   }
   final_graph_.results = graph.results();
   final_graph_.heading_drift_rad_per_m = solved_drift_;
-  ReportLoops(closures, stages);
+  ReportLoops(closures, result, stages);
   RecoverRows(node_rows, solved_poses_,
               stages.setup().graph_options.compute_covariance && result.summary.covariance_ok
                   ? &graph.covariances()
@@ -559,15 +558,15 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
 }
 
 void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
-                           const GraphStages& stages) {
-  const PoseGraph& graph = stages.graph();
+                           const StageResult& stage, const GraphStages& stages) {
+  const PoseGraph& graph = *stage.graph;
   const std::vector<RevisitSpan>& spans = grouping_.spans();
   const size_t num_units = stages.setup().units.size();
   loops_.clear();
   // Per unit: the sum of its constraints' robust weights, their count and the rejected ones.
   std::vector<double> unit_weight(num_units, 0.0);
   std::vector<int> unit_members(num_units, 0), unit_rejected(num_units, 0);
-  for (const LoopMember& m : stages.members()) {
+  for (const LoopMember& m : stage.members) {
     const ConstraintResult& result = graph.results()[m.factor];
     const common::RelativePoseConstraint& c = m.constraint();
     const SnappedConstraint& snapped = m.snapped();
@@ -639,7 +638,7 @@ void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
   }
 }
 
-void Smoother::CheckFinalBatch(GraphStages* stages) {
+void Smoother::CheckFinalBatch(const StageResult& output, GraphStages* stages) {
   // The final constraint set (the loops the final solve kept, with their lane offsets) solved
   // once more from scratch: from the dead reckoning (then the linear approximation when that is
   // on), the bias states from 0, without rejection rounds (which would make it another set). The
@@ -647,7 +646,7 @@ void Smoother::CheckFinalBatch(GraphStages* stages) {
   // minimum.
   const std::vector<common::Pose2> output_rows = poses_;
   const std::vector<Eigen::Matrix3d> output_covariances = covariances_;
-  const std::vector<common::Pose2> output_nodes = stages->graph().poses();
+  const std::vector<common::Pose2> output_nodes = output.graph->poses();
   stages->DisableCovariances();
   // The output's cost in that problem (evaluated once: no graduation, no rejection), to set
   // against the cost the solve from scratch reaches: a robust problem can have more than one
@@ -659,9 +658,9 @@ void Smoother::CheckFinalBatch(GraphStages* stages) {
   scratch.reserve(node_rows.size());
   for (int r : node_rows) scratch.push_back(dr_[r]);
   stages->Restart(/*linear_start=*/true);
-  final_graph_.batch_check_cost =
-      stages->Run(false, scratch, {}, StageMode::kFixedSet).summary.final_cost;
-  RecoverRows(node_rows, stages->graph().poses(), nullptr);
+  const StageResult batch = stages->Run(false, scratch, {}, StageMode::kFixedSet);
+  final_graph_.batch_check_cost = batch.summary.final_cost;
+  RecoverRows(node_rows, batch.graph->poses(), nullptr);
   final_graph_.batch_check_max_m = 0.0;
   for (int r = 0; r < num_rows_; ++r) {
     const double d =

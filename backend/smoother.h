@@ -305,16 +305,17 @@ class Smoother final : public SmootherInterface {
   /// The bias states' start: the last solution's.
   std::vector<double> BiasStart(bool final) const;
   /// Keeps the last stage's solution (the held part of the last one stays).
-  void StoreSolution(const SolveWindow& window, const GraphStages& stages);
+  void StoreSolution(const SolveWindow& window, const BiasStates& bias, const PoseGraph& graph);
   SolveReport ReportOf(const StageResult& result, const GraphStages& stages, int last_row,
                        bool final, std::chrono::steady_clock::time_point solve_start) const;
   /// The final solve's outputs: the exported graph, loops(), closure_reports(), poses() and
   /// covariances().
   void ReportFinal(const std::vector<common::LoopClosure>& closures, const StageResult& result,
                    const GraphStages& stages);
-  void ReportLoops(const std::vector<common::LoopClosure>& closures, const GraphStages& stages);
+  void ReportLoops(const std::vector<common::LoopClosure>& closures, const StageResult& stage,
+                   const GraphStages& stages);
   /// BackendOptions::check_final_batch: FinalGraph's batch_check_* figures.
-  void CheckFinalBatch(GraphStages* stages);
+  void CheckFinalBatch(const StageResult& output, GraphStages* stages);
   /// Current estimate of a row's pose for the warm start.
   common::Pose2 WarmStart(int row) const;
   void RecoverRows(const std::vector<int>& node_rows, const std::vector<common::Pose2>& nodes,
