@@ -5,7 +5,7 @@ set(WHEELSLAM_APP_SOURCES main.cc build_info.cc ${PROJECT_BINARY_DIR}/generated/
 foreach(source run_command.cc simulate_command.cc simulation_options.cc
                imu_synthesis_options.cc
                posegraph_command.cc ins_command.cc ins_options.cc
-               convert_command.cc)
+               convert_command.cc config_command.cc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
     list(APPEND WHEELSLAM_APP_SOURCES ${source})
   endif()

@@ -1,6 +1,7 @@
 add_library(wheelslam_common
   butterworth.cc
   config.cc
+  option_table.cc
   dr_io.cc
   geo_export.cc
   geo_options.cc

@@ -2,113 +2,125 @@
 #include <algorithm>
 #include <cmath>
 
-#include "common/geo_options.h"
-#include "common/angles.h"
 #include "common/error.h"
+#include "common/geo_options.h"
 #include "common/memory.h"
+#include "common/option_table.h"
 #include "common/trajectory_io.h"
 #include "pipeline/pipeline_options.h"
 
 namespace wheelslam::pipeline {
-
-using common::DegToRad;
-
 namespace {
 
-// Degrees for display and defaults: 0.05, not 0.049999999999999996 after the round trip.
-double DefaultDeg(double rad) { return std::round(common::RadToDeg(rad) * 1e9) / 1e9; }
+using common::Choice;
+using common::Range;
+#define MEMBER(m) WHEELSLAM_MEMBER(PipelineOptions, m)
+
+// input.* and frontend.*, in reading order (the order of config_effective.yaml). The ranges are
+// the front-end's (frontend::FrontendOptions::Validate checks them again for library callers, and
+// a test checks that both agree); the replay pair and min_count_above < window are checked by hand
+// below and in Validate.
+common::OptionTable<PipelineOptions> MakeFrontendTable() {
+  common::OptionTable<PipelineOptions> t(common::KeyEqualsValueMessage);
+  const common::Unit deg = common::kDegrees;
+  t.Path("input.path", MEMBER(input.path),
+         "DR file (relative to the config file); `--input` overrides");
+  t.Real("input.data_fraction", MEMBER(input.data_fraction), common::kAsTyped, Range("(0, 1]"),
+         "process the first floor(M x fraction) rows (`seq1.yaml`: 0.5)");
+  t.Integer("input.max_rows", MEMBER(input.max_rows), Range(">= 0", "0: no limit"),
+            "then at most this many rows", "rows");
+  t.Custom(
+      "input.columns",
+      [](common::Config& config, PipelineOptions& o) {
+        const std::string columns = config.GetString("input.columns", "");
+        if (!columns.empty()) {
+          o.input.dr.columns =
+              common::ParseDrColumnList(columns, config.source() + ": key input.columns");
+        }
+      },
+      "\"\"", "", "column names",
+      "a text DR file's column names in file order (`--columns`), e.g. time,distance,dphi,roll; "
+      "\"\": its header line");
+  t.Names<common::DrSpacing>(
+      "input.spacing", MEMBER(input.dr.spacing),
+      {{"check", static_cast<int>(common::DrSpacing::kCheck), "rows must be 0.5 m apart"},
+       {"resample", static_cast<int>(common::DrSpacing::kResample)}},
+      "`check`: rows must be 0.5 m of travel apart; `resample`: resample them to 0.5 m");
+  t.Section(
+      "input.origin",
+      [](common::Config& config, PipelineOptions& o) {
+        o.input.origin = common::ReadGeoOrigin(config, "input.origin");
+      },
+      "deg, m",
+      "`latitude_deg`, `longitude_deg`, `height_m`, `heading_deg`: geo anchor of the local frame "
+      "(KML / GeoJSON outputs)");
+  t.NumberOrWord("input.initial_heading_deg", MEMBER(frontend.initial_heading), deg, "file",
+                 MEMBER(input.heading_from_file), Range(),
+                 "initial heading (from north towards east), or `file`: row 0's heading column "
+                 "(`default.yaml`: `file`, `seq1.yaml`: 27.58)");
+  t.Integer<uint64_t>("frontend.seed", MEMBER(frontend.seed), Range(">= 0"),
+                      "seed of the filter's draws (the simulator has its own)");
+  t.Integer("frontend.particles", MEMBER(frontend.particles), Range("[1, 10000000]"),
+            "particles N");
+  t.Integer("frontend.threads", MEMBER(frontend.threads), Range("[0, 4]", "0: one per core"),
+            "threads for the particle loop (at most 4); results do not depend on it");
+  t.Real("frontend.resample_neff_ratio", MEMBER(frontend.resample_neff_ratio), common::kAsTyped,
+         Range("[0, 1]"), "resample when Neff < ratio x N (Algorithm 1 says 0.75)");
+  t.Bool("frontend.reset_weights_after_resampling", MEMBER(frontend.reset_weights_after_resampling),
+         "true: weights 1/N after resampling (the reference keeps the parents' unnormalised ones)");
+  t.Names<frontend::WeightUpdate>(
+      "frontend.weight_update", MEMBER(frontend.weight_update),
+      {{"reference", static_cast<int>(frontend::WeightUpdate::kReference)},
+       {"paper", static_cast<int>(frontend::WeightUpdate::kPaper)}},
+      "`reference`: w x= exp(rms(V) n_above / W); `paper`: eq. (7), w x= (n_above / W) "
+      "exp(rms(V))");
+  t.Real("frontend.motion.distance_std_ratio", MEMBER(frontend.motion.distance_std_ratio),
+         common::kAsTyped, Range("[0, 1)"),
+         "distance noise std as a fraction of the step (0.025 m on 0.5 m)");
+  t.Real("frontend.motion.heading_increment_std_deg", MEMBER(frontend.motion.heading_increment_std),
+         deg, Range("[0, 180)"), "heading-increment noise std per row");
+  t.Real("frontend.map.cell_size_m", MEMBER(frontend.cell_size_m), common::Plain("m"), Range("> 0"),
+         "grid cell size g");
+  t.Integer("frontend.loop.sequence_length", MEMBER(frontend.loop.sequence_length), Range(">= 2"),
+            "roll samples compared per correlation (50 m; the paper's table says 25 m)", "rows");
+  t.Integer("frontend.loop.window", MEMBER(frontend.loop.window), Range("[1, 10000]"),
+            "correlation window W (N_r)", "evaluations");
+  t.Real("frontend.loop.correlation_threshold", MEMBER(frontend.loop.correlation_threshold),
+         common::kAsTyped, Range("[-1, 1)"), "C_thr, Pearson correlation");
+  t.Integer("frontend.loop.min_count_above", MEMBER(frontend.loop.min_count_above),
+            Range::CheckedByHand("[0, window)"),
+            "accepted when more than this many window values exceed C_thr");
+  t.Real("frontend.loop.revisit_min_interval_s", MEMBER(frontend.loop.revisit_min_interval_s),
+         common::Plain("s"), Range(">= 0"),
+         "a cell is a revisit candidate only this long after its last visit");
+  t.Real("frontend.loop.max_heading_difference_deg", MEMBER(frontend.loop.max_heading_difference),
+         deg, Range("(0, 180]"), "heading gate against the cell's entry heading");
+  t.Path("frontend.random.replay_normals", MEMBER(replay_normals),
+         "the reference's normal draws from a file, for exact comparisons (with replay_uniforms)");
+  t.Path("frontend.random.replay_uniforms", MEMBER(replay_uniforms),
+         "the reference's uniform draws from a file (with replay_normals)");
+  return t;
+}
+
+#undef MEMBER
 
 }  // namespace
 
+const common::OptionTable<PipelineOptions>& FrontendKeys() {
+  static const common::OptionTable<PipelineOptions> table = MakeFrontendTable();
+  return table;
+}
+
 void ReadFrontendKeys(common::Config& config, PipelineOptions* options) {
+  FrontendKeys().Read(config, options);
   PipelineOptions& o = *options;
-  const frontend::FrontendOptions d;  // reference defaults
-
-  o.input.path = config.GetPath("input.path", "");
-  o.input.data_fraction = config.GetDouble("input.data_fraction", 1.0);
-  if (!(o.input.data_fraction > 0.0 && o.input.data_fraction <= 1.0)) {
-    config.Fail("input.data_fraction", "must be in (0, 1], got " + std::to_string(o.input.data_fraction));
-  }
-  o.input.max_rows = config.GetInt("input.max_rows", 0);
-  if (o.input.max_rows < 0) {
-    config.Fail("input.max_rows", "must be >= 0 (0: no limit), got " + std::to_string(o.input.max_rows));
-  }
-  const std::string columns = config.GetString("input.columns", "");
-  if (!columns.empty()) {
-    o.input.dr.columns = common::ParseDrColumnList(columns, config.source() + ": key input.columns");
-  }
-  const std::string spacing = config.GetString("input.spacing", "check");
-  if (spacing == "check") {
-    o.input.dr.spacing = common::DrSpacing::kCheck;
-  } else if (spacing == "resample") {
-    o.input.dr.spacing = common::DrSpacing::kResample;
-  } else {
-    config.Fail("input.spacing", "expected 'check' (rows must be 0.5 m apart) or 'resample', got '" +
-                                     spacing + "'");
-  }
-  o.input.origin = common::ReadGeoOrigin(config, "input.origin");
-  const std::optional<std::string> heading = config.GetScalar("input.initial_heading_deg");
-  o.frontend.initial_heading = 0.0;
-  if (heading && *heading == "file") {
-    o.input.heading_from_file = true;
-    config.RecordEffective("input.initial_heading_deg", YAML::Node("file"));
-  } else {
-    double deg = 0.0;
-    if (heading) {
-      try {
-        size_t used = 0;
-        deg = std::stod(*heading, &used);
-        if (used != heading->size()) throw std::invalid_argument(*heading);
-      } catch (const std::exception&) {
-        config.Fail("input.initial_heading_deg", "expected a number of degrees or 'file', got '" +
-                                                     *heading + "'");
-      }
-      if (!std::isfinite(deg)) config.Fail("input.initial_heading_deg", "must be finite");
-    }
-    config.RecordEffective("input.initial_heading_deg", YAML::Node(deg));
-    o.frontend.initial_heading = DegToRad(deg);
-  }
-
-  frontend::FrontendOptions& f = o.frontend;
-  const int seed = config.GetInt("frontend.seed", static_cast<int>(d.seed));
-  if (seed < 0) config.Fail("frontend.seed", "must be >= 0, got " + std::to_string(seed));
-  f.seed = static_cast<uint64_t>(seed);
-  f.particles = config.GetInt("frontend.particles", d.particles);
-  f.threads = config.GetInt("frontend.threads", d.threads);
-  f.resample_neff_ratio = config.GetDouble("frontend.resample_neff_ratio", d.resample_neff_ratio);
-  f.reset_weights_after_resampling =
-      config.GetBool("frontend.reset_weights_after_resampling", d.reset_weights_after_resampling);
-  const std::string update = config.GetString("frontend.weight_update", "reference");
-  if (update == "reference") {
-    f.weight_update = frontend::WeightUpdate::kReference;
-  } else if (update == "paper") {
-    f.weight_update = frontend::WeightUpdate::kPaper;
-  } else {
-    config.Fail("frontend.weight_update", "expected 'reference' or 'paper', got '" + update + "'");
-  }
-  f.motion.distance_std_ratio =
-      config.GetDouble("frontend.motion.distance_std_ratio", d.motion.distance_std_ratio);
-  f.motion.heading_increment_std = DegToRad(config.GetDouble(
-      "frontend.motion.heading_increment_std_deg", DefaultDeg(d.motion.heading_increment_std)));
-  f.cell_size_m = config.GetDouble("frontend.map.cell_size_m", d.cell_size_m);
-  f.loop.sequence_length = config.GetInt("frontend.loop.sequence_length", d.loop.sequence_length);
-  f.loop.window = config.GetInt("frontend.loop.window", d.loop.window);
-  f.loop.correlation_threshold =
-      config.GetDouble("frontend.loop.correlation_threshold", d.loop.correlation_threshold);
-  f.loop.min_count_above = config.GetInt("frontend.loop.min_count_above", d.loop.min_count_above);
-  f.loop.revisit_min_interval_s =
-      config.GetDouble("frontend.loop.revisit_min_interval_s", d.loop.revisit_min_interval_s);
-  f.loop.max_heading_difference = DegToRad(config.GetDouble(
-      "frontend.loop.max_heading_difference_deg", DefaultDeg(d.loop.max_heading_difference)));
-  o.replay_normals = config.GetPath("frontend.random.replay_normals", "");
-  o.replay_uniforms = config.GetPath("frontend.random.replay_uniforms", "");
   if (o.replay_normals.empty() != o.replay_uniforms.empty()) {
     config.Fail(o.replay_normals.empty() ? "frontend.random.replay_normals"
                                          : "frontend.random.replay_uniforms",
                 "the replay draws need both files (replay_normals and replay_uniforms) or neither");
   }
   try {
-    f.Validate();
+    o.frontend.Validate();
   } catch (const common::ConfigError& e) {
     throw common::ConfigError(config.source() + ": " + e.what());
   }

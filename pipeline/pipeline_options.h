@@ -11,6 +11,7 @@
 #include "common/config.h"
 #include "common/dr_io.h"
 #include "common/geodetic.h"
+#include "common/option_table.h"
 #include "frontend/frontend_options.h"
 
 namespace wheelslam::pipeline {
@@ -35,6 +36,10 @@ struct PipelineOptions {
   std::string replay_uniforms;  ///< frontend.random.replay_uniforms
   backend::BackendOptions backend;  ///< backend.*
 };
+
+/// The table of input.* and frontend.* (common/option_table.h): the reader, the range checks and
+/// README.md's key table come from it.
+const common::OptionTable<PipelineOptions>& FrontendKeys();
 
 /// Reads input.* and frontend.* into `options` (reference defaults for absent keys); throws
 /// common::ConfigError naming the config file and key for wrong types and out-of-range values.

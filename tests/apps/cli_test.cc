@@ -316,6 +316,31 @@ TEST_F(CliTest, DefaultConfigListsEveryKeyWithAComment) {
   EXPECT_TRUE(fs::exists(dir_ / "origin" / "trajectories.kml"));
 }
 
+// The README key tables are the modules' option tables: the block between <!-- keys:M --> and
+// <!-- /keys --> of each README is what `wheelslam config keys --module M` prints.
+TEST_F(CliTest, ReadmeKeyTablesComeFromTheOptionTables) {
+  const std::pair<const char*, const char*> blocks[] = {{"frontend", "README.md"}};
+  for (const auto& [module, readme] : blocks) {
+    const fs::path out = dir_ / (std::string(module) + ".md");
+    const int status = std::system(
+        (std::string(WHEELSLAM_EXE_PATH) + " config keys --module " + module + " >" + out.string())
+            .c_str());
+    ASSERT_EQ(status, 0) << module;
+    const std::string table = Slurp(out);
+    ASSERT_NE(table.find("| key | unit | range | default | meaning |"), std::string::npos);
+    const std::string text = Slurp(fs::path(WHEELSLAM_SOURCE_DIR) / readme);
+    const std::string open = "<!-- keys:" + std::string(module) + " -->\n";
+    const size_t begin = text.find(open);
+    ASSERT_NE(begin, std::string::npos) << readme << " has no " << open;
+    const size_t end = text.find("<!-- /keys -->", begin);
+    ASSERT_NE(end, std::string::npos) << readme;
+    EXPECT_EQ(text.substr(begin + open.size(), end - begin - open.size()), table)
+        << readme << ": regenerate the block with `wheelslam config keys --module " << module
+        << "`";
+  }
+  EXPECT_EQ(RunCli("config keys --module backend").exit_code, 2);
+}
+
 using wheelslam::testing::ReadCsv;
 
 // The golden check, literally: config/seq1.yaml, one particle, zero motion noise, --trace.

@@ -3,6 +3,7 @@
 // arrive, options from the config with overrides, and bad rows, options and calls rejected.
 #include "pipeline/pipeline.h"
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -15,14 +16,13 @@
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
 #include "backend/smoother.h"
 #include "common/dr_io.h"
 #include "common/error.h"
 #include "common/output_set.h"
 #include "common/trajectory_io.h"
 #include "pipeline/run_outputs.h"
+#include "tests/common/option_table_probe.h"
 
 namespace wheelslam::pipeline {
 namespace {
@@ -238,6 +238,87 @@ TEST(PipelineRowsTest, BadRowsAndCallsAreRejected) {
   }
   options.frontend.particles = 0;
   EXPECT_THROW(Pipeline p(options), common::ConfigError);
+}
+
+}  // namespace
+}  // namespace wheelslam::pipeline
+
+namespace wheelslam::pipeline {
+namespace {
+
+// The value the effective config holds at a dotted key, as YAML text ("" when absent).
+std::string EffectiveAt(const common::Config& config, const std::string& key) {
+  std::vector<YAML::Node> path{config.Effective()};
+  for (const std::string& part : common::SplitKey(key)) {
+    const YAML::Node& current = path.back();
+    if (!current.IsMap() || !current[part]) return "";
+    path.push_back(current[part]);
+  }
+  YAML::Emitter out;
+  out << path.back();
+  return out.c_str();
+}
+
+// config/default.yaml lists every key of the table with the table's default (the default of the
+// options struct): the file is the reference a user copies.
+TEST(FrontendKeysTest, DefaultYamlListsEveryKeyWithItsDefault) {
+  common::Config file =
+      common::Config::FromFile(std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml");
+  common::Config empty;
+  PipelineOptions from_file, defaults;
+  FrontendKeys().Read(file, &from_file);
+  FrontendKeys().Read(empty, &defaults);
+  int compared = 0;
+  for (const common::OptionRow<PipelineOptions>& row : FrontendKeys().rows()) {
+    if (row.optional) {
+      EXPECT_FALSE(file.Has(row.path)) << row.path << " is an optional section";
+      continue;
+    }
+    EXPECT_TRUE(file.Has(row.path)) << row.path << " missing from config/default.yaml";
+    // The one difference by design: default.yaml takes the heading from the DR file (Wheel-INS
+    // and `simulate` write it there); without the key it is 0.
+    if (row.path == "input.initial_heading_deg") {
+      EXPECT_EQ(EffectiveAt(file, row.path), "file");
+      EXPECT_EQ(EffectiveAt(empty, row.path), "0");
+      continue;
+    }
+    EXPECT_EQ(EffectiveAt(file, row.path), EffectiveAt(empty, row.path)) << row.path;
+    ++compared;
+  }
+  EXPECT_GE(compared, 21);
+}
+
+TEST(FrontendKeysTest, ValidateAgreesWithTheTable) {
+  // frontend.seed is a uint64_t: Validate cannot see a negative one (the table rejects it).
+  testing::ExpectValidateRejectsOutsideEveryRange<PipelineOptions>(
+      FrontendKeys(), PipelineOptions(), [](const PipelineOptions& o) { o.frontend.Validate(); },
+      "frontend.", {"frontend.seed"});
+}
+
+TEST(FrontendKeysTest, MessagesNameTheFileTheKeyAndTheRule) {
+  const auto message = [](const std::string& yaml) {
+    common::Config config = common::Config::FromString(yaml, "bad.yaml");
+    PipelineOptions o;
+    return testing::ConfigErrorOf([&] { ReadFrontendKeys(config, &o); });
+  };
+  EXPECT_EQ(message("frontend: {particles: 0}\n"),
+            "bad.yaml: key frontend.particles = 0: must be in [1, 10000000]");
+  EXPECT_EQ(message("frontend: {motion: {heading_increment_std_deg: 200}}\n"),
+            "bad.yaml: key frontend.motion.heading_increment_std_deg = 200: must be in [0, 180)");
+  EXPECT_EQ(message("frontend: {threads: 9}\n"),
+            "bad.yaml: key frontend.threads = 9: must be in [0, 4] (0: one per core)");
+  EXPECT_EQ(message("input: {max_rows: -1}\n"),
+            "bad.yaml: key input.max_rows = -1: must be >= 0 (0: no limit)");
+  EXPECT_EQ(message("frontend: {loop: {min_count_above: 5}}\n"),
+            "bad.yaml: key frontend.loop.min_count_above = 5: must be in [0, window) (accepted "
+            "when the count is strictly greater)");
+  EXPECT_EQ(message("frontend: {weight_update: best}\n"),
+            "bad.yaml: key frontend.weight_update: expected 'reference' or 'paper', got 'best'");
+  EXPECT_EQ(message("input: {spacing: loose}\n"),
+            "bad.yaml: key input.spacing: expected 'check' (rows must be 0.5 m apart) or "
+            "'resample', got 'loose'");
+  EXPECT_EQ(message("input: {initial_heading_deg: north}\n"),
+            "bad.yaml: key input.initial_heading_deg: expected a number or 'file', got 'north'");
 }
 
 }  // namespace
