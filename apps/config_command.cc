@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "apps/command.h"
+#include "apps/ins_options.h"
 #include "pipeline/pipeline_options.h"
 
 namespace wheelslam::apps {
@@ -20,6 +21,7 @@ struct KeyModule {
 
 const KeyModule kModules[] = {
     {"frontend", "README.md", [] { return pipeline::FrontendKeys().Markdown(); }},
+    {"ins", "ins/README.md", [] { return InsKeys().Markdown(); }},
 };
 
 int PrintKeys(const std::string& module) {
@@ -38,7 +40,7 @@ const CommandRegistrar kRegistrar(
        CLI::App* keys = sub->add_subcommand("keys", "print the key table of a module (Markdown)");
        std::vector<std::string> names;
        for (const KeyModule& m : kModules) names.push_back(m.name);
-       keys->add_option("--module", *module, "frontend; all when absent")
+       keys->add_option("--module", *module, "frontend or ins; all when absent")
            ->check(CLI::IsMember(names));
        sub->require_subcommand(1);
        return [module] { return PrintKeys(*module); };

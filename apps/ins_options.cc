@@ -5,74 +5,10 @@
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "common/option_table.h"
 #include "common/trajectory_io.h"
 
 namespace wheelslam::apps {
-namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-Eigen::Vector3d GetVector3(common::Config* c, const std::string& key,
-                           const Eigen::Vector3d& fallback) {
-  const std::optional<YAML::Node> list = c->GetList(key);
-  if (!list) {
-    YAML::Node effective(YAML::NodeType::Sequence);
-    for (int i = 0; i < 3; ++i) effective.push_back(fallback[i]);
-    c->RecordEffective(key, effective);
-    return fallback;
-  }
-  if (list->size() != 3) c->Fail(key, "expected 3 numbers, e.g. [0.0, 0.0, 0.02]");
-  Eigen::Vector3d v;
-  for (int i = 0; i < 3; ++i) {
-    try {
-      v[i] = (*list)[i].as<double>();
-    } catch (const YAML::Exception&) {
-      c->Fail(key, "element " + std::to_string(i) + " is not a number");
-    }
-    if (!std::isfinite(v[i])) c->Fail(key, "element " + std::to_string(i) + " is not finite");
-  }
-  return v;
-}
-
-void GetNames3(common::Config* c, const std::string& key, std::string names[3]) {
-  const std::optional<YAML::Node> list = c->GetList(key);
-  if (!list) {
-    YAML::Node effective(YAML::NodeType::Sequence);
-    for (int i = 0; i < 3; ++i) effective.push_back(names[i]);
-    c->RecordEffective(key, effective);
-    return;
-  }
-  if (list->size() != 3) c->Fail(key, "expected 3 column names, e.g. [Gyr_X, Gyr_Y, Gyr_Z]");
-  for (int i = 0; i < 3; ++i) names[i] = (*list)[i].as<std::string>();
-}
-
-// A number, or a word meaning "none" (returned as NaN).
-double GetNumberOr(common::Config* c, const std::string& key, const std::string& word,
-                   double fallback) {
-  const std::optional<std::string> text = c->GetScalar(key);
-  if (!text) {
-    c->RecordEffective(key, std::isnan(fallback) ? YAML::Node(word) : YAML::Node(fallback));
-    return fallback;
-  }
-  if (*text == word) {
-    c->RecordEffective(key, YAML::Node(word));
-    return kNaN;
-  }
-  size_t used = 0;
-  double v = kNaN;
-  try {
-    v = std::stod(*text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text->size() || !std::isfinite(v)) {
-    c->Fail(key, "expected a number or '" + word + "', got '" + *text + "'");
-  }
-  c->RecordEffective(key, YAML::Node(v));
-  return v;
-}
-
-}  // namespace
 
 Eigen::Vector3d ParseAxis(const common::Config& config, const std::string& key,
                           const std::string& text) {
@@ -95,98 +31,229 @@ Eigen::Vector3d ParseAxis(const common::Config& config, const std::string& key,
   return v;
 }
 
+namespace {
+
+using common::Plain;
+using common::Range;
+using common::Unit;
+
+#define MEMBER(m) WHEELSLAM_MEMBER(ins::InsOptions, m)
+
+// "key ins.K: V: RULE".
+std::string InsRangeMessage(const std::string& key, double value, const Range& range) {
+  return "key " + key + ": " + std::to_string(value) + ": " + range.MustBe();
+}
+
+// The units the keys are typed in, to SI (the same expressions as the members' defaults).
+constexpr Unit kDps{"deg/s", [](double v) { return common::DegToRad(v); },
+                    [](double si) { return common::RadToDeg(si); }};
+constexpr Unit kDegPerSqrtH{"deg/sqrt(h)", [](double v) { return common::DegToRad(v) / 60.0; },
+                            [](double si) { return common::RadToDeg(si * 60.0); }};
+constexpr Unit kMpsPerSqrtH{"m/s/sqrt(h)", [](double v) { return v / 60.0; },
+                            [](double si) { return si * 60.0; }};
+constexpr Unit kDegPerH{"deg/h", [](double v) { return common::DegToRad(v) / 3600.0; },
+                        [](double si) { return common::RadToDeg(si * 3600.0); }};
+constexpr Unit kMgal{"mGal", [](double v) { return v * 1e-5; },
+                     [](double si) { return si / 1e-5; }};
+constexpr Unit kPpm{"ppm", [](double v) { return v * 1e-6; }, [](double si) { return si / 1e-6; }};
+constexpr Unit kHours{"h", [](double v) { return v * 3600.0; },
+                      [](double si) { return si / 3600.0; }};
+
+// A list of three column names.
+void ReadNames3(common::Config* c, const std::string& key, std::string names[3]) {
+  const std::optional<YAML::Node> list = c->GetList(key);
+  if (!list) {
+    YAML::Node effective(YAML::NodeType::Sequence);
+    for (int i = 0; i < 3; ++i) effective.push_back(names[i]);
+    c->RecordEffective(key, effective);
+    return;
+  }
+  if (list->size() != 3) c->Fail(key, "expected 3 column names, e.g. [Gyr_X, Gyr_Y, Gyr_Z]");
+  for (int i = 0; i < 3; ++i) names[i] = (*list)[i].as<std::string>();
+}
+
+// A sensor axis ("+z") or a measured direction [x, y, z] (e.g. the mean rotation axis of the gyro
+// while rolling, when the sensor sits tilted on the wheel), normalised.
+void ReadAxleAxis(common::Config& c, ins::InsOptions& o) {
+  const std::string key = "ins.mounting.axle_axis";
+  if (c.IsList(key)) {
+    const Eigen::Vector3d a = common::ReadVector3(c, key, Eigen::Vector3d::UnitZ());
+    if (!(a.norm() > 0.5 && a.norm() < 2.0)) {
+      c.Fail(key, "a direction [x, y, z] needs a length near 1 (got " +
+                      common::Format("%.6g", a.norm()) + ")");
+    }
+    o.mounting.axle_axis = a.normalized();
+  } else {
+    o.mounting.axle_axis = ParseAxis(c, key, c.GetString(key, "+z"));
+  }
+}
+
+std::string Names3Text(const std::string names[3]) {
+  return "[" + names[0] + ", " + names[1] + ", " + names[2] + "]";
+}
+
+// The IMU file.
+void AddImuFileRows(common::OptionTable<ins::InsOptions>& t) {
+  const ins::InsOptions d;
+  t.Text("ins.imu_file.format", MEMBER(file.format),
+         "binary (Wheel-INS float64 x 7), csv, or auto (by the extension)", "auto, binary, csv");
+  t.Text("ins.imu_file.time_column", MEMBER(file.time_column), "CSV header name of the time");
+  t.Custom(
+      "ins.imu_file.gyro_columns",
+      [](common::Config& c, ins::InsOptions& o) {
+        ReadNames3(&c, "ins.imu_file.gyro_columns", o.file.gyro_columns);
+      },
+      Names3Text(d.file.gyro_columns), "", "3 names", "CSV header names of the gyro x, y, z");
+  t.Custom(
+      "ins.imu_file.accel_columns",
+      [](common::Config& c, ins::InsOptions& o) {
+        ReadNames3(&c, "ins.imu_file.accel_columns", o.file.accel_columns);
+      },
+      Names3Text(d.file.accel_columns), "", "3 names", "CSV header names of the accelerometer");
+  t.Real("ins.imu_file.time_scale", MEMBER(file.time_scale), Plain("s"),
+         Range::CheckedByHand("> 0"), "seconds per unit of the time column (1e-6: microseconds)");
+  t.Text("ins.imu_file.gyro_unit", MEMBER(file.gyro_unit), "unit of the gyro columns",
+         "rad/s, deg/s");
+  t.Text("ins.imu_file.accel_unit", MEMBER(file.accel_unit), "unit of the accelerometer columns",
+         "m/s^2, g");
+  t.Integer("ins.imu_file.skip_rows", MEMBER(file.skip_rows), Range::CheckedByHand(">= 0"),
+            "data rows skipped after the header", "rows");
+  t.Text("ins.imu_file.heading_column", MEMBER(file.heading_column),
+         "a heading column of the IMU CSV (from north towards east) for `auto`; \"\": none");
+  t.Text("ins.imu_file.heading_unit", MEMBER(file.heading_unit), "its unit", "deg, rad");
+  t.Real("ins.imu_file.gyro_limit_dps", MEMBER(file.gyro_limit_radps), kDps,
+         Range::CheckedByHand("> 0"), "gyro saturation limit");
+  t.Real("ins.imu_file.accel_limit_mps2", MEMBER(file.accel_limit_mps2), Plain("m/s^2"),
+         Range::CheckedByHand("> 0"), "accelerometer saturation limit");
+  t.Bool("ins.imu_file.drop_saturated", MEMBER(file.drop_saturated),
+         "saturated rows: an error (false) or dropped and counted");
+  t.Real("ins.imu_file.max_gap_s", MEMBER(file.max_gap_s), Plain("s"), Range::CheckedByHand("> 0"),
+         "largest interval between samples");
+}
+
+// The mounting and the sensor error model.
+void AddSensorRows(common::OptionTable<ins::InsOptions>& t) {
+  t.Custom("ins.mounting.axle_axis", ReadAxleAxis, "`+z`", "", "+x ... -z or [x, y, z]",
+           "sensor axis along the wheel's rotation vector when driving forward (points left): "
+           "gyro = +v/r about it; or a measured direction [x, y, z] (normalised; a sensor tilted "
+           "on the wheel, see the WID trials)");
+  t.Vector3("ins.mounting.lever_arm_m", MEMBER(mounting.lever_arm_m), "m", "each within +-1",
+            "wheel centre in the sensor frame");
+  t.Real("ins.mounting.wheel_radius_m", MEMBER(mounting.wheel_radius_m), Plain("m"),
+         Range("(0, 2]"), "effective rolling radius");
+  t.Real("ins.mounting.wheel_radius_scale_std", MEMBER(mounting.wheel_radius_scale_std),
+         common::kAsTyped,
+         Range("[0, 0.2]", "", " (a fraction of the radius; 0 = no radius-scale state)"),
+         "prior std of the radius scale state (0: no such state, the 21-state filter; a tyre's "
+         "rolling radius is known to about 1-2 % without calibration)");
+  t.Real("ins.imu.rate_hz", MEMBER(imu.rate_hz), Plain("Hz"), Range("(0, 10000]"),
+         "nominal rate (sets the wheel-speed window)");
+  t.Real("ins.imu.gyro_arw_deg_per_sqrt_h", MEMBER(imu.gyro_arw), kDegPerSqrtH, Range(">= 0"),
+         "gyro white noise (angle random walk)");
+  t.Real("ins.imu.accel_vrw_mps_per_sqrt_h", MEMBER(imu.accel_vrw), kMpsPerSqrtH, Range(">= 0"),
+         "accelerometer white noise (velocity random walk)");
+  t.Real("ins.imu.gyro_bias_deg_per_h", MEMBER(imu.gyro_bias_std), kDegPerH, Range(">= 0"),
+         "Gauss-Markov gyro bias std");
+  t.Real("ins.imu.accel_bias_mgal", MEMBER(imu.accel_bias_std), kMgal, Range(">= 0"),
+         "Gauss-Markov accelerometer bias std");
+  t.Real("ins.imu.gyro_scale_ppm", MEMBER(imu.gyro_scale_std), kPpm, Range(">= 0"),
+         "Gauss-Markov gyro scale-factor std");
+  t.Real("ins.imu.accel_scale_ppm", MEMBER(imu.accel_scale_std), kPpm, Range(">= 0"),
+         "Gauss-Markov accelerometer scale-factor std");
+  t.Real("ins.imu.correlation_time_h", MEMBER(imu.correlation_time_s), kHours, Range("> 0"),
+         "of all biases and scale factors");
+}
+
+// The alignment.
+void AddAlignmentRows(common::OptionTable<ins::InsOptions>& t) {
+  t.NumberOrWord("ins.alignment.static_duration_s", MEMBER(alignment.static_duration_s), Plain("s"),
+                 "auto", nullptr, Range("> 0", "", " or auto"),
+                 "length of the static start; `auto`: detected (before the wheel first turns)");
+  t.Real("ins.alignment.min_static_s", MEMBER(alignment.min_static_s), Plain("s"), Range("> 0"),
+         "shortest static start accepted");
+  t.Real("ins.alignment.motion_threshold_dps", MEMBER(alignment.motion_threshold_radps), kDps,
+         Range("> 0"), "wheel rate that counts as moving (static-start detection)");
+  t.NumberOrWord("ins.alignment.initial_heading_deg", MEMBER(alignment.initial_heading_rad),
+                 common::kDegrees, "auto", MEMBER(alignment.initial_heading_auto), Range(),
+                 "vehicle heading at the start, or `auto`: from imu_file.heading_column, else "
+                 "alignment.heading_track");
+  t.Text("ins.alignment.heading_track.file", MEMBER(alignment.heading_track.file),
+         "position track for `auto` (CSV with a header); \"\": none");
+  t.Text("ins.alignment.heading_track.latitude_column",
+         MEMBER(alignment.heading_track.latitude_column),
+         "its latitude column [deg] (with longitude_column, replaces north/east)");
+  t.Text("ins.alignment.heading_track.longitude_column",
+         MEMBER(alignment.heading_track.longitude_column), "its longitude column [deg]");
+  t.Text("ins.alignment.heading_track.north_column", MEMBER(alignment.heading_track.north_column),
+         "its north column [m]");
+  t.Text("ins.alignment.heading_track.east_column", MEMBER(alignment.heading_track.east_column),
+         "its east column [m]");
+  t.Real("ins.alignment.heading_track.distance_m", MEMBER(alignment.heading_track.distance_m),
+         Plain("m"), Range::CheckedByHand("(0, 1000]"), "chord length of the first straight");
+  t.Real("ins.alignment.heading_track.max_deviation_m",
+         MEMBER(alignment.heading_track.max_deviation_m), Plain("m"), Range::CheckedByHand("> 0"),
+         "largest distance of a track point from the chord");
+  t.Real("ins.alignment.attitude_std_deg", MEMBER(alignment.attitude_std_rad), common::kDegrees,
+         Range("> 0"), "initial roll / pitch std");
+  t.Real("ins.alignment.heading_std_deg", MEMBER(alignment.heading_std_rad), common::kDegrees,
+         Range("> 0"), "initial heading std");
+  t.Bool("ins.alignment.tilt_from_accel_bias", MEMBER(alignment.tilt_from_accel_bias),
+         "initial tilt correlated with the accelerometer bias (the alignment's tilt error = "
+         "horizontal bias / g)");
+  t.NumberOrWord("ins.alignment.latitude_deg", MEMBER(alignment.latitude_rad), common::kDegrees,
+                 "none", nullptr, Range("[-90, 90]", "", " deg or none"),
+                 "Earth rotation (`none`: ignored)");
+  t.Real("ins.alignment.gravity_mps2", MEMBER(alignment.gravity_mps2), Plain("m/s^2"),
+         Range("[9.7, 9.9]"), "local gravity");
+}
+
+// The updates and the DR output.
+void AddUpdateAndOutputRows(common::OptionTable<ins::InsOptions>& t) {
+  t.Real("ins.update.interval_s", MEMBER(update.interval_s), Plain("s"), Range("> 0"),
+         "between wheel-speed / NHC updates");
+  t.Real("ins.update.speed_window_s", MEMBER(update.speed_window_s), Plain("s"), Range(">= 0"),
+         "centred wheel-speed window (0: the one sample at the update)");
+  t.Real("ins.update.speed_std_mps", MEMBER(update.speed_std_mps), Plain("m/s"), Range("> 0"),
+         "wheel-speed noise");
+  t.Real("ins.update.nhc_std_mps", MEMBER(update.nhc_std_mps), Plain("m/s"), Range("> 0"),
+         "lateral / vertical velocity noise");
+  t.Real("ins.output.row_spacing_m", MEMBER(output.row_spacing_m), Plain("m"), Range("(0, 10]"),
+         "DR row spacing");
+  t.Integer("ins.output.roll_lowpass_order", MEMBER(output.roll_lowpass_order),
+            Range::CheckedByHand("0 or even 2..8"), "Butterworth order of the roll (0: none)");
+  t.Real("ins.output.roll_lowpass_cutoff", MEMBER(output.roll_lowpass_cutoff), common::kAsTyped,
+         Range("(0, 1)"), "its normalised cutoff (fraction of Nyquist)");
+  t.Real("ins.output.roll_sign", MEMBER(output.roll_sign), common::kAsTyped,
+         Range::CheckedByHand("1 or -1"), "DR roll = sign x FRD vehicle roll");
+  t.Real("ins.output.navigation_rate_hz", MEMBER(output.navigation_rate_hz), Plain("Hz"),
+         Range(">= 0"), "navigation.csv rows per second (0: every sample)");
+}
+
+// ins.*, in reading order (the order of config_effective.yaml). The IMU file's and the heading
+// track's rules are their own Validate's (ins/imu_reader.cc, ins/heading_source.cc: the ins
+// library checks the options it reads files with); the mounting's axis and lever arm, the
+// low-pass order and the roll sign are not ranges: InsOptions::Validate checks them.
+common::OptionTable<ins::InsOptions> MakeInsTable() {
+  common::OptionTable<ins::InsOptions> t(InsRangeMessage);
+  AddImuFileRows(t);
+  AddSensorRows(t);
+  AddAlignmentRows(t);
+  AddUpdateAndOutputRows(t);
+  return t;
+}
+
+#undef MEMBER
+
+}  // namespace
+
+const common::OptionTable<ins::InsOptions>& InsKeys() {
+  static const common::OptionTable<ins::InsOptions> table = MakeInsTable();
+  return table;
+}
+
 ins::InsOptions ReadInsOptions(common::Config* c) {
   ins::InsOptions o;
-  using common::DegToRad;
-  // The IMU file.
-  ins::ImuFileOptions& f = o.file;
-  f.format = c->GetString("ins.imu_file.format", f.format);
-  f.time_column = c->GetString("ins.imu_file.time_column", f.time_column);
-  GetNames3(c, "ins.imu_file.gyro_columns", f.gyro_columns);
-  GetNames3(c, "ins.imu_file.accel_columns", f.accel_columns);
-  f.time_scale = c->GetDouble("ins.imu_file.time_scale", f.time_scale);
-  f.gyro_unit = c->GetString("ins.imu_file.gyro_unit", f.gyro_unit);
-  f.accel_unit = c->GetString("ins.imu_file.accel_unit", f.accel_unit);
-  f.skip_rows = c->GetInt("ins.imu_file.skip_rows", f.skip_rows);
-  f.heading_column = c->GetString("ins.imu_file.heading_column", f.heading_column);
-  f.heading_unit = c->GetString("ins.imu_file.heading_unit", f.heading_unit);
-  f.gyro_limit_radps = DegToRad(c->GetDouble("ins.imu_file.gyro_limit_dps", 2000.0));
-  f.accel_limit_mps2 = c->GetDouble("ins.imu_file.accel_limit_mps2", f.accel_limit_mps2);
-  f.drop_saturated = c->GetBool("ins.imu_file.drop_saturated", f.drop_saturated);
-  f.max_gap_s = c->GetDouble("ins.imu_file.max_gap_s", f.max_gap_s);
-
-  // Mounting.
-  ins::MountingOptions& m = o.mounting;
-  if (c->IsList("ins.mounting.axle_axis")) {
-    // A measured direction (e.g. the mean rotation axis of the gyro while rolling, when the
-    // sensor sits tilted on the wheel): normalised here.
-    const Eigen::Vector3d a = GetVector3(c, "ins.mounting.axle_axis", Eigen::Vector3d::UnitZ());
-    if (!(a.norm() > 0.5 && a.norm() < 2.0)) {
-      c->Fail("ins.mounting.axle_axis", "a direction [x, y, z] needs a length near 1 (got " +
-                                            common::Format("%.6g", a.norm()) + ")");
-    }
-    m.axle_axis = a.normalized();
-  } else {
-    m.axle_axis = ParseAxis(*c, "ins.mounting.axle_axis",
-                            c->GetString("ins.mounting.axle_axis", "+z"));
-  }
-  m.lever_arm_m = GetVector3(c, "ins.mounting.lever_arm_m", m.lever_arm_m);
-  m.wheel_radius_m = c->GetDouble("ins.mounting.wheel_radius_m", m.wheel_radius_m);
-  m.wheel_radius_scale_std =
-      c->GetDouble("ins.mounting.wheel_radius_scale_std", m.wheel_radius_scale_std);
-
-  // Sensor error model, converted to SI.
-  ins::ImuErrorOptions& e = o.imu;
-  e.rate_hz = c->GetDouble("ins.imu.rate_hz", e.rate_hz);
-  e.gyro_arw = DegToRad(c->GetDouble("ins.imu.gyro_arw_deg_per_sqrt_h", 0.24)) / 60.0;
-  e.accel_vrw = c->GetDouble("ins.imu.accel_vrw_mps_per_sqrt_h", 0.24) / 60.0;
-  e.gyro_bias_std = DegToRad(c->GetDouble("ins.imu.gyro_bias_deg_per_h", 10.0)) / 3600.0;
-  e.accel_bias_std = c->GetDouble("ins.imu.accel_bias_mgal", 1000.0) * 1e-5;
-  e.gyro_scale_std = c->GetDouble("ins.imu.gyro_scale_ppm", 1000.0) * 1e-6;
-  e.accel_scale_std = c->GetDouble("ins.imu.accel_scale_ppm", 1000.0) * 1e-6;
-  e.correlation_time_s = c->GetDouble("ins.imu.correlation_time_h", 1.0) * 3600.0;
-
-  // Alignment.
-  ins::AlignmentOptions& a = o.alignment;
-  a.static_duration_s = GetNumberOr(c, "ins.alignment.static_duration_s", "auto", kNaN);
-  a.min_static_s = c->GetDouble("ins.alignment.min_static_s", a.min_static_s);
-  a.motion_threshold_radps =
-      DegToRad(c->GetDouble("ins.alignment.motion_threshold_dps", 17.0));
-  const double heading_deg = GetNumberOr(c, "ins.alignment.initial_heading_deg", "auto", 0.0);
-  a.initial_heading_auto = std::isnan(heading_deg);
-  a.initial_heading_rad = a.initial_heading_auto ? 0.0 : DegToRad(heading_deg);
-  ins::HeadingTrackOptions& ht = a.heading_track;
-  ht.file = c->GetString("ins.alignment.heading_track.file", ht.file);
-  ht.latitude_column = c->GetString("ins.alignment.heading_track.latitude_column", ht.latitude_column);
-  ht.longitude_column =
-      c->GetString("ins.alignment.heading_track.longitude_column", ht.longitude_column);
-  ht.north_column = c->GetString("ins.alignment.heading_track.north_column", ht.north_column);
-  ht.east_column = c->GetString("ins.alignment.heading_track.east_column", ht.east_column);
-  ht.distance_m = c->GetDouble("ins.alignment.heading_track.distance_m", ht.distance_m);
-  ht.max_deviation_m =
-      c->GetDouble("ins.alignment.heading_track.max_deviation_m", ht.max_deviation_m);
-  a.attitude_std_rad = DegToRad(c->GetDouble("ins.alignment.attitude_std_deg", 0.1));
-  a.heading_std_rad = DegToRad(c->GetDouble("ins.alignment.heading_std_deg", 0.1));
-  a.tilt_from_accel_bias = c->GetBool("ins.alignment.tilt_from_accel_bias", a.tilt_from_accel_bias);
-  const double latitude_deg = GetNumberOr(c, "ins.alignment.latitude_deg", "none", kNaN);
-  a.latitude_rad = std::isnan(latitude_deg) ? kNaN : DegToRad(latitude_deg);
-  a.gravity_mps2 = c->GetDouble("ins.alignment.gravity_mps2", a.gravity_mps2);
-
-  // Updates.
-  ins::UpdateOptions& u = o.update;
-  u.interval_s = c->GetDouble("ins.update.interval_s", u.interval_s);
-  u.speed_window_s = c->GetDouble("ins.update.speed_window_s", u.speed_window_s);
-  u.speed_std_mps = c->GetDouble("ins.update.speed_std_mps", u.speed_std_mps);
-  u.nhc_std_mps = c->GetDouble("ins.update.nhc_std_mps", u.nhc_std_mps);
-
-  // Outputs.
-  ins::DrOutputOptions& d = o.output;
-  d.row_spacing_m = c->GetDouble("ins.output.row_spacing_m", d.row_spacing_m);
-  d.roll_lowpass_order = c->GetInt("ins.output.roll_lowpass_order", d.roll_lowpass_order);
-  d.roll_lowpass_cutoff = c->GetDouble("ins.output.roll_lowpass_cutoff", d.roll_lowpass_cutoff);
-  d.roll_sign = c->GetDouble("ins.output.roll_sign", d.roll_sign);
-  d.navigation_rate_hz = c->GetDouble("ins.output.navigation_rate_hz", d.navigation_rate_hz);
-
+  InsKeys().Read(*c, &o);
   try {
     o.Validate();
   } catch (const common::ConfigError& err) {

@@ -4,9 +4,14 @@
 #pragma once
 
 #include "common/config.h"
+#include "common/option_table.h"
 #include "ins/ins_options.h"
 
 namespace wheelslam::apps {
+
+/// The table of the `ins.` keys (common/option_table.h): the reader, the range checks and
+/// ins/README.md's key table come from it.
+const common::OptionTable<ins::InsOptions>& InsKeys();
 
 /// Reads every `ins.` key (recording each, for CheckAllKeysUsed and the effective config) and
 /// validates the result. Throws ConfigError naming the file and the key.

@@ -7,6 +7,7 @@
 
 #include <string>
 
+#include "common/angles.h"
 #include "ins/imu_data.h"
 
 namespace wheelslam::ins {
@@ -30,7 +31,7 @@ struct ImuFileOptions {
   /// Data rows skipped after the header (e.g. WID's all-zero first row), >= 0.
   int skip_rows = 0;
   /// Saturation limits in SI after unit conversion: |component| > limit is a saturated sample.
-  double gyro_limit_radps = 34.9;    ///< 2000 deg/s
+  double gyro_limit_radps = common::DegToRad(2000.0);
   double accel_limit_mps2 = 156.9;   ///< 16 g
   /// Saturated samples are an error (false) or dropped and counted (true; the gap check then
   /// applies to what remains).

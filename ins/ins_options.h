@@ -1,7 +1,7 @@
 // Options of the wheel-mounted inertial navigator (Wheel-INS, paper Sec. III-A): the sensor's
 // mounting on the wheel, its error model, the initial alignment, the filter's updates and the DR
-// output. Plain structs with SI fields (apps/ins_options.cc maps YAML keys and their units to
-// them); Validate() names the dotted config key, the value and the rule.
+// output. Plain structs with SI fields; apps/ins_options.cc's table maps the YAML keys and their
+// units to them and holds each key's range (ins/README.md's key table comes from it).
 #pragma once
 
 #include <limits>
@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "common/angles.h"
 #include "ins/heading_source.h"
 #include "ins/imu_reader.h"
 
@@ -27,16 +28,18 @@ struct MountingOptions {
   double wheel_radius_scale_std = 0.0;
 };
 
-/// The IMU error model as first-order Gauss-Markov processes (SI: rad/s, m/s^2, s).
+/// The IMU error model as first-order Gauss-Markov processes (SI: rad/s, m/s^2, s); the defaults
+/// are a consumer MEMS IMU's (ICM20602 class, the Wheel-INS sensor), written in the units the
+/// config keys take (apps/ins_options.cc).
 struct ImuErrorOptions {
-  double rate_hz = 200.0;              ///< nominal sample rate [Hz], (0, 10000]
-  double gyro_arw = 0.0;               ///< angle random walk [rad/sqrt(s)], >= 0
-  double accel_vrw = 0.0;              ///< velocity random walk [m/s/sqrt(s)], >= 0
-  double gyro_bias_std = 0.0;          ///< bias instability [rad/s], >= 0
-  double accel_bias_std = 0.0;         ///< [m/s^2], >= 0
-  double gyro_scale_std = 0.0;         ///< scale factor std [-], >= 0
-  double accel_scale_std = 0.0;        ///< [-], >= 0
-  double correlation_time_s = 3600.0;  ///< of all biases and scale factors [s], > 0
+  double rate_hz = 200.0;                                  ///< nominal sample rate [Hz]
+  double gyro_arw = common::DegToRad(0.24) / 60.0;         ///< angle random walk [rad/sqrt(s)]
+  double accel_vrw = 0.24 / 60.0;                          ///< velocity random walk [m/s/sqrt(s)]
+  double gyro_bias_std = common::DegToRad(10.0) / 3600.0;  ///< bias instability [rad/s]
+  double accel_bias_std = 1000.0 * 1e-5;                   ///< [m/s^2]
+  double gyro_scale_std = 1000.0 * 1e-6;                   ///< scale factor std [-]
+  double accel_scale_std = 1000.0 * 1e-6;                  ///< [-]
+  double correlation_time_s = 1.0 * 3600.0;                ///< of all biases and scale factors [s]
 };
 
 struct AlignmentOptions {
@@ -44,14 +47,14 @@ struct AlignmentOptions {
   /// the wheel first turns, less 0.5 s).
   double static_duration_s = std::numeric_limits<double>::quiet_NaN();
   double min_static_s = 5.0;                ///< shortest static start accepted [s], > 0
-  double motion_threshold_radps = 0.3;      ///< wheel rate that counts as moving [rad/s], > 0
+  double motion_threshold_radps = common::DegToRad(17.0);  ///< wheel rate that counts as moving
   double initial_heading_rad = 0.0;         ///< vehicle heading at the start [rad]
   /// initial_heading_deg: auto: the heading from the input instead (imu_file.heading_column
   /// over the static start, else heading_track); initial_heading_rad is then unused.
   bool initial_heading_auto = false;
   HeadingTrackOptions heading_track;        ///< the position track of `auto` (file empty: none)
-  double attitude_std_rad = 0.0017;         ///< initial roll/pitch std [rad], > 0 (0.1 deg)
-  double heading_std_rad = 0.0017;          ///< initial heading std [rad], > 0
+  double attitude_std_rad = common::DegToRad(0.1);  ///< initial roll/pitch std [rad]
+  double heading_std_rad = common::DegToRad(0.1);   ///< initial heading std [rad]
   /// The static alignment's roll / pitch take up the horizontal accelerometer bias (tilt error =
   /// bias / g): with true, the initial covariance says so (attitude and accel bias correlated,
   /// the tilt variance grown by the bias's); false: independent (attitude_std_rad alone).
@@ -87,6 +90,9 @@ struct InsOptions {
   AlignmentOptions alignment;
   UpdateOptions update;
   DrOutputOptions output;
+  /// The rules that are not a key's range (those are checked where the keys are read,
+  /// apps/ins_options.cc): the IMU file's and heading track's options, the axle a unit axis, the
+  /// lever arm, an `auto` heading's source, the low-pass order and the roll sign.
   void Validate() const;
 };
 

@@ -319,7 +319,8 @@ TEST_F(CliTest, DefaultConfigListsEveryKeyWithAComment) {
 // The README key tables are the modules' option tables: the block between <!-- keys:M --> and
 // <!-- /keys --> of each README is what `wheelslam config keys --module M` prints.
 TEST_F(CliTest, ReadmeKeyTablesComeFromTheOptionTables) {
-  const std::pair<const char*, const char*> blocks[] = {{"frontend", "README.md"}};
+  const std::pair<const char*, const char*> blocks[] = {{"frontend", "README.md"},
+                                                        {"ins", "ins/README.md"}};
   for (const auto& [module, readme] : blocks) {
     const fs::path out = dir_ / (std::string(module) + ".md");
     const int status = std::system(

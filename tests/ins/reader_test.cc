@@ -7,12 +7,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "common/angles.h"
-#include "common/error.h"
 #include "apps/ins_options.h"
+#include "common/angles.h"
 #include "common/config.h"
+#include "common/error.h"
 #include "ins/imu_reader.h"
 #include "ins/wheel_ins.h"
+#include "tests/common/option_table_probe.h"
 
 namespace wheelslam::ins {
 namespace {
@@ -175,6 +176,52 @@ TEST(InsConfigFiles, ShippedConfigsLoad) {
       EXPECT_GT(o.mounting.axle_axis.z(), cos_max);
     }
   }
+}
+
+}  // namespace
+}  // namespace wheelslam::ins
+
+namespace wheelslam::ins {
+namespace {
+
+// The keys typed in other units than the members' read to the bits the old reader gave, and
+// their defaults are what the README says a user types.
+TEST(InsKeysTest, UnitsConvertOnceAndDefaultsReadAsTyped) {
+  common::Config config = common::Config::FromString(
+      "ins:\n  imu:\n    gyro_arw_deg_per_sqrt_h: 0.42\n    accel_bias_mgal: 10000.0\n"
+      "    correlation_time_h: 2\n  alignment:\n    motion_threshold_dps: 20\n"
+      "    latitude_deg: 32.77\n    static_duration_s: 12\n",
+      "units.yaml");
+  const InsOptions o = apps::ReadInsOptions(&config);
+  EXPECT_EQ(o.imu.gyro_arw, common::DegToRad(0.42) / 60.0);
+  EXPECT_EQ(o.imu.accel_bias_std, 10000.0 * 1e-5);
+  EXPECT_EQ(o.imu.correlation_time_s, 2.0 * 3600.0);
+  EXPECT_EQ(o.alignment.motion_threshold_radps, common::DegToRad(20.0));
+  EXPECT_EQ(o.alignment.latitude_rad, common::DegToRad(32.77));
+  EXPECT_EQ(o.alignment.static_duration_s, 12.0);
+  const std::string effective = config.EffectiveYaml();
+  for (const char* line : {"gyro_bias_deg_per_h: 10.0", "gyro_limit_dps: 2000.0",
+                           "attitude_std_deg: 0.1", "gyro_arw_deg_per_sqrt_h: 0.42"}) {
+    EXPECT_NE(effective.find(line), std::string::npos) << line << "\n" << effective;
+  }
+  common::Config empty;
+  const InsOptions d = apps::ReadInsOptions(&empty);
+  EXPECT_TRUE(std::isnan(d.alignment.static_duration_s));
+  EXPECT_TRUE(std::isnan(d.alignment.latitude_rad));
+  EXPECT_EQ(d.imu.gyro_bias_std, common::DegToRad(10.0) / 3600.0);
+  const auto message = [](const std::string& yaml) {
+    common::Config bad = common::Config::FromString(yaml, "bad.yaml");
+    return wheelslam::testing::ConfigErrorOf([&] { apps::ReadInsOptions(&bad); });
+  };
+  EXPECT_EQ(message("ins: {mounting: {wheel_radius_m: 3}}\n"),
+            "bad.yaml: key ins.mounting.wheel_radius_m: 3.000000: must be in (0, 2]");
+  EXPECT_EQ(message("ins: {alignment: {static_duration_s: -1}}\n"),
+            "bad.yaml: key ins.alignment.static_duration_s: -1.000000: must be > 0 or auto");
+  EXPECT_EQ(
+      message("ins: {alignment: {latitude_deg: 95}}\n"),
+      "bad.yaml: key ins.alignment.latitude_deg: 95.000000: must be in [-90, 90] deg or none");
+  EXPECT_EQ(message("ins: {output: {roll_sign: 2}}\n"),
+            "bad.yaml: key ins.output.roll_sign: 2.000000: must be 1 or -1");
 }
 
 }  // namespace
