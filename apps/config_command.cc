@@ -6,7 +6,9 @@
 #include <memory>
 
 #include "apps/command.h"
+#include "apps/imu_synthesis_options.h"
 #include "apps/ins_options.h"
+#include "apps/simulation_options.h"
 #include "pipeline/pipeline_options.h"
 
 namespace wheelslam::apps {
@@ -22,6 +24,8 @@ struct KeyModule {
 const KeyModule kModules[] = {
     {"frontend", "README.md", [] { return pipeline::FrontendKeys().Markdown(); }},
     {"ins", "ins/README.md", [] { return InsKeys().Markdown(); }},
+    {"simulation", "simulation/README.md", [] { return ScenarioKeys().Markdown(); }},
+    {"imu", "simulation/README.md", [] { return ImuSynthesisKeys().Markdown(); }},
 };
 
 int PrintKeys(const std::string& module) {
@@ -40,7 +44,7 @@ const CommandRegistrar kRegistrar(
        CLI::App* keys = sub->add_subcommand("keys", "print the key table of a module (Markdown)");
        std::vector<std::string> names;
        for (const KeyModule& m : kModules) names.push_back(m.name);
-       keys->add_option("--module", *module, "frontend or ins; all when absent")
+       keys->add_option("--module", *module, "frontend, ins, simulation or imu; all when absent")
            ->check(CLI::IsMember(names));
        sub->require_subcommand(1);
        return [module] { return PrintKeys(*module); };

@@ -5,6 +5,7 @@
 #include "apps/ins_options.h"
 #include "common/angles.h"
 #include "common/error.h"
+#include "common/option_table.h"
 #include "common/trajectory_io.h"
 
 namespace wheelslam::apps {
@@ -21,43 +22,69 @@ std::string AxisText(const Eigen::Vector3d& a) {
   return common::Format("[%.17g, %.17g, %.17g]", a.x(), a.y(), a.z());
 }
 
+// "key imu.K: RULE".
+std::string ImuRangeMessage(const std::string& key, double, const common::Range& range) {
+  return "key " + key + ": " + range.MustBe();
+}
+
+using common::Range;
+#define MEMBER(m) WHEELSLAM_MEMBER(simulation::ImuSynthesisOptions, m)
+
+// The `imu:` keys of a scenario, in reading order. The ranges are the synthesis's
+// (ImuSynthesisOptions::Validate checks them again for library callers; a test checks that both
+// agree); the axle (a unit axis) and the lever arm's components are checked by Validate.
+common::OptionTable<simulation::ImuSynthesisOptions> MakeImuSynthesisTable() {
+  common::OptionTable<simulation::ImuSynthesisOptions> t(ImuRangeMessage);
+  const auto plain = [](const char* unit) { return common::Plain(unit); };
+  t.Real("imu.rate_hz", MEMBER(rate_hz), plain("Hz"), Range("[50, 2000]"), "sample rate");
+  t.Integer("imu.substeps", MEMBER(substeps), Range("[1, 64]"),
+            "fine-grid steps per sample (the motion is constant per step)");
+  t.Real("imu.static_start_s", MEMBER(static_start_s), plain("s"), Range("[0, 600]"),
+         "standing still before the route starts");
+  t.Real("imu.static_end_s", MEMBER(static_end_s), plain("s"), Range("[0, 600]"),
+         "and after it ends");
+  t.Custom(
+      "imu.axle_axis",
+      [](common::Config& c, simulation::ImuSynthesisOptions& o) {
+        o.axle_axis = ParseAxis(c, "imu.axle_axis", c.GetString("imu.axle_axis", "+z"));
+      },
+      "`+z`", "", "+x ... -z",
+      "the sensor axis along the wheel's rotation vector when driving forward (points left)");
+  t.Vector3("imu.lever_arm_m", MEMBER(lever_arm_m), "m", "each within +-0.5",
+            "the wheel centre in the sensor frame");
+  t.Real("imu.initial_wheel_angle_deg", MEMBER(initial_wheel_angle_deg), plain("deg"), Range(),
+         "of the sensor about the axle at the start");
+  t.Real("imu.gravity_mps2", MEMBER(gravity_mps2), plain("m/s^2"), Range("[9.7, 9.9]"),
+         "local gravity");
+  t.Real("imu.gyro_arw_deg_per_sqrt_h", MEMBER(gyro_arw_deg_per_sqrt_h), plain("deg/sqrt(h)"),
+         Range(">= 0"), "gyro white noise (0: none; a consumer MEMS IMU, ICM20602 class)");
+  t.Real("imu.accel_vrw_mps_per_sqrt_h", MEMBER(accel_vrw_mps_per_sqrt_h), plain("m/s/sqrt(h)"),
+         Range(">= 0"), "accelerometer white noise");
+  t.Real("imu.gyro_bias_deg_per_h", MEMBER(gyro_bias_deg_per_h), plain("deg/h"), Range(">= 0"),
+         "Gauss-Markov gyro bias std (stationary start)");
+  t.Real("imu.accel_bias_mgal", MEMBER(accel_bias_mgal), plain("mGal"), Range(">= 0"),
+         "Gauss-Markov accelerometer bias std");
+  t.Real("imu.gyro_scale_ppm", MEMBER(gyro_scale_ppm), plain("ppm"), Range(">= 0"),
+         "constant gyro scale factor std");
+  t.Real("imu.accel_scale_ppm", MEMBER(accel_scale_ppm), plain("ppm"), Range(">= 0"),
+         "constant accelerometer scale factor std");
+  t.Real("imu.correlation_time_h", MEMBER(correlation_time_h), plain("h"), Range("> 0"),
+         "of the biases");
+  return t;
+}
+
+#undef MEMBER
+
 }  // namespace
+
+const common::OptionTable<simulation::ImuSynthesisOptions>& ImuSynthesisKeys() {
+  static const common::OptionTable<simulation::ImuSynthesisOptions> table = MakeImuSynthesisTable();
+  return table;
+}
 
 simulation::ImuSynthesisOptions ReadImuSynthesisOptions(common::Config* c) {
   simulation::ImuSynthesisOptions o;
-  o.rate_hz = c->GetDouble("imu.rate_hz", o.rate_hz);
-  o.substeps = c->GetInt("imu.substeps", o.substeps);
-  o.static_start_s = c->GetDouble("imu.static_start_s", o.static_start_s);
-  o.static_end_s = c->GetDouble("imu.static_end_s", o.static_end_s);
-  o.axle_axis = ParseAxis(*c, "imu.axle_axis", c->GetString("imu.axle_axis", "+z"));
-  {
-    const std::string key = "imu.lever_arm_m";
-    const std::optional<YAML::Node> list = c->GetList(key);
-    if (list) {
-      if (list->size() != 3) c->Fail(key, "expected 3 numbers, e.g. [0.02, -0.01, 0.005]");
-      for (int i = 0; i < 3; ++i) {
-        try {
-          o.lever_arm_m[i] = (*list)[i].as<double>();
-        } catch (const YAML::Exception&) {
-          c->Fail(key, "element " + std::to_string(i) + " is not a number");
-        }
-      }
-    } else {
-      YAML::Node e(YAML::NodeType::Sequence);
-      for (int i = 0; i < 3; ++i) e.push_back(o.lever_arm_m[i]);
-      c->RecordEffective(key, e);
-    }
-  }
-  o.initial_wheel_angle_deg = c->GetDouble("imu.initial_wheel_angle_deg", o.initial_wheel_angle_deg);
-  o.gravity_mps2 = c->GetDouble("imu.gravity_mps2", o.gravity_mps2);
-  o.gyro_arw_deg_per_sqrt_h = c->GetDouble("imu.gyro_arw_deg_per_sqrt_h", o.gyro_arw_deg_per_sqrt_h);
-  o.accel_vrw_mps_per_sqrt_h =
-      c->GetDouble("imu.accel_vrw_mps_per_sqrt_h", o.accel_vrw_mps_per_sqrt_h);
-  o.gyro_bias_deg_per_h = c->GetDouble("imu.gyro_bias_deg_per_h", o.gyro_bias_deg_per_h);
-  o.accel_bias_mgal = c->GetDouble("imu.accel_bias_mgal", o.accel_bias_mgal);
-  o.gyro_scale_ppm = c->GetDouble("imu.gyro_scale_ppm", o.gyro_scale_ppm);
-  o.accel_scale_ppm = c->GetDouble("imu.accel_scale_ppm", o.accel_scale_ppm);
-  o.correlation_time_h = c->GetDouble("imu.correlation_time_h", o.correlation_time_h);
+  ImuSynthesisKeys().Read(*c, &o);
   try {
     o.Validate();
   } catch (const common::ConfigError& e) {

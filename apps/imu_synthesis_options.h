@@ -5,10 +5,15 @@
 #include <string>
 
 #include "common/config.h"
+#include "common/option_table.h"
 #include "simulation/imu_synthesis.h"
 #include "simulation/scenario.h"
 
 namespace wheelslam::apps {
+
+/// The table of the `imu.` keys (common/option_table.h): the reader, the range checks and
+/// simulation/README.md's imu key table come from it.
+const common::OptionTable<simulation::ImuSynthesisOptions>& ImuSynthesisKeys();
 
 /// Reads every `imu.` key (recorded for CheckAllKeysUsed and the effective scenario) and
 /// validates. Throws ConfigError naming the file and key.

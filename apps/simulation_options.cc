@@ -4,8 +4,9 @@
 #include <limits>
 #include <sstream>
 
-#include "common/geo_options.h"
 #include "common/error.h"
+#include "common/geo_options.h"
+#include "common/option_table.h"
 #include "simulation/kml_route.h"
 
 namespace wheelslam::apps {
@@ -140,106 +141,203 @@ RoadOptions ReadRoad(common::Config* c, const std::string& name) {
   return road;
 }
 
+// "key K: got V, expected [lo, hi]".
+std::string ScenarioRangeMessage(const std::string& key, double value, const common::Range& range) {
+  return "key " + key + ": got " + common::Text10(value) + ", expected " +
+         range.Interval(common::Text10);
+}
+
+void ReadRoads(common::Config& c, Scenario& s) {
+  if (c.Has("network.roads") && c.SectionKeys("network.roads").empty()) {
+    c.Fail("network.roads", "expected a section of named roads, e.g. roads: {main: {points: ...}}");
+  }
+  for (const std::string& name : c.SectionKeys("network.roads"))
+    s.roads.push_back(ReadRoad(&c, name));
+  // network.road_defaults keys are read by ReadRoad where present; a misspelt one is never read
+  // and so is reported by CheckAllKeysUsed().
+}
+
+void ReadLegs(common::Config& c, Scenario& s) {
+  if (const std::optional<YAML::Node> legs = c.GetList("plan.legs")) {
+    for (size_t i = 0; i < legs->size(); ++i) {
+      const std::string key = "plan.legs[" + std::to_string(i) + "]";
+      if (!(*legs)[i].IsScalar()) c.Fail(key, "expected a string \"ROAD [forward|reverse] ...\"");
+      s.plan.legs.push_back(ParseLeg(c, key, (*legs)[i].Scalar()));
+    }
+  }
+}
+
+using common::Plain;
+using common::Range;
+
+#define MEMBER(m) WHEELSLAM_MEMBER(Scenario, m)
+
+// The scenario, its roads and its plan.
+void AddScenarioRows(common::OptionTable<Scenario>& t) {
+  t.Custom(
+      "simulation.name",
+      [](common::Config& c, Scenario& s) { s.name = c.GetString("simulation.name", s.name); },
+      "file stem", "", "", "name in the summary");
+  t.Text("simulation.description", MEMBER(description), "free text");
+  t.Integer<uint64_t>("simulation.seed", MEMBER(seed), Range(">= 0"),
+                      "simulation seed (`--seed`; independent of the filter's)");
+  t.Real("simulation.start_time_s", MEMBER(start_time_s), Plain("s"), Range("[-1e12, 1e12]"),
+         "time of row 0");
+  t.Real("simulation.row_spacing_m", MEMBER(row_spacing_m), Plain("m"), Range("[0.05, 5]"),
+         "measured distance between DR rows (`wheelslam run` takes 0.5 m rows only, or resamples "
+         "with `input.spacing: resample`)");
+  t.Custom("network.roads", ReadRoads, "required", "", "named sections",
+           "the roads: `network.roads.NAME.KEY`, below; `network.road_defaults.KEY` sets a road "
+           "key for all roads");
+  t.Integer("plan.laps", MEMBER(plan.laps), Range("[1, 1000]"), "laps");
+  t.Custom("plan.legs", ReadLegs, "required", "", "list",
+           "`\"ROAD [forward|reverse] [lane=N] [from=M] [to=M] [speed=V]\"`; default lane: the "
+           "rightmost legal for the direction; stations along the road's reference direction");
+  t.Real("plan.junction_radius_m", MEMBER(plan.junction_radius_m), Plain("m"), Range("(0, 1000]"),
+         "turn radius at junctions");
+  t.Real("plan.max_connector_m", MEMBER(plan.max_connector_m), Plain("m"), Range("(0, 10000]"),
+         "largest gap a connector bridges");
+  t.Real("plan.lane_offset_std_m", MEMBER(plan.lane_offset_std_m), Plain("m"), Range("[0, 10]"),
+         "offset in the lane, drawn per leg driven");
+  t.Real("plan.lane_wander_std_m", MEMBER(plan.lane_wander_std_m), Plain("m"), Range("[0, 10]"),
+         "slow wander in the lane");
+  t.Real("plan.lane_wander_correlation_m", MEMBER(plan.lane_wander_correlation_m), Plain("m"),
+         Range("(0, 1e6]"), "its correlation length (Gaussian)");
+  t.Real("plan.lane_change_length_m", MEMBER(plan.lane_change_length_m), Plain("m"),
+         Range("(0, 1000]"), "length of a lane change / offset blend");
+  t.Real("plan.lane_changes_per_km", MEMBER(plan.lane_changes_per_km), Plain("1/km"),
+         Range("[0, 100]"), "random lane changes");
+}
+
+// The vehicle.
+void AddVehicleRows(common::OptionTable<Scenario>& t) {
+  t.Real("vehicle.speed_mps", MEMBER(vehicle.speed_mps), Plain("m/s"), Range("(0, 50]"),
+         "cruise speed");
+  t.Real("vehicle.speed_variation", MEMBER(vehicle.speed_variation), common::kAsTyped,
+         Range("[0, 0.5)"), "relative std of the cruise speed");
+  t.Real("vehicle.speed_variation_correlation_m", MEMBER(vehicle.speed_variation_correlation_m),
+         Plain("m"), Range("(0, 1e6]"), "its correlation length");
+  t.Real("vehicle.max_lateral_accel_mps2", MEMBER(vehicle.max_lateral_accel_mps2), Plain("m/s^2"),
+         Range("(0, 20]"), "curvature limit");
+  t.Real("vehicle.max_accel_mps2", MEMBER(vehicle.max_accel_mps2), Plain("m/s^2"), Range("(0, 20]"),
+         "largest acceleration");
+  t.Real("vehicle.max_decel_mps2", MEMBER(vehicle.max_decel_mps2), Plain("m/s^2"), Range("(0, 20]"),
+         "largest deceleration");
+  t.Real("vehicle.min_turn_radius_m", MEMBER(vehicle.min_turn_radius_m), Plain("m"),
+         Range("(0, 1000]"), "tighter connectors are plan errors");
+  t.Real("vehicle.wheel_radius_m", MEMBER(vehicle.wheel_radius_m), Plain("m"), Range("(0, 2]"),
+         "sets the jitter period");
+  t.Real("vehicle.stops_per_km", MEMBER(vehicle.stops_per_km), Plain("1/km"), Range("[0, 100]"),
+         "occasional stops");
+  t.Real("vehicle.stop_min_s", MEMBER(vehicle.stop_min_s), Plain("s"), Range("[0, 3600]"),
+         "stop duration, uniform from ...");
+  t.Real("vehicle.stop_max_s", MEMBER(vehicle.stop_max_s), Plain("s"),
+         Range::CheckedByHand("[stop_min_s, 3600]"), "... to");
+}
+
+// The terrain.
+void AddTerrainRows(common::OptionTable<Scenario>& t) {
+  t.Integer<int64_t>("terrain.seed", MEMBER(terrain.seed),
+                     Range(">= 0", "0 = from the simulation seed"), "seed of the terrain");
+  t.Real("terrain.crossfall_std_deg", MEMBER(terrain.crossfall_std_deg), Plain("deg"),
+         Range("[0, 20]"), "cross-fall variation along each road (shared by both directions)");
+  t.Real("terrain.crossfall_correlation_m", MEMBER(terrain.crossfall_correlation_m), Plain("m"),
+         Range("(0, 1e6]"), "its exponential correlation length");
+  t.Real("terrain.lane_std_deg", MEMBER(terrain.lane_std_deg), Plain("deg"), Range("[0, 20]"),
+         "lane irregularities (flip with direction)");
+  t.Real("terrain.lane_correlation_m", MEMBER(terrain.lane_correlation_m), Plain("m"),
+         Range("(0, 1e6]"), "their correlation length");
+  t.Real("terrain.bank_std_deg", MEMBER(terrain.bank_std_deg), Plain("deg"), Range("[0, 20]"),
+         "world field");
+  t.Real("terrain.bank_correlation_m", MEMBER(terrain.bank_correlation_m), Plain("m"),
+         Range("(0, 1e6]"), "its correlation length");
+  t.Integer("terrain.modes", MEMBER(terrain.modes), Range("[16, 4096]"),
+            "random Fourier modes per world-field component");
+  t.Real("terrain.superelevation_deg", MEMBER(terrain.superelevation_deg), Plain("deg"),
+         Range("[0, 10]"), "bank towards the inside of a bend of ...");
+  t.Real("terrain.superelevation_radius_m", MEMBER(terrain.superelevation_radius_m), Plain("m"),
+         Range("(0, 1e6]"), "... this radius (proportional to curvature)");
+  t.Real("terrain.superelevation_max_deg", MEMBER(terrain.superelevation_max_deg), Plain("deg"),
+         Range("[0, 10]"), "its cap");
+  t.Real("terrain.superelevation_runoff_m", MEMBER(terrain.superelevation_runoff_m), Plain("m"),
+         Range("(0, 1e4]"), "curvature averaged over this length");
+  t.Real("terrain.min_wavelength_m", MEMBER(terrain.min_wavelength_m), Plain("m"),
+         Range::CheckedByHand("[2 row spacings, 1e6]"),
+         "shortest wavelength of every profile and field");
+  t.Real("terrain.max_wavelength_m", MEMBER(terrain.max_wavelength_m), Plain("m"),
+         Range::CheckedByHand("(min_wavelength_m, 1e7]"),
+         "longest wavelength of the lane irregularities");
+}
+
+// The DR errors and the geo origin.
+void AddErrorRows(common::OptionTable<Scenario>& t) {
+  t.Real("errors.distance_scale_mean", MEMBER(errors.distance_scale_mean), common::kAsTyped,
+         Range("(-0.1, 0.1)"), "distance scale error, mean");
+  t.Real("errors.distance_scale_std", MEMBER(errors.distance_scale_std), common::kAsTyped,
+         Range("[0, 0.05]"), "its per-run draw, std");
+  t.Real("errors.heading_drift_deg_per_100m", MEMBER(errors.heading_drift_deg_per_100m),
+         Plain("deg/100 m"), Range("[-10, 10]"), "constant heading drift");
+  t.Real("errors.heading_bias_std_deg_per_100m", MEMBER(errors.heading_bias_std_deg_per_100m),
+         Plain("deg/100 m"), Range("[0, 10]"), "Gauss-Markov heading-rate bias");
+  t.Real("errors.heading_bias_correlation_m", MEMBER(errors.heading_bias_correlation_m), Plain("m"),
+         Range("(0, 1e7]"), "its correlation length");
+  t.Real("errors.angle_random_walk_deg_per_sqrt_h", MEMBER(errors.angle_random_walk_deg_per_sqrt_h),
+         Plain("deg/sqrt(h)"), Range("[0, 100]"), "angle random walk of the heading (in time)");
+  t.Real("errors.heading_jitter_deg", MEMBER(errors.heading_jitter_deg), Plain("deg"),
+         Range("[0, 5]"), "amplitude at the wheel-circumference period");
+  t.Real("errors.initial_heading_std_deg", MEMBER(errors.initial_heading_std_deg), Plain("deg"),
+         Range("[0, 30]"), "error of row 0's absolute heading");
+  t.Real("errors.roll_slow_std_deg", MEMBER(errors.roll_slow_std_deg), Plain("deg"),
+         Range("[0, 10]"), "slow roll error (Gauss-Markov along distance)");
+  t.Real("errors.roll_slow_correlation_m", MEMBER(errors.roll_slow_correlation_m), Plain("m"),
+         Range("(0, 1e7]"), "its correlation length");
+  t.Real("errors.roll_fast_std_deg", MEMBER(errors.roll_fast_std_deg), Plain("deg"),
+         Range("[0, 10]"), "fast roll error");
+  t.Real("errors.roll_fast_correlation_m", MEMBER(errors.roll_fast_correlation_m), Plain("m"),
+         Range("(0, 1e7]"), "its correlation length");
+  t.Real("errors.roll_white_std_deg", MEMBER(errors.roll_white_std_deg), Plain("deg"),
+         Range("[0, 10]"), "white roll error");
+  t.Integer("errors.roll_lowpass_order", MEMBER(errors.roll_lowpass_order),
+            Range::CheckedByHand("0 or even 2..8"),
+            "Butterworth order of the roll low-pass (0: none)");
+  t.Real("errors.roll_lowpass_cutoff_m", MEMBER(errors.roll_lowpass_cutoff_m), Plain("m"),
+         Range::CheckedByHand("(2 row spacings, 1e6]"), "its cutoff wavelength");
+  t.Section(
+      "origin",
+      [](common::Config& c, Scenario& s) { s.origin = common::ReadGeoOrigin(c, "origin"); },
+      "deg, m",
+      "`latitude_deg`, `longitude_deg` (WGS-84), `height_m`, `heading_deg` (of the local north "
+      "axis, clockwise from true north): with them `simulate` writes `ground_truth.kml` / "
+      "`.geojson`");
+}
+
+// The scenario keys, in reading order (the order of the effective scenario). The ranges are the
+// simulator's (Scenario::Validate checks them again for library callers, and a test checks that
+// both agree). Hand-written: the roads (named sections, each key falling back to
+// network.road_defaults) and the legs (a list of phrases), and the rules that depend on another
+// key (stop_max_s, the wavelengths, the low-pass), which Validate checks.
+common::OptionTable<Scenario> MakeScenarioTable() {
+  common::OptionTable<Scenario> t(ScenarioRangeMessage);
+  AddScenarioRows(t);
+  AddVehicleRows(t);
+  AddTerrainRows(t);
+  AddErrorRows(t);
+  return t;
+}
+
+#undef MEMBER
+
 }  // namespace
+
+const common::OptionTable<Scenario>& ScenarioKeys() {
+  static const common::OptionTable<Scenario> table = MakeScenarioTable();
+  return table;
+}
 
 Scenario ReadScenario(common::Config* c, const std::string& default_name) {
   Scenario s;
-  s.name = c->GetString("simulation.name", default_name);
-  s.description = c->GetString("simulation.description", "");
-  const int seed = c->GetInt("simulation.seed", static_cast<int>(s.seed));
-  if (seed < 0) c->Fail("simulation.seed", "got " + std::to_string(seed) + ", expected >= 0");
-  s.seed = static_cast<uint64_t>(seed);
-  s.start_time_s = c->GetDouble("simulation.start_time_s", s.start_time_s);
-  s.row_spacing_m = c->GetDouble("simulation.row_spacing_m", s.row_spacing_m);
-
-  if (c->Has("network.roads") && c->SectionKeys("network.roads").empty()) {
-    c->Fail("network.roads",
-            "expected a section of named roads, e.g. roads: {main: {points: ...}}");
-  }
-  for (const std::string& name : c->SectionKeys("network.roads"))
-    s.roads.push_back(ReadRoad(c, name));
-  // network.road_defaults keys are read by ReadRoad where present; a misspelt one is never read
-  // and so is reported by CheckAllKeysUsed().
-
-  simulation::PlanOptions& plan = s.plan;
-  plan.laps = c->GetInt("plan.laps", plan.laps);
-  if (const std::optional<YAML::Node> legs = c->GetList("plan.legs")) {
-    for (size_t i = 0; i < legs->size(); ++i) {
-      const std::string key = "plan.legs[" + std::to_string(i) + "]";
-      if (!(*legs)[i].IsScalar()) c->Fail(key, "expected a string \"ROAD [forward|reverse] ...\"");
-      plan.legs.push_back(ParseLeg(*c, key, (*legs)[i].Scalar()));
-    }
-  }
-  plan.junction_radius_m = c->GetDouble("plan.junction_radius_m", plan.junction_radius_m);
-  plan.max_connector_m = c->GetDouble("plan.max_connector_m", plan.max_connector_m);
-  plan.lane_offset_std_m = c->GetDouble("plan.lane_offset_std_m", plan.lane_offset_std_m);
-  plan.lane_wander_std_m = c->GetDouble("plan.lane_wander_std_m", plan.lane_wander_std_m);
-  plan.lane_wander_correlation_m =
-      c->GetDouble("plan.lane_wander_correlation_m", plan.lane_wander_correlation_m);
-  plan.lane_change_length_m = c->GetDouble("plan.lane_change_length_m", plan.lane_change_length_m);
-  plan.lane_changes_per_km = c->GetDouble("plan.lane_changes_per_km", plan.lane_changes_per_km);
-
-  simulation::VehicleOptions& v = s.vehicle;
-  v.speed_mps = c->GetDouble("vehicle.speed_mps", v.speed_mps);
-  v.speed_variation = c->GetDouble("vehicle.speed_variation", v.speed_variation);
-  v.speed_variation_correlation_m =
-      c->GetDouble("vehicle.speed_variation_correlation_m", v.speed_variation_correlation_m);
-  v.max_lateral_accel_mps2 =
-      c->GetDouble("vehicle.max_lateral_accel_mps2", v.max_lateral_accel_mps2);
-  v.max_accel_mps2 = c->GetDouble("vehicle.max_accel_mps2", v.max_accel_mps2);
-  v.max_decel_mps2 = c->GetDouble("vehicle.max_decel_mps2", v.max_decel_mps2);
-  v.min_turn_radius_m = c->GetDouble("vehicle.min_turn_radius_m", v.min_turn_radius_m);
-  v.wheel_radius_m = c->GetDouble("vehicle.wheel_radius_m", v.wheel_radius_m);
-  v.stops_per_km = c->GetDouble("vehicle.stops_per_km", v.stops_per_km);
-  v.stop_min_s = c->GetDouble("vehicle.stop_min_s", v.stop_min_s);
-  v.stop_max_s = c->GetDouble("vehicle.stop_max_s", v.stop_max_s);
-
-  simulation::TerrainOptions& t = s.terrain;
-  t.seed = c->GetInt("terrain.seed", static_cast<int>(t.seed));
-  t.crossfall_std_deg = c->GetDouble("terrain.crossfall_std_deg", t.crossfall_std_deg);
-  t.crossfall_correlation_m =
-      c->GetDouble("terrain.crossfall_correlation_m", t.crossfall_correlation_m);
-  t.lane_std_deg = c->GetDouble("terrain.lane_std_deg", t.lane_std_deg);
-  t.lane_correlation_m = c->GetDouble("terrain.lane_correlation_m", t.lane_correlation_m);
-  t.bank_std_deg = c->GetDouble("terrain.bank_std_deg", t.bank_std_deg);
-  t.bank_correlation_m = c->GetDouble("terrain.bank_correlation_m", t.bank_correlation_m);
-  t.modes = c->GetInt("terrain.modes", t.modes);
-  t.superelevation_deg = c->GetDouble("terrain.superelevation_deg", t.superelevation_deg);
-  t.superelevation_radius_m =
-      c->GetDouble("terrain.superelevation_radius_m", t.superelevation_radius_m);
-  t.superelevation_max_deg =
-      c->GetDouble("terrain.superelevation_max_deg", t.superelevation_max_deg);
-  t.superelevation_runoff_m =
-      c->GetDouble("terrain.superelevation_runoff_m", t.superelevation_runoff_m);
-  t.min_wavelength_m = c->GetDouble("terrain.min_wavelength_m", t.min_wavelength_m);
-  t.max_wavelength_m = c->GetDouble("terrain.max_wavelength_m", t.max_wavelength_m);
-
-  simulation::ErrorModelOptions& e = s.errors;
-  e.distance_scale_mean = c->GetDouble("errors.distance_scale_mean", e.distance_scale_mean);
-  e.distance_scale_std = c->GetDouble("errors.distance_scale_std", e.distance_scale_std);
-  e.heading_drift_deg_per_100m =
-      c->GetDouble("errors.heading_drift_deg_per_100m", e.heading_drift_deg_per_100m);
-  e.heading_bias_std_deg_per_100m =
-      c->GetDouble("errors.heading_bias_std_deg_per_100m", e.heading_bias_std_deg_per_100m);
-  e.heading_bias_correlation_m =
-      c->GetDouble("errors.heading_bias_correlation_m", e.heading_bias_correlation_m);
-  e.angle_random_walk_deg_per_sqrt_h =
-      c->GetDouble("errors.angle_random_walk_deg_per_sqrt_h", e.angle_random_walk_deg_per_sqrt_h);
-  e.heading_jitter_deg = c->GetDouble("errors.heading_jitter_deg", e.heading_jitter_deg);
-  e.initial_heading_std_deg =
-      c->GetDouble("errors.initial_heading_std_deg", e.initial_heading_std_deg);
-  e.roll_slow_std_deg = c->GetDouble("errors.roll_slow_std_deg", e.roll_slow_std_deg);
-  e.roll_slow_correlation_m =
-      c->GetDouble("errors.roll_slow_correlation_m", e.roll_slow_correlation_m);
-  e.roll_fast_std_deg = c->GetDouble("errors.roll_fast_std_deg", e.roll_fast_std_deg);
-  e.roll_fast_correlation_m =
-      c->GetDouble("errors.roll_fast_correlation_m", e.roll_fast_correlation_m);
-  e.roll_white_std_deg = c->GetDouble("errors.roll_white_std_deg", e.roll_white_std_deg);
-  e.roll_lowpass_order = c->GetInt("errors.roll_lowpass_order", e.roll_lowpass_order);
-  e.roll_lowpass_cutoff_m = c->GetDouble("errors.roll_lowpass_cutoff_m", e.roll_lowpass_cutoff_m);
-
-  s.origin = common::ReadGeoOrigin(*c, "origin");
-
+  s.name = default_name;
+  ScenarioKeys().Read(*c, &s);
   try {
     s.Validate();
   } catch (const common::ConfigError& error) {

@@ -320,7 +320,9 @@ TEST_F(CliTest, DefaultConfigListsEveryKeyWithAComment) {
 // <!-- /keys --> of each README is what `wheelslam config keys --module M` prints.
 TEST_F(CliTest, ReadmeKeyTablesComeFromTheOptionTables) {
   const std::pair<const char*, const char*> blocks[] = {{"frontend", "README.md"},
-                                                        {"ins", "ins/README.md"}};
+                                                        {"ins", "ins/README.md"},
+                                                        {"simulation", "simulation/README.md"},
+                                                        {"imu", "simulation/README.md"}};
   for (const auto& [module, readme] : blocks) {
     const fs::path out = dir_ / (std::string(module) + ".md");
     const int status = std::system(

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "apps/imu_synthesis_options.h"
 #include "apps/ins_options.h"
 #include "common/angles.h"
 #include "common/config.h"
@@ -183,6 +184,12 @@ TEST(InsConfigFiles, ShippedConfigsLoad) {
 
 namespace wheelslam::ins {
 namespace {
+
+TEST(ImuSynthesisKeysTest, ValidateAgreesWithTheTable) {
+  wheelslam::testing::ExpectValidateRejectsOutsideEveryRange<simulation::ImuSynthesisOptions>(
+      apps::ImuSynthesisKeys(), simulation::ImuSynthesisOptions(),
+      [](const simulation::ImuSynthesisOptions& o) { o.Validate(); }, "imu.");
+}
 
 // The keys typed in other units than the members' read to the bits the old reader gave, and
 // their defaults are what the README says a user types.

@@ -12,6 +12,7 @@
 #include "simulation/scenario_paths.h"
 #include "simulation/simulator.h"
 #include "test_scenarios.h"
+#include "tests/common/option_table_probe.h"
 
 namespace wheelslam::simulation {
 namespace {
@@ -142,6 +143,37 @@ TEST(ScenarioFilesTest, NamesResolveInTheSourceTree) {
   EXPECT_THROW(ResolveScenario("/nonexistent/file.yaml", exe), common::ConfigError);
   const std::vector<std::string> names = ListScenarios(exe);
   EXPECT_NE(std::find(names.begin(), names.end(), "campus"), names.end());
+}
+
+}  // namespace
+}  // namespace wheelslam::simulation
+
+namespace wheelslam::simulation {
+namespace {
+
+TEST(ScenarioKeysTest, ValidateAgreesWithTheTable) {
+  common::Config config = common::Config::FromFile(testing::ScenarioPath("default"));
+  const Scenario valid = apps::ReadScenario(&config, "default");
+  // simulation.seed is a uint64_t: Validate cannot see a negative one (the table rejects it).
+  wheelslam::testing::ExpectValidateRejectsOutsideEveryRange<Scenario>(
+      apps::ScenarioKeys(), valid, [](const Scenario& s) { s.Validate(); }, "",
+      {"simulation.seed"});
+}
+
+TEST(ScenarioKeysTest, MessagesAreTheValidatorsWords) {
+  const auto message = [](const std::string& assignment) {
+    common::Config config = common::Config::FromFile(testing::ScenarioPath("default"));
+    config.Override(assignment);
+    const std::string what =
+        wheelslam::testing::ConfigErrorOf([&] { apps::ReadScenario(&config, "default"); });
+    return what.substr(what.find(": key ") + 2);
+  };
+  EXPECT_EQ(message("vehicle.speed_mps=-6"), "key vehicle.speed_mps: got -6, expected (0, 50]");
+  EXPECT_EQ(message("plan.lane_wander_correlation_m=0"),
+            "key plan.lane_wander_correlation_m: got 0, expected (0, 1000000]");
+  EXPECT_EQ(message("terrain.seed=-1"),
+            "key terrain.seed: got -1, expected >= 0 (0 = from the simulation seed)");
+  EXPECT_EQ(message("simulation.seed=-1"), "key simulation.seed: got -1, expected >= 0");
 }
 
 }  // namespace
