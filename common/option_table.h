@@ -6,12 +6,12 @@
 // stay plain (frontend/ knows nothing of YAML). As Ceres's OPTION_GE lines and Cartographer's
 // schemas: an option is declared once.
 //
-//   common::OptionTable<Options> table(common::KeyEqualsValueMessage);
-//   table.Real("frontend.map.cell_size_m", WHEELSLAM_MEMBER(Options, cell_size_m),
-//   common::kAsTyped,
-//              common::Range("> 0"), "grid cell size [m]");
-//   table.Read(config, &options);        // every row, in table order
-//   table.Markdown();                    // | key | unit | range | default | meaning |
+//   common::OptionTable<Options> t(common::KeyEqualsValueMessage);
+//   t.Real("map.cell_size_m", WHEELSLAM_MEMBER(Options, cell_size_m), common::Plain("m"),
+//          common::Range("> 0"), "grid cell size");
+//   t.Read(config, &options);  // every row, in table order
+//   t.Markdown();              // | key | unit | range | default | meaning |
+// pipeline/frontend_config.cc is the example to follow.
 #pragma once
 
 #include <Eigen/Core>
@@ -128,7 +128,7 @@ struct OptionRow {
   Range numeric_range;
   /// An optional section (input.origin): absent unless given, so not in the defaults file.
   bool optional = false;
-  bool integer = false;
+  bool integer = false;  ///< an Integer row (tests step its bounds by 1)
 };
 
 /// Three finite numbers [x, y, z] at `path`; absent: `fallback`, recorded as the effective value.
