@@ -23,6 +23,7 @@ struct KeyModule {
 
 const KeyModule kModules[] = {
     {"frontend", "README.md", [] { return pipeline::FrontendKeys().Markdown(); }},
+    {"backend", "backend/README.md", [] { return pipeline::BackendKeys().Markdown(); }},
     {"ins", "ins/README.md", [] { return InsKeys().Markdown(); }},
     {"simulation", "simulation/README.md", [] { return ScenarioKeys().Markdown(); }},
     {"imu", "simulation/README.md", [] { return ImuSynthesisKeys().Markdown(); }},
@@ -44,7 +45,7 @@ const CommandRegistrar kRegistrar(
        CLI::App* keys = sub->add_subcommand("keys", "print the key table of a module (Markdown)");
        std::vector<std::string> names;
        for (const KeyModule& m : kModules) names.push_back(m.name);
-       keys->add_option("--module", *module, "frontend, ins, simulation or imu; all when absent")
+       keys->add_option("--module", *module, "frontend, backend, ins, simulation or imu; all when absent")
            ->check(CLI::IsMember(names));
        sub->require_subcommand(1);
        return [module] { return PrintKeys(*module); };

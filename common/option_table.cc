@@ -1,5 +1,6 @@
 #include "common/option_table.h"
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
@@ -15,6 +16,13 @@ double ParseBound(const std::string& text, const std::string& spec) {
   double value = 0.0;
   try {
     value = std::stod(text, &used);
+    // A power as the docs write it: 2^30.
+    if (used < text.size() && text[used] == '^') {
+      size_t exponent_used = 0;
+      const int exponent = std::stoi(text.substr(used + 1), &exponent_used);
+      value = std::pow(value, exponent);
+      used += 1 + exponent_used;
+    }
   } catch (const std::exception&) {
     used = 0;
   }

@@ -55,9 +55,9 @@ inline constexpr Unit kDegrees{"deg", [](double deg) { return DegToRad(deg); },
                                [](double rad) { return RadToDeg(rad); }};
 
 /// The valid values of a number as a user types it, written as in the docs: "[0, 1)", "(0, 10]",
-/// ">= 0", "> 0", "<= 5", "< 1"; "" is any finite number. `note` follows the rule in messages and
-/// in the README ("0: no limit"); `tail` follows it in messages only (" or auto"). The text is
-/// kept as written for messages and the README.
+/// "[1, 2^30]", ">= 0", "> 0", "<= 5", "< 1"; "" is any finite number. `note` follows the rule
+/// in messages and in the README ("0: no limit"); `tail` follows it in messages only (" or
+/// auto"). The text is kept as written for messages and the README.
 class Range {
  public:
   Range() = default;

@@ -45,6 +45,10 @@ const common::OptionTable<PipelineOptions>& FrontendKeys();
 /// common::ConfigError naming the config file and key for wrong types and out-of-range values.
 void ReadFrontendKeys(common::Config& config, PipelineOptions* options);
 
+/// The table of backend.* (common/option_table.h): the reader, the range checks and
+/// backend/README.md's key table come from it.
+const common::OptionTable<backend::BackendOptions>& BackendKeys();
+
 /// Reads every backend.* key (absent keys keep BackendOptions' defaults) and validates.
 /// Throws common::ConfigError naming the key.
 backend::BackendOptions ReadBackendOptions(common::Config& config);

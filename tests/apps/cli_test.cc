@@ -320,6 +320,7 @@ TEST_F(CliTest, DefaultConfigListsEveryKeyWithAComment) {
 // <!-- /keys --> of each README is what `wheelslam config keys --module M` prints.
 TEST_F(CliTest, ReadmeKeyTablesComeFromTheOptionTables) {
   const std::pair<const char*, const char*> blocks[] = {{"frontend", "README.md"},
+                                                        {"backend", "backend/README.md"},
                                                         {"ins", "ins/README.md"},
                                                         {"simulation", "simulation/README.md"},
                                                         {"imu", "simulation/README.md"}};
@@ -341,7 +342,7 @@ TEST_F(CliTest, ReadmeKeyTablesComeFromTheOptionTables) {
         << readme << ": regenerate the block with `wheelslam config keys --module " << module
         << "`";
   }
-  EXPECT_EQ(RunCli("config keys --module backend").exit_code, 2);
+  EXPECT_EQ(RunCli("config keys --module nothing").exit_code, 2);
 }
 
 using wheelslam::testing::ReadCsv;

@@ -1,14 +1,15 @@
-// backend.* config keys: the defaults validate, the fragment documented in backend/README.md
-// loads with every key used, degrees are converted, and each bad value names its key.
+// backend.* config keys: the defaults validate, the table, config/default.yaml and
+// BackendOptions::Validate agree, degrees are converted, and each bad value names its key.
 #include "pipeline/pipeline_options.h"
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <sstream>
+#include <string>
+#include <vector>
 
 #include "common/angles.h"
 #include "common/error.h"
+#include "tests/common/option_table_probe.h"
 
 namespace wheelslam::pipeline {
 namespace {
@@ -21,40 +22,62 @@ TEST(BackendOptionsTest, DefaultsValidate) {
   EXPECT_EQ(o.graph.loop_loss, backend::LossKind::kDcs);
 }
 
-/// The ```yaml block of backend/README.md that follows the line "<!-- config fragment -->".
-std::string ReadmeFragment() {
-  std::ifstream in(std::string(WHEELSLAM_SOURCE_DIR) + "/backend/README.md");
-  std::string line, yaml;
-  bool marker = false, inside = false;
-  while (std::getline(in, line)) {
-    if (line.find("<!-- config fragment -->") != std::string::npos) marker = true;
-    if (marker && !inside && line.rfind("```yaml", 0) == 0) {
-      inside = true;
-      continue;
-    }
-    if (inside && line.rfind("```", 0) == 0) break;
-    if (inside) yaml += line + "\n";
+// The value the effective config holds at a dotted key, as YAML text ("" when absent).
+std::string EffectiveAt(const common::Config& config, const std::string& key) {
+  std::vector<YAML::Node> path{config.Effective()};
+  for (const std::string& part : common::SplitKey(key)) {
+    const YAML::Node& current = path.back();
+    if (!current.IsMap() || !current[part]) return "";
+    path.push_back(current[part]);
   }
-  return yaml;
+  YAML::Emitter out;
+  out << path.back();
+  return out.c_str();
 }
 
-TEST(BackendOptionsTest, ReadmeFragmentLoadsWithEveryKeyUsedAndEqualsTheDefaults) {
-  const std::string yaml = ReadmeFragment();
-  ASSERT_FALSE(yaml.empty()) << "no config fragment in backend/README.md";
-  common::Config config = common::Config::FromString(yaml, "README fragment");
-  const backend::BackendOptions o = ReadBackendOptions(config);
-  EXPECT_NO_THROW(config.CheckAllKeysUsed());
+// config/default.yaml lists every backend key with the table's default (the options struct's),
+// and nothing else under backend:.
+TEST(BackendKeysTest, DefaultYamlListsEveryKeyWithItsDefault) {
+  common::Config file =
+      common::Config::FromFile(std::string(WHEELSLAM_SOURCE_DIR) + "/config/default.yaml");
+  common::Config empty;
+  const backend::BackendOptions from_file = ReadBackendOptions(file);
+  ReadBackendOptions(empty);
+  for (const common::OptionRow<backend::BackendOptions>& row : BackendKeys().rows()) {
+    EXPECT_TRUE(file.Has(row.path)) << row.path << " missing from config/default.yaml";
+    EXPECT_EQ(EffectiveAt(file, row.path), EffectiveAt(empty, row.path)) << row.path;
+  }
+  EXPECT_EQ(BackendKeys().rows().size(), 22u);
   const backend::BackendOptions d;
-  EXPECT_EQ(o.keyframe_spacing_rows, d.keyframe_spacing_rows);
-  EXPECT_EQ(o.graph.loop_loss, d.graph.loop_loss);
-  EXPECT_DOUBLE_EQ(o.graph.loop_loss_scale, d.graph.loop_loss_scale);
-  EXPECT_EQ(o.graph.reject_outliers, d.graph.reject_outliers);
-  EXPECT_EQ(o.incremental_window_nodes, d.incremental_window_nodes);
-  EXPECT_EQ(o.graph.max_iterations, d.graph.max_iterations);
-  EXPECT_EQ(o.distance_std_ratio, d.distance_std_ratio);
-  EXPECT_EQ(o.heading_increment_std_rad, d.heading_increment_std_rad);
-  EXPECT_DOUBLE_EQ(o.revisit.cross_track_std_m, d.revisit.cross_track_std_m);
-  EXPECT_NEAR(o.revisit.heading_std_rad, d.revisit.heading_std_rad, 1e-12);
+  EXPECT_EQ(from_file.heading_drift_std_rad_per_m, d.heading_drift_std_rad_per_m);
+  EXPECT_EQ(from_file.revisit.heading_std_rad, d.revisit.heading_std_rad);
+  EXPECT_EQ(from_file.graph.loop_loss, d.graph.loop_loss);
+  EXPECT_EQ(from_file.distance_std_ratio, d.distance_std_ratio);
+}
+
+TEST(BackendKeysTest, ValidateAgreesWithTheTable) {
+  testing::ExpectValidateRejectsOutsideEveryRange<backend::BackendOptions>(
+      BackendKeys(), backend::BackendOptions(),
+      [](const backend::BackendOptions& o) { o.Validate(); }, "backend.");
+}
+
+TEST(BackendKeysTest, MessagesNameTheFileTheKeyAndTheRule) {
+  const auto message = [](const std::string& yaml) {
+    common::Config config = common::Config::FromString(yaml, "bad.yaml");
+    return testing::ConfigErrorOf([&] { ReadBackendOptions(config); });
+  };
+  EXPECT_EQ(message("backend: {keyframe_spacing_rows: 0}\n"),
+            "bad.yaml: key backend.keyframe_spacing_rows: 0 must be in [1, 2^30]");
+  EXPECT_EQ(message("backend: {revisit: {lane_width_m: 1e200}}\n"),
+            "bad.yaml: key backend.revisit.lane_width_m: 1e+200 must be in [0, 100] (0: off)");
+  EXPECT_EQ(message("backend: {odometry: {heading_drift_std_deg_per_100m: -1}}\n"),
+            "bad.yaml: key backend.odometry.heading_drift_std_deg_per_100m: -1 must be in "
+            "[0, 1000]");
+  EXPECT_EQ(message("backend: {robust: {loss: tukey}}\n"),
+            "bad.yaml: key backend.robust.loss: expected none, huber, cauchy or dcs, got 'tukey'");
+  EXPECT_EQ(message("backend: {odometry: {distance_std_ratio: fast}}\n"),
+            "bad.yaml: key backend.odometry.distance_std_ratio: expected 'frontend' or a number "
+            ">= 0, got 'fast'");
 }
 
 TEST(BackendOptionsTest, OdometryOverrides) {
