@@ -77,7 +77,7 @@ def main() -> int:
     parser.add_argument("--max", type=int, default=0, help="the limit (0: none)")
     parser.add_argument("--most", type=int, default=10, help="how many to print")
     parser.add_argument("--limit", action="append", default=[],
-                        help="NAME=N: a stricter limit for one function (e.g. Smoother::Solve=80)")
+                        help="NAME=N: a stricter limit for the functions of that unqualified name (e.g. Solve=80)")
     args = parser.parse_args()
     limits = {}
     for item in args.limit:

@@ -28,7 +28,8 @@ set(_evaluation_tests
     pipeline test_pipeline.RealPipelineTest
     wid test_wid
     evo_ape test_evo_ape
-    geo test_geo)
+    geo test_geo
+    function_lengths test_function_lengths)
 list(LENGTH _evaluation_tests _count)
 math(EXPR _last "${_count} - 1")
 foreach(_i RANGE 0 ${_last} 2)
