@@ -399,8 +399,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   unchanged_since_solve_ = closures.size();
   for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
   // 4. The odometry factors, the bias states and the loop factors, built in every stage.
-  GraphStages stages(StageSetupOf(window, final), &window, BiasStart(final),
-                     /*linear_start=*/solved_rows_.empty());
+  StageSetup setup = StageSetupOf(window, final);
+  const std::vector<double> bias_start = BiasStart(setup.bias);
+  GraphStages stages(std::move(setup), &window, bias_start, /*linear_start=*/solved_rows_.empty());
   // 5. Solve with the robust schedule; in the final solve with the lane stage (choose, verify).
   std::vector<common::Pose2> initial;
   initial.reserve(window.node_rows().size());
@@ -477,11 +478,11 @@ StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
   return setup;
 }
 
-std::vector<double> Smoother::BiasStart(bool final) const {
+std::vector<double> Smoother::BiasStart(const BiasStates& bias) const {
   // [drift], [scale]: warm-started from the last solution (the scale is held at 0).
   std::vector<double> start;
-  if (options_.heading_drift_std_rad_per_m > 0.0) start.push_back(solved_drift_);
-  if (options_.distance_scale_std > 0.0 && final) start.push_back(0.0);
+  if (bias.drift) start.push_back(solved_drift_);
+  if (bias.scale) start.push_back(0.0);
   return start;
 }
 

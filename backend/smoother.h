@@ -303,7 +303,7 @@ class Smoother final : public SmootherInterface {
   /// the bias states and the loop units.
   StageSetup StageSetupOf(const SolveWindow& window, bool final);
   /// The bias states' start: the last solution's.
-  std::vector<double> BiasStart(bool final) const;
+  std::vector<double> BiasStart(const BiasStates& bias) const;
   /// Keeps the last stage's solution (the held part of the last one stays).
   void StoreSolution(const SolveWindow& window, const BiasStates& bias, const PoseGraph& graph);
   SolveReport ReportOf(const StageResult& result, const GraphStages& stages, int last_row,
