@@ -22,19 +22,6 @@ TEST(BackendOptionsTest, DefaultsValidate) {
   EXPECT_EQ(o.graph.loop_loss, backend::LossKind::kDcs);
 }
 
-// The value the effective config holds at a dotted key, as YAML text ("" when absent).
-std::string EffectiveAt(const common::Config& config, const std::string& key) {
-  std::vector<YAML::Node> path{config.Effective()};
-  for (const std::string& part : common::SplitKey(key)) {
-    const YAML::Node& current = path.back();
-    if (!current.IsMap() || !current[part]) return "";
-    path.push_back(current[part]);
-  }
-  YAML::Emitter out;
-  out << path.back();
-  return out.c_str();
-}
-
 // config/default.yaml lists every backend key with the table's default (the options struct's),
 // and nothing else under backend:.
 TEST(BackendKeysTest, DefaultYamlListsEveryKeyWithItsDefault) {
@@ -45,7 +32,8 @@ TEST(BackendKeysTest, DefaultYamlListsEveryKeyWithItsDefault) {
   ReadBackendOptions(empty);
   for (const common::OptionRow<backend::BackendOptions>& row : BackendKeys().rows()) {
     EXPECT_TRUE(file.Has(row.path)) << row.path << " missing from config/default.yaml";
-    EXPECT_EQ(EffectiveAt(file, row.path), EffectiveAt(empty, row.path)) << row.path;
+    EXPECT_EQ(testing::EffectiveAt(file, row.path), testing::EffectiveAt(empty, row.path))
+        << row.path;
   }
   EXPECT_EQ(BackendKeys().rows().size(), 22u);
   const backend::BackendOptions d;

@@ -9,11 +9,26 @@
 #include <functional>
 #include <set>
 #include <string>
+#include <vector>
 
+#include "common/config.h"
 #include "common/error.h"
 #include "common/option_table.h"
 
 namespace wheelslam::testing {
+
+/// The value a config's effective values hold at a dotted key, as YAML text ("" when absent).
+inline std::string EffectiveAt(const common::Config& config, const std::string& key) {
+  std::vector<YAML::Node> path{config.Effective()};
+  for (const std::string& part : common::SplitKey(key)) {
+    const YAML::Node& current = path.back();
+    if (!current.IsMap() || !current[part]) return "";
+    path.push_back(current[part]);
+  }
+  YAML::Emitter out;
+  out << path.back();
+  return out.c_str();
+}
 
 /// The message of the common::ConfigError `read` throws, or "no error".
 inline std::string ConfigErrorOf(const std::function<void()>& read) {

@@ -314,19 +314,6 @@ TEST(PipelineRowsTest, BadRowsAndCallsAreRejected) {
 namespace wheelslam::pipeline {
 namespace {
 
-// The value the effective config holds at a dotted key, as YAML text ("" when absent).
-std::string EffectiveAt(const common::Config& config, const std::string& key) {
-  std::vector<YAML::Node> path{config.Effective()};
-  for (const std::string& part : common::SplitKey(key)) {
-    const YAML::Node& current = path.back();
-    if (!current.IsMap() || !current[part]) return "";
-    path.push_back(current[part]);
-  }
-  YAML::Emitter out;
-  out << path.back();
-  return out.c_str();
-}
-
 // config/default.yaml lists every key of the table with the table's default (the default of the
 // options struct): the file is the reference a user copies.
 TEST(FrontendKeysTest, DefaultYamlListsEveryKeyWithItsDefault) {
@@ -346,11 +333,12 @@ TEST(FrontendKeysTest, DefaultYamlListsEveryKeyWithItsDefault) {
     // The one difference by design: default.yaml takes the heading from the DR file (Wheel-INS
     // and `simulate` write it there); without the key it is 0.
     if (row.path == "input.initial_heading_deg") {
-      EXPECT_EQ(EffectiveAt(file, row.path), "file");
-      EXPECT_EQ(EffectiveAt(empty, row.path), "0");
+      EXPECT_EQ(testing::EffectiveAt(file, row.path), "file");
+      EXPECT_EQ(testing::EffectiveAt(empty, row.path), "0");
       continue;
     }
-    EXPECT_EQ(EffectiveAt(file, row.path), EffectiveAt(empty, row.path)) << row.path;
+    EXPECT_EQ(testing::EffectiveAt(file, row.path), testing::EffectiveAt(empty, row.path))
+        << row.path;
     ++compared;
   }
   EXPECT_GE(compared, 21);
