@@ -1,5 +1,6 @@
 #include "backend/lane_stage.h"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
