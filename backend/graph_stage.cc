@@ -58,12 +58,9 @@ StageResult GraphStages::Run(bool wide, const std::vector<common::Pose2>& start,
                                    /*skip_rejected=*/mode != StageMode::kSolve,
                                    setup_.lane_width_m, window_);
   // The held nodes the members reach, at the last solution.
-  const std::vector<int>& held_rows = window_->held_rows();
-  for (int j = graph.num_nodes() - num_nodes; j < static_cast<int>(held_rows.size()); ++j) {
-    graph.SetFixed(graph.AddNode(setup_.held_pose(held_rows[j])), true);
-  }
+  for (int row : window_->held_rows()) graph.SetFixed(graph.AddNode(setup_.held_pose(row)), true);
   result.num_factors =
-      AddLoopFactors(setup_.fuse_loops, setup_.rejection_chi2, &result.members, &graph);
+      AddLoopFactors(setup_.fuse_loops, solve_options.rejection_chi2, &result.members, &graph);
   graph.RequestJointCovariances(std::move(covariance_pairs));
   if (linear_start_) graph.InitializeLinear();
   linear_start_ = false;

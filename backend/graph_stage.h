@@ -39,9 +39,8 @@ struct StageSetup {
   std::vector<common::RelativePoseConstraint> odometry_factors;  ///< between consecutive nodes
   BiasStates bias;
   std::vector<ConstraintUnit*> units;
-  bool fuse_loops = true;
-  double rejection_chi2 = 16.27;  ///< the gate of the fusion's consistency check
-  double lane_width_m = 0.0;      ///< the wide stage's cross-track widening
+  bool fuse_loops = true;     ///< fusion's consistency gate: graph_options.rejection_chi2
+  double lane_width_m = 0.0;  ///< the wide stage's cross-track widening
   std::function<common::Pose2(int row)> held_pose;  ///< a held node's pose at the last solution
 };
 
@@ -78,6 +77,8 @@ class GraphStages {
   void DisableCovariances() { setup_.graph_options.compute_covariance = false; }
 
   const StageSetup& setup() const { return setup_; }
+  /// The loop units, whose lane offsets the lane stage sets.
+  const std::vector<ConstraintUnit*>& units() { return setup_.units; }
   const SolveWindow& window() const { return *window_; }
 
  private:

@@ -113,24 +113,23 @@ void ChooseLanes(const LaneChoice& choice, const StageResult& wide_stage, GraphS
     const double predicted = joint.size() == pairs.size() ? g.dot(joint[q] * g) : 0.0;
     const double sigma = CrossStd(m);
     const double variance = sigma * sigma + std::max(predicted, 0.0);
-    stages->setup().units[candidate_units[q]]->lane_offset_m =
-        choice.Best(mean_residual[q], variance);
+    stages->units()[candidate_units[q]]->lane_offset_m = choice.Best(mean_residual[q], variance);
   }
 }
 
 // The max-mixture's choice again at the solution: a unit taken a lane aside goes back to its own
 // lane where the solution leaves its constraints nearer it (its own std, the same prior odds).
 // Returns whether a choice changed.
-bool VerifyLanes(const LaneChoice& choice, const StageResult& stage, const GraphStages& stages) {
+bool VerifyLanes(const LaneChoice& choice, const StageResult& stage, GraphStages* stages) {
   const std::vector<common::Pose2> solved = stage.graph->poses();
-  const std::vector<std::vector<int>> of_solved = MembersOfUnits(stage, stages.setup().units.size());
+  const std::vector<std::vector<int>> of_solved = MembersOfUnits(stage, stages->units().size());
   bool changed = false;
   for (size_t u = 0; u < of_solved.size(); ++u) {
-    ConstraintUnit& unit = *stages.setup().units[u];
+    ConstraintUnit& unit = *stages->units()[u];
     const double offset = unit.lane_offset_m;
     const std::vector<int>& own = of_solved[u];
     if (offset == 0.0 || own.empty()) continue;
-    const double e = MeanCrossResidual(stages.window(), stage, solved, own);
+    const double e = MeanCrossResidual(stages->window(), stage, solved, own);
     const double sigma = CrossStd(stage.members[own[own.size() / 2]]);
     const double variance = sigma * sigma;
     if (choice.Cost(e, 0.0, variance) < choice.Cost(e, offset, variance)) {
@@ -150,7 +149,7 @@ StageResult SolveWithLanes(const LaneOptions& options, const std::vector<common:
   ChooseLanes(choice, wide, stages);
   StageResult result = stages->Run(false, wide.graph->poses(), {});
   for (int round = 0; options.verify && round < 3; ++round) {
-    if (!VerifyLanes(choice, result, *stages)) break;
+    if (!VerifyLanes(choice, result, stages)) break;
     result = stages->Run(false, result.graph->poses(), {});
   }
   return result;

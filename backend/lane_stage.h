@@ -16,10 +16,11 @@
 
 namespace wheelslam::backend {
 
+/// From RevisitModelOptions (lane_width_m, lane_change_probability, verify_lanes).
 struct LaneOptions {
-  double lane_width_m = 3.5;              ///< a neighbouring lane's cross-track offset [m], > 0
-  double lane_change_probability = 0.1;  ///< prior probability of a revisit in another lane
-  bool verify = true;                     ///< make the choice again at the solution
+  double lane_width_m;             ///< a neighbouring lane's cross-track offset [m], > 0
+  double lane_change_probability;  ///< prior probability of a revisit in another lane
+  bool verify;                     ///< make the choice again at the solution
 };
 
 /// Runs the wide stage from `initial`, chooses each unit's lane offset (ConstraintUnit::

@@ -1,7 +1,6 @@
 #include "backend/loop_factors.h"
 
 #include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <algorithm>
 #include <cstdint>
 #include <tuple>
@@ -10,11 +9,6 @@
 
 namespace wheelslam::backend {
 namespace {
-
-Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
-  const Eigen::Matrix3d inv = m.inverse();
-  return 0.5 * (inv + inv.transpose());
-}
 
 using Fused = std::pair<common::Pose2, Eigen::Matrix3d>;
 

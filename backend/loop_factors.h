@@ -1,6 +1,6 @@
 // From the units' loop constraints to the factors of one stage's graph: each constraint moved
 // onto its nearest nodes (a "member"), then the members between the same two nodes fused into
-// one factor. Internal to the smoother (smoother.cc).
+// one factor. Internal to the smoother's stages (graph_stage.cc).
 #pragma once
 
 #include <Eigen/Core>

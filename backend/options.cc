@@ -20,7 +20,6 @@ namespace {
   throw common::ConfigError(out.str());
 }
 
-
 // A bound as a user writes it: 0.5, 1000, 1e+07.
 std::string Bound(double v) {
   std::ostringstream out;
@@ -101,7 +100,6 @@ void PoseGraphOptions::Validate() const {
   }
   if (num_threads < 1) Invalid("backend.solver.num_threads", num_threads, "must be >= 1");
 }
-
 
 void BackendOptions::Validate() const {
   if (keyframe_spacing_rows < 1 || keyframe_spacing_rows > kMaxRows) {

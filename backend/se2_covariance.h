@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 #include "common/pose2.h"
 
@@ -21,6 +22,12 @@ UncertainPose2 ComposeUncertain(const UncertainPose2& a, const UncertainPose2& b
 
 /// a^-1: Sigma = J Sa J^T with J = [-R^T  (y', -x')^T; 0 0 -1], (x', y') the inverse's position.
 UncertainPose2 InverseUncertain(const UncertainPose2& a);
+
+/// The inverse of a symmetric matrix, symmetrised (a covariance from an information or back).
+inline Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
+  const Eigen::Matrix3d inv = m.inverse();
+  return 0.5 * (inv + inv.transpose());
+}
 
 /// The upper Cholesky factor U of a symmetric positive-definite information matrix (I = U^T U).
 /// Returns false when `information` is not symmetric positive definite.

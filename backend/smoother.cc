@@ -1,12 +1,8 @@
 #include "backend/smoother.h"
 
-#include <Eigen/Cholesky>
-#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
@@ -16,7 +12,6 @@
 #include "backend/solve_window.h"
 #include "common/angles.h"
 #include "common/dead_reckoning.h"
-#include "common/error.h"
 
 namespace wheelslam::backend {
 namespace {
@@ -34,11 +29,6 @@ constexpr double kResolveFunctionTolerance = 1e-3;
 //   constraints come every sample_spacing_rows anyway. Finish() estimates every revisit from all
 //   its closures.
 constexpr int kRevisitRefreshRows = 40;
-
-Eigen::Matrix3d SymmetricInverse(const Eigen::Matrix3d& m) {
-  const Eigen::Matrix3d inv = m.inverse();
-  return 0.5 * (inv + inv.transpose());
-}
 
 // Length of the common prefix of a stored key list and a closure list, by (row, matched_row).
 // A linear scan of two int pairs per closure: a lineage's list changes at its tail, and the
@@ -258,7 +248,8 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
     RevisitConstraints(closures, spans[u]);
     use(u, revisit_cache_.find(key_of(spans[u])));
   };
-  const int refresh = kRevisitRefreshRows;
+  constexpr int refresh = kRevisitRefreshRows;
+  static_assert(refresh > 0, "a revisit is re-estimated after it grew");
   for (int u : grouping_.changed()) {
     const RevisitSpan& span = spans[u];
     if (!RevisitModel()) {
@@ -266,12 +257,12 @@ void Smoother::SyncUnits(const std::vector<common::LoopClosure>& closures, size_
       continue;
     }
     // During the run a revisit keeps an estimate that began at the same closure and ended
-    // within revisit_refresh_rows of its last row: it grew, or the best lineage switched to a
+    // within kRevisitRefreshRows of its last row: it grew, or the best lineage switched to a
     // sibling that shares the revisit's start (the best lineage flips between siblings), or back.
     const common::LoopClosure& first = closures[span.first()];
     const int last_row = closures[span.last()].row;
     auto found = revisit_cache_.end();
-    if (!final && refresh > 0) {
+    if (!final) {
       int best = refresh;
       for (auto it = revisit_cache_.lower_bound(
                RevisitKey(first.row, first.matched_row, last_row - refresh + 1, 0, 0));
@@ -435,9 +426,10 @@ void Smoother::CheckClosures(const std::vector<common::LoopClosure>& closures, s
 }
 
 int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
-  // Windowed re-solve (backend.incremental.*): the newest window_nodes keyframes and the newest
-  // row are free; the keyframe before them (node 0 of this graph, fixed as PoseGraph's gauge)
-  // and the older nodes the window's loop constraints reach are held at the last solution.
+  // Windowed re-solve (backend.incremental.window_nodes; the full-solve thresholds are
+  // calibrations): the newest window_nodes keyframes and the newest row are free; the keyframe
+  // before them (node 0 of this graph, fixed as PoseGraph's gauge) and the older nodes the
+  // window's loop constraints reach are held at the last solution.
   const int num_keyframes = last_row / spacing + 1;
   int first_keyframe = 0;
   if (!final && options_.incremental_window_nodes > 0 && !solved_rows_.empty() &&
@@ -472,7 +464,6 @@ StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
                                            bias.any() ? &bias.jacobians : nullptr);
   setup.units = units_;
   setup.fuse_loops = options_.fuse_loops;
-  setup.rejection_chi2 = options_.graph.rejection_chi2;
   setup.lane_width_m = options_.revisit.lane_width_m;
   setup.held_pose = [this](int row) { return WarmStart(row); };
   return setup;

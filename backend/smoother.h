@@ -285,7 +285,7 @@ class Smoother final : public SmootherInterface {
   /// with `closures`, regrouping only the suffix that differs from the last call's list, and
   /// drops the cache entries of the spans that changed; `keep`: the prefix that equals the last
   /// call's list. During the run (not `final`) a revisit that only grew keeps its estimate until
-  /// it has grown by backend.incremental.revisit_refresh_rows.
+  /// it has grown by kRevisitRefreshRows (smoother.cc).
   void SyncUnits(const std::vector<common::LoopClosure>& closures, size_t keep, bool final);
   /// Row r between nodes r0 < r < r1 with poses p0, p1: the forward prediction from r0 and the
   /// backward prediction from r1 along the DR, blended by travelled distance.

@@ -155,12 +155,12 @@ void AddSolverKeys(common::OptionTable<backend::BackendOptions>* t) {
   t->Integer("backend.solver.max_iterations", MEMBER(graph.max_iterations), Range(">= 1"),
              "Levenberg-Marquardt iterations of the final solve (and of `posegraph`); more for "
              "very long drives whose summary reports the final solve not converged");
+  t->Integer("backend.solver.num_threads", MEMBER(graph.num_threads), Range(">= 1"),
+             "Jacobian evaluation threads; more on a machine with cores to spare for long drives");
   t->Integer("backend.incremental.window_nodes", MEMBER(incremental_window_nodes), Range(">= 0"),
              "keyframes a re-solve during the run frees once the history is long; larger lets a "
              "late loop correct more of the recent past live (slower), 0: every re-solve frees all",
              "keyframes");
-  t->Integer("backend.solver.num_threads", MEMBER(graph.num_threads), Range(">= 1"),
-             "Jacobian evaluation threads; more on a machine with cores to spare for long drives");
 }
 
 // backend.*, in reading order (the order of config_effective.yaml). The ranges are the

@@ -281,7 +281,7 @@ TEST(SmootherTest, FalseClosureIsRejected) {
               CompareTrajectories(clean.poses(), world.truth).position_rmse, 0.05);
 }
 
-// Windowed re-solves (backend.incremental.*) on a drive many windows long: the final solve is
+// Windowed re-solves (backend.incremental.window_nodes) on a drive many windows long: the final solve is
 // the batch minimum (within 5 cm of a single solve from the dead reckoning over the same
 // closures), and a re-solve's free and held nodes stay bounded while the history grows.
 BackendOptions Windowed() {
