@@ -29,7 +29,8 @@ set(_evaluation_tests
     wid test_wid
     evo_ape test_evo_ape
     geo test_geo
-    function_lengths test_function_lengths)
+    function_lengths test_function_lengths
+    scenario_table test_scenario_table)
 list(LENGTH _evaluation_tests _count)
 math(EXPR _last "${_count} - 1")
 foreach(_i RANGE 0 ${_last} 2)
