@@ -57,6 +57,15 @@ void AddBackendSummary(const pipeline::PipelineResult& result, nlohmann::json* s
   const backend::FinalGraph& graph = result.graph;
   (*summary)["backend"]["heading_drift_deg_per_100m"] =
       common::RadToDeg(graph.heading_drift_rad_per_m) * 100.0;
+  // The revisits' variance factor of the odometry's heading noise, and the one applied
+  // (backend.odometry.heading_noise_from_revisits; 1: the configured noise).
+  const backend::VarianceFactor& estimate = graph.heading_noise_estimate;
+  (*summary)["backend"]["heading_noise"] = {{"factor_applied", graph.heading_noise_factor},
+                                            {"factor_estimate", estimate.factor},
+                                            {"log_factor_std", estimate.log_std},
+                                            {"revisits", estimate.revisits},
+                                            {"pass_pairs", estimate.pass_pairs},
+                                            {"at_search_bound", estimate.at_search_bound}};
   if (graph.batch_check_max_m >= 0.0) {
     (*summary)["backend"]["batch_check_max_m"] = graph.batch_check_max_m;
     (*summary)["backend"]["batch_check_row"] = graph.batch_check_row;

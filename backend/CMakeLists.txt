@@ -12,7 +12,9 @@ add_library(wheelslam_backend_core STATIC
   loop_constraints.cc
   revisit_model.cc
   odometry.cc
+  odometry_calibration.cc
   options.cc
+  pass_pairs.cc
   se2_covariance.cc
   smoother_io.cc
   solver_loader.cc

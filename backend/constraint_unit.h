@@ -38,6 +38,12 @@ struct ConstraintUnit {
   /// wholly before its window without looking at their constraints.
   int max_row = -1;
   bool in_use = false;  ///< a span of the current lineage uses it (revisit model)
+  /// The constraint count the cross-track variance of `constraints` is carried with: its pass
+  /// pair's (pass_pairs.h; 0: its own revisit's, as estimated).
+  int cross_share = 0;
+  /// The same for the along error of an unlocated revisit: its pass pair's unlocated
+  /// constraints (0: its own count).
+  int along_share = 0;
 };
 
 }  // namespace wheelslam::backend

@@ -423,6 +423,7 @@ void AddConstraints(const std::vector<int>& samples, const Profiles& p, const Se
     own(2, 2) = sh * sh + line * line;
     const Eigen::Matrix3d marginal = shared + own;
     rc.marginal_std = marginal.diagonal().cwiseSqrt();
+    rc.along_covariance = along;
     const Eigen::Matrix3d graph = share * along + share * span_errors + own;
     const Eigen::Matrix3d information = graph.inverse();
     rc.constraint.information = 0.5 * (information + information.transpose());

@@ -183,6 +183,9 @@ struct RevisitConstraint {
   /// should show; the graph's information inflates the shared along/cross parts by `share`.
   Eigen::Vector3d marginal_std = Eigen::Vector3d::Zero();
   int share = 1;              ///< K, the constraints of its revisit
+  /// The offset's along error (with its heading part, the curvature at the match) for one
+  /// share: the graph's covariance holds `share` of it (pass_pairs.h may count more).
+  Eigen::Matrix3d along_covariance = Eigen::Matrix3d::Zero();
   double matched_position = 0.0;  ///< s - D (fractional row of the old pass)
 };
 

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "backend/lane_stage.h"
+#include "backend/pass_pairs.h"
 #include "backend/relative_pose_cost.h"
 #include "backend/solve_window.h"
 #include "common/angles.h"
@@ -382,18 +383,21 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   //    the kept prefix were checked by an earlier solve, whose last row was not larger).
   const size_t keep = std::min(unchanged_since_solve_, grouping_.size());
   CheckClosures(closures, keep, last_row);
-  // 2. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
+  // 2. The final solve's odometry: its heading noise as the revisits the run kept measure it.
+  if (final) CalibrateHeadingNoise();
+  // 3. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
   const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
   SolveWindow window(FirstWindowRow(last_row, spacing, final), last_row, spacing, increments_);
-  // 3. The loop units: regrouped and re-estimated only where the closure list changed.
+  // 4. The loop units: regrouped and re-estimated only where the closure list changed.
   SyncUnits(closures, keep, final);
   unchanged_since_solve_ = closures.size();
   for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
-  // 4. The odometry factors, the bias states and the loop factors, built in every stage.
+  if (RevisitModel()) ShareErrorsByPassPair(units_, options_.revisit.cross_track_std_m);
+  // 5. The odometry factors, the bias states and the loop factors, built in every stage.
   StageSetup setup = StageSetupOf(window, final);
   const std::vector<double> bias_start = BiasStart(setup.bias);
   GraphStages stages(std::move(setup), &window, bias_start, /*linear_start=*/solved_rows_.empty());
-  // 5. Solve with the robust schedule; in the final solve with the lane stage (choose, verify).
+  // 6. Solve with the robust schedule; in the final solve with the lane stage (choose, verify).
   std::vector<common::Pose2> initial;
   initial.reserve(window.node_rows().size());
   for (int r : window.node_rows()) initial.push_back(WarmStart(r));
@@ -402,12 +406,12 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   const StageResult result = final && RevisitModel() && lanes.lane_width_m > 0.0
                                  ? SolveWithLanes(lanes, initial, &stages)
                                  : stages.Run(false, initial, {});
-  // 6. Store the solution: the warm start of the next solve.
+  // 7. Store the solution: the warm start of the next solve.
   StoreSolution(window, stages.setup().bias, *result.graph);
-  // 7. Report the solve.
+  // 8. Report the solve.
   solves_.push_back(ReportOf(result, stages, last_row, final, solve_start));
   if (!final) return;
-  // 8. The final outputs, and the batch check of the final constraint set.
+  // 9. The final outputs, and the batch check of the final constraint set.
   ReportFinal(closures, result, stages);
   if (options_.check_final_batch) CheckFinalBatch(result, &stages);
 }
@@ -423,6 +427,57 @@ void Smoother::CheckClosures(const std::vector<common::LoopClosure>& closures, s
                                   std::to_string(last_row) + ")");
     }
   }
+}
+
+std::vector<HeadingInnovation> Smoother::HeadingInnovations() const {
+  std::vector<HeadingInnovation> out;
+  if (!RevisitModel()) return out;
+  const double drift_std = options_.heading_drift_std_rad_per_m;
+  const double per_row = std::max(noise_.heading_increment_std_rad,
+                                  noise_.min_heading_increment_std_rad);
+  for (const ConstraintUnit* unit : units_) {
+    if (unit == nullptr || unit->revisit.inconsistent) continue;
+    std::vector<size_t> kept;
+    for (size_t j = 0; j < unit->constraints.size(); ++j) {
+      if (!unit->rejected[j]) kept.push_back(j);
+    }
+    if (kept.empty()) continue;
+    // The middle kept constraint (rows a < b) and its heading std alone (not the graph's share).
+    const size_t j = kept[kept.size() / 2];
+    const common::RelativePoseConstraint& c = unit->constraints[j];
+    const int a = std::min(c.from, c.to), b = std::max(c.from, c.to);
+    if (a == b) continue;
+    const double z = c.from < c.to ? c.measurement.heading : -c.measurement.heading;
+    HeadingInnovation i;
+    i.new_row = b;
+    i.offset_rows = b - a;
+    i.innovation_rad = common::WrapAngle(dr_[b].heading - dr_[a].heading - z);
+    const double length = travelled_[b] - travelled_[a];
+    i.model_variance = (b - a) * per_row * per_row + std::pow(drift_std * length, 2);
+    const double heading_std = unit->revisit.constraints[j].marginal_std(2);
+    i.measurement_variance = heading_std * heading_std;
+    out.push_back(i);
+  }
+  return out;
+}
+
+void Smoother::CalibrateHeadingNoise() {
+  heading_noise_estimate_ = EstimateVarianceFactor(HeadingInnovations());
+  heading_noise_factor_ =
+      options_.heading_noise_from_revisits ? OdometryScaleOf(heading_noise_estimate_) : 1.0;
+  if (heading_noise_factor_ == 1.0) return;
+  const double scale = std::sqrt(heading_noise_factor_);
+  noise_.heading_increment_std_rad *= scale;
+  noise_.min_heading_increment_std_rad *= scale;
+  for (int i = 1; i < num_rows_; ++i) increments_[i] = RowIncrement(rows_[i], noise_);
+  // What was composed from the old increments: the cached keyframe odometry, and the loop
+  // constraints snapped onto nodes (their row-to-node odometry).
+  keyframe_odometry_.clear();
+  const auto unsnap = [](ConstraintUnit& unit) {
+    for (SnappedConstraint& snapped : unit.snapped) snapped.from_node_row = -1;
+  };
+  for (auto& entry : revisit_cache_) unsnap(entry.second);
+  for (auto& entry : cache_) unsnap(entry.second);
 }
 
 int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
@@ -457,7 +512,7 @@ StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
   bias.scale = options_.distance_scale_std > 0.0 && final;
   bias.drift_index = bias.drift ? 0 : -1;
   bias.scale_index = bias.scale ? (bias.drift ? 1 : 0) : -1;
-  bias.drift_std = options_.heading_drift_std_rad_per_m;
+  bias.drift_std = options_.heading_drift_std_rad_per_m * std::sqrt(heading_noise_factor_);
   bias.scale_std = options_.distance_scale_std;
   bias.hold_drift = window.windowed();
   setup.odometry_factors = OdometryFactors(window.node_rows(), window.spacing(),
@@ -542,6 +597,8 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
   }
   final_graph_.results = graph.results();
   final_graph_.heading_drift_rad_per_m = solved_drift_;
+  final_graph_.heading_noise_estimate = heading_noise_estimate_;
+  final_graph_.heading_noise_factor = heading_noise_factor_;
   ReportLoops(closures, result, stages);
   RecoverRows(node_rows, solved_poses_,
               stages.setup().graph_options.compute_covariance && result.summary.covariance_ok
@@ -581,6 +638,8 @@ void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
       loop.refined_correlation = m.unit->revisit.roll_correlation;
       loop.marginal_std = rc.marginal_std;
       loop.share = rc.share;
+      loop.cross_share = m.unit->cross_share > 0 ? m.unit->cross_share : rc.share;
+      loop.along_share = m.unit->along_share > 0 ? m.unit->along_share : rc.share;
     } else {
       loop.matched_row = m.unit->refined.matched_row;
       loop.refined_correlation = m.unit->refined.correlation;

@@ -28,6 +28,7 @@
 #include "backend/graph_stage.h"
 #include "backend/loop_constraints.h"
 #include "backend/odometry.h"
+#include "backend/odometry_calibration.h"
 #include "backend/pose_graph.h"
 #include "backend/revisit_model.h"
 #include "common/angles.h"
@@ -66,6 +67,10 @@ struct BackendOptions {
   ///   scaled trajectory satisfies as well, so they hardly observe s.
   double heading_drift_std_rad_per_m = common::DegToRad(0.15) / 100.0;
   double distance_scale_std = 0.005;
+  /// backend.odometry.heading_noise_from_revisits: the final solve scales the odometry's heading
+  /// variances (per row and the bias prior) by the variance factor the run's revisits measure,
+  /// tightening only (backend/odometry_calibration.h); false keeps the configured noise.
+  bool heading_noise_from_revisits = true;
   /// backend.odometry.distance_std_ratio / heading_increment_std_deg: the odometry's own noise
   /// (sigma_d = ratio * d per row; sigma_h per row). Negative (the keys' `frontend`): the
   /// front-end's motion noise, frontend.motion.* (the constructor's arguments).
@@ -143,6 +148,12 @@ struct LoopReport {
   /// share its revisit's along/cross error (the graph carries those with share x the variance).
   Eigen::Vector3d marginal_std = Eigen::Vector3d::Zero();
   int share = 1;
+  /// The constraints that share its cross-track error: those of its pass pair (pass_pairs.h;
+  /// the graph carries the cross-track variance with cross_share x cross_track_std^2).
+  int cross_share = 1;
+  /// The constraints that share its along error: its own revisit's (share), or for an
+  /// unlocated revisit its pass pair's unlocated ones.
+  int along_share = 1;
   int matched_row = 0;          ///< k' after the lag refinement
   double refined_correlation = 0.0;
   int from_row = 0;       ///< older row of this pair (k' - m)
@@ -180,6 +191,11 @@ struct FinalGraph {
   /// BackendOptions::heading_drift_std_rad_per_m). The exported odometry edges already have it
   /// applied. (The distance scale error is only considered: it stays 0.)
   double heading_drift_rad_per_m = 0.0;
+  /// The variance factor of the odometry's heading noise that the revisits measured before the
+  /// final solve, and the factor the final solve applied (1: the configured noise;
+  /// BackendOptions::heading_noise_from_revisits).
+  VarianceFactor heading_noise_estimate;
+  double heading_noise_factor = 1.0;
   /// With BackendOptions::check_final_batch: the largest horizontal distance between the output
   /// and the final constraint set solved again from scratch [m], and its row; -1 without.
   double batch_check_max_m = -1.0;
@@ -293,6 +309,11 @@ class Smoother final : public SmootherInterface {
                             int r) const;
   /// Solves the graph over [0, last_row] with the given closures (the steps below).
   void Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final);
+  /// The heading innovation of every revisit the last solve kept (odometry_calibration.h).
+  std::vector<HeadingInnovation> HeadingInnovations() const;
+  /// Before the final solve: the variance factor of the revisits and, where it applies, the
+  /// odometry's heading noise scaled by it (the row increments and cached odometry rebuilt).
+  void CalibrateHeadingNoise();
   /// Throws std::invalid_argument for a closure from `keep` on outside rows [0, last_row].
   void CheckClosures(const std::vector<common::LoopClosure>& closures, size_t keep,
                      int last_row) const;
@@ -355,6 +376,9 @@ class Smoother final : public SmootherInterface {
   std::vector<common::Pose2> solved_poses_;
   // ... and the constant heading-rate bias state.
   double solved_drift_ = 0.0;
+  // The revisits' variance factor of the heading noise and the one applied (final solve).
+  VarianceFactor heading_noise_estimate_;
+  double heading_noise_factor_ = 1.0;
 
   std::vector<common::Pose2> poses_;
   std::vector<LoopReport> loops_;

@@ -49,6 +49,7 @@ backend:
     heading_increment_std_deg: frontend  # odometry heading std per row [deg]; frontend: frontend.motion's
     heading_drift_std_deg_per_100m: 0.15 # constant heading-rate bias state, prior std [deg/100 m]; 0: off
     distance_scale_std: 0.005            # distance scale error state, prior std [-], [0, 0.5]; 0: off
+    heading_noise_from_revisits: true    # final solve: heading noise tightened to the revisits' variance factor
   revisit:
     cross_track_std_m: 0.4      # cross-track std between two passes [m]
     heading_std_deg: 0.3        # heading std between two passes [deg]

@@ -7,7 +7,9 @@ a < b, measured relative heading z, std R^(1/2)) the innovation is
 
     nu = wrap(psi_b - psi_a - z)        (psi: the DR heading, trajectories.csv)
 
-and under the run's odometry model (its config_effective.yaml) nu has the variance f P + R:
+and under the run's odometry model (its config_effective.yaml; where the run's final solve scaled
+the heading variances by a factor, summary.json `backend.heading_noise.factor_applied`, P with
+it: f is then relative to the model the output came from) nu has the variance f P + R:
 
     P = sum over rows a+1..b of max(h, h_min)^2     (per-row heading noise)
         + (sigma_c L)^2                             (constant heading-rate bias)
@@ -109,6 +111,25 @@ def odometry_model(config_path: str) -> Dict[str, float]:
     }
 
 
+def applied_factor(run_dir: str) -> float:
+    """The variance factor the run's final solve applied to the heading noise (summary.json
+    `backend.heading_noise.factor_applied`; 1 where absent: the config's noise)."""
+    path = os.path.join(run_dir, "summary.json")
+    if not os.path.exists(path):
+        return 1.0
+    try:
+        with open(path, encoding="utf-8") as stream:
+            value = json.load(stream).get("backend", {}).get("heading_noise", {}).get(
+                "factor_applied", 1.0)
+        value = float(value)
+    except (OSError, ValueError, TypeError, AttributeError, UnicodeDecodeError) as error:
+        raise wio.DataFileError(f"{path}: cannot read backend.heading_noise: {error}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise wio.DataFileError(f"{path}: backend.heading_noise.factor_applied {value}: not a "
+                                f"positive number")
+    return value
+
+
 def predicted_variance(model: Dict[str, float], heading_increments: np.ndarray,
                        distance_m: float) -> float:
     """P: the model's variance of the DR heading change over rows with these heading increments
@@ -178,6 +199,7 @@ def revisit_innovations(run_dir: str, truth: Optional[np.ndarray] = None) -> Dic
     ((rows, 3) north, east, heading by row, closure_study.truth_by_row) also the DR's true heading
     error between the two rows, `nu_true`."""
     model = odometry_model(os.path.join(run_dir, "config_effective.yaml"))
+    applied = applied_factor(run_dir)
     table = wio.read_csv_table(os.path.join(run_dir, "loop_constraints.csv"),
                                required=("revisit", "from_row", "to_row", "z_heading",
                                          "std_heading", "rejected"))
@@ -206,8 +228,8 @@ def revisit_innovations(run_dir: str, truth: Optional[np.ndarray] = None) -> Dic
             raise wio.DataFileError(f"{run_dir}/loop_constraints.csv: revisit {int(r)}: rows "
                                     f"{a}, {b} are not within the trajectory")
         out["nu"].append(float(wio.wrap_angle(psi[b] - psi[a] - table.get("z_heading")[j])))
-        out["P"].append(predicted_variance(model, np.diff(psi[a:b + 1]),
-                                           travelled[b] - travelled[a]))
+        out["P"].append(applied * predicted_variance(model, np.diff(psi[a:b + 1]),
+                                                     travelled[b] - travelled[a]))
         out["R"].append(float(table.get("std_heading")[j]) ** 2)
         out["revisits"].append((b, b - a))
         if truth is not None:
@@ -217,6 +239,7 @@ def revisit_innovations(run_dir: str, truth: Optional[np.ndarray] = None) -> Dic
                                                        (truth[b, 2] - truth[a, 2]))))
     result: Dict[str, object] = {k: np.array(v) for k, v in out.items() if k != "revisits"}
     result["revisits"] = sorted(out["revisits"])
+    result["factor_applied"] = applied
     return result
 
 
@@ -230,7 +253,8 @@ def check_run(run_dir: str, gt_path: Optional[str] = None) -> Dict[str, object]:
     data = revisit_innovations(run_dir, truth)
     nu, P, R = data["nu"], data["P"], data["R"]
     pairs = pass_pairs(data["revisits"])
-    result: Dict[str, object] = {"run": run_dir, "revisits": int(nu.size), "pass_pairs": pairs}
+    result: Dict[str, object] = {"run": run_dir, "revisits": int(nu.size), "pass_pairs": pairs,
+                                 "factor_applied": data["factor_applied"]}
     result.update(variance_factor(nu, P, R, pairs))
     if nu.size:
         result["rms_innovation_deg"] = math.degrees(math.sqrt(float(np.mean(nu ** 2))))
@@ -255,7 +279,9 @@ def describe(result: Dict[str, object]) -> str:
             f"heading innovation RMS {result['rms_innovation_deg']:.2f} deg against "
             f"{result['rms_predicted_deg']:.2f} deg predicted; variance factor f = {f:.2f}{bound} "
             f"(+-1 sigma {result['f_low']:.2f}-{result['f_high']:.2f}): {verdict}"
-            + (f"; from the ground truth f = {result['f_truth']:.2f}" if "f_truth" in result else ""))
+            + (f"; from the ground truth f = {result['f_truth']:.2f}" if "f_truth" in result else "")
+            + (f" (relative to the run's final model: its config's heading variances x "
+               f"{result['factor_applied']:.3f})" if result["factor_applied"] != 1.0 else ""))
 
 
 def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:

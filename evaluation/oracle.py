@@ -60,7 +60,9 @@ LATERAL_STD_M = 0.002
 class OdometryModel:
     """backend/odometry.h's RowIncrement covariance, with the keys of the run's config."""
 
-    def __init__(self, config: Dict[str, object]):
+    def __init__(self, config: Dict[str, object], heading_variance_factor: float = 1.0):
+        """`heading_variance_factor`: the factor the run's final solve applied to the heading
+        variances (summary.json `backend.heading_noise.factor_applied`; 1: the config's)."""
         try:
             motion = config["frontend"]["motion"]
             odometry = config["backend"]["odometry"]
@@ -73,10 +75,13 @@ class OdometryModel:
                                                   if heading == "frontend" else heading))
             self.min_distance_std = MIN_DISTANCE_STD_M
             self.min_heading_std = math.radians(MIN_HEADING_INCREMENT_STD_DEG)
+            scale = math.sqrt(heading_variance_factor)
+            self.heading_std *= scale
+            self.min_heading_std *= scale
             self.lateral_std = LATERAL_STD_M
             # The constant heading-rate bias state [rad/m] (its prior std; 0: off).
             self.heading_drift_std = math.radians(
-                float(odometry.get("heading_drift_std_deg_per_100m", 0.0))) / 100.0
+                float(odometry.get("heading_drift_std_deg_per_100m", 0.0))) / 100.0 * scale
         except (KeyError, TypeError, ValueError) as error:
             raise wio.DataFileError(f"summary.json: config lacks the odometry keys ({error})")
 
@@ -305,10 +310,17 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
     wio._check_readable(summary_path)
     try:
         with open(summary_path, encoding="utf-8") as stream:
-            config = json.load(stream)["config"]
-    except (OSError, ValueError, KeyError, UnicodeDecodeError) as error:
+            summary = json.load(stream)
+        config = summary["config"]
+        factor = float(summary.get("backend", {}).get("heading_noise", {})
+                       .get("factor_applied", 1.0))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError,
+            UnicodeDecodeError) as error:
         raise wio.DataFileError(f"{summary_path}: cannot read the run's config: {error}") from None
-    model = OdometryModel(config)
+    if not (math.isfinite(factor) and factor > 0.0):
+        raise wio.DataFileError(f"{summary_path}: backend.heading_noise.factor_applied {factor}: "
+                                f"not a positive number")
+    model = OdometryModel(config, factor)
     rows = table.get("row").astype(np.int64)
     time = table.get("time")
     dr = np.column_stack([table.get("dr_north"), table.get("dr_east"), table.get("dr_heading")])
@@ -338,9 +350,13 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
         pairs = np.column_stack([table.get("to_row")[keep], table.get("from_row")[keep]]
                                 ).astype(np.int64)
         share = table.get("share")[keep]
-        # The graph's information: the shared along/cross error carried with share x the variance.
-        std = np.column_stack([table.get("std_along")[keep] * np.sqrt(share),
-                               table.get("std_cross")[keep] * np.sqrt(share),
+        # The graph's information: the shared along error carried with share x the variance (an
+        # unlocated revisit: its pass pair's along_share), the cross-track error with the pass
+        # pair's count (cross_share; runs before pass pairs: share).
+        cross_share = table.get("cross_share")[keep] if table.has("cross_share") else share
+        along_share = table.get("along_share")[keep] if table.has("along_share") else share
+        std = np.column_stack([table.get("std_along")[keep] * np.sqrt(along_share),
+                               table.get("std_cross")[keep] * np.sqrt(cross_share),
                                table.get("std_heading")[keep]])
         source = "loop_constraints.csv"
     else:

@@ -84,6 +84,10 @@ void AddOdometryKeys(common::OptionTable<backend::BackendOptions>* t) {
           Range("[0, 0.5]"),
           "prior std of the distance scale error (wheel radius, tyre pressure) counted in the "
           "covariances; 0: none");
+  t->Bool("backend.odometry.heading_noise_from_revisits", MEMBER(heading_noise_from_revisits),
+          "true: the final solve tightens the odometry's heading noise to the drift the run's own "
+          "revisits measure (their variance factor, `summary.json` `backend.heading_noise`); false: "
+          "the configured noise, e.g. one calibrated by hand");
   t->Custom(
       "backend.odometry.distance_std_ratio",
       [](common::Config& config, backend::BackendOptions& o) {

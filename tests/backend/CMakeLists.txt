@@ -6,4 +6,5 @@ wheelslam_add_test(backend_test
   SOURCES pose_graph_test.cc g2o_io_test.cc smoother_test.cc loop_constraints_test.cc
           backend_options_test.cc
           posegraph_cli_test.cc seq1_smoother_test.cc revisit_model_test.cc
+          odometry_calibration_test.cc
   LIBS wheelslam::backend wheelslam::pipeline)

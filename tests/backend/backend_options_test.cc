@@ -35,7 +35,7 @@ TEST(BackendKeysTest, DefaultYamlListsEveryKeyWithItsDefault) {
     EXPECT_EQ(testing::EffectiveAt(file, row.path), testing::EffectiveAt(empty, row.path))
         << row.path;
   }
-  EXPECT_EQ(BackendKeys().rows().size(), 22u);
+  EXPECT_EQ(BackendKeys().rows().size(), 23u);
   const backend::BackendOptions d;
   EXPECT_EQ(from_file.heading_drift_std_rad_per_m, d.heading_drift_std_rad_per_m);
   EXPECT_EQ(from_file.revisit.heading_std_rad, d.revisit.heading_std_rad);

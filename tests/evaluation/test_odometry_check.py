@@ -166,8 +166,16 @@ class SimulatedRunsTest(support.ProgramTest):
         # parallel_lowdrift's Wheel-INS drifts 0.03 deg / 100 m (Gauss-Markov 0.06), circuit's
         # 0.35 deg / 100 m (0.3): against config/default.yaml's odometry the first is far below
         # the model, the second above it, and the closures say so as the truth does.
+        # The run's final solve measured that too and tightened its model
+        # (backend.odometry.heading_noise_from_revisits; circuit's is not widened): the check's
+        # f is relative to the model the output came from, so against the config's it is
+        # f x factor_applied, and against the final model the low-drift run fits.
         low, high = self.factor("parallel_lowdrift"), self.factor("circuit")
-        self.assertLess(low["f_high"], 0.3, low)
+        self.assertLess(low["factor_applied"], 0.3, low)
+        self.assertEqual(high["factor_applied"], 1.0, high)
+        self.assertLess(low["f_high"] * low["factor_applied"], 0.3, low)
+        self.assertLess(low["f_low"], 1.0, low)
+        self.assertGreater(low["f_high"], 1.0, low)
         self.assertGreater(high["f_low"], 1.0, high)
         for result in (low, high):
             self.assertGreater(result["pass_pairs"], 3, result)
