@@ -533,6 +533,7 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   // offset, the two passes' profiles over it, and D where their likelihood locates it.
   const SearchWindow window = Search(options, out.initial_offset_rows, step);
   const Profiles p = MakeProfiles(rows, i0, i1, window, options);
+  out.compared = p.comparable;
   if (p.comparable) {
     const Likelihood likelihood = ProfileLikelihood(p, window);
     out.located =

@@ -194,6 +194,7 @@ struct RevisitEstimate {
   double offset_std_m = 0.0;         ///< sigma_D times the row step
   double row_step_m = 0.5;           ///< mean row step of the revisit [m]
   bool located = false;              ///< the profiles located D (else the median was kept)
+  bool compared = false;  ///< the profiles were long enough to compare (else step 3 did not run)
   double roll_correlation = 0.0;     ///< Pearson correlation of the roll at D
   double curvature_rms_rad = 0.0;    ///< RMS difference of the smoothed heading increments at D
   bool inconsistent = false;         ///< rejected by the model (step 3)

@@ -63,6 +63,21 @@ int MaxRow(const std::vector<common::RelativePoseConstraint>& constraints) {
 // One FNV-1a step: the revisit cache's keys hash their members.
 uint64_t FnvMix(uint64_t hash, uint64_t value) { return (hash ^ value) * 1099511628211ull; }
 
+// The reason of a revisit's status (RevisitReport::reason), the first that applies: why the
+// model or the graph set it aside; else, for a revisit in the graph, what limited its pull.
+const char* RevisitReason(const RevisitReport& r, bool inconsistent, bool low_roll_correlation) {
+  if (inconsistent) return low_roll_correlation ? "roll correlation" : "curvature residual";
+  if (r.num_constraints == 0) return "tight turn";
+  if (r.num_in_graph == 0) return "not in graph";
+  if (r.num_rejected == r.num_in_graph) return "chi2 gate";
+  if (r.num_rejected > 0) return "partly rejected";
+  if (r.num_downweighted == r.num_in_graph) return "robust loss";
+  if (r.num_downweighted > 0) return "partly down-weighted";
+  if (r.lane_offset_m != 0.0) return "other lane";
+  if (!r.located) return "fallback std";
+  return "agrees";
+}
+
 }  // namespace
 
 
@@ -543,6 +558,8 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
   final_graph_.results = graph.results();
   final_graph_.heading_drift_rad_per_m = solved_drift_;
   ReportLoops(closures, result, stages);
+  ReportRevisits(closures, stages);
+  ReportClosures(closures);
   RecoverRows(node_rows, solved_poses_,
               stages.setup().graph_options.compute_covariance && result.summary.covariance_ok
                   ? &graph.covariances()
@@ -553,11 +570,8 @@ void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
                            const StageResult& stage, const GraphStages& stages) {
   const PoseGraph& graph = *stage.graph;
   const std::vector<RevisitSpan>& spans = grouping_.spans();
-  const size_t num_units = stages.setup().units.size();
   loops_.clear();
-  // Per unit: the sum of its constraints' robust weights, their count and the rejected ones.
-  std::vector<double> unit_weight(num_units, 0.0);
-  std::vector<int> unit_members(num_units, 0), unit_rejected(num_units, 0);
+  revisit_reports_.assign(stages.setup().units.size(), RevisitReport());
   for (const LoopMember& m : stage.members) {
     const ConstraintResult& result = graph.results()[m.factor];
     const common::RelativePoseConstraint& c = m.constraint();
@@ -593,38 +607,84 @@ void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
     loop.weight = result.weight;
     loop.rejected = result.rejected;
     loops_.push_back(loop);
-    unit_weight[m.unit_index] += result.rejected ? 0.0 : result.weight;
-    unit_members[m.unit_index] += 1;
-    unit_rejected[m.unit_index] += result.rejected ? 1 : 0;
+    // Its unit's tally: the weights of the constraints kept, the rejected, the down-weighted.
+    RevisitReport& tally = revisit_reports_[m.unit_index];
+    tally.weight += result.rejected ? 0.0 : result.weight;
+    tally.num_in_graph += 1;
+    tally.num_rejected += result.rejected ? 1 : 0;
+    tally.num_downweighted += !result.rejected && result.weight < 0.5 ? 1 : 0;
+    tally.max_residual = std::max(tally.max_residual, loop.residual);
   }
   std::stable_sort(loops_.begin(), loops_.end(), [](const LoopReport& x, const LoopReport& y) {
     return x.to_row < y.to_row;
   });
-  closure_reports_.clear();
-  for (size_t u = 0; u < num_units; ++u) {
+}
+
+void Smoother::ReportRevisits(const std::vector<common::LoopClosure>& closures,
+                              const GraphStages& stages) {
+  const std::vector<RevisitSpan>& spans = grouping_.spans();
+  for (size_t u = 0; u < revisit_reports_.size(); ++u) {
     const ConstraintUnit& unit = *stages.setup().units[u];
+    const RevisitSpan& span = spans[u];
+    RevisitReport& r = revisit_reports_[u];
+    r.revisit = static_cast<int>(u);
+    r.first_row = closures[span.first()].row;
+    r.last_row = closures[span.last()].row;
+    r.num_closures = span.size();
+    r.lane_offset_m = unit.lane_offset_m;
+    r.num_constraints = static_cast<int>(unit.constraints.size());
+    if (RevisitModel()) {
+      const RevisitEstimate& estimate = unit.revisit;
+      r.offset_rows = estimate.offset_rows;
+      r.particle_offset_rows = estimate.initial_offset_rows;
+      r.offset_std_m = estimate.offset_std_m;
+      r.row_step_m = estimate.row_step_m;
+      r.located = estimate.located;
+      r.compared = estimate.compared;
+      r.roll_correlation = estimate.roll_correlation;
+      r.curvature_rms_rad = estimate.curvature_rms_rad;
+    } else {
+      r.offset_rows = r.first_row - (unit.refined.matched_row + unit.refined.fraction);
+      r.particle_offset_rows = r.first_row - closures[span.first()].matched_row;
+      r.offset_std_m = options_.constraint.along_track_std_m;
+      r.row_step_m = rows_[r.first_row].distance;
+      r.located = options_.constraint.max_lag_rows > 0;
+      r.compared = true;
+      r.roll_correlation = unit.refined.correlation;
+    }
+    r.old_first_row = r.first_row - r.offset_rows;
+    r.old_last_row = r.last_row - r.offset_rows;
     const bool inconsistent = RevisitModel() && unit.revisit.inconsistent;
-    const double weight = unit_members[u] > 0 ? unit_weight[u] / unit_members[u] : 0.0;
-    for (int j : spans[u].members) {
+    r.weight = inconsistent || r.num_in_graph == 0 ? 0.0 : r.weight / r.num_in_graph;
+    const bool all_rejected = r.num_in_graph > 0 && r.num_rejected == r.num_in_graph;
+    // The status of its closures in loops.csv (the rule ReportClosures used to apply itself).
+    r.status = inconsistent          ? "inconsistent"
+               : all_rejected        ? "rejected"
+               : r.num_in_graph == 0 ? "unused"
+               : r.weight < 0.5      ? "downweighted"
+                                     : "used";
+    r.reason = RevisitReason(
+        r, inconsistent, unit.revisit.roll_correlation < options_.revisit.min_roll_correlation);
+  }
+}
+
+void Smoother::ReportClosures(const std::vector<common::LoopClosure>& closures) {
+  const std::vector<RevisitSpan>& spans = grouping_.spans();
+  closure_reports_.clear();
+  for (const RevisitReport& r : revisit_reports_) {
+    for (int j : spans[r.revisit].members) {
       ClosureReport report;
       report.closure = closures[j];
-      report.revisit = static_cast<int>(u);
-      if (RevisitModel()) {
-        report.matched_position = closures[j].row - unit.revisit.offset_rows;
-        report.offset_std_m = unit.revisit.offset_std_m;
-        report.located = unit.revisit.located;
-      } else {
-        report.matched_position = unit.refined.matched_row + unit.refined.fraction;
-        report.offset_std_m = options_.constraint.along_track_std_m;
-        report.located = options_.constraint.max_lag_rows > 0;
-      }
-      report.weight = inconsistent ? 0.0 : weight;
-      report.rejected = inconsistent || (unit_members[u] > 0 && unit_rejected[u] == unit_members[u]);
-      report.status = inconsistent             ? "inconsistent"
-                      : report.rejected        ? "rejected"
-                      : unit_members[u] == 0   ? "unused"
-                      : weight < 0.5           ? "downweighted"
-                                               : "used";
+      report.revisit = r.revisit;
+      // (The closure model's match as refined, not recomputed from the offset: the same bits.)
+      report.matched_position =
+          RevisitModel() ? closures[j].row - r.offset_rows
+                         : units_[r.revisit]->refined.matched_row + units_[r.revisit]->refined.fraction;
+      report.offset_std_m = r.offset_std_m;
+      report.located = r.located;
+      report.weight = r.weight;
+      report.rejected = r.status == "inconsistent" || r.status == "rejected";
+      report.status = r.status;
       closure_reports_.push_back(report);
     }
   }

@@ -168,6 +168,45 @@ struct ClosureReport {
   bool rejected = false;
 };
 
+/// One revisit of the final lineage (a unit of the final solve: the revisit model's revisit, the
+/// closure model's closure) and what the final solve did with it (revisits.csv). The status is
+/// its closures' in loops.csv (ClosureReport::status); the reason says why in a fixed phrase.
+struct RevisitReport {
+  int revisit = -1;  ///< ClosureReport::revisit, LoopReport::revisit
+  /// Rows of the new pass's first and last closure, and the old pass's (fractional) rows they
+  /// match (row - D).
+  int first_row = 0, last_row = 0;
+  double old_first_row = 0.0, old_last_row = 0.0;
+  int num_closures = 0;
+  /// D [rows] and the particle's own offset it started from (the closures' median i - k), the
+  /// along std of D [m] and the mean row step [m]; `located`: the profiles located D (else the
+  /// particle's offset with the fallback std).
+  double offset_rows = 0.0, particle_offset_rows = 0.0;
+  double offset_std_m = 0.0;
+  double row_step_m = 0.0;
+  bool located = false;
+  /// The profiles at D: roll correlation and curvature residual [rad/row]; `compared`: the
+  /// profiles were long enough to compare (else both are 0 and unchecked).
+  bool compared = false;
+  double roll_correlation = 0.0;
+  double curvature_rms_rad = 0.0;
+  double lane_offset_m = 0.0;  ///< the lane hypothesis the final solve chose (0: its own lane)
+  /// The model's constraints; of them in the final graph (a constraint whose ends share a node is
+  /// left out), rejected by its gate and down-weighted (robust weight below 0.5) there.
+  int num_constraints = 0;
+  int num_in_graph = 0, num_rejected = 0, num_downweighted = 0;
+  double weight = 0.0;        ///< mean robust weight of its constraints in the graph (rejected: 0)
+  double max_residual = 0.0;  ///< largest whitened residual sqrt(r^T r) of them at the solution
+  std::string status;         ///< used | downweighted | rejected | inconsistent | unused
+  /// Why, the first that applies: inconsistent by the "roll correlation" or the "curvature
+  /// residual" check; unused: "tight turn" (no calm row to place a constraint) or "not in graph"
+  /// (each constraint's ends on one node); "chi2 gate" (all its constraints rejected);
+  /// "partly rejected"; "robust loss" (all down-weighted); "partly down-weighted"; "other lane"
+  /// (the lane stage took it a lane aside); "fallback std" (the profiles did not locate its
+  /// offset); "agrees".
+  std::string reason;
+};
+
 /// The graph of the final solve, for export (`wheelslam run --export-graph`): vertex i is graph
 /// node i, at DR row node_rows[i], holding its solved pose (vertex 0 fixed); the odometry edges
 /// between consecutive nodes, then the loop factors (constraints between the same two nodes
@@ -215,6 +254,8 @@ class SmootherInterface {
   virtual const std::vector<LoopReport>& loops() const = 0;
   /// Each closure of the final lineage with its revisit and fate (after Finish()).
   virtual const std::vector<ClosureReport>& closure_reports() const = 0;
+  /// Each revisit of the final lineage and what the final solve did with it (after Finish()).
+  virtual const std::vector<RevisitReport>& revisit_reports() const = 0;
   /// Every solve: re-solves during the run, then the final one.
   virtual const std::vector<SolveReport>& solves() const = 0;
   /// Per-row marginal covariance (north, east, heading) when compute_covariance (after Finish);
@@ -251,6 +292,7 @@ class Smoother final : public SmootherInterface {
   const std::vector<common::Pose2>& poses() const override { return poses_; }
   const std::vector<LoopReport>& loops() const override { return loops_; }
   const std::vector<ClosureReport>& closure_reports() const override { return closure_reports_; }
+  const std::vector<RevisitReport>& revisit_reports() const override { return revisit_reports_; }
   const std::vector<SolveReport>& solves() const override { return solves_; }
   const std::vector<Eigen::Matrix3d>& covariances() const override { return covariances_; }
   void AddRow(const common::DrRow& row) override;
@@ -312,8 +354,13 @@ class Smoother final : public SmootherInterface {
   /// covariances().
   void ReportFinal(const std::vector<common::LoopClosure>& closures, const StageResult& result,
                    const GraphStages& stages);
+  /// loops(), and per unit its tally in the graph (revisit_reports_' counts, weight, residual).
   void ReportLoops(const std::vector<common::LoopClosure>& closures, const StageResult& stage,
                    const GraphStages& stages);
+  /// revisit_reports(): each unit's estimate, lane, status and reason (after ReportLoops).
+  void ReportRevisits(const std::vector<common::LoopClosure>& closures, const GraphStages& stages);
+  /// closure_reports(): each closure with its revisit's estimate and status.
+  void ReportClosures(const std::vector<common::LoopClosure>& closures);
   /// BackendOptions::check_final_batch: FinalGraph's batch_check_* figures.
   void CheckFinalBatch(const StageResult& output, GraphStages* stages);
   /// Current estimate of a row's pose for the warm start.
@@ -359,6 +406,7 @@ class Smoother final : public SmootherInterface {
   std::vector<common::Pose2> poses_;
   std::vector<LoopReport> loops_;
   std::vector<ClosureReport> closure_reports_;
+  std::vector<RevisitReport> revisit_reports_;
   std::vector<SolveReport> solves_;
   std::vector<Eigen::Matrix3d> covariances_;
   FinalGraph final_graph_;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 
+#include "common/angles.h"
 #include "common/trajectory_io.h"
 
 namespace wheelslam::backend {
@@ -56,6 +57,27 @@ void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& l
                           l.measurement.heading, l.marginal_std.x(), l.marginal_std.y(),
                           l.marginal_std.z(), l.share, l.residual, l.weight, l.rejected ? 1 : 0,
                           l.lane_offset_m);
+  }
+}
+
+void WriteRevisitsCsv(std::ostream& out, const std::vector<RevisitReport>& revisits) {
+  out << "revisit,first_row,last_row,old_first_row,old_last_row,closures,offset_rows,"
+         "along_offset_m,along_std_m,offset_source,roll_correlation,curvature_rms_deg,"
+         "lane_offset_m,constraints,in_graph,rejected,downweighted,weight,max_residual,status,"
+         "reason\n";
+  for (const RevisitReport& r : revisits) {
+    out << common::Format("%d,%d,%d,%.2f,%.2f,%d,%.3f,%.3f,%.4g,%s,", r.revisit, r.first_row,
+                          r.last_row, r.old_first_row, r.old_last_row, r.num_closures,
+                          r.offset_rows, (r.offset_rows - r.particle_offset_rows) * r.row_step_m,
+                          r.offset_std_m, r.located ? "located" : "fallback");
+    if (r.compared) {
+      out << common::Format("%.4f,%.4f", r.roll_correlation, common::RadToDeg(r.curvature_rms_rad));
+    } else {
+      out << ',';
+    }
+    out << common::Format(",%.4g,%d,%d,%d,%d,%.6g,%.4g,%s,%s\n", r.lane_offset_m,
+                          r.num_constraints, r.num_in_graph, r.num_rejected, r.num_downweighted,
+                          r.weight, r.max_residual, r.status.c_str(), r.reason.c_str());
   }
 }
 

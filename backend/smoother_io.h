@@ -1,6 +1,6 @@
 // Output helpers for the Smoother's reports (the apps own the files; the columns live here):
 // loops.csv (interfaces.md: the closure columns, then the back-end's), loop_constraints.csv,
-// solves.csv (one line per solve) and the solve statistics of summary.json.
+// revisits.csv, solves.csv (one line per solve) and the solve statistics of summary.json.
 #pragma once
 
 #include <ostream>
@@ -29,6 +29,17 @@ void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& cl
 /// variance), residual (whitened, after the final solve), weight, rejected.
 void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
                              const std::vector<common::DrRow>& rows);
+
+/// revisits.csv: a header and one line per revisit of the final lineage (RevisitReport, in
+/// revisit order): revisit, first_row, last_row (the new pass's first and last closure),
+/// old_first_row, old_last_row (the old pass's fractional rows they match, row - D), closures,
+/// offset_rows (D), along_offset_m (D's shift from the particle's own match, along the track),
+/// along_std_m (D's std), offset_source (located | fallback), roll_correlation,
+/// curvature_rms_deg (per row; both empty where the profiles were too short to compare),
+/// lane_offset_m, constraints (the revisit's), in_graph, rejected, downweighted (of them in the
+/// final graph), weight (mean robust weight, rejected counting 0), max_residual (whitened, at the
+/// final solution), status (used | downweighted | rejected | inconsistent | unused), reason.
+void WriteRevisitsCsv(std::ostream& out, const std::vector<RevisitReport>& revisits);
 
 /// solves.csv: a header and one line per solve of Smoother::solves(), in order: row (the
 /// newest row in the graph), final (0/1: the solve of Finish()), seconds (wall time, graph

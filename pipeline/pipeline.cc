@@ -192,6 +192,7 @@ PipelineResult Pipeline::Finish() {
     result.has_smoothed = true;
     result.smoothed = {result.filter.times, smoother_->poses()};
     result.closure_reports = smoother_->closure_reports();
+    result.revisit_reports = smoother_->revisit_reports();
     result.loops = smoother_->loops();
     result.solves = smoother_->solves();
     result.covariances = smoother_->covariances();

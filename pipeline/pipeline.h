@@ -43,9 +43,10 @@ struct PipelineResult {
   std::vector<common::LoopClosure> closures;
   /// The best particle's terrain map (averaged bank angles).
   std::vector<frontend::TerrainCellRecord> terrain;
-  /// With the back-end: each closure and what became of it, each loop constraint of the final
-  /// graph, every solve, and the per-row covariance (backend.compute_covariance).
+  /// With the back-end: each closure and what became of it, each revisit, each loop constraint
+  /// of the final graph, every solve, and the per-row covariance (backend.compute_covariance).
   std::vector<backend::ClosureReport> closure_reports;
+  std::vector<backend::RevisitReport> revisit_reports;  ///< revisits.csv
   std::vector<backend::LoopReport> loops;
   std::vector<backend::SolveReport> solves;
   std::vector<Eigen::Matrix3d> covariances;

@@ -115,6 +115,7 @@ void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrR
   if (result.has_smoothed) {
     backend::WriteLoopsCsv(out->Open("loops.csv"), result.closure_reports, rows);
     backend::WriteLoopConstraintsCsv(out->Open("loop_constraints.csv"), result.loops, rows);
+    backend::WriteRevisitsCsv(out->Open("revisits.csv"), result.revisit_reports);
   } else {
     backend::WriteLoopsCsv(out->Open("loops.csv"), result.closures, rows);
   }

@@ -1,7 +1,8 @@
 // The output files of a run (interfaces.md, "Output directory of run"): the trajectories (TUM and
-// trajectories.csv), loops.csv, loop_constraints.csv, covariance_smoothed.csv and terrain_map.csv,
-// written from a PipelineResult into an output set (common/output_set.h). summary.json and
-// config_effective.yaml are the caller's (they describe the program run, not the results).
+// trajectories.csv), loops.csv, loop_constraints.csv, revisits.csv, covariance_smoothed.csv and
+// terrain_map.csv, written from a PipelineResult into an output set (common/output_set.h).
+// summary.json and config_effective.yaml are the caller's (they describe the program run, not the
+// results).
 #pragma once
 
 #include <ostream>
@@ -37,7 +38,7 @@ void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellR
 void WriteFinalGraph(std::ostream& out, const PipelineResult& result);
 
 /// Every result file of a run into `out`: trajectory_{dr,filter,best[,smoothed]}.tum,
-/// trajectories.csv, loops.csv, [loop_constraints.csv, covariance_smoothed.csv,]
+/// trajectories.csv, loops.csv, [loop_constraints.csv, revisits.csv, covariance_smoothed.csv,]
 /// terrain_map.csv. `rows`: the DR rows (their times name the closures' rows).
 void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrRow>& rows,
                      common::OutputSet* out);

@@ -7,11 +7,16 @@
 
 #include <Eigen/LU>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <sstream>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "backend/smoother.h"
+#include "backend/smoother_io.h"
 #include "common/angles.h"
 #include "common/random.h"
 
@@ -310,6 +315,108 @@ TEST(RevisitModelTest, SmootherUsesTheRevisitModelByDefault) {
     EXPECT_EQ(r.status, "used");
     EXPECT_NEAR(r.closure.row - r.matched_position, kLap, 0.3);
   }
+}
+
+// The closures of a false revisit: the second pass's rows [first, last] matched to the first
+// pass 200 rows (100 m) before the truth.
+std::vector<common::LoopClosure> WithFalseRevisit(const std::vector<common::LoopClosure>& true_ones,
+                                                  int first, int last) {
+  std::vector<common::LoopClosure> closures = Closures(first, last, 1, -200);
+  closures.insert(closures.end(), true_ones.begin(), true_ones.end());
+  std::sort(closures.begin(), closures.end(),
+            [](const auto& a, const auto& b) { return a.row < b.row; });
+  return closures;
+}
+
+// Per revisit, the final graph's constraints (smoother.loops()): in it, rejected.
+std::vector<std::pair<int, int>> GraphTally(const Smoother& smoother) {
+  std::vector<std::pair<int, int>> tally(smoother.revisit_reports().size(), {0, 0});
+  for (const LoopReport& l : smoother.loops()) {
+    tally[l.revisit].first += 1;
+    tally[l.revisit].second += l.rejected ? 1 : 0;
+  }
+  return tally;
+}
+
+TEST(RevisitModelTest, RevisitReportsSayWhatTheGraphDidWithEachRevisit) {
+  // A true revisit and a false one (100 m off) that the model lets through (its profile checks
+  // off): the graph uses the first and rejects every constraint of the second, and the reports
+  // (revisits.csv) say so, each the status of its closures in loops.csv.
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 5);
+  const auto true_closures = Closures(kLap + 430, kLap + 520, 1, 6);
+  const auto closures = WithFalseRevisit(true_closures, kLap + 200, kLap + 300);
+  BackendOptions options;
+  options.revisit.min_roll_correlation = -1.0;
+  options.revisit.max_curvature_rms_rad = common::DegToRad(90.0);
+  Smoother smoother(options, rows, static_cast<int>(rows.size()), 0.0, 0.05,
+                    common::DegToRad(0.05));
+  smoother.Finish(closures);
+  const std::vector<RevisitReport>& reports = smoother.revisit_reports();
+  ASSERT_EQ(reports.size(), 2u);
+  const RevisitReport& wrong = reports[0];
+  const RevisitReport& right = reports[1];
+  EXPECT_EQ(wrong.first_row, kLap + 200);
+  EXPECT_EQ(wrong.last_row, kLap + 300);
+  EXPECT_EQ(wrong.num_closures, 101);
+  EXPECT_EQ(wrong.status, "rejected");
+  EXPECT_EQ(wrong.reason, "chi2 gate");
+  EXPECT_EQ(right.status, "used");
+  EXPECT_EQ(right.reason, "agrees");
+  EXPECT_TRUE(right.located);
+  EXPECT_NEAR(right.offset_rows, kLap, 0.3);
+  EXPECT_NEAR(right.old_first_row, kLap + 430 - right.offset_rows, 1e-9);
+  EXPECT_NEAR(right.particle_offset_rows, kLap - 6, 1e-9);
+  EXPECT_GT(right.roll_correlation, 0.95);
+  EXPECT_EQ(right.lane_offset_m, 0.0);
+  EXPECT_GT(right.weight, 0.5);
+  // The counts are the final graph's.
+  const std::vector<std::pair<int, int>> tally = GraphTally(smoother);
+  for (size_t u = 0; u < reports.size(); ++u) {
+    EXPECT_GT(reports[u].num_constraints, 0);
+    EXPECT_EQ(reports[u].num_in_graph, tally[u].first) << u;
+    EXPECT_EQ(reports[u].num_rejected, tally[u].second) << u;
+  }
+  EXPECT_EQ(wrong.num_rejected, wrong.num_in_graph);
+  EXPECT_EQ(right.num_rejected, 0);
+  for (const ClosureReport& c : smoother.closure_reports()) {
+    EXPECT_EQ(c.status, reports[c.revisit].status) << c.closure.row;
+  }
+  // revisits.csv: a header and one line per revisit, ending in its status and reason.
+  std::ostringstream csv;
+  WriteRevisitsCsv(csv, reports);
+  std::istringstream lines(csv.str());
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line.rfind("revisit,first_row,last_row,old_first_row,old_last_row,", 0), 0u);
+  EXPECT_EQ(line.substr(line.size() - 14), ",status,reason");
+  std::getline(lines, line);
+  EXPECT_EQ(line.rfind("0,1000,1100,", 0), 0u) << line;
+  EXPECT_NE(line.find(",rejected,chi2 gate"), std::string::npos) << line;
+  std::getline(lines, line);
+  EXPECT_EQ(line.rfind("1,1230,1320,", 0), 0u) << line;
+  EXPECT_NE(line.find(",located,"), std::string::npos) << line;
+  EXPECT_NE(line.find(",used,agrees"), std::string::npos) << line;
+  EXPECT_FALSE(std::getline(lines, line));
+}
+
+TEST(RevisitModelTest, RevisitReportsNameTheCheckThatFoundARevisitInconsistent) {
+  // The same false revisit with the model's checks on: its roll disagrees, no constraint.
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 5);
+  const auto closures =
+      WithFalseRevisit(Closures(kLap + 430, kLap + 520, 1, 6), kLap + 200, kLap + 300);
+  Smoother smoother(BackendOptions(), rows, static_cast<int>(rows.size()), 0.0, 0.05,
+                    common::DegToRad(0.05));
+  smoother.Finish(closures);
+  const std::vector<RevisitReport>& reports = smoother.revisit_reports();
+  ASSERT_EQ(reports.size(), 2u);
+  EXPECT_EQ(reports[0].status, "inconsistent");
+  EXPECT_EQ(reports[0].reason, "roll correlation");
+  EXPECT_LT(reports[0].roll_correlation, BackendOptions().revisit.min_roll_correlation);
+  EXPECT_EQ(reports[0].num_constraints, 0);
+  EXPECT_EQ(reports[0].num_in_graph, 0);
+  EXPECT_EQ(reports[0].weight, 0.0);
+  EXPECT_EQ(reports[1].status, "used");
+  EXPECT_EQ(GraphTally(smoother)[1].first, reports[1].num_in_graph);
 }
 
 TEST(RevisitModelTest, TheFinalSolveLocatesTwoRevisitsOfTheSamePassesEach) {

@@ -72,7 +72,7 @@ TEST_F(ExportGraphTest, RunWritesItsFinalGraph) {
   ASSERT_EQ(Shell(Run("plain", "")), 0);
   ASSERT_EQ(Shell(Run("exported", "--export-graph " + P("graph.g2o"))), 0);
   for (const char* name : {"trajectory_smoothed.tum", "trajectories.csv", "loops.csv",
-                           "loop_constraints.csv"}) {
+                           "loop_constraints.csv", "revisits.csv"}) {
     EXPECT_EQ(Slurp(P("exported") + "/" + name), Slurp(P("plain") + "/" + name)) << name;
   }
   const std::string text = Slurp(P("graph.g2o"));

@@ -114,7 +114,8 @@ TEST_F(PipelineTest, WritesTheFilesOfWheelslamRun) {
     EXPECT_EQ(Slurp(entry.path()), Slurp(*dir_ / "run" / name)) << name;
     ++compared;
   }
-  EXPECT_EQ(compared, 9);  // 4 TUM, trajectories, loops, constraints, covariance, terrain
+  EXPECT_EQ(compared, 10);  // 4 TUM, trajectories, loops, constraints, revisits, covariance,
+                            // terrain
   EXPECT_GT(result.closures.size(), 10u);
   EXPECT_GT(result.solves.size(), 10u);
 }
@@ -130,7 +131,7 @@ size_t LargestArray(const nlohmann::json& j) {
 
 // solves.csv of `wheelslam run`: its header and one line per back-end solve, the API's solves in
 // order; summary.json keeps their totals and no long array (the per-solve lines are not its).
-// Without the back-end there is no solves.csv.
+// Without the back-end there is no solves.csv (nor revisits.csv).
 TEST_F(PipelineTest, SolvesCsvHasOneLinePerSolve) {
   const PipelineOptions options = Options();
   const common::DrSequence dr = common::ReadDrFile(options.input.path);
@@ -180,6 +181,25 @@ TEST_F(PipelineTest, SolvesCsvHasOneLinePerSolve) {
             0);
   EXPECT_TRUE(fs::exists(front / "loops.csv"));
   EXPECT_FALSE(fs::exists(front / "solves.csv"));
+  EXPECT_FALSE(fs::exists(front / "revisits.csv"));
+  // revisits.csv beside them: one line per revisit, whose closures are loops.csv's.
+  std::istringstream revisits(Slurp(*dir_ / "run" / "revisits.csv"));
+  std::getline(revisits, line);
+  EXPECT_EQ(line.rfind("revisit,first_row,last_row,", 0), 0u) << line;
+  size_t lines = 0;
+  int closures = 0;
+  for (; std::getline(revisits, line); ++lines) {
+    ASSERT_LT(lines, result.revisit_reports.size()) << line;
+    const backend::RevisitReport& r = result.revisit_reports[lines];
+    EXPECT_EQ(line.rfind(std::to_string(r.revisit) + "," + std::to_string(r.first_row) + ",", 0),
+              0u) << line;
+    EXPECT_EQ(line.substr(line.size() - r.status.size() - r.reason.size() - 1),
+              r.status + "," + r.reason) << line;
+    closures += r.num_closures;
+  }
+  EXPECT_EQ(lines, result.revisit_reports.size());
+  EXPECT_GT(lines, 0u);
+  EXPECT_EQ(static_cast<size_t>(closures), result.closure_reports.size());
 }
 
 TEST_F(PipelineTest, RowByRowEqualsTheBatchAndTheLinkedBackend) {

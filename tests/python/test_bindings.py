@@ -21,7 +21,7 @@ EXE, SOURCE, SHARED = sys.argv[1:4]
 EXAMPLE = os.path.join(SOURCE, "python", "example_seq1.py")
 RESULT_FILES = ["trajectory_dr.tum", "trajectory_filter.tum", "trajectory_best.tum",
                 "trajectory_smoothed.tum", "trajectories.csv", "loops.csv",
-                "loop_constraints.csv", "terrain_map.csv"]
+                "loop_constraints.csv", "revisits.csv", "terrain_map.csv"]
 
 
 def run_program(config, output, *sets):
