@@ -18,6 +18,12 @@ Without ground truth (real data such as Seq. 1): the lap consistency of every tr
 their correlation) and lap_consistency (distance to the earlier lap against time, and its
 distribution).
 
+Both: the back-end's revisits (revisits.csv) counted by status and by reason; with ground truth
+also how many of each status were true revisits (the true places the revisit matched, s of the
+new pass and s - D of the old one with the chosen lane offset, within 2 m, median over its rows)
+and how many drove the same road (the nearest place of the old pass within 2 m, whatever the
+offset).
+
 Prints markdown tables, writes metrics.json and the plots (--format png, pdf or svg).
 
 Usage: evaluate.py --run RUN_DIR [--gt GT.csv|GT.tum] [--align] [--output DIR] [--no-plots]
@@ -71,6 +77,9 @@ def evaluate_run(gt_path: str, run_dir: str, align: bool = False) -> Dict[str, o
         "closures": closure_metrics(truth, wio.read_loops(os.path.join(run_dir, "loops.csv"))),
     }
     result.update(smoothing_checks(gt_path, run_dir, truth, trajectories))
+    result["revisits"] = revisit_summary(
+        wio.read_revisits(os.path.join(run_dir, "revisits.csv")),
+        paired_truth_by_row(gt_path, truth, trajectories))
     if "oracle" in result:
         result["trajectories"]["oracle"] = result.pop("oracle")
     return result
@@ -103,6 +112,7 @@ def evaluate_run_without_truth(run_dir: str, laps_after: float = LAPS_AFTER_S,
             t, laps_after, min_age, max_heading_diff).summary())
             for name, t in trajectories.items()},
         "closures": closures,
+        "revisits": revisit_summary(wio.read_revisits(os.path.join(run_dir, "revisits.csv"))),
     }
 
 
@@ -124,6 +134,7 @@ def markdown_without_truth(result: Dict[str, object]) -> str:
         lines += ["", f"Closures (loops.csv): {closures['count']}"
                   + (f"; back-end: {closures['used']} used, {closures['downweighted']} "
                      f"down-weighted, {closures['rejected']} rejected" if closures["count"] else "")]
+    lines += revisit_lines(result.get("revisits"))
     return "\n".join(lines) + "\n"
 
 
@@ -220,6 +231,140 @@ def closure_metrics(truth: wio.Trajectory, loops: Optional[wio.CsvTable]) -> Opt
                  true_separation_max_m=float(np.max(separation)),
                  within_tolerance=int(np.sum(separation <= CLOSURE_TOLERANCE_M)))
     return stats
+
+
+def _interpolated(truth: np.ndarray, position: np.ndarray) -> np.ndarray:
+    """True (north, east, heading) at fractional rows (heading of the row before); NaN outside."""
+    out = np.full((position.size, 3), np.nan)
+    ok = np.isfinite(position) & (position >= 0) & (position <= truth.shape[0] - 1)
+    base = np.minimum(np.floor(position[ok]).astype(np.int64), truth.shape[0] - 2)
+    frac = (position[ok] - base)[:, None]
+    out[ok, :2] = (1 - frac) * truth[base, :2] + frac * truth[base + 1, :2]
+    out[ok, 2] = truth[base, 2]
+    return out
+
+
+def _claim_error(new: np.ndarray, old: np.ndarray, lane_offset_m: float) -> np.ndarray:
+    """How far the new pass's true place is from where the revisit puts it: in the old pass's
+    frame, along 0 and cross `lane_offset_m` [m]."""
+    dn, de = new[..., 0] - old[..., 0], new[..., 1] - old[..., 1]
+    c, s = np.cos(old[..., 2]), np.sin(old[..., 2])
+    return np.hypot(c * dn + s * de, -s * dn + c * de - lane_offset_m)
+
+
+def revisit_truth(truth: np.ndarray, revisits: "wio.Revisits",
+                  search_rows: int = 200) -> Dict[str, np.ndarray]:
+    """Per revisit, median over the new pass's rows s in [first_row, last_row]: `separation`, the
+    true distance between s and the old pass's place it was matched to (fractional row s - D,
+    the chosen lane offset aside), and `road`, the same to the nearest old row within
+    +-search_rows of it, and within D / 2 (so never the new pass itself): the passes drove the
+    same road, whatever the offset."""
+    table = revisits.table
+    separation = np.full(len(revisits), np.nan)
+    road = np.full(len(revisits), np.nan)
+    for j in range(len(revisits)):
+        first, last = int(table.get("first_row")[j]), int(table.get("last_row")[j])
+        d, lane = table.get("offset_rows")[j], table.get("lane_offset_m")[j]
+        rows = np.arange(first, min(last, truth.shape[0] - 1) + 1)
+        if rows.size == 0:
+            continue
+        new = truth[rows]
+        separation[j] = np.nanmedian(_claim_error(new, _interpolated(truth, rows - d), lane))
+        reach = int(min(search_rows, max(d / 2.0, 0.0)))
+        shifts = np.arange(-reach, reach + 1)
+        old_rows = np.clip(np.rint(rows[:, None] - d + shifts[None, :]).astype(np.int64), 0,
+                           truth.shape[0] - 1)
+        nearest = np.nanmin(_claim_error(new[:, None, :], truth[old_rows], lane), axis=1)
+        road[j] = np.nanmedian(nearest)
+    return {"separation": separation, "road": road}
+
+
+def _counts(words: Sequence[str], order: Sequence[str] = ()) -> Dict[str, int]:
+    """How often each word occurs: those of `order` first (when present), then by count."""
+    counts: Dict[str, int] = {}
+    for w in words:
+        counts[w] = counts.get(w, 0) + 1
+    return {w: counts[w] for w in [w for w in order if w in counts]
+            + sorted((w for w in counts if w not in order), key=lambda w: (-counts[w], w))}
+
+
+def paired_truth_by_row(gt_path: str, truth: wio.Trajectory,
+                        trajectories: Dict[str, wio.Trajectory]) -> Optional[np.ndarray]:
+    """The truth by row (closure_study.truth_by_row) where the run's rows are the truth's: the
+    ground truth has rows and the run's row times are the truth's of the same rows (not so for a
+    DR file made by `wheelslam ins`, for one); else None."""
+    import closure_study
+    track = next(iter(trajectories.values()))
+    if truth.row is None or track.row is None:
+        return None
+    by_row = closure_study.truth_by_row(gt_path)
+    time_by_row = np.full(by_row.shape[0], np.nan)
+    time_by_row[truth.row.astype(np.int64)] = truth.time
+    rows = track.row.astype(np.int64)
+    inside = rows < time_by_row.size
+    if not np.any(inside) or not np.all(np.abs(time_by_row[rows[inside]] -
+                                               track.time[inside]) <= 1e-3):
+        return None
+    return by_row
+
+
+def revisit_summary(revisits: Optional["wio.Revisits"],
+                    truth: Optional[np.ndarray] = None) -> Optional[dict]:
+    """revisits.csv counted by status and by reason; with the truth by row also how many of each
+    status were true revisits (their matched places within CLOSURE_TOLERANCE_M) and on the same
+    road (the nearest place of the old pass within it)."""
+    if revisits is None:
+        return None
+    out: Dict[str, object] = {
+        "count": len(revisits),
+        "by_status": _counts(revisits.status, wio.REVISIT_STATUSES),
+        "by_reason": _counts(revisits.reason),
+        "by_status_and_reason": {status: _counts([r for s, r in zip(revisits.status,
+                                                                    revisits.reason)
+                                                  if s == status])
+                                 for status in _counts(revisits.status, wio.REVISIT_STATUSES)},
+        "located": int(sum(s == "located" for s in revisits.offset_source))}
+    if truth is not None and len(revisits):
+        t = revisit_truth(truth, revisits)
+        status = np.asarray(revisits.status)
+        true = t["separation"] <= CLOSURE_TOLERANCE_M
+        same_road = t["road"] <= CLOSURE_TOLERANCE_M
+        out["truth"] = {
+            "tolerance_m": CLOSURE_TOLERANCE_M,
+            "true_by_status": {s: int(np.sum(true[status == s])) for s in out["by_status"]},
+            "same_road_by_status": {s: int(np.sum(same_road[status == s]))
+                                    for s in out["by_status"]},
+            "separation_median_m_by_status": {
+                s: float(np.nanmedian(t["separation"][status == s]))
+                if np.any(np.isfinite(t["separation"][status == s])) else None
+                for s in out["by_status"]},
+            "true": int(np.sum(true)), "same_road": int(np.sum(same_road))}
+    return out
+
+
+def revisit_lines(summary: Optional[dict]) -> List[str]:
+    """The markdown lines of revisit_summary (none without revisits.csv)."""
+    if summary is None:
+        return []
+    lines = ["", f"Revisits (revisits.csv): {summary['count']}, {summary['located']} located"]
+    if not summary["count"]:
+        return lines
+    lines[-1] += "; by status: " + ", ".join(f"{n} {s}" for s, n in summary["by_status"].items())
+    lines.append("By reason: " + ", ".join(f"{n} {r}" for r, n in summary["by_reason"].items()))
+    truth = summary.get("truth")
+    header = "| status | revisits | reasons |"
+    if truth:
+        header += (f" true (matched places within {truth['tolerance_m']:g} m) | same road "
+                   "| median separation [m] |")
+    lines += ["", header, "|---|---:|---|" + ("---:|---:|---:|" if truth else "")]
+    for status, n in summary["by_status"].items():
+        reasons = ", ".join(f"{k} {r}" for r, k in summary["by_status_and_reason"][status].items())
+        row = f"| {status} | {n} | {reasons} |"
+        if truth:
+            row += (f" {truth['true_by_status'][status]} | {truth['same_road_by_status'][status]} "
+                    f"| {_fmt(truth['separation_median_m_by_status'][status])} |")
+        lines.append(row)
+    return lines
 
 
 def _fmt(value: Optional[float], digits: int = 2) -> str:
@@ -327,6 +472,7 @@ def markdown_tables(result: Dict[str, object]) -> str:
                               f"{_fmt(closures['used_true_separation_p95_m'])} m)")
         else:
             lines += ["", "Closures (loops.csv): none"]
+    lines += revisit_lines(result.get("revisits"))
     return "\n".join(lines) + "\n"
 
 

@@ -2,10 +2,11 @@
 """Readers for wheelslam's files (../shared/docs/interfaces.md) shared by the evaluation scripts.
 
 Everything here reads only documented files: the output folder of `wheelslam run`
-(trajectories.csv, trajectory_*.tum, loops.csv, terrain_map.csv), the ground truth written by
-`wheelslam simulate` (ground_truth.csv or ground_truth.tum) and the DR file (binary or text). Every problem with a
-file raises DataFileError (exit code 3) with one line naming the file, the row and the column;
-bad command lines raise UsageError (exit code 2). `run_main` maps them to exit codes.
+(trajectories.csv, trajectory_*.tum, loops.csv, revisits.csv, terrain_map.csv), the ground truth
+written by `wheelslam simulate` (ground_truth.csv or ground_truth.tum) and the DR file (binary or
+text). Every problem with a file raises DataFileError (exit code 3) with one line naming the file,
+the row and the column; bad command lines raise UsageError (exit code 2). `run_main` maps them to
+exit codes.
 """
 
 from __future__ import annotations
@@ -351,6 +352,53 @@ def read_loops(path: str) -> Optional[CsvTable]:
     table = read_csv_table(path, required=("row", "time", "matched_row", "matched_time"),
                            text_columns=text_columns)
     return table
+
+
+#: revisits.csv (backend/README.md, "Outputs"): its columns, the words of its text columns.
+REVISIT_COLUMNS = ("revisit", "first_row", "last_row", "old_first_row", "old_last_row",
+                   "closures", "offset_rows", "along_offset_m", "along_std_m", "offset_source",
+                   "roll_correlation", "curvature_rms_deg", "lane_offset_m", "constraints",
+                   "in_graph", "rejected", "downweighted", "weight", "max_residual", "status",
+                   "reason")
+REVISIT_STATUSES = ("used", "downweighted", "rejected", "inconsistent", "unused")
+REVISIT_OFFSET_SOURCES = ("located", "fallback")
+
+
+@dataclass
+class Revisits:
+    """revisits.csv: the numeric columns (`table`) and the text ones, one entry per revisit."""
+
+    table: CsvTable
+    offset_source: List[str]
+    status: List[str]
+    reason: List[str]
+
+    def __len__(self) -> int:
+        return len(self.status)
+
+
+def read_revisits(path: str) -> Optional[Revisits]:
+    """revisits.csv of a run with the back-end, None when absent (older runs, no back-end)."""
+    if not os.path.exists(path):
+        return None
+    text = ("offset_source", "status", "reason")
+    table = read_csv_table(path, required=REVISIT_COLUMNS, text_columns=text)
+    with open(path, newline="", encoding="utf-8") as stream:
+        rows = list(csv.DictReader(line for line in stream
+                                   if line.strip() and not line.lstrip().startswith("#")))
+    words = {name: [str(r[name]).strip() for r in rows] for name in text}
+    for name, allowed in (("status", REVISIT_STATUSES),
+                          ("offset_source", REVISIT_OFFSET_SOURCES), ("reason", None)):
+        for number, word in enumerate(words[name], start=1):
+            if (allowed is not None and word not in allowed) or not word:
+                expected = " | ".join(allowed) if allowed else "a reason"
+                raise DataFileError(f"{path}: data row {number}, column '{name}': '{word}' is not "
+                                    f"{expected}")
+    for name in ("revisit", "first_row", "last_row", "offset_rows", "closures", "constraints"):
+        bad = np.flatnonzero(~np.isfinite(table.get(name)))
+        if bad.size:
+            raise DataFileError(f"{path}: data row {bad[0] + 1}, column '{name}': not a number")
+    return Revisits(table, words["offset_source"], words["status"], words["reason"])
 
 
 def read_terrain_map(path: str) -> Optional[CsvTable]:

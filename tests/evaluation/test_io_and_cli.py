@@ -226,6 +226,100 @@ class ReaderTest(TempDirTest):
             wio.data_fraction_rows(10, 0.0)
 
 
+REVISIT_HEADER = list(wio.REVISIT_COLUMNS)
+
+
+def revisit_line(revisit, first, last, offset, source, status, reason, lane=0.0, in_graph=3,
+                 rejected=0):
+    """A revisits.csv line as the back-end writes it (backend/smoother_io.h)."""
+    return [revisit, first, last, f"{first - offset:.2f}", f"{last - offset:.2f}", last - first + 1,
+            f"{offset:.3f}", "0.500", "0.3", source, "0.9100", "0.0500", lane, 3, in_graph,
+            rejected, 0, 0.0 if rejected == in_graph else 1.0, 2.5, status, reason]
+
+
+class RevisitsTest(TempDirTest):
+    """revisits.csv: the reader, evaluate.py's summary of it and its bad files."""
+
+    def write_revisits(self, truth):
+        # The fake route's laps are `lap` rows long (0.5 m each): a revisit of the second lap's
+        # first leg at the true offset, one 20 m off on the same road (rejected), and one of its
+        # U-turn and return leg matched to the same lap's first leg (inconsistent), D / 2 = 45 m
+        # of which the same-road check searches.
+        lap = 2.0 * (2 * 80.0 + 2.0 * math.pi * 3.5)
+        first = int(math.ceil(lap)) + 20
+        return write_csv(self.path("run", "revisits.csv"), REVISIT_HEADER, [
+            revisit_line(0, first, first + 80, lap, "located", "used", "agrees"),
+            revisit_line(1, first + 100, first + 140, lap + 40, "fallback", "rejected",
+                         "chi2 gate", rejected=3),
+            revisit_line(2, first + 150, first + 200, 180, "located", "inconsistent",
+                         "roll correlation", in_graph=0)])
+
+    def test_summary_counts_statuses_reasons_and_true_revisits(self):
+        truth = self.make_fake()
+        self.write_revisits(truth)
+        done = run_script("evaluate.py", ["--gt", self.path("sim", "ground_truth.csv"),
+                                          "--run", self.path("run"), "--no-plots"])
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn("Revisits (revisits.csv): 3, 2 located; by status: 1 used, 1 rejected, "
+                      "1 inconsistent", done.stdout)
+        self.assertIn("| rejected | 1 | 1 chi2 gate | 0 | 1 |", done.stdout)
+        with open(self.path("run", "evaluation", "metrics.json")) as stream:
+            summary = json.load(stream)["revisits"]
+        self.assertEqual(summary["by_status"], {"used": 1, "rejected": 1, "inconsistent": 1})
+        self.assertEqual(summary["by_reason"],
+                         {"agrees": 1, "chi2 gate": 1, "roll correlation": 1})
+        truth_counts = summary["truth"]
+        self.assertEqual(truth_counts["true_by_status"],
+                         {"used": 1, "rejected": 0, "inconsistent": 0})
+        self.assertEqual(truth_counts["same_road_by_status"],
+                         {"used": 1, "rejected": 1, "inconsistent": 0})
+        self.assertLess(truth_counts["separation_median_m_by_status"]["used"], 0.1)
+        self.assertAlmostEqual(truth_counts["separation_median_m_by_status"]["rejected"], 20.0,
+                               delta=0.5)
+        # Without the truth: the counts alone.
+        done = run_script("evaluate.py", ["--run", self.path("run"), "--no-plots"])
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn("By reason: 1 agrees, 1 chi2 gate, 1 roll correlation", done.stdout)
+        with open(self.path("run", "evaluation", "metrics.json")) as stream:
+            summary = json.load(stream)["revisits"]
+        self.assertEqual(summary["by_status"], {"used": 1, "rejected": 1, "inconsistent": 1})
+        self.assertNotIn("truth", summary)
+
+    def test_a_run_without_revisits_csv_has_no_summary(self):
+        self.make_fake()
+        self.assertIsNone(wio.read_revisits(self.path("run", "revisits.csv")))
+        self.assertIsNone(evaluate.evaluate_run_without_truth(self.path("run"))["revisits"])
+
+    def test_malformed_revisits_csv_is_one_line_exit_3(self):
+        truth = self.make_fake()
+        path = self.write_revisits(truth)
+        with open(path, encoding="utf-8") as stream:
+            good = stream.read()
+        cases = [
+            (good.replace(",rejected,chi2 gate", ",lost,chi2 gate"),
+             "data row 2, column 'status': 'lost' is not used | downweighted"),
+            (good.replace(",fallback,", ",guessed,"),
+             "data row 2, column 'offset_source': 'guessed' is not located | fallback"),
+            (good.replace(",roll correlation\n", ",\n"),
+             "data row 3, column 'reason': '' is not a reason"),
+            (good.replace(",used,agrees", ",used,x,agrees"), "data row 1 has 22 fields"),
+            (good.replace("0.9100", "high", 1), "data row 1, column 'roll_correlation'"),
+            (good.replace(",reason\n", "\n"), "missing column 'reason'"),
+        ]
+        for text, expected in cases:
+            with open(path, "w", encoding="utf-8") as stream:
+                stream.write(text)
+            with self.assertRaises(wio.DataFileError) as raised:
+                wio.read_revisits(path)
+            self.assertIn(expected, str(raised.exception))
+            self.assertIn(path, str(raised.exception))
+            done = run_script("evaluate.py", ["--run", self.path("run"), "--no-plots"])
+            self.assertEqual(done.returncode, 3, expected)
+            lines = done.stderr.strip().splitlines()
+            self.assertEqual(len(lines), 1, done.stderr)
+            self.assertIn(expected, lines[0])
+
+
 class EvaluateCliTest(TempDirTest):
     def test_full_run_writes_metrics_table_and_plots(self):
         self.make_fake()
