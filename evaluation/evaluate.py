@@ -326,7 +326,7 @@ def revisit_summary(revisits: Optional["wio.Revisits"],
         "located": int(sum(s == "located" for s in revisits.offset_source))}
     if truth is not None and len(revisits):
         t = revisit_truth(truth, revisits)
-        status = np.asarray(revisits.status)
+        status, reason = np.asarray(revisits.status), np.asarray(revisits.reason)
         true = t["separation"] <= CLOSURE_TOLERANCE_M
         same_road = t["road"] <= CLOSURE_TOLERANCE_M
         out["truth"] = {
@@ -334,6 +334,9 @@ def revisit_summary(revisits: Optional["wio.Revisits"],
             "true_by_status": {s: int(np.sum(true[status == s])) for s in out["by_status"]},
             "same_road_by_status": {s: int(np.sum(same_road[status == s]))
                                     for s in out["by_status"]},
+            "true_by_status_and_reason": {
+                s: {r: int(np.sum(true[(status == s) & (reason == r)]))
+                    for r in out["by_status_and_reason"][s]} for s in out["by_status"]},
             "separation_median_m_by_status": {
                 s: float(np.nanmedian(t["separation"][status == s]))
                 if np.any(np.isfinite(t["separation"][status == s])) else None
@@ -358,7 +361,10 @@ def revisit_lines(summary: Optional[dict]) -> List[str]:
                    "| median separation [m] |")
     lines += ["", header, "|---|---:|---|" + ("---:|---:|---:|" if truth else "")]
     for status, n in summary["by_status"].items():
-        reasons = ", ".join(f"{k} {r}" for r, k in summary["by_status_and_reason"][status].items())
+        reasons = ", ".join(
+            f"{k} {r}" + (f" ({truth['true_by_status_and_reason'][status][r]} true)" if truth
+                          else "")
+            for r, k in summary["by_status_and_reason"][status].items())
         row = f"| {status} | {n} | {reasons} |"
         if truth:
             row += (f" {truth['true_by_status'][status]} | {truth['same_road_by_status'][status]} "

@@ -262,7 +262,8 @@ class RevisitsTest(TempDirTest):
         self.assertEqual(done.returncode, 0, done.stderr)
         self.assertIn("Revisits (revisits.csv): 3, 2 located; by status: 1 used, 1 rejected, "
                       "1 inconsistent", done.stdout)
-        self.assertIn("| rejected | 1 | 1 chi2 gate | 0 | 1 |", done.stdout)
+        self.assertIn("| rejected | 1 | 1 chi2 gate (0 true) | 0 | 1 |", done.stdout)
+        self.assertIn("| used | 1 | 1 agrees (1 true) | 1 | 1 |", done.stdout)
         with open(self.path("run", "evaluation", "metrics.json")) as stream:
             summary = json.load(stream)["revisits"]
         self.assertEqual(summary["by_status"], {"used": 1, "rejected": 1, "inconsistent": 1})
@@ -271,6 +272,7 @@ class RevisitsTest(TempDirTest):
         truth_counts = summary["truth"]
         self.assertEqual(truth_counts["true_by_status"],
                          {"used": 1, "rejected": 0, "inconsistent": 0})
+        self.assertEqual(truth_counts["true_by_status_and_reason"]["used"], {"agrees": 1})
         self.assertEqual(truth_counts["same_road_by_status"],
                          {"used": 1, "rejected": 1, "inconsistent": 0})
         self.assertLess(truth_counts["separation_median_m_by_status"]["used"], 0.1)
