@@ -162,10 +162,26 @@ ceres::Problem::Options ProblemOptions() {
   return options;
 }
 
+// Calibrations of the solver (docs/experiments/backend-solve-speed.md; city10000 and the
+// 32-lap campus drive, CPU seconds on a shared 2-core machine):
+// - the sparse Cholesky: Eigen's simplicial LDL^T with AMD ordering. SuiteSparse's supernodal
+//   CHOLMOD (with its BLAS and OpenMP threads) took twice the time per iteration on these
+//   graphs (city10000: 49 iterations in 4.4 s against 2.2 s), the same iterations and costs;
+//   a dense solver for the re-solves' 20-60 nodes took 2-4x longer than the sparse one;
+constexpr ceres::SparseLinearAlgebraLibraryType kSparseLibrary = ceres::EIGEN_SPARSE;
+// - the first trust region of a solve-and-reject round (Ceres's default is 1e4): a round
+//   starts from a graduated stage's or the last solve's solution, near its minimum, where
+//   Levenberg-Marquardt with the default region took many short steps (city10000's two
+//   rounds: 21 iterations against 6; the 32-lap drive's final stages 103 against 72, and 6
+//   re-solves stopped at their iteration cap against 75); a step that does not pay shrinks
+//   the region as before. The graduated stages, which start from the odometry, keep the
+//   default.
+constexpr double kRoundTrustRegionRadius = 1e8;
+
 ceres::Solver::Options SolverOptions(const PoseGraphOptions& o) {
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  options.sparse_linear_algebra_library_type = kSparseLibrary;
   options.max_num_iterations = o.max_iterations;
   options.function_tolerance = o.function_tolerance;
   options.gradient_tolerance = o.gradient_tolerance;
@@ -343,7 +359,12 @@ bool PoseGraph::SolveGraduatedStages(SolveProblem* p, PoseGraphSummary* summary)
     ceres::Solve(stage_options, &p->problem, &ceres_summary);
     summary->iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;
     ++summary->stages;
-    mu = std::max(1.0, mu / options_.gnc_factor);
+    // The next stage's mu: the schedule's step, or less when this stage already brought the
+    // loops' quantile within a narrower loss (read as at the start): once the loops agree with
+    // the graph, more widened stages only repeat its minimum (city10000 from the odometry: the
+    // first stage reached cost 256.41 of the final 255.99; five more stages of five iterations
+    // each moved it by 0.33).
+    mu = std::min(mu / options_.gnc_factor, GraduationStart());
   }
   if (graduated) p->SetLossScale(1.0);
   ++summary->stages;
@@ -377,9 +398,11 @@ void PoseGraph::SolveRejectionRounds(SolveProblem* p, bool initial_cost_from_fir
 
 void PoseGraph::SolveRound(SolveProblem* p, double function_tolerance, bool take_initial_cost,
                            PoseGraphSummary* summary) {
-  p->solver_options.function_tolerance = function_tolerance;
+  ceres::Solver::Options round_options = p->solver_options;
+  round_options.function_tolerance = function_tolerance;
+  round_options.initial_trust_region_radius = kRoundTrustRegionRadius;
   ceres::Solver::Summary ceres_summary;
-  ceres::Solve(p->solver_options, &p->problem, &ceres_summary);
+  ceres::Solve(round_options, &p->problem, &ceres_summary);
   if (take_initial_cost) summary->initial_cost = ceres_summary.initial_cost;
   summary->final_cost = ceres_summary.final_cost;
   summary->iterations += ceres_summary.num_successful_steps + ceres_summary.num_unsuccessful_steps;

@@ -32,7 +32,8 @@ struct PoseGraphOptions {
   /// Graduated non-convexity (after Yang et al., RA-L 2020) for the dcs and cauchy losses: solve
   /// first with the loss's scale widened by mu until the `gnc_quantile` quantile of the loops'
   /// initial r^T r is in its quadratic zone (mu = that quantile / scale), then shrink mu by
-  /// `gnc_factor` per stage down to 1, each stage warm-started from the last. Without it a
+  /// `gnc_factor` per stage down to 1, each stage warm-started from the last (and no wider
+  /// than that quantile at the last stage's solution says). Without it a
   /// bounded loss trusts the initial guess: true loops far from it (large drift) are switched
   /// off from the start. With a quantile rather than the maximum, far-off false loops (a
   /// minority) do not widen the loss for everyone.
@@ -204,8 +205,9 @@ class PoseGraph {
   void BuildProblem(SolveProblem* p);
   /// Constraint k's residual block (robust for loops).
   void AddResidual(SolveProblem* p, int k);
-  /// mu of the first graduated stage: the gnc_quantile quantile of the loops' r^T r / n over
-  /// the loss's scale on the r^T r axis, at least 1.
+  /// mu of the first graduated stage (and the most a later one takes): the gnc_quantile
+  /// quantile of the loops' r^T r / n at the current values over the loss's scale on the
+  /// r^T r axis, at least 1.
   double GraduationStart() const;
   /// The graduated stages, then the loss at its own scale; true when a stage was solved (then
   /// summary->initial_cost is the initial guess's cost under the final loss).
