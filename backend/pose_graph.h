@@ -1,4 +1,4 @@
-// An SE(2) pose graph solved with Ceres (SPARSE_NORMAL_CHOLESKY on SuiteSparse): nodes hold
+// An SE(2) pose graph solved with Ceres (SPARSE_NORMAL_CHOLESKY, Eigen's LDL^T): nodes hold
 // T_world_node, constraints are relative poses with an information matrix (odometry and loop
 // closures, common::RelativePoseConstraint). The first node is held fixed (gauge freedom). Loop
 // constraints get a robust loss (DCS by default) and, optionally, outlier rejection: after the

@@ -16,8 +16,11 @@ set's minimum), and with
 rejection and lane decisions over the same final closures); it prints the largest distance
 over rows between each and the timed run's smoothed trajectory.
 
-The machine may be shared: the CPU column (user + system time of the run) is the figure that
-other processes' load does not inflate. The targets (issue 10): 32 laps whole run <= 30 s, peak RSS <= 1 GiB, last/first tenth <= 2.
+Each drive is also run with `backend.enabled=false` (the front-end alone, same input and
+seed), timed the same way, and the whole run's wall and CPU time are printed as a multiple of
+its. The machine may be shared: the CPU columns (user + system time of the run) are the figures
+that other processes' load does not inflate. The targets: 32 laps whole run at most 4x the
+front-end alone (issue 23), peak RSS <= 1 GiB, last/first tenth <= 2.
 Simulations are cached in --work (default a temporary folder). 32 laps take about 20-30 s to
 run and as long to simulate.
 """
@@ -103,9 +106,11 @@ def main() -> int:
     scenario = ROOT / "config" / "scenarios" / "campus.yaml"
     sets = [x for kv in args.set for x in ("--set", kv)]
     header = ("| laps | km | rows | front-end [s] | back-end [s] | solves | median re-solve first / "
-              "last tenth [ms] | last/first | final solve [s] | whole run [s] | CPU [s] | peak RSS [MiB] |")
+              "last tenth [ms] | last/first | final solve [s] | whole run [s] | CPU [s] | peak RSS [MiB] "
+              "| front-end alone [s] | its CPU [s] | whole / alone, wall | CPU |")
     if args.check_batch:
-        header += " max distance to its final set from scratch [m] | to a batch from DR [m] |"
+        header += (" max distance to its final set from scratch [m] | output / scratch cost "
+                   "| to a batch from DR [m] |")
     print(header)
     print("|" + "---:|" * (header.count("|") - 1))
     for n in laps:
@@ -132,17 +137,23 @@ def main() -> int:
                 rows = list(csv.DictReader(f))
             km = sum(math.hypot(float(b["north"]) - float(a["north"]), float(b["east"]) - float(a["east"]))
                      for a, b in zip(rows, rows[1:])) / 1000.0
+        alone_wall, _, alone_cpu = run([str(args.exe), "run", "--config", str(args.config), "--input",
+                                        str(sim / "dr.bin"), "--output", str(work / f"alone_{n}"),
+                                        "--seed", str(args.seed), "--quiet", *sets,
+                                        "--set", "backend.enabled=false"])
         line = (f"| {n} | {km:.1f} | {summary['counts']['rows']:,} | {timings['frontend']:.2f} | "
                 f"{timings['backend']:.2f} | {backend['solves']:,} | {first:.3f} / {last:.3f} | "
                 f"{last / first:.2f} | {backend['final_solve_seconds']:.2f} | {wall:.2f} | {cpu:.2f} | "
-                f"{peak:.0f} |")
+                f"{peak:.0f} | {alone_wall:.2f} | {alone_cpu:.2f} | {wall / alone_wall:.1f} | "
+                f"{cpu / alone_cpu:.1f} |")
         if args.check_batch:
             checked = work / f"checked_{n}"
             run([str(args.exe), "run", "--config", str(args.config), "--input", str(sim / "dr.bin"),
                  "--output", str(checked), "--seed", str(args.seed), "--quiet", *sets,
                  "--set", "backend.check_final_batch=true"])
             check = json.loads((checked / "summary.json").read_text())["backend"]
-            line += f" {check['batch_check_max_m']:.3f} (row {check['batch_check_row']}) |"
+            line += (f" {check['batch_check_max_m']:.3f} (row {check['batch_check_row']}) | "
+                     f"{check['batch_check_output_cost']:.6g} / {check['batch_check_cost']:.6g} |")
             batch = work / f"batch_{n}"
             run([str(args.exe), "run", "--config", str(args.config), "--input", str(sim / "dr.bin"),
                  "--output", str(batch), "--seed", str(args.seed), "--quiet", *sets,
