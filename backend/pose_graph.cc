@@ -170,12 +170,13 @@ ceres::Problem::Options ProblemOptions() {
 //   a dense solver for the re-solves' 20-60 nodes took 2-4x longer than the sparse one;
 constexpr ceres::SparseLinearAlgebraLibraryType kSparseLibrary = ceres::EIGEN_SPARSE;
 // - the first trust region of a solve-and-reject round (Ceres's default is 1e4): a round
-//   starts from a graduated stage's or the last solve's solution, near its minimum, where
-//   Levenberg-Marquardt with the default region took many short steps (city10000's two
-//   rounds: 21 iterations against 6; the 32-lap drive's final stages 103 against 72, and 6
-//   re-solves stopped at their iteration cap against 75); a step that does not pay shrinks
-//   the region as before. The graduated stages, which start from the odometry, keep the
-//   default.
+//   starts near its minimum (a graduated stage's solution, the last round's or solve's, or the
+//   linear approximation), where Levenberg-Marquardt with the default region took many short
+//   steps: city10000's two rounds 21 iterations against 6; the 32-lap drive's final stages 103
+//   against 72, its batch check from the linear approximation 28 iterations to the output's
+//   cost, 6 re-solves stopped at their iteration cap against 75. A step that does not pay
+//   shrinks the region as before. The graduated stages, which start from the odometry, keep
+//   the default.
 constexpr double kRoundTrustRegionRadius = 1e8;
 
 ceres::Solver::Options SolverOptions(const PoseGraphOptions& o) {
