@@ -38,11 +38,8 @@ struct ConstraintUnit {
   /// wholly before its window without looking at their constraints.
   int max_row = -1;
   bool in_use = false;  ///< a span of the current lineage uses it (revisit model)
-  /// The constraint count the cross-track variance of `constraints` is carried with: its pass
-  /// pair's (pass_pairs.h; 0: its own revisit's, as estimated).
-  int cross_share = 0;
-  /// The same for the along error of an unlocated revisit: its pass pair's unlocated
-  /// constraints (0: its own count).
+  /// The constraint count the along error of an unlocated revisit is carried with: its pass
+  /// pair's unlocated constraints (pass_pairs.h; 0: its own count, as estimated).
   int along_share = 0;
 };
 

@@ -93,6 +93,8 @@ VarianceFactor EstimateVarianceFactor(const std::vector<HeadingInnovation>& inno
 
 double OdometryScaleOf(const VarianceFactor& estimate) {
   if (estimate.pass_pairs < kMinCalibrationPassPairs || estimate.at_search_bound) return 1.0;
+  // The configured model stays unless the revisits reject it (f = 1 beyond kCalibrationSigmas).
+  if (std::log(estimate.factor) + kCalibrationSigmas * estimate.log_std >= 0.0) return 1.0;
   return std::clamp(estimate.factor, kMinHeadingVarianceFactor, 1.0);
 }
 

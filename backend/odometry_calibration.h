@@ -24,6 +24,11 @@ namespace wheelslam::backend {
 /// of the same pair of passes share their drift, so the factor needs this many distinct pass
 /// pairs (below it the configured noise stays) ...
 constexpr int kMinCalibrationPassPairs = 3;
+/// ... the configured model (f = 1) must lie beyond this many sigmas of ln f: on real Seq. 1 the
+/// factor is 0.38-0.64 with ln f +-0.6, and tightening there took a seed's smoothed output
+/// above its best particle (0.48 -> 1.17 m lap consistency), while the simulated low-drift
+/// Wheel-INS (f 0.02-0.09 over 30 pass pairs) is beyond it by far ...
+constexpr double kCalibrationSigmas = 2.0;
 /// ... and is clamped to [kMinHeadingVarianceFactor, 1]: the model is only tightened (a wider
 /// one let lanes and wrong minima pull on `circuit`), at most to 1/50 of its variance.
 constexpr double kMinHeadingVarianceFactor = 0.02;
@@ -54,7 +59,7 @@ VarianceFactor EstimateVarianceFactor(const std::vector<HeadingInnovation>& inno
 
 /// The factor the final solve applies to the odometry's heading variances: the estimate clamped
 /// to [kMinHeadingVarianceFactor, 1] where at least kMinCalibrationPassPairs pass pairs
-/// determine it (not at the search bound), else 1.
+/// determine it (not at the search bound) and reject f = 1 at kCalibrationSigmas, else 1.
 double OdometryScaleOf(const VarianceFactor& estimate);
 
 }  // namespace wheelslam::backend

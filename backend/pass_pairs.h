@@ -1,10 +1,11 @@
 // Pass pairs: the revisits of one new pass over one old pass. The front-end's closures of a pass
 // pause where the road's bank says little, so one pair of passes may give several revisits; they
-// share what stays the same over the two passes: the lateral offset between the lines the vehicle
-// took (a driver keeps a line within the lane for a leg), the DR's heading drift between them,
+// share the DR's heading drift between the two passes (odometry_calibration.h counts pass pairs)
 // and, where the profiles could not locate a revisit's offset, the particle's along-track
-// misplacement that the fallback keeps (one campus run: twelve fallback revisits of two pass
-// pairs, each 41 m off with a 39 m std, pulled together as one 11 m measurement).
+// misplacement that its fallback keeps (one campus run: twelve fallback revisits of two pass
+// pairs, each 41 m off with a 39 m std, had pulled as one 11 m measurement). The lateral offset
+// between the two lines is shared too on the simulator, not on the real Seq. 1
+// (docs/experiments/backend-pass-pairs.md): each revisit keeps its own cross-track share.
 #pragma once
 
 #include <vector>
@@ -22,14 +23,13 @@ constexpr int kPassPairGapRows = 400;
 /// most kPassPairGapRows later, the offsets within +-2 % (at least 12 rows).
 bool ContinuesPassPair(int row, double offset_rows, int pair_last_row, double pair_offset_rows);
 
-/// The revisit units (in the order of their first closure) grouped into pass pairs; every
-/// unit's constraints then carry the cross-track variance `cross_track_std_m^2` with the pair's
-/// constraint count instead of their own revisit's (ConstraintUnit::cross_share), and the
-/// unlocated revisits' along error (RevisitConstraint::along_covariance) with the count of the
-/// pair's unlocated constraints (ConstraintUnit::along_share; a located revisit's offset is its
-/// own measurement and keeps its own count). So a pass pair weighs as one cross-track (and one
-/// fallback along-track) measurement however many revisits it was split into. Units whose
-/// shares change have their snapped forms dropped. Returns the number of pass pairs.
-int ShareErrorsByPassPair(const std::vector<ConstraintUnit*>& units, double cross_track_std_m);
+/// The revisit units (in the order of their first closure) grouped into pass pairs; the
+/// unlocated revisits' constraints then carry their along error
+/// (RevisitConstraint::along_covariance) with the count of the pair's unlocated constraints
+/// instead of their own revisit's (ConstraintUnit::along_share; a located revisit's offset is
+/// its own measurement and keeps its own count): a pass pair's fallbacks weigh as one along-track
+/// measurement however many revisits they were split into. Units whose share changes have their
+/// snapped forms dropped. Returns the number of pass pairs.
+int ShareFallbackAlongErrors(const std::vector<ConstraintUnit*>& units);
 
 }  // namespace wheelslam::backend

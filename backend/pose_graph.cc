@@ -164,11 +164,13 @@ ceres::Problem::Options ProblemOptions() {
 
 // Calibrations of the solver (docs/experiments/backend-solve-speed.md; city10000 and the
 // 32-lap campus drive, CPU seconds on a shared 2-core machine):
-// - the sparse Cholesky: Eigen's simplicial LDL^T with AMD ordering. SuiteSparse's supernodal
-//   CHOLMOD (with its BLAS and OpenMP threads) took twice the time per iteration on these
-//   graphs (city10000: 49 iterations in 4.4 s against 2.2 s), the same iterations and costs;
+// - the sparse Cholesky: SuiteSparse's CHOLMOD, the back-end's design. Eigen's simplicial
+//   LDL^T took half the time per iteration on a loaded 2-core machine (city10000: 49 iterations
+//   in 2.2 s against 4.4 s CPU; CHOLMOD's supernodal factorization with its BLAS and OpenMP
+//   threads spent the difference in futexes), not kept: measured on a busy machine only, and
+//   the trust region and graduation below took the iterations down 4x with either library;
 //   a dense solver for the re-solves' 20-60 nodes took 2-4x longer than the sparse one;
-constexpr ceres::SparseLinearAlgebraLibraryType kSparseLibrary = ceres::EIGEN_SPARSE;
+constexpr ceres::SparseLinearAlgebraLibraryType kSparseLibrary = ceres::SUITE_SPARSE;
 // - the first trust region of a solve-and-reject round (Ceres's default is 1e4): a round
 //   starts near its minimum (a graduated stage's solution, the last round's or solve's, or the
 //   linear approximation), where Levenberg-Marquardt with the default region took many short

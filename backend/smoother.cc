@@ -407,7 +407,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   SyncUnits(closures, keep, final);
   unchanged_since_solve_ = closures.size();
   for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
-  if (RevisitModel()) ShareErrorsByPassPair(units_, options_.revisit.cross_track_std_m);
+  if (RevisitModel()) ShareFallbackAlongErrors(units_);
   // 5. The odometry factors, the bias states and the loop factors, built in every stage.
   StageSetup setup = StageSetupOf(window, final);
   const std::vector<double> bias_start = BiasStart(setup.bias);
@@ -652,7 +652,6 @@ void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
       loop.refined_correlation = m.unit->revisit.roll_correlation;
       loop.marginal_std = rc.marginal_std;
       loop.share = rc.share;
-      loop.cross_share = m.unit->cross_share > 0 ? m.unit->cross_share : rc.share;
       loop.along_share = m.unit->along_share > 0 ? m.unit->along_share : rc.share;
     } else {
       loop.matched_row = m.unit->refined.matched_row;

@@ -148,9 +148,6 @@ struct LoopReport {
   /// share its revisit's along/cross error (the graph carries those with share x the variance).
   Eigen::Vector3d marginal_std = Eigen::Vector3d::Zero();
   int share = 1;
-  /// The constraints that share its cross-track error: those of its pass pair (pass_pairs.h;
-  /// the graph carries the cross-track variance with cross_share x cross_track_std^2).
-  int cross_share = 1;
   /// The constraints that share its along error: its own revisit's (share), or for an
   /// unlocated revisit its pass pair's unlocated ones.
   int along_share = 1;

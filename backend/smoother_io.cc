@@ -49,14 +49,14 @@ void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& cl
 void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
                              const std::vector<common::DrRow>& rows) {
   out << "revisit,from_row,to_row,from_time,to_time,z_along,z_cross,z_heading,std_along,"
-         "std_cross,std_heading,share,residual,weight,rejected,lane_offset_m,cross_share,along_share\n";
+         "std_cross,std_heading,share,residual,weight,rejected,lane_offset_m,along_share\n";
   for (const LoopReport& l : loops) {
-    out << common::Format("%d,%d,%d,%.6f,%.6f,%.6f,%.6f,%.8f,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%d,%.4g,%d,%d\n",
+    out << common::Format("%d,%d,%d,%.6f,%.6f,%.6f,%.6f,%.8f,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%d,%.4g,%d\n",
                           l.revisit, l.from_row, l.to_row, rows[l.from_row].time,
                           rows[l.to_row].time, l.measurement.north, l.measurement.east,
                           l.measurement.heading, l.marginal_std.x(), l.marginal_std.y(),
                           l.marginal_std.z(), l.share, l.residual, l.weight, l.rejected ? 1 : 0,
-                          l.lane_offset_m, l.cross_share, l.along_share);
+                          l.lane_offset_m, l.along_share);
   }
 }
 

@@ -350,13 +350,11 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
         pairs = np.column_stack([table.get("to_row")[keep], table.get("from_row")[keep]]
                                 ).astype(np.int64)
         share = table.get("share")[keep]
-        # The graph's information: the shared along error carried with share x the variance (an
-        # unlocated revisit: its pass pair's along_share), the cross-track error with the pass
-        # pair's count (cross_share; runs before pass pairs: share).
-        cross_share = table.get("cross_share")[keep] if table.has("cross_share") else share
+        # The graph's information: the shared along/cross error carried with share x the
+        # variance (an unlocated revisit's along error: its pass pair's along_share).
         along_share = table.get("along_share")[keep] if table.has("along_share") else share
         std = np.column_stack([table.get("std_along")[keep] * np.sqrt(along_share),
-                               table.get("std_cross")[keep] * np.sqrt(cross_share),
+                               table.get("std_cross")[keep] * np.sqrt(share),
                                table.get("std_heading")[keep]])
         source = "loop_constraints.csv"
     else:

@@ -1,6 +1,7 @@
 // The odometry's heading noise from the run's revisits: the variance factor's estimator on
-// synthetic innovations, the pass pairs, the rule that applies it, the cross-track share of a
-// pass pair, and the Smoother measuring a quiet and a drifting gyro on the synthetic circuit.
+// synthetic innovations, the pass pairs, the rule that applies it, the along share of a pass
+// pair's fallback revisits, and the Smoother measuring a quiet and a drifting gyro on the
+// synthetic circuit.
 #include "backend/odometry_calibration.h"
 
 #include <gtest/gtest.h>
@@ -74,8 +75,12 @@ TEST(OdometryCalibrationTest, RevisitsOfOnePassPairCountOnce) {
 TEST(OdometryCalibrationTest, OnlyADeterminedFactorTightensTheModel) {
   VarianceFactor v;
   v.factor = 0.3;
+  v.log_std = 0.5;  // 0.3 x e^(2 x 0.5) = 0.82: the configured model is rejected at 2 sigma
   v.pass_pairs = kMinCalibrationPassPairs;
   EXPECT_EQ(OdometryScaleOf(v), 0.3);
+  v.log_std = 0.7;  // 0.3 x e^1.4 = 1.22: it is not
+  EXPECT_EQ(OdometryScaleOf(v), 1.0);
+  v.log_std = 0.5;
   v.pass_pairs = kMinCalibrationPassPairs - 1;
   EXPECT_EQ(OdometryScaleOf(v), 1.0);
   v.pass_pairs = 10;
@@ -108,37 +113,6 @@ ConstraintUnit UnitAt(int first_row, int last_row, double offset_rows, int const
   }
   unit.rejected.assign(constraints, false);
   return unit;
-}
-
-TEST(PassPairsTest, RevisitsOfOnePassPairShareTheirCrossTrackError) {
-  // Two revisits of one pass pair (2 and 3 constraints) and one of another pair.
-  ConstraintUnit a = UnitAt(2000, 2100, 1000.0, 2), b = UnitAt(2300, 2420, 1004.0, 3),
-                 c = UnitAt(2310, 2400, 2000.0, 1);
-  const std::vector<ConstraintUnit*> units = {&a, &b, &c};
-  EXPECT_EQ(ShareErrorsByPassPair(units, 0.4), 2);
-  for (const ConstraintUnit* u : {&a, &b}) {
-    EXPECT_EQ(u->cross_share, 5);
-    for (size_t j = 0; j < u->constraints.size(); ++j) {
-      const Eigen::Matrix3d cov = SymmetricInverse(u->constraints[j].information);
-      EXPECT_NEAR(cov(1, 1), 5 * 0.16, 1e-12);
-      EXPECT_NEAR(cov(0, 0), 0.09 * u->constraints.size(), 1e-12);  // along: its own revisit's
-      EXPECT_EQ(u->snapped[j].from_node_row, -1);                     // snapped again
-    }
-  }
-  EXPECT_EQ(c.cross_share, 1);
-  EXPECT_EQ(a.along_share, 5);  // unlocated (the fixture's default): the pair's unlocated count
-  EXPECT_EQ(c.snapped[0].from_node_row, 0);  // unchanged: its snapped form stays
-  EXPECT_NEAR(SymmetricInverse(c.constraints[0].information)(1, 1), 0.16, 1e-12);
-  // Again: nothing changes (the share is applied once).
-  a.snapped[0].from_node_row = 7;
-  ShareErrorsByPassPair(units, 0.4);
-  EXPECT_NEAR(SymmetricInverse(a.constraints[0].information)(1, 1), 5 * 0.16, 1e-12);
-  EXPECT_EQ(a.snapped[0].from_node_row, 7);
-  // The pair splits (b moves 401 rows on): each goes back to its own count.
-  b.revisit.first_row = 2100 + kPassPairGapRows + 1;
-  EXPECT_EQ(ShareErrorsByPassPair(units, 0.4), 3);
-  EXPECT_NEAR(SymmetricInverse(a.constraints[0].information)(1, 1), 2 * 0.16, 1e-12);
-  EXPECT_NEAR(SymmetricInverse(b.constraints[2].information)(1, 1), 3 * 0.16, 1e-12);
 }
 
 // Runs the revisit model's Smoother over the circuit with the given per-row heading noise of
@@ -212,18 +186,27 @@ TEST(PassPairsTest, UnlocatedRevisitsOfOnePassPairShareTheirAlongError) {
   }
   const Eigen::Matrix3d before_a = SymmetricInverse(a.constraints[0].information);
   const Eigen::Matrix3d before_located = SymmetricInverse(located.constraints[0].information);
-  EXPECT_EQ(ShareErrorsByPassPair({&located, &a, &b}, 0.4), 1);
+  EXPECT_EQ(ShareFallbackAlongErrors({&located, &a, &b}), 1);
   EXPECT_EQ(located.along_share, 1);
   EXPECT_EQ(a.along_share, 3);
   EXPECT_EQ(b.along_share, 3);
-  // a: along counted 3 instead of 2 times, cross 4 instead of 2 times.
-  Eigen::Matrix3d expected = before_a + along;
-  expected(1, 1) += 2 * 0.16;
-  EXPECT_TRUE(SymmetricInverse(a.constraints[0].information).isApprox(expected, 1e-9));
-  // The located revisit: only its cross share grows.
-  expected = before_located;
-  expected(1, 1) += 3 * 0.16;
-  EXPECT_TRUE(SymmetricInverse(located.constraints[0].information).isApprox(expected, 1e-9));
+  // a: along counted 3 instead of 2 times, and snapped again; the cross-track stays its own.
+  EXPECT_TRUE(SymmetricInverse(a.constraints[0].information).isApprox(before_a + along, 1e-9));
+  EXPECT_EQ(a.snapped[0].from_node_row, -1);
+  // The located revisit keeps its own information and snapped form.
+  EXPECT_TRUE(SymmetricInverse(located.constraints[0].information).isApprox(before_located, 1e-12));
+  EXPECT_EQ(located.snapped[0].from_node_row, 0);
+  // Again: applied once.
+  a.snapped[0].from_node_row = 7;
+  ShareFallbackAlongErrors({&located, &a, &b});
+  EXPECT_TRUE(SymmetricInverse(a.constraints[0].information).isApprox(before_a + along, 1e-9));
+  EXPECT_EQ(a.snapped[0].from_node_row, 7);
+  // b moves 401 rows on: the pair splits, each goes back to its own count.
+  b.revisit.first_row = 2150 + kPassPairGapRows + 1;
+  EXPECT_EQ(ShareFallbackAlongErrors({&located, &a, &b}), 2);
+  EXPECT_EQ(a.along_share, 2);
+  EXPECT_EQ(b.along_share, 1);
+  EXPECT_TRUE(SymmetricInverse(a.constraints[0].information).isApprox(before_a, 1e-9));
 }
 
 }  // namespace
