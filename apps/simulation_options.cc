@@ -207,6 +207,9 @@ void AddScenarioRows(common::OptionTable<Scenario>& t) {
          Range("(0, 1000]"), "length of a lane change / offset blend");
   t.Real("plan.lane_changes_per_km", MEMBER(plan.lane_changes_per_km), Plain("1/km"),
          Range("[0, 100]"), "random lane changes");
+  t.Real("plan.lap_offset_m", MEMBER(plan.lap_offset_m), Plain("m"), Range("[0, 10]"),
+         "lateral offset between laps: each lap on its own line, uniform in +-lap_offset_m / 2 "
+         "(0: none)");
 }
 
 // The vehicle.
@@ -287,6 +290,8 @@ void AddErrorRows(common::OptionTable<Scenario>& t) {
          Range("[0, 5]"), "amplitude at the wheel-circumference period");
   t.Real("errors.initial_heading_std_deg", MEMBER(errors.initial_heading_std_deg), Plain("deg"),
          Range("[0, 30]"), "error of row 0's absolute heading");
+  t.Real("errors.heading_readout_std_deg", MEMBER(errors.heading_readout_std_deg), Plain("deg"),
+         Range("[0, 5]"), "white noise on the recorded heading, per row (does not accumulate)");
   t.Real("errors.roll_slow_std_deg", MEMBER(errors.roll_slow_std_deg), Plain("deg"),
          Range("[0, 10]"), "slow roll error (Gauss-Markov along distance)");
   t.Real("errors.roll_slow_correlation_m", MEMBER(errors.roll_slow_correlation_m), Plain("m"),

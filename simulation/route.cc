@@ -15,7 +15,13 @@ namespace {
 constexpr double kStep = 0.05;  // dense sampling along the path [m]
 
 // Streams of the route's random draws (combined with the simulation seed).
-enum Stream : uint64_t { kLaneOffset = 10, kWander = 11, kLaneChange = 12, kSpeed = 14 };
+enum Stream : uint64_t {
+  kLaneOffset = 10,
+  kWander = 11,
+  kLaneChange = 12,
+  kSpeed = 14,
+  kLapOffset = 15
+};
 
 double SmoothStep(double x) {
   if (x <= 0.0) return 0.0;
@@ -154,6 +160,7 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
   common::Rng change_rng(common::HashCombine(seed, kLaneChange));
   common::Rng wander_rng(common::HashCombine(seed, kWander));
   common::Rng speed_rng(common::HashCombine(seed, kSpeed));
+  common::Rng lap_offset_rng(common::HashCombine(seed, kLapOffset));
   const RandomField1d wander_field(&wander_rng, Correlation::kGaussian, plan.lane_wander_std_m,
                                    plan.lane_wander_correlation_m, 1.0, 24);
   const RandomField1d speed_field(&speed_rng, Correlation::kGaussian, sc.vehicle.speed_variation,
@@ -164,6 +171,9 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
   double tau_global = 0.0;
   double previous_offset = std::numeric_limits<double>::quiet_NaN();
   for (int lap = 0; lap < plan.laps; ++lap) {
+    // This lap's line: one offset for all its legs, so two laps differ by up to lap_offset_m.
+    const double lap_offset =
+        plan.lap_offset_m > 0.0 ? plan.lap_offset_m * (lap_offset_rng.Uniform() - 0.5) : 0.0;
     for (int k = 0; k < n; ++k) {
       LegInstance li;
       li.leg = k;
@@ -204,7 +214,7 @@ Route BuildRoute(const Scenario& sc, const std::vector<RoadGeometry>& roads, uin
         }
       }
       li.end_lane = lane;
-      li.offset = plan.lane_offset_std_m * offset_rng.Normal();
+      li.offset = plan.lane_offset_std_m * offset_rng.Normal() + lap_offset;
       if (continuation) {
         // Start where the previous leg ended (lateral positions to the right of travel).
         const double prev_end = prev->lane_y + prev->offset;

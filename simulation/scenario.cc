@@ -135,6 +135,7 @@ void Scenario::Validate() const {
   CheckPositive("plan.lane_wander_correlation_m", plan.lane_wander_correlation_m, 1e6);
   CheckPositive("plan.lane_change_length_m", plan.lane_change_length_m, 1000.0);
   CheckNonNegative("plan.lane_changes_per_km", plan.lane_changes_per_km, 100.0);
+  CheckNonNegative("plan.lap_offset_m", plan.lap_offset_m, 10.0);
 
   CheckPositive("vehicle.speed_mps", vehicle.speed_mps, 50.0);
   CheckRange("vehicle.speed_variation", vehicle.speed_variation, 0.0, 0.5, false, true);
@@ -179,6 +180,7 @@ void Scenario::Validate() const {
                    errors.angle_random_walk_deg_per_sqrt_h, 100.0);
   CheckNonNegative("errors.heading_jitter_deg", errors.heading_jitter_deg, 5.0);
   CheckNonNegative("errors.initial_heading_std_deg", errors.initial_heading_std_deg, 30.0);
+  CheckNonNegative("errors.heading_readout_std_deg", errors.heading_readout_std_deg, 5.0);
   CheckNonNegative("errors.roll_slow_std_deg", errors.roll_slow_std_deg, 10.0);
   CheckPositive("errors.roll_slow_correlation_m", errors.roll_slow_correlation_m, 1e7);
   CheckNonNegative("errors.roll_fast_std_deg", errors.roll_fast_std_deg, 10.0);
@@ -191,8 +193,9 @@ void Scenario::Validate() const {
              true, false);
 
   // The slowest row (half the slowest cruise speed, the speed field's floor, after the longest
-  // stop and a start from rest) must keep the angle random walk's 6 sigma and the jitter within
-  // half the DR reader's heading-increment limit (pi), the other half being the turn itself.
+  // stop and a start from rest) must keep the angle random walk's 6 sigma, the read-out noise's
+  // (an increment carries two draws) and the jitter within half the DR reader's
+  // heading-increment limit (pi), the other half being the turn itself.
   double slowest = vehicle.speed_mps;
   for (const LegOptions& leg : plan.legs) {
     if (!std::isnan(leg.speed_mps)) slowest = std::min(slowest, leg.speed_mps);
@@ -200,15 +203,18 @@ void Scenario::Validate() const {
   const double row_time = row_spacing_m / (0.5 * slowest) + vehicle.stop_max_s +
                           std::sqrt(2.0 * row_spacing_m / vehicle.max_accel_mps2);
   const double arw = errors.angle_random_walk_deg_per_sqrt_h * common::kPi / 180.0 / 60.0;  // rad/sqrt(s)
-  const double noise = 6.0 * arw * std::sqrt(row_time) + 2.0 * errors.heading_jitter_deg * common::kPi / 180.0;
+  const double readout = errors.heading_readout_std_deg * common::kPi / 180.0;
+  const double noise = 6.0 * arw * std::sqrt(row_time) + 6.0 * std::sqrt(2.0) * readout +
+                       2.0 * errors.heading_jitter_deg * common::kPi / 180.0;
   if (!(noise < common::kPi / 2.0)) {
     throw common::ConfigError(
         "key vehicle.speed_mps: got " + Text(slowest) + ": a row every " + Text(row_time) +
         " s at worst, and errors.angle_random_walk_deg_per_sqrt_h = " +
-        Text(errors.angle_random_walk_deg_per_sqrt_h) +
+        Text(errors.angle_random_walk_deg_per_sqrt_h) + ", errors.heading_readout_std_deg = " +
+        Text(errors.heading_readout_std_deg) + " deg" +
         " would turn the heading by up to " + Text(noise) +
         " rad between rows (at most pi/2; pi is the DR file's limit): drive faster, stop shorter "
-        "(vehicle.stop_max_s) or lower the random walk");
+        "(vehicle.stop_max_s) or lower the random walk or the read-out noise");
   }
 }
 

@@ -80,6 +80,11 @@ struct PlanOptions {
   double lane_change_length_m = 40.0;
   /// Rate of random lane changes on roads with several lanes for the direction [1/km], >= 0.
   double lane_changes_per_km = 0.0;
+  /// Lateral offset between laps [m], [0, 10]: every lap is driven on its own line, a constant
+  /// offset drawn uniformly in +-lap_offset_m / 2 for the whole lap (added to the per-leg offset,
+  /// blended in like it), so two laps' lines differ by up to lap_offset_m. A driver keeps the
+  /// lane but not the line; 0 (the default) draws nothing.
+  double lap_offset_m = 0.0;
 };
 
 /// The vehicle: speed profile and wheel.
@@ -154,6 +159,10 @@ struct ErrorModelOptions {
   /// [deg], >= 0.
   double heading_jitter_deg = 0.07;
   double initial_heading_std_deg = 0.0;  ///< error of row 0's absolute heading, std [deg], >= 0
+  /// White noise on the heading Wheel-INS writes, per row, std [deg], [0, 5]: a read-out error
+  /// that does not accumulate (row i's recorded heading is off by w_i, so its increment carries
+  /// w_i - w_(i-1)); 0 (the default) adds nothing.
+  double heading_readout_std_deg = 0.0;
   /// Roll errors: slow and fast Gauss-Markov along distance [deg, m], and white [deg]. The real
   /// file's consecutive laps differ by 0.215 deg (slow part 0.14 deg), which 0.12 / 0.10 give.
   double roll_slow_std_deg = 0.12;

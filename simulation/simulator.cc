@@ -28,6 +28,7 @@ enum Stream : uint64_t {
   kRollSlow = 25,
   kRollFast = 26,
   kRollWhite = 27,
+  kHeadingReadout = 28,
 };
 
 // Interpolates the route at arc length s: sample index j with s_j <= s < s_j+1, fraction f.
@@ -108,7 +109,7 @@ SimulationResult Simulate(const Scenario& sc) {
   result.duration_s = time.back() - time.front();
 
   // Heading error: drift and Gauss-Markov bias along distance, random walk in time, jitter with
-  // the wheel's turn.
+  // the wheel's turn, white read-out noise.
   std::vector<double> heading_error(rows, 0.0);
   {
     const double per_m = common::DegToRad(1.0) / 100.0;
@@ -132,6 +133,13 @@ SimulationResult Simulate(const Scenario& sc) {
       accumulated += (e.heading_drift_deg_per_100m * per_m + bias[i]) * true_step;
       accumulated += arw * std::sqrt(std::max(0.0, time[i] - time[i - 1])) * arw_rng.Normal();
       heading_error[i] = accumulated + jitter_at(s_true[i]);
+    }
+    // The read-out: white noise on the heading as written, row 0's absolute heading included;
+    // it does not enter `accumulated`, so it never grows with distance.
+    common::Rng readout_rng(common::HashCombine(sc.seed, kHeadingReadout));
+    const double readout = common::DegToRad(e.heading_readout_std_deg);
+    if (readout > 0.0) {
+      for (int i = 0; i < rows; ++i) heading_error[i] += readout * readout_rng.Normal();
     }
   }
 

@@ -6,11 +6,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
 
 #include "common/angles.h"
 #include "common/dr_io.h"
 #include "common/error.h"
 #include "dr_statistics.h"
+#include "simulation/road_geometry.h"
+#include "simulation/route.h"
 #include "test_scenarios.h"
 
 namespace wheelslam::simulation {
@@ -154,6 +159,104 @@ TEST(SimulatorTest, DrDriftAtRevisitsIsWheelInsLike) {
     EXPECT_GE(p95, 1.0) << name;
     EXPECT_LE(p95, 1.8) << name;
   }
+}
+
+// errors.heading_readout_std_deg: white noise on the heading as written. Against the same seed
+// without it, the recorded heading (row 0's absolute heading plus the increments) differs by a
+// white sequence of the asked std whose variance does not grow along the run, and nothing else
+// in the file or the truth moves.
+TEST(SimulatorTest, HeadingReadoutNoiseIsWhiteAndDoesNotAccumulate) {
+  const double std_deg = 1.0;
+  const SimulationResult clean = Simulate(LoadScenario("parallel_roads"));
+  const SimulationResult noisy = Simulate(LoadScenario(
+      "parallel_roads", {"errors.heading_readout_std_deg=" + std::to_string(std_deg)}));
+  ASSERT_EQ(clean.dr.size(), noisy.dr.size());
+  const size_t n = clean.dr.size();
+  std::vector<double> w(n);
+  double h_clean = 0.0, h_noisy = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(clean.dr[i].time, noisy.dr[i].time);
+    ASSERT_EQ(clean.dr[i].distance, noisy.dr[i].distance);
+    ASSERT_EQ(clean.dr[i].roll, noisy.dr[i].roll);
+    ASSERT_EQ(clean.truth[i].north, noisy.truth[i].north);
+    ASSERT_EQ(clean.truth[i].heading, noisy.truth[i].heading);
+    h_clean += clean.dr[i].heading_increment;
+    h_noisy += noisy.dr[i].heading_increment;
+    w[i] = common::RadToDeg(common::WrapAngle(h_noisy - h_clean));
+  }
+  // Std over each third of the run (about 1.9 km each): the same, and the asked one.
+  double third_std[3];
+  for (int k = 0; k < 3; ++k) {
+    const size_t a = k * n / 3, b = (k + 1) * n / 3;
+    double sum = 0.0, sum2 = 0.0;
+    for (size_t i = a; i < b; ++i) {
+      sum += w[i];
+      sum2 += w[i] * w[i];
+    }
+    const double mean = sum / (b - a);
+    third_std[k] = std::sqrt(sum2 / (b - a) - mean * mean);
+    EXPECT_NEAR(mean, 0.0, 0.06) << "third " << k;
+    EXPECT_NEAR(third_std[k], std_deg, 0.05 * std_deg) << "third " << k;
+  }
+  EXPECT_NEAR(third_std[2] / third_std[0], 1.0, 0.08) << "the read-out error must not grow";
+  // White: consecutive rows uncorrelated (3800 rows per third: 3 sigma of r is 0.03).
+  double lag1 = 0.0, var = 0.0;
+  for (size_t i = 1; i < n; ++i) lag1 += w[i] * w[i - 1];
+  for (size_t i = 0; i < n; ++i) var += w[i] * w[i];
+  EXPECT_NEAR(lag1 / var, 0.0, 0.04);
+}
+
+// plan.lap_offset_m: every lap is driven on its own line, one offset for all its legs, uniform
+// in +-lap_offset_m / 2. Against the same seed without it, the lateral position in the middle of
+// each leg (past the blend) moves by the lap's offset.
+TEST(SimulatorTest, LapOffsetShiftsEachLapByOneDrawWithinTheAskedSpread) {
+  const double spread_m = 1.0;
+  const int laps = 60;
+  const Scenario clean = LoadScenario("default", {"plan.laps=" + std::to_string(laps)});
+  const Scenario shifted = LoadScenario(
+      "default", {"plan.laps=" + std::to_string(laps), "plan.lap_offset_m=" + std::to_string(spread_m)});
+  std::vector<RoadGeometry> roads;
+  for (const RoadOptions& road : clean.roads) roads.emplace_back(road);
+  const Route a = BuildRoute(clean, roads, clean.seed);
+  const Route b = BuildRoute(shifted, roads, shifted.seed);
+  // The lateral position at the middle sample of every leg piece, in driving order.
+  auto middles = [](const Route& route) {
+    std::vector<std::pair<int, double>> out;  // (lap, lateral)
+    std::vector<int> first(route.pieces.size(), -1), count(route.pieces.size(), 0);
+    for (size_t i = 0; i < route.samples.size(); ++i) {
+      const int p = route.samples[i].piece;
+      if (first[p] < 0) first[p] = static_cast<int>(i);
+      ++count[p];
+    }
+    for (size_t p = 0; p < route.pieces.size(); ++p) {
+      if (route.pieces[p].connector || count[p] < 100) continue;
+      out.emplace_back(route.pieces[p].lap, route.samples[first[p] + count[p] / 2].lateral);
+    }
+    return out;
+  };
+  const auto ma = middles(a), mb = middles(b);
+  ASSERT_EQ(ma.size(), mb.size());
+  ASSERT_EQ(ma.size(), 2u * laps);  // two legs per lap
+  std::vector<double> per_lap(laps, std::numeric_limits<double>::quiet_NaN());
+  for (size_t k = 0; k < ma.size(); ++k) {
+    ASSERT_EQ(ma[k].first, mb[k].first);
+    const double shift = mb[k].second - ma[k].second;
+    double& lap_shift = per_lap[ma[k].first];
+    if (std::isnan(lap_shift)) lap_shift = shift;
+    EXPECT_NEAR(shift, lap_shift, 1e-9) << "one offset for all legs of lap " << ma[k].first;
+    EXPECT_LE(std::abs(shift), 0.5 * spread_m + 1e-9);
+  }
+  double lo = 1e9, hi = -1e9, sum = 0.0, sum2 = 0.0;
+  for (double v : per_lap) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+    sum += v;
+    sum2 += v * v;
+  }
+  // Uniform on +-0.5 m: std 1/sqrt(12) = 0.289 m; 60 draws span nearly all of it.
+  const double std_m = std::sqrt(sum2 / laps - (sum / laps) * (sum / laps));
+  EXPECT_GT(hi - lo, 0.85 * spread_m);
+  EXPECT_NEAR(std_m, spread_m / std::sqrt(12.0), 0.06);
 }
 
 TEST(SimulatorTest, InvalidScenariosThrowConfigErrorsNamingTheKey) {
