@@ -19,6 +19,7 @@ set(_evaluation_tests
     oracle test_oracle
     lanes test_lanes
     odometry_check test_odometry_check
+    dr_quality_sweep test_dr_quality_sweep
     io_and_cli test_io_and_cli
     hostile_inputs test_hostile_inputs
     lap_consistency test_lap_consistency
