@@ -21,6 +21,11 @@ constexpr double kMaxResidualRatio = 0.5;
 // the profile departs from a straight line by more than this RMS (a bend; a straight road with
 // Wheel-INS noise and drift: a few hundredths of a degree).
 constexpr double kMinBendRad = 0.5 * 3.14159265358979323846 / 180.0;
+// The curvature enters only where its variation over the profile is this many times the white
+// read-out noise left on the smoothed heading increments: a read-out error of 1 deg on 5-row
+// means is 0.28 deg/row, as large as a 130 m bend's curvature, and its matches between passes
+// located revisits metres off with sub-metre stds (Wheel-INS's own rows: about 0.02 deg/row).
+constexpr double kMinCurvatureSnr = 2.0;
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -65,12 +70,28 @@ double AutocorrelationTime(const std::vector<double>& e) {
   return std::min(tau, n / 4.0);
 }
 
+// Variance of white noise on the recorded heading (a read-out error that does not accumulate)
+// over rows [r0, r1], from the second differences of the heading: w_j - 2 w_(j-1) + w_(j-2) has
+// 6 sigma^2, while a road's curvature changes by far less per row; the median (1.4826 MAD about 0)
+// ignores the turns. Wheel-INS's own rows give about (0.04 deg)^2 (the wheel-rotation jitter).
+double HeadingReadoutVariance(const std::vector<common::DrRow>& rows, int r0, int r1) {
+  std::vector<double> second;
+  for (int j = std::max(r0, 2); j <= r1; ++j) {
+    second.push_back(std::abs(rows[j].heading_increment - rows[j - 1].heading_increment));
+  }
+  if (second.size() < 8) return 0.0;
+  const double sigma = 1.4826 * Median(second);
+  return sigma * sigma / 6.0;
+}
+
 // The two passes' profiles compared at offset D over rows [j0, j1] of the new pass.
 struct Profiles {
   const std::vector<common::DrRow>* rows;
   std::vector<double> curvature;  // smoothed heading increment per row, index r - base
   std::vector<double> heading;    // DR heading relative to row base (cumulative), same index
   std::vector<double> raw_curvature;  // the smoothed heading increments before the clamp
+  double readout_variance = 0.0;      // of the white noise on the recorded heading [rad^2]
+  int smoothing_rows = 1;             // of the box filter on the heading increments
   int base = 0;
   int j0 = 0, j1 = 0;
   bool comparable = false;  // long enough and a search of more than one offset
@@ -111,6 +132,14 @@ struct Profiles {
     }
     return std::sqrt(k2 / n());
   }
+  double CurvatureSignalStd() const {  // of the new pass itself, about its mean
+    double k = 0.0, k2 = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+      k += kappa(j);
+      k2 += kappa(j) * kappa(j);
+    }
+    return std::sqrt(std::max(k2 / n() - (k / n()) * (k / n()), 0.0));
+  }
   double CurvatureSignalRms() const {  // of the new pass itself
     double k2 = 0.0;
     for (int j = j0; j <= j1; ++j) k2 += kappa(j) * kappa(j);
@@ -148,10 +177,14 @@ struct Profiles {
     }
     return count > 0 ? std::sqrt(sum / count) : 0.0;
   }
+  // Std of the read-out noise on the smoothed heading increments [rad/row].
+  double CurvatureNoise() const { return std::sqrt(2.0 * readout_variance) / smoothing_rows; }
   // RMS of the new pass's DR heading over the profile about its linear trend: how much the path
-  // bends there (0 on a straight road, whatever the drift).
+  // bends there (0 on a straight road, whatever the drift), less the white read-out noise of the
+  // recorded heading (which alone reads as a bend of its own std).
   double BendRms() const {
-    return std::sqrt(DetrendedSumOfSquares([&](int j) { return heading[j - base]; }) / n());
+    const double ss = DetrendedSumOfSquares([&](int j) { return heading[j - base]; }) / n();
+    return std::sqrt(std::max(ss - readout_variance, 0.0));
   }
   void Series(int d, std::vector<double>* roll_diff, std::vector<double>* curv_diff) const {
     roll_diff->clear();
@@ -200,8 +233,11 @@ SearchWindow Search(const RevisitModelOptions& options, double initial_offset_ro
 // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
 Profiles MakeProfiles(const std::vector<common::DrRow>& rows, int i0, int i1,
                       const SearchWindow& w, const RevisitModelOptions& options) {
-  const int h = std::max(options.curvature_smoothing_rows, 1) / 2;
   Profiles p;
+  p.readout_variance =
+      HeadingReadoutVariance(rows, std::max(i0 - options.profile_margin_rows, 0), i1);
+  p.smoothing_rows = std::max(options.curvature_smoothing_rows, 1);
+  const int h = p.smoothing_rows / 2;
   p.rows = &rows;
   p.j1 = i1;
   p.j0 = std::max(i0 - options.profile_margin_rows, w.d_max + 1 + h);
@@ -257,7 +293,10 @@ Likelihood ProfileLikelihood(const Profiles& p, const SearchWindow& w) {
   // distance travelled): matching its phase between two passes located offsets 45 m off the
   // truth on `campus`, against a clear roll minimum. A bend shows in the DR heading itself:
   // its RMS about the straight-line trend over the profile, where jitter and noise average out.
-  l.use_curvature = p.BendRms() > kMinBendRad;
+  // Nor where the read-out noise on the smoothed increments (sqrt(2) sigma / m) rivals the
+  // curvature's own variation.
+  l.use_curvature = p.BendRms() > kMinBendRad &&
+                    p.CurvatureSignalStd() > kMinCurvatureSnr * p.CurvatureNoise();
   const double off = std::numeric_limits<double>::infinity();
   const int first = minimise(1.0, l.use_curvature ? 1.0 : off);
   std::vector<double> roll_diff, curv_diff;

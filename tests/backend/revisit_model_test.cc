@@ -143,6 +143,41 @@ TEST(RevisitModelTest, OnAStraightRoadOnlyTheRollLocatesTheOffset) {
   EXPECT_NEAR(d.offset_rows, kLap, 0.3);
 }
 
+// A white read-out error on the recorded heading (row j's heading off by w_j, so its increment
+// carries w_j - w_(j-1)) of 1 deg puts 0.28 deg/row of noise on the 5-row curvature means, more
+// than a gentle bend's curvature: there the curvature must not enter, and the estimate is the
+// roll's alone, the one from the same rows with the same noise and no bend. Without the noise the
+// same bend does enter.
+TEST(RevisitModelTest, HeadingReadOutNoiseKeepsAGentleBendsCurvatureOut) {
+  const std::vector<common::DrRow> plain = TwoPasses(/*with_bend=*/false, /*flat_roll=*/false, 3);
+  std::vector<common::DrRow> bend = plain;
+  for (int j = 1; j < 2 * kLap; ++j) {
+    if (j % kLap >= 300 && j % kLap < 420) bend[j].heading_increment += common::DegToRad(0.22);
+  }
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, common::DegToRad(1.0));
+  std::vector<double> w(2 * kLap);
+  for (double& v : w) v = normal(rng);
+  auto with_readout = [&](std::vector<common::DrRow> rows) {
+    for (int j = 1; j < 2 * kLap; ++j) rows[j].heading_increment += w[j] - w[j - 1];
+    return rows;
+  };
+  const auto closures = Closures(kLap + 380, kLap + 460, 1, 5);
+  const RevisitModelOptions options;
+  const RevisitEstimate noisy_bend =
+      EstimateRevisit(closures, All(closures), with_readout(bend), options);
+  const RevisitEstimate noisy_straight =
+      EstimateRevisit(closures, All(closures), with_readout(plain), options);
+  ASSERT_TRUE(noisy_bend.located && noisy_straight.located);
+  EXPECT_DOUBLE_EQ(noisy_bend.offset_rows, noisy_straight.offset_rows);
+  EXPECT_DOUBLE_EQ(noisy_bend.offset_std_m, noisy_straight.offset_std_m);
+  EXPECT_NEAR(noisy_bend.offset_rows, kLap, 0.5);
+  const RevisitEstimate clean_bend = EstimateRevisit(closures, All(closures), bend, options);
+  const RevisitEstimate clean_straight = EstimateRevisit(closures, All(closures), plain, options);
+  ASSERT_TRUE(clean_bend.located && clean_straight.located);
+  EXPECT_NE(clean_bend.offset_rows, clean_straight.offset_rows);
+}
+
 TEST(RevisitModelTest, AMisplacementBeyondTheSearchIsNotLocated) {
   const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 1);
   const auto closures = Closures(kLap + 430, kLap + 520, 1, 40);
