@@ -8,10 +8,11 @@
 // (sigma_h the per-row heading std, floor included; sigma_c the heading-rate bias prior; L the
 // distance driven from a to b). f = 1 when the model fits the DR; the maximum-likelihood f over
 // the revisits is the variance factor, what evaluation/odometry_check.py computes from a run's
-// files (the same estimator, tested equal). The final solve scales the odometry's heading
-// variances (per row and the bias prior) by the factor where the revisits determine it
-// (OdometryScaleOf): a Wheel-INS that drifts less than the configured noise gets the tighter
-// model its revisits show.
+// files (the same estimator). Every solve that frees all nodes (the first laps', one per 25 % of
+// growth, and the final one) scales the odometry's heading variances (per row and the bias prior)
+// by the factor where the revisits determine it (OdometryScaleOf): a Wheel-INS that drifts less
+// than the configured noise gets the tighter model its revisits show, and the final solve starts
+// from a solution of (nearly) its own model.
 #pragma once
 
 #include <vector>
@@ -32,6 +33,10 @@ constexpr double kCalibrationSigmas = 2.0;
 /// ... and is clamped to [kMinHeadingVarianceFactor, 1]: the model is only tightened (a wider
 /// one let lanes and wrong minima pull on `circuit`), at most to 1/50 of its variance.
 constexpr double kMinHeadingVarianceFactor = 0.02;
+/// During the run the odometry follows the factor in steps of this much in ln f (each step
+/// rebuilds the odometry and snaps every loop again); the final solve takes the estimate.
+constexpr double kRecalibrationLogStep = 0.2;
+
 /// One revisit's heading innovation.
 struct HeadingInnovation {
   int new_row = 0;                    ///< b, the middle constraint's row on the newer pass

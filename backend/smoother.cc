@@ -101,6 +101,7 @@ Smoother::Smoother(const BackendOptions& options, const std::vector<common::DrRo
   noise_.heading_increment_std_rad = options_.heading_increment_std_rad >= 0.0
                                          ? options_.heading_increment_std_rad
                                          : heading_increment_std_rad;
+  configured_noise_ = noise_;
   rows_.assign(rows.begin(), rows.begin() + num_rows);
   dr_ = DeadReckon(rows_, num_rows, initial_heading_rad);
   increments_.resize(num_rows);
@@ -398,16 +399,20 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   //    the kept prefix were checked by an earlier solve, whose last row was not larger).
   const size_t keep = std::min(unchanged_since_solve_, grouping_.size());
   CheckClosures(closures, keep, last_row);
-  // 2. The final solve's odometry: its heading noise as the revisits the run kept measure it.
-  if (final) CalibrateHeadingNoise();
-  // 3. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
-  const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
-  SolveWindow window(FirstWindowRow(last_row, spacing, final), last_row, spacing, increments_);
-  // 4. The loop units: regrouped and re-estimated only where the closure list changed.
+  // 2. The loop units: regrouped and re-estimated only where the closure list changed.
   SyncUnits(closures, keep, final);
   unchanged_since_solve_ = closures.size();
   for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
-  if (RevisitModel()) ShareFallbackAlongErrors(units_);
+  // 3. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
+  const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
+  const int first_row = FirstWindowRow(last_row, spacing, final);
+  // 4. A solve that frees every node measures the odometry's heading noise from the revisits
+  //    and shares the fallbacks' along errors per pass pair (the windowed ones keep both).
+  if (first_row == 0 && RevisitModel()) {
+    CalibrateHeadingNoise(final);
+    ShareFallbackAlongErrors(units_);
+  }
+  SolveWindow window(first_row, last_row, spacing, increments_);
   // 5. The odometry factors, the bias states and the loop factors, built in every stage.
   StageSetup setup = StageSetupOf(window, final);
   const std::vector<double> bias_start = BiasStart(setup.bias);
@@ -448,8 +453,9 @@ std::vector<HeadingInnovation> Smoother::HeadingInnovations() const {
   std::vector<HeadingInnovation> out;
   if (!RevisitModel()) return out;
   const double drift_std = options_.heading_drift_std_rad_per_m;
-  const double per_row = std::max(noise_.heading_increment_std_rad,
-                                  noise_.min_heading_increment_std_rad);
+  // The configured model's variance (f = 1), whatever the current factor.
+  const double per_row = std::max(configured_noise_.heading_increment_std_rad,
+                                  configured_noise_.min_heading_increment_std_rad);
   for (const ConstraintUnit* unit : units_) {
     if (unit == nullptr || unit->revisit.inconsistent) continue;
     std::vector<size_t> kept;
@@ -476,14 +482,20 @@ std::vector<HeadingInnovation> Smoother::HeadingInnovations() const {
   return out;
 }
 
-void Smoother::CalibrateHeadingNoise() {
+void Smoother::CalibrateHeadingNoise(bool final) {
   heading_noise_estimate_ = EstimateVarianceFactor(HeadingInnovations());
-  heading_noise_factor_ =
+  const double factor =
       options_.heading_noise_from_revisits ? OdometryScaleOf(heading_noise_estimate_) : 1.0;
-  if (heading_noise_factor_ == 1.0) return;
-  const double scale = std::sqrt(heading_noise_factor_);
-  noise_.heading_increment_std_rad *= scale;
-  noise_.min_heading_increment_std_rad *= scale;
+  // During the run the model follows the estimate in steps (each rebuilds the odometry and
+  // snaps the loops again); the final solve takes the estimate as it is.
+  if (factor == heading_noise_factor_ ||
+      (!final && std::abs(std::log(factor / heading_noise_factor_)) < kRecalibrationLogStep)) {
+    return;
+  }
+  heading_noise_factor_ = factor;
+  const double scale = std::sqrt(factor);
+  noise_.heading_increment_std_rad = configured_noise_.heading_increment_std_rad * scale;
+  noise_.min_heading_increment_std_rad = configured_noise_.min_heading_increment_std_rad * scale;
   for (int i = 1; i < num_rows_; ++i) increments_[i] = RowIncrement(rows_[i], noise_);
   // What was composed from the old increments: the cached keyframe odometry, and the loop
   // constraints snapped onto nodes (their row-to-node odometry).

@@ -350,9 +350,10 @@ class Smoother final : public SmootherInterface {
   void Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final);
   /// The heading innovation of every revisit the last solve kept (odometry_calibration.h).
   std::vector<HeadingInnovation> HeadingInnovations() const;
-  /// Before the final solve: the variance factor of the revisits and, where it applies, the
-  /// odometry's heading noise scaled by it (the row increments and cached odometry rebuilt).
-  void CalibrateHeadingNoise();
+  /// In a solve that frees every node: the variance factor of the revisits and, where it
+  /// applies, the odometry's heading noise scaled by it (the row increments and cached odometry
+  /// rebuilt); during the run only when the factor moved by kRecalibrationLogStep in ln f.
+  void CalibrateHeadingNoise(bool final);
   /// Throws std::invalid_argument for a closure from `keep` on outside rows [0, last_row].
   void CheckClosures(const std::vector<common::LoopClosure>& closures, size_t keep,
                      int last_row) const;
@@ -387,7 +388,8 @@ class Smoother final : public SmootherInterface {
                    const std::vector<Eigen::Matrix3d>* node_covariances);
 
   BackendOptions options_;
-  OdometryNoise noise_;
+  OdometryNoise noise_;             // the odometry's noise, heading scaled by heading_noise_factor_
+  OdometryNoise configured_noise_;  // ... as configured
   int num_rows_;
   std::vector<common::DrRow> rows_;
   std::vector<common::Pose2> dr_;
