@@ -38,6 +38,12 @@ struct ConstraintUnit {
   /// wholly before its window without looking at their constraints.
   int max_row = -1;
   bool in_use = false;  ///< a span of the current lineage uses it (revisit model)
+
+  /// Drops the snapped forms (the odometry or the information they were made from changed):
+  /// the next stage snaps every constraint again.
+  void ForgetSnapped() {
+    for (SnappedConstraint& s : snapped) s.from_node_row = -1;
+  }
   /// The constraint count the along error of an unlocated revisit is carried with: its pass
   /// pair's unlocated constraints (pass_pairs.h; 0: its own count, as estimated).
   int along_share = 0;

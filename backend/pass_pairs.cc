@@ -20,8 +20,8 @@ void SetAlongShare(ConstraintUnit* unit, int along_share) {
     Eigen::Matrix3d covariance = SymmetricInverse(unit->constraints[j].information);
     covariance += (along_share - along_now) * unit->revisit.constraints[j].along_covariance;
     unit->constraints[j].information = SymmetricInverse(covariance);
-    unit->snapped[j].from_node_row = -1;
   }
+  unit->ForgetSnapped();
 }
 
 }  // namespace

@@ -483,6 +483,8 @@ std::vector<HeadingInnovation> Smoother::HeadingInnovations() const {
 }
 
 void Smoother::CalibrateHeadingNoise(bool final) {
+  // With the configured noise kept, only the final solve's estimate is reported.
+  if (!options_.heading_noise_from_revisits && !final) return;
   heading_noise_estimate_ = EstimateVarianceFactor(HeadingInnovations());
   const double factor =
       options_.heading_noise_from_revisits ? OdometryScaleOf(heading_noise_estimate_) : 1.0;
@@ -500,11 +502,8 @@ void Smoother::CalibrateHeadingNoise(bool final) {
   // What was composed from the old increments: the cached keyframe odometry, and the loop
   // constraints snapped onto nodes (their row-to-node odometry).
   keyframe_odometry_.clear();
-  const auto unsnap = [](ConstraintUnit& unit) {
-    for (SnappedConstraint& snapped : unit.snapped) snapped.from_node_row = -1;
-  };
-  for (auto& entry : revisit_cache_) unsnap(entry.second);
-  for (auto& entry : cache_) unsnap(entry.second);
+  for (auto& entry : revisit_cache_) entry.second.ForgetSnapped();
+  for (auto& entry : cache_) entry.second.ForgetSnapped();
 }
 
 int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
