@@ -119,15 +119,10 @@ def applied_factor(run_dir: str) -> float:
         return 1.0
     try:
         with open(path, encoding="utf-8") as stream:
-            value = json.load(stream).get("backend", {}).get("heading_noise", {}).get(
-                "factor_applied", 1.0)
-        value = float(value)
-    except (OSError, ValueError, TypeError, AttributeError, UnicodeDecodeError) as error:
+            summary = json.load(stream)
+    except (OSError, ValueError, UnicodeDecodeError) as error:
         raise wio.DataFileError(f"{path}: cannot read backend.heading_noise: {error}") from None
-    if not (math.isfinite(value) and value > 0.0):
-        raise wio.DataFileError(f"{path}: backend.heading_noise.factor_applied {value}: not a "
-                                f"positive number")
-    return value
+    return wio.heading_noise_factor(summary, path)
 
 
 def predicted_variance(model: Dict[str, float], heading_increments: np.ndarray,

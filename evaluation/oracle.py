@@ -312,15 +312,9 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
         with open(summary_path, encoding="utf-8") as stream:
             summary = json.load(stream)
         config = summary["config"]
-        factor = float(summary.get("backend", {}).get("heading_noise", {})
-                       .get("factor_applied", 1.0))
-    except (OSError, ValueError, KeyError, TypeError, AttributeError,
-            UnicodeDecodeError) as error:
+    except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError) as error:
         raise wio.DataFileError(f"{summary_path}: cannot read the run's config: {error}") from None
-    if not (math.isfinite(factor) and factor > 0.0):
-        raise wio.DataFileError(f"{summary_path}: backend.heading_noise.factor_applied {factor}: "
-                                f"not a positive number")
-    model = OdometryModel(config, factor)
+    model = OdometryModel(config, wio.heading_noise_factor(summary, summary_path))
     rows = table.get("row").astype(np.int64)
     time = table.get("time")
     dr = np.column_stack([table.get("dr_north"), table.get("dr_east"), table.get("dr_heading")])

@@ -617,6 +617,21 @@ def printable(text: str) -> str:
     return "".join(out)
 
 
+def heading_noise_factor(summary: object, path: str) -> float:
+    """The variance factor a run's back-end applied to its odometry's heading noise, from its
+    parsed summary.json (`backend.heading_noise.factor_applied`; 1 where absent: the config's
+    noise). DataFileError naming `path` where it is not a positive number."""
+    try:
+        value = float(summary.get("backend", {}).get("heading_noise", {})
+                      .get("factor_applied", 1.0))
+    except (ValueError, TypeError, AttributeError) as error:
+        raise DataFileError(f"{path}: cannot read backend.heading_noise: {error}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise DataFileError(f"{path}: backend.heading_noise.factor_applied {value}: not a "
+                            f"positive number")
+    return value
+
+
 def run_main(main: Callable[[Optional[Sequence[str]]], int],
              argv: Optional[Sequence[str]] = None) -> int:
     """Runs a script's main and maps errors to one line on stderr and an exit code."""
