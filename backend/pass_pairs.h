@@ -32,4 +32,22 @@ bool ContinuesPassPair(int row, double offset_rows, int pair_last_row, double pa
 /// snapped forms dropped. Returns the number of pass pairs.
 int ShareFallbackAlongErrors(const std::vector<ConstraintUnit*>& units);
 
+/// Final solve: the revisits of one pass pair were found by one particle, whose along-track
+/// misplacement between the two passes (the closures' offset against the true one) they share.
+/// Where a pair's revisit was not located (or its best offset failed the consistency gates) the
+/// true offset may lie beyond its own search window (one campus run: the particle 83 rows off,
+/// the window +-80). The pair's revisits' profile likelihoods, summed over one correction
+/// delta of their median offsets within a window kPairSearchFactor times as wide, locate delta
+/// where none alone could (a wrong minimum of one revisit rarely coincides with the others'),
+/// and each such revisit is searched again within +-min_lag_rows of its median + delta; it is
+/// taken where it is located and consistent there. `units[u]` is the unit of `spans[u]`.
+/// Returns the number of revisits taken.
+int SearchPassPairs(const std::vector<common::LoopClosure>& closures,
+                    const std::vector<RevisitSpan>& spans, const std::vector<common::DrRow>& rows,
+                    const RevisitModelOptions& options, const std::vector<ConstraintUnit*>& units);
+
+/// The pass pair's search window is this many times max_lag_rows (within +-lag_fraction of the
+/// offset). Measured on the simulated scenarios and Seq. 1 (docs/experiments/backend-pass-pairs.md).
+constexpr int kPairSearchFactor = 2;
+
 }  // namespace wheelslam::backend

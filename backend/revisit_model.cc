@@ -218,10 +218,12 @@ struct SearchWindow {
   int count() const { return d_max - d_min + 1; }
 };
 
-SearchWindow Search(const RevisitModelOptions& options, double initial_offset_rows, double step) {
+// The offsets within +-half_width_rows of `center_rows`.
+SearchWindow Search(const RevisitModelOptions& options, double center_rows, int half_width_rows,
+                    double step) {
   SearchWindow w;
-  w.d0 = static_cast<int>(std::lround(initial_offset_rows));
-  w.lag = static_cast<int>(std::lround(SearchHalfWidthRows(options, w.d0)));
+  w.d0 = static_cast<int>(std::lround(center_rows));
+  w.lag = half_width_rows;
   w.fallback_std_m =
       std::max(options.fallback_along_std_m, options.fallback_along_fraction * w.d0 * step);
   w.d_min = std::max(w.d0 - w.lag, 1);
@@ -557,9 +559,12 @@ int RevisitGrouping::JoinedSpan(int row, int offset, const RevisitModelOptions& 
   return best;
 }
 
-RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
-                                const std::vector<common::DrRow>& rows,
-                                const RevisitModelOptions& options) {
+namespace {
+
+RevisitEstimate Estimate(const std::vector<common::LoopClosure>& closures, const RevisitSpan& span,
+                         const std::vector<common::DrRow>& rows,
+                         const RevisitModelOptions& options, const double* center_offset_rows,
+                         int half_width_rows) {
   RevisitEstimate out;
   const int i0 = closures[span.first()].row, i1 = closures[span.last()].row;
   out.first_row = i0;
@@ -569,9 +574,16 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   out.offset_rows = out.initial_offset_rows;
   const double step = MeanRowStep(rows, i0, i1);
   out.row_step_m = step;
-  // Step 2 (the file comment of revisit_model.h): the search window about the closures' median
-  // offset, the two passes' profiles over it, and D where their likelihood locates it.
-  const SearchWindow window = Search(options, out.initial_offset_rows, step);
+  // Step 2 (the file comment of revisit_model.h): the search window (about the closures' median
+  // offset, +-lag_fraction of it, or where the caller says), the two passes' profiles over it,
+  // and D where their likelihood locates it.
+  const double center =
+      center_offset_rows != nullptr ? *center_offset_rows : out.initial_offset_rows;
+  const int half_width =
+      center_offset_rows != nullptr
+          ? half_width_rows
+          : static_cast<int>(std::lround(SearchHalfWidthRows(options, std::lround(center))));
+  const SearchWindow window = Search(options, center, half_width, step);
   const Profiles p = MakeProfiles(rows, i0, i1, window, options);
   out.compared = p.comparable;
   if (p.comparable) {
@@ -590,6 +602,35 @@ RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures
   AddConstraints(ConstraintRows(p, i0, i1, out.offset_rows, options), p, window, step, rows,
                  options, &out);
   return out;
+}
+
+}  // namespace
+
+RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
+                                const std::vector<common::DrRow>& rows,
+                                const RevisitModelOptions& options) {
+  return Estimate(closures, span, rows, options, nullptr, 0);
+}
+
+RevisitEstimate EstimateRevisitAt(const std::vector<common::LoopClosure>& closures,
+                                  const RevisitSpan& span, const std::vector<common::DrRow>& rows,
+                                  const RevisitModelOptions& options, double center_offset_rows,
+                                  int half_width_rows) {
+  return Estimate(closures, span, rows, options, &center_offset_rows, half_width_rows);
+}
+
+std::vector<double> OffsetLikelihood(const std::vector<common::LoopClosure>& closures,
+                                     const RevisitSpan& span,
+                                     const std::vector<common::DrRow>& rows,
+                                     const RevisitModelOptions& options, int half_width_rows) {
+  const int i0 = closures[span.first()].row, i1 = closures[span.last()].row;
+  const SearchWindow window = Search(options, MedianOffset(closures, span), half_width_rows,
+                                     MeanRowStep(rows, i0, i1));
+  // Offsets below 1 (the old pass would be the new one) are outside every window.
+  if (window.d_min != window.d0 - half_width_rows) return {};
+  const Profiles p = MakeProfiles(rows, i0, i1, window, options);
+  if (!p.comparable) return {};
+  return ProfileLikelihood(p, window).cost;
 }
 
 }  // namespace wheelslam::backend

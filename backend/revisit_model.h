@@ -197,6 +197,8 @@ struct RevisitEstimate {
   double offset_std_m = 0.0;         ///< sigma_D times the row step
   double row_step_m = 0.5;           ///< mean row step of the revisit [m]
   bool located = false;              ///< the profiles located D (else the median was kept)
+  /// Located only when searched again about its pass pair's joint offset (pass_pairs.h).
+  bool pair_located = false;
   bool compared = false;  ///< the profiles were long enough to compare (else step 3 did not run)
   double roll_correlation = 0.0;     ///< Pearson correlation of the roll at D
   double curvature_rms_rad = 0.0;    ///< RMS difference of the smoothed heading increments at D
@@ -210,5 +212,21 @@ struct RevisitEstimate {
 RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
                                 const std::vector<common::DrRow>& rows,
                                 const RevisitModelOptions& options);
+
+/// EstimateRevisit with the offset searched within +-half_width_rows of `center_offset_rows`
+/// instead of about the closures' median (a pass pair's joint offset, pass_pairs.h); where the
+/// profiles do not locate it there, the median offset is kept with the fallback std as before.
+RevisitEstimate EstimateRevisitAt(const std::vector<common::LoopClosure>& closures,
+                                  const RevisitSpan& span, const std::vector<common::DrRow>& rows,
+                                  const RevisitModelOptions& options, double center_offset_rows,
+                                  int half_width_rows);
+
+/// The revisit's profile log-likelihood L (step 2) at the offsets median + delta, delta in
+/// [-half_width_rows, half_width_rows] (element delta + half_width_rows); empty where the
+/// profiles cannot be compared over that window.
+std::vector<double> OffsetLikelihood(const std::vector<common::LoopClosure>& closures,
+                                     const RevisitSpan& span,
+                                     const std::vector<common::DrRow>& rows,
+                                     const RevisitModelOptions& options, int half_width_rows);
 
 }  // namespace wheelslam::backend

@@ -406,8 +406,13 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   // 3. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
   const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
   const int first_row = FirstWindowRow(last_row, spacing, final);
-  // 4. A solve that frees every node measures the odometry's heading noise from the revisits
-  //    and shares the fallbacks' along errors per pass pair (the windowed ones keep both).
+  // 4. The final solve searches the pass pairs' unlocated revisits again about their pair's
+  //    joint offset. A solve that frees every node measures the odometry's heading noise from
+  //    the revisits and shares the fallbacks' along errors per pass pair (the windowed ones
+  //    keep both).
+  if (final && RevisitModel()) {
+    SearchPassPairs(closures, grouping_.spans(), rows_, options_.revisit, units_);
+  }
   if (first_row == 0 && RevisitModel()) {
     CalibrateHeadingNoise(final);
     ShareFallbackAlongErrors(units_);
@@ -709,6 +714,7 @@ void Smoother::ReportRevisits(const std::vector<common::LoopClosure>& closures,
       r.offset_std_m = estimate.offset_std_m;
       r.row_step_m = estimate.row_step_m;
       r.located = estimate.located;
+      r.pair_located = estimate.pair_located;
       r.compared = estimate.compared;
       r.roll_correlation = estimate.roll_correlation;
       r.curvature_rms_rad = estimate.curvature_rms_rad;

@@ -193,6 +193,7 @@ struct RevisitReport {
   double offset_std_m = 0.0;
   double row_step_m = 0.0;
   bool located = false;
+  bool pair_located = false;  ///< located about its pass pair's joint offset (pass_pairs.h)
   /// The profiles at D: roll correlation and curvature residual [rad/row]; `compared`: the
   /// profiles were long enough to compare (else both are 0 and unchecked).
   bool compared = false;

@@ -69,7 +69,9 @@ void WriteRevisitsCsv(std::ostream& out, const std::vector<RevisitReport>& revis
     out << common::Format("%d,%d,%d,%.2f,%.2f,%d,%.3f,%.3f,%.4g,%s,", r.revisit, r.first_row,
                           r.last_row, r.old_first_row, r.old_last_row, r.num_closures,
                           r.offset_rows, (r.offset_rows - r.particle_offset_rows) * r.row_step_m,
-                          r.offset_std_m, r.located ? "located" : "fallback");
+                          r.offset_std_m, r.pair_located ? "pass pair"
+                          : r.located    ? "located"
+                                         : "fallback");
     if (r.compared) {
       out << common::Format("%.4f,%.4f", r.roll_correlation, common::RadToDeg(r.curvature_rms_rad));
     } else {

@@ -34,7 +34,7 @@ void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& l
 /// revisit order): revisit, first_row, last_row (the new pass's first and last closure),
 /// old_first_row, old_last_row (the old pass's fractional rows they match, row - D), closures,
 /// offset_rows (D), along_offset_m (D's shift from the particle's own match, along the track),
-/// along_std_m (D's std), offset_source (located | fallback), roll_correlation,
+/// along_std_m (D's std), offset_source (located | pass pair | fallback), roll_correlation,
 /// curvature_rms_deg (per row; both empty where the profiles were too short to compare),
 /// lane_offset_m, constraints (the revisit's), in_graph, rejected, downweighted (of them in the
 /// final graph), weight (mean robust weight, rejected counting 0), max_residual (whitened, at the

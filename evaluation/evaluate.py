@@ -328,7 +328,8 @@ def revisit_summary(revisits: Optional["wio.Revisits"],
                                                                     revisits.reason)
                                                   if s == status])
                                  for status in _counts(revisits.status, wio.REVISIT_STATUSES)},
-        "located": int(sum(s == "located" for s in revisits.offset_source))}
+        "located": int(sum(s in ("located", "pass pair") for s in revisits.offset_source)),
+        "pass_pair": int(sum(s == "pass pair" for s in revisits.offset_source))}
     if truth is not None and len(revisits):
         t = revisit_truth(truth, revisits)
         status, reason = np.asarray(revisits.status), np.asarray(revisits.reason)
@@ -355,6 +356,8 @@ def revisit_lines(summary: Optional[dict]) -> List[str]:
     if summary is None:
         return []
     lines = ["", f"Revisits (revisits.csv): {summary['count']}, {summary['located']} located"]
+    if summary.get("pass_pair"):
+        lines[-1] += f" ({summary['pass_pair']} of them about their pass pair's offset)"
     if not summary["count"]:
         return lines
     lines[-1] += "; by status: " + ", ".join(f"{n} {s}" for s, n in summary["by_status"].items())

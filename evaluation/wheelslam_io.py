@@ -521,7 +521,7 @@ REVISIT_COLUMNS = ("revisit", "first_row", "last_row", "old_first_row", "old_las
                    "in_graph", "rejected", "downweighted", "weight", "max_residual", "status",
                    "reason")
 REVISIT_STATUSES = ("used", "downweighted", "rejected", "inconsistent", "unused")
-REVISIT_OFFSET_SOURCES = ("located", "fallback")
+REVISIT_OFFSET_SOURCES = ("located", "pass pair", "fallback")
 
 
 @dataclass

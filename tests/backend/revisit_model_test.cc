@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include "backend/constraint_unit.h"
+#include "backend/pass_pairs.h"
 #include "backend/smoother.h"
 #include "backend/smoother_io.h"
 #include "common/angles.h"
@@ -470,6 +472,82 @@ TEST(RevisitModelTest, TheFinalSolveLocatesTwoRevisitsOfTheSamePassesEach) {
   EXPECT_NE(a.revisit, b.revisit);
   EXPECT_NEAR(a.closure.row - a.matched_position, kLap, 0.5);
   EXPECT_NEAR(b.closure.row - b.matched_position, kLap, 0.5);
+}
+
+// Two revisits of one pass pair whose particle is 40 rows off, beyond each one's own search
+// (+-30 rows) but within the pair's (+-46 rows, 6 % of the offset): the units as the smoother
+// holds them.
+struct PairOfRevisits {
+  std::vector<common::DrRow> rows;
+  std::vector<common::LoopClosure> closures;
+  std::vector<RevisitSpan> spans;
+  std::vector<ConstraintUnit> units;
+  RevisitModelOptions options;
+
+  PairOfRevisits(bool scramble_second_roll, int second_first_row) {
+    options.lag_fraction = 0.06;
+    options.max_lag_rows = 30;
+    rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 7, scramble_second_roll);
+    closures = Closures(kLap + 200, kLap + 260, 1, 40);
+    for (const common::LoopClosure& c : Closures(second_first_row, second_first_row + 80, 1, 40)) {
+      closures.push_back(c);
+    }
+    spans = GroupRevisits(closures, options);
+    for (const RevisitSpan& span : spans) {
+      ConstraintUnit unit;
+      unit.revisit = EstimateRevisit(closures, span, rows, options);
+      for (const RevisitConstraint& rc : unit.revisit.constraints) {
+        unit.constraints.push_back(rc.constraint);
+      }
+      unit.snapped.resize(unit.constraints.size());
+      unit.rejected.assign(unit.constraints.size(), false);
+      units.push_back(unit);
+    }
+  }
+  std::vector<ConstraintUnit*> pointers() {
+    std::vector<ConstraintUnit*> out;
+    for (ConstraintUnit& u : units) out.push_back(&u);
+    return out;
+  }
+};
+
+TEST(RevisitModelTest, APassPairsJointOffsetLocatesRevisitsBeyondTheirOwnSearch) {
+  PairOfRevisits pair(/*scramble_second_roll=*/false, kLap + 450);
+  ASSERT_EQ(pair.spans.size(), 2u);
+  for (const ConstraintUnit& u : pair.units) {
+    ASSERT_FALSE(u.revisit.located && !u.revisit.inconsistent) << u.revisit.offset_rows;
+  }
+  EXPECT_EQ(SearchPassPairs(pair.closures, pair.spans, pair.rows, pair.options, pair.pointers()),
+            2);
+  for (const ConstraintUnit& u : pair.units) {
+    EXPECT_TRUE(u.revisit.located);
+    EXPECT_TRUE(u.revisit.pair_located);
+    EXPECT_FALSE(u.revisit.inconsistent);
+    EXPECT_NEAR(u.revisit.offset_rows, kLap, 0.5);
+    EXPECT_LT(u.revisit.offset_std_m, 2.0);
+    EXPECT_EQ(u.constraints.size(), u.revisit.constraints.size());
+    EXPECT_EQ(u.rejected.size(), u.constraints.size());
+  }
+}
+
+TEST(RevisitModelTest, APassPairSearchNeedsTwoRevisitsThatAgree) {
+  // The second revisit 500 rows after the first: another pass pair, each alone.
+  PairOfRevisits apart(/*scramble_second_roll=*/false, kLap + 520 + 460);
+  ASSERT_EQ(apart.spans.size(), 2u);
+  for (const ConstraintUnit& u : apart.units) ASSERT_FALSE(u.revisit.located);
+  EXPECT_EQ(SearchPassPairs(apart.closures, apart.spans, apart.rows, apart.options,
+                            apart.pointers()),
+            0);
+  // Both in one pair, but the second pass's roll is another road's: no joint minimum.
+  PairOfRevisits scrambled(/*scramble_second_roll=*/true, kLap + 450);
+  const std::vector<ConstraintUnit> before = scrambled.units;
+  EXPECT_EQ(SearchPassPairs(scrambled.closures, scrambled.spans, scrambled.rows,
+                            scrambled.options, scrambled.pointers()),
+            0);
+  for (size_t u = 0; u < before.size(); ++u) {
+    EXPECT_EQ(scrambled.units[u].revisit.offset_rows, before[u].revisit.offset_rows);
+    EXPECT_FALSE(scrambled.units[u].revisit.pair_located);
+  }
 }
 
 TEST(RevisitModelTest, IncrementalGroupingEqualsGroupingTheWholeList) {

@@ -301,7 +301,7 @@ class RevisitsTest(TempDirTest):
             (good.replace(",rejected,chi2 gate", ",lost,chi2 gate"),
              "data row 2, column 'status': 'lost' is not used | downweighted"),
             (good.replace(",fallback,", ",guessed,"),
-             "data row 2, column 'offset_source': 'guessed' is not located | fallback"),
+             "data row 2, column 'offset_source': 'guessed' is not located | pass pair | fallback"),
             (good.replace(",roll correlation\n", ",\n"),
              "data row 3, column 'reason': '' is not a reason"),
             (good.replace(",used,agrees", ",used,x,agrees"), "data row 1 has 22 fields"),
