@@ -95,80 +95,6 @@ std::optional<int> JointCorrection(const std::vector<std::vector<double>>& costs
   return k - half_width;
 }
 
-// Replaces a unit's estimate by `again` (located, consistent), its constraints fresh.
-void Take(RevisitEstimate again, ConstraintUnit* unit) {
-  again.pair_located = true;
-  unit->revisit = std::move(again);
-  unit->constraints.clear();
-  for (const RevisitConstraint& rc : unit->revisit.constraints) {
-    unit->constraints.push_back(rc.constraint);
-  }
-  unit->snapped.assign(unit->constraints.size(), SnappedConstraint{});
-  unit->rejected.assign(unit->constraints.size(), false);
-  unit->along_share = 0;
-  unit->max_row = -1;
-  for (const auto& c : unit->constraints) unit->max_row = std::max({unit->max_row, c.from, c.to});
-}
-
-constexpr int kNeighbourRows = 2000;
-
-int SearchNeighbours(const std::vector<common::LoopClosure>& closures,
-                     const std::vector<RevisitSpan>& spans, const std::vector<common::DrRow>& rows,
-                     const RevisitModelOptions& options, const std::vector<ConstraintUnit*>& units) {
-  const size_t n = std::min(units.size(), spans.size());
-  const auto settled = [&](size_t v) {
-    return units[v] != nullptr && units[v]->revisit.located && !units[v]->revisit.inconsistent;
-  };
-  std::vector<double> located_offsets(n, 0.0);
-  std::vector<bool> anchor(n, false);
-  for (size_t v = 0; v < n; ++v) {
-    anchor[v] = settled(v);
-    if (anchor[v]) located_offsets[v] = units[v]->revisit.offset_rows;
-  }
-  int taken = 0;
-  for (size_t u = 0; u < n; ++u) {
-    if (units[u] == nullptr || !units[u]->revisit.compared || settled(u)) continue;
-    const RevisitEstimate& r = units[u]->revisit;
-    const double half_width = std::clamp(
-        options.lag_fraction * r.initial_offset_rows, double(options.min_lag_rows),
-        double(kPairSearchFactor * std::max(options.min_lag_rows, options.max_lag_rows)));
-    std::vector<double> centres;
-    for (size_t v = 0; v < n; ++v) {
-      if (!anchor[v] || std::abs(units[v]->revisit.first_row - r.first_row) > kNeighbourRows) {
-        continue;
-      }
-      const double c = located_offsets[v];
-      if (std::abs(c - r.initial_offset_rows) > half_width ||
-          std::abs(c - r.initial_offset_rows) <= options.min_lag_rows) {
-        continue;
-      }
-      if (std::none_of(centres.begin(), centres.end(), [&](double e) {
-            return std::abs(e - c) <= 0.5 * options.min_lag_rows;
-          })) {
-        centres.push_back(c);
-      }
-    }
-    std::vector<RevisitEstimate> found;
-    for (double c : centres) {
-      RevisitEstimate again =
-          EstimateRevisitAt(closures, spans[u], rows, options, c, options.min_lag_rows);
-      if (again.located && !again.inconsistent) found.push_back(std::move(again));
-    }
-    if (found.empty()) continue;
-    const auto [lo, hi] = std::minmax_element(
-        found.begin(), found.end(),
-        [](const RevisitEstimate& a, const RevisitEstimate& b) { return a.offset_rows < b.offset_rows; });
-    if (hi->offset_rows - lo->offset_rows > 3.0) continue;  // ambiguous
-    auto best = std::min_element(found.begin(), found.end(),
-                                 [](const RevisitEstimate& a, const RevisitEstimate& b) {
-                                   return a.offset_std_m < b.offset_std_m;
-                                 });
-    Take(std::move(*best), units[u]);
-    ++taken;
-  }
-  return taken;
-}
-
 }  // namespace
 
 int SearchPassPairs(const std::vector<common::LoopClosure>& closures,
@@ -236,7 +162,6 @@ int SearchPassPairs(const std::vector<common::LoopClosure>& closures,
       ++taken;
     }
   }
-  taken += SearchNeighbours(closures, spans, rows, options, units);
   return taken;
 }
 
