@@ -47,7 +47,8 @@ int SearchPassPairs(const std::vector<common::LoopClosure>& closures,
                     const RevisitModelOptions& options, const std::vector<ConstraintUnit*>& units);
 
 /// The pass pair's search window is this many times max_lag_rows (within +-lag_fraction of the
-/// offset). Measured on the simulated scenarios and Seq. 1 (docs/experiments/backend-pass-pairs.md).
+/// offset). Measured on the simulated scenarios and Seq. 1
+/// (docs/experiments/backend-pass-pairs.md).
 constexpr int kPairSearchFactor = 2;
 
 }  // namespace wheelslam::backend

@@ -301,8 +301,29 @@ def solve_pose_graph(initial: np.ndarray, edges_from: np.ndarray, edges_to: np.n
     return x, iterations, converged
 
 
-def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[str, object]]:
-    """The oracle over a run folder: (trajectory, info dict)."""
+def loop_measurements(truth: np.ndarray, pairs: np.ndarray, lateral: str = "true",
+                      lane_width_m: float = 0.0) -> np.ndarray:
+    """The loop edges' measurements: the true relative pose of row pairs[:, 0] in the frame of
+    row pairs[:, 1]. With lateral "model" its lateral part is what the revisit model can
+    represent: a pass on the old pass's own line (advancing x along an arc that turns theta:
+    x tan(theta / 2)) or on a neighbouring lane's, +-lane_width_m (the lane hypothesis nearest
+    the truth; none where lane_width_m is 0)."""
+    if not pairs.size:
+        return np.zeros((0, 3))
+    z = between(truth[pairs[:, 1]], truth[pairs[:, 0]])
+    if lateral == "model":
+        line = z[:, 0] * np.tan(0.5 * z[:, 2])
+        lane = (np.clip(np.round((z[:, 1] - line) / lane_width_m), -1, 1) * lane_width_m
+                if lane_width_m > 0.0 else 0.0)
+        z[:, 1] = line + lane
+    return z
+
+
+def oracle_trajectory(run_dir: str, gt_path: str, lateral: str = "true"
+                      ) -> Tuple[wio.Trajectory, Dict[str, object]]:
+    """The oracle over a run folder: (trajectory, info dict). lateral "model": each loop edge's
+    lateral offset is the one a pass on the old pass's own line would have (the revisit model's
+    assumption), its along advance and heading the truth's."""
     trajectories_path = os.path.join(run_dir, "trajectories.csv")
     table = wio.read_csv_table(trajectories_path, required=("row", "time", "dr_north", "dr_east",
                                                            "dr_heading"))
@@ -360,7 +381,8 @@ def oracle_trajectory(run_dir: str, gt_path: str) -> Tuple[wio.Trajectory, Dict[
             pairs = pairs[(pairs[:, 0] < n) & (pairs[:, 1] >= 0)]
         std = np.tile(np.asarray(ORACLE_STD), (pairs.shape[0], 1))
         source = "loops.csv"
-    loop_z = between(truth[pairs[:, 1]], truth[pairs[:, 0]]) if pairs.size else np.zeros((0, 3))
+    lane_width = float(config.get("backend", {}).get("revisit", {}).get("lane_width_m", 0.0))
+    loop_z = loop_measurements(truth, pairs, lateral, lane_width)
     loop_sqrt = np.zeros((pairs.shape[0], 3, 3))
     for axis in range(3):
         loop_sqrt[:, axis, axis] = 1.0 / std[:, axis]
@@ -388,13 +410,19 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     parser.add_argument("--run", required=True, help="wheelslam run output folder")
     parser.add_argument("--output", help="write the oracle trajectory (row,time,north,east,heading)")
     parser.add_argument("--json", help="write the figures as JSON")
+    parser.add_argument("--lateral", choices=("true", "model"), default="true",
+                        help="the loop edges' lateral offsets: the truth's (default), or "
+                             "'model': what the revisit model can represent, the old pass's "
+                             "line or a neighbouring lane's (backend.revisit.lane_width_m), "
+                             "the one nearest the truth (the floor where the offsets within a "
+                             "lane cannot be seen in the roll)")
     return parser.parse_args(argv)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parse_args(argv)
     truth = wio.read_ground_truth(args.gt).trajectory
-    oracle, info = oracle_trajectory(args.run, args.gt)
+    oracle, info = oracle_trajectory(args.run, args.gt, args.lateral)
     result = {"oracle": metrics.trajectory_metrics(oracle, truth), **info}
     trajectories = wio.read_run_trajectories(args.run)
     print(f"Oracle floor of {args.run}: {info['loop_edges']} true-pose loop edges "

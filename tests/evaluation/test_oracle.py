@@ -199,6 +199,34 @@ class OracleRunFolderTest(unittest.TestCase):
                 oracle.oracle_trajectory(directory, gt)
 
 
+class LoopMeasurementTest(unittest.TestCase):
+    """The loop edges with the truth's lateral offsets, or none (the revisit model's view)."""
+
+    def test_lateral_model_drops_the_offset_between_the_passes_and_keeps_the_rest(self):
+        # An old pass along a 20 m-radius circle and a new pass 1.2 m outside it.
+        old = circle(60, 20.0)
+        new = old.copy()
+        centre = np.array([0.0, 20.0])
+        radial = old[:, :2] - centre
+        new[:, :2] = centre + radial * (21.2 / 20.0)
+        truth = np.vstack([old, new])
+        pairs = np.column_stack([np.arange(60, 120), np.arange(60)])[5:50:5]
+        true = oracle.loop_measurements(truth, pairs, "true")
+        model = oracle.loop_measurements(truth, pairs, "model")
+        self.assertTrue(np.allclose(np.abs(true[:, 1]), 1.2, atol=1e-9))
+        self.assertLess(np.max(np.abs(model[:, 1])), 1e-9)
+        np.testing.assert_allclose(model[:, [0, 2]], true[:, [0, 2]])
+        # On a road of 1 m lanes the pass 1.2 m outside drove the next lane: 1 m of it stays.
+        lanes = oracle.loop_measurements(truth, pairs, "model", lane_width_m=1.0)
+        self.assertTrue(np.allclose(np.abs(lanes[:, 1]), 1.0, atol=1e-9))
+        # A new pass on the old line, one row ahead: the arc's own lateral part (the chord's) stays.
+        ahead = np.vstack([old, old])
+        step = oracle.between(old[:1], old[1:2])[0]
+        ahead_one = np.array([[60 + 1, 0]])
+        self.assertAlmostEqual(oracle.loop_measurements(ahead, ahead_one, "model")[0, 1], step[1],
+                               places=9)
+
+
 class ClosureStudyTest(unittest.TestCase):
     def test_relative_pose_and_lag_correlation(self):
         truth = circle(100, 20.0)
