@@ -465,17 +465,7 @@ void AddConstraints(const std::vector<int>& samples, const Profiles& p, const Se
     const Eigen::Matrix3d marginal = shared + own;
     rc.marginal_std = marginal.diagonal().cwiseSqrt();
     rc.along_covariance = along;
-    // The heading floor's error is correlated along the revisit over kHeadingCorrelationM: its
-    // constraints carry it as span_m / kHeadingCorrelationM independent measurements.
-    const double span_m = samples.empty() ? 0.0 : (samples.back() - samples.front()) * step;
-    constexpr double kHeadingCorrelationM = 200.0;  // measured also with 1e9 (fully shared)
-    double heading_share = 1.0;
-    if (kHeadingCorrelationM > 0.0) {
-      heading_share = share / std::max(1.0, std::min(double(share), span_m / kHeadingCorrelationM));
-    }
-    Eigen::Matrix3d own_graph = own;
-    own_graph(2, 2) = heading_share * sh * sh + line * line;
-    const Eigen::Matrix3d graph = share * along + share * span_errors + own_graph;
+    const Eigen::Matrix3d graph = share * along + share * span_errors + own;
     const Eigen::Matrix3d information = graph.inverse();
     rc.constraint.information = 0.5 * (information + information.transpose());
     out->constraints.push_back(rc);
