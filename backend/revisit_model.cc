@@ -443,14 +443,11 @@ void AddConstraints(const std::vector<int>& samples, const Profiles& p, const Se
     } else if (d > 0.0) {
       kappa = dphi / d;
     }
-    // An along error e is (e, kappa e^2 / 2, kappa e) in (along, cross, heading): the matched
-    // place slides along the old pass's arc. The cross part, second order, is carried as a
-    // variance, E[(kappa e^2 / 2)^2] = 3/4 kappa^2 sigma^4 (its mean included): it matters only
-    // where sigma is tens of metres (a fallback, 40 m on a 200 m-radius bend: 6.9 m across).
+    // An along error e is (e, 0, kappa e) in (along, cross, heading).
     const auto along_error = [kappa](double variance) {
       Eigen::Matrix3d e;
-      e << variance, 0.0, kappa * variance, 0.0, 0.75 * kappa * kappa * variance * variance, 0.0,
-          kappa * variance, 0.0, kappa * kappa * variance;
+      e << variance, 0.0, kappa * variance, 0.0, 0.0, 0.0, kappa * variance, 0.0,
+          kappa * kappa * variance;
       return e;
     };
     const Eigen::Matrix3d along = along_error(sa * sa);
