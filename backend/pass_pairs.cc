@@ -82,15 +82,7 @@ std::optional<int> JointCorrection(const std::vector<std::vector<double>>& costs
   if (!(k > 0 && k + 1 < count)) return std::nullopt;
   const double curvature = sum[k - 1] - 2.0 * sum[k] + sum[k + 1];
   if (!(curvature > 0.0)) return std::nullopt;
-  double mass = 0.0, mean = 0.0, second = 0.0;
-  for (int q = 0; q < count; ++q) {
-    const double weight = std::exp(-(sum[q] - sum[k]));
-    mass += weight;
-    mean += weight * q;
-    second += weight * q * q;
-  }
-  mean /= mass;
-  const double variance = std::max(second / mass - mean * mean, 1.0 / curvature);
+  const double variance = std::max(LikelihoodSpread(sum, k), 1.0 / curvature);
   if (!(std::sqrt(variance) <= max_std_rows)) return std::nullopt;
   return k - half_width;
 }

@@ -322,16 +322,7 @@ bool LocateOffset(const Likelihood& l, const SearchWindow& w, double step,
   const double delta = std::clamp(0.5 * (cost[k - 1] - cost[k + 1]) / c, -0.5, 0.5);
   // The spread of exp(-L) over the whole search (a second minimum widens it), and at least the
   // local curvature's.
-  double mass = 0.0, mean = 0.0, second = 0.0;
-  for (int q = 0; q < count; ++q) {
-    const double weight = std::exp(-(cost[q] - cost[k]));
-    mass += weight;
-    mean += weight * q;
-    second += weight * q * q;
-  }
-  mean /= mass;
-  const double spread = std::max(second / mass - mean * mean, 0.0);
-  const double variance = std::max(spread, 1.0 / c);
+  const double variance = std::max(LikelihoodSpread(cost, k), 1.0 / c);
   const double std_located_m =
       std::max(options.lag_std_scale * std::sqrt(variance) * step, options.min_along_std_m);
   // Located: the profiles narrow the offset well below the search window's own spread (uniform
@@ -605,6 +596,18 @@ RevisitEstimate Estimate(const std::vector<common::LoopClosure>& closures, const
 }
 
 }  // namespace
+
+double LikelihoodSpread(const std::vector<double>& cost, int k) {
+  double mass = 0.0, mean = 0.0, second = 0.0;
+  for (int q = 0; q < static_cast<int>(cost.size()); ++q) {
+    const double weight = std::exp(-(cost[q] - cost[k]));
+    mass += weight;
+    mean += weight * q;
+    second += weight * q * q;
+  }
+  mean /= mass;
+  return std::max(second / mass - mean * mean, 0.0);
+}
 
 RevisitEstimate EstimateRevisit(const std::vector<common::LoopClosure>& closures, RevisitSpan span,
                                 const std::vector<common::DrRow>& rows,

@@ -221,6 +221,10 @@ RevisitEstimate EstimateRevisitAt(const std::vector<common::LoopClosure>& closur
                                   const RevisitModelOptions& options, double center_offset_rows,
                                   int half_width_rows);
 
+/// The variance [index^2] of exp(-(L - L[k])) over the offsets of `cost` (L at each; k its
+/// minimum): the spread a second minimum widens.
+double LikelihoodSpread(const std::vector<double>& cost, int k);
+
 /// The revisit's profile log-likelihood L (step 2) at the offsets median + delta, delta in
 /// [-half_width_rows, half_width_rows] (element delta + half_width_rows); empty where the
 /// profiles cannot be compared over that window.
