@@ -11,6 +11,7 @@
 #include <cmath>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -492,6 +493,9 @@ struct PairOfRevisits {
     for (const common::LoopClosure& c : Closures(second_first_row, second_first_row + 80, 1, 40)) {
       closures.push_back(c);
     }
+    if (closures.back().row >= static_cast<int>(rows.size())) {
+      throw std::logic_error("PairOfRevisits: a closure beyond the two passes' rows");
+    }
     spans = GroupRevisits(closures, options);
     for (const RevisitSpan& span : spans) {
       ConstraintUnit unit;
@@ -531,8 +535,8 @@ TEST(RevisitModelTest, APassPairsJointOffsetLocatesRevisitsBeyondTheirOwnSearch)
 }
 
 TEST(RevisitModelTest, APassPairSearchNeedsTwoRevisitsThatAgree) {
-  // The second revisit 500 rows after the first: another pass pair, each alone.
-  PairOfRevisits apart(/*scramble_second_roll=*/false, kLap + 520 + 460);
+  // The second revisit 420 rows after the first ended: another pass pair, each alone.
+  PairOfRevisits apart(/*scramble_second_roll=*/false, kLap + 260 + kPassPairGapRows + 20);
   ASSERT_EQ(apart.spans.size(), 2u);
   for (const ConstraintUnit& u : apart.units) ASSERT_FALSE(u.revisit.located);
   EXPECT_EQ(SearchPassPairs(apart.closures, apart.spans, apart.rows, apart.options,
