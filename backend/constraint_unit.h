@@ -5,6 +5,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <utility>
 #include <vector>
 
 #include "backend/loop_constraints.h"
@@ -39,6 +41,27 @@ struct ConstraintUnit {
   int max_row = -1;
   bool in_use = false;  ///< a span of the current lineage uses it (revisit model)
 
+  /// max_row from the constraints.
+  void SetMaxRow() {
+    max_row = -1;
+    for (const common::RelativePoseConstraint& c : constraints) {
+      max_row = std::max({max_row, c.from, c.to});
+    }
+  }
+  /// Takes a revisit estimate (the revisit model): its constraints (none when it is
+  /// inconsistent), none of them snapped or rejected yet, the along error carried with their
+  /// own count.
+  void SetRevisit(RevisitEstimate estimate) {
+    revisit = std::move(estimate);
+    constraints.clear();
+    if (!revisit.inconsistent) {
+      for (const RevisitConstraint& rc : revisit.constraints) constraints.push_back(rc.constraint);
+    }
+    snapped.assign(constraints.size(), SnappedConstraint{});
+    rejected.assign(constraints.size(), false);
+    along_share = 0;
+    SetMaxRow();
+  }
   /// Drops the snapped forms (the odometry or the information they were made from changed):
   /// the next stage snaps every constraint again.
   void ForgetSnapped() {

@@ -25,6 +25,39 @@ void SetAlongShare(ConstraintUnit* unit, int along_share) {
   unit->ForgetSnapped();
 }
 
+// The units `include(u)` admits grouped into pass pairs, in the order of their first closure
+// (indices into `units`): a revisit joins the latest pair it continues (ContinuesPassPair), by
+// `offset(revisit)` (its estimate, or the particle's own).
+template <typename Include, typename Offset>
+std::vector<std::vector<int>> GroupPassPairs(const std::vector<ConstraintUnit*>& units,
+                                             Include include, Offset offset) {
+  struct Pair {
+    int last_row;
+    double offset;
+    std::vector<int> members;
+  };
+  std::vector<Pair> pairs;
+  for (int u = 0; u < static_cast<int>(units.size()); ++u) {
+    if (!include(u)) continue;
+    const RevisitEstimate& r = units[u]->revisit;
+    const double d = offset(r);
+    const auto joins = [&r, d](const Pair& p) {
+      return ContinuesPassPair(r.first_row, d, p.last_row, p.offset);
+    };
+    auto it = std::find_if(pairs.rbegin(), pairs.rend(), joins);
+    if (it == pairs.rend()) {
+      pairs.push_back({r.last_row, d, {}});
+      it = pairs.rbegin();
+    }
+    it->last_row = std::max(it->last_row, r.last_row);
+    it->members.push_back(u);
+  }
+  std::vector<std::vector<int>> out;
+  out.reserve(pairs.size());
+  for (Pair& p : pairs) out.push_back(std::move(p.members));
+  return out;
+}
+
 }  // namespace
 
 bool ContinuesPassPair(int row, double offset_rows, int pair_last_row, double pair_offset_rows) {
@@ -33,32 +66,18 @@ bool ContinuesPassPair(int row, double offset_rows, int pair_last_row, double pa
 }
 
 int ShareFallbackAlongErrors(const std::vector<ConstraintUnit*>& units) {
-  struct Pair {
-    int last_row;
-    double offset;
+  const std::vector<std::vector<int>> pairs = GroupPassPairs(
+      units, [&units](int u) { return units[u] != nullptr && !units[u]->constraints.empty(); },
+      [](const RevisitEstimate& r) { return r.offset_rows; });
+  for (const std::vector<int>& members : pairs) {
     int unlocated = 0;
-    std::vector<ConstraintUnit*> members;
-  };
-  std::vector<Pair> pairs;
-  for (ConstraintUnit* unit : units) {
-    if (unit == nullptr || unit->constraints.empty()) continue;
-    const RevisitEstimate& r = unit->revisit;
-    const auto joins = [&r](const Pair& p) {
-      return ContinuesPassPair(r.first_row, r.offset_rows, p.last_row, p.offset);
-    };
-    auto it = std::find_if(pairs.rbegin(), pairs.rend(), joins);
-    if (it == pairs.rend()) {
-      pairs.push_back({r.last_row, r.offset_rows, 0, {}});
-      it = pairs.rbegin();
+    for (int u : members) {
+      if (!units[u]->revisit.located) unlocated += static_cast<int>(units[u]->constraints.size());
     }
-    it->last_row = std::max(it->last_row, r.last_row);
-    if (!r.located) it->unlocated += static_cast<int>(unit->constraints.size());
-    it->members.push_back(unit);
-  }
-  for (const Pair& p : pairs) {
-    for (ConstraintUnit* unit : p.members) {
+    for (int u : members) {
+      ConstraintUnit* unit = units[u];
       SetAlongShare(unit, unit->revisit.located ? static_cast<int>(unit->constraints.size())
-                                                : p.unlocated);
+                                                : unlocated);
     }
   }
   return static_cast<int>(pairs.size());
@@ -93,45 +112,33 @@ int SearchPassPairs(const std::vector<common::LoopClosure>& closures,
                     const std::vector<RevisitSpan>& spans, const std::vector<common::DrRow>& rows,
                     const RevisitModelOptions& options, const std::vector<ConstraintUnit*>& units) {
   // The pass pairs of the revisits that were compared, by the closures' (the particle's) offsets.
-  struct Pair {
-    int last_row;
-    double offset;
-    std::vector<int> members;
+  const std::vector<std::vector<int>> pairs = GroupPassPairs(
+      units,
+      [&](int u) {
+        return u < static_cast<int>(spans.size()) && units[u] != nullptr &&
+               units[u]->revisit.compared;
+      },
+      [](const RevisitEstimate& r) { return r.initial_offset_rows; });
+  const auto unsettled = [&units](int u) {
+    return !units[u]->revisit.located || units[u]->revisit.inconsistent;
   };
-  std::vector<Pair> pairs;
-  for (size_t u = 0; u < units.size() && u < spans.size(); ++u) {
-    if (units[u] == nullptr || !units[u]->revisit.compared) continue;
-    const RevisitEstimate& r = units[u]->revisit;
-    const auto joins = [&r](const Pair& p) {
-      return ContinuesPassPair(r.first_row, r.initial_offset_rows, p.last_row, p.offset);
-    };
-    auto it = std::find_if(pairs.rbegin(), pairs.rend(), joins);
-    if (it == pairs.rend()) {
-      pairs.push_back({r.last_row, r.initial_offset_rows, {}});
-      it = pairs.rbegin();
-    }
-    it->last_row = std::max(it->last_row, r.last_row);
-    it->members.push_back(static_cast<int>(u));
-  }
   int taken = 0;
-  for (const Pair& pair : pairs) {
-    const auto unsettled = [&units](int u) {
-      return !units[u]->revisit.located || units[u]->revisit.inconsistent;
-    };
-    if (std::none_of(pair.members.begin(), pair.members.end(), unsettled)) continue;
+  for (const std::vector<int>& members : pairs) {
+    if (std::none_of(members.begin(), members.end(), unsettled)) continue;
+    const double pair_offset = units[members.front()]->revisit.initial_offset_rows;
     const int half_width = static_cast<int>(std::lround(
-        std::clamp(options.lag_fraction * pair.offset, double(options.min_lag_rows),
+        std::clamp(options.lag_fraction * pair_offset, double(options.min_lag_rows),
                    double(kPairSearchFactor * std::max(options.min_lag_rows,
                                                        options.max_lag_rows)))));
     std::vector<std::vector<double>> costs;
-    for (int u : pair.members) {
+    for (int u : members) {
       std::vector<double> c = OffsetLikelihood(closures, spans[u], rows, options, half_width);
       if (!c.empty()) costs.push_back(std::move(c));
     }
     const std::optional<int> delta =
         JointCorrection(costs, half_width, options.min_lag_rows / 3.0);
     if (!delta) continue;
-    for (int u : pair.members) {
+    for (int u : members) {
       if (!unsettled(u)) continue;
       ConstraintUnit* unit = units[u];
       RevisitEstimate again =
@@ -139,18 +146,7 @@ int SearchPassPairs(const std::vector<common::LoopClosure>& closures,
                             unit->revisit.initial_offset_rows + *delta, options.min_lag_rows);
       if (!again.located || again.inconsistent) continue;
       again.pair_located = true;
-      unit->revisit = std::move(again);
-      unit->constraints.clear();
-      for (const RevisitConstraint& rc : unit->revisit.constraints) {
-        unit->constraints.push_back(rc.constraint);
-      }
-      unit->snapped.assign(unit->constraints.size(), SnappedConstraint{});
-      unit->rejected.assign(unit->constraints.size(), false);
-      unit->along_share = 0;
-      unit->max_row = -1;
-      for (const auto& c : unit->constraints) {
-        unit->max_row = std::max({unit->max_row, c.from, c.to});
-      }
+      unit->SetRevisit(std::move(again));
       ++taken;
     }
   }

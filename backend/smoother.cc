@@ -53,14 +53,6 @@ void StoreKeys(const std::vector<common::LoopClosure>& closures, size_t keep,
   }
 }
 
-int MaxRow(const std::vector<common::RelativePoseConstraint>& constraints) {
-  int max_row = -1;
-  for (const common::RelativePoseConstraint& c : constraints) {
-    max_row = std::max({max_row, c.from, c.to});
-  }
-  return max_row;
-}
-
 // One FNV-1a step: the revisit cache's keys hash their members.
 uint64_t FnvMix(uint64_t hash, uint64_t value) { return (hash ^ value) * 1099511628211ull; }
 
@@ -150,7 +142,7 @@ ConstraintUnit& Smoother::Constraints(const common::LoopClosure& closure) {
     cached.constraints = ClosureConstraints(cached.refined, rows_, options_.constraint);
     cached.snapped.resize(cached.constraints.size());
     cached.rejected.assign(cached.constraints.size(), false);
-    cached.max_row = MaxRow(cached.constraints);
+    cached.SetMaxRow();
     it = cache_.emplace(key, std::move(cached)).first;
   }
   return it->second;
@@ -174,16 +166,7 @@ ConstraintUnit& Smoother::RevisitConstraints(
   auto it = revisit_cache_.find(key);
   if (it == revisit_cache_.end()) {
     ConstraintUnit cached;
-    cached.revisit = EstimateRevisit(closures, span, rows_, options_.revisit);
-
-    if (!cached.revisit.inconsistent) {
-      for (const RevisitConstraint& rc : cached.revisit.constraints) {
-        cached.constraints.push_back(rc.constraint);
-      }
-    }
-    cached.snapped.resize(cached.constraints.size());
-    cached.rejected.assign(cached.constraints.size(), false);
-    cached.max_row = MaxRow(cached.constraints);
+    cached.SetRevisit(EstimateRevisit(closures, span, rows_, options_.revisit));
     it = revisit_cache_.emplace(key, std::move(cached)).first;
   }
   return it->second;
