@@ -185,54 +185,40 @@ def make_cases(exe: str, base: Dict[str, Path], work: Path, targets: List[str], 
     run_yaml = (ROOT / "config" / "default.yaml").read_text()
     evaluate = [sys.executable, str(ROOT / "evaluation" / "evaluate.py")]
 
-    def ins_imu(d: Path, out: Path):
-        data, what = mutate_binary(imu, 56, rng)
-        (d / "imu.bin").write_bytes(data)
-        return ([exe, "ins", "--config", str(sim / "ins.yaml"), "--imu", str(d / "imu.bin"),
-                 "--output", str(out), "--quiet"], what, ["imu.bin"])
+    def yaml(text: str) -> Tuple[bytes, str]:
+        mutated, what = mutate_yaml(text, rng)
+        return mutated.encode(), what
 
-    def ins_config(d: Path, out: Path):
-        text, what = mutate_yaml(ins_yaml, rng)
-        (d / "ins.yaml").write_text(text)
-        return ([exe, "ins", "--config", str(d / "ins.yaml"), "--imu", str(sim / "imu.bin"),
-                 "--output", str(out), "--quiet"], what, ["ins.yaml"])
-
-    def convert_nav(d: Path, out: Path):
-        data, what = mutate_text(nav, rng)
-        (d / "navigation.csv").write_bytes(data)
-        return ([exe, "convert", "--nav", str(d / "navigation.csv"), "--output", str(out),
-                 "--quiet"], what, ["navigation.csv"])
-
-    def run_dr(d: Path, out: Path):
-        data, what = mutate_binary(dr, 32, rng)
-        (d / "dr.bin").write_bytes(data)
-        return ([exe, "run", "--config", str(ROOT / "config" / "default.yaml"), "--input",
-                 str(d / "dr.bin"), "--output", str(out), "--quiet"], what, ["dr.bin"])
-
-    def run_config(d: Path, out: Path):
-        text, what = mutate_yaml(run_yaml, rng)
-        (d / "default.yaml").write_text(text)
-        return ([exe, "run", "--config", str(d / "default.yaml"), "--input", str(sim / "dr.bin"),
-                 "--output", str(out), "--quiet"], what, ["default.yaml"])
-
-    def evaluate_gt(d: Path, out: Path):
-        data, what = mutate_text(gt, rng)
-        (d / "ground_truth.csv").write_bytes(data)
-        return (evaluate + ["--gt", str(d / "ground_truth.csv"), "--run", str(run),
-                            "--output", str(out), "--no-plots"], what, ["ground_truth.csv"])
-
-    # target -> (case folder, output folder) -> (command, mutation, file names an error names)
-    makers: Dict[str, Callable[[Path, Path], Tuple[List[str], str, List[str]]]] = {
-        "ins-imu": ins_imu, "ins-config": ins_config, "convert-nav": convert_nav,
-        "run-dr": run_dr, "run-config": run_config, "evaluate-gt": evaluate_gt}
+    # target -> (the file it mutates, one mutation of it, the command on the mutated file)
+    makers: Dict[str, Tuple[str, Callable[[], Tuple[bytes, str]],
+                            Callable[[Path, Path], List[str]]]] = {
+        "ins-imu": ("imu.bin", lambda: mutate_binary(imu, 56, rng), lambda p, out: [
+            exe, "ins", "--config", str(sim / "ins.yaml"), "--imu", str(p), "--output", str(out),
+            "--quiet"]),
+        "ins-config": ("ins.yaml", lambda: yaml(ins_yaml), lambda p, out: [
+            exe, "ins", "--config", str(p), "--imu", str(sim / "imu.bin"), "--output", str(out),
+            "--quiet"]),
+        "convert-nav": ("navigation.csv", lambda: mutate_text(nav, rng), lambda p, out: [
+            exe, "convert", "--nav", str(p), "--output", str(out), "--quiet"]),
+        "run-dr": ("dr.bin", lambda: mutate_binary(dr, 32, rng), lambda p, out: [
+            exe, "run", "--config", str(ROOT / "config" / "default.yaml"), "--input", str(p),
+            "--output", str(out), "--quiet"]),
+        "run-config": ("default.yaml", lambda: yaml(run_yaml), lambda p, out: [
+            exe, "run", "--config", str(p), "--input", str(sim / "dr.bin"), "--output", str(out),
+            "--quiet"]),
+        "evaluate-gt": ("ground_truth.csv", lambda: mutate_text(gt, rng), lambda p, out: (
+            evaluate + ["--gt", str(p), "--run", str(run), "--output", str(out), "--no-plots"])),
+    }
     cases = []
     for target in targets:
         for i in range(count):
             d = work / "cases" / f"{target}-{i:03d}"
             d.mkdir(parents=True)
             out = d / "out"
-            cmd, what, named = makers[target](d, out)
-            cases.append(Case(target, what, cmd, named, out))
+            name, mutate, command = makers[target]
+            data, what = mutate()
+            (d / name).write_bytes(data)
+            cases.append(Case(target, what, command(d / name, out), [name], out))
     return cases
 
 
