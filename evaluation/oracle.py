@@ -322,8 +322,8 @@ def loop_measurements(truth: np.ndarray, pairs: np.ndarray, lateral: str = "true
 def oracle_trajectory(run_dir: str, gt_path: str, lateral: str = "true"
                       ) -> Tuple[wio.Trajectory, Dict[str, object]]:
     """The oracle over a run folder: (trajectory, info dict). lateral "model": each loop edge's
-    lateral offset is the one a pass on the old pass's own line would have (the revisit model's
-    assumption), its along advance and heading the truth's."""
+    lateral offset is the one the revisit model can represent (loop_measurements), its along
+    advance and heading the truth's."""
     trajectories_path = os.path.join(run_dir, "trajectories.csv")
     table = wio.read_csv_table(trajectories_path, required=("row", "time", "dr_north", "dr_east",
                                                            "dr_heading"))
