@@ -55,6 +55,7 @@ struct RunArguments {
   std::optional<int> particles;
   std::optional<std::string> columns;  ///< --columns: shorthand for input.columns
   std::vector<std::string> overrides;
+  std::vector<std::string> prior_maps;  ///< --prior-map: input.prior_maps
   std::string export_graph;  ///< g2o file for the back-end's final pose graph
   bool trace = false;
   bool quiet = false;
@@ -167,6 +168,16 @@ RunSetup LoadRunSetup(const RunArguments& args) {
   if (args.input_path) {
     options.input.path = std::filesystem::absolute(*args.input_path).lexically_normal().string();
     config.RecordEffective("input.path", YAML::Node(options.input.path));
+  }
+  if (!args.prior_maps.empty()) {
+    options.input.prior_maps.clear();
+    YAML::Node folders(YAML::NodeType::Sequence);
+    for (const std::string& folder : args.prior_maps) {
+      options.input.prior_maps.push_back(
+          std::filesystem::absolute(folder).lexically_normal().string());
+      folders.push_back(options.input.prior_maps.back());
+    }
+    config.RecordEffective("input.prior_maps", folders);
   }
   if (options.input.path.empty() && !setup.ins) {
     throw common::ConfigError(config.source() + ": key input.path: no DR file (set it or use --input)");
@@ -370,6 +381,9 @@ const CommandRegistrar kRegisterRun{Command{
           ->needs(imu);
       sub->add_option("--output", args->output_dir,
                       "output folder (default runs/<config name>, runs/run without --config)");
+      sub->add_option("--prior-map", args->prior_maps,
+                      "an earlier run's output folder whose terrain map this drive starts in "
+                      "(repeatable; replaces input.prior_maps; the start pose: input.initial_pose)");
       sub->add_option("--seed", args->seed, "shorthand for --set frontend.seed=N");
       sub->add_option("--particles", args->particles,
                       "shorthand for --set frontend.particles=N");

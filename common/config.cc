@@ -245,6 +245,28 @@ std::string Config::GetPath(const std::string& key, const std::string& fallback)
   return value;
 }
 
+std::vector<std::string> Config::GetPathList(const std::string& key) {
+  std::vector<std::string> paths;
+  const std::optional<YAML::Node> list = GetList(key);
+  YAML::Node effective(YAML::NodeType::Sequence);
+  if (!list) {
+    RecordEffective(key, effective);
+    return paths;
+  }
+  for (size_t j = 0; j < list->size(); ++j) {
+    const YAML::Node item = (*list)[j];
+    if (!item.IsScalar() || item.Scalar().empty()) {
+      Fail(key, "item " + std::to_string(j + 1) + ": expected a path");
+    }
+    std::filesystem::path value = item.Scalar();
+    if (!base_dir_.empty() && value.is_relative()) value = std::filesystem::path(base_dir_) / value;
+    paths.push_back(std::filesystem::absolute(value).lexically_normal().string());
+    effective.push_back(paths.back());
+  }
+  RecordEffective(key, effective);
+  return paths;
+}
+
 std::optional<std::string> Config::GetScalar(const std::string& key) {
   YAML::Node node = Scalar(key, "a value");
   if (!node.IsDefined() || node.IsNull()) return std::nullopt;

@@ -35,6 +35,8 @@ class Config {
   std::string GetString(const std::string& key, const std::string& fallback);
   /// A path: relative paths are resolved against the config file's folder; "" stays "".
   std::string GetPath(const std::string& key, const std::string& fallback);
+  /// A list of paths (absent: empty), each resolved as GetPath resolves one.
+  std::vector<std::string> GetPathList(const std::string& key);
   /// The raw scalar text of a key (used for values that are a number or a word, e.g. "file").
   std::optional<std::string> GetScalar(const std::string& key);
   /// Records an effective value for a key read through GetScalar.

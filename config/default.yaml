@@ -15,6 +15,13 @@ input:
   #   longitude_deg: 114.357    # WGS-84 longitude of the start [deg], [-180, 180]; required with origin
   #   height_m: 0.0             # ellipsoidal height of the start [m], [-1000, 10000]
   #   heading_deg: 0.0          # direction of the local north axis, clockwise from true north [deg]
+  prior_maps: []                # earlier runs' output folders: their terrain map is every particle's from the start (--prior-map)
+  # initial_pose:               # optional: the start in the prior map's frame and how well it is known (the heading: initial_heading_deg)
+  #   north_m: 0.0              # [m]
+  #   east_m: 0.0               # [m]
+  #   north_std_m: 0.0          # each particle draws its own start about it [m], >= 0
+  #   east_std_m: 0.0           # [m], >= 0
+  #   heading_std_deg: 0.0      # [deg], >= 0
 frontend:
   seed: 1                       # seed of the filter's random draws (the simulator has its own), >= 0
   particles: 100                # particles N, >= 1

@@ -50,6 +50,16 @@ void FrontendOptions::Validate() const {
         "must be in [0, 4] (0: one per core)");
   Check(std::isfinite(initial_heading), "input.initial_heading_deg",
         common::RadToDeg(initial_heading), "must be finite");
+  Check(std::isfinite(start.north_m), "input.initial_pose.north_m", start.north_m, "must be finite");
+  Check(std::isfinite(start.east_m), "input.initial_pose.east_m", start.east_m, "must be finite");
+  Check(std::isfinite(start.north_std_m) && start.north_std_m >= 0.0,
+        "input.initial_pose.north_std_m", start.north_std_m, "must be >= 0");
+  Check(std::isfinite(start.east_std_m) && start.east_std_m >= 0.0,
+        "input.initial_pose.east_std_m", start.east_std_m, "must be >= 0");
+  Check(std::isfinite(start.heading_std) && start.heading_std >= 0.0 &&
+            start.heading_std < common::kPi,
+        "input.initial_pose.heading_std_deg", common::RadToDeg(start.heading_std),
+        "must be in [0, 180)");
 }
 
 }  // namespace wheelslam::frontend

@@ -37,6 +37,18 @@ struct LoopOptions {
   double max_heading_difference = common::DegToRad(30.0);
 };
 
+/// Where the drive starts (input.initial_pose): every particle at (north, east) with the initial
+/// heading, or, with a std > 0, each particle draws its own start about it (a drive localized in a
+/// prior map starts from a pose known roughly). All 0: the reference's start at the origin.
+struct StartOptions {
+  double north_m = 0.0;  ///< [m], finite
+  double east_m = 0.0;   ///< [m], finite
+  double north_std_m = 0.0;  ///< >= 0
+  double east_std_m = 0.0;   ///< >= 0
+  double heading_std = 0.0;  ///< [rad], >= 0
+  bool drawn() const { return north_std_m > 0.0 || east_std_m > 0.0 || heading_std > 0.0; }
+};
+
 struct FrontendOptions {
   /// Number of particles N, >= 1.
   int particles = 100;
@@ -56,6 +68,8 @@ struct FrontendOptions {
   int threads = 0;
   /// Initial heading h0 of every particle [rad], finite.
   double initial_heading = 0.0;
+  /// The start position and the start pose's uncertainty.
+  StartOptions start;
 
   /// Throws common::ConfigError naming the config key, the value and the broken constraint.
   void Validate() const;

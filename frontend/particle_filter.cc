@@ -10,6 +10,7 @@
 
 #include "common/angles.h"
 #include "common/portable_math.h"
+#include "common/random.h"
 
 namespace wheelslam::frontend {
 
@@ -26,6 +27,17 @@ using Clock = std::chrono::steady_clock;
 constexpr int kMinParticlesPerThread = 256;
 // Below this many particles every map stays in the caches (prefetching them costs ~3 % then).
 constexpr int kMinParticlesToPrefetch = 1000;
+// The stream of the start poses' draws (StartOptions), apart from the motion and resampling draws.
+constexpr uint64_t kStartPoseStream = 0x5354415254ULL;
+// A start drawn on the prior map (ParticleFilter::StartPose): the map rows within this many
+// sigmas of the start (Mahalanobis distance over north, east and heading) are candidates ...
+constexpr double kStartOnMapSigmas = 3.0;
+// ... each particle takes one, weighted by the start's density, and moves off it by a normal
+// of these stds, so that no two particles start alike: a quarter of the 0.5 m row spacing, and a
+// heading spread well inside the gate of 30 deg. The stds below which a coordinate of the start
+// counts as this well known (a std of 0 would admit no map row).
+constexpr double kStartOnMapPositionStdM = 0.125;
+constexpr double kStartOnMapHeadingStdRad = common::DegToRad(0.25);
 
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
@@ -151,30 +163,69 @@ void ParticleFilter::SetEvaluationObserver(std::function<void(const LoopEvaluati
   observer_ = std::move(observer);
 }
 
-void ParticleFilter::Initialize() {
-  const double h0 = options_.initial_heading;
-  for (Particle& p : particles_) {  // weights_ and poses_ start as the constructor set them
-    p.core.pose = {0.0, 0.0, h0};
-    // The origin cell exists from the start (with bank 0, not the first roll).
-    p.map = maps_.NewMap();
-    TerrainCell& origin = maps_.Mutable(&p.map, 0, 0);
-    origin.first_row = 0;
-    origin.entry_heading = h0;
-    origin.SetLastVisitRow(0);
+Pose2 ParticleFilter::StartPose(int particle) const {
+  const StartOptions& s = options_.start;
+  Pose2 pose{s.north_m, s.east_m, options_.initial_heading};
+  if (!s.drawn()) return pose;
+  common::Rng rng(common::HashCombine(options_.seed, kStartPoseStream,
+                                      static_cast<uint64_t>(particle)));
+  if (!start_candidates_.empty()) {
+    // A map row by the start's density (inverse of the cumulative weights), then moved off it.
+    const double u = rng.Uniform() * start_cumulative_.back();
+    const size_t j = static_cast<size_t>(
+        std::upper_bound(start_cumulative_.begin(), start_cumulative_.end(), u) -
+        start_cumulative_.begin());
+    const Pose2& on_map = start_candidates_[std::min(j, start_candidates_.size() - 1)];
+    return {on_map.north + kStartOnMapPositionStdM * rng.Normal(),
+            on_map.east + kStartOnMapPositionStdM * rng.Normal(),
+            common::WrapAngle(on_map.heading + kStartOnMapHeadingStdRad * rng.Normal())};
   }
-  mean_ = {0.0, 0.0, h0};
-  neff_ = options_.particles;
+  pose.north += s.north_std_m * rng.Normal();
+  pose.east += s.east_std_m * rng.Normal();
+  pose.heading = common::WrapAngle(pose.heading + s.heading_std * rng.Normal());
+  return pose;
+}
+
+void ParticleFilter::FindStartCandidates() {
+  const StartOptions& s = options_.start;
+  if (!s.drawn()) return;
+  const double sn = std::max(s.north_std_m, kStartOnMapPositionStdM);
+  const double se = std::max(s.east_std_m, kStartOnMapPositionStdM);
+  const double sh = std::max(s.heading_std, kStartOnMapHeadingStdRad);
+  const double limit = kStartOnMapSigmas * kStartOnMapSigmas;
+  double cumulative = 0.0;
+  for (const PriorDrive& drive : prior_.drives) {
+    for (const Pose2& pose : drive.poses) {
+      const double dn = (pose.north - s.north_m) / sn;
+      const double de = (pose.east - s.east_m) / se;
+      const double dh = common::WrapAngle(pose.heading - options_.initial_heading) / sh;
+      const double d2 = dn * dn + de * de + dh * dh;
+      if (!(d2 <= limit)) continue;
+      cumulative += std::exp(-0.5 * d2);
+      start_candidates_.push_back(pose);
+      start_cumulative_.push_back(cumulative);
+    }
+  }
+}
+
+bool ParticleFilter::HasSequence(int row) const {
+  // The drive the row belongs to: the last segment starting at or before it.
+  const auto next = std::upper_bound(segment_starts_.begin(), segment_starts_.end(), row);
+  const int start = next == segment_starts_.begin() ? 0 : *(next - 1);
+  return row >= start + options_.loop.sequence_length - 1;
 }
 
 void ParticleFilter::PrepareWindowStatistics(int row) {
   const int L = options_.loop.sequence_length;
+  // A sequence lies within one drive (a prior map's, or this one).
+  const int segment_start = segment_starts_.empty() ? 0 : segment_starts_.back();
   sequence_mean_.push_back(0.0);
   sequence_norm_.push_back(0.0);
   for (ThreadScratch& s : scratch_) {
     s.correlation_cache.push_back(0.0);
     s.correlation_cache_row.push_back(-1);
   }
-  if (row < L - 1) return;
+  if (row < segment_start + L - 1) return;
   const double* x = rolls_.data() + (row - L + 1);
   double sum = 0.0;
   for (int j = 0; j < L; ++j) sum += x[j];
@@ -267,6 +318,100 @@ struct FullMap {
 }  // namespace
 
 template <class Map>
+void ParticleFilter::RenderPriorMap(Map* map) const {
+  const double g = options_.cell_size_m;
+  for (size_t d = 0; d < prior_.drives.size(); ++d) {
+    const PriorDrive& drive = prior_.drives[d];
+    int32_t prev_north = 0, prev_east = 0;
+    for (size_t j = 0; j < drive.rolls.size(); ++j) {
+      const Pose2& pose = drive.poses[j];
+      const int32_t cn = CellIndex(pose.north, g);
+      const int32_t ce = CellIndex(pose.east, g);
+      const bool same_cell = j > 0 && cn == prev_north && ce == prev_east;
+      prev_north = cn;
+      prev_east = ce;
+      if (same_cell) {
+        map->Average(cn, ce, drive.rolls[j]);
+        continue;
+      }
+      if (map->Find(cn, ce) != nullptr) continue;  // entered again: an earlier pass made it
+      const int row = segment_starts_[d] + static_cast<int>(j);
+      TerrainCell& cell = map->Mutable(cn, ce);
+      cell.first_row = row;
+      cell.entry_heading = pose.heading;
+      cell.SetLastVisitRow(row);
+      map->Average(cn, ce, drive.rolls[j]);
+    }
+  }
+}
+
+template <class Map>
+void ParticleFilter::AddStartCell(const Pose2& start, Core* core, Map* map) const {
+  // The start cell exists from the start (with bank 0, not the first roll), unless the prior map
+  // made it.
+  const int32_t cn = CellIndex(start.north, options_.cell_size_m);
+  const int32_t ce = CellIndex(start.east, options_.cell_size_m);
+  core->prev_cell_north = cn;
+  core->prev_cell_east = ce;
+  if (map->Find(cn, ce) != nullptr) return;
+  TerrainCell& cell = map->Mutable(cn, ce);
+  cell.first_row = first_row_;
+  cell.entry_heading = start.heading;
+  cell.SetLastVisitRow(first_row_);
+  map->CountVisit(cn, ce);
+}
+
+void ParticleFilter::Initialize() {
+  start_poses_.resize(particles());
+  for (int k = 0; k < particles(); ++k) {  // weights_ start as the constructor set them
+    Particle& p = particles_[k];
+    start_poses_[k] = StartPose(k);
+    p.core.pose = start_poses_[k];
+    poses_[k] = p.core.pose;
+    p.map = first_row_ > 0 ? maps_.Share(&prior_map_) : maps_.NewMap();
+    DecisionMap map{&maps_, &p.map, 0};
+    AddStartCell(p.core.pose, &p.core, &map);
+  }
+  if (options_.start.drawn()) {
+    ComputeOutput();
+  } else {
+    mean_ = start_poses_[0];
+  }
+  neff_ = options_.particles;
+}
+
+void ParticleFilter::SetPriorMap(const PriorMap& map) {
+  if (rows_ > 0) throw std::logic_error("ParticleFilter::SetPriorMap after the first row");
+  for (size_t d = 0; d < map.drives.size(); ++d) {
+    if (map.drives[d].rolls.size() != map.drives[d].poses.size()) {
+      throw std::invalid_argument("ParticleFilter::SetPriorMap: drive " + std::to_string(d) +
+                                  " has " + std::to_string(map.drives[d].rolls.size()) +
+                                  " rolls and " + std::to_string(map.drives[d].poses.size()) +
+                                  " poses");
+    }
+  }
+  prior_ = map;
+  // The map's rows come first; their times never hold a revisit back.
+  const double long_ago = -std::numeric_limits<double>::infinity();
+  for (const PriorDrive& drive : prior_.drives) {
+    segment_starts_.push_back(rows_);
+    for (const double roll : drive.rolls) {
+      inputs_.push_back({long_ago, 0.0, 0.0, roll});
+      times_.push_back(long_ago);
+      rolls_.push_back(roll);
+      PrepareWindowStatistics(rows_);
+      ++rows_;
+    }
+  }
+  first_row_ = rows_;
+  segment_starts_.push_back(first_row_);
+  prior_map_ = maps_.NewMap();
+  DecisionMap cells{&maps_, &prior_map_, 0};
+  RenderPriorMap(&cells);
+  FindStartCandidates();
+}
+
+template <class Map>
 bool ParticleFilter::MoveAndAdvance(int i, const DrRow& row, double z1, double z2, Core* p,
                                     double* window, Map* map) const {
   const int W = options_.loop.window;
@@ -320,7 +465,7 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
   }
   map->CountVisit(cn, ce);
   const int k = found->first_row;
-  if (k < loop.sequence_length - 1) return result;
+  if (k < loop.sequence_length - 1 || (first_row_ > 0 && !HasSequence(k))) return result;
   p->last_revisit_row = i;
   const double r = Correlation(i, k, map->thread);
   window[p->window_slot] = r;
@@ -384,7 +529,7 @@ void ParticleFilter::UpdateParticles(const DrRow& row) {
   auto task = [&](int t) {
     const int begin = static_cast<int>(static_cast<int64_t>(n) * t / threads);
     const int end = static_cast<int>(static_cast<int64_t>(n) * (t + 1) / threads);
-    draws_->RowNormals(i, begin, end, row_normals_.data());
+    draws_->RowNormals(i - first_row_, begin, end, row_normals_.data());
     std::vector<int>& pending = scratch_[t].pending;
     pending.clear();
     scratch_[t].trace.clear();
@@ -430,10 +575,10 @@ void ParticleFilter::Step(const DrRow& row) {
   times_.push_back(row.time);
   rolls_.push_back(row.roll);
   PrepareWindowStatistics(i);
-  if (i == 0) {
+  if (i == first_row_) {
     Initialize();
-    rows_ = 1;
-    stats_.rows = rows_;
+    rows_ = i + 1;
+    stats_.rows = rows_ - first_row_;
     return;
   }
   const auto t0 = Clock::now();
@@ -460,7 +605,7 @@ void ParticleFilter::Step(const DrRow& row) {
   ComputeOutput();
   const auto t4 = Clock::now();
   ++rows_;
-  stats_.rows = rows_;
+  stats_.rows = rows_ - first_row_;
   stats_.seconds_particles += Seconds(t0, t1);
   stats_.seconds_resampling += Seconds(t2, t3);
   stats_.seconds_output += Seconds(t1, t2) + Seconds(t3, t4);
@@ -600,7 +745,7 @@ ParticleFilter::Lineage ParticleFilter::ReplayLineage(int particle) const {
   std::vector<int32_t> mover(rows_, particle);
   int index = particle;
   int r = static_cast<int>(resampling_parents_.size()) - 1;
-  for (int row = rows_ - 1; row >= 1; --row) {
+  for (int row = rows_ - 1; row >= first_row_ + 1; --row) {
     while (r >= 0 && resampling_rows_[r] == row) {
       index = resampling_parents_[r][index];
       --r;
@@ -608,29 +753,27 @@ ParticleFilter::Lineage ParticleFilter::ReplayLineage(int particle) const {
     mover[row] = index;
   }
   // Re-trace one particle with the same draws and the same step code as the filter.
+  // `index`: the particle that started the lineage.
   Lineage lineage;
-  lineage.poses.resize(rows_);
+  lineage.poses.resize(rows_ - first_row_);
   Core core;
-  core.pose = {0.0, 0.0, options_.initial_heading};
   std::vector<double> window(options_.loop.window, -1.0);
   FullMap map;
-  if (rows_ > 0) {
-    FullMap::Cell& origin = map.cells[FullMap::Key(0, 0)];
-    origin.decision.first_row = 0;
-    origin.decision.entry_heading = options_.initial_heading;
-    origin.decision.SetLastVisitRow(0);
-    origin.count = 1;
+  if (rows_ > first_row_) {
+    RenderPriorMap(&map);
+    core.pose = start_poses_[index];
+    AddStartCell(core.pose, &core, &map);
     lineage.poses[0] = core.pose;
   }
-  for (int row = 1; row < rows_; ++row) {
+  for (int row = first_row_ + 1; row < rows_; ++row) {
     double z1, z2;
-    draws_->MotionNormals(row, mover[row], &z1, &z2);
+    draws_->MotionNormals(row - first_row_, mover[row], &z1, &z2);
     Evaluation e;
     if (MoveAndAdvance(row, inputs_[row], z1, z2, &core, window.data(), &map)) {
       e = EnterCell(row, inputs_[row], &core, window.data(), &map);
     }
     if (e.accepted) lineage.closures.push_back({row, e.matched_row, e.correlation, e.n_above});
-    lineage.poses[row] = core.pose;
+    lineage.poses[row - first_row_] = core.pose;
   }
   const double g = options_.cell_size_m;
   lineage.terrain.reserve(map.cells.size());

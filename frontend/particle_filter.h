@@ -20,6 +20,7 @@
 #include "common/pose2.h"
 #include "frontend/draw_source.h"
 #include "frontend/frontend_options.h"
+#include "frontend/prior_map.h"
 #include "frontend/terrain_map.h"
 #include "frontend/worker_pool.h"
 
@@ -71,6 +72,21 @@ class ParticleFilter {
   ParticleFilter(const ParticleFilter&) = delete;
   ParticleFilter& operator=(const ParticleFilter&) = delete;
 
+  /// Starts every particle with the cells of earlier drives (localization in a prior map), before
+  /// the first Step. The motion draws follow the drive's own rows, so a drive that never meets
+  /// the map is the plain run's, bit for bit; a start drawn about options().start is drawn on the
+  /// map's rows where it meets them (StartPose). The map's rows come first in the filter's row numbering: rows
+  /// 0..first_row()-1 are the map's (each drive's in turn), and the drive's own row 0 is
+  /// first_row(); closures against the map match rows below first_row(). The cells are made as
+  /// a particle driving the map's poses would have made them (the first row in a cell creates it,
+  /// with that row's heading); the correlation test reads the map's rolls as it reads its own,
+  /// and a map cell is always old enough to be revisited (its drive is over). Throws
+  /// std::logic_error after the first row, common::DataError for a drive whose rolls and poses
+  /// differ in length or a pose out of the map's range.
+  void SetPriorMap(const PriorMap& map);
+  /// The drive's own row 0 in the filter's row numbering (0 without a prior map).
+  int first_row() const { return first_row_; }
+
   /// Processes the next DR row (row 0 first: it initialises and carries no motion).
   void Step(const common::DrRow& row);
   /// Room for `rows` rows in the per-row histories (optional: saves their regrowth).
@@ -108,7 +124,8 @@ class ParticleFilter {
   /// changed suffix (times log n), not the lineage.
   size_t UpdateLineageClosures(int particle, LineageClosureList* list) const;
   /// The lineage of `particle` re-traced from row 0 with the same draws and arithmetic: its poses
-  /// (rows 0..rows()-1), its terrain map with averaged bank values, and its closures.
+  /// (the drive's rows: first_row()..rows()-1), its terrain map with averaged bank values (the
+  /// prior map's cells included), and its closures.
   struct Lineage {
     std::vector<common::Pose2> poses;
     std::vector<TerrainCellRecord> terrain;
@@ -173,6 +190,20 @@ class ParticleFilter {
   };
 
   void Initialize();
+  /// A particle's start pose (StartOptions): the start itself; or drawn about it; or, where the
+  /// start's region (3 sigma) meets the prior map, drawn on the map's rows in it by the start's
+  /// density (a vehicle starts on a road, and the map says where those are).
+  common::Pose2 StartPose(int particle) const;
+  /// The map rows a start may be drawn on (StartPose), with their cumulative density.
+  void FindStartCandidates();
+  /// The map's cells into `map` (SetPriorMap; the lineage replay renders them again).
+  template <class Map>
+  void RenderPriorMap(Map* map) const;
+  /// The start cell of a particle's map (the reference's origin cell) unless the map has it.
+  template <class Map>
+  void AddStartCell(const common::Pose2& start, Core* core, Map* map) const;
+  /// Whether a full roll sequence ends at `row` within its drive (the matched row of a revisit).
+  bool HasSequence(int row) const;
   void UpdateParticles(const common::DrRow& row);
   // frontend-reference.md steps 1-3 and 5 for one particle at row i, on any map type; true when
   // step 4 (entering a cell) follows.
@@ -206,6 +237,13 @@ class ParticleFilter {
   std::vector<common::Pose2> poses_;
   std::vector<double> windows_;  ///< W slots per particle, a ring buffer each
   int rows_ = 0;
+  int first_row_ = 0;                ///< the drive's row 0 (after the prior map's rows)
+  std::vector<int> segment_starts_;  ///< first row of each prior drive, then first_row_
+  PriorMap prior_;                   ///< kept for the lineage replay
+  TerrainMap prior_map_;             ///< the prior map's cells, shared by every particle's map
+  std::vector<common::Pose2> start_candidates_;  ///< FindStartCandidates
+  std::vector<double> start_cumulative_;
+  std::vector<common::Pose2> start_poses_;  ///< each particle's, at the drive's row 0
   common::Pose2 mean_;
   double neff_ = 0.0;
   mutable std::vector<ClosurePool> closure_pools_;  ///< one per thread (kept in place: never resized)

@@ -6,6 +6,7 @@ add_library(wheelslam_pipeline
   backend_config.cc
   frontend_config.cc
   pipeline.cc
+  prior_map_io.cc
   run_outputs.cc
 )
 add_library(wheelslam::pipeline ALIAS wheelslam_pipeline)

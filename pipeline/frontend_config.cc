@@ -20,6 +20,30 @@ using common::Range;
 // the front-end's (frontend::FrontendOptions::Validate checks them again for library callers, and
 // a test checks that both agree); the replay pair and min_count_above < window are checked by hand
 // below and in Validate.
+// input.initial_pose: a section of five numbers, each optional.
+void ReadInitialPose(common::Config& config, PipelineOptions& o) {
+  const std::string prefix = "input.initial_pose";
+  if (!config.Has(prefix)) return;
+  if (config.SectionKeys(prefix).empty()) {
+    config.Fail(prefix, "expected a section of north_m, east_m, north_std_m, east_std_m, "
+                        "heading_std_deg");
+  }
+  frontend::StartOptions& s = o.frontend.start;
+  const auto read = [&](const char* key, bool std, double scale) {
+    const std::string full = prefix + "." + key;
+    const double v = config.GetDouble(full, 0.0);
+    if (!std::isfinite(v) || (std && v < 0.0)) {
+      config.Fail(full, common::Format("%g must be %s", v, std ? ">= 0" : "finite"));
+    }
+    return v * scale;
+  };
+  s.north_m = read("north_m", false, 1.0);
+  s.east_m = read("east_m", false, 1.0);
+  s.north_std_m = read("north_std_m", true, 1.0);
+  s.east_std_m = read("east_std_m", true, 1.0);
+  s.heading_std = read("heading_std_deg", true, common::DegToRad(1.0));
+}
+
 common::OptionTable<PipelineOptions> MakeFrontendTable() {
   common::OptionTable<PipelineOptions> t(common::KeyEqualsValueMessage);
   const common::Unit deg = common::kDegrees;
@@ -58,6 +82,18 @@ common::OptionTable<PipelineOptions> MakeFrontendTable() {
                  MEMBER(input.heading_from_file), Range(),
                  "initial heading (from north towards east), or `file`: row 0's heading column "
                  "(`default.yaml`: `file`, `seq1.yaml`: 27.58)");
+  t.Section("input.initial_pose", ReadInitialPose, "m, deg",
+            "`north_m`, `east_m`: the drive's start in the map's frame (0, 0); `north_std_m`, "
+            "`east_std_m`, `heading_std_deg`: how well it is known, each particle drawing its "
+            "own start about it (0); the heading is input.initial_heading_deg");
+  t.Custom(
+      "input.prior_maps",
+      [](common::Config& config, PipelineOptions& o) {
+        o.input.prior_maps = config.GetPathList("input.prior_maps");
+      },
+      "[]", "", "folders",
+      "earlier runs' output folders (relative to the config file; `--prior-map`): their "
+      "terrain along their smoothed trajectories is every particle's map from the start");
   t.Integer<uint64_t>("frontend.seed", MEMBER(frontend.seed), Range(">= 0"),
                       "seed of the filter's draws (the simulator has its own)");
   t.Integer("frontend.particles", MEMBER(frontend.particles), Range("[1, 10000000]"),

@@ -2,6 +2,7 @@
 // lineage's closures, the results at the end.
 #include "pipeline/pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <utility>
@@ -53,6 +54,13 @@ Pipeline::Pipeline(const PipelineOptions& options, std::string source,
     : options_(options), source_(std::move(source)), smoother_factory_(std::move(smoother_factory)) {
   options_.frontend.Validate();
   if (options_.backend.enabled) options_.backend.Validate();
+  if (!options_.input.prior_maps.empty() && options_.backend.enabled) {
+    throw common::ConfigError(
+        "input.prior_maps: the back-end does not take a prior map yet (its closures against the "
+        "map would need the map drive's nodes in the graph); run the filter alone with "
+        "backend.enabled: false");
+  }
+  for (const std::string& folder : options_.input.prior_maps) maps_.push_back(ReadMapFolder(folder));
   if (!options_.replay_normals.empty()) {
     draws_ = std::make_shared<frontend::ReplayDrawSource>(
         options_.replay_normals, options_.replay_uniforms, options_.frontend.particles);
@@ -76,15 +84,17 @@ void Pipeline::ExpectRows(int rows) {
 
 void Pipeline::SetEvaluationObserver(std::function<void(const frontend::LoopEvaluation&)> observer) {
   observer_ = std::move(observer);
-  if (particle_filter_) particle_filter_->SetEvaluationObserver(observer_);
+  if (particle_filter_) particle_filter_->SetEvaluationObserver(FilterObserver());
 }
 
 void Pipeline::Start(const common::DrRow& row0) {
   if (options_.input.heading_from_file) options_.frontend.initial_heading = row0.heading_increment;
   particle_filter_ = std::make_unique<frontend::ParticleFilter>(options_.frontend, draws_);
-  if (expected_rows_ > 0) particle_filter_->Reserve(expected_rows_);
-  if (observer_) particle_filter_->SetEvaluationObserver(observer_);
-  dr_pose_ = {0.0, 0.0, common::WrapAngle(options_.frontend.initial_heading)};
+  if (!maps_.empty()) particle_filter_->SetPriorMap(PriorMapOf(maps_));
+  if (expected_rows_ > 0) particle_filter_->Reserve(particle_filter_->first_row() + expected_rows_);
+  if (observer_) particle_filter_->SetEvaluationObserver(FilterObserver());
+  dr_pose_ = {options_.frontend.start.north_m, options_.frontend.start.east_m,
+              common::WrapAngle(options_.frontend.initial_heading)};
   if (options_.backend.enabled) {
     // The back-end smooths the whole history each time the best lineage's closures change;
     // it starts with row 0 and grows with every row (SmootherInterface::AddRow).
@@ -199,6 +209,8 @@ PipelineResult Pipeline::Finish() {
     result.covariances = smoother_->covariances();
     result.graph = smoother_->final_graph();
   }
+  result.prior_maps = static_cast<int>(maps_.size());
+  if (!maps_.empty()) CountFromTheDrive(&result);
   result.stats = filter.stats();
   result.final_neff = filter.Neff();
   result.best_particle = best;
@@ -207,6 +219,45 @@ PipelineResult Pipeline::Finish() {
   result.seconds_frontend = seconds_frontend_;
   result.seconds_backend = seconds_backend_;
   return result;
+}
+
+std::function<void(const frontend::LoopEvaluation&)> Pipeline::FilterObserver() const {
+  const int first = particle_filter_->first_row();
+  if (first == 0 || !observer_) return observer_;
+  // Rows from the drive's row 0; the prior maps' rows below it.
+  return [first, observer = observer_](const frontend::LoopEvaluation& e) {
+    frontend::LoopEvaluation d = e;
+    d.row -= first;
+    d.revisit_row -= first;
+    observer(d);
+  };
+}
+
+void Pipeline::CountFromTheDrive(PipelineResult* result) const {
+  const int first = particle_filter_->first_row();
+  std::vector<int> map_starts;  // each map's first row in the filter's numbering
+  int start = 0;
+  for (const MapDrive& m : maps_) {
+    map_starts.push_back(start);
+    start += static_cast<int>(m.rows.size());
+  }
+  for (common::LoopClosure& c : result->closures) {
+    c.row -= first;
+    int map = 0;
+    double matched_time = 0.0;
+    if (c.matched_row >= first) {
+      c.matched_row -= first;
+      matched_time = result->filter.times[c.matched_row];
+    } else {
+      map = static_cast<int>(std::upper_bound(map_starts.begin(), map_starts.end(), c.matched_row) -
+                             map_starts.begin());
+      c.matched_row -= map_starts[map - 1];
+      matched_time = maps_[map - 1].rows[c.matched_row].time;
+    }
+    result->closure_maps.push_back(map);
+    result->closure_matched_times.push_back(matched_time);
+  }
+  for (frontend::TerrainCellRecord& cell : result->terrain) cell.first_row -= first;
 }
 
 PipelineResult RunPipeline(const PipelineOptions& options, const common::DrSequence& dr,

@@ -29,6 +29,7 @@
 #include "frontend/draw_source.h"
 #include "frontend/particle_filter.h"
 #include "pipeline/pipeline_options.h"
+#include "pipeline/prior_map_io.h"
 
 namespace wheelslam::pipeline {
 
@@ -39,9 +40,15 @@ struct PipelineResult {
   common::Trajectory best;            ///< the final best particle's whole lineage
   common::Trajectory smoothed;        ///< the pose graph's solution (empty without the back-end)
   bool has_smoothed = false;          ///< backend.enabled
-  /// The closures in the best particle's lineage, ordered by row.
+  /// The closures in the best particle's lineage, ordered by row. With prior maps
+  /// (input.prior_maps) a closure's matched_row is a row of the drive closure_maps names, and
+  /// closure_matched_times holds its time; both are empty without prior maps.
   std::vector<common::LoopClosure> closures;
-  /// The best particle's terrain map (averaged bank angles).
+  std::vector<int> closure_maps;  ///< 0: this drive; k: the k-th folder of input.prior_maps
+  std::vector<double> closure_matched_times;
+  int prior_maps = 0;  ///< the folders of input.prior_maps
+  /// The best particle's terrain map (averaged bank angles). With prior maps the map's cells are
+  /// in it, with a first_row below 0 (counted back from this drive's row 0 over the maps).
   std::vector<frontend::TerrainCellRecord> terrain;
   /// With the back-end: each closure and what became of it, each revisit, each loop constraint
   /// of the final graph, every solve, and the per-row covariance (backend.compute_covariance).
@@ -115,12 +122,17 @@ class Pipeline {
 
  private:
   void Start(const common::DrRow& row0);
+  /// The filter's row numbering (the prior maps' rows first) to the drive's, in `result`.
+  void CountFromTheDrive(PipelineResult* result) const;
+  /// The observer as the filter calls it: rows counted from the drive's row 0.
+  std::function<void(const frontend::LoopEvaluation&)> FilterObserver() const;
 
   PipelineOptions options_;
   std::string source_;
   SmootherFactory smoother_factory_;
   std::shared_ptr<const frontend::DrawSource> draws_;
   std::function<void(const frontend::LoopEvaluation&)> observer_;
+  std::vector<MapDrive> maps_;  ///< input.prior_maps, read
   std::unique_ptr<frontend::ParticleFilter> particle_filter_;
   std::unique_ptr<backend::SmootherInterface> smoother_;
   int expected_rows_ = 0;

@@ -24,6 +24,10 @@ struct InputOptions {
   bool heading_from_file = false;  ///< initial_heading_deg: file -> row 0's heading column
   common::DrReadOptions dr;        ///< input.columns (a text file's column names), input.spacing
   std::optional<common::GeoOrigin> origin;  ///< input.origin: KML / GeoJSON outputs when set
+  /// input.prior_maps: earlier runs' folders whose terrain map this drive starts with
+  /// (pipeline/prior_map_io.h); the start pose in their frame is input.initial_pose
+  /// (FrontendOptions::start).
+  std::vector<std::string> prior_maps;
 };
 
 /// Everything a Pipeline needs.

@@ -176,6 +176,48 @@ TEST_F(CliTest, BadDataIsExitThreeWithFileAndRow) {
   ExpectRejected(Run(Path("missing.bin")), 3, "missing.bin");
 }
 
+// A run folder is a map (map_rows.csv): a later drive starts in it with --prior-map; a folder
+// that is not one, or a map_rows.csv truncated, of a wrong column count, with a NaN or with time
+// going backwards, is exit 3 naming the file and line; the back-end does not take a map yet.
+TEST_F(CliTest, ARunFolderIsAPriorMapAndABadOneIsExitThree) {
+  ASSERT_EQ(RunCli(Run(Path("good.bin")) + " --output " + Path("map")).exit_code, 0);
+  const std::string map_rows = Slurp(Path("map/map_rows.csv"));
+  ASSERT_EQ(std::count(map_rows.begin(), map_rows.end(), '\n'), 601);  // header and 600 rows
+  const std::string filter_only = " --set backend.enabled=false";
+  const Result located = RunCli(Run(Path("good.bin")) + filter_only + " --prior-map " +
+                                Path("map") + " --output " + Path("later"));
+  ASSERT_EQ(located.exit_code, 0) << located.err;
+  const std::string loops = Slurp(Path("later/loops.csv"));
+  EXPECT_EQ(loops.substr(0, loops.find('\n')),
+            "row,time,matched_row,matched_time,correlation,n_above,matched_map");
+  EXPECT_NE(loops.find(",1\n"), std::string::npos) << "no closure against the map";
+  EXPECT_NE(Slurp(Path("later/config_effective.yaml")).find(Path("map")), std::string::npos);
+  ExpectRejected(Run(Path("good.bin")) + " --prior-map " + Path("map"), 2, "input.prior_maps");
+  const auto bad_map = [&](const std::string& name, const std::string& rows) {
+    fs::create_directories(dir_ / name);
+    Write(name + "/map_rows.csv", rows);
+    return Run(Path("good.bin")) + filter_only + " --prior-map " + Path(name);
+  };
+  const size_t line2 = map_rows.find('\n') + 1, line3 = map_rows.find('\n', line2) + 1;
+  const std::string header_and_one = map_rows.substr(0, line3);
+  ExpectRejected(bad_map("cut", map_rows.substr(0, map_rows.size() - 5)), 3,
+                 "cut/map_rows.csv: line 601: truncated");
+  ExpectRejected(bad_map("cols", header_and_one + "1,10.1,0.5,0,-0.02,1,2\n"), 3,
+                 "cols/map_rows.csv: line 3: expected 8 columns");
+  ExpectRejected(bad_map("nan", header_and_one + "1,10.1,0.5,0,nan,1,2,0\n"), 3,
+                 "nan/map_rows.csv: line 3: column 5 is not a finite number");
+  ExpectRejected(bad_map("back", header_and_one + "1,5,0.5,0,-0.02,1,2,0\n"), 3,
+                 "back/map_rows.csv: line 3: time 5.000000 s goes backwards");
+  ExpectRejected(bad_map("order", header_and_one + "2,10.1,0.5,0,-0.02,1,2,0\n"), 3,
+                 "order/map_rows.csv: line 3: row 2 where row 1 was expected");
+  ExpectRejected(Run(Path("good.bin")) + filter_only + " --prior-map " + Path("missing"), 3,
+                 "missing: not a folder");
+  ExpectRejected(Run(Path("good.bin")) + filter_only + " --prior-map " + dir_.string(), 3,
+                 "map_rows.csv: missing");
+  ExpectRejected(Run(Path("good.bin")) + filter_only + " --set input.initial_pose.north_std_m=-1",
+                 2, "input.initial_pose.north_std_m");
+}
+
 // Text DR files are read by their header names: swapped columns, another separator, a .tsv name,
 // or no header with --columns give the same outputs as the binary file; rows 1 m apart are
 // rejected with one line naming the row, or resampled on request.

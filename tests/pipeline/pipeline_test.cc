@@ -114,8 +114,8 @@ TEST_F(PipelineTest, WritesTheFilesOfWheelslamRun) {
     EXPECT_EQ(Slurp(entry.path()), Slurp(*dir_ / "run" / name)) << name;
     ++compared;
   }
-  EXPECT_EQ(compared, 10);  // 4 TUM, trajectories, loops, constraints, revisits, covariance,
-                            // terrain
+  EXPECT_EQ(compared, 11);  // 4 TUM, trajectories, loops, constraints, revisits, covariance,
+                            // terrain, map rows
   EXPECT_GT(result.closures.size(), 10u);
   EXPECT_GT(result.solves.size(), 10u);
 }

@@ -1,0 +1,44 @@
+// A run folder as a terrain map for later drives (input.prior_maps, `wheelslam run --prior-map`):
+// map_rows.csv, which every run with the back-end writes, holds each DR row the run processed with
+// its smoothed pose: the roll profile laid along the smoothed trajectory (not the best particle's,
+// which the filter's own drift bends), in the run's frame. The front-end renders the cells from it
+// with the later run's own cell size (frontend::ParticleFilter::SetPriorMap).
+#pragma once
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "common/dr_types.h"
+#include "common/pose2.h"
+#include "common/trajectory_io.h"
+#include "frontend/prior_map.h"
+
+namespace wheelslam::pipeline {
+
+/// One earlier drive of a map: its DR rows and their smoothed poses.
+struct MapDrive {
+  std::string folder;                ///< the run folder it was read from
+  std::vector<common::DrRow> rows;   ///< as the run read them (row 0's heading column as given)
+  std::vector<common::Pose2> poses;  ///< smoothed, one per row, in the map's frame
+};
+
+/// The header of map_rows.csv.
+inline constexpr const char* kMapRowsHeader =
+    "row,time,distance,heading_increment,roll,north,east,heading";
+
+/// map_rows.csv: one line per row, the DR values in the shortest form that reads back as the same
+/// double, the pose as trajectories.csv writes it. `rows` holds at least smoothed.size() rows.
+void WriteMapRows(std::ostream& out, const std::vector<common::DrRow>& rows,
+                  const common::Trajectory& smoothed);
+
+/// Reads FOLDER/map_rows.csv. Throws common::DataError naming the file (and the line) for a
+/// folder that is not a map, a header that differs, a line of another column count, a value that
+/// is not a finite number, rows out of order, time going backwards, a negative distance or a roll
+/// beyond +-90 deg, and fewer than 2 rows.
+MapDrive ReadMapFolder(const std::string& folder);
+
+/// The front-end's view of the drives: their rolls along their poses.
+frontend::PriorMap PriorMapOf(const std::vector<MapDrive>& drives);
+
+}  // namespace wheelslam::pipeline
