@@ -172,6 +172,7 @@ RunSetup LoadRunSetup(const RunArguments& args) {
   if (!args.prior_maps.empty()) {
     options.input.prior_maps.clear();
     YAML::Node folders(YAML::NodeType::Sequence);
+    folders.SetStyle(YAML::EmitterStyle::Flow);
     for (const std::string& folder : args.prior_maps) {
       options.input.prior_maps.push_back(
           std::filesystem::absolute(folder).lexically_normal().string());

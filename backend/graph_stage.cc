@@ -61,6 +61,18 @@ StageResult GraphStages::Run(bool wide, const std::vector<common::Pose2>& start,
   for (int row : window_->held_rows()) graph.SetFixed(graph.AddNode(setup_.held_pose(row)), true);
   result.num_factors =
       AddLoopFactors(setup_.fuse_loops, solve_options.rejection_chi2, &result.members, &graph);
+  if (setup_.start_prior && !window_->windowed()) {
+    // The start prior: node 0 in the frame of a fixed node at the start, about the identity.
+    const UncertainPose2& start = *setup_.start_prior;
+    const int anchor = graph.AddNode(start.pose);
+    graph.SetFixed(anchor, true);
+    graph.SetFixed(0, false);
+    common::RelativePoseConstraint prior;
+    prior.from = anchor;
+    prior.to = 0;
+    prior.information = SymmetricInverse(start.covariance);
+    graph.AddConstraint(prior);
+  }
   graph.RequestJointCovariances(std::move(covariance_pairs));
   if (linear_start_) graph.InitializeLinear();
   linear_start_ = false;

@@ -7,6 +7,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -42,6 +43,10 @@ struct StageSetup {
   bool fuse_loops = true;     ///< fusion's consistency gate: graph_options.rejection_chi2
   double lane_width_m = 0.0;  ///< the wide stage's cross-track widening
   std::function<common::Pose2(int row)> held_pose;  ///< a held node's pose at the last solution
+  /// In a drive localized in a prior map (Smoother::SetPriorMap): the drive's start and its
+  /// covariance, a prior on node 0 of a solve that frees it (node 0 is then free; the map's held
+  /// nodes and this prior fix the gauge).
+  std::optional<UncertainPose2> start_prior;
 };
 
 /// kSolve: the robust schedule with rejection rounds; kFixedSet: the loops rejected so far are

@@ -12,11 +12,12 @@ namespace {
 double CrossResidual(const SolveWindow& window, const std::vector<common::Pose2>& at,
                      const LoopMember& m, Eigen::Matrix<double, 6, 1>* gradient) {
   const common::RelativePoseConstraint& c = m.constraint();
-  const std::vector<int>& node_rows = window.node_rows();
   const common::Pose2& na = at[m.from_node];
   const common::Pose2& nb = at[m.to_node];
-  const common::Pose2 from = common::Compose(na, window.Odometry(node_rows[m.from_node], c.from).pose);
-  const common::Pose2 to = common::Compose(nb, window.Odometry(node_rows[m.to_node], c.to).pose);
+  const common::Pose2 from =
+      common::Compose(na, window.Odometry(window.RowOfNode(m.from_node), c.from).pose);
+  const common::Pose2 to =
+      common::Compose(nb, window.Odometry(window.RowOfNode(m.to_node), c.to).pose);
   if (gradient != nullptr) {
     // d/d(node a, node b) of the east component of Between(a, b), a stand-in for the rows'.
     const double sa = std::sin(na.heading), ca = std::cos(na.heading);

@@ -116,6 +116,30 @@ void Smoother::AddRow(const common::DrRow& row) {
   ++num_rows_;
 }
 
+void Smoother::SetPriorMap(int first_row, std::vector<common::Pose2> poses,
+                           const UncertainPose2& start) {
+  if (has_update_) throw std::invalid_argument("Smoother::SetPriorMap after an update");
+  if (first_row < 1 || first_row >= num_rows_ || static_cast<int>(poses.size()) != first_row ||
+      first_row % options_.keyframe_spacing_rows != 0 ||
+      first_row % options_.final_keyframe_spacing_rows != 0) {
+    throw std::invalid_argument(
+        "Smoother::SetPriorMap: the drive's row 0 (" + std::to_string(first_row) +
+        ") must be a multiple of both keyframe spacings below the rows held (" +
+        std::to_string(num_rows_) + "), with one map pose per row before it (" +
+        std::to_string(poses.size()) + ")");
+  }
+  held_prefix_ = first_row;
+  prior_poses_ = std::move(poses);
+  if (!start.covariance.isZero()) start_prior_ = start;
+  // The dead reckoning: the map's poses, then the drive's from its start.
+  std::copy(prior_poses_.begin(), prior_poses_.end(), dr_.begin());
+  dr_[first_row] = start.pose;
+  for (int r = first_row + 1; r < num_rows_; ++r) {
+    dr_[r] = dr_[r - 1];
+    common::DeadReckoningStep(rows_[r].distance, rows_[r].heading_increment, &dr_[r]);
+  }
+}
+
 void Smoother::Reserve(int rows) {
   if (rows <= 0) return;
   rows_.reserve(rows);
@@ -324,6 +348,7 @@ common::Pose2 Smoother::Interpolate(int r0, const common::Pose2& p0, int r1,
 }
 
 common::Pose2 Smoother::WarmStart(int row) const {
+  if (row < held_prefix_) return prior_poses_[row];
   if (solved_rows_.empty()) return dr_[row];
   // Between two solved nodes: interpolated; beyond the last: along the odometry.
   const auto it = std::upper_bound(solved_rows_.begin(), solved_rows_.end(), row);
@@ -396,11 +421,11 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   if (final && RevisitModel()) {
     SearchPassPairs(closures, grouping_.spans(), rows_, options_.revisit, units_);
   }
-  if (first_row == 0 && RevisitModel()) {
+  if (first_row == held_prefix_ && RevisitModel()) {
     CalibrateHeadingNoise(final);
     ShareFallbackAlongErrors(units_);
   }
-  SolveWindow window(first_row, last_row, spacing, increments_);
+  SolveWindow window(first_row, last_row, spacing, increments_, held_prefix_);
   // 5. The odometry factors, the bias states and the loop factors, built in every stage.
   StageSetup setup = StageSetupOf(window, final);
   const std::vector<double> bias_start = BiasStart(setup.bias);
@@ -455,7 +480,8 @@ std::vector<HeadingInnovation> Smoother::HeadingInnovations() const {
     const size_t j = kept[kept.size() / 2];
     const common::RelativePoseConstraint& c = unit->constraints[j];
     const int a = std::min(c.from, c.to), b = std::max(c.from, c.to);
-    if (a == b) continue;
+    // (Against a prior map the heading between the passes is the two drives', not odometry.)
+    if (a == b || a < held_prefix_) continue;
     const double z = c.from < c.to ? c.measurement.heading : -c.measurement.heading;
     HeadingInnovation i;
     i.new_row = b;
@@ -499,7 +525,8 @@ int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
   // calibrations): the newest window_nodes keyframes and the newest row are free; the keyframe
   // before them (node 0 of this graph, fixed as PoseGraph's gauge) and the older nodes the
   // window's loop constraints reach are held at the last solution.
-  const int num_keyframes = last_row / spacing + 1;
+  // (Keyframes are counted from the drive's row 0: a prior map's rows are never free.)
+  const int num_keyframes = (last_row - held_prefix_) / spacing + 1;
   int first_keyframe = 0;
   if (!final && options_.incremental_window_nodes > 0 && !solved_rows_.empty() &&
       num_keyframes > options_.incremental_full_solve_nodes &&
@@ -507,7 +534,7 @@ int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
     first_keyframe = std::max(0, num_keyframes - 1 - options_.incremental_window_nodes);
   }
   if (!final && first_keyframe == 0) last_full_keyframes_ = num_keyframes;
-  return first_keyframe * spacing;
+  return held_prefix_ + first_keyframe * spacing;
 }
 
 StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
@@ -535,6 +562,7 @@ StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
   setup.fuse_loops = options_.fuse_loops;
   setup.lane_width_m = options_.revisit.lane_width_m;
   setup.held_pose = [this](int row) { return WarmStart(row); };
+  setup.start_prior = start_prior_;
   return setup;
 }
 
@@ -581,8 +609,9 @@ SolveReport Smoother::ReportOf(const StageResult& result, const GraphStages& sta
   report.initial_cost = result.summary.initial_cost;
   report.final_cost = result.summary.final_cost;
   report.num_nodes = result.graph->num_nodes();
-  // Node 0 (row 0 or the window's boundary) is fixed.
-  report.num_free_nodes = stages.window().num_nodes() - 1;
+  // Node 0 (row 0 or the window's boundary) is fixed, unless a start prior holds it.
+  report.num_free_nodes = stages.window().num_nodes() -
+                          (stages.setup().start_prior && !stages.window().windowed() ? 0 : 1);
   report.num_loops = static_cast<int>(result.members.size());
   report.num_loop_factors = result.num_factors;
   report.num_rejected = num_rejected;
@@ -602,7 +631,18 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
   for (int j = 0; j < num_nodes; ++j) exported.ids.push_back(j);
   exported.poses = solved_poses_;
   exported.fixed.assign(num_nodes, false);
-  exported.fixed[0] = true;  // PoseGraph's gauge
+  exported.fixed[0] = !stages.setup().start_prior;  // PoseGraph's gauge, or the start prior's
+  // A prior map's held nodes (at their rows) and the start prior's fixed node (row -1).
+  for (int j = num_nodes; j < graph.num_nodes(); ++j) {
+    exported.ids.push_back(j);
+    exported.poses.push_back(graph.pose(j));
+    exported.fixed.push_back(true);
+    const int held = j - num_nodes;
+    final_graph_.node_rows.push_back(
+        held < static_cast<int>(stages.window().held_rows().size())
+            ? stages.window().held_rows()[held]
+            : -1);
+  }
   for (int k = 0; k < graph.num_constraints(); ++k) {
     // Odometry with its solved bias applied, so the exported graph has the same solution.
     common::RelativePoseConstraint edge = graph.constraint(k);
@@ -632,7 +672,7 @@ void Smoother::ReportLoops(const std::vector<common::LoopClosure>& closures,
     const ConstraintResult& result = graph.results()[m.factor];
     const common::RelativePoseConstraint& c = m.constraint();
     const SnappedConstraint& snapped = m.snapped();
-    const common::Pose2 a = solved_poses_[m.from_node], b = solved_poses_[m.to_node];
+    const common::Pose2 a = graph.pose(m.from_node), b = graph.pose(m.to_node);
     const double xa[3] = {a.north, a.east, a.heading}, xb[3] = {b.north, b.east, b.heading};
     const Eigen::Vector3d e = RelativePoseCost::Error(xa, xb, snapped.measurement);
     LoopReport loop;
@@ -788,6 +828,7 @@ void Smoother::RecoverRows(const std::vector<int>& node_rows,
                            const std::vector<common::Pose2>& nodes,
                            const std::vector<Eigen::Matrix3d>* node_covariances) {
   poses_.assign(num_rows_, common::Pose2());
+  std::copy(prior_poses_.begin(), prior_poses_.end(), poses_.begin());
   covariances_.clear();
   if (node_covariances != nullptr) covariances_.assign(num_rows_, Eigen::Matrix3d::Zero());
   poses_[node_rows[0]] = nodes[0];

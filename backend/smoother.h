@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <unordered_map>
@@ -286,6 +287,14 @@ class SmootherInterface {
   virtual common::Pose2 Estimate(int row) const = 0;
   /// Rows the smoother holds.
   virtual int num_rows() const = 0;
+  /// Localization in a prior map: rows [0, first_row) are earlier drives' (rows that belong to
+  /// none may pad them), held at `poses` in every solve (the map is the reference); loops reach
+  /// each such row as a held node of its own, and no odometry joins them to the drive, whose row
+  /// 0 is `first_row` (a multiple of both keyframe spacings). The drive starts at `start`: a
+  /// prior on its first node where the covariance is not zero, else held there. Before the first
+  /// Update; throws std::invalid_argument otherwise or for bad sizes.
+  virtual void SetPriorMap(int first_row, std::vector<common::Pose2> poses,
+                           const UncertainPose2& start) = 0;
   /// The graph of the final solve (valid after Finish()).
   virtual const FinalGraph& final_graph() const = 0;
 };
@@ -318,6 +327,8 @@ class Smoother final : public SmootherInterface {
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
   int num_rows() const override { return num_rows_; }
   const FinalGraph& final_graph() const override { return final_graph_; }
+  void SetPriorMap(int first_row, std::vector<common::Pose2> poses,
+                   const UncertainPose2& start) override;
 
  private:
   /// (first row, first matched row, last row, closure count, hash of all members' rows and
@@ -417,6 +428,10 @@ class Smoother final : public SmootherInterface {
   std::deque<std::pair<RevisitKey, int64_t>> retired_;
   int64_t syncs_ = 0;
   int last_full_keyframes_ = 0;  // keyframes of the last re-solve that freed them all
+  // A prior map (SetPriorMap): its rows, held at its poses, and the drive's start prior.
+  int held_prefix_ = 0;
+  std::vector<common::Pose2> prior_poses_;
+  std::optional<UncertainPose2> start_prior_;
 
   // The last solution: node rows and their poses.
   std::vector<int> solved_rows_;

@@ -19,9 +19,9 @@ constexpr char kBackendColumns[] =
 // beside the back-end's columns: the two writers this one replaced printed it so, and the files
 // stay as they were.
 void WriteLoopsLine(std::ostream& out, const common::LoopClosure& c, const ClosureReport* report,
-                    const std::vector<common::DrRow>& rows) {
+                    const RowTime& time) {
   out << common::Format(report != nullptr ? "%d,%.6f,%d,%.6f,%.12g,%d" : "%d,%.6f,%d,%.6f,%.12f,%d",
-                        c.row, rows[c.row].time, c.matched_row, rows[c.matched_row].time,
+                        c.row, time(c.row), c.matched_row, time(c.matched_row),
                         c.correlation, c.n_above);
   if (report != nullptr) {
     const ClosureReport& r = *report;
@@ -34,26 +34,30 @@ void WriteLoopsLine(std::ostream& out, const common::LoopClosure& c, const Closu
 
 }  // namespace
 
+RowTime TimesOf(const std::vector<common::DrRow>& rows) {
+  return [&rows](int row) { return rows[row].time; };
+}
+
 void WriteLoopsCsv(std::ostream& out, const std::vector<ClosureReport>& closures,
-                   const std::vector<common::DrRow>& rows) {
+                   const RowTime& time) {
   out << kClosureColumns << kBackendColumns << '\n';
-  for (const ClosureReport& r : closures) WriteLoopsLine(out, r.closure, &r, rows);
+  for (const ClosureReport& r : closures) WriteLoopsLine(out, r.closure, &r, time);
 }
 
 void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& closures,
-                   const std::vector<common::DrRow>& rows) {
+                   const RowTime& time) {
   out << kClosureColumns << '\n';
-  for (const common::LoopClosure& c : closures) WriteLoopsLine(out, c, nullptr, rows);
+  for (const common::LoopClosure& c : closures) WriteLoopsLine(out, c, nullptr, time);
 }
 
 void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
-                             const std::vector<common::DrRow>& rows) {
+                             const RowTime& time) {
   out << "revisit,from_row,to_row,from_time,to_time,z_along,z_cross,z_heading,std_along,"
          "std_cross,std_heading,share,residual,weight,rejected,lane_offset_m,along_share\n";
   for (const LoopReport& l : loops) {
     out << common::Format("%d,%d,%d,%.6f,%.6f,%.6f,%.6f,%.8f,%.6g,%.6g,%.6g,%d,%.6g,%.6g,%d,%.4g,%d\n",
-                          l.revisit, l.from_row, l.to_row, rows[l.from_row].time,
-                          rows[l.to_row].time, l.measurement.north, l.measurement.east,
+                          l.revisit, l.from_row, l.to_row, time(l.from_row),
+                          time(l.to_row), l.measurement.north, l.measurement.east,
                           l.measurement.heading, l.marginal_std.x(), l.marginal_std.y(),
                           l.marginal_std.z(), l.share, l.residual, l.weight, l.rejected ? 1 : 0,
                           l.lane_offset_m, l.along_share);

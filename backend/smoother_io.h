@@ -3,6 +3,7 @@
 // revisits.csv, solves.csv (one line per solve) and the solve statistics of summary.json.
 #pragma once
 
+#include <functional>
 #include <ostream>
 #include <vector>
 
@@ -11,16 +12,22 @@
 
 namespace wheelslam::backend {
 
+/// The time of a row as the files print it (a drive's rows, or, localized in a prior map, the
+/// map's rows below 0 as well).
+using RowTime = std::function<double(int row)>;
+/// The times of `rows` (kept by reference).
+RowTime TimesOf(const std::vector<common::DrRow>& rows);
+
 /// loops.csv: a header and one line per closure of the final lineage: row,time,matched_row,
 /// matched_time,correlation,n_above (interfaces.md: the closure as accepted), then, when the
 /// back-end ran (the overload of its reports), its revisit, matched_position (the old pass's
 /// fractional row it matches), offset_std_m, located (0/1), status (used | downweighted |
 /// rejected | inconsistent | unused), weight, rejected (0/1).
 void WriteLoopsCsv(std::ostream& out, const std::vector<ClosureReport>& closures,
-                   const std::vector<common::DrRow>& rows);
+                   const RowTime& time);
 /// loops.csv without the back-end: the closure columns alone.
 void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& closures,
-                   const std::vector<common::DrRow>& rows);
+                   const RowTime& time);
 
 /// loop_constraints.csv: one line per loop constraint of the final graph: revisit, from_row,
 /// to_row, from_time, to_time, z_along, z_cross, z_heading (pose of to_row in from_row's frame
@@ -28,7 +35,7 @@ void WriteLoopsCsv(std::ostream& out, const std::vector<common::LoopClosure>& cl
 /// constraints of its revisit: the graph carries the shared along/cross error with share x the
 /// variance), residual (whitened, after the final solve), weight, rejected.
 void WriteLoopConstraintsCsv(std::ostream& out, const std::vector<LoopReport>& loops,
-                             const std::vector<common::DrRow>& rows);
+                             const RowTime& time);
 
 /// revisits.csv: a header and one line per revisit of the final lineage (RevisitReport, in
 /// revisit order): revisit, first_row, last_row (the new pass's first and last closure),

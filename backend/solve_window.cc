@@ -7,8 +7,12 @@
 namespace wheelslam::backend {
 
 SolveWindow::SolveWindow(int first_row, int last_row, int spacing,
-                         const std::vector<UncertainPose2>& increments)
-    : first_row_(first_row), last_row_(last_row), spacing_(spacing), increments_(increments) {
+                         const std::vector<UncertainPose2>& increments, int held_prefix)
+    : first_row_(first_row),
+      last_row_(last_row),
+      spacing_(spacing),
+      held_prefix_(held_prefix),
+      increments_(increments) {
   node_rows_.reserve((last_row - first_row) / spacing + 2);
   for (int r = first_row; r <= last_row; r += spacing) node_rows_.push_back(r);
   if (node_rows_.back() != last_row) node_rows_.push_back(last_row);
@@ -23,6 +27,7 @@ SolveWindow::SolveWindow(int first_row, int last_row, int spacing,
 }
 
 int SolveWindow::NearestNodeRow(int row) const {
+  if (row < held_prefix_) return row;
   const int below = row - row % spacing_;
   const int above = below + spacing_;
   if (above > last_keyframe_) {

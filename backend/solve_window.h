@@ -14,14 +14,17 @@ namespace wheelslam::backend {
 class SolveWindow {
  public:
   /// Nodes over [first_row, last_row] (first_row a multiple of spacing) along `increments`
-  /// ([i]: row i in row i - 1's frame).
+  /// ([i]: row i in row i - 1's frame). Rows before `held_prefix` (a prior map's, held at the
+  /// map: Smoother::SetPriorMap) are never free, and a loop reaches each of them as a held node
+  /// of its own (no odometry joins them to this drive's rows).
   SolveWindow(int first_row, int last_row, int spacing,
-              const std::vector<UncertainPose2>& increments);
+              const std::vector<UncertainPose2>& increments, int held_prefix = 0);
 
   int first_row() const { return first_row_; }
   int last_row() const { return last_row_; }
   int spacing() const { return spacing_; }
-  bool windowed() const { return first_row_ > 0; }
+  /// A windowed re-solve: nodes before the first row are held at the last solution.
+  bool windowed() const { return first_row_ > held_prefix_; }
   const std::vector<int>& node_rows() const { return node_rows_; }
   int num_nodes() const { return static_cast<int>(node_rows_.size()); }
 
@@ -31,11 +34,15 @@ class SolveWindow {
   int NodeIndex(int node_row);
   /// The rows of the held nodes, by graph index - num_nodes().
   const std::vector<int>& held_rows() const { return held_rows_; }
+  /// The row of a graph node (a window node or a held one).
+  int RowOfNode(int node) const {
+    return node < num_nodes() ? node_rows_[node] : held_rows_[node - num_nodes()];
+  }
   /// The pose of row `to` in the frame of row `from`, one of them a node, along the odometry.
   UncertainPose2 Odometry(int from, int to) const;
 
  private:
-  int first_row_, last_row_, spacing_;
+  int first_row_, last_row_, spacing_, held_prefix_;
   const std::vector<UncertainPose2>& increments_;
   std::vector<int> node_rows_;
   int last_keyframe_;

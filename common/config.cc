@@ -249,6 +249,7 @@ std::vector<std::string> Config::GetPathList(const std::string& key) {
   std::vector<std::string> paths;
   const std::optional<YAML::Node> list = GetList(key);
   YAML::Node effective(YAML::NodeType::Sequence);
+  effective.SetStyle(YAML::EmitterStyle::Flow);  // one line: key: [a, b]
   if (!list) {
     RecordEffective(key, effective);
     return paths;

@@ -73,18 +73,26 @@ def evaluate_run(gt_path: str, run_dir: str, align: bool = False) -> Dict[str, o
         if align:
             m["ape_aligned"] = metrics.evo_ape(trajectory, truth, align=True)
         per_trajectory[name] = m
+    loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
+    # A drive localized in a prior map (`run --prior-map`): its rows below 0 are the map's, whose
+    # truth is another drive's; the checks that pair rows with this drive's truth leave them out.
+    map_rows = loops is not None and bool(np.any(loops.get("matched_row") < 0))
     result: Dict[str, object] = {
         "ground_truth": os.path.abspath(gt_path),
         "run": os.path.abspath(run_dir),
         "grid_rate_hz": metrics.GRID_RATE_HZ,
         "relative_step_m": metrics.RELATIVE_STEP_M,
         "trajectories": per_trajectory,
-        "closures": closure_metrics(truth, wio.read_loops(os.path.join(run_dir, "loops.csv"))),
+        "closures": closure_metrics(truth, loops),
     }
-    result.update(smoothing_checks(gt_path, run_dir, truth, trajectories))
+    if map_rows:
+        result["row_checks_skipped"] = (
+            "closures against a prior map (rows below 0): their truth is the map drive's")
+    else:
+        result.update(smoothing_checks(gt_path, run_dir, truth, trajectories))
     result["revisits"] = revisit_summary(
         wio.read_revisits(os.path.join(run_dir, "revisits.csv")),
-        paired_truth_by_row(gt_path, truth, trajectories))
+        None if map_rows else paired_truth_by_row(gt_path, truth, trajectories))
     if "oracle" in result:
         result["trajectories"]["oracle"] = result.pop("oracle")
     return result
@@ -219,13 +227,18 @@ def closure_metrics(truth: wio.Trajectory, loops: Optional[wio.CsvTable]) -> Opt
         return None
     count = int(loops.get("time").size)
     stats: Dict[str, object] = {"count": count, "tolerance_m": CLOSURE_TOLERANCE_M}
+    fate = closure_fates(loops)
+    on_map = loops.get("matched_row") < 0  # against a prior map: another drive's truth
+    if np.any(on_map):
+        stats["against_prior_map"] = int(np.count_nonzero(on_map))
+        loops, fate = loops.select(~on_map), fate[~on_map]
+        count = int(loops.get("time").size)
     if count == 0:
         stats.update(used=0, downweighted=0, rejected=0, used_true_separation_p95_m=None,
                      true_separation_median_m=None, true_separation_p95_m=None,
                      true_separation_max_m=None, within_tolerance=0)
         return stats
     separation = metrics.closure_separation(truth, loops.get("time"), loops.get("matched_time"))
-    fate = closure_fates(loops)
     stats.update(used=int(np.sum(fate == USED)), downweighted=int(np.sum(fate == DOWNWEIGHTED)),
                  rejected=int(np.sum(fate == REJECTED)))
     used = separation[fate == USED]

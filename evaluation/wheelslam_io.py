@@ -95,6 +95,11 @@ class CsvTable:
                                 f"(header: {','.join(self.header)})")
         return self.columns[name]
 
+    def select(self, keep: np.ndarray) -> "CsvTable":
+        """The rows where `keep` is true (a boolean mask), every column."""
+        return CsvTable(self.path, self.header,
+                        {name: column[keep] for name, column in self.columns.items()})
+
 
 def _check_readable(path: str) -> None:
     if not os.path.exists(path):

@@ -335,7 +335,7 @@ void ParticleFilter::RenderPriorMap(Map* map) const {
         continue;
       }
       if (map->Find(cn, ce) != nullptr) continue;  // entered again: an earlier pass made it
-      const int row = segment_starts_[d] + static_cast<int>(j);
+      const int row = segment_starts_[d + (prior_.leading_rows > 0 ? 1 : 0)] + static_cast<int>(j);
       TerrainCell& cell = map->Mutable(cn, ce);
       cell.first_row = row;
       cell.entry_heading = pose.heading;
@@ -390,18 +390,26 @@ void ParticleFilter::SetPriorMap(const PriorMap& map) {
                                   " poses");
     }
   }
+  if (map.leading_rows < 0) {
+    throw std::invalid_argument("ParticleFilter::SetPriorMap: leading rows < 0");
+  }
   prior_ = map;
   // The map's rows come first; their times never hold a revisit back.
   const double long_ago = -std::numeric_limits<double>::infinity();
+  const auto push_row = [&](double roll) {
+    inputs_.push_back({long_ago, 0.0, 0.0, roll});
+    times_.push_back(long_ago);
+    rolls_.push_back(roll);
+    PrepareWindowStatistics(rows_);
+    ++rows_;
+  };
+  if (prior_.leading_rows > 0) {
+    segment_starts_.push_back(0);
+    for (int j = 0; j < prior_.leading_rows; ++j) push_row(0.0);
+  }
   for (const PriorDrive& drive : prior_.drives) {
     segment_starts_.push_back(rows_);
-    for (const double roll : drive.rolls) {
-      inputs_.push_back({long_ago, 0.0, 0.0, roll});
-      times_.push_back(long_ago);
-      rolls_.push_back(roll);
-      PrepareWindowStatistics(rows_);
-      ++rows_;
-    }
+    for (const double roll : drive.rolls) push_row(roll);
   }
   first_row_ = rows_;
   segment_starts_.push_back(first_row_);

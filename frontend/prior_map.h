@@ -19,9 +19,12 @@ struct PriorDrive {
 /// The earlier drives a map is made of; cells of an earlier drive come first where two overlap.
 struct PriorMap {
   std::vector<PriorDrive> drives;
+  /// Rows before the first drive that belong to none (no cell, no sequence): a caller that
+  /// numbers rows as the filter does may align the drive's row 0 with its own grid.
+  int leading_rows = 0;
 
   int rows() const {
-    int n = 0;
+    int n = leading_rows;
     for (const PriorDrive& d : drives) n += static_cast<int>(d.rolls.size());
     return n;
   }

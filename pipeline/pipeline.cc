@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <numeric>
 #include <stdexcept>
 #include <utility>
 
@@ -47,6 +49,10 @@ void CheckReplayCoverage(const frontend::ReplayDrawSource& replay, const Pipelin
   }
 }
 
+// A start known exactly in a coordinate (its std 0) while others are not: the prior's std there.
+constexpr double kExactStartStdM = 0.001;
+constexpr double kExactStartStdRad = 1e-5;
+
 }  // namespace
 
 Pipeline::Pipeline(const PipelineOptions& options, std::string source,
@@ -54,12 +60,6 @@ Pipeline::Pipeline(const PipelineOptions& options, std::string source,
     : options_(options), source_(std::move(source)), smoother_factory_(std::move(smoother_factory)) {
   options_.frontend.Validate();
   if (options_.backend.enabled) options_.backend.Validate();
-  if (!options_.input.prior_maps.empty() && options_.backend.enabled) {
-    throw common::ConfigError(
-        "input.prior_maps: the back-end does not take a prior map yet (its closures against the "
-        "map would need the map drive's nodes in the graph); run the filter alone with "
-        "backend.enabled: false");
-  }
   for (const std::string& folder : options_.input.prior_maps) maps_.push_back(ReadMapFolder(folder));
   if (!options_.replay_normals.empty()) {
     draws_ = std::make_shared<frontend::ReplayDrawSource>(
@@ -90,12 +90,26 @@ void Pipeline::SetEvaluationObserver(std::function<void(const frontend::LoopEval
 void Pipeline::Start(const common::DrRow& row0) {
   if (options_.input.heading_from_file) options_.frontend.initial_heading = row0.heading_increment;
   particle_filter_ = std::make_unique<frontend::ParticleFilter>(options_.frontend, draws_);
-  if (!maps_.empty()) particle_filter_->SetPriorMap(PriorMapOf(maps_));
+  int leading_rows = 0;
+  if (!maps_.empty()) {
+    frontend::PriorMap map = PriorMapOf(maps_);
+    // With the back-end, the drive's row 0 falls on a keyframe of both spacings (the rows before
+    // the maps belong to none).
+    const int grid = options_.backend.enabled
+                         ? std::lcm(options_.backend.keyframe_spacing_rows,
+                                    options_.backend.final_keyframe_spacing_rows)
+                         : 1;
+    leading_rows = (grid - map.rows() % grid) % grid;
+    map.leading_rows = leading_rows;
+    particle_filter_->SetPriorMap(map);
+  }
   if (expected_rows_ > 0) particle_filter_->Reserve(particle_filter_->first_row() + expected_rows_);
   if (observer_) particle_filter_->SetEvaluationObserver(FilterObserver());
   dr_pose_ = {options_.frontend.start.north_m, options_.frontend.start.east_m,
               common::WrapAngle(options_.frontend.initial_heading)};
-  if (options_.backend.enabled) {
+  if (options_.backend.enabled && !maps_.empty()) {
+    StartSmootherInMaps(row0, leading_rows);
+  } else if (options_.backend.enabled) {
     // The back-end smooths the whole history each time the best lineage's closures change;
     // it starts with row 0 and grows with every row (SmootherInterface::AddRow).
     const std::vector<common::DrRow> first{row0};
@@ -106,6 +120,44 @@ void Pipeline::Start(const common::DrRow& row0) {
                      options_.frontend.motion.heading_increment_std);
     if (expected_rows_ > 0) smoother_->Reserve(expected_rows_);
   }
+}
+
+void Pipeline::StartSmootherInMaps(const common::DrRow& row0, int leading_rows) {
+  // The smoother's rows are the filter's: the leading rows (no motion), each map's rows (its row
+  // 0 without its heading column: no odometry joins the drives), this drive's row 0.
+  std::vector<common::DrRow> rows;
+  std::vector<common::Pose2> held;
+  rows.assign(leading_rows, {maps_[0].rows[0].time, 0.0, 0.0, 0.0});
+  held.assign(leading_rows, maps_[0].poses[0]);
+  for (const MapDrive& m : maps_) {
+    rows.insert(rows.end(), m.rows.begin(), m.rows.end());
+    rows[rows.size() - m.rows.size()].heading_increment = 0.0;
+    held.insert(held.end(), m.poses.begin(), m.poses.end());
+  }
+  const int first_row = static_cast<int>(rows.size());
+  rows.push_back(row0);
+  rows.back().heading_increment = 0.0;
+  const auto make = smoother_factory_ ? smoother_factory_
+                                      : SmootherFactory(backend::LoadSolverModule().make_smoother);
+  const frontend::FrontendOptions& f = options_.frontend;
+  smoother_ = make(options_.backend, rows, first_row + 1, f.initial_heading,
+                   f.motion.distance_std_ratio, f.motion.heading_increment_std);
+  backend::UncertainPose2 start;  // held at the start when it is known exactly
+  start.pose = dr_pose_;
+  if (f.start.drawn()) {
+    // A prior needs every direction: a coordinate known exactly is tight there.
+    const double sn = std::max(f.start.north_std_m, kExactStartStdM);
+    const double se = std::max(f.start.east_std_m, kExactStartStdM);
+    const double sh = std::max(f.start.heading_std, kExactStartStdRad);
+    start.covariance.diagonal() << sn * sn, se * se, sh * sh;
+    // In the start's own frame: along and across its heading.
+    const double c = std::cos(dr_pose_.heading), s = std::sin(dr_pose_.heading);
+    Eigen::Matrix3d to_local = Eigen::Matrix3d::Identity();
+    to_local.topLeftCorner<2, 2>() << c, s, -s, c;
+    start.covariance = to_local * start.covariance * to_local.transpose();
+  }
+  smoother_->SetPriorMap(first_row, std::move(held), start);
+  if (expected_rows_ > 0) smoother_->Reserve(first_row + expected_rows_);
 }
 
 void Pipeline::AddRow(const common::DrRow& row) {
@@ -147,7 +199,7 @@ void Pipeline::AddRow(const common::DrRow& row) {
       // Only the closures after the newest one shared with the last list are read and
       // compared: the cost of a change is its suffix, not the lineage.
       const size_t kept = particle_filter_->UpdateLineageClosures(best, &lineage_);
-      smoother_->Update(i, lineage_.closures, kept);
+      smoother_->Update(particle_filter_->first_row() + i, lineage_.closures, kept);
       seconds_backend = Since(t_backend);
       smoothed_history_ = history;
     }
@@ -175,7 +227,7 @@ std::vector<common::LoopClosure> Pipeline::BestLineageClosures() const {
 common::Pose2 Pipeline::SmoothedPose() const {
   if (finished_) throw std::logic_error("Pipeline::SmoothedPose after Finish (see its result)");
   if (filter_.poses.empty()) throw std::logic_error("Pipeline::SmoothedPose before the first row");
-  return smoother_ ? smoother_->Estimate(rows() - 1) : dr_pose_;
+  return smoother_ ? smoother_->Estimate(particle_filter_->first_row() + rows() - 1) : dr_pose_;
 }
 
 PipelineResult Pipeline::Finish() {
@@ -209,7 +261,6 @@ PipelineResult Pipeline::Finish() {
     result.covariances = smoother_->covariances();
     result.graph = smoother_->final_graph();
   }
-  result.prior_maps = static_cast<int>(maps_.size());
   if (!maps_.empty()) CountFromTheDrive(&result);
   result.stats = filter.stats();
   result.final_neff = filter.Neff();
@@ -235,29 +286,41 @@ std::function<void(const frontend::LoopEvaluation&)> Pipeline::FilterObserver() 
 
 void Pipeline::CountFromTheDrive(PipelineResult* result) const {
   const int first = particle_filter_->first_row();
-  std::vector<int> map_starts;  // each map's first row in the filter's numbering
-  int start = 0;
   for (const MapDrive& m : maps_) {
-    map_starts.push_back(start);
-    start += static_cast<int>(m.rows.size());
+    for (const common::DrRow& r : m.rows) result->map_times.push_back(r.time);
   }
   for (common::LoopClosure& c : result->closures) {
     c.row -= first;
-    int map = 0;
-    double matched_time = 0.0;
-    if (c.matched_row >= first) {
-      c.matched_row -= first;
-      matched_time = result->filter.times[c.matched_row];
-    } else {
-      map = static_cast<int>(std::upper_bound(map_starts.begin(), map_starts.end(), c.matched_row) -
-                             map_starts.begin());
-      c.matched_row -= map_starts[map - 1];
-      matched_time = maps_[map - 1].rows[c.matched_row].time;
-    }
-    result->closure_maps.push_back(map);
-    result->closure_matched_times.push_back(matched_time);
+    c.matched_row -= first;
   }
   for (frontend::TerrainCellRecord& cell : result->terrain) cell.first_row -= first;
+  if (!result->has_smoothed) return;
+  // The smoother's rows are the filter's.
+  std::vector<common::Pose2>& smoothed = result->smoothed.poses;
+  smoothed.erase(smoothed.begin(), smoothed.begin() + first);
+  if (!result->covariances.empty()) {
+    result->covariances.erase(result->covariances.begin(), result->covariances.begin() + first);
+  }
+  for (backend::ClosureReport& r : result->closure_reports) {
+    r.closure.row -= first;
+    r.closure.matched_row -= first;
+    r.matched_position -= first;
+  }
+  for (backend::RevisitReport& r : result->revisit_reports) {
+    r.first_row -= first;
+    r.last_row -= first;
+    r.old_first_row -= first;
+    r.old_last_row -= first;
+  }
+  for (backend::LoopReport& l : result->loops) {
+    l.closure.row -= first;
+    l.closure.matched_row -= first;
+    l.matched_row -= first;
+    l.from_row -= first;
+    l.to_row -= first;
+  }
+  for (backend::SolveReport& r : result->solves) r.row -= first;
+  for (int& row : result->graph.node_rows) row = row < 0 ? row : row - first;
 }
 
 PipelineResult RunPipeline(const PipelineOptions& options, const common::DrSequence& dr,

@@ -40,15 +40,12 @@ struct PipelineResult {
   common::Trajectory best;            ///< the final best particle's whole lineage
   common::Trajectory smoothed;        ///< the pose graph's solution (empty without the back-end)
   bool has_smoothed = false;          ///< backend.enabled
-  /// The closures in the best particle's lineage, ordered by row. With prior maps
-  /// (input.prior_maps) a closure's matched_row is a row of the drive closure_maps names, and
-  /// closure_matched_times holds its time; both are empty without prior maps.
+  /// The closures in the best particle's lineage, ordered by row. Localized in prior maps
+  /// (input.prior_maps), every row of the results counts from this drive's row 0, and the maps'
+  /// rows are the rows below it: row r < 0 is row r + map_times.size() of the maps' rows in turn.
   std::vector<common::LoopClosure> closures;
-  std::vector<int> closure_maps;  ///< 0: this drive; k: the k-th folder of input.prior_maps
-  std::vector<double> closure_matched_times;
-  int prior_maps = 0;  ///< the folders of input.prior_maps
-  /// The best particle's terrain map (averaged bank angles). With prior maps the map's cells are
-  /// in it, with a first_row below 0 (counted back from this drive's row 0 over the maps).
+  std::vector<double> map_times;  ///< the time of each of the prior maps' rows, in turn
+  /// The best particle's terrain map (averaged bank angles), the prior maps' cells included.
   std::vector<frontend::TerrainCellRecord> terrain;
   /// With the back-end: each closure and what became of it, each revisit, each loop constraint
   /// of the final graph, every solve, and the per-row covariance (backend.compute_covariance).
@@ -122,8 +119,10 @@ class Pipeline {
 
  private:
   void Start(const common::DrRow& row0);
-  /// The filter's row numbering (the prior maps' rows first) to the drive's, in `result`.
+  /// The rows of `result` counted from the drive's row 0 (the prior maps' rows below it).
   void CountFromTheDrive(PipelineResult* result) const;
+  /// With prior maps: the smoother over the maps' rows and row 0, held at the maps' poses.
+  void StartSmootherInMaps(const common::DrRow& row0, int leading_rows);
   /// The observer as the filter calls it: rows counted from the drive's row 0.
   std::function<void(const frontend::LoopEvaluation&)> FilterObserver() const;
 

@@ -69,19 +69,6 @@ void WriteTerrainCsv(std::ostream& csv, const std::vector<frontend::TerrainCellR
 
 namespace {
 
-// loops.csv of a run with prior maps: the closures with the drive (0: this one, k: the k-th prior
-// map) whose row they matched.
-void WritePriorMapLoopsCsv(std::ostream& out, const PipelineResult& result,
-                           const std::vector<common::DrRow>& rows) {
-  out << "row,time,matched_row,matched_time,correlation,n_above,matched_map\n";
-  for (size_t j = 0; j < result.closures.size(); ++j) {
-    const common::LoopClosure& c = result.closures[j];
-    out << Format("%d,%.6f,%d,%.6f,%.12f,%d,%d\n", c.row, rows[c.row].time, c.matched_row,
-                  result.closure_matched_times[j], c.correlation, c.n_above,
-                  result.closure_maps[j]);
-  }
-}
-
 // The graph in g2o's convention (a right-handed plane, as the TUM files): x = east, y = north,
 // theta counter-clockwise from east = pi/2 - heading. A relative pose's forward component stays,
 // its rightward one becomes leftward and its heading turn changes sign, so the information
@@ -152,14 +139,16 @@ void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrR
   }
   writer.join();
   if (writer_error) std::rethrow_exception(writer_error);
+  // A row below 0 is a prior map's (PipelineResult::closures).
+  const backend::RowTime time = [&rows, &result](int row) {
+    return row >= 0 ? rows[row].time : result.map_times[row + result.map_times.size()];
+  };
   if (result.has_smoothed) {
-    backend::WriteLoopsCsv(out->Open("loops.csv"), result.closure_reports, rows);
-    backend::WriteLoopConstraintsCsv(out->Open("loop_constraints.csv"), result.loops, rows);
+    backend::WriteLoopsCsv(out->Open("loops.csv"), result.closure_reports, time);
+    backend::WriteLoopConstraintsCsv(out->Open("loop_constraints.csv"), result.loops, time);
     backend::WriteRevisitsCsv(out->Open("revisits.csv"), result.revisit_reports);
-  } else if (result.prior_maps > 0) {
-    WritePriorMapLoopsCsv(out->Open("loops.csv"), result, rows);
   } else {
-    backend::WriteLoopsCsv(out->Open("loops.csv"), result.closures, rows);
+    backend::WriteLoopsCsv(out->Open("loops.csv"), result.closures, time);
   }
   if (result.has_smoothed) WriteMapRows(out->Open("map_rows.csv"), rows, result.smoothed);
   if (result.has_smoothed && !result.covariances.empty()) {

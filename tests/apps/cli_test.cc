@@ -176,23 +176,30 @@ TEST_F(CliTest, BadDataIsExitThreeWithFileAndRow) {
   ExpectRejected(Run(Path("missing.bin")), 3, "missing.bin");
 }
 
-// A run folder is a map (map_rows.csv): a later drive starts in it with --prior-map; a folder
-// that is not one, or a map_rows.csv truncated, of a wrong column count, with a NaN or with time
-// going backwards, is exit 3 naming the file and line; the back-end does not take a map yet.
+// A run folder is a map (map_rows.csv): a later drive starts in it with --prior-map, its rows
+// below 0 the map's; a folder that is not one, or a map_rows.csv truncated, of a wrong column
+// count, with a NaN or with time going backwards, is exit 3 naming the file and line.
 TEST_F(CliTest, ARunFolderIsAPriorMapAndABadOneIsExitThree) {
   ASSERT_EQ(RunCli(Run(Path("good.bin")) + " --output " + Path("map")).exit_code, 0);
   const std::string map_rows = Slurp(Path("map/map_rows.csv"));
   ASSERT_EQ(std::count(map_rows.begin(), map_rows.end(), '\n'), 601);  // header and 600 rows
   const std::string filter_only = " --set backend.enabled=false";
-  const Result located = RunCli(Run(Path("good.bin")) + filter_only + " --prior-map " +
-                                Path("map") + " --output " + Path("later"));
-  ASSERT_EQ(located.exit_code, 0) << located.err;
-  const std::string loops = Slurp(Path("later/loops.csv"));
-  EXPECT_EQ(loops.substr(0, loops.find('\n')),
-            "row,time,matched_row,matched_time,correlation,n_above,matched_map");
-  EXPECT_NE(loops.find(",1\n"), std::string::npos) << "no closure against the map";
-  EXPECT_NE(Slurp(Path("later/config_effective.yaml")).find(Path("map")), std::string::npos);
-  ExpectRejected(Run(Path("good.bin")) + " --prior-map " + Path("map"), 2, "input.prior_maps");
+  for (const std::string& backend : {filter_only, std::string()}) {
+    const Result located = RunCli(Run(Path("good.bin")) + backend + " --prior-map " +
+                                  Path("map") + " --output " + Path("later"));
+    ASSERT_EQ(located.exit_code, 0) << located.err;
+    const std::vector<std::vector<std::string>> loops =
+        wheelslam::testing::ReadCsv(Path("later/loops.csv"));
+    ASSERT_FALSE(loops.empty());
+    int against_map = 0;
+    for (const auto& line : loops) against_map += std::stoi(line[2]) < 0 ? 1 : 0;
+    EXPECT_GT(against_map, 0) << "no closure against the map" << backend;
+    EXPECT_NE(Slurp(Path("later/config_effective.yaml")).find(Path("map")), std::string::npos);
+    // The drive's own rows: as many as its DR file's.
+    const std::string smoothed = Slurp(Path("later/trajectories.csv"));
+    EXPECT_EQ(std::count(smoothed.begin(), smoothed.end(), '\n'), 601);
+    fs::remove_all(Path("later"));
+  }
   const auto bad_map = [&](const std::string& name, const std::string& rows) {
     fs::create_directories(dir_ / name);
     Write(name + "/map_rows.csv", rows);

@@ -254,7 +254,7 @@ TEST(SmootherTest, FalseClosureIsRejected) {
   EXPECT_GT(false_pairs, 0);
   // loops.csv: a header and one line per closure, the false one flagged as rejected.
   std::ostringstream csv;
-  WriteLoopsCsv(csv, smoother.closure_reports(), world.rows);
+  WriteLoopsCsv(csv, smoother.closure_reports(), TimesOf(world.rows));
   std::istringstream lines(csv.str());
   std::string line;
   std::getline(lines, line);
@@ -268,7 +268,7 @@ TEST(SmootherTest, FalseClosureIsRejected) {
   EXPECT_EQ(flagged, 1u);
   // loop_constraints.csv: one line per constraint.
   std::ostringstream constraints;
-  WriteLoopConstraintsCsv(constraints, smoother.loops(), world.rows);
+  WriteLoopConstraintsCsv(constraints, smoother.loops(), TimesOf(world.rows));
   const std::string text = constraints.str();
   EXPECT_EQ(static_cast<size_t>(std::count(text.begin(), text.end(), '\n')),
             smoother.loops().size() + 1);
@@ -511,6 +511,132 @@ TEST(SmootherTest, BadArguments) {
   EXPECT_THROW(smoother.Update(n, {}), std::invalid_argument);
   EXPECT_THROW(smoother.Update(500, {{600, 200, 0.5, 3}}), std::invalid_argument);  // future row
   EXPECT_THROW(smoother.Update(500, {{400, 450, 0.5, 3}}), std::invalid_argument);  // k >= i
+}
+
+}  // namespace
+}  // namespace wheelslam::backend
+
+namespace wheelslam::backend {
+namespace {
+
+// A drive localized in a prior map (SetPriorMap): the map is the first lap of one drive of the
+// circuit, held at its true poses; the drive is another, two laps with its own DR errors,
+// closing against the map's rows (where the front-end's particles would match its cells). Rows:
+// padding to the keyframe grid, the map's, then the drive's.
+struct MapAndDrive {
+  std::vector<common::DrRow> rows;
+  std::vector<common::Pose2> held;  ///< the map's poses (the padding at the first)
+  std::vector<common::LoopClosure> closures;
+  std::vector<common::Pose2> truth;  ///< the drive's
+  int first_row = 0;
+};
+
+MapAndDrive MakeMapAndDrive() {
+  const SyntheticCircuit map_world(1, 11), drive_world(2, 12);
+  MapAndDrive m;
+  const int map_rows = static_cast<int>(map_world.rows.size());
+  const int pad = (80 - map_rows % 80) % 80;
+  m.rows.assign(pad, {0.0, 0.0, 0.0, 0.0});
+  m.held.assign(pad, map_world.truth[0]);
+  m.rows.insert(m.rows.end(), map_world.rows.begin(), map_world.rows.end());
+  m.rows[pad].heading_increment = 0.0;
+  m.held.insert(m.held.end(), map_world.truth.begin(), map_world.truth.end());
+  m.first_row = static_cast<int>(m.rows.size());
+  m.rows.insert(m.rows.end(), drive_world.rows.begin(), drive_world.rows.end());
+  m.rows[m.first_row].heading_increment = 0.0;
+  m.truth = drive_world.truth;
+  // A closure every 10 rows from the drive's 100th row on, against the map's row at that place.
+  const double step = 0.5;
+  for (int i = 100; i < static_cast<int>(drive_world.rows.size()); i += 10) {
+    const int k = static_cast<int>(std::round(std::fmod(i * step, map_world.lap_length_m) / step));
+    if (k >= 99 && k < map_rows) m.closures.push_back({m.first_row + i, pad + k, 0.8, 4});
+  }
+  return m;
+}
+
+Smoother RunInMap(const MapAndDrive& m, const UncertainPose2& start) {
+  const int n = static_cast<int>(m.rows.size());
+  Smoother smoother(ClosureModel(), m.rows, n, 0.0, 0.0, 0.0);
+  smoother.SetPriorMap(m.first_row, m.held, start);
+  std::vector<common::LoopClosure> lineage;
+  size_t next = 0;
+  for (int row = m.first_row; row < n; ++row) {
+    while (next < m.closures.size() && m.closures[next].row <= row) {
+      lineage.push_back(m.closures[next++]);
+    }
+    smoother.Update(row, lineage);
+  }
+  smoother.Finish(lineage);
+  return smoother;
+}
+
+std::vector<common::Pose2> DriveRows(const std::vector<common::Pose2>& poses, int first_row) {
+  return {poses.begin() + first_row, poses.end()};
+}
+
+TEST(SmootherPriorMapTest, TheMapIsHeldAndTheDriveFollowsItFromItsStartPrior) {
+  const MapAndDrive m = MakeMapAndDrive();
+  // The start 3 m and 3 deg off, its stds 5 m and 5 deg (in the start's own frame).
+  UncertainPose2 start;
+  start.pose = {m.truth[0].north + 2.1, m.truth[0].east - 2.1,
+                m.truth[0].heading + common::DegToRad(3.0)};
+  start.covariance.diagonal() << 25.0, 25.0, std::pow(common::DegToRad(5.0), 2);
+  const Smoother smoother = RunInMap(m, start);
+  for (int r = 0; r < m.first_row; ++r) {
+    ASSERT_EQ(smoother.poses()[r].north, m.held[r].north) << "row " << r;
+    ASSERT_EQ(smoother.poses()[r].heading, m.held[r].heading) << "row " << r;
+  }
+  const std::vector<common::Pose2> drive = DriveRows(smoother.poses(), m.first_row);
+  const std::vector<common::Pose2> dr = DriveRows(smoother.dead_reckoning(), m.first_row);
+  const TrajectoryError smoothed = CompareTrajectories(drive, m.truth);
+  const TrajectoryError dead_reckoning = CompareTrajectories(dr, m.truth);
+  EXPECT_GT(dead_reckoning.position_rmse, 3.0) << "the test needs a drifting dead reckoning";
+  // Alone, the drive closes its second lap against its first.
+  const SyntheticCircuit drive_world(2, 12);
+  const TrajectoryError alone = CompareTrajectories(
+      RunOnline(drive_world, ClosureModel(), drive_world.closures).poses(), m.truth);
+  // Measured: 0.875 m in the map, 1.168 m alone, DR 8.1 m (the closure model's constraints,
+  // which refine the match to whole rows, leave the second lap, half a row off the map's, 1-2
+  // rows aside); on the map's own rows (the first lap after its first closure) within 0.25 m.
+  EXPECT_LT(smoothed.position_rmse, 0.8 * alone.position_rmse)
+      << smoothed.position_rmse << " m against " << alone.position_rmse << " m alone";
+  for (size_t i = 150; i < 580; ++i) {
+    ASSERT_LT(std::hypot(drive[i].north - m.truth[i].north, drive[i].east - m.truth[i].east), 0.25)
+        << "row " << i;
+  }
+  // The start moved towards where the map says it is (3 m off; measured 0.91 m after).
+  EXPECT_LT(std::hypot(drive[0].north - m.truth[0].north, drive[0].east - m.truth[0].east), 1.2);
+  for (const LoopReport& loop : smoother.loops()) {
+    EXPECT_LT(loop.from_row, m.first_row);  // every constraint against the map
+    EXPECT_FALSE(loop.rejected);
+  }
+}
+
+TEST(SmootherPriorMapTest, AStartKnownExactlyIsHeldThere) {
+  const MapAndDrive m = MakeMapAndDrive();
+  UncertainPose2 start;
+  start.pose = m.truth[0];
+  const Smoother smoother = RunInMap(m, start);
+  EXPECT_EQ(smoother.poses()[m.first_row].north, m.truth[0].north);
+  EXPECT_EQ(smoother.poses()[m.first_row].east, m.truth[0].east);
+  const std::vector<common::Pose2> drive = DriveRows(smoother.poses(), m.first_row);
+  for (size_t i = 0; i < 580; ++i) {
+    ASSERT_LT(std::hypot(drive[i].north - m.truth[i].north, drive[i].east - m.truth[i].east), 0.25)
+        << "row " << i;
+  }
+}
+
+TEST(SmootherPriorMapTest, TheMapComesFirstOnTheKeyframeGrid) {
+  const MapAndDrive m = MakeMapAndDrive();
+  Smoother smoother(ClosureModel(), m.rows, static_cast<int>(m.rows.size()), 0.0, 0.0, 0.0);
+  UncertainPose2 start;
+  std::vector<common::Pose2> short_by_one(m.held.begin(), m.held.end() - 1);
+  EXPECT_THROW(smoother.SetPriorMap(m.first_row, short_by_one, start), std::invalid_argument);
+  std::vector<common::Pose2> one_more = m.held;
+  one_more.push_back(m.held.back());
+  EXPECT_THROW(smoother.SetPriorMap(m.first_row + 1, one_more, start), std::invalid_argument);
+  smoother.Update(m.first_row + 5, {});
+  EXPECT_THROW(smoother.SetPriorMap(m.first_row, m.held, start), std::invalid_argument);
 }
 
 }  // namespace
