@@ -24,6 +24,7 @@ set(_evaluation_tests
     hostile_inputs test_hostile_inputs
     hostile_campaign test_hostile_campaign
     lap_consistency test_lap_consistency
+    prior_map test_prior_map
     montecarlo test_montecarlo
     demo_script test_pipeline.DemoScriptTest
     real_data test_real_data
