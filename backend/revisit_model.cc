@@ -531,12 +531,20 @@ std::vector<int> RevisitGrouping::OpenSpans(const RevisitModelOptions& options) 
   return open;
 }
 
+// A revisit against a prior map (RevisitModelOptions::prior_map_rows) ends after this many rows
+// (100 m): at the distance scales of two Wheel-INS drives 1 % apart its offset moves by 0.5 m
+// from its middle to its ends, about the along std of a located offset.
+constexpr int kPriorMapRevisitRows = 200;
+
 int RevisitGrouping::JoinedSpan(int row, int offset, const RevisitModelOptions& options,
                                 std::vector<int>* open) const {
   int best = -1, best_jump = options.max_offset_jump_rows + 1;
+  const bool against_map = row - offset < options.prior_map_rows;
   for (size_t q = 0; q < open->size();) {
     const int tail = spans_[(*open)[q]].last();
-    if (row - rows_[tail] > options.max_gap_rows) {
+    const int head = spans_[(*open)[q]].first();
+    if (row - rows_[tail] > options.max_gap_rows ||
+        (against_map && row - rows_[head] > kPriorMapRevisitRows)) {
       open->erase(open->begin() + static_cast<long>(q));  // closed for good
       continue;
     }

@@ -79,6 +79,10 @@ struct RevisitModelOptions {
   int max_gap_rows = 12;
   /// Largest change of i - k within one revisit [rows] (a pass matching two older ones at once).
   int max_offset_jump_rows = 10;
+  /// Not a key: rows before this are a prior map's (Smoother::SetPriorMap), another drive's with
+  /// its own distance scale, so that the offset of a revisit against it drifts along the revisit:
+  /// such a revisit ends after kPriorMapRevisitRows rows (revisit_model.cc). 0: none.
+  int prior_map_rows = 0;
   /// The offset is searched within +-lag_fraction x D0 rows of the closures' median offset D0
   /// (the particle's along-track misplacement is at most the drift between the two passes,
   /// 1-2 % of the distance for Wheel-INS), clamped to [min_lag_rows, max_lag_rows].

@@ -129,6 +129,7 @@ void Smoother::SetPriorMap(int first_row, std::vector<common::Pose2> poses,
         std::to_string(poses.size()) + ")");
   }
   held_prefix_ = first_row;
+  options_.revisit.prior_map_rows = first_row;
   prior_poses_ = std::move(poses);
   if (!start.covariance.isZero()) start_prior_ = start;
   // The dead reckoning: the map's poses, then the drive's from its start.

@@ -27,6 +27,12 @@ using Clock = std::chrono::steady_clock;
 constexpr int kMinParticlesPerThread = 256;
 // Below this many particles every map stays in the caches (prefetching them costs ~3 % then).
 constexpr int kMinParticlesToPrefetch = 1000;
+// A prior map's later pass makes no cell of its own where an earlier pass the same way has one
+// within this many cells each way (RenderPriorMap): the 3 x 3 cells about it, 1.5 m aside at
+// 1.5 m cells, the spread of a car's line within its lane; ...
+constexpr int32_t kMapCorridorCells = 1;
+// ... an earlier pass is one at least this many rows before (a pass's own cells lie behind it).
+constexpr int kSamePassRows = 20;
 // The stream of the start poses' draws (StartOptions), apart from the motion and resampling draws.
 constexpr uint64_t kStartPoseStream = 0x5354415254ULL;
 // A start drawn on the prior map (ParticleFilter::StartPose): the map rows within this many
@@ -318,6 +324,21 @@ struct FullMap {
 }  // namespace
 
 template <class Map>
+bool ParticleFilter::AnEarlierPassIsBeside(int32_t cn, int32_t ce, int row, double heading,
+                                           const Map& map) const {
+  for (int32_t dn = -kMapCorridorCells; dn <= kMapCorridorCells; ++dn) {
+    for (int32_t de = -kMapCorridorCells; de <= kMapCorridorCells; ++de) {
+      const TerrainCell* c = map.Find(cn + dn, ce + de);
+      if (c != nullptr && c->first_row < row - kSamePassRows &&
+          std::abs(WrapOnce(heading - c->entry_heading)) <= options_.loop.max_heading_difference) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+template <class Map>
 void ParticleFilter::RenderPriorMap(Map* map) const {
   const double g = options_.cell_size_m;
   for (size_t d = 0; d < prior_.drives.size(); ++d) {
@@ -336,6 +357,7 @@ void ParticleFilter::RenderPriorMap(Map* map) const {
       }
       if (map->Find(cn, ce) != nullptr) continue;  // entered again: an earlier pass made it
       const int row = segment_starts_[d + (prior_.leading_rows > 0 ? 1 : 0)] + static_cast<int>(j);
+      if (AnEarlierPassIsBeside(cn, ce, row, pose.heading, *map)) continue;
       TerrainCell& cell = map->Mutable(cn, ce);
       cell.first_row = row;
       cell.entry_heading = pose.heading;

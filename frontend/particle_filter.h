@@ -199,6 +199,9 @@ class ParticleFilter {
   /// The map's cells into `map` (SetPriorMap; the lineage replay renders them again).
   template <class Map>
   void RenderPriorMap(Map* map) const;
+  /// Whether a cell beside (cn, ce) was made by an earlier pass heading the same way.
+  template <class Map>
+  bool AnEarlierPassIsBeside(int32_t cn, int32_t ce, int row, double heading, const Map& map) const;
   /// The start cell of a particle's map (the reference's origin cell) unless the map has it.
   template <class Map>
   void AddStartCell(const common::Pose2& start, Core* core, Map* map) const;

@@ -100,6 +100,25 @@ class BindingsTest(unittest.TestCase):
         self.assertEqual(len(terrain["bank"]), len(np.genfromtxt(
             os.path.join(self.dir, "run", "terrain_map.csv"), delimiter=",", skip_header=1)))
 
+    def test_a_prior_map_as_the_program_takes_it(self):
+        # The simulated drive's run folder is a map; the same drive localized in it from Python
+        # (input.prior_maps, input.initial_pose as overrides) writes the program's files.
+        prior = {"input.prior_maps": [os.path.join(self.dir, "run")],
+                 "input.initial_pose": {"north_std_m": 1.0, "east_std_m": 1.0,
+                                        "heading_std_deg": 2.0}}
+        sets = self.sets + [f"input.prior_maps=[{os.path.join(self.dir, 'run')}]",
+                            "input.initial_pose.north_std_m=1", "input.initial_pose.east_std_m=1",
+                            "input.initial_pose.heading_std_deg=2"]
+        out = os.path.join(self.dir, "in_map_program")
+        run_program(self.config, out, *sets)
+        options = wheelslam.Options(self.config, dict(prior, **dict(s.split("=", 1)
+                                                                    for s in self.sets)))
+        result = wheelslam.run(options)
+        result.write(os.path.join(self.dir, "in_map_python"))
+        self.assert_same_files(out, os.path.join(self.dir, "in_map_python"),
+                               [n for n in RESULT_FILES if n != "config_effective.yaml"])
+        self.assertLess(int(np.min(result.closures["matched_row"])), 0)  # against the map
+
     def test_rows_from_numpy_and_row_by_row(self):
         options = wheelslam.Options(self.config, self.sets)
         rows = wheelslam.read_dr(self.dr)
