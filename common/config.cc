@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "common/error.h"
+#include "common/trajectory_io.h"
 #include "common/yaml_reader.h"
 
 namespace wheelslam::common {
@@ -41,13 +42,8 @@ void CollectLeaves(const YAML::Node& node, const std::string& prefix,
 }
 
 // The shortest decimal text that reads back as the same double (0.05, not 0.050000000000000003).
-std::string ShortestText(double value) {
-  char buffer[40];
-  for (int precision = 6; precision <= 17; ++precision) {
-    std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
-    if (std::strtod(buffer, nullptr) == value) break;
-  }
-  std::string text = buffer;
+std::string YamlFloatText(double value) {
+  std::string text = common::ShortestText(value);
   // Keep it a float in YAML's eyes (2 -> 2.0), so the effective file reads back with the same type.
   if (text.find_first_of(".eEn") == std::string::npos) text += ".0";
   return text;
@@ -184,7 +180,7 @@ double Config::GetDouble(const std::string& key, double fallback) {
     }
     if (!std::isfinite(value)) Fail(key, "expected a finite number, got '" + text + "'");
   }
-  RecordEffective(key, YAML::Node(ShortestText(value)));
+  RecordEffective(key, YAML::Node(YamlFloatText(value)));
   return value;
 }
 

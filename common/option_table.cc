@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "common/error.h"
+#include "common/trajectory_io.h"
 
 namespace wheelslam::common {
 namespace {
@@ -31,14 +32,7 @@ double ParseBound(const std::string& text, const std::string& spec) {
   return value;
 }
 
-std::string Shortest(double value) {
-  char buffer[40];
-  for (int precision = 6; precision <= 17; ++precision) {
-    std::snprintf(buffer, sizeof buffer, "%.*g", precision, value);
-    if (std::strtod(buffer, nullptr) == value) break;
-  }
-  return buffer;
-}
+std::string Shortest(double value) { return ShortestText(value); }
 
 bool TwoSided(const std::string& spec) { return spec[0] == '[' || spec[0] == '('; }
 

@@ -75,4 +75,7 @@ class TextWriter {
 /// printf-style formatting into a std::string (for the writers' fixed-precision columns).
 std::string Format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
 
+/// The shortest %g text of `value` that reads back to the same double ("37.5", "0.1").
+std::string ShortestText(double value);
+
 }  // namespace wheelslam::common
