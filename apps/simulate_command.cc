@@ -29,6 +29,7 @@
 #include "common/output_set.h"
 #include "common/sha256.h"
 #include "common/trajectory_io.h"
+#include "simulation/drives.h"
 #include "simulation/imu_synthesis.h"
 #include "simulation/scenario_paths.h"
 #include "simulation/simulator.h"
@@ -43,6 +44,7 @@ struct SimulateArgs {
   std::vector<std::string> overrides;
   bool imu = false;
   bool quiet = false;
+  int drives = 1;  ///< --drives N: drives of one world (simulation/drives.h)
 };
 
 std::string ImuTruthCsv(const simulation::ImuSynthesisResult& imu) {
@@ -83,7 +85,8 @@ common::Trajectory TruthTrajectory(const simulation::SimulationResult& result) {
 // the DR rows and time span, the scenario and seed.
 std::string GroundTruthProvenance(const simulation::Scenario& scenario,
                                   const simulation::SimulationResult& result,
-                                  const std::string& dr_bytes, const std::string* imu_bytes) {
+                                  const std::string& dr_bytes, const std::string* imu_bytes,
+                                  bool start_pose) {
   nlohmann::json j;
   j["ground_truth"] = {"ground_truth.csv", "ground_truth.tum"};
   j["scenario"] = scenario.name;
@@ -95,6 +98,10 @@ std::string GroundTruthProvenance(const simulation::Scenario& scenario,
              {"time_last_s", result.dr.empty() ? 0.0 : result.dr.back().time}};
   if (imu_bytes != nullptr) {
     j["imu"] = {{"file", "imu.bin"}, {"sha256", common::Sha256Hex(*imu_bytes)}};
+  }
+  if (start_pose) {  // a drive of a multi-drive world: where it starts in drive 1's frame
+    const simulation::TruthRow& t = result.truth.front();
+    j["start_pose"] = {{"north", t.north}, {"east", t.east}, {"heading", t.heading}};
   }
   j["version"] = Version();
   return j.dump(2) + "\n";
@@ -206,80 +213,158 @@ class SimulateProgress {
   int next_percent_ = 10;
 };
 
-int RunSimulate(const SimulateArgs& args) {
+// The scenario as the command reads it: the file, --set, --seed, then `drive_keys` (a drive's
+// own seed, terrain, plan and frame in a multi-drive world), every key checked.
+struct LoadedScenario {
+  std::string path;
+  common::Config config;
+  simulation::Scenario scenario;
+  simulation::ImuSynthesisOptions imu;
+};
+
+LoadedScenario LoadScenario(const SimulateArgs& args, const std::vector<std::string>& drive_keys) {
   const std::string path =
       simulation::ResolveScenario(args.scenario, simulation::CurrentExecutablePath());
-  common::Config config = common::Config::FromFile(path);
-  for (const std::string& assignment : args.overrides) config.Override(assignment);
-  if (args.seed >= 0) config.Override("simulation.seed=" + std::to_string(args.seed));
-  const simulation::Scenario scenario =
-      ReadScenario(&config, std::filesystem::path(path).stem().string());
-  const simulation::ImuSynthesisOptions imu_options = ReadImuSynthesisOptions(&config);
-  config.CheckAllKeysUsed();
+  LoadedScenario s{path, common::Config::FromFile(path), {}, {}};
+  for (const std::string& assignment : args.overrides) s.config.Override(assignment);
+  if (args.seed >= 0) s.config.Override("simulation.seed=" + std::to_string(args.seed));
+  for (const std::string& assignment : drive_keys) s.config.Override(assignment);
+  s.scenario = ReadScenario(&s.config, std::filesystem::path(path).stem().string());
+  s.imu = ReadImuSynthesisOptions(&s.config);
+  s.config.CheckAllKeysUsed();
+  return s;
+}
 
+// Drive k's keys (simulation/drives.h) as --set assignments, so that its scenario_effective.yaml
+// holds them and reproduces the drive.
+std::vector<std::string> DriveKeys(const simulation::Scenario& drive) {
+  YAML::Emitter legs;
+  legs << YAML::Flow << YAML::BeginSeq;
+  for (const simulation::LegOptions& leg : drive.plan.legs) {
+    legs << YAML::DoubleQuoted << simulation::LegPhrase(leg);
+  }
+  legs << YAML::EndSeq;
+  return {"simulation.seed=" + std::to_string(drive.seed),
+          "terrain.seed=" + std::to_string(drive.terrain.seed),
+          "plan.laps=" + std::to_string(drive.plan.laps), "plan.legs=" + std::string(legs.c_str()),
+          common::Format("simulation.frame_origin_m=[%.17g, %.17g]", drive.frame_origin->x(),
+                         drive.frame_origin->y())};
+}
+
+// One drive: its size checked before any work, the simulation (with --imu the raw IMU data too)
+// and its files into `output` under `folder` ("" or "drive_K/"); `drive` names it in errors.
+simulation::SimulationResult SimulateDrive(const LoadedScenario& s, const SimulateArgs& args,
+                                           const std::string& drive, common::OutputSet* output,
+                                           const std::string& folder, bool start_pose) {
+  const simulation::Scenario& scenario = s.scenario;
   // Size before any work. The route's 5 cm steps and rows are counted in int: at most 5e7 m.
-  const SizeEstimate size = EstimateSize(scenario, imu_options, args.imu);
+  const SizeEstimate size = EstimateSize(scenario, s.imu, args.imu);
   if (!(size.bound_m <= 5e7)) {
     throw common::ConfigError(
-        path + ": key plan.laps: the route may be up to " +
+        s.path + ": " + drive + "key plan.laps: the route may be up to " +
         common::Format("%.4g", size.bound_m / 1000.0) +
         " km long (plan.laps x the legs' roads), more than the 50000 km the simulator counts");
   }
-  common::CheckMemory(size.bytes, path + ": key " + size.key, Describe(size));
+  common::CheckMemory(size.bytes, s.path + ": " + drive + "key " + size.key, Describe(size));
+  // The folder is replaced as a whole at the end, or nothing changes: checked before any work.
+  std::optional<common::OutputSet> own;
+  if (output == nullptr) output = &own.emplace(args.output, "simulate");
   SimulateProgress progress(size);
-  // Checked before any work; the folder is replaced as a whole at the end, or nothing changes.
-  common::OutputSet output(args.output, "simulate");
   simulation::SimulationResult result;
   try {
     result = simulation::Simulate(
         scenario, [&progress](const char* stage, double f) { progress.Update(stage, f); });
   } catch (const common::ConfigError& e) {
-    throw common::ConfigError(path + ": " + e.what());
+    throw common::ConfigError(s.path + ": " + drive + e.what());
   }
-
   std::string imu_bytes;
   if (args.imu) {
     // Raw wheel-IMU data of the same drive (--imu): imu.bin, its truth, and the ins config.
     progress.Update("IMU synthesis", 0.0);
-    const simulation::ImuSynthesisResult imu = simulation::SynthesizeImu(scenario, imu_options);
+    const simulation::ImuSynthesisResult imu = simulation::SynthesizeImu(scenario, s.imu);
     imu_bytes = common::EncodeImuBinary(imu.samples);
-    output.Write("imu.bin", imu_bytes);
-    output.Write("imu_truth.csv", ImuTruthCsv(imu));
-    output.Write("ins.yaml",
-                 InsConfigForSimulation(scenario, imu_options, result.truth.front().heading));
+    output->Write(folder + "imu.bin", imu_bytes);
+    output->Write(folder + "imu_truth.csv", ImuTruthCsv(imu));
+    output->Write(folder + "ins.yaml",
+                  InsConfigForSimulation(scenario, s.imu, result.truth.front().heading));
   }
   const std::string dr_bytes = common::EncodeDrBinary(result.dr);
-  output.Write("dr.bin", dr_bytes);
-  output.Write("ground_truth.csv", GroundTruthCsv(result));
-  output.Write("ground_truth.json", GroundTruthProvenance(scenario, result, dr_bytes,
-                                                          args.imu ? &imu_bytes : nullptr));
+  output->Write(folder + "dr.bin", dr_bytes);
+  output->Write(folder + "ground_truth.csv", GroundTruthCsv(result));
+  output->Write(folder + "ground_truth.json",
+                GroundTruthProvenance(scenario, result, dr_bytes, args.imu ? &imu_bytes : nullptr,
+                                      start_pose));
   const common::Trajectory truth = TruthTrajectory(result);
   {
     std::ostringstream tum;  // the same poses in the TUM/ENU convention of the run's files
     common::WriteTum(tum, truth);
-    output.Write("ground_truth.tum", tum.str());
+    output->Write(folder + "ground_truth.tum", tum.str());
   }
   if (scenario.origin) {  // the ground truth on the earth: ground_truth.kml, ground_truth.geojson
-    common::WriteGeoFiles(&output, "ground_truth", "wheelslam simulate: " + scenario.name + " ground truth",
-                  *scenario.origin, {{"ground truth", &truth, common::TrackColor("truth")}}, {});
+    common::WriteGeoFiles(output, folder + "ground_truth",
+                          "wheelslam simulate: " + scenario.name + " ground truth",
+                          *scenario.origin, {{"ground truth", &truth, common::TrackColor("truth")}},
+                          {});
   }
-  output.Write(
-      "scenario_effective.yaml",
+  output->Write(
+      folder + "scenario_effective.yaml",
       "# wheelslam simulate: the scenario after defaults, --set and --seed; loadable with\n"
       "# --scenario FILE to reproduce the same files.\n" +
-          config.EffectiveYaml());
-  output.Commit();
+          s.config.EffectiveYaml());
+  if (own) own->Commit();
   progress.Done();
+  return result;
+}
 
-  if (args.quiet) return 0;
-  std::cerr << common::Format(
-      "wheelslam simulate: %s (seed %llu): %.2f km, %d lap%s of %.0f m, %zu rows, %.0f s "
+// The summary line of a drive.
+std::string Summary(const simulation::Scenario& scenario, const simulation::SimulationResult& result,
+                    const std::string& drive, const std::string& output) {
+  return common::Format(
+      "wheelslam simulate: %s%s (seed %llu): %.2f km, %d lap%s of %.0f m, %zu rows, %.0f s "
       "(mean %.2f m/s), %d stop%s, %d lane change%s, distance scale error %+.3f %% -> %s\n",
-      scenario.name.c_str(), static_cast<unsigned long long>(scenario.seed),
+      scenario.name.c_str(), drive.c_str(), static_cast<unsigned long long>(scenario.seed),
       result.true_length_m / 1000.0, result.laps, result.laps == 1 ? "" : "s", result.lap_length_m,
       result.dr.size(), result.duration_s, result.true_length_m / result.duration_s, result.stops,
       result.stops == 1 ? "" : "s", result.lane_changes, result.lane_changes == 1 ? "" : "s",
-      100.0 * result.distance_scale_error, args.output.c_str());
+      100.0 * result.distance_scale_error, output.c_str());
+}
+
+// simulate --drives N (N >= 2): one world, N drives into DIR/drive_1 .. DIR/drive_N (drive 1 is
+// the plain simulation), their start poses in drive 1's frame in DIR/drives.csv.
+int RunDrives(const SimulateArgs& args) {
+  const LoadedScenario first = LoadScenario(args, {});
+  common::OutputSet output(args.output, "simulate");
+  std::string table = "drive,folder,start_north,start_east,start_heading,rows,length_m,seed\n";
+  Eigen::Vector2d drive1_start = Eigen::Vector2d::Zero();
+  std::string summaries;  // on stderr once every drive is written
+  for (int k = 1; k <= args.drives; ++k) {
+    const std::string folder = "drive_" + std::to_string(k);
+    const std::string drive = "drive " + std::to_string(k) + " of " + std::to_string(args.drives);
+    std::optional<LoadedScenario> own;  // drive 1 is the scenario as loaded
+    const LoadedScenario& s =
+        k == 1 ? first
+               : own.emplace(LoadScenario(args, DriveKeys(simulation::DriveScenario(
+                                                    first.scenario, k, args.drives, drive1_start))));
+    const simulation::SimulationResult result =
+        SimulateDrive(s, args, drive + ": ", &output, folder + "/", true);
+    if (k == 1) drive1_start = result.start_position;
+    const simulation::TruthRow& start = result.truth.front();
+    table += common::Format("%d,%s,%.6f,%.6f,%.9f,%zu,%.3f,%llu\n", k, folder.c_str(), start.north,
+                            start.east, start.heading, result.dr.size(), result.true_length_m,
+                            static_cast<unsigned long long>(s.scenario.seed));
+    summaries += Summary(s.scenario, result, " " + drive, args.output + "/" + folder);
+  }
+  output.Write("drives.csv", table);
+  output.Commit();
+  if (!args.quiet) std::cerr << summaries;
+  return 0;
+}
+
+int RunSimulate(const SimulateArgs& args) {
+  if (args.drives > 1) return RunDrives(args);
+  const LoadedScenario s = LoadScenario(args, {});
+  const simulation::SimulationResult result = SimulateDrive(s, args, "", nullptr, "", false);
+  if (!args.quiet) std::cerr << Summary(s.scenario, result, "", args.output);
   return 0;
 }
 
@@ -311,6 +396,10 @@ const CommandRegistrar kSimulate({
                       "override a scenario key by its dotted path, e.g. --set plan.laps=3 "
                       "(repeatable; applied in order)")
           ->type_name("KEY=VALUE");
+      sub->add_option("--drives", args->drives,
+                      "drives of one world (roads, terrain): N >= 2 writes OUTPUT/drive_1 .. "
+                      "drive_N and OUTPUT/drives.csv; each drive its own seed, start and plan")
+          ->check(CLI::Range(1, simulation::kMaxDrives));
       sub->add_flag("--quiet", args->quiet, "no summary line on stderr");
       return [args] { return RunSimulate(*args); };
     },

@@ -16,6 +16,19 @@ using simulation::LegOptions;
 using simulation::RoadOptions;
 using simulation::Scenario;
 
+// A finite number in a YAML scalar.
+bool ReadNumber(const YAML::Node& node, double* value) {
+  if (!node.IsScalar()) return false;
+  try {
+    size_t used = 0;
+    const std::string text = node.Scalar();
+    *value = std::stod(text, &used);
+    return used == text.size() && std::isfinite(*value);
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 // points: [[north, east], ...] or [[north, east, corner radius], ...] (a radius per vertex).
 std::vector<Eigen::Vector2d> ReadPoints(common::Config* config, const std::string& key,
                                         std::vector<double>* radii) {
@@ -27,20 +40,7 @@ std::vector<Eigen::Vector2d> ReadPoints(common::Config* config, const std::strin
     const YAML::Node item = (*list)[i];
     bool ok = item.IsSequence() && (item.size() == 2 || item.size() == 3);
     double v[3] = {0.0, 0.0, std::numeric_limits<double>::quiet_NaN()};
-    for (size_t c = 0; ok && c < item.size(); ++c) {
-      const YAML::Node value = item[c];
-      ok = value.IsScalar();
-      if (ok) {
-        try {
-          size_t used = 0;
-          const std::string text = value.Scalar();
-          v[c] = std::stod(text, &used);
-          ok = used == text.size() && std::isfinite(v[c]);
-        } catch (const std::exception&) {
-          ok = false;
-        }
-      }
-    }
+    for (size_t c = 0; ok && c < item.size(); ++c) ok = ReadNumber(item[c], &v[c]);
     if (!ok) {
       config->Fail(key, "point " + std::to_string(i) +
                             ": expected [north, east] or [north, east, corner radius] in metres");
@@ -157,13 +157,73 @@ void ReadRoads(common::Config& c, Scenario& s) {
   // and so is reported by CheckAllKeysUsed().
 }
 
-void ReadLegs(common::Config& c, Scenario& s) {
-  if (const std::optional<YAML::Node> legs = c.GetList("plan.legs")) {
+// The legs of a lap at `key` (plan.legs, drives.K.legs): a list of leg phrases.
+std::vector<LegOptions> ReadLegList(common::Config& c, const std::string& key) {
+  std::vector<LegOptions> out;
+  if (const std::optional<YAML::Node> legs = c.GetList(key)) {
     for (size_t i = 0; i < legs->size(); ++i) {
-      const std::string key = "plan.legs[" + std::to_string(i) + "]";
-      if (!(*legs)[i].IsScalar()) c.Fail(key, "expected a string \"ROAD [forward|reverse] ...\"");
-      s.plan.legs.push_back(ParseLeg(c, key, (*legs)[i].Scalar()));
+      const std::string item = key + "[" + std::to_string(i) + "]";
+      if (!(*legs)[i].IsScalar()) c.Fail(item, "expected a string \"ROAD [forward|reverse] ...\"");
+      out.push_back(ParseLeg(c, item, (*legs)[i].Scalar()));
     }
+  }
+  return out;
+}
+
+void ReadLegs(common::Config& c, Scenario& s) { s.plan.legs = ReadLegList(c, "plan.legs"); }
+
+// simulation.frame_origin_m: [north, east] of the network frame.
+void ReadFrameOrigin(common::Config& c, Scenario& s) {
+  const std::string key = "simulation.frame_origin_m";
+  const std::optional<YAML::Node> list = c.GetList(key);
+  if (!list) return;
+  double v[2] = {0.0, 0.0};
+  bool ok = list->size() == 2;
+  for (size_t i = 0; ok && i < 2; ++i) ok = ReadNumber((*list)[i], &v[i]);
+  if (!ok) c.Fail(key, "expected [north, east] in metres of the network frame");
+  s.frame_origin = Eigen::Vector2d(v[0], v[1]);
+}
+
+constexpr const char* kTerrainSeedNote = "0 = from the simulation seed";
+
+// terrain.seed: any 64-bit value (not only an int as other seeds), so that the drives of a
+// multi-drive world can pin the seed drive 1 derived from its simulation seed.
+void ReadTerrainSeed(common::Config& c, Scenario& s) {
+  const std::string key = "terrain.seed";
+  if (const std::optional<std::string> text = c.GetScalar(key)) {
+    bool ok = !text->empty() && text->find_first_not_of("0123456789") == std::string::npos;
+    try {
+      if (ok) s.terrain.seed = std::stoull(*text);
+    } catch (const std::exception&) {
+      ok = false;
+    }
+    if (!ok) c.Fail(key, "got " + *text + ", expected >= 0 (" + kTerrainSeedNote + ")");
+  }
+  c.RecordEffective(key, YAML::Node(s.terrain.seed));
+}
+
+// The drives' own plans: drives.K.{legs, laps, reverse, start_leg} for drive numbers K.
+void ReadDrives(common::Config& c, Scenario& s) {
+  if (c.Has("drives") && c.SectionKeys("drives").empty()) {
+    c.Fail("drives", "expected a section of drive numbers, e.g. drives: {2: {reverse: true}}");
+  }
+  for (const std::string& name : c.SectionKeys("drives")) {
+    const std::string p = "drives." + name;
+    simulation::DrivePlanOptions d;
+    size_t used = 0;
+    try {
+      d.drive = std::stoi(name, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != name.size()) {
+      c.Fail(p, "expected a drive number 2.." + std::to_string(simulation::kMaxDrives));
+    }
+    d.legs = ReadLegList(c, p + ".legs");
+    if (c.Has(p + ".laps")) d.laps = c.GetInt(p + ".laps", 1);
+    if (c.Has(p + ".reverse")) d.reverse = c.GetBool(p + ".reverse", false);
+    if (c.Has(p + ".start_leg")) d.start_leg = c.GetInt(p + ".start_leg", 0);
+    s.drives.push_back(std::move(d));
   }
 }
 
@@ -186,6 +246,9 @@ void AddScenarioRows(common::OptionTable<Scenario>& t) {
   t.Real("simulation.row_spacing_m", MEMBER(row_spacing_m), Plain("m"), Range("[0.05, 5]"),
          "measured distance between DR rows (`wheelslam run` takes 0.5 m rows only, or resamples "
          "with `input.spacing: resample`)");
+  t.Section("simulation.frame_origin_m", ReadFrameOrigin, "m",
+            "`[north, east]` of the network frame the ground truth is measured from (absent: the "
+            "start point); `simulate --drives` sets it for drives 2.. (drive 1's start)");
   t.Custom("network.roads", ReadRoads, "required", "", "named sections",
            "the roads: `network.roads.NAME.KEY`, below; `network.road_defaults.KEY` sets a road "
            "key for all roads");
@@ -240,8 +303,8 @@ void AddVehicleRows(common::OptionTable<Scenario>& t) {
 
 // The terrain.
 void AddTerrainRows(common::OptionTable<Scenario>& t) {
-  t.Integer<int64_t>("terrain.seed", MEMBER(terrain.seed),
-                     Range(">= 0", "0 = from the simulation seed"), "seed of the terrain");
+  t.Custom("terrain.seed", ReadTerrainSeed, "0", "", Range(">= 0", kTerrainSeedNote).Described(),
+           "seed of the terrain");
   t.Real("terrain.crossfall_std_deg", MEMBER(terrain.crossfall_std_deg), Plain("deg"),
          Range("[0, 20]"), "cross-fall variation along each road (shared by both directions)");
   t.Real("terrain.crossfall_correlation_m", MEMBER(terrain.crossfall_correlation_m), Plain("m"),
@@ -272,7 +335,7 @@ void AddTerrainRows(common::OptionTable<Scenario>& t) {
          "longest wavelength of the lane irregularities");
 }
 
-// The DR errors and the geo origin.
+// The DR errors, the geo origin and the drives.
 void AddErrorRows(common::OptionTable<Scenario>& t) {
   t.Real("errors.distance_scale_mean", MEMBER(errors.distance_scale_mean), common::kAsTyped,
          Range("(-0.1, 0.1)"), "distance scale error, mean");
@@ -314,6 +377,9 @@ void AddErrorRows(common::OptionTable<Scenario>& t) {
       "`latitude_deg`, `longitude_deg` (WGS-84), `height_m`, `heading_deg` (of the local north "
       "axis, clockwise from true north): with them `simulate` writes `ground_truth.kml` / "
       "`.geojson`");
+  t.Section("drives", ReadDrives, "",
+            "the drives' own plans for `simulate --drives N`: `drives.K.legs`, `.laps`, "
+            "`.reverse`, `.start_leg` for drive K = 2..64 (below)");
 }
 
 // The scenario keys, in reading order (the order of the effective scenario). The ranges are the

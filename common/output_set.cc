@@ -150,6 +150,10 @@ std::string OutputFolderKind(const std::string& folder) {
     return "";
   }
   if (fs::is_regular_file(dir / "scenario_effective.yaml", ec)) return "simulate";
+  if (fs::is_regular_file(dir / "drives.csv", ec) &&
+      fs::is_regular_file(dir / "drive_1" / "scenario_effective.yaml", ec)) {
+    return "simulate";  // simulate --drives N
+  }
   if (fs::is_regular_file(dir / "trajectories.csv", ec)) return "run";  // Result.write()
   if (fs::is_regular_file(dir / "dr.bin", ec) && fs::is_regular_file(dir / "config_effective.yaml", ec)) {
     return "convert";
@@ -212,6 +216,11 @@ OutputSet::~OutputSet() {
 std::ostream& OutputSet::Open(const std::string& name) {
   KillPoint(("open " + name).c_str());
   const std::string path = (fs::path(staging_) / name).string();
+  if (name.find('/') != std::string::npos) {  // FOLDER/NAME: the folder is made in the new one
+    std::error_code ec;
+    fs::create_directories(fs::path(path).parent_path(), ec);
+    if (ec) throw std::runtime_error(path + ": cannot make its folder: " + ec.message());
+  }
   auto stream = std::make_unique<std::ofstream>(path, std::ios::binary | std::ios::trunc);
   if (!*stream) throw std::runtime_error(path + ": cannot write: " + std::strerror(errno));
   files_.emplace_back(name, std::move(stream));

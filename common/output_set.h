@@ -45,7 +45,8 @@ class OutputSet {
   OutputSet(const OutputSet&) = delete;
   OutputSet& operator=(const OutputSet&) = delete;
 
-  /// A stream to the file `name` (a plain file name) in the new folder.
+  /// A stream to the file `name` in the new folder: a plain file name, or FOLDER/NAME (the
+  /// folder is made within the new one).
   std::ostream& Open(const std::string& name);
   /// Writes `content` to `name`.
   void Write(const std::string& name, const std::string& content);

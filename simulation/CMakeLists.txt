@@ -3,6 +3,7 @@
 # maps scenario files to simulation::Scenario.
 add_library(wheelslam_simulation
   imu_synthesis.cc
+  drives.cc
   kml_route.cc
   random_field.cc
   road_geometry.cc

@@ -20,7 +20,6 @@ namespace {
 // Streams of the IMU error draws (combined with the simulation seed; the simulator's own streams
 // are below 40).
 enum Stream : uint64_t {
-  kTerrainSeed = 1,  // as simulator.cc: the same terrain
   kGyroNoise = 40,
   kAccelNoise = 41,
   kGyroBias = 42,
@@ -135,9 +134,7 @@ ImuSynthesisResult SynthesizeImu(const Scenario& sc, const ImuSynthesisOptions& 
   for (const RoadOptions& road : sc.roads) roads.emplace_back(road);
   const Route route = BuildRoute(sc, roads, sc.seed);
   const RouteTiming timing = TimeRoute(route, sc.vehicle, sc.start_time_s, sc.seed);
-  const uint64_t terrain_seed = sc.terrain.seed != 0 ? static_cast<uint64_t>(sc.terrain.seed)
-                                                     : common::HashCombine(sc.seed, kTerrainSeed);
-  const Terrain terrain(sc, roads, terrain_seed);
+  const Terrain terrain(sc, roads, TerrainSeed(sc));
 
   // The bank along the route every 0.25 m (linear in between).
   constexpr double kBankStep = 0.25;

@@ -73,39 +73,21 @@ void ValidateRoad(const RoadOptions& road) {
   CheckPositive(prefix + "crown_width_m", road.crown_width_m, 100.0);
 }
 
-}  // namespace
-
-int Scenario::FindRoad(const std::string& road_name) const {
-  for (size_t i = 0; i < roads.size(); ++i) {
-    if (roads[i].name == road_name) return static_cast<int>(i);
-  }
-  return -1;
-}
-
-void Scenario::Validate() const {
-  CheckRange("simulation.start_time_s", start_time_s, -1e12, 1e12, false, false);
-  CheckRange("simulation.row_spacing_m", row_spacing_m, 0.05, 5.0, false, false);
-  if (roads.empty()) {
-    throw common::ConfigError("key network.roads: no roads, expected at least one named road");
-  }
-  for (const RoadOptions& road : roads) ValidateRoad(road);
-
-  CheckRange("plan.laps", plan.laps, 1, 1000, false, false);
-  if (plan.legs.empty()) {
-    throw common::ConfigError("key plan.legs: empty, expected at least one leg such as \"" +
-                              roads.front().name + " forward\"");
-  }
-  for (size_t i = 0; i < plan.legs.size(); ++i) {
-    const LegOptions& leg = plan.legs[i];
-    const std::string key = "plan.legs[" + std::to_string(i) + "]";
-    const int road_index = FindRoad(leg.road);
+// Each leg of a lap plan (plan.legs, or a drive's drives.K.legs): a known road, a legal
+// direction and lane, a speed in range.
+void ValidateLegs(const Scenario& sc, const std::string& list_key,
+                  const std::vector<LegOptions>& legs) {
+  for (size_t i = 0; i < legs.size(); ++i) {
+    const LegOptions& leg = legs[i];
+    const std::string key = list_key + "[" + std::to_string(i) + "]";
+    const int road_index = sc.FindRoad(leg.road);
     if (road_index < 0) {
       std::string names;
-      for (const RoadOptions& road : roads) names += (names.empty() ? "" : ", ") + road.name;
+      for (const RoadOptions& road : sc.roads) names += (names.empty() ? "" : ", ") + road.name;
       throw common::ConfigError("key " + key + ": '" + leg.text + "': unknown road '" + leg.road +
                                 "' (roads: " + names + ")");
     }
-    const RoadOptions& road = roads[road_index];
+    const RoadOptions& road = sc.roads[road_index];
     if (leg.reverse && road.one_way) {
       throw common::ConfigError("key " + key + ": '" + leg.text + "': road '" + road.name +
                                 "' is one-way, it cannot be driven in reverse");
@@ -128,6 +110,64 @@ void Scenario::Validate() const {
     if (!std::isnan(leg.speed_mps))
       CheckRange(key + " speed", leg.speed_mps, 0.0, 50.0, true, false);
   }
+}
+
+// The drives' own plans: a drive number 2..kMaxDrives given once, their legs as plan.legs', laps
+// as plan.laps', a start leg within the legs, no reverse drive on a one-way road.
+void ValidateDrives(const Scenario& sc) {
+  for (size_t i = 0; i < sc.drives.size(); ++i) {
+    const DrivePlanOptions& d = sc.drives[i];
+    const std::string key = "drives." + std::to_string(d.drive);
+    Check(d.drive >= 2 && d.drive <= kMaxDrives, key, d.drive,
+          "a drive number 2.." + std::to_string(kMaxDrives) +
+              " (drive 1 drives the scenario's own plan)");
+    for (size_t j = 0; j < i; ++j) {
+      if (sc.drives[j].drive == d.drive) {
+        throw common::ConfigError("key " + key + ": given twice");
+      }
+    }
+    const std::vector<LegOptions>& legs = d.legs.empty() ? sc.plan.legs : d.legs;
+    if (!d.legs.empty()) ValidateLegs(sc, key + ".legs", d.legs);
+    if (d.laps) CheckRange(key + ".laps", *d.laps, 1, 1000, false, false);
+    if (d.start_leg) {
+      CheckRange(key + ".start_leg", *d.start_leg, 0, static_cast<double>(legs.size()) - 1.0,
+                 false, false);
+    }
+    if (d.reverse.value_or(false)) {
+      for (const LegOptions& leg : legs) {
+        const int road = sc.FindRoad(leg.road);
+        if (road >= 0 && sc.roads[road].one_way) {
+          throw common::ConfigError("key " + key + ".reverse: road '" + leg.road +
+                                    "' is one-way, it cannot be driven in reverse");
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
+
+int Scenario::FindRoad(const std::string& road_name) const {
+  for (size_t i = 0; i < roads.size(); ++i) {
+    if (roads[i].name == road_name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void Scenario::Validate() const {
+  CheckRange("simulation.start_time_s", start_time_s, -1e12, 1e12, false, false);
+  CheckRange("simulation.row_spacing_m", row_spacing_m, 0.05, 5.0, false, false);
+  if (roads.empty()) {
+    throw common::ConfigError("key network.roads: no roads, expected at least one named road");
+  }
+  for (const RoadOptions& road : roads) ValidateRoad(road);
+
+  CheckRange("plan.laps", plan.laps, 1, 1000, false, false);
+  if (plan.legs.empty()) {
+    throw common::ConfigError("key plan.legs: empty, expected at least one leg such as \"" +
+                              roads.front().name + " forward\"");
+  }
+  ValidateLegs(*this, "plan.legs", plan.legs);
   CheckPositive("plan.junction_radius_m", plan.junction_radius_m, 1000.0);
   CheckPositive("plan.max_connector_m", plan.max_connector_m, 10000.0);
   CheckNonNegative("plan.lane_offset_std_m", plan.lane_offset_std_m, 10.0);
@@ -136,6 +176,11 @@ void Scenario::Validate() const {
   CheckPositive("plan.lane_change_length_m", plan.lane_change_length_m, 1000.0);
   CheckNonNegative("plan.lane_changes_per_km", plan.lane_changes_per_km, 100.0);
   CheckNonNegative("plan.lap_offset_m", plan.lap_offset_m, 10.0);
+  ValidateDrives(*this);
+  if (frame_origin && !(frame_origin->allFinite() && frame_origin->cwiseAbs().maxCoeff() <= 1e7)) {
+    throw common::ConfigError(
+        "key simulation.frame_origin_m: expected a finite [north, east] within 10000 km");
+  }
 
   CheckPositive("vehicle.speed_mps", vehicle.speed_mps, 50.0);
   CheckRange("vehicle.speed_variation", vehicle.speed_variation, 0.0, 0.5, false, true);
@@ -150,8 +195,6 @@ void Scenario::Validate() const {
   CheckNonNegative("vehicle.stop_min_s", vehicle.stop_min_s, 3600.0);
   CheckRange("vehicle.stop_max_s", vehicle.stop_max_s, vehicle.stop_min_s, 3600.0, false, false);
 
-  Check(terrain.seed >= 0, "terrain.seed", static_cast<double>(terrain.seed),
-        ">= 0 (0 = from the simulation seed)");
   CheckNonNegative("terrain.crossfall_std_deg", terrain.crossfall_std_deg, 20.0);
   CheckPositive("terrain.crossfall_correlation_m", terrain.crossfall_correlation_m, 1e6);
   CheckNonNegative("terrain.lane_std_deg", terrain.lane_std_deg, 20.0);

@@ -111,8 +111,9 @@ struct VehicleOptions {
 /// carriageways fall away from the crown), the other terms flip: in the real Seq. 1 file the part
 /// the two directions share has a std of 0.52 deg and the opposite part 0.34 deg.
 struct TerrainOptions {
-  /// Seed of the terrain; 0 = derived from the simulation seed (a new world per seed).
-  int64_t seed = 0;
+  /// Seed of the terrain; 0 = derived from the simulation seed (a new world per seed; see
+  /// TerrainSeed in terrain.h). Any 64-bit value, so that a derived seed can be pinned.
+  uint64_t seed = 0;
   /// Cross-fall profile: how the cross-fall varies along each road (shared by its lanes, read
   /// with the same sign from both directions), exponential correlation along the road [deg, m]:
   /// std >= 0, length > 0. Fixed-amplitude harmonics (HarmonicProfile).
@@ -176,6 +177,20 @@ struct ErrorModelOptions {
   double roll_lowpass_cutoff_m = 25.0;
 };
 
+/// The most drives a multi-drive world holds (`wheelslam simulate --drives N`).
+constexpr int kMaxDrives = 64;
+
+/// A drive's own lap plan in a multi-drive world (the scenario's `drives.K` section): what it
+/// changes of the default plan of drive K (simulation/drives.h). Unused by Simulate itself.
+struct DrivePlanOptions {
+  int drive = 2;  ///< K, 2..kMaxDrives (drive 1 drives the scenario's own plan)
+  /// The legs of one lap (as plan.legs); empty = the scenario's plan.legs.
+  std::vector<LegOptions> legs;
+  std::optional<int> laps;       ///< [1, 1000]; absent = plan.laps
+  std::optional<bool> reverse;   ///< drive the legs the other way; absent = the default
+  std::optional<int> start_leg;  ///< the leg it starts at, 0-based; absent = the default
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::string description;
@@ -190,6 +205,11 @@ struct Scenario {
   /// Where the start sits on the earth (the `origin` section): `simulate` then also writes the
   /// ground truth as KML and GeoJSON. Not used by the simulation itself.
   std::optional<common::GeoOrigin> origin;
+  /// The point of the network frame (north, east) [m] the ground truth is measured from; absent
+  /// = the drive's start point. A multi-drive world puts every drive in drive 1's frame with it.
+  std::optional<Eigen::Vector2d> frame_origin;
+  /// The drives' own plans of a multi-drive world (`drives` section), by drive number.
+  std::vector<DrivePlanOptions> drives;
 
   /// Checks every field (not the geometry, which Simulate() checks as it builds the route).
   void Validate() const;

@@ -19,7 +19,6 @@ namespace {
 
 // Streams of the error model's draws (combined with the simulation seed).
 enum Stream : uint64_t {
-  kTerrainSeed = 1,
   kScale = 20,
   kHeadingBias = 21,
   kAngleRandomWalk = 22,
@@ -56,10 +55,8 @@ SimulationResult Simulate(const Scenario& sc, const SimulationProgress& progress
   const Route route = BuildRoute(sc, roads, sc.seed);
   tell("timing", 0.0);
   const RouteTiming timing = TimeRoute(route, sc.vehicle, sc.start_time_s, sc.seed);
-  const uint64_t terrain_seed = sc.terrain.seed != 0 ? static_cast<uint64_t>(sc.terrain.seed)
-                                                     : common::HashCombine(sc.seed, kTerrainSeed);
   tell("terrain", 0.0);
-  const Terrain terrain(sc, roads, terrain_seed);
+  const Terrain terrain(sc, roads, TerrainSeed(sc));
   const ErrorModelOptions& e = sc.errors;
 
   SimulationResult result;
@@ -82,7 +79,8 @@ SimulationResult Simulate(const Scenario& sc, const SimulationProgress& progress
     throw common::ConfigError("key plan.legs: the route is " + std::to_string(route.length_m()) +
                               " m long, shorter than one row");
   }
-  const Eigen::Vector2d origin = route.samples.front().position;
+  result.start_position = route.samples.front().position;
+  const Eigen::Vector2d origin = sc.frame_origin.value_or(result.start_position);
   std::vector<double> heading(rows), bank(rows), time(rows), s_true(rows);
   result.truth.resize(rows);
   const int rows_per_percent = std::max(1, rows / 100);

@@ -4,6 +4,7 @@
 // drift, bias, random walk, jitter; roll errors and the low-pass) -> DR rows.
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <string>
 #include <vector>
@@ -13,10 +14,11 @@
 
 namespace wheelslam::simulation {
 
-/// The true state at the time of one DR row (network frame shifted to the start point).
+/// The true state at the time of one DR row (network frame shifted to the start point, or to
+/// Scenario::frame_origin).
 struct TruthRow {
   double time = 0.0;      ///< [s], equals the DR row's time
-  double north = 0.0;     ///< [m] from the start point
+  double north = 0.0;     ///< [m] from the start point (or the frame origin)
   double east = 0.0;      ///< [m]
   double heading = 0.0;   ///< [rad] in [-pi, pi], from north towards east
   double bank = 0.0;      ///< [rad] roll of the surface the wheel feels, before any sensor error
@@ -29,6 +31,8 @@ struct SimulationResult {
   // What the run drew and measured, for the summary line.
   double distance_scale_error = 0.0;  ///< measured / true - 1
   double true_length_m = 0.0;
+  /// The start point in the network frame [m] (the truth's origin unless frame_origin is set).
+  Eigen::Vector2d start_position = Eigen::Vector2d::Zero();
   double duration_s = 0.0;
   int stops = 0;
   int lane_changes = 0;

@@ -9,7 +9,13 @@
 namespace wheelslam::simulation {
 namespace {
 enum Stream : uint64_t { kWorldNorth = 1, kWorldEast = 2, kRoad = 3, kLane = 4 };
+constexpr uint64_t kTerrainSeedStream = 1;  // of the simulation seed
 }  // namespace
+
+uint64_t TerrainSeed(const Scenario& scenario) {
+  return scenario.terrain.seed != 0 ? scenario.terrain.seed
+                                    : common::HashCombine(scenario.seed, kTerrainSeedStream);
+}
 
 Terrain::Terrain(const Scenario& scenario, const std::vector<RoadGeometry>& roads, uint64_t seed)
     : scenario_(scenario), roads_(roads) {

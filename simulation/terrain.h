@@ -19,6 +19,10 @@
 
 namespace wheelslam::simulation {
 
+/// The seed of the scenario's terrain: terrain.seed, or derived from the simulation seed when it
+/// is 0 (the default). Every drive of one world uses the same (simulation/drives.h).
+uint64_t TerrainSeed(const Scenario& scenario);
+
 class Terrain {
  public:
   /// `seed` fixes the whole surface (see TerrainOptions::seed).

@@ -5,6 +5,7 @@ wheelslam_add_test(simulation_test
   SOURCES
     butterworth_test.cc
     dr_statistics.cc
+    drives_test.cc
     geometry_test.cc
     scenario_files_test.cc
     simulate_cli_test.cc

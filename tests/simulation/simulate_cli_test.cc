@@ -11,6 +11,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "common/sha256.h"
 
 namespace {
@@ -225,6 +227,107 @@ TEST_F(SimulateCliTest, TheSizeIsEstimatedUpFrontAndALargeDriveShowsProgress) {
         << err;
   }
   EXPECT_NE(err.find("wheelslam simulate: robot (seed 1)"), std::string::npos) << err;
+}
+
+}  // namespace
+
+namespace {
+
+// The lines of a text file.
+std::vector<std::string> Lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+std::vector<std::string> Split(const std::string& line) {
+  std::vector<std::string> fields;
+  std::istringstream in(line);
+  for (std::string field; std::getline(in, field, ',');) fields.push_back(field);
+  return fields;
+}
+
+// simulate --drives N (issue 26): N = 1 is a plain run byte for byte; N >= 2 writes one complete
+// folder per drive (drive 1 the plain run) and drives.csv, whose start poses are where each
+// drive's truth starts; each drive's effective scenario reproduces it.
+TEST_F(SimulateCliTest, DrivesWriteOneFolderPerDriveOfOneWorld) {
+  const fs::path plain = dir_ / "plain", one = dir_ / "one", three = dir_ / "three";
+  ASSERT_EQ(Run("--scenario default --seed 3 --output " + plain.string()), 0);
+  ASSERT_EQ(Run("--scenario default --seed 3 --drives 1 --output " + one.string()), 0);
+  const std::vector<std::string> files = {"dr.bin", "ground_truth.csv", "ground_truth.tum",
+                                          "ground_truth.json", "scenario_effective.yaml"};
+  for (const std::string& f : files) EXPECT_EQ(Slurp(one / f), Slurp(plain / f)) << f;
+  std::string err;
+  ASSERT_EQ(Run("--scenario default --seed 3 --drives 3 --output " + three.string(), &err), 0);
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 3) << err;  // a summary line per drive
+  for (const std::string& f : files) {
+    if (f != "ground_truth.json") EXPECT_EQ(Slurp(three / "drive_1" / f), Slurp(plain / f)) << f;
+  }
+  const std::vector<std::string> table = Lines(Slurp(three / "drives.csv"));
+  ASSERT_EQ(table.size(), 4u);
+  EXPECT_EQ(table[0], "drive,folder,start_north,start_east,start_heading,rows,length_m,seed");
+  for (int k = 1; k <= 3; ++k) {
+    SCOPED_TRACE(k);
+    const std::vector<std::string> row = Split(table[k]);
+    ASSERT_EQ(row.size(), 8u);
+    EXPECT_EQ(row[0], std::to_string(k));
+    EXPECT_EQ(row[1], "drive_" + std::to_string(k));
+    const fs::path folder = three / row[1];
+    // The truth's first row starts where drives.csv says; its rows are the DR's.
+    const std::vector<std::string> truth = Lines(Slurp(folder / "ground_truth.csv"));
+    const std::vector<std::string> first = Split(truth.at(1));
+    EXPECT_EQ(first[1], row[2]);
+    EXPECT_EQ(first[2], row[3]);
+    EXPECT_EQ(first[3], row[4]);
+    EXPECT_EQ(std::to_string(truth.size() - 1), row[5]);
+    EXPECT_EQ(fs::file_size(folder / "dr.bin"), 32 * (truth.size() - 1));
+    if (k == 1) EXPECT_EQ(row[2] + "," + row[3], "0.000000,0.000000");
+    if (k > 1) EXPECT_GT(std::hypot(std::stod(row[2]), std::stod(row[3])), 300.0);
+    // ground_truth.json: its own dr.bin's SHA-256, and the start pose.
+    const std::string json = Slurp(folder / "ground_truth.json");
+    EXPECT_NE(json.find(wheelslam::common::Sha256File((folder / "dr.bin").string())),
+              std::string::npos);
+    const nlohmann::json start = nlohmann::json::parse(json).at("start_pose");
+    EXPECT_NEAR(start.at("north").get<double>(), std::stod(row[2]), 1e-6);
+    EXPECT_NEAR(start.at("east").get<double>(), std::stod(row[3]), 1e-6);
+    EXPECT_NEAR(start.at("heading").get<double>(), std::stod(row[4]), 1e-9);
+  }
+  EXPECT_NE(Slurp(three / "drive_2" / "dr.bin"), Slurp(three / "drive_3" / "dr.bin"));
+  // Drive 2's effective scenario reproduces it (its seed, plan, terrain and frame are keys).
+  const fs::path again = dir_ / "again";
+  ASSERT_EQ(Run("--scenario " + (three / "drive_2" / "scenario_effective.yaml").string() +
+                " --output " + again.string()),
+            0);
+  for (const char* f : {"dr.bin", "ground_truth.csv", "ground_truth.tum"}) {
+    EXPECT_EQ(Slurp(again / f), Slurp(three / "drive_2" / f)) << f;
+  }
+  // The same command again replaces the folder (it is simulate's), with the same bytes.
+  const std::string table_before = Slurp(three / "drives.csv");
+  ASSERT_EQ(Run("--scenario default --seed 3 --drives 3 --output " + three.string()), 0);
+  EXPECT_EQ(Slurp(three / "drives.csv"), table_before);
+}
+
+TEST_F(SimulateCliTest, BadDrivesGiveOneLineExitTwoAndNoOutput) {
+  for (const std::string& n : {"0", "-1", "two", "65", "2.5"}) {
+    SCOPED_TRACE(n);
+    const fs::path out = dir_ / ("out_" + n);
+    std::string err;
+    EXPECT_EQ(Run("--scenario default --drives " + n + " --output " + out.string(), &err), 2);
+    EXPECT_NE(err.find("--drives"), std::string::npos) << err;
+    EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // A drive that cannot be driven: named, and nothing written (not even drive 1).
+  const fs::path out = dir_ / "bad_plan";
+  std::string err;
+  EXPECT_EQ(Run("--scenario default --drives 2 --set 'drives.2.legs=[avenue forward from=300]' "
+                "--output " + out.string(),
+                &err),
+            2);
+  EXPECT_NE(err.find("drive 2 of 2"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_FALSE(fs::exists(out));
 }
 
 }  // namespace
