@@ -33,7 +33,8 @@ set(_evaluation_tests
     geo test_geo
     function_lengths test_function_lengths
     scenario_table test_scenario_table
-    plots test_plots)
+    plots test_plots
+    drives test_drives)
 list(LENGTH _evaluation_tests _count)
 math(EXPR _last "${_count} - 1")
 foreach(_i RANGE 0 ${_last} 2)
@@ -54,3 +55,4 @@ set_tests_properties(evaluation_real_data PROPERTIES SKIP_REGULAR_EXPRESSION "sk
 set_tests_properties(evaluation_pipeline PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
 set_tests_properties(evaluation_wid PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
 set_tests_properties(evaluation_geo PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
+set_tests_properties(evaluation_drives PROPERTIES SKIP_REGULAR_EXPRESSION "skipped=[1-9]")
