@@ -220,6 +220,7 @@ void ReadDrives(common::Config& c, Scenario& s) {
       c.Fail(p, "expected a drive number 2.." + std::to_string(simulation::kMaxDrives));
     }
     d.legs = ReadLegList(c, p + ".legs");
+    if (d.legs.empty() && c.Has(p + ".legs")) c.Fail(p + ".legs", "empty, expected at least one leg");
     if (c.Has(p + ".laps")) d.laps = c.GetInt(p + ".laps", 1);
     if (c.Has(p + ".reverse")) d.reverse = c.GetBool(p + ".reverse", false);
     if (c.Has(p + ".start_leg")) d.start_leg = c.GetInt(p + ".start_leg", 0);

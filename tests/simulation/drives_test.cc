@@ -138,6 +138,8 @@ TEST(DrivesTest, BadDrivesSectionsNameTheKey) {
   EXPECT_EQ(message("circuit", {"drives.2.reverse=true"}),
             "key drives.2.reverse: road 'ring' is one-way, it cannot be driven in reverse");
   EXPECT_NE(message("default", {"drives.2.lapz=2"}).find("drives.2.lapz"), std::string::npos);
+  EXPECT_EQ(message("default", {"drives.2.legs=[]"}),
+            "key drives.2.legs: empty, expected at least one leg");
   EXPECT_NE(message("default", {"drives=3"}).find("key drives: expected a section"),
             std::string::npos);
   EXPECT_NE(message("default", {"simulation.frame_origin_m=[1]"})
