@@ -334,25 +334,30 @@ std::string Summary(const simulation::Scenario& scenario, const simulation::Simu
 int RunDrives(const SimulateArgs& args) {
   const LoadedScenario first = LoadScenario(args, {});
   common::OutputSet output(args.output, "simulate");
-  std::string table = "drive,folder,start_north,start_east,start_heading,rows,length_m,seed\n";
+  std::string table =
+      "drive,folder,start_north,start_east,start_heading,rows,length_m,seed,reverse,start_leg\n";
   Eigen::Vector2d drive1_start = Eigen::Vector2d::Zero();
   std::string summaries;  // on stderr once every drive is written
   for (int k = 1; k <= args.drives; ++k) {
     const std::string folder = "drive_" + std::to_string(k);
     const std::string drive = "drive " + std::to_string(k) + " of " + std::to_string(args.drives);
+    simulation::DrivePlan plan;
+    const simulation::Scenario scenario =
+        simulation::DriveScenario(first.scenario, k, args.drives, drive1_start, &plan);
     std::optional<LoadedScenario> own;  // drive 1 is the scenario as loaded
-    const LoadedScenario& s =
-        k == 1 ? first
-               : own.emplace(LoadScenario(args, DriveKeys(simulation::DriveScenario(
-                                                    first.scenario, k, args.drives, drive1_start))));
+    const LoadedScenario& s = k == 1 ? first : own.emplace(LoadScenario(args, DriveKeys(scenario)));
     const simulation::SimulationResult result =
         SimulateDrive(s, args, drive + ": ", &output, folder + "/", true);
     if (k == 1) drive1_start = result.start_position;
     const simulation::TruthRow& start = result.truth.front();
-    table += common::Format("%d,%s,%.6f,%.6f,%.9f,%zu,%.3f,%llu\n", k, folder.c_str(), start.north,
-                            start.east, start.heading, result.dr.size(), result.true_length_m,
-                            static_cast<unsigned long long>(s.scenario.seed));
-    summaries += Summary(s.scenario, result, " " + drive, args.output + "/" + folder);
+    table += common::Format("%d,%s,%.6f,%.6f,%.9f,%zu,%.3f,%llu,%d,%d\n", k, folder.c_str(),
+                            start.north, start.east, start.heading, result.dr.size(),
+                            result.true_length_m, static_cast<unsigned long long>(s.scenario.seed),
+                            plan.reverse ? 1 : 0, plan.start_leg);
+    const char* how = plan.reverse_dropped ? " (forward: its reversed lap does not drive)"
+                      : plan.reverse       ? " (reversed)"
+                                           : "";
+    summaries += Summary(s.scenario, result, " " + drive + how, args.output + "/" + folder);
   }
   output.Write("drives.csv", table);
   output.Commit();

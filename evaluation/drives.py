@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The drives of a multi-drive world (`wheelslam simulate --drives N`), each run evaluated
 against its own drive's ground truth exactly as evaluate.py evaluates a run folder: one table, a
-row per drive with its true start pose (drives.csv), the DR / filter / smoothed position RMSE and
+row per drive with its true start pose and plan (drives.csv), the DR / filter / smoothed RMSE and
 the first lap (the rows before the run's first closure: DR and smoothed RMSE).
 
 Usage: drives.py --sim SIM_DIR --run RUN_1 [RUN_2 ...] [--json FILE] [--force]
@@ -23,7 +23,7 @@ from typing import Dict, List, Optional, Sequence
 import evaluate
 import wheelslam_io as wio
 
-COLUMNS = ("drive", "start_north", "start_east", "start_heading", "rows")
+COLUMNS = ("drive", "start_north", "start_east", "start_heading", "rows", "reverse", "start_leg")
 
 
 def read_drives(sim_dir: str) -> List[Dict[str, object]]:
@@ -35,7 +35,9 @@ def read_drives(sim_dir: str) -> List[Dict[str, object]]:
         folder = os.path.join(sim_dir, f"drive_{drive}")
         drives.append({"drive": drive, "ground_truth": os.path.join(folder, "ground_truth.csv"),
                        "start": [float(table.get(c)[i]) for c in COLUMNS[1:4]],
-                       "rows": int(table.get("rows")[i])})
+                       "rows": int(table.get("rows")[i]),
+                       "reverse": bool(table.get("reverse")[i]),
+                       "start_leg": int(table.get("start_leg")[i])})
     return drives
 
 
@@ -68,17 +70,17 @@ def _fmt(value: Optional[float], digits: int = 2) -> str:
 
 def markdown_table(results: Sequence[Dict[str, object]]) -> str:
     """A row per drive: its start, rows, position RMSEs and the first lap's."""
-    lines = ["| drive | start north [m] | start east [m] | start heading [deg] | rows "
+    lines = ["| drive | start north [m] | start east [m] | start heading [deg] | legs | rows "
              "| DR RMSE [m] | filter RMSE [m] | smoothed RMSE [m] | first lap rows "
              "| first lap DR [m] | first lap smoothed [m] |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         e: Dict[str, object] = r["evaluation"]  # type: ignore[assignment]
         first: Dict[str, float] = e.get("first_lap", {})  # type: ignore[assignment]
         north, east, heading = r["start"]  # type: ignore[misc]
         lines.append(
             f"| {r['drive']} | {north:.2f} | {east:.2f} | {math.degrees(heading):.2f} "
-            f"| {r['rows']} | {_fmt(_rmse(e, 'dr'))} | {_fmt(_rmse(e, 'filter'))} "
+            f"| {'reversed, ' if r['reverse'] else ''}from leg {r['start_leg']} | {r['rows']} | {_fmt(_rmse(e, 'dr'))} | {_fmt(_rmse(e, 'filter'))} "
             f"| {_fmt(_rmse(e, 'smoothed'))} | {first.get('rows', '-')} "
             f"| {_fmt(first.get('dr_rmse_m'))} | {_fmt(first.get('smoothed_rmse_m'))} |")
     return "\n".join(lines) + "\n"

@@ -3,9 +3,11 @@
 #include <cmath>
 #include <utility>
 
+#include "common/error.h"
 #include "common/random.h"
 #include "common/trajectory_io.h"
 #include "simulation/road_geometry.h"
+#include "simulation/route.h"
 #include "simulation/terrain.h"
 
 namespace wheelslam::simulation {
@@ -26,6 +28,19 @@ bool WholeClosedRoad(const Scenario& sc, const std::vector<LegOptions>& legs) {
   const int road = sc.FindRoad(legs.front().road);
   return road >= 0 && sc.roads[road].closed && std::isnan(legs.front().from_m) &&
          std::isnan(legs.front().to_m);
+}
+
+// Whether the scenario's route can be built with its draws (BuildRoute throws ConfigError for a
+// plan that does not drive).
+bool Drives(const Scenario& sc) {
+  std::vector<RoadGeometry> roads;
+  for (const RoadOptions& road : sc.roads) roads.emplace_back(road);
+  try {
+    BuildRoute(sc, roads, sc.seed);
+  } catch (const common::ConfigError&) {
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -66,7 +81,7 @@ std::string LegPhrase(const LegOptions& leg) {
   return text;
 }
 
-DrivePlan PlanOfDrive(const Scenario& sc, int drive, int drives) {
+DrivePlan PlanOfDrive(const Scenario& sc, int drive, int drives, bool default_reverse) {
   const DrivePlanOptions* own = OwnPlan(sc, drive);
   DrivePlan plan;
   // A drive's own legs are driven as written unless its section says otherwise.
@@ -75,7 +90,7 @@ DrivePlan PlanOfDrive(const Scenario& sc, int drive, int drives) {
   plan.laps = own != nullptr && own->laps ? *own->laps : sc.plan.laps;
   plan.reverse = own != nullptr && own->reverse
                      ? *own->reverse
-                     : !own_legs && drive % 2 == 0 && TwoWay(sc, legs);
+                     : default_reverse && !own_legs && drive % 2 == 0 && TwoWay(sc, legs);
   if (plan.reverse) legs = ReverseLegs(sc, legs);
   const int m = static_cast<int>(legs.size());
   // round((k - 1) m / n) in integers: the default start, about (k - 1) / n of the lap on.
@@ -97,15 +112,28 @@ DrivePlan PlanOfDrive(const Scenario& sc, int drive, int drives) {
 }
 
 Scenario DriveScenario(const Scenario& sc, int drive, int drives,
-                       const Eigen::Vector2d& drive1_start) {
-  if (drive == 1) return sc;
+                       const Eigen::Vector2d& drive1_start, DrivePlan* plan_out) {
+  DrivePlan plan;
+  if (drive == 1) {
+    if (plan_out != nullptr) *plan_out = PlanOfDrive(sc, 1, drives);
+    return sc;
+  }
   Scenario s = sc;
-  const DrivePlan plan = PlanOfDrive(sc, drive, drives);
   s.seed = DriveSeed(sc.seed, drive);
   s.terrain.seed = TerrainSeed(sc);
-  s.plan.legs = plan.legs;
-  s.plan.laps = plan.laps;
   s.frame_origin = sc.frame_origin.value_or(drive1_start);
+  const auto take = [&s, &plan](const DrivePlan& p) {
+    plan = p;
+    s.plan.legs = p.legs;
+    s.plan.laps = p.laps;
+  };
+  take(PlanOfDrive(sc, drive, drives));
+  const DrivePlanOptions* own = OwnPlan(sc, drive);
+  if (plan.reverse && !(own != nullptr && own->reverse) && !Drives(s)) {
+    take(PlanOfDrive(sc, drive, drives, false));
+    plan.reverse_dropped = true;
+  }
+  if (plan_out != nullptr) *plan_out = plan;
   return s;
 }
 

@@ -81,6 +81,35 @@ TEST(DrivesTest, ReversingSwapsTheStationsMirrorsTheLaneAndTwiceIsTheSamePlan) {
   EXPECT_NO_THROW(Simulate(driven));
 }
 
+TEST(DrivesTest, AReversedLapThatDoesNotDriveKeepsTheLegsDirection) {
+  // Campus seed 6, drive 2 of 2: the reversed lap's right turn from south_loop onto the spine is
+  // tighter than vehicle.min_turn_radius_m with this drive's draws (its wander changes side).
+  const Scenario sc = LoadScenario("campus", {"simulation.seed=6"});
+  const SimulationResult first = Simulate(sc);
+  EXPECT_TRUE(PlanOfDrive(sc, 2, 2).reverse);
+  Scenario reversed = DriveScenario(sc, 2, 2, first.start_position);
+  reversed.plan.legs = PlanOfDrive(sc, 2, 2).legs;
+  EXPECT_NE(wheelslam::testing::ConfigErrorOf([&] { Simulate(reversed); }), "no error");
+  DrivePlan plan;
+  const Scenario drive = DriveScenario(sc, 2, 2, first.start_position, &plan);
+  EXPECT_FALSE(plan.reverse);
+  EXPECT_TRUE(plan.reverse_dropped);
+  EXPECT_EQ(Phrases(drive.plan.legs), Phrases(PlanOfDrive(sc, 2, 2, false).legs));
+  EXPECT_NO_THROW(Simulate(drive));
+  // Seed 1's reversed lap drives: kept.
+  const Scenario one = LoadScenario("campus");
+  DrivePlan kept;
+  DriveScenario(one, 2, 2, Simulate(one).start_position, &kept);
+  EXPECT_TRUE(kept.reverse);
+  EXPECT_FALSE(kept.reverse_dropped);
+  // A drive's own reverse is not dropped: its lap does not drive, an error.
+  const Scenario own = LoadScenario("campus", {"simulation.seed=6", "drives.2.reverse=true"});
+  DrivePlan asked;
+  const Scenario own_drive = DriveScenario(own, 2, 2, first.start_position, &asked);
+  EXPECT_TRUE(asked.reverse);
+  EXPECT_NE(wheelslam::testing::ConfigErrorOf([&] { Simulate(own_drive); }), "no error");
+}
+
 TEST(DrivesTest, AOneWayPlanIsNotReversedAndOneLegRoundAClosedRoadStartsFurtherRound) {
   const Scenario circuit = LoadScenario("circuit");
   EXPECT_FALSE(TwoWay(circuit, circuit.plan.legs));

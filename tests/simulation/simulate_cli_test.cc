@@ -266,11 +266,15 @@ TEST_F(SimulateCliTest, DrivesWriteOneFolderPerDriveOfOneWorld) {
   }
   const std::vector<std::string> table = Lines(Slurp(three / "drives.csv"));
   ASSERT_EQ(table.size(), 4u);
-  EXPECT_EQ(table[0], "drive,folder,start_north,start_east,start_heading,rows,length_m,seed");
+  EXPECT_EQ(table[0],
+            "drive,folder,start_north,start_east,start_heading,rows,length_m,seed,reverse,"
+            "start_leg");
   for (int k = 1; k <= 3; ++k) {
     SCOPED_TRACE(k);
     const std::vector<std::string> row = Split(table[k]);
-    ASSERT_EQ(row.size(), 8u);
+    ASSERT_EQ(row.size(), 10u);
+    // default's two legs: drive 2 reversed, drives 2 and 3 start at the second leg.
+    EXPECT_EQ(row[8] + "," + row[9], k == 1 ? "0,0" : (k == 2 ? "1,1" : "0,1"));
     EXPECT_EQ(row[0], std::to_string(k));
     EXPECT_EQ(row[1], "drive_" + std::to_string(k));
     const fs::path folder = three / row[1];
