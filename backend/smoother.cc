@@ -134,8 +134,13 @@ void Smoother::SetPriorMap(int first_row, std::vector<common::Pose2> poses,
   if (!start.covariance.isZero()) start_prior_ = start;
   // The dead reckoning: the map's poses, then the drive's from its start.
   std::copy(prior_poses_.begin(), prior_poses_.end(), dr_.begin());
-  dr_[first_row] = start.pose;
-  for (int r = first_row + 1; r < num_rows_; ++r) {
+  SetStart(start.pose);
+}
+
+void Smoother::SetStart(const common::Pose2& start) {
+  if (has_update_) throw std::invalid_argument("Smoother::SetStart after an update");
+  dr_[held_prefix_] = start;
+  for (int r = held_prefix_ + 1; r < num_rows_; ++r) {
     dr_[r] = dr_[r - 1];
     common::DeadReckoningStep(rows_[r].distance, rows_[r].heading_increment, &dr_[r]);
   }

@@ -295,6 +295,9 @@ class SmootherInterface {
   /// Update; throws std::invalid_argument otherwise or for bad sizes.
   virtual void SetPriorMap(int first_row, std::vector<common::Pose2> poses,
                            const UncertainPose2& start) = 0;
+  /// The drive's row 0 at `start` (its dead reckoning from there) instead of the origin with the
+  /// initial heading; before the first Update (std::invalid_argument otherwise).
+  virtual void SetStart(const common::Pose2& start) = 0;
   /// The graph of the final solve (valid after Finish()).
   virtual const FinalGraph& final_graph() const = 0;
 };
@@ -329,6 +332,7 @@ class Smoother final : public SmootherInterface {
   const FinalGraph& final_graph() const override { return final_graph_; }
   void SetPriorMap(int first_row, std::vector<common::Pose2> poses,
                    const UncertainPose2& start) override;
+  void SetStart(const common::Pose2& start) override;
 
  private:
   /// (first row, first matched row, last row, closure count, hash of all members' rows and

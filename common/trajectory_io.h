@@ -54,6 +54,15 @@ class TextWriter {
   }
   void Text(std::string_view text);
   void Int(long long value);
+  /// ",north,east,heading" as the named CSV columns have them (9, 9 and 12 decimals).
+  void PoseColumns(const Pose2& pose) {
+    Char(',');
+    Fixed(pose.north, 9);
+    Char(',');
+    Fixed(pose.east, 9);
+    Char(',');
+    Fixed(pose.heading, 12);
+  }
   void Flush();
 
   /// The most characters Fixed() writes for one number.

@@ -118,6 +118,7 @@ void Pipeline::Start(const common::DrRow& row0) {
     smoother_ = make(options_.backend, first, 1, options_.frontend.initial_heading,
                      options_.frontend.motion.distance_std_ratio,
                      options_.frontend.motion.heading_increment_std);
+    if (dr_pose_.north != 0.0 || dr_pose_.east != 0.0) smoother_->SetStart(dr_pose_);
     if (expected_rows_ > 0) smoother_->Reserve(expected_rows_);
   }
 }

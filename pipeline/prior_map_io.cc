@@ -61,13 +61,7 @@ void WriteMapRows(std::ostream& out, const std::vector<common::DrRow>& rows,
     }
     csv.Int(static_cast<long long>(i));
     csv.Text(values);
-    const common::Pose2& p = smoothed.poses[i];
-    csv.Char(',');
-    csv.Fixed(p.north, 9);
-    csv.Char(',');
-    csv.Fixed(p.east, 9);
-    csv.Char(',');
-    csv.Fixed(p.heading, 12);
+    csv.PoseColumns(smoothed.poses[i]);
     csv.Char('\n');
   }
 }

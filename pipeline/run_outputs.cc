@@ -29,15 +29,7 @@ void WriteTrajectoriesCsv(
     csv.Int(static_cast<long long>(i));
     csv.Char(',');
     csv.Fixed(first.times[i], 6);
-    for (const auto& column : columns) {
-      const common::Pose2& p = column.second->poses[i];
-      csv.Char(',');
-      csv.Fixed(p.north, 9);
-      csv.Char(',');
-      csv.Fixed(p.east, 9);
-      csv.Char(',');
-      csv.Fixed(p.heading, 12);
-    }
+    for (const auto& column : columns) csv.PoseColumns(column.second->poses[i]);
     csv.Char('\n');
   }
 }
