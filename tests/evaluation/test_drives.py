@@ -146,6 +146,34 @@ class DrivesScriptTest(support.ProgramTest):
         self.assertIn("first_lap", at_start)
         assert_same_numbers(self, at_start, at_origin)
 
+    def test_a_run_started_with_input_initial_pose_at_drive_twos_start(self):
+        # `wheelslam run --set input.initial_pose...` with drives.csv's start: the DR is the
+        # origin run's moved there, so evaluate.py gives its numbers; the filter (its grid
+        # aligned to the frame) is its own but starts right, not 300 m off.
+        table = wio.read_csv_table(os.path.join(self.sim, "drives.csv"), text_columns=("folder",))
+        north, east = table.get("start_north")[1], table.get("start_east")[1]
+        run = os.path.join(self.dir, "run2_initial_pose")
+        done = subprocess.run(
+            [support.EXE, "run", "--config", os.path.join(support.SOURCE_DIR, "config",
+                                                          "default.yaml"),
+             "--particles", "100", "--input", os.path.join(self.sim, "drive_2", "dr.bin"),
+             "--output", run, "--set", f"input.initial_pose.north_m={north!r}",
+             "--set", f"input.initial_pose.east_m={east!r}", "--set", "backend.enabled=false"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, check=False)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        gt = os.path.join(self.sim, "drive_2", "ground_truth.csv")
+        own_frame = os.path.join(self.dir, "own_frame_truth_2.csv")
+        shift_csv(gt, own_frame, {"north": "north", "east": "east"}, -north, -east)
+        started = self.metrics(gt, run, "initial_pose")["trajectories"]
+        at_origin = self.metrics(own_frame, self.run2, "origin_2", force=True)["trajectories"]
+        assert_same_numbers(self, started["dr"], at_origin["dr"])
+        self.assertLess(started["filter"]["position_rmse_m"],
+                        at_origin["dr"]["position_rmse_m"] + 5.0)
+        done = run_script("drives.py", ["--sim", self.sim, "--run", self.run1, run])
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn(f"| {started['dr']['position_rmse_m']:.2f} "
+                      f"| {started['filter']['position_rmse_m']:.2f} | - |", done.stdout)
+
     def test_one_row_per_run_as_evaluate_py_gives_it(self):
         out = os.path.join(self.dir, "drives.json")
         done = run_script("drives.py", ["--sim", self.sim, "--run", self.run1, "--json", out])
