@@ -59,8 +59,9 @@ def simulator_dr_figures(sim_dir: str) -> Dict[str, float]:
     traj = io.integrate_dr(dr)
     n, e = gt.get("north"), gt.get("east")
     distance = float(np.sum(np.hypot(np.diff(n), np.diff(e))))
-    return _figures(traj.north, traj.east, traj.heading, dr[:, 3], n, e, gt.get("heading"),
-                    gt.get("bank"), distance)
+    # The DR starts where the truth does (the origin, or a later drive's start in drive 1's frame).
+    return _figures(traj.north + n[0], traj.east + e[0], traj.heading, dr[:, 3], n, e,
+                    gt.get("heading"), gt.get("bank"), distance)
 
 
 def ins_figures(sim_dir: str, ins_dir: str) -> Dict[str, Dict[str, float]]:
@@ -72,7 +73,9 @@ def ins_figures(sim_dir: str, ins_dir: str) -> Dict[str, Dict[str, float]]:
     traj = io.integrate_dr(dr)
     t = np.clip(dr[:, 0], tt[0], tt[-1])
     distance = float(truth.get("distance")[-1])
-    out = {"ins_dr": _figures(traj.north, traj.east, traj.heading, dr[:, 3],
+    # `wheelslam ins` starts at the origin; the truth at the drive's start (see above).
+    n0, e0 = float(truth.get("north")[0]), float(truth.get("east")[0])
+    out = {"ins_dr": _figures(traj.north + n0, traj.east + e0, traj.heading, dr[:, 3],
                               np.interp(t, tt, truth.get("north")),
                               np.interp(t, tt, truth.get("east")),
                               _unwrap_interp(t, tt, truth.get("heading")),
@@ -82,7 +85,7 @@ def ins_figures(sim_dir: str, ins_dir: str) -> Dict[str, Dict[str, float]]:
     io.require_finite(nav, ("time", "north", "east", "heading", "roll"))
     tn = np.clip(nav.get("time"), tt[0], tt[-1])
     out["ins_navigation"] = _figures(
-        nav.get("north"), nav.get("east"), nav.get("heading"), -nav.get("roll"),
+        nav.get("north") + n0, nav.get("east") + e0, nav.get("heading"), -nav.get("roll"),
         np.interp(tn, tt, truth.get("north")), np.interp(tn, tt, truth.get("east")),
         _unwrap_interp(tn, tt, truth.get("heading")), np.interp(tn, tt, truth.get("bank")),
         distance)

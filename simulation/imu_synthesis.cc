@@ -227,7 +227,11 @@ ImuSynthesisResult SynthesizeImu(const Scenario& sc, const ImuSynthesisOptions& 
   ImuSynthesisResult result;
   result.samples.reserve(samples);
   result.truth.reserve(samples / std::max(1, truth_every) + 2);
-  const Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  // The wheel centre is integrated from the start; with a frame origin (a drive of a multi-drive
+  // world) the truth is in that frame, as the DR rows' truth.
+  const Eigen::Vector2d origin = sc.frame_origin
+                                     ? Eigen::Vector2d(*sc.frame_origin - route.samples.front().position)
+                                     : Eigen::Vector2d::Zero();
   // Window of four grid points j-1, j, j+1, j+2 for the central-difference velocities.
   std::array<Point, 4> w;
   w[1] = make(t_begin, nullptr);

@@ -52,7 +52,8 @@ struct ImuSynthesisOptions {
 /// The truth at one output instant: the wheel centre (what the DR rows describe).
 struct ImuTruth {
   double time = 0.0;
-  double north = 0.0, east = 0.0;  ///< [m] from the route's start point
+  /// [m] from the route's start point (from Scenario::frame_origin when it is set)
+  double north = 0.0, east = 0.0;
   double heading = 0.0;            ///< [rad], wrapped
   double bank = 0.0;               ///< [rad], DR convention (the terrain's roll)
   double distance = 0.0;           ///< true distance travelled [m]

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Multi-drive worlds (`wheelslam simulate --drives N`, issue 26) in the evaluation: evaluate.py
 on a truth that does not start at the origin (drive k's, in drive 1's frame) with a run started
-at that true start pose gives what it gives at the origin, and drives.py's table per drive."""
+at that true start pose gives what it gives at the origin, ins_accuracy.py starts its dead
+reckoning at the truth's start, and drives.py's table per drive."""
 
 import json
 import math
@@ -107,7 +108,7 @@ class DrivesScriptTest(support.ProgramTest):
         cls.run2 = os.path.join(cls.dir, "run2")
         config = os.path.join(support.SOURCE_DIR, "config", "default.yaml")
         commands = [["simulate", "--scenario", "default", "--seed", "3", "--drives", "2",
-                     "--set", "plan.laps=2", "--output", cls.sim, "--quiet"]]
+                     "--set", "plan.laps=2", "--imu", "--output", cls.sim, "--quiet"]]
         for k, run in ((1, cls.run1), (2, cls.run2)):
             commands.append(["run", "--config", config, "--particles", "100", "--input",
                              os.path.join(cls.sim, f"drive_{k}", "dr.bin"), "--output", run])
@@ -173,6 +174,35 @@ class DrivesScriptTest(support.ProgramTest):
         self.assertEqual(done.returncode, 0, done.stderr)
         self.assertIn(f"| {started['dr']['position_rmse_m']:.2f} "
                       f"| {started['filter']['position_rmse_m']:.2f} | - |", done.stdout)
+
+    def test_ins_accuracy_starts_the_dead_reckoning_at_drive_twos_start(self):
+        # simulate --imu's truth of drive 2 is in drive 1's frame too; `wheelslam ins` starts at
+        # the origin, and ins_accuracy.py starts it (and the simulator's DR) at the truth's start.
+        import ins_accuracy
+        folder = os.path.join(self.sim, "drive_2")
+        ins = os.path.join(self.dir, "ins2")
+        done = subprocess.run([support.EXE, "ins", "--config", os.path.join(folder, "ins.yaml"),
+                               "--imu", os.path.join(folder, "imu.bin"), "--output", ins],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              check=False)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        imu_truth = wio.read_csv_table(os.path.join(folder, "imu_truth.csv"))
+        truth = wio.read_csv_table(os.path.join(folder, "ground_truth.csv"))
+        self.assertAlmostEqual(imu_truth.get("north")[0], truth.get("north")[0], delta=1e-6)
+        self.assertAlmostEqual(imu_truth.get("east")[0], truth.get("east")[0], delta=1e-6)
+        self.assertGreater(math.hypot(truth.get("north")[0], truth.get("east")[0]), 300.0)
+        figures = ins_accuracy.ins_figures(folder, ins)
+        self.assertLess(figures["ins_dr"]["drift_percent"], 1.0)
+        self.assertLess(figures["ins_navigation"]["drift_percent"], 1.0)
+        # The simulator's DR figures as in the drive's own frame.
+        own = os.path.join(self.dir, "drive_2_own_frame")
+        shutil.copytree(folder, own)
+        shift_csv(os.path.join(folder, "ground_truth.csv"), os.path.join(own, "ground_truth.csv"),
+                  {"north": "north", "east": "east"}, -truth.get("north")[0],
+                  -truth.get("east")[0])
+        away, at_origin = (ins_accuracy.simulator_dr_figures(f) for f in (folder, own))
+        assert_same_numbers(self, away, at_origin)
+        self.assertLess(away["drift_percent"], 3.0)
 
     def test_one_row_per_run_as_evaluate_py_gives_it(self):
         out = os.path.join(self.dir, "drives.json")
