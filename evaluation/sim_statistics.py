@@ -135,6 +135,9 @@ def load(path: str, use_gt: bool) -> Run:
         run.gt["heading_unwrapped"] = np.unwrap(run.gt["heading"])
         run.gt["s"] = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(run.gt["north"]), np.diff(run.gt["east"])))])
     integrate(run)
+    if run.gt is not None:  # the DR starts where the truth does (a later drive: not the origin)
+        run.north += run.gt["north"][0]
+        run.east += run.gt["east"][0]
     return run
 
 

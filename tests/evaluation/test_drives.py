@@ -175,7 +175,7 @@ class DrivesScriptTest(support.ProgramTest):
         self.assertIn(f"| {started['dr']['position_rmse_m']:.2f} "
                       f"| {started['filter']['position_rmse_m']:.2f} | - |", done.stdout)
 
-    def test_ins_accuracy_starts_the_dead_reckoning_at_drive_twos_start(self):
+    def test_ins_accuracy_and_sim_statistics_start_the_dead_reckoning_at_drive_twos_start(self):
         # simulate --imu's truth of drive 2 is in drive 1's frame too; `wheelslam ins` starts at
         # the origin, and ins_accuracy.py starts it (and the simulator's DR) at the truth's start.
         import ins_accuracy
@@ -203,6 +203,12 @@ class DrivesScriptTest(support.ProgramTest):
         away, at_origin = (ins_accuracy.simulator_dr_figures(f) for f in (folder, own))
         assert_same_numbers(self, away, at_origin)
         self.assertLess(away["drift_percent"], 3.0)
+        # And sim_statistics.py's (its DR RMSE and revisit errors).
+        import sim_statistics
+        away, at_origin = (sim_statistics.statistics(sim_statistics.load(f, True))
+                           for f in (folder, own))
+        assert_same_numbers(self, away, at_origin)
+        self.assertLess(away["dr_rmse_m"], 20.0)
 
     def test_one_row_per_run_as_evaluate_py_gives_it(self):
         out = os.path.join(self.dir, "drives.json")
