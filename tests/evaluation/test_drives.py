@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Multi-drive worlds (`wheelslam simulate --drives N`, issue 26) in the evaluation: evaluate.py
 on a truth that does not start at the origin (drive k's, in drive 1's frame) with a run started
-at that true start pose gives what it gives at the origin, and drives.py's table per drive."""
+at that true start pose gives what it gives at the origin, ins_accuracy.py starts its dead
+reckoning at the truth's start, and drives.py's table per drive."""
 
 import json
 import math
@@ -107,7 +108,7 @@ class DrivesScriptTest(support.ProgramTest):
         cls.run2 = os.path.join(cls.dir, "run2")
         config = os.path.join(support.SOURCE_DIR, "config", "default.yaml")
         commands = [["simulate", "--scenario", "default", "--seed", "3", "--drives", "2",
-                     "--set", "plan.laps=2", "--output", cls.sim, "--quiet"]]
+                     "--set", "plan.laps=2", "--imu", "--output", cls.sim, "--quiet"]]
         for k, run in ((1, cls.run1), (2, cls.run2)):
             commands.append(["run", "--config", config, "--particles", "100", "--input",
                              os.path.join(cls.sim, f"drive_{k}", "dr.bin"), "--output", run])
@@ -145,6 +146,69 @@ class DrivesScriptTest(support.ProgramTest):
         self.assertIn("oracle", at_start["trajectories"])
         self.assertIn("first_lap", at_start)
         assert_same_numbers(self, at_start, at_origin)
+
+    def test_a_run_started_with_input_initial_pose_at_drive_twos_start(self):
+        # `wheelslam run --set input.initial_pose...` with drives.csv's start: the DR is the
+        # origin run's moved there, so evaluate.py gives its numbers; the filter (its grid
+        # aligned to the frame) is its own but starts right, not 300 m off.
+        table = wio.read_csv_table(os.path.join(self.sim, "drives.csv"), text_columns=("folder",))
+        north, east = table.get("start_north")[1], table.get("start_east")[1]
+        run = os.path.join(self.dir, "run2_initial_pose")
+        done = subprocess.run(
+            [support.EXE, "run", "--config", os.path.join(support.SOURCE_DIR, "config",
+                                                          "default.yaml"),
+             "--particles", "100", "--input", os.path.join(self.sim, "drive_2", "dr.bin"),
+             "--output", run, "--set", f"input.initial_pose.north_m={north!r}",
+             "--set", f"input.initial_pose.east_m={east!r}", "--set", "backend.enabled=false"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, check=False)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        gt = os.path.join(self.sim, "drive_2", "ground_truth.csv")
+        own_frame = os.path.join(self.dir, "own_frame_truth_2.csv")
+        shift_csv(gt, own_frame, {"north": "north", "east": "east"}, -north, -east)
+        started = self.metrics(gt, run, "initial_pose")["trajectories"]
+        at_origin = self.metrics(own_frame, self.run2, "origin_2", force=True)["trajectories"]
+        assert_same_numbers(self, started["dr"], at_origin["dr"])
+        self.assertLess(started["filter"]["position_rmse_m"],
+                        at_origin["dr"]["position_rmse_m"] + 5.0)
+        done = run_script("drives.py", ["--sim", self.sim, "--run", self.run1, run])
+        self.assertEqual(done.returncode, 0, done.stderr)
+        self.assertIn(f"| {started['dr']['position_rmse_m']:.2f} "
+                      f"| {started['filter']['position_rmse_m']:.2f} | - |", done.stdout)
+
+    def test_ins_accuracy_and_sim_statistics_start_the_dead_reckoning_at_drive_twos_start(self):
+        # simulate --imu's truth of drive 2 is in drive 1's frame too; `wheelslam ins` starts at
+        # the origin, and ins_accuracy.py starts it (and the simulator's DR) at the truth's start.
+        import ins_accuracy
+        folder = os.path.join(self.sim, "drive_2")
+        ins = os.path.join(self.dir, "ins2")
+        done = subprocess.run([support.EXE, "ins", "--config", os.path.join(folder, "ins.yaml"),
+                               "--imu", os.path.join(folder, "imu.bin"), "--output", ins],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                              check=False)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        imu_truth = wio.read_csv_table(os.path.join(folder, "imu_truth.csv"))
+        truth = wio.read_csv_table(os.path.join(folder, "ground_truth.csv"))
+        self.assertAlmostEqual(imu_truth.get("north")[0], truth.get("north")[0], delta=1e-6)
+        self.assertAlmostEqual(imu_truth.get("east")[0], truth.get("east")[0], delta=1e-6)
+        self.assertGreater(math.hypot(truth.get("north")[0], truth.get("east")[0]), 300.0)
+        figures = ins_accuracy.ins_figures(folder, ins)
+        self.assertLess(figures["ins_dr"]["drift_percent"], 1.0)
+        self.assertLess(figures["ins_navigation"]["drift_percent"], 1.0)
+        # The simulator's DR figures as in the drive's own frame.
+        own = os.path.join(self.dir, "drive_2_own_frame")
+        shutil.copytree(folder, own)
+        shift_csv(os.path.join(folder, "ground_truth.csv"), os.path.join(own, "ground_truth.csv"),
+                  {"north": "north", "east": "east"}, -truth.get("north")[0],
+                  -truth.get("east")[0])
+        away, at_origin = (ins_accuracy.simulator_dr_figures(f) for f in (folder, own))
+        assert_same_numbers(self, away, at_origin)
+        self.assertLess(away["drift_percent"], 3.0)
+        # And sim_statistics.py's (its DR RMSE and revisit errors).
+        import sim_statistics
+        away, at_origin = (sim_statistics.statistics(sim_statistics.load(f, True))
+                           for f in (folder, own))
+        assert_same_numbers(self, away, at_origin)
+        self.assertLess(away["dr_rmse_m"], 20.0)
 
     def test_one_row_per_run_as_evaluate_py_gives_it(self):
         out = os.path.join(self.dir, "drives.json")
