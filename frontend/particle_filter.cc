@@ -27,9 +27,9 @@ using Clock = std::chrono::steady_clock;
 constexpr int kMinParticlesPerThread = 256;
 // Below this many particles every map stays in the caches (prefetching them costs ~3 % then).
 constexpr int kMinParticlesToPrefetch = 1000;
-// A prior map's later pass makes no cell of its own where an earlier pass the same way has one
-// within this many cells each way (RenderPriorMap): the 3 x 3 cells about it, 1.5 m aside at
-// 1.5 m cells, the spread of a car's line within its lane; ...
+// A prior map's later pass makes a cell of the earliest pass the same way that has one within
+// this many cells each way (RenderPriorMap): the 3 x 3 cells about it, 1.5 m aside at 1.5 m
+// cells, the spread of a car's line within its lane; ...
 constexpr int32_t kMapCorridorCells = 1;
 // ... an earlier pass is one at least this many rows before (a pass's own cells lie behind it).
 constexpr int kSamePassRows = 20;
@@ -324,18 +324,20 @@ struct FullMap {
 }  // namespace
 
 template <class Map>
-bool ParticleFilter::AnEarlierPassIsBeside(int32_t cn, int32_t ce, int row, double heading,
-                                           const Map& map) const {
+const TerrainCell* ParticleFilter::EarliestPassBeside(int32_t cn, int32_t ce, int row,
+                                                     double heading, const Map& map) const {
+  const TerrainCell* earliest = nullptr;
   for (int32_t dn = -kMapCorridorCells; dn <= kMapCorridorCells; ++dn) {
     for (int32_t de = -kMapCorridorCells; de <= kMapCorridorCells; ++de) {
       const TerrainCell* c = map.Find(cn + dn, ce + de);
       if (c != nullptr && c->first_row < row - kSamePassRows &&
-          std::abs(WrapOnce(heading - c->entry_heading)) <= options_.loop.max_heading_difference) {
-        return true;
+          std::abs(WrapOnce(heading - c->entry_heading)) <= options_.loop.max_heading_difference &&
+          (earliest == nullptr || c->first_row < earliest->first_row)) {
+        earliest = c;
       }
     }
   }
-  return false;
+  return earliest;
 }
 
 template <class Map>
@@ -357,11 +359,16 @@ void ParticleFilter::RenderPriorMap(Map* map) const {
       }
       if (map->Find(cn, ce) != nullptr) continue;  // entered again: an earlier pass made it
       const int row = segment_starts_[d + (prior_.leading_rows > 0 ? 1 : 0)] + static_cast<int>(j);
-      if (AnEarlierPassIsBeside(cn, ce, row, pose.heading, *map)) continue;
+      // Beside a cell of an earlier pass the same way, the cell is that pass's place: its row and
+      // heading (copied before the map is written).
+      TerrainCell made{pose.heading, row, 0};
+      if (const TerrainCell* beside = EarliestPassBeside(cn, ce, row, pose.heading, *map)) {
+        made = *beside;
+      }
       TerrainCell& cell = map->Mutable(cn, ce);
-      cell.first_row = row;
-      cell.entry_heading = pose.heading;
-      cell.SetLastVisitRow(row);
+      cell.first_row = made.first_row;
+      cell.entry_heading = made.entry_heading;
+      cell.SetLastVisitRow(made.first_row);
       map->Average(cn, ce, drive.rolls[j]);
     }
   }

@@ -199,9 +199,11 @@ class ParticleFilter {
   /// The map's cells into `map` (SetPriorMap; the lineage replay renders them again).
   template <class Map>
   void RenderPriorMap(Map* map) const;
-  /// Whether a cell beside (cn, ce) was made by an earlier pass heading the same way.
+  /// The cell beside (cn, ce) (3 x 3) of the earliest pass heading the same way before `row`,
+  /// or nullptr.
   template <class Map>
-  bool AnEarlierPassIsBeside(int32_t cn, int32_t ce, int row, double heading, const Map& map) const;
+  const TerrainCell* EarliestPassBeside(int32_t cn, int32_t ce, int row, double heading,
+                                        const Map& map) const;
   /// The start cell of a particle's map (the reference's origin cell) unless the map has it.
   template <class Map>
   void AddStartCell(const common::Pose2& start, Core* core, Map* map) const;
