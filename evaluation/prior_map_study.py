@@ -180,8 +180,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         results = [one_seed(args, seed, work) for seed in range(1, args.seeds + 1)]
     print(markdown(args.scenario, results))
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as f:
-            json.dump(results, f, indent=1)
+        wio.write_text_atomic(args.json, json.dumps(results, indent=2) + "\n")
     return 0
 
 

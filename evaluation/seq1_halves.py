@@ -147,8 +147,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                    for seed in range(1, args.seeds + 1)]
     print(markdown(results))
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as f:
-            json.dump(results, f, indent=1)
+        wio.write_text_atomic(args.json, json.dumps(results, indent=2) + "\n")
     return 0
 
 
