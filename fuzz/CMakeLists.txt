@@ -35,6 +35,8 @@ wheelslam_add_fuzzer(fuzz_imu_csv SOURCES fuzz_imu_csv.cc LIBS wheelslam::ins)
 wheelslam_add_fuzzer(fuzz_nav SOURCES fuzz_nav.cc LIBS wheelslam::ins)
 wheelslam_add_fuzzer(fuzz_g2o SOURCES fuzz_g2o.cc ${src}/backend/g2o_io.cc ${src}/backend/se2_covariance.cc
   LIBS wheelslam::common)
+wheelslam_add_fuzzer(fuzz_map_rows SOURCES fuzz_map_rows.cc ${src}/pipeline/prior_map_io.cc
+  LIBS wheelslam::common)
 foreach(target fuzz_config fuzz_g2o)
   target_include_directories(${target} SYSTEM PRIVATE
                              $<TARGET_PROPERTY:Ceres::ceres,INTERFACE_INCLUDE_DIRECTORIES>)

@@ -76,8 +76,13 @@ MapDrive ReadMapFolder(const std::string& folder) {
     Fail(path, 0, "missing: a prior map is the output folder of a run with the back-end "
                   "(backend.enabled: true), which writes map_rows.csv");
   }
-  MapDrive drive;
+  MapDrive drive = ReadMapRows(in, path);
   drive.folder = folder;
+  return drive;
+}
+
+MapDrive ReadMapRows(std::istream& in, const std::string& path) {
+  MapDrive drive;
   std::string text;
   long line = 0;
   if (!std::getline(in, text)) Fail(path, 0, "empty");

@@ -5,6 +5,7 @@
 // with the later run's own cell size (frontend::ParticleFilter::SetPriorMap).
 #pragma once
 
+#include <istream>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -37,6 +38,8 @@ void WriteMapRows(std::ostream& out, const std::vector<common::DrRow>& rows,
 /// is not a finite number, rows out of order, time going backwards, a negative distance or a roll
 /// beyond +-90 deg, and fewer than 2 rows.
 MapDrive ReadMapFolder(const std::string& folder);
+/// The same from a stream; `path` names it in the errors.
+MapDrive ReadMapRows(std::istream& in, const std::string& path);
 
 /// The front-end's view of the drives: their rolls along their poses.
 frontend::PriorMap PriorMapOf(const std::vector<MapDrive>& drives);

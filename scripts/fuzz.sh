@@ -21,7 +21,7 @@ for a in "$@"; do
   esac
 done
 ((${#targets[@]})) || targets=(fuzz_dr_binary fuzz_dr_text fuzz_config fuzz_scenario fuzz_g2o fuzz_imu_binary
-                             fuzz_imu_csv fuzz_nav)
+                             fuzz_imu_csv fuzz_nav fuzz_map_rows)
 
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DWHEELSLAM_BUILD_FUZZERS=ON \
