@@ -365,8 +365,19 @@ void CheckConsistency(const Profiles& p, int d, const RevisitModelOptions& optio
 
 // The rows of the new pass that get a constraint: every sample_spacing_rows along the revisit
 // [i0, i1] (anchored at its first closure), and its last row if far enough from the last.
+// The rows [begin, end) of the drive that holds `row`: with prior maps (RevisitModelOptions::
+// prior_map_starts) one map drive, the rows before the first, or this drive; else every row.
+std::pair<int, int> DriveOf(const RevisitModelOptions& options, int row) {
+  const std::vector<int>& starts = options.prior_map_starts;
+  const auto next = std::upper_bound(starts.begin(), starts.end(), row);
+  const int begin = next == starts.begin() ? 0 : *(next - 1);
+  const int end = next == starts.end() ? std::numeric_limits<int>::max() : *next;
+  return {begin, end};
+}
+
 std::vector<int> ConstraintRows(const Profiles& p, int i0, int i1, double offset_rows,
-                                const RevisitModelOptions& options) {
+                                const RevisitModelOptions& options,
+                                const std::pair<int, int>& old_drive) {
   std::vector<int> samples;
   const int spacing = std::max(options.sample_spacing_rows, 1);
   for (int s = i0; s <= i1; s += spacing) samples.push_back(s);
@@ -396,8 +407,11 @@ std::vector<int> ConstraintRows(const Profiles& p, int i0, int i1, double offset
       }
     }
     if (chosen < 0 || (!valid.empty() && chosen <= valid.back())) continue;
+    // The old pass's two rows about the match, within the drive it matched and before `chosen`.
     const double m = chosen - offset_rows;
-    if (m >= 0.0 && std::floor(m) + 1 < chosen) valid.push_back(chosen);
+    if (m >= old_drive.first && std::floor(m) + 1 < std::min(chosen, old_drive.second)) {
+      valid.push_back(chosen);
+    }
   }
   return valid;
 }
@@ -531,7 +545,7 @@ std::vector<int> RevisitGrouping::OpenSpans(const RevisitModelOptions& options) 
   return open;
 }
 
-// A revisit against a prior map (RevisitModelOptions::prior_map_rows) ends after this many rows
+// A revisit against a prior map (RevisitModelOptions::prior_map_starts) ends after this many rows
 // (100 m): at the distance scales of two Wheel-INS drives 1 % apart its offset moves by 0.5 m
 // from its middle to its ends, about the along std of a located offset.
 constexpr int kPriorMapRevisitRows = 200;
@@ -539,7 +553,8 @@ constexpr int kPriorMapRevisitRows = 200;
 int RevisitGrouping::JoinedSpan(int row, int offset, const RevisitModelOptions& options,
                                 std::vector<int>* open) const {
   int best = -1, best_jump = options.max_offset_jump_rows + 1;
-  const bool against_map = row - offset < options.prior_map_rows;
+  const bool against_map = !options.prior_map_starts.empty() &&
+                           row - offset < options.prior_map_starts.back();
   for (size_t q = 0; q < open->size();) {
     const int tail = spans_[(*open)[q]].last();
     const int head = spans_[(*open)[q]].first();
@@ -598,8 +613,9 @@ RevisitEstimate Estimate(const std::vector<common::LoopClosure>& closures, const
     out.offset_std_m = window.fallback_std_m;
   }
   // Step 4: the constraints along the revisit.
-  AddConstraints(ConstraintRows(p, i0, i1, out.offset_rows, options), p, window, step, rows,
-                 options, &out);
+  AddConstraints(ConstraintRows(p, i0, i1, out.offset_rows, options,
+                                DriveOf(options, closures[span.first()].matched_row)),
+                 p, window, step, rows, options, &out);
   return out;
 }
 

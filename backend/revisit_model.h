@@ -79,10 +79,12 @@ struct RevisitModelOptions {
   int max_gap_rows = 12;
   /// Largest change of i - k within one revisit [rows] (a pass matching two older ones at once).
   int max_offset_jump_rows = 10;
-  /// Not a key: rows before this are a prior map's (Smoother::SetPriorMap), another drive's with
-  /// its own distance scale, so that the offset of a revisit against it drifts along the revisit:
-  /// such a revisit ends after kPriorMapRevisitRows rows (revisit_model.cc). 0: none.
-  int prior_map_rows = 0;
+  /// Not a key: the first row of each prior map's drive, then of this drive
+  /// (Smoother::SetPriorMap); empty: no map. A revisit against a map (another drive, with its
+  /// own distance scale, so that the revisit's offset drifts along it) ends after
+  /// kPriorMapRevisitRows rows (revisit_model.cc), and its constraints stay within the drive it
+  /// matched.
+  std::vector<int> prior_map_starts;
   /// The offset is searched within +-lag_fraction x D0 rows of the closures' median offset D0
   /// (the particle's along-track misplacement is at most the drift between the two passes,
   /// 1-2 % of the distance for Wheel-INS), clamped to [min_lag_rows, max_lag_rows].

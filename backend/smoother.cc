@@ -117,7 +117,7 @@ void Smoother::AddRow(const common::DrRow& row) {
 }
 
 void Smoother::SetPriorMap(int first_row, std::vector<common::Pose2> poses,
-                           const UncertainPose2& start) {
+                           const UncertainPose2& start, std::vector<int> map_starts) {
   if (has_update_) throw std::invalid_argument("Smoother::SetPriorMap after an update");
   if (first_row < 1 || first_row >= num_rows_ || static_cast<int>(poses.size()) != first_row ||
       first_row % options_.keyframe_spacing_rows != 0 ||
@@ -128,8 +128,14 @@ void Smoother::SetPriorMap(int first_row, std::vector<common::Pose2> poses,
         std::to_string(num_rows_) + "), with one map pose per row before it (" +
         std::to_string(poses.size()) + ")");
   }
+  if (map_starts.empty() || !std::is_sorted(map_starts.begin(), map_starts.end()) ||
+      map_starts.front() < 0 || map_starts.back() >= first_row) {
+    throw std::invalid_argument("Smoother::SetPriorMap: the map drives' first rows must be "
+                                "ascending, in [0, " + std::to_string(first_row) + ")");
+  }
   held_prefix_ = first_row;
-  options_.revisit.prior_map_rows = first_row;
+  options_.revisit.prior_map_starts = std::move(map_starts);
+  options_.revisit.prior_map_starts.push_back(first_row);
   prior_poses_ = std::move(poses);
   if (!start.covariance.isZero()) start_prior_ = start;
   // The dead reckoning: the map's poses, then the drive's from its start.
@@ -594,8 +600,10 @@ void Smoother::StoreSolution(const SolveWindow& window, const BiasStates& bias,
     solved_rows_.insert(solved_rows_.end(), node_rows.begin(), node_rows.end());
     for (int j = 0; j < window.num_nodes(); ++j) solved_poses_.push_back(graph.pose(j));
   } else {
+    // The window's nodes (a prior map's held nodes and the start prior's after them stay out).
     solved_rows_ = node_rows;
     solved_poses_ = graph.poses();
+    solved_poses_.resize(window.num_nodes());
   }
 }
 
@@ -638,7 +646,8 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
   exported.poses = solved_poses_;
   exported.fixed.assign(num_nodes, false);
   exported.fixed[0] = !stages.setup().start_prior;  // PoseGraph's gauge, or the start prior's
-  // A prior map's held nodes (at their rows) and the start prior's fixed node (row -1).
+  // A prior map's held nodes (at their rows) and the start prior's fixed node (at the drive's
+  // row 0, where it holds the start).
   for (int j = num_nodes; j < graph.num_nodes(); ++j) {
     exported.ids.push_back(j);
     exported.poses.push_back(graph.pose(j));
@@ -647,7 +656,7 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
     final_graph_.node_rows.push_back(
         held < static_cast<int>(stages.window().held_rows().size())
             ? stages.window().held_rows()[held]
-            : -1);
+            : held_prefix_);
   }
   for (int k = 0; k < graph.num_constraints(); ++k) {
     // Odometry with its solved bias applied, so the exported graph has the same solution.

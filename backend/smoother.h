@@ -288,13 +288,14 @@ class SmootherInterface {
   /// Rows the smoother holds.
   virtual int num_rows() const = 0;
   /// Localization in a prior map: rows [0, first_row) are earlier drives' (rows that belong to
-  /// none may pad them), held at `poses` in every solve (the map is the reference); loops reach
+  /// none may pad them; `map_starts`: each drive's first row, ascending, below first_row), held
+  /// at `poses` in every solve (the map is the reference); loops reach
   /// each such row as a held node of its own, and no odometry joins them to the drive, whose row
   /// 0 is `first_row` (a multiple of both keyframe spacings). The drive starts at `start`: a
   /// prior on its first node where the covariance is not zero, else held there. Before the first
   /// Update; throws std::invalid_argument otherwise or for bad sizes.
   virtual void SetPriorMap(int first_row, std::vector<common::Pose2> poses,
-                           const UncertainPose2& start) = 0;
+                           const UncertainPose2& start, std::vector<int> map_starts) = 0;
   /// The drive's row 0 at `start` (its dead reckoning from there) instead of the origin with the
   /// initial heading; before the first Update (std::invalid_argument otherwise).
   virtual void SetStart(const common::Pose2& start) = 0;
@@ -330,8 +331,8 @@ class Smoother final : public SmootherInterface {
   const std::vector<common::Pose2>& dead_reckoning() const { return dr_; }
   int num_rows() const override { return num_rows_; }
   const FinalGraph& final_graph() const override { return final_graph_; }
-  void SetPriorMap(int first_row, std::vector<common::Pose2> poses,
-                   const UncertainPose2& start) override;
+  void SetPriorMap(int first_row, std::vector<common::Pose2> poses, const UncertainPose2& start,
+                   std::vector<int> map_starts) override;
   void SetStart(const common::Pose2& start) override;
 
  private:

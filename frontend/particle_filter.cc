@@ -502,7 +502,10 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
   }
   map->CountVisit(cn, ce);
   const int k = found->first_row;
-  if (k < loop.sequence_length - 1 || (first_row_ > 0 && !HasSequence(k))) return result;
+  // (With a prior map: both rows need a full sequence within their own drive.)
+  if (k < loop.sequence_length - 1 || (first_row_ > 0 && (!HasSequence(k) || !HasSequence(i)))) {
+    return result;
+  }
   p->last_revisit_row = i;
   const double r = Correlation(i, k, map->thread);
   window[p->window_slot] = r;

@@ -81,8 +81,8 @@ class ParticleFilter {
   /// a particle driving the map's poses would have made them (the first row in a cell creates it,
   /// with that row's heading); the correlation test reads the map's rolls as it reads its own,
   /// and a map cell is always old enough to be revisited (its drive is over). Throws
-  /// std::logic_error after the first row, common::DataError for a drive whose rolls and poses
-  /// differ in length or a pose out of the map's range.
+  /// std::logic_error after the first row, std::invalid_argument for a drive whose rolls and
+  /// poses differ in length, std::out_of_range for a pose beyond the map's range of cells.
   void SetPriorMap(const PriorMap& map);
   /// The drive's own row 0 in the filter's row numbering (0 without a prior map).
   int first_row() const { return first_row_; }

@@ -101,7 +101,13 @@ void Pipeline::Start(const common::DrRow& row0) {
                          : 1;
     leading_rows = (grid - map.rows() % grid) % grid;
     map.leading_rows = leading_rows;
-    particle_filter_->SetPriorMap(map);
+    try {
+      particle_filter_->SetPriorMap(map);
+    } catch (const std::out_of_range& e) {  // a map pose beyond the cells' range at this size
+      throw common::DataError("input.prior_maps: a map pose beyond the map's range of cells (" +
+                              std::string(e.what()) + ", frontend.map.cell_size_m = " +
+                              common::Format("%g", options_.frontend.cell_size_m) + ")");
+    }
   }
   if (expected_rows_ > 0) particle_filter_->Reserve(particle_filter_->first_row() + expected_rows_);
   if (observer_) particle_filter_->SetEvaluationObserver(FilterObserver());
@@ -130,7 +136,9 @@ void Pipeline::StartSmootherInMaps(const common::DrRow& row0, int leading_rows) 
   std::vector<common::Pose2> held;
   rows.assign(leading_rows, {maps_[0].rows[0].time, 0.0, 0.0, 0.0});
   held.assign(leading_rows, maps_[0].poses[0]);
+  std::vector<int> map_starts;
   for (const MapDrive& m : maps_) {
+    map_starts.push_back(static_cast<int>(rows.size()));
     rows.insert(rows.end(), m.rows.begin(), m.rows.end());
     rows[rows.size() - m.rows.size()].heading_increment = 0.0;
     held.insert(held.end(), m.poses.begin(), m.poses.end());
@@ -157,7 +165,7 @@ void Pipeline::StartSmootherInMaps(const common::DrRow& row0, int leading_rows) 
     to_local.topLeftCorner<2, 2>() << c, s, -s, c;
     start.covariance = to_local * start.covariance * to_local.transpose();
   }
-  smoother_->SetPriorMap(first_row, std::move(held), start);
+  smoother_->SetPriorMap(first_row, std::move(held), start, std::move(map_starts));
   if (expected_rows_ > 0) smoother_->Reserve(first_row + expected_rows_);
 }
 
@@ -222,7 +230,14 @@ common::Pose2 Pipeline::BestPose() const {
 
 std::vector<common::LoopClosure> Pipeline::BestLineageClosures() const {
   if (!particle_filter_) return {};
-  return particle_filter_->LineageClosures(particle_filter_->BestParticle());
+  std::vector<common::LoopClosure> closures =
+      particle_filter_->LineageClosures(particle_filter_->BestParticle());
+  // Rows from the drive's row 0 (the prior maps' below it), as Finish() gives them.
+  for (common::LoopClosure& c : closures) {
+    c.row -= particle_filter_->first_row();
+    c.matched_row -= particle_filter_->first_row();
+  }
+  return closures;
 }
 
 common::Pose2 Pipeline::SmoothedPose() const {
@@ -321,7 +336,8 @@ void Pipeline::CountFromTheDrive(PipelineResult* result) const {
     l.to_row -= first;
   }
   for (backend::SolveReport& r : result->solves) r.row -= first;
-  for (int& row : result->graph.node_rows) row = row < 0 ? row : row - first;
+  for (int& row : result->graph.node_rows) row -= first;
+  if (result->graph.batch_check_row >= 0) result->graph.batch_check_row -= first;
 }
 
 PipelineResult RunPipeline(const PipelineOptions& options, const common::DrSequence& dr,

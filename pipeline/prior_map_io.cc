@@ -14,6 +14,8 @@ namespace wheelslam::pipeline {
 namespace {
 
 constexpr int kColumns = 8;
+// Farther from the origin than any local frame on the earth goes (and within the filter's cells).
+constexpr double kMaxMapExtentM = 1e7;
 
 [[noreturn]] void Fail(const std::string& path, long line, const std::string& what) {
   throw common::DataError(path + (line > 0 ? ": line " + std::to_string(line) : std::string()) +
@@ -105,6 +107,10 @@ MapDrive ReadMapRows(std::istream& in, const std::string& path) {
     }
     if (row.distance < 0.0) Fail(path, line, "negative distance");
     if (!(std::abs(row.roll) < 0.5 * common::kPi)) Fail(path, line, "|roll| >= 90 deg");
+    if (!(std::abs(v[5]) < kMaxMapExtentM && std::abs(v[6]) < kMaxMapExtentM)) {
+      Fail(path, line, common::Format("north/east beyond %g m of the map's origin", kMaxMapExtentM));
+    }
+    if (!(std::abs(v[7]) <= common::kTwoPi)) Fail(path, line, "|heading| > 360 deg");
     drive.rows.push_back(row);
     drive.poses.push_back({v[5], v[6], v[7]});
   }

@@ -35,8 +35,9 @@ void WriteMapRows(std::ostream& out, const std::vector<common::DrRow>& rows,
 
 /// Reads FOLDER/map_rows.csv. Throws common::DataError naming the file (and the line) for a
 /// folder that is not a map, a header that differs, a line of another column count, a value that
-/// is not a finite number, rows out of order, time going backwards, a negative distance or a roll
-/// beyond +-90 deg, and fewer than 2 rows.
+/// is not a finite number, rows out of order, time going backwards, a negative distance, a roll
+/// beyond +-90 deg, a pose beyond 10,000 km of the origin or a heading beyond +-360 deg, and
+/// fewer than 2 rows.
 MapDrive ReadMapFolder(const std::string& folder);
 /// The same from a stream; `path` names it in the errors.
 MapDrive ReadMapRows(std::istream& in, const std::string& path);

@@ -217,6 +217,12 @@ TEST_F(CliTest, ARunFolderIsAPriorMapAndABadOneIsExitThree) {
                  "back/map_rows.csv: line 3: time 5.000000 s goes backwards");
   ExpectRejected(bad_map("order", header_and_one + "2,10.1,0.5,0,-0.02,1,2,0\n"), 3,
                  "order/map_rows.csv: line 3: row 2 where row 1 was expected");
+  ExpectRejected(bad_map("far", header_and_one + "1,10.1,0.5,0,-0.02,1e10,2,0\n"), 3,
+                 "far/map_rows.csv: line 3: north/east beyond");
+  // Within the reader's bounds but beyond the cells' range at a tiny cell size: still exit 3.
+  ExpectRejected(bad_map("cells", header_and_one + "1,10.1,0.5,0,-0.02,9e6,2,0\n") +
+                     " --set frontend.map.cell_size_m=0.001",
+                 3, "input.prior_maps: a map pose beyond the map's range of cells");
   ExpectRejected(Run(Path("good.bin")) + filter_only + " --prior-map " + Path("missing"), 3,
                  "missing: not a folder");
   ExpectRejected(Run(Path("good.bin")) + filter_only + " --prior-map " + dir_.string(), 3,

@@ -111,6 +111,26 @@ TEST(RevisitModelTest, LocatesTheOffsetFromTheProfiles) {
   }
 }
 
+TEST(RevisitModelTest, AgainstAPriorMapTheConstraintsStayInTheDriveTheyMatched) {
+  // The first pass as two map drives, [0, 700) and [700, kLap), the second pass the drive: a
+  // revisit that matched the first map drive and runs on past its end keeps its constraints
+  // within it (the second map drive's rows are another place).
+  const std::vector<common::DrRow> rows = TwoPasses(/*with_bend=*/true, /*flat_roll=*/false, 4);
+  const auto closures = Closures(kLap + 600, kLap + 790, 1, 0);
+  const RevisitEstimate plain = EstimateRevisit(closures, All(closures), rows, RevisitModelOptions());
+  int beyond = 0;
+  for (const RevisitConstraint& c : plain.constraints) beyond += c.constraint.from + 1 >= 700;
+  ASSERT_GT(beyond, 0) << "the test needs constraints past the first map drive's end";
+  RevisitModelOptions in_map;
+  in_map.prior_map_starts = {0, 700, kLap};
+  const RevisitEstimate e = EstimateRevisit(closures, All(closures), rows, in_map);
+  ASSERT_FALSE(e.constraints.empty());
+  for (const RevisitConstraint& c : e.constraints) {
+    EXPECT_GE(c.constraint.from, 0);
+    EXPECT_LT(c.constraint.from + 1, 700) << "row " << c.constraint.to;
+  }
+}
+
 TEST(RevisitModelTest, OnAStraightRoadOnlyTheRollLocatesTheOffset) {
   // A straight road whose heading increments carry the wheel-rotation jitter (periodic in the
   // distance travelled: its phase at one place differs between the passes) and, on the old pass,

@@ -528,6 +528,7 @@ struct MapAndDrive {
   std::vector<common::Pose2> held;  ///< the map's poses (the padding at the first)
   std::vector<common::LoopClosure> closures;
   std::vector<common::Pose2> truth;  ///< the drive's
+  int map_start = 0;                 ///< the map drive's first row
   int first_row = 0;
 };
 
@@ -540,6 +541,7 @@ MapAndDrive MakeMapAndDrive() {
   m.held.assign(pad, map_world.truth[0]);
   m.rows.insert(m.rows.end(), map_world.rows.begin(), map_world.rows.end());
   m.rows[pad].heading_increment = 0.0;
+  m.map_start = pad;
   m.held.insert(m.held.end(), map_world.truth.begin(), map_world.truth.end());
   m.first_row = static_cast<int>(m.rows.size());
   m.rows.insert(m.rows.end(), drive_world.rows.begin(), drive_world.rows.end());
@@ -557,7 +559,7 @@ MapAndDrive MakeMapAndDrive() {
 Smoother RunInMap(const MapAndDrive& m, const UncertainPose2& start) {
   const int n = static_cast<int>(m.rows.size());
   Smoother smoother(ClosureModel(), m.rows, n, 0.0, 0.0, 0.0);
-  smoother.SetPriorMap(m.first_row, m.held, start);
+  smoother.SetPriorMap(m.first_row, m.held, start, {m.map_start});
   std::vector<common::LoopClosure> lineage;
   size_t next = 0;
   for (int row = m.first_row; row < n; ++row) {
@@ -631,12 +633,17 @@ TEST(SmootherPriorMapTest, TheMapComesFirstOnTheKeyframeGrid) {
   Smoother smoother(ClosureModel(), m.rows, static_cast<int>(m.rows.size()), 0.0, 0.0, 0.0);
   UncertainPose2 start;
   std::vector<common::Pose2> short_by_one(m.held.begin(), m.held.end() - 1);
-  EXPECT_THROW(smoother.SetPriorMap(m.first_row, short_by_one, start), std::invalid_argument);
+  EXPECT_THROW(smoother.SetPriorMap(m.first_row, short_by_one, start, {m.map_start}),
+               std::invalid_argument);
+  EXPECT_THROW(smoother.SetPriorMap(m.first_row, m.held, start, {m.first_row}),
+               std::invalid_argument);  // a map drive must start before the drive
   std::vector<common::Pose2> one_more = m.held;
   one_more.push_back(m.held.back());
-  EXPECT_THROW(smoother.SetPriorMap(m.first_row + 1, one_more, start), std::invalid_argument);
+  EXPECT_THROW(smoother.SetPriorMap(m.first_row + 1, one_more, start, {m.map_start}),
+               std::invalid_argument);
   smoother.Update(m.first_row + 5, {});
-  EXPECT_THROW(smoother.SetPriorMap(m.first_row, m.held, start), std::invalid_argument);
+  EXPECT_THROW(smoother.SetPriorMap(m.first_row, m.held, start, {m.map_start}),
+               std::invalid_argument);
 }
 
 }  // namespace
