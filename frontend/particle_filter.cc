@@ -502,10 +502,10 @@ ParticleFilter::Evaluation ParticleFilter::EnterCell(int i, const DrRow& row, Co
   }
   map->CountVisit(cn, ce);
   const int k = found->first_row;
-  // (With a prior map: both rows need a full sequence within their own drive.)
-  if (k < loop.sequence_length - 1 || (first_row_ > 0 && (!HasSequence(k) || !HasSequence(i)))) {
-    return result;
-  }
+  // (With a prior map: the matched row's sequence lies within its own drive. The drive's own
+  // first rows, without a full sequence yet, are evaluated as the reference evaluates them: a NaN
+  // correlation, never accepted; docs/experiments/prior-map.md says why they stay.)
+  if (k < loop.sequence_length - 1 || (first_row_ > 0 && !HasSequence(k))) return result;
   p->last_revisit_row = i;
   const double r = Correlation(i, k, map->thread);
   window[p->window_slot] = r;
