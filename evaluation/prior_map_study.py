@@ -25,7 +25,6 @@ import csv
 import json
 import math
 import os
-import subprocess
 import sys
 import tempfile
 from typing import Dict, List, Optional, Sequence
@@ -40,12 +39,6 @@ import wheelslam_io as wio  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, "config", "default.yaml")
 OFF_START_M, OFF_START_DEG = 10.0, 10.0
-
-
-def wheelslam(exe: str, args: List[str]) -> None:
-    done = subprocess.run([exe] + args + ["--quiet"], capture_output=True, text=True)
-    if done.returncode != 0:
-        raise wio.DataFileError(f"wheelslam {' '.join(args)}: {done.stderr.strip()}")
 
 
 def read_drives(world: str) -> List[Dict[str, str]]:
@@ -96,21 +89,21 @@ def one_seed(args, seed: int, work: str) -> Dict[str, object]:
     sim_sets: List[str] = []
     for assignment in args.sim_set:
         sim_sets += ["--set", assignment]
-    wheelslam(args.exe, ["simulate", "--scenario", args.scenario, "--seed", str(seed),
+    wio.run_wheelslam(args.exe, ["simulate", "--scenario", args.scenario, "--seed", str(seed),
                          "--drives", str(drives), "--output", world] + sim_sets)
     info = read_drives(world)
     sim = [os.path.join(world, row["folder"]) for row in info]
     run = lambda name: os.path.join(work, f"{name}_{seed}")  # noqa: E731
     config = ["run", "--config", CONFIG, "--seed", str(seed)]
-    wheelslam(args.exe, config + ["--input", os.path.join(sim[0], "dr.bin"),
+    wio.run_wheelslam(args.exe, config + ["--input", os.path.join(sim[0], "dr.bin"),
                                   "--output", run("map")])
-    wheelslam(args.exe, config + ["--input", os.path.join(sim[1], "dr.bin"),
+    wio.run_wheelslam(args.exe, config + ["--input", os.path.join(sim[1], "dr.bin"),
                                   "--output", run("alone")] + start_sets(info[1]))
-    wheelslam(args.exe, config + ["--input", os.path.join(sim[1], "dr.bin"), "--prior-map",
+    wio.run_wheelslam(args.exe, config + ["--input", os.path.join(sim[1], "dr.bin"), "--prior-map",
                                   run("map"), "--output", run("in_map")] +
               start_sets(info[1], std_m=args.std_m, std_deg=args.std_deg))
     off = OFF_START_M / math.sqrt(2.0)
-    wheelslam(args.exe, config + ["--input", os.path.join(sim[1], "dr.bin"), "--prior-map",
+    wio.run_wheelslam(args.exe, config + ["--input", os.path.join(sim[1], "dr.bin"), "--prior-map",
                                   run("map"), "--output", run("off_start")] +
               start_sets(info[1], off, -off, OFF_START_DEG, OFF_START_M, OFF_START_DEG))
     out: Dict[str, object] = {"seed": seed,
@@ -120,7 +113,7 @@ def one_seed(args, seed: int, work: str) -> Dict[str, object]:
                               "off_start": judged(sim[1], run("off_start"))}
     if args.off_map:
         for name, prior in (("off_map_alone", []), ("off_map_in_map", ["--prior-map", run("map")])):
-            wheelslam(args.exe, config + ["--input", os.path.join(sim[2], "dr.bin"),
+            wio.run_wheelslam(args.exe, config + ["--input", os.path.join(sim[2], "dr.bin"),
                                           "--output", run(name)] + prior + start_sets(info[2]))
             out[name] = judged(sim[2], run(name))
     return out

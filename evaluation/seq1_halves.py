@@ -16,14 +16,12 @@ Exit codes: 0 ok, 2 usage, 3 the Seq. 1 file is missing or invalid.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 import tempfile
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, Optional, Sequence
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -59,12 +57,6 @@ def summary(values: np.ndarray) -> Dict[str, float]:
             "p95": float(np.percentile(v, 95.0)), "poses": int(v.size)}
 
 
-def run(exe: str, args: List[str]) -> None:
-    result = subprocess.run([exe, "run", "--quiet"] + args, capture_output=True, text=True)
-    if result.returncode != 0:
-        raise wio.DataFileError(f"wheelslam run {' '.join(args)}: {result.stderr.strip()}")
-
-
 def second_half(dr: np.ndarray, first_rows: int) -> np.ndarray:
     """The rows from `first_rows` on as a DR file of their own: row 0 without motion, its heading
     column the DR's absolute heading there."""
@@ -78,7 +70,8 @@ def second_half(dr: np.ndarray, first_rows: int) -> np.ndarray:
 def one_seed(exe: str, work: str, seed: int, dr: np.ndarray, first_rows: int,
              error_m: float, error_deg: float, std_m: float, std_deg: float) -> Dict[str, object]:
     first = os.path.join(work, f"first_{seed}")
-    run(exe, ["--config", SEQ1_CONFIG, "--seed", str(seed), "--output", first])
+    wio.run_wheelslam(exe, ["run", "--config", SEQ1_CONFIG, "--seed", str(seed),
+                            "--output", first])
     first_run = wio.read_run_trajectories(first)["smoothed"]
     # The start: the map's smoothed end pose, one DR row on, then the error (half of it north,
     # half east; the heading turned by error_deg).
@@ -94,14 +87,14 @@ def one_seed(exe: str, work: str, seed: int, dr: np.ndarray, first_rows: int,
               "--set", f"input.initial_pose.north_m={start_n!r}",
               "--set", f"input.initial_pose.east_m={start_e!r}"]
     in_map = os.path.join(work, f"in_map_{seed}")
-    run(exe, common + ["--prior-map", first, "--output", in_map,
+    wio.run_wheelslam(exe, ["run"] + common + ["--prior-map", first, "--output", in_map,
                        "--set", f"input.initial_pose.north_std_m={std_m}",
                        "--set", f"input.initial_pose.east_std_m={std_m}",
                        "--set", f"input.initial_pose.heading_std_deg={std_deg}"])
     alone = os.path.join(work, f"alone_{seed}")
-    run(exe, common + ["--output", alone])
-    out: Dict[str, object] = {"seed": seed,
-                              "first_half_laps": summary(metrics.lap_consistency(first_run).distance)}
+    wio.run_wheelslam(exe, ["run"] + common + ["--output", alone])
+    first_laps = summary(metrics.lap_consistency(first_run).distance)
+    out: Dict[str, object] = {"seed": seed, "first_half_laps": first_laps}
     for name, folder in (("in_map", in_map), ("alone", alone)):
         smoothed = wio.read_run_trajectories(folder)["smoothed"]
         out[name] = {"against_map": summary(cross_consistency(smoothed, first_run)),

@@ -15,6 +15,7 @@ import argparse
 import csv
 import math
 import os
+import subprocess
 import sys
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional, Sequence
@@ -795,6 +796,16 @@ def heading_noise_factor(summary: object, path: str) -> float:
         raise DataFileError(f"{path}: backend.heading_noise.factor_applied {value}: not a "
                             f"positive number")
     return value
+
+
+def run_wheelslam(exe: str, args: Sequence[str]) -> None:
+    """`exe ARGS --quiet`; a failure is a DataFileError naming the command and its error line."""
+    try:
+        done = subprocess.run([exe, *args, "--quiet"], capture_output=True, text=True)
+    except OSError as error:
+        raise DataFileError(f"{exe}: cannot run: {error.strerror or error}") from None
+    if done.returncode != 0:
+        raise DataFileError(f"wheelslam {' '.join(args)}: {done.stderr.strip()}")
 
 
 def run_main(main: Callable[[Optional[Sequence[str]]], int],
