@@ -49,6 +49,12 @@ void CheckReplayCoverage(const frontend::ReplayDrawSource& replay, const Pipelin
   }
 }
 
+// A closure's rows counted from `first` (a drive's row 0 after prior maps' rows: theirs below 0).
+void CountFrom(int first, common::LoopClosure* c) {
+  c->row -= first;
+  c->matched_row -= first;
+}
+
 // A start known exactly in a coordinate (its std 0) while others are not: the prior's std there.
 constexpr double kExactStartStdM = 0.001;
 constexpr double kExactStartStdRad = 1e-5;
@@ -119,8 +125,7 @@ void Pipeline::Start(const common::DrRow& row0) {
     // The back-end smooths the whole history each time the best lineage's closures change;
     // it starts with row 0 and grows with every row (SmootherInterface::AddRow).
     const std::vector<common::DrRow> first{row0};
-    const auto make = smoother_factory_ ? smoother_factory_
-                                        : SmootherFactory(backend::LoadSolverModule().make_smoother);
+    const SmootherFactory make = Factory();
     smoother_ = make(options_.backend, first, 1, options_.frontend.initial_heading,
                      options_.frontend.motion.distance_std_ratio,
                      options_.frontend.motion.heading_increment_std);
@@ -146,8 +151,7 @@ void Pipeline::StartSmootherInMaps(const common::DrRow& row0, int leading_rows) 
   const int first_row = static_cast<int>(rows.size());
   rows.push_back(row0);
   rows.back().heading_increment = 0.0;
-  const auto make = smoother_factory_ ? smoother_factory_
-                                      : SmootherFactory(backend::LoadSolverModule().make_smoother);
+  const SmootherFactory make = Factory();
   const frontend::FrontendOptions& f = options_.frontend;
   smoother_ = make(options_.backend, rows, first_row + 1, f.initial_heading,
                    f.motion.distance_std_ratio, f.motion.heading_increment_std);
@@ -228,15 +232,17 @@ common::Pose2 Pipeline::BestPose() const {
   return particle_filter_->Pose(particle_filter_->BestParticle());
 }
 
+SmootherFactory Pipeline::Factory() const {
+  return smoother_factory_ ? smoother_factory_
+                           : SmootherFactory(backend::LoadSolverModule().make_smoother);
+}
+
 std::vector<common::LoopClosure> Pipeline::BestLineageClosures() const {
   if (!particle_filter_) return {};
   std::vector<common::LoopClosure> closures =
       particle_filter_->LineageClosures(particle_filter_->BestParticle());
   // Rows from the drive's row 0 (the prior maps' below it), as Finish() gives them.
-  for (common::LoopClosure& c : closures) {
-    c.row -= particle_filter_->first_row();
-    c.matched_row -= particle_filter_->first_row();
-  }
+  for (common::LoopClosure& c : closures) CountFrom(particle_filter_->first_row(), &c);
   return closures;
 }
 
@@ -305,10 +311,7 @@ void Pipeline::CountFromTheDrive(PipelineResult* result) const {
   for (const MapDrive& m : maps_) {
     for (const common::DrRow& r : m.rows) result->map_times.push_back(r.time);
   }
-  for (common::LoopClosure& c : result->closures) {
-    c.row -= first;
-    c.matched_row -= first;
-  }
+  for (common::LoopClosure& c : result->closures) CountFrom(first, &c);
   for (frontend::TerrainCellRecord& cell : result->terrain) cell.first_row -= first;
   if (!result->has_smoothed) return;
   // The smoother's rows are the filter's.
@@ -318,8 +321,7 @@ void Pipeline::CountFromTheDrive(PipelineResult* result) const {
     result->covariances.erase(result->covariances.begin(), result->covariances.begin() + first);
   }
   for (backend::ClosureReport& r : result->closure_reports) {
-    r.closure.row -= first;
-    r.closure.matched_row -= first;
+    CountFrom(first, &r.closure);
     r.matched_position -= first;
   }
   for (backend::RevisitReport& r : result->revisit_reports) {
@@ -329,8 +331,7 @@ void Pipeline::CountFromTheDrive(PipelineResult* result) const {
     r.old_last_row -= first;
   }
   for (backend::LoopReport& l : result->loops) {
-    l.closure.row -= first;
-    l.closure.matched_row -= first;
+    CountFrom(first, &l.closure);
     l.matched_row -= first;
     l.from_row -= first;
     l.to_row -= first;

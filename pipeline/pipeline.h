@@ -123,6 +123,8 @@ class Pipeline {
   void CountFromTheDrive(PipelineResult* result) const;
   /// With prior maps: the smoother over the maps' rows and row 0, held at the maps' poses.
   void StartSmootherInMaps(const common::DrRow& row0, int leading_rows);
+  /// The smoother's factory: the caller's, or the solver module's (loaded on first use).
+  SmootherFactory Factory() const;
   /// The observer as the filter calls it: rows counted from the drive's row 0.
   std::function<void(const frontend::LoopEvaluation&)> FilterObserver() const;
 
