@@ -133,7 +133,6 @@ void Smoother::SetPriorMap(int first_row, std::vector<common::Pose2> poses,
     throw std::invalid_argument("Smoother::SetPriorMap: the map drives' first rows must be "
                                 "ascending, in [0, " + std::to_string(first_row) + ")");
   }
-  held_prefix_ = first_row;
   options_.revisit.prior_map_starts = std::move(map_starts);
   options_.revisit.prior_map_starts.push_back(first_row);
   prior_poses_ = std::move(poses);
@@ -145,8 +144,8 @@ void Smoother::SetPriorMap(int first_row, std::vector<common::Pose2> poses,
 
 void Smoother::SetStart(const common::Pose2& start) {
   if (has_update_) throw std::invalid_argument("Smoother::SetStart after an update");
-  dr_[held_prefix_] = start;
-  for (int r = held_prefix_ + 1; r < num_rows_; ++r) {
+  dr_[HeldPrefix()] = start;
+  for (int r = HeldPrefix() + 1; r < num_rows_; ++r) {
     dr_[r] = dr_[r - 1];
     common::DeadReckoningStep(rows_[r].distance, rows_[r].heading_increment, &dr_[r]);
   }
@@ -360,7 +359,7 @@ common::Pose2 Smoother::Interpolate(int r0, const common::Pose2& p0, int r1,
 }
 
 common::Pose2 Smoother::WarmStart(int row) const {
-  if (row < held_prefix_) return prior_poses_[row];
+  if (row < HeldPrefix()) return prior_poses_[row];
   if (solved_rows_.empty()) return dr_[row];
   // Between two solved nodes: interpolated; beyond the last: along the odometry.
   const auto it = std::upper_bound(solved_rows_.begin(), solved_rows_.end(), row);
@@ -433,11 +432,11 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   if (final && RevisitModel()) {
     SearchPassPairs(closures, grouping_.spans(), rows_, options_.revisit, units_);
   }
-  if (first_row == held_prefix_ && RevisitModel()) {
+  if (first_row == HeldPrefix() && RevisitModel()) {
     CalibrateHeadingNoise(final);
     ShareFallbackAlongErrors(units_);
   }
-  SolveWindow window(first_row, last_row, spacing, increments_, held_prefix_);
+  SolveWindow window(first_row, last_row, spacing, increments_, HeldPrefix());
   // 5. The odometry factors, the bias states and the loop factors, built in every stage.
   StageSetup setup = StageSetupOf(window, final);
   const std::vector<double> bias_start = BiasStart(setup.bias);
@@ -493,7 +492,7 @@ std::vector<HeadingInnovation> Smoother::HeadingInnovations() const {
     const common::RelativePoseConstraint& c = unit->constraints[j];
     const int a = std::min(c.from, c.to), b = std::max(c.from, c.to);
     // (Against a prior map the heading between the passes is the two drives', not odometry.)
-    if (a == b || a < held_prefix_) continue;
+    if (a == b || a < HeldPrefix()) continue;
     const double z = c.from < c.to ? c.measurement.heading : -c.measurement.heading;
     HeadingInnovation i;
     i.new_row = b;
@@ -538,7 +537,7 @@ int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
   // before them (node 0 of this graph, fixed as PoseGraph's gauge) and the older nodes the
   // window's loop constraints reach are held at the last solution.
   // (Keyframes are counted from the drive's row 0: a prior map's rows are never free.)
-  const int num_keyframes = (last_row - held_prefix_) / spacing + 1;
+  const int num_keyframes = (last_row - HeldPrefix()) / spacing + 1;
   int first_keyframe = 0;
   if (!final && options_.incremental_window_nodes > 0 && !solved_rows_.empty() &&
       num_keyframes > options_.incremental_full_solve_nodes &&
@@ -546,7 +545,7 @@ int Smoother::FirstWindowRow(int last_row, int spacing, bool final) {
     first_keyframe = std::max(0, num_keyframes - 1 - options_.incremental_window_nodes);
   }
   if (!final && first_keyframe == 0) last_full_keyframes_ = num_keyframes;
-  return held_prefix_ + first_keyframe * spacing;
+  return HeldPrefix() + first_keyframe * spacing;
 }
 
 StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
@@ -656,7 +655,7 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
     final_graph_.node_rows.push_back(
         held < static_cast<int>(stages.window().held_rows().size())
             ? stages.window().held_rows()[held]
-            : held_prefix_);
+            : HeldPrefix());
   }
   for (int k = 0; k < graph.num_constraints(); ++k) {
     // Odometry with its solved bias applied, so the exported graph has the same solution.

@@ -404,6 +404,9 @@ class Smoother final : public SmootherInterface {
   void RecoverRows(const std::vector<int>& node_rows, const std::vector<common::Pose2>& nodes,
                    const std::vector<Eigen::Matrix3d>* node_covariances);
 
+  /// The rows a prior map holds (SetPriorMap): the drive's row 0.
+  int HeldPrefix() const { return static_cast<int>(prior_poses_.size()); }
+
   BackendOptions options_;
   OdometryNoise noise_;             // the odometry's noise, heading scaled by heading_noise_factor_
   OdometryNoise configured_noise_;  // ... as configured
@@ -434,8 +437,7 @@ class Smoother final : public SmootherInterface {
   int64_t syncs_ = 0;
   int last_full_keyframes_ = 0;  // keyframes of the last re-solve that freed them all
   // A prior map (SetPriorMap): its rows, held at its poses, and the drive's start prior.
-  int held_prefix_ = 0;
-  std::vector<common::Pose2> prior_poses_;
+  std::vector<common::Pose2> prior_poses_;  // one per row before the drive's row 0
   std::optional<UncertainPose2> start_prior_;
 
   // The last solution: node rows and their poses.
