@@ -56,6 +56,7 @@ struct RunArguments {
   std::optional<std::string> columns;  ///< --columns: shorthand for input.columns
   std::vector<std::string> overrides;
   std::vector<std::string> prior_maps;  ///< --prior-map: input.prior_maps
+  bool joint = false;                   ///< --joint: input.joint_prior_maps
   std::string export_graph;  ///< g2o file for the back-end's final pose graph
   bool trace = false;
   bool quiet = false;
@@ -153,6 +154,7 @@ RunSetup LoadRunSetup(const RunArguments& args) {
   if (args.particles) config.Override("frontend.particles=" + std::to_string(*args.particles));
   if (args.seed) config.Override("frontend.seed=" + std::to_string(*args.seed));
   if (args.columns) config.Override("input.columns=" + *args.columns);
+  if (args.joint) config.Override("input.joint_prior_maps=true");
   pipeline::PipelineOptions& options = setup.options;
   options = pipeline::ReadPipelineOptions(config);
   if (!args.imu_path.empty()) {
@@ -385,6 +387,9 @@ const CommandRegistrar kRegisterRun{Command{
       sub->add_option("--prior-map", args->prior_maps,
                       "an earlier run's output folder whose terrain map this drive starts in "
                       "(repeatable; replaces input.prior_maps; the start pose: input.initial_pose)");
+      sub->add_flag("--joint", args->joint,
+                    "smooth the prior maps' drives with this one (shorthand for --set "
+                    "input.joint_prior_maps=true): the new map goes to OUTPUT/joint_map/1, 2, ...");
       sub->add_option("--seed", args->seed, "shorthand for --set frontend.seed=N");
       sub->add_option("--particles", args->particles,
                       "shorthand for --set frontend.particles=N");

@@ -7,6 +7,7 @@ namespace wheelslam::backend {
 void BiasStates::AddTo(const std::vector<double>& start, PoseGraph* graph) const {
   for (double x : start) graph->AddScalar(x);
   if (drift) graph->AddScalarFactor(-1, drift_index, 1.0, drift_std);
+  for (int index : more_drift) graph->AddScalarFactor(-1, index, 1.0, drift_std);
   if (drift && hold_drift) graph->SetScalarConsidered(drift_index, true);
   if (scale) {
     graph->AddScalarFactor(-1, scale_index, 1.0, scale_std);
@@ -14,7 +15,10 @@ void BiasStates::AddTo(const std::vector<double>& start, PoseGraph* graph) const
   }
   for (size_t j = 0; j < jacobians.size(); ++j) {
     const OdometryBiasJacobians& jb = jacobians[j];
-    if (drift) graph->CoupleScalar(static_cast<int>(j), drift_index, jb.heading_rate);
+    if (drift) {
+      graph->CoupleScalar(static_cast<int>(j), factor_drift.empty() ? drift_index : factor_drift[j],
+                          jb.heading_rate);
+    }
     if (scale) graph->CoupleScalar(static_cast<int>(j), scale_index, jb.scale);
   }
 }
@@ -61,15 +65,19 @@ StageResult GraphStages::Run(bool wide, const std::vector<common::Pose2>& start,
   for (int row : window_->held_rows()) graph.SetFixed(graph.AddNode(setup_.held_pose(row)), true);
   result.num_factors =
       AddLoopFactors(setup_.fuse_loops, solve_options.rejection_chi2, &result.members, &graph);
-  if (setup_.start_prior && !window_->windowed()) {
-    // The start prior: node 0 in the frame of a fixed node at the start, about the identity.
-    const UncertainPose2& start = *setup_.start_prior;
+  for (const StageSetup::NodePrior& node_prior : setup_.node_priors) {
+    // A start prior: the node in the frame of a fixed node at the start, about the identity.
+    const UncertainPose2& start = node_prior.pose;
+    if (start.covariance.isZero()) {
+      graph.SetFixed(node_prior.node, true);
+      continue;
+    }
     const int anchor = graph.AddNode(start.pose);
     graph.SetFixed(anchor, true);
-    graph.SetFixed(0, false);
+    graph.SetFixed(node_prior.node, false);
     common::RelativePoseConstraint prior;
     prior.from = anchor;
-    prior.to = 0;
+    prior.to = node_prior.node;
     prior.information = SymmetricInverse(start.covariance);
     graph.AddConstraint(prior);
   }

@@ -29,6 +29,10 @@ struct BiasStates {
   double drift_std = 0.0, scale_std = 0.0;  ///< their zero-mean prior stds
   bool hold_drift = false;  ///< a windowed re-solve holds c at the last solution
   std::vector<OdometryBiasJacobians> jacobians;  ///< one per odometry factor
+  /// A joint solve of several drives (Smoother::SetJointMap): each drive's own c. `more_drift`:
+  /// the scalar indices of the other drives' c (each with the same prior); `factor_drift`: per
+  /// odometry factor the index of its drive's c. Empty: every factor's is drift_index.
+  std::vector<int> more_drift, factor_drift;
   bool any() const { return drift || scale; }
   /// The states at `start`, their priors and their couplings to the odometry factors.
   void AddTo(const std::vector<double>& start, PoseGraph* graph) const;
@@ -43,10 +47,15 @@ struct StageSetup {
   bool fuse_loops = true;     ///< fusion's consistency gate: graph_options.rejection_chi2
   double lane_width_m = 0.0;  ///< the wide stage's cross-track widening
   std::function<common::Pose2(int row)> held_pose;  ///< a held node's pose at the last solution
-  /// In a drive localized in a prior map (Smoother::SetPriorMap): the drive's start and its
-  /// covariance, a prior on node 0 of a solve that frees it (node 0 is then free; the map's held
-  /// nodes and this prior fix the gauge).
-  std::optional<UncertainPose2> start_prior;
+  /// Priors on window nodes: a drive localized in a prior map (Smoother::SetPriorMap), its start
+  /// and covariance on node 0 of a solve that frees it (node 0 is then free; the map's held nodes
+  /// and this prior fix the gauge); in a joint solve (Smoother::SetJointMap) each later drive's
+  /// start on its first node. A zero covariance holds the node (at its start pose).
+  struct NodePrior {
+    int node = 0;
+    UncertainPose2 pose;
+  };
+  std::vector<NodePrior> node_priors;
 };
 
 /// kSolve: the robust schedule with rejection rounds; kFixedSet: the loops rejected so far are

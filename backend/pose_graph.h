@@ -104,6 +104,7 @@ class PoseGraph {
   int AddNode(const common::Pose2& initial_guess);
   /// Node 0 is fixed by default; any node can be fixed or freed.
   void SetFixed(int node, bool fixed);
+  bool IsFixed(int node) const { return fixed_.at(node); }
   /// Throws common::DataError for unknown nodes, from == to, or an information matrix that is
   /// not symmetric positive definite. Returns the constraint's index. A loop added as
   /// `rejected` (e.g. rejected by an earlier solve of the same loop) starts outside the graph

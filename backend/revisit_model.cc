@@ -553,8 +553,9 @@ constexpr int kPriorMapRevisitRows = 200;
 int RevisitGrouping::JoinedSpan(int row, int offset, const RevisitModelOptions& options,
                                 std::vector<int>* open) const {
   int best = -1, best_jump = options.max_offset_jump_rows + 1;
+  // (Its old pass in another drive: a map drive's closures against its own rows are its laps.)
   const bool against_map = !options.prior_map_starts.empty() &&
-                           row - offset < options.prior_map_starts.back();
+                           DriveOf(options, row) != DriveOf(options, row - offset);
   for (size_t q = 0; q < open->size();) {
     const int tail = spans_[(*open)[q]].last();
     const int head = spans_[(*open)[q]].first();

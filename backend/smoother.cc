@@ -151,6 +151,40 @@ void Smoother::SetStart(const common::Pose2& start) {
   }
 }
 
+void Smoother::SetJointMap(JointMap joint) {
+  if (has_update_) throw std::invalid_argument("Smoother::SetJointMap after an update");
+  const std::vector<int>& starts = options_.revisit.prior_map_starts;  // with the drive's row 0
+  if (HeldPrefix() == 0 || joint.starts.size() + 2 != starts.size()) {
+    throw std::invalid_argument("Smoother::SetJointMap: needs a prior map (SetPriorMap) and a start "
+                                "per map drive after the first");
+  }
+  for (size_t j = 0; j < joint.closures.size(); ++j) {
+    const common::LoopClosure& c = joint.closures[j];
+    if (c.matched_row < starts.front() || c.matched_row >= c.row || c.row >= HeldPrefix() ||
+        (j > 0 && c.row < joint.closures[j - 1].row)) {
+      throw std::invalid_argument("Smoother::SetJointMap: map closure (row " +
+                                  std::to_string(c.row) + ", matched row " +
+                                  std::to_string(c.matched_row) +
+                                  ") outside the map's rows or out of order");
+    }
+  }
+  // The map drives' dead reckoning, each from its first map pose: the odometry's shape between
+  // their nodes (Interpolate) and the batch check's start.
+  for (size_t k = 0; k + 1 < starts.size(); ++k) {
+    for (int r = starts[k] + 1; r < starts[k + 1]; ++r) {
+      dr_[r] = dr_[r - 1];
+      common::DeadReckoningStep(rows_[r].distance, rows_[r].heading_increment, &dr_[r]);
+    }
+  }
+  joint_ = std::move(joint);
+}
+
+bool Smoother::SameDrive(int a, int b) const {
+  const std::vector<int>& starts = options_.revisit.prior_map_starts;
+  return std::upper_bound(starts.begin(), starts.end(), a) ==
+         std::upper_bound(starts.begin(), starts.end(), b);
+}
+
 void Smoother::Reserve(int rows) {
   if (rows <= 0) return;
   rows_.reserve(rows);
@@ -208,7 +242,9 @@ ConstraintUnit& Smoother::RevisitConstraints(
 }
 
 std::vector<common::RelativePoseConstraint> Smoother::OdometryFactors(
-    const std::vector<int>& node_rows, int spacing, std::vector<OdometryBiasJacobians>* bias) {
+    const SolveWindow& window, std::vector<OdometryBiasJacobians>* bias) {
+  const std::vector<int>& node_rows = window.node_rows();
+  const int spacing = window.spacing();
   // Odometry between consecutive keyframes of the re-solves' spacing is cached (by keyframe
   // index, filled in order), with its bias Jacobians.
   const bool cacheable = spacing == options_.keyframe_spacing_rows;
@@ -219,6 +255,7 @@ std::vector<common::RelativePoseConstraint> Smoother::OdometryFactors(
     bias->reserve(node_rows.size());
   }
   for (size_t j = 0; j + 1 < node_rows.size(); ++j) {
+    if (window.BeginsDrive(static_cast<int>(j + 1))) continue;  // no odometry between drives
     const int a = node_rows[j], b = node_rows[j + 1];
     const bool between_keyframes = cacheable && a % spacing == 0 && b == a + spacing;
     UncertainPose2 odo;
@@ -409,7 +446,15 @@ void Smoother::Finish(const std::vector<common::LoopClosure>& closures) {
   unchanged_since_solve_ = std::min(unchanged_since_solve_, CommonPrefix(last_keys_, closures));
   StoreKeys(closures, 0, &last_keys_);
   last_size_ = closures.size();
-  Solve(num_rows_ - 1, closures, /*final=*/true);
+  if (!joint_) {
+    Solve(num_rows_ - 1, closures, /*final=*/true);
+    return;
+  }
+  // A joint map: the map drives' closures (all before the drive's rows), then the drive's.
+  std::vector<common::LoopClosure> all = joint_->closures;
+  all.insert(all.end(), closures.begin(), closures.end());
+  unchanged_since_solve_ = 0;
+  Solve(num_rows_ - 1, all, /*final=*/true);
 }
 
 void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closures, bool final) {
@@ -424,7 +469,12 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
   // 3. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
   const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
-  const int first_row = FirstWindowRow(last_row, spacing, final);
+  //    A joint map's final solve frees every drive's rows: from the first map drive's row 0, a
+  //    seam where each later drive begins.
+  const bool joint = JointSolve(final);
+  const std::vector<int>& map_starts = options_.revisit.prior_map_starts;
+  const int held = joint ? map_starts.front() : HeldPrefix();
+  const int first_row = joint ? held : FirstWindowRow(last_row, spacing, final);
   // 4. The final solve searches the pass pairs' unlocated revisits again about their pair's
   //    joint offset. A solve that frees every node measures the odometry's heading noise from
   //    the revisits and shares the fallbacks' along errors per pass pair (the windowed ones
@@ -432,11 +482,13 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   if (final && RevisitModel()) {
     SearchPassPairs(closures, grouping_.spans(), rows_, options_.revisit, units_);
   }
-  if (first_row == HeldPrefix() && RevisitModel()) {
+  if (first_row == held && RevisitModel()) {
     CalibrateHeadingNoise(final);
     ShareFallbackAlongErrors(units_);
   }
-  SolveWindow window(first_row, last_row, spacing, increments_, HeldPrefix());
+  SolveWindow window(first_row, last_row, spacing, increments_, held,
+                     joint ? std::vector<int>(map_starts.begin() + 1, map_starts.end())
+                           : std::vector<int>());
   // 5. The odometry factors, the bias states and the loop factors, built in every stage.
   StageSetup setup = StageSetupOf(window, final);
   const std::vector<double> bias_start = BiasStart(setup.bias);
@@ -492,7 +544,7 @@ std::vector<HeadingInnovation> Smoother::HeadingInnovations() const {
     const common::RelativePoseConstraint& c = unit->constraints[j];
     const int a = std::min(c.from, c.to), b = std::max(c.from, c.to);
     // (Against a prior map the heading between the passes is the two drives', not odometry.)
-    if (a == b || a < HeldPrefix()) continue;
+    if (a == b || !SameDrive(a, b)) continue;
     const double z = c.from < c.to ? c.measurement.heading : -c.measurement.heading;
     HeadingInnovation i;
     i.new_row = b;
@@ -567,13 +619,34 @@ StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
   bias.drift_std = options_.heading_drift_std_rad_per_m * std::sqrt(heading_noise_factor_);
   bias.scale_std = options_.distance_scale_std;
   bias.hold_drift = window.windowed();
-  setup.odometry_factors = OdometryFactors(window.node_rows(), window.spacing(),
-                                           bias.any() ? &bias.jacobians : nullptr);
+  setup.odometry_factors = OdometryFactors(window, bias.any() ? &bias.jacobians : nullptr);
+  if (JointSolve(final) && bias.drift) {
+    // Each map drive's own heading-rate bias after the drive's (and the scale) states: drive d
+    // of the window (the map drives, then this one) has its c at more_drift[d].
+    const int drives = static_cast<int>(options_.revisit.prior_map_starts.size());
+    const int base = 1 + (bias.scale ? 1 : 0);
+    for (int d = 0; d + 1 < drives; ++d) bias.more_drift.push_back(base + d);
+    for (const common::RelativePoseConstraint& c : setup.odometry_factors) {
+      const int d = window.DriveOfRow(window.node_rows()[c.from]);
+      bias.factor_drift.push_back(d + 1 < drives ? bias.more_drift[d] : bias.drift_index);
+    }
+  }
   setup.units = units_;
   setup.fuse_loops = options_.fuse_loops;
   setup.lane_width_m = options_.revisit.lane_width_m;
   setup.held_pose = [this](int row) { return WarmStart(row); };
-  setup.start_prior = start_prior_;
+  if (start_prior_ && !window.windowed()) {
+    setup.node_priors.push_back({window.WindowNodeIndex(HeldPrefix()), *start_prior_});
+  } else if (JointSolve(final)) {
+    // A start known exactly holds the drive's first node (a joint solve has node 0 elsewhere).
+    setup.node_priors.push_back({window.WindowNodeIndex(HeldPrefix()), {WarmStart(HeldPrefix()), Eigen::Matrix3d::Zero()}});
+  }
+  if (JointSolve(final)) {
+    const std::vector<int>& starts = options_.revisit.prior_map_starts;
+    for (size_t k = 0; k < joint_->starts.size(); ++k) {
+      setup.node_priors.push_back({window.WindowNodeIndex(starts[k + 1]), joint_->starts[k]});
+    }
+  }
   return setup;
 }
 
@@ -582,6 +655,7 @@ std::vector<double> Smoother::BiasStart(const BiasStates& bias) const {
   std::vector<double> start;
   if (bias.drift) start.push_back(solved_drift_);
   if (bias.scale) start.push_back(0.0);
+  start.resize(start.size() + bias.more_drift.size(), 0.0);  // a joint solve's map drives
   return start;
 }
 
@@ -623,8 +697,10 @@ SolveReport Smoother::ReportOf(const StageResult& result, const GraphStages& sta
   report.final_cost = result.summary.final_cost;
   report.num_nodes = result.graph->num_nodes();
   // Node 0 (row 0 or the window's boundary) is fixed, unless a start prior holds it.
-  report.num_free_nodes = stages.window().num_nodes() -
-                          (stages.setup().start_prior && !stages.window().windowed() ? 0 : 1);
+  report.num_free_nodes = 0;
+  for (int j = 0; j < stages.window().num_nodes(); ++j) {
+    report.num_free_nodes += result.graph->IsFixed(j) ? 0 : 1;
+  }
   report.num_loops = static_cast<int>(result.members.size());
   report.num_loop_factors = result.num_factors;
   report.num_rejected = num_rejected;
@@ -643,19 +719,23 @@ void Smoother::ReportFinal(const std::vector<common::LoopClosure>& closures,
   G2oGraph& exported = final_graph_.graph;
   for (int j = 0; j < num_nodes; ++j) exported.ids.push_back(j);
   exported.poses = solved_poses_;
-  exported.fixed.assign(num_nodes, false);
-  exported.fixed[0] = !stages.setup().start_prior;  // PoseGraph's gauge, or the start prior's
-  // A prior map's held nodes (at their rows) and the start prior's fixed node (at the drive's
-  // row 0, where it holds the start).
+  // PoseGraph's gauge (node 0), or where start priors hold nodes.
+  for (int j = 0; j < num_nodes; ++j) exported.fixed.push_back(graph.IsFixed(j));
+  // A prior map's held nodes (at their rows) and the start priors' fixed nodes (at the rows of
+  // the nodes they hold).
+  const std::vector<int>& held_rows = stages.window().held_rows();
+  std::vector<int> anchor_rows;
+  for (const StageSetup::NodePrior& p : stages.setup().node_priors) {
+    if (!p.pose.covariance.isZero()) anchor_rows.push_back(node_rows[p.node]);
+  }
   for (int j = num_nodes; j < graph.num_nodes(); ++j) {
     exported.ids.push_back(j);
     exported.poses.push_back(graph.pose(j));
     exported.fixed.push_back(true);
     const int held = j - num_nodes;
-    final_graph_.node_rows.push_back(
-        held < static_cast<int>(stages.window().held_rows().size())
-            ? stages.window().held_rows()[held]
-            : HeldPrefix());
+    final_graph_.node_rows.push_back(held < static_cast<int>(held_rows.size())
+                                         ? held_rows[held]
+                                         : anchor_rows[held - held_rows.size()]);
   }
   for (int k = 0; k < graph.num_constraints(); ++k) {
     // Odometry with its solved bias applied, so the exported graph has the same solution.
@@ -852,7 +932,9 @@ void Smoother::RecoverRows(const std::vector<int>& node_rows,
     for (int r = r0 + 1; r <= r1; ++r) {
       poses_[r] = r == r1 ? nodes[j + 1] : Interpolate(r0, nodes[j], r1, nodes[j + 1], r);
       if (node_covariances != nullptr) {
-        const bool nearer_start = travelled_[r] - travelled_[r0] <= travelled_[r1] - travelled_[r];
+        // (A drive's first row, after another drive's last: its own node's.)
+        const bool nearer_start = travelled_[r] - travelled_[r0] <= travelled_[r1] - travelled_[r] &&
+                                  SameDrive(r0, r1);
         const size_t n = nearer_start ? j : j + 1;
         const UncertainPose2 node{nodes[n], (*node_covariances)[n]};
         covariances_[r] =

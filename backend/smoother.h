@@ -32,6 +32,7 @@
 #include "backend/odometry_calibration.h"
 #include "backend/pose_graph.h"
 #include "backend/revisit_model.h"
+#include "backend/solve_window.h"
 #include "common/angles.h"
 #include "common/dr_types.h"
 #include "common/loop_closure.h"
@@ -244,6 +245,18 @@ struct FinalGraph {
   double batch_check_cost = -1.0;
 };
 
+/// Joint smoothing of a prior map's drives with the drive localized in it (Smoother::SetJointMap):
+/// what the final solve needs beyond the held map to free the map's drives too.
+struct JointMap {
+  /// The map drives' own closures (each map run's final lineage: its loops.csv), in the
+  /// smoother's rows, ordered by row; a closure's two rows may lie in two map drives.
+  std::vector<common::LoopClosure> closures;
+  /// Per map drive after the first: its start as its run was given it (input.initial_pose), a
+  /// prior on its first node; a zero covariance holds the node there. The first map drive's first
+  /// node is held at its map pose: the gauge, so the outputs stay in the map's frame.
+  std::vector<UncertainPose2> starts;
+};
+
 /// What a run drives: a program gets its Smoother from the dynamically loaded solver module
 /// (solver_module.h) and uses it through this interface alone, so that it links no Ceres symbol
 /// (nor the Smoother's type information).
@@ -299,6 +312,13 @@ class SmootherInterface {
   /// The drive's row 0 at `start` (its dead reckoning from there) instead of the origin with the
   /// initial heading; before the first Update (std::invalid_argument otherwise).
   virtual void SetStart(const common::Pose2& start) = 0;
+  /// After SetPriorMap, before the first Update: the final solve frees the map's rows as well,
+  /// one graph of every drive (each map drive's nodes joined by its own odometry and its own
+  /// closures, `joint.closures`; no odometry between drives; a heading-rate bias state per
+  /// drive), so that the drive's closures against the map correct the map too; poses() then
+  /// holds the map drives' new poses in their rows. The re-solves during the run keep the map
+  /// held. Throws std::invalid_argument for bad sizes or rows.
+  virtual void SetJointMap(JointMap joint) = 0;
   /// The graph of the final solve (valid after Finish()).
   virtual const FinalGraph& final_graph() const = 0;
 };
@@ -334,6 +354,7 @@ class Smoother final : public SmootherInterface {
   void SetPriorMap(int first_row, std::vector<common::Pose2> poses, const UncertainPose2& start,
                    std::vector<int> map_starts) override;
   void SetStart(const common::Pose2& start) override;
+  void SetJointMap(JointMap joint) override;
 
  private:
   /// (first row, first matched row, last row, closure count, hash of all members' rows and
@@ -351,8 +372,7 @@ class Smoother final : public SmootherInterface {
   /// The odometry factors between consecutive nodes (node indices 0, 1, ... of node_rows), and
   /// with `bias` their bias Jacobians (ChainBiasJacobians).
   std::vector<common::RelativePoseConstraint> OdometryFactors(
-      const std::vector<int>& node_rows, int spacing,
-      std::vector<OdometryBiasJacobians>* bias = nullptr);
+      const SolveWindow& window, std::vector<OdometryBiasJacobians>* bias = nullptr);
   /// Brings the revisit grouping and the units (one cached constraint set per span) up to date
   /// with `closures`, regrouping only the suffix that differs from the last call's list, and
   /// drops the cache entries of the spans that changed; `keep`: the prefix that equals the last
@@ -406,6 +426,10 @@ class Smoother final : public SmootherInterface {
 
   /// The rows a prior map holds (SetPriorMap): the drive's row 0.
   int HeldPrefix() const { return static_cast<int>(prior_poses_.size()); }
+  /// Whether two rows lie in one drive (a prior map's drives and this one; without a map: yes).
+  bool SameDrive(int a, int b) const;
+  /// The final solve of a joint map (SetJointMap): every drive free.
+  bool JointSolve(bool final) const { return final && joint_.has_value(); }
 
   BackendOptions options_;
   OdometryNoise noise_;             // the odometry's noise, heading scaled by heading_noise_factor_
@@ -439,6 +463,7 @@ class Smoother final : public SmootherInterface {
   // A prior map (SetPriorMap): its rows, held at its poses, and the drive's start prior.
   std::vector<common::Pose2> prior_poses_;  // one per row before the drive's row 0
   std::optional<UncertainPose2> start_prior_;
+  std::optional<JointMap> joint_;  // SetJointMap
 
   // The last solution: node rows and their poses.
   std::vector<int> solved_rows_;

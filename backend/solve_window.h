@@ -4,6 +4,7 @@
 // last solution ("held nodes", graph indices from num_nodes() on in the order first met).
 #pragma once
 
+#include <algorithm>
 #include <unordered_map>
 #include <vector>
 
@@ -16,9 +17,13 @@ class SolveWindow {
   /// Nodes over [first_row, last_row] (first_row a multiple of spacing) along `increments`
   /// ([i]: row i in row i - 1's frame). Rows before `held_prefix` (a prior map's, held at the
   /// map: Smoother::SetPriorMap) are never free, and a loop reaches each of them as a held node
-  /// of its own (no odometry joins them to this drive's rows).
+  /// of its own (no odometry joins them to this drive's rows). `seams` (ascending, in
+  /// (first_row, last_row]): rows where another drive begins (a joint solve of prior maps'
+  /// drives and this one, Smoother::SetJointMap): each drive's first and last row is a node, its
+  /// keyframes are the multiples of the spacing between them, and no odometry crosses a seam.
   SolveWindow(int first_row, int last_row, int spacing,
-              const std::vector<UncertainPose2>& increments, int held_prefix = 0);
+              const std::vector<UncertainPose2>& increments, int held_prefix = 0,
+              std::vector<int> seams = {});
 
   int first_row() const { return first_row_; }
   int last_row() const { return last_row_; }
@@ -28,10 +33,22 @@ class SolveWindow {
   const std::vector<int>& node_rows() const { return node_rows_; }
   int num_nodes() const { return static_cast<int>(node_rows_.size()); }
 
-  /// The node row nearest a row (keyframes, or the newest row past the last keyframe).
+  /// The node row nearest a row (keyframes, or the newest row past the last keyframe) in the
+  /// row's drive.
   int NearestNodeRow(int row) const;
+  /// Whether node j > 0 begins a drive (seams): no odometry joins it to node j - 1.
+  bool BeginsDrive(int node) const { return BeginsDriveRow(node_rows_[node]); }
+  /// The drive (0, 1, ...: the segments between the seams) that holds a window row.
+  int DriveOfRow(int row) const {
+    return static_cast<int>(std::upper_bound(seams_.begin(), seams_.end(), row) - seams_.begin());
+  }
   /// The graph index of a node row; a row before the window becomes a held node.
   int NodeIndex(int node_row);
+  /// The graph index of one of the window's node rows.
+  int WindowNodeIndex(int node_row) const {
+    return static_cast<int>(std::lower_bound(node_rows_.begin(), node_rows_.end(), node_row) -
+                            node_rows_.begin());
+  }
   /// The rows of the held nodes, by graph index - num_nodes().
   const std::vector<int>& held_rows() const { return held_rows_; }
   /// The row of a graph node (a window node or a held one).
@@ -42,7 +59,12 @@ class SolveWindow {
   UncertainPose2 Odometry(int from, int to) const;
 
  private:
+  bool BeginsDriveRow(int row) const {
+    return !seams_.empty() && std::binary_search(seams_.begin(), seams_.end(), row);
+  }
+
   int first_row_, last_row_, spacing_, held_prefix_;
+  std::vector<int> seams_;
   const std::vector<UncertainPose2>& increments_;
   std::vector<int> node_rows_;
   int last_keyframe_;

@@ -27,9 +27,10 @@ struct G2oSolution {
 G2oSolution SolveG2oGraph(const G2oGraph& graph, const PoseGraphOptions& options);
 
 struct SolverModule {
-  static constexpr int kAbiVersion = 6;  // 2: grows row by row; 3: SolveReport::num_free_nodes and
+  static constexpr int kAbiVersion = 7;  // 2: grows row by row; 3: SolveReport::num_free_nodes and
                                          // Update(row, closures, unchanged_prefix); 4: FinalGraph bias states;
-                                         // 5: the batch check, linear initialization; 6: its costs
+                                         // 5: the batch check, linear initialization; 6: its costs;
+                                         // 7: SetJointMap
   int abi_version = kAbiVersion;
   // The layouts both sides must agree on.
   size_t backend_options_size = sizeof(BackendOptions);

@@ -16,6 +16,7 @@ input:
   #   height_m: 0.0             # ellipsoidal height of the start [m], [-1000, 10000]
   #   heading_deg: 0.0          # direction of the local north axis, clockwise from true north [deg]
   prior_maps: []                # earlier runs' output folders: their terrain map is every particle's from the start (--prior-map)
+  joint_prior_maps: false       # with prior_maps: smooth the maps' drives with this one, the new map to joint_map/1, 2, ... (--joint)
   # initial_pose:               # optional: the start in the prior map's frame and how well it is known (the heading: initial_heading_deg)
   #   north_m: 0.0              # [m]
   #   east_m: 0.0               # [m]

@@ -10,12 +10,17 @@ scenario's `drives.3.legs` or --set's). Then:
 - in map: drive 2 with --prior-map, its start the true pose known to --std-m / --std-deg;
 - off start: the same with the start 10 m and 10 deg off and stds of 10 m and 10 deg;
 - off map (--off-map): drive 3 alone and in the map, both from its true start.
+With --joint instead, three drives on the map's roads: drive 1 the map; drive 2 in it (its folder
+the map's second drive); drive 3 alone, in both held, and with --joint, which smooths all three
+again (joint_map/1, joint_map/2: the map's drives' new poses). Each drive's RMSE from the rows of
+its map_rows.csv against its truth, row by row: alone (drives 2 and 3 from their true starts),
+held (the map as it was made) and joint.
 Each against its drive's truth (evaluate.py): smoothed RMSE, and the distance travelled before the
 first closure against the map. The targets (issue "Map once, use it on every later drive"): in
 map at most 1.3 x the map drive's smoothed RMSE; off map as good as alone.
 
 Usage: prior_map_study.py --scenario S [--seeds 10] [--exe build/wheelslam] [--work DIR]
-                          [--off-map] [--sim-set K=V]... [--json FILE]
+                          [--off-map | --joint] [--sim-set K=V]... [--json FILE]
 Exit codes: 0 ok, 2 usage, 3 a run or an output that is missing or invalid.
 """
 
@@ -119,6 +124,68 @@ def one_seed(args, seed: int, work: str) -> Dict[str, object]:
     return out
 
 
+def rows_rmse(sim: str, folder: str) -> float:
+    """The position RMSE of a map folder's rows (map_rows.csv) against the drive's truth."""
+    truth = wio.read_ground_truth(os.path.join(sim, "ground_truth.csv")).trajectory
+    path = os.path.join(folder, "map_rows.csv")
+    rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if len(rows) != len(truth.north):
+        raise wio.DataFileError(f"{path}: {len(rows)} rows, the truth {len(truth.north)}")
+    return float(np.sqrt(np.mean((rows[:, 5] - truth.north) ** 2 + (rows[:, 6] - truth.east) ** 2)))
+
+
+def one_seed_joint(args, seed: int, work: str) -> Dict[str, object]:
+    world = os.path.join(work, f"world_{seed}")
+    sim_sets: List[str] = []
+    for assignment in args.sim_set:
+        sim_sets += ["--set", assignment]
+    wio.run_wheelslam(args.exe, ["simulate", "--scenario", args.scenario, "--seed", str(seed),
+                                 "--drives", "3", "--output", world] + sim_sets)
+    info = read_drives(world)
+    sim = [os.path.join(world, row["folder"]) for row in info]
+    run = lambda name: os.path.join(work, f"{name}_{seed}")  # noqa: E731
+    config = ["run", "--config", CONFIG, "--seed", str(seed)]
+    known = lambda k: start_sets(info[k], std_m=args.std_m, std_deg=args.std_deg)  # noqa: E731
+    runs = [("map", 0, []), ("alone_2", 1, start_sets(info[1])),
+            ("alone_3", 2, start_sets(info[2])),
+            ("in_map_2", 1, ["--prior-map", run("map")] + known(1)),
+            ("held_3", 2, ["--prior-map", run("map"), "--prior-map", run("in_map_2")] + known(2)),
+            ("joint_3", 2, ["--joint", "--prior-map", run("map"), "--prior-map", run("in_map_2")] +
+             known(2))]
+    for name, k, extra in runs:
+        wio.run_wheelslam(args.exe, config + ["--input", os.path.join(sim[k], "dr.bin"),
+                                              "--output", run(name)] + extra)
+    joint = run("joint_3")
+    return {"seed": seed,
+            "alone": [rows_rmse(sim[0], run("map")), rows_rmse(sim[1], run("alone_2")),
+                      rows_rmse(sim[2], run("alone_3"))],
+            "held": [rows_rmse(sim[0], run("map")), rows_rmse(sim[1], run("in_map_2")),
+                     rows_rmse(sim[2], run("held_3"))],
+            "joint": [rows_rmse(sim[0], os.path.join(joint, "joint_map", "1")),
+                      rows_rmse(sim[1], os.path.join(joint, "joint_map", "2")),
+                      rows_rmse(sim[2], joint)]}
+
+
+def markdown_joint(scenario: str, results: Sequence[Dict[str, object]]) -> str:
+    head = ("| seed | drive 1 (the map): held / joint | drive 2: alone / in map / joint "
+            "| drive 3: alone / held / joint | the map (drives 1, 2): held / joint |")
+    lines = [f"`{scenario}`, three drives, RMSE of each drive's rows [m] against its truth:", "",
+             head, "|---:|---:|---:|---:|---:|"]
+    rows = []
+    for r in results:
+        a, h, j = r["alone"], r["held"], r["joint"]
+        held_map = math.sqrt((h[0] ** 2 + h[1] ** 2) / 2.0)
+        joint_map = math.sqrt((j[0] ** 2 + j[1] ** 2) / 2.0)
+        rows.append([h[0], j[0], a[1], h[1], j[1], a[2], h[2], j[2], held_map, joint_map])
+    for r, v in zip(results, rows):
+        lines.append(f"| {r['seed']} | {v[0]:.2f} / {v[1]:.2f} | {v[2]:.2f} / {v[3]:.2f} / "
+                     f"{v[4]:.2f} | {v[5]:.2f} / {v[6]:.2f} / {v[7]:.2f} | {v[8]:.2f} / {v[9]:.2f} |")
+    m = np.mean(np.array(rows), axis=0)
+    lines.append(f"| mean | {m[0]:.2f} / {m[1]:.2f} | {m[2]:.2f} / {m[3]:.2f} / {m[4]:.2f} "
+                 f"| {m[5]:.2f} / {m[6]:.2f} / {m[7]:.2f} | {m[8]:.2f} / {m[9]:.2f} |")
+    return "\n".join(lines)
+
+
 def _m(value: Optional[float]) -> str:
     return "-" if value is None else f"{value:.2f}"
 
@@ -160,6 +227,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--work", default=None, help="keep the runs here (default: temporary)")
     parser.add_argument("--off-map", action="store_true",
                         help="a third drive on roads the map drive never drove")
+    parser.add_argument("--joint", action="store_true",
+                        help="three drives on the map's roads, the third with --joint")
     parser.add_argument("--sim-set", action="append", default=[], metavar="K=V")
     parser.add_argument("--std-m", type=float, default=1.0, help="the known start's std [m]")
     parser.add_argument("--std-deg", type=float, default=1.0, help="... and heading's [deg]")
@@ -167,11 +236,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = parser.parse_args(argv)
     if args.seeds < 1:
         raise wio.UsageError("--seeds: at least 1")
+    if args.joint and args.off_map:
+        raise wio.UsageError("--joint and --off-map: one or the other")
     with tempfile.TemporaryDirectory() as temporary:
         work = args.work or temporary
         os.makedirs(work, exist_ok=True)
-        results = [one_seed(args, seed, work) for seed in range(1, args.seeds + 1)]
-    print(markdown(args.scenario, results))
+        one = one_seed_joint if args.joint else one_seed
+        results = [one(args, seed, work) for seed in range(1, args.seeds + 1)]
+    print((markdown_joint if args.joint else markdown)(args.scenario, results))
     if args.json:
         wio.write_text_atomic(args.json, json.dumps(results, indent=2) + "\n")
     return 0

@@ -94,6 +94,10 @@ common::OptionTable<PipelineOptions> MakeFrontendTable() {
       "[]", "", "folders",
       "earlier runs' output folders (relative to the config file; `--prior-map`): their "
       "terrain along their smoothed trajectories is every particle's map from the start");
+  t.Bool("input.joint_prior_maps", MEMBER(input.joint_prior_maps),
+         "with input.prior_maps and the back-end (`--joint`): the final solve frees the maps' "
+         "drives too, each with its own odometry and closures, and the run writes the new map to "
+         "joint_map/1, 2, ...; false: the maps are held as the reference");
   t.Integer<uint64_t>("frontend.seed", MEMBER(frontend.seed), Range(">= 0"),
                       "seed of the filter's draws (the simulator has its own)");
   t.Integer("frontend.particles", MEMBER(frontend.particles), Range("[1, 10000000]"),

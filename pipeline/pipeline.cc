@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <numeric>
 #include <stdexcept>
 #include <utility>
@@ -59,6 +60,25 @@ void CountFrom(int first, common::LoopClosure* c) {
 constexpr double kExactStartStdM = 0.001;
 constexpr double kExactStartStdRad = 1e-5;
 
+// A drive's start as the back-end's prior: its pose, and where the start is drawn its covariance
+// in the start's own frame (along and across its heading); zero where it is known exactly.
+backend::UncertainPose2 StartPrior(const common::Pose2& pose, const frontend::StartOptions& s) {
+  backend::UncertainPose2 start;
+  start.pose = pose;
+  if (s.drawn()) {
+    // A prior needs every direction: a coordinate known exactly is tight there.
+    const double sn = std::max(s.north_std_m, kExactStartStdM);
+    const double se = std::max(s.east_std_m, kExactStartStdM);
+    const double sh = std::max(s.heading_std, kExactStartStdRad);
+    start.covariance.diagonal() << sn * sn, se * se, sh * sh;
+    const double c = std::cos(pose.heading), sin = std::sin(pose.heading);
+    Eigen::Matrix3d to_local = Eigen::Matrix3d::Identity();
+    to_local.topLeftCorner<2, 2>() << c, sin, -sin, c;
+    start.covariance = to_local * start.covariance * to_local.transpose();
+  }
+  return start;
+}
+
 }  // namespace
 
 Pipeline::Pipeline(const PipelineOptions& options, std::string source,
@@ -67,6 +87,7 @@ Pipeline::Pipeline(const PipelineOptions& options, std::string source,
   options_.frontend.Validate();
   if (options_.backend.enabled) options_.backend.Validate();
   for (const std::string& folder : options_.input.prior_maps) maps_.push_back(ReadMapFolder(folder));
+  if (options_.input.joint_prior_maps) ReadJointMap();
   if (!options_.replay_normals.empty()) {
     draws_ = std::make_shared<frontend::ReplayDrawSource>(
         options_.replay_normals, options_.replay_uniforms, options_.frontend.particles);
@@ -74,6 +95,82 @@ Pipeline::Pipeline(const PipelineOptions& options, std::string source,
 }
 
 Pipeline::~Pipeline() = default;
+
+int Pipeline::GivenBefore(const std::string& folder, size_t k) const {
+  const auto begin = options_.input.prior_maps.begin();
+  const auto it = std::find(begin, begin + static_cast<long>(k), folder);
+  if (it != begin + static_cast<long>(k)) return static_cast<int>(it - begin);
+  // Another folder of the same drive (a joint run's joint_map/K of it): the same DR rows.
+  if (!std::filesystem::exists(std::filesystem::path(folder) / "map_rows.csv")) return -1;
+  const MapDrive other = ReadMapFolder(folder);
+  const auto same_row = [](const common::DrRow& a, const common::DrRow& b) {
+    return a.time == b.time && a.distance == b.distance &&
+           a.heading_increment == b.heading_increment && a.roll == b.roll;
+  };
+  for (size_t j = 0; j < k; ++j) {
+    if (std::equal(other.rows.begin(), other.rows.end(), maps_[j].rows.begin(),
+                   maps_[j].rows.end(), same_row)) {
+      return static_cast<int>(j);
+    }
+  }
+  return -1;
+}
+
+void Pipeline::ReadJointMap() {
+  if (maps_.empty() || !options_.backend.enabled) {
+    throw common::ConfigError("input.joint_prior_maps: true needs input.prior_maps (--prior-map) "
+                              "and the back-end (backend.enabled: true)");
+  }
+  // Each map's rows in turn from 0; a map drive's closures against its own prior maps reach
+  // them where they are among the maps given before it (the same folder).
+  std::vector<int> first(maps_.size(), 0);
+  for (size_t k = 1; k < maps_.size(); ++k) {
+    first[k] = first[k - 1] + static_cast<int>(maps_[k - 1].rows.size());
+  }
+  for (size_t k = 0; k < maps_.size(); ++k) {
+    const MapHistory history = ReadMapHistory(maps_[k]);
+    std::vector<int> maps_of;
+    std::vector<std::string>& new_folders = joint_map_folders_.emplace_back();
+    for (const std::string& folder : history.maps) {
+      maps_of.push_back(GivenBefore(folder, k));
+      new_folders.push_back(maps_of.back() >= 0 ? JointMapFolder(maps_of.back() + 1) : folder);
+    }
+    // Its run's rows below 0: its maps' rows in turn, the last one at -1.
+    int own_maps_rows = 0;
+    for (size_t j = 0; j < history.maps.size(); ++j) {
+      own_maps_rows += maps_of[j] >= 0 ? static_cast<int>(maps_[maps_of[j]].rows.size()) : -1;
+    }
+    for (common::LoopClosure c : history.closures) {
+      if (c.row >= static_cast<int>(maps_[k].rows.size())) {
+        throw common::DataError(maps_[k].folder + "/loops.csv: row " + std::to_string(c.row) +
+                                " beyond its map_rows.csv (" +
+                                std::to_string(maps_[k].rows.size()) + " rows)");
+      }
+      int matched = -1;
+      if (c.matched_row >= 0) {
+        matched = first[k] + c.matched_row;
+      } else if (own_maps_rows >= 0) {  // (its maps all given: their lengths are known)
+        int offset = c.matched_row + own_maps_rows;
+        for (size_t j = 0; j < history.maps.size() && offset >= 0; ++j) {
+          const int rows = static_cast<int>(maps_[maps_of[j]].rows.size());
+          if (offset < rows) {
+            matched = first[maps_of[j]] + offset;
+            break;
+          }
+          offset -= rows;
+        }
+      }
+      if (matched < 0) {
+        ++joint_left_out_;
+        continue;
+      }
+      c.row += first[k];
+      c.matched_row = matched;
+      joint_closures_.push_back(c);
+    }
+    if (k > 0) joint_starts_.push_back(StartPrior(history.start, history.start_stds));
+  }
+}
 
 void Pipeline::ExpectRows(int rows) {
   if (rows <= 0) return;
@@ -155,21 +252,19 @@ void Pipeline::StartSmootherInMaps(const common::DrRow& row0, int leading_rows) 
   const frontend::FrontendOptions& f = options_.frontend;
   smoother_ = make(options_.backend, rows, first_row + 1, f.initial_heading,
                    f.motion.distance_std_ratio, f.motion.heading_increment_std);
-  backend::UncertainPose2 start;  // held at the start when it is known exactly
-  start.pose = dr_pose_;
-  if (f.start.drawn()) {
-    // A prior needs every direction: a coordinate known exactly is tight there.
-    const double sn = std::max(f.start.north_std_m, kExactStartStdM);
-    const double se = std::max(f.start.east_std_m, kExactStartStdM);
-    const double sh = std::max(f.start.heading_std, kExactStartStdRad);
-    start.covariance.diagonal() << sn * sn, se * se, sh * sh;
-    // In the start's own frame: along and across its heading.
-    const double c = std::cos(dr_pose_.heading), s = std::sin(dr_pose_.heading);
-    Eigen::Matrix3d to_local = Eigen::Matrix3d::Identity();
-    to_local.topLeftCorner<2, 2>() << c, s, -s, c;
-    start.covariance = to_local * start.covariance * to_local.transpose();
-  }
+  // Held at the start when it is known exactly.
+  const backend::UncertainPose2 start = StartPrior(dr_pose_, f.start);
   smoother_->SetPriorMap(first_row, std::move(held), start, std::move(map_starts));
+  if (options_.input.joint_prior_maps) {
+    backend::JointMap joint;
+    joint.closures = joint_closures_;
+    for (common::LoopClosure& c : joint.closures) {
+      c.row += leading_rows;
+      c.matched_row += leading_rows;
+    }
+    joint.starts = joint_starts_;
+    smoother_->SetJointMap(std::move(joint));
+  }
   if (expected_rows_ > 0) smoother_->Reserve(first_row + expected_rows_);
 }
 
@@ -283,6 +378,24 @@ PipelineResult Pipeline::Finish() {
     result.covariances = smoother_->covariances();
     result.graph = smoother_->final_graph();
   }
+  if (smoother_ && options_.input.joint_prior_maps) {
+    // The new map: each map drive's rows of the joint solution.
+    int row = particle_filter_->first_row();
+    for (const MapDrive& m : maps_) row -= static_cast<int>(m.rows.size());
+    for (size_t k = 0; k < maps_.size(); ++k) {
+      const MapDrive& m = maps_[k];
+      PipelineResult::JointMapDrive& drive = result.joint_map.emplace_back();
+      drive.folder = m.folder;
+      drive.rows = m.rows;
+      for (const common::DrRow& r : m.rows) drive.smoothed.times.push_back(r.time);
+      drive.smoothed.poses.assign(result.smoothed.poses.begin() + row,
+                                  result.smoothed.poses.begin() + row + m.rows.size());
+      row += static_cast<int>(m.rows.size());
+      drive.maps = joint_map_folders_[k];
+    }
+  }
+  result.joint_closures = static_cast<int>(joint_closures_.size());
+  result.joint_left_out = joint_left_out_;
   if (!maps_.empty()) CountFromTheDrive(&result);
   result.stats = filter.stats();
   result.final_neff = filter.Neff();

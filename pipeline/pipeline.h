@@ -55,6 +55,20 @@ struct PipelineResult {
   std::vector<backend::SolveReport> solves;
   std::vector<Eigen::Matrix3d> covariances;
   backend::FinalGraph graph;  ///< the final solve's pose graph (WriteFinalGraph)
+  /// input.joint_prior_maps: the new map, each prior map's drive with its poses from the joint
+  /// solve (in the order given; written to joint_map/K), and the new map's folder of each drive
+  /// it was localized in (JointMapFolder, relative to the run's folder; a map not given before it:
+  /// its folder as it was).
+  struct JointMapDrive {
+    std::string folder;                ///< the prior map's
+    std::vector<common::DrRow> rows;   ///< its rows as read
+    common::Trajectory smoothed;
+    std::vector<std::string> maps;
+  };
+  std::vector<JointMapDrive> joint_map;
+  /// ... the maps' own closures in the joint solve, and those left out: against a map drive's
+  /// own prior map that was not given before it.
+  int joint_closures = 0, joint_left_out = 0;
   frontend::FilterStats stats;
   double final_neff = 0.0;
   int best_particle = 0;
@@ -134,6 +148,17 @@ class Pipeline {
   std::shared_ptr<const frontend::DrawSource> draws_;
   std::function<void(const frontend::LoopEvaluation&)> observer_;
   std::vector<MapDrive> maps_;  ///< input.prior_maps, read
+  /// input.joint_prior_maps: the maps' closures in the maps' rows in turn (from 0, before the
+  /// leading rows), their drives' starts (from the second), and each one's maps in the new map.
+  std::vector<common::LoopClosure> joint_closures_;
+  std::vector<backend::UncertainPose2> joint_starts_;
+  std::vector<std::vector<std::string>> joint_map_folders_;  // JointMapDrive::maps
+  int joint_left_out_ = 0;
+  /// Reads the maps' histories for a joint solve (input.joint_prior_maps).
+  void ReadJointMap();
+  /// The index of the map given before map k that is `folder`, or holds the same drive (its
+  /// DR rows equal: e.g. a joint run's joint_map/K of it); -1 if none.
+  int GivenBefore(const std::string& folder, size_t k) const;
   std::unique_ptr<frontend::ParticleFilter> particle_filter_;
   std::unique_ptr<backend::SmootherInterface> smoother_;
   int expected_rows_ = 0;

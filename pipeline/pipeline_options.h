@@ -28,6 +28,10 @@ struct InputOptions {
   /// (pipeline/prior_map_io.h); the start pose in their frame is input.initial_pose
   /// (FrontendOptions::start).
   std::vector<std::string> prior_maps;
+  /// input.joint_prior_maps (`--joint`): the final solve frees the prior maps' drives too (their
+  /// own odometry and closures, backend::Smoother::SetJointMap), and the run writes the new map
+  /// (joint_map/K, pipeline/prior_map_io.h); false holds the map as the reference.
+  bool joint_prior_maps = false;
 };
 
 /// Everything a Pipeline needs.

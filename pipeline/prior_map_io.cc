@@ -1,14 +1,19 @@
 // map_rows.csv (prior_map_io.h).
 #include "pipeline/prior_map_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include <yaml-cpp/yaml.h>
+
 #include "common/angles.h"
+#include "common/config.h"
 #include "common/error.h"
+#include "pipeline/pipeline_options.h"
 
 namespace wheelslam::pipeline {
 namespace {
@@ -127,6 +132,106 @@ frontend::PriorMap PriorMapOf(const std::vector<MapDrive>& drives) {
     for (const common::DrRow& r : d.rows) drive.rolls.push_back(r.roll);
   }
   return map;
+}
+
+namespace {
+
+// A line of comma-separated fields.
+std::vector<std::string> SplitCsv(const std::string& text) {
+  std::vector<std::string> fields(1);
+  for (const char c : text) {
+    if (c == ',') {
+      fields.emplace_back();
+    } else if (c != '\r') {
+      fields.back() += c;
+    }
+  }
+  return fields;
+}
+
+std::vector<common::LoopClosure> ReadLoopsCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) Fail(path, 0, "missing: a joint solve (input.joint_prior_maps) reads each map's closures");
+  std::string text;
+  if (!std::getline(in, text)) Fail(path, 0, "empty");
+  const std::vector<std::string> header = SplitCsv(text);
+  const auto column = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) Fail(path, 1, std::string("no column ") + name);
+    return static_cast<size_t>(it - header.begin());
+  };
+  const size_t row = column("row"), matched = column("matched_row"),
+               correlation = column("correlation"), n_above = column("n_above");
+  std::vector<common::LoopClosure> closures;
+  long line = 1;
+  while (std::getline(in, text)) {
+    ++line;
+    if (in.eof()) Fail(path, line, "truncated (the last line has no newline)");
+    const std::vector<std::string> f = SplitCsv(text);
+    if (f.size() != header.size()) {
+      Fail(path, line, "expected " + std::to_string(header.size()) + " columns, found " +
+                           std::to_string(f.size()));
+    }
+    const auto number = [&](size_t k, bool integer) {
+      char* end = nullptr;
+      const double v = std::strtod(f[k].c_str(), &end);
+      if (f[k].empty() || *end != '\0' || !std::isfinite(v) ||
+          (integer && (v != std::floor(v) || std::abs(v) > 2e9))) {
+        Fail(path, line, "column " + header[k] + ": '" + f[k] + "' is not " +
+                             (integer ? "a row number" : "a finite number"));
+      }
+      return v;
+    };
+    common::LoopClosure c;
+    c.row = static_cast<int>(number(row, true));
+    c.matched_row = static_cast<int>(number(matched, true));
+    c.correlation = number(correlation, false);
+    c.n_above = static_cast<int>(number(n_above, true));
+    if (c.row < 0) continue;  // a map drive's own closure in a joint run: that map's
+    if (c.matched_row >= c.row) Fail(path, line, "matched_row is not before row");
+    closures.push_back(c);
+  }
+  std::stable_sort(closures.begin(), closures.end(),
+                   [](const common::LoopClosure& a, const common::LoopClosure& b) {
+                     return a.row < b.row;
+                   });
+  return closures;
+}
+
+}  // namespace
+
+MapHistory ReadMapHistory(const MapDrive& drive) {
+  MapHistory history;
+  history.closures = ReadLoopsCsv((std::filesystem::path(drive.folder) / "loops.csv").string());
+  const std::string config_path =
+      (std::filesystem::path(drive.folder) / "config_effective.yaml").string();
+  if (!std::filesystem::exists(config_path)) {
+    Fail(config_path, 0, "missing: a joint solve (input.joint_prior_maps) reads each map's start");
+  }
+  common::Config config = common::Config::FromFile(config_path);
+  const PipelineOptions options = ReadPipelineOptions(config);
+  history.maps = options.input.prior_maps;
+  const frontend::StartOptions& s = options.frontend.start;
+  history.start_stds = s;
+  history.start = {s.north_m, s.east_m,
+                   common::WrapAngle(options.input.heading_from_file
+                                         ? drive.rows[0].heading_increment
+                                         : options.frontend.initial_heading)};
+  return history;
+}
+
+std::string JointMapFolder(size_t k) { return "joint_map/" + std::to_string(k); }
+
+std::string ConfigWithMaps(const std::string& folder, const std::vector<std::string>& maps) {
+  const std::string path = (std::filesystem::path(folder) / "config_effective.yaml").string();
+  YAML::Node config = YAML::LoadFile(path);
+  YAML::Node list(YAML::NodeType::Sequence);
+  list.SetStyle(YAML::EmitterStyle::Flow);
+  for (const std::string& m : maps) list.push_back(m);
+  config["input"]["prior_maps"] = list;
+  YAML::Emitter out;
+  out << config;
+  return std::string(out.c_str()) + "\n";
 }
 
 }  // namespace wheelslam::pipeline

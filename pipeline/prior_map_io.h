@@ -11,8 +11,10 @@
 #include <vector>
 
 #include "common/dr_types.h"
+#include "common/loop_closure.h"
 #include "common/pose2.h"
 #include "common/trajectory_io.h"
+#include "frontend/frontend_options.h"
 #include "frontend/prior_map.h"
 
 namespace wheelslam::pipeline {
@@ -44,5 +46,29 @@ MapDrive ReadMapRows(std::istream& in, const std::string& path);
 
 /// The front-end's view of the drives: their rolls along their poses.
 frontend::PriorMap PriorMapOf(const std::vector<MapDrive>& drives);
+
+/// Joint smoothing (input.joint_prior_maps): what a map drive's run was given and found, from
+/// its folder's loops.csv and config_effective.yaml.
+struct MapHistory {
+  /// The closures of its final lineage on its own rows (loops.csv's rows >= 0); a matched row
+  /// below 0 lies in its own prior maps (`maps`), counted as its run counted them.
+  std::vector<common::LoopClosure> closures;
+  std::vector<std::string> maps;  ///< its input.prior_maps, in order
+  common::Pose2 start;            ///< its start: input.initial_pose and its initial heading
+  frontend::StartOptions start_stds;  ///< ... and how well its run was told it (0: exactly)
+};
+
+/// Reads `drive.folder`'s loops.csv and config_effective.yaml. Throws common::DataError naming
+/// the file (and the line) for a missing file, a header without row, matched_row, correlation
+/// and n_above, or a value that is not a number; common::ConfigError for a bad config.
+MapHistory ReadMapHistory(const MapDrive& drive);
+
+/// The folder names a joint run gives the new map's drives (PipelineResult::joint_map): the
+/// prior map k (1, 2, ... in the order given) in joint_map/K.
+std::string JointMapFolder(size_t k);
+
+/// FOLDER/config_effective.yaml with input.prior_maps replaced by `maps` (the new map's folders
+/// of the drives it was localized in).
+std::string ConfigWithMaps(const std::string& folder, const std::vector<std::string>& maps);
 
 }  // namespace wheelslam::pipeline

@@ -3,6 +3,8 @@
 
 #include <cmath>
 #include <exception>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "backend/g2o_io.h"
@@ -143,6 +145,22 @@ void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrR
     backend::WriteLoopsCsv(out->Open("loops.csv"), result.closures, time);
   }
   if (result.has_smoothed) WriteMapRows(out->Open("map_rows.csv"), rows, result.smoothed);
+  for (size_t k = 0; k < result.joint_map.size(); ++k) {
+    // The new map of a joint solve: each prior map's drive again, a map folder of its own (its
+    // closures and config as its run wrote them, its maps the new map's folders of them).
+    const PipelineResult::JointMapDrive& drive = result.joint_map[k];
+    const std::string folder = JointMapFolder(k + 1);
+    WriteMapRows(out->Open(folder + "/map_rows.csv"), drive.rows, drive.smoothed);
+    std::ifstream loops((std::filesystem::path(drive.folder) / "loops.csv").string());
+    out->Open(folder + "/loops.csv") << loops.rdbuf();
+    std::vector<std::string> maps;
+    for (const std::string& m : drive.maps) {
+      maps.push_back(std::filesystem::path(m).is_relative()
+                         ? (std::filesystem::absolute(out->dir()) / m).lexically_normal().string()
+                         : m);
+    }
+    out->Write(folder + "/config_effective.yaml", ConfigWithMaps(drive.folder, maps));
+  }
   if (result.has_smoothed && !result.covariances.empty()) {
     out->Write("covariance_smoothed.csv", CovarianceCsv(result.filter.times, result.covariances));
   }

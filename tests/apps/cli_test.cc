@@ -231,6 +231,76 @@ TEST_F(CliTest, ARunFolderIsAPriorMapAndABadOneIsExitThree) {
                  2, "input.initial_pose.north_std_m");
 }
 
+// --joint: the map's drive is smoothed again with the later drive; the new map goes to
+// joint_map/1 (a map folder of its own: loadable again, the chain resolved), the map folder is
+// only read; a map without its closures or config, or with a bad loops.csv, is exit 3, and
+// --joint without a map or the back-end exit 2.
+TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
+  ASSERT_EQ(RunCli(Run(Path("good.bin")) + " --output " + Path("map")).exit_code, 0);
+  const std::string map_rows = Slurp(Path("map/map_rows.csv"));
+  const Result joint = RunCli(Run(Path("good.bin")) + " --joint --prior-map " + Path("map") +
+                              " --output " + Path("joint"));
+  ASSERT_EQ(joint.exit_code, 0) << joint.err;
+  EXPECT_EQ(Slurp(Path("map/map_rows.csv")), map_rows);
+  const std::string new_map = Slurp(Path("joint/joint_map/1/map_rows.csv"));
+  EXPECT_EQ(std::count(new_map.begin(), new_map.end(), '\n'), 601);
+  EXPECT_NE(new_map, map_rows);  // the map moved with the drive's closures
+  // Its DR columns are the map's, byte for byte: only the poses are new.
+  const auto dr_columns = [](const std::string& csv) {
+    std::string out;
+    std::istringstream in(csv);
+    for (std::string line; std::getline(in, line);) {
+      size_t cut = 0;
+      for (int comma = 0; comma < 5 && cut != std::string::npos; ++comma) cut = line.find(',', cut + 1);
+      out += line.substr(0, cut) + "\n";
+    }
+    return out;
+  };
+  EXPECT_EQ(dr_columns(new_map), dr_columns(map_rows));
+  EXPECT_EQ(Slurp(Path("joint/joint_map/1/loops.csv")), Slurp(Path("map/loops.csv")));
+  EXPECT_NE(Slurp(Path("joint/config_effective.yaml")).find("joint_prior_maps: true"),
+            std::string::npos);
+  // The new map is a map again, jointly too: the later drive localized in joint_map/1.
+  const Result again = RunCli(Run(Path("good.bin")) + " --joint --prior-map " +
+                              Path("joint/joint_map/1") + " --prior-map " + Path("joint") +
+                              " --output " + Path("again"));
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  EXPECT_TRUE(fs::exists(dir_ / "again" / "joint_map" / "2" / "map_rows.csv"));
+  // joint/'s map (map/) is joint/joint_map/1 here (the same drive): again/joint_map/2's.
+  EXPECT_NE(Slurp(Path("again/joint_map/2/config_effective.yaml"))
+                .find(fs::absolute(dir_ / "again" / "joint_map" / "1").lexically_normal().string()),
+            std::string::npos);
+  ExpectRejected(Run(Path("good.bin")) + " --joint", 2, "input.joint_prior_maps");
+  ExpectRejected(Run(Path("good.bin")) + " --joint --set backend.enabled=false --prior-map " +
+                     Path("map"),
+                 2, "input.joint_prior_maps");
+  const auto bad_history = [&](const std::string& name, const std::string& loops) {
+    fs::create_directories(dir_ / name);
+    fs::copy_file(dir_ / "map" / "map_rows.csv", dir_ / name / "map_rows.csv");
+    fs::copy_file(dir_ / "map" / "config_effective.yaml", dir_ / name / "config_effective.yaml");
+    if (!loops.empty()) Write(name + "/loops.csv", loops);
+    return Run(Path("good.bin")) + " --joint --prior-map " + Path(name);
+  };
+  const std::string loops = Slurp(Path("joint/loops.csv"));  // with closures (the map's own: none)
+  ASSERT_GT(std::count(loops.begin(), loops.end(), '\n'), 10);
+  const std::string loops_header = loops.substr(0, loops.find('\n') + 1);
+  ExpectRejected(bad_history("no_loops", ""), 3, "no_loops/loops.csv: missing");
+  ExpectRejected(bad_history("cut_loops", loops.substr(0, loops.size() - 3)), 3,
+                 "cut_loops/loops.csv: line");
+  ExpectRejected(bad_history("nan_loops", loops_header + "5,1.0,nan,0.5,0.6,3" +
+                                              std::string(std::count(loops_header.begin(),
+                                                                     loops_header.end(), ',') - 5,
+                                                          ',') +
+                                              "\n"),
+                 3, "nan_loops/loops.csv: line 2: column matched_row");
+  ExpectRejected(bad_history("no_column", "row,time\n1,2\n"), 3,
+                 "no_column/loops.csv: line 1: no column matched_row");
+  fs::remove(dir_ / "no_column" / "config_effective.yaml");
+  Write("no_column/loops.csv", loops);
+  ExpectRejected(Run(Path("good.bin")) + " --joint --prior-map " + Path("no_column"), 3,
+                 "no_column/config_effective.yaml: missing");
+}
+
 // Text DR files are read by their header names: swapped columns, another separator, a .tsv name,
 // or no header with --columns give the same outputs as the binary file; rows 1 m apart are
 // rejected with one line naming the row, or resampled on request.
