@@ -560,7 +560,9 @@ int RevisitGrouping::JoinedSpan(int row, int offset, const RevisitModelOptions& 
     const int tail = spans_[(*open)[q]].last();
     const int head = spans_[(*open)[q]].first();
     if (row - rows_[tail] > options.max_gap_rows ||
-        (against_map && row - rows_[head] > kPriorMapRevisitRows)) {
+        (against_map && row - rows_[head] > kPriorMapRevisitRows) ||
+        (!options.prior_map_starts.empty() &&
+         DriveOf(options, rows_[tail]) != DriveOf(options, row))) {  // (a joint solve's drives)
       open->erase(open->begin() + static_cast<long>(q));  // closed for good
       continue;
     }

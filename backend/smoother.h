@@ -255,6 +255,14 @@ struct JointMap {
   /// prior on its first node; a zero covariance holds the node there. The first map drive's first
   /// node is held at its map pose: the gauge, so the outputs stay in the map's frame.
   std::vector<UncertainPose2> starts;
+  /// The lanes the map drives' own final solves took their revisits in (revisits.csv): a revisit
+  /// of the joint solve over the same closures (its first and last closure's rows, in the
+  /// smoother's rows) keeps its lane; the lane stage chooses for the others.
+  struct Lane {
+    int first_row = 0, last_row = 0;
+    double lane_offset_m = 0.0;
+  };
+  std::vector<Lane> lanes;
 };
 
 /// What a run drives: a program gets its Smoother from the dynamically loaded solver module
@@ -426,6 +434,9 @@ class Smoother final : public SmootherInterface {
 
   /// The rows a prior map holds (SetPriorMap): the drive's row 0.
   int HeldPrefix() const { return static_cast<int>(prior_poses_.size()); }
+  /// A joint solve: the map drives' revisits over the same closures as in their own runs keep
+  /// those runs' lanes (JointMap::lanes).
+  void HoldMapLanes(const std::vector<common::LoopClosure>& closures);
   /// Whether two rows lie in one drive (a prior map's drives and this one; without a map: yes).
   bool SameDrive(int a, int b) const;
   /// The final solve of a joint map (SetJointMap): every drive free.

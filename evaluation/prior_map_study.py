@@ -127,11 +127,11 @@ def one_seed(args, seed: int, work: str) -> Dict[str, object]:
 def rows_rmse(sim: str, folder: str) -> float:
     """The position RMSE of a map folder's rows (map_rows.csv) against the drive's truth."""
     truth = wio.read_ground_truth(os.path.join(sim, "ground_truth.csv")).trajectory
-    path = os.path.join(folder, "map_rows.csv")
-    rows = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    rows = wio.read_map_rows(folder)
     if len(rows) != len(truth.north):
-        raise wio.DataFileError(f"{path}: {len(rows)} rows, the truth {len(truth.north)}")
-    return float(np.sqrt(np.mean((rows[:, 5] - truth.north) ** 2 + (rows[:, 6] - truth.east) ** 2)))
+        raise wio.DataFileError(f"{folder}/map_rows.csv: {len(rows)} rows, the truth "
+                                f"{len(truth.north)}")
+    return float(np.sqrt(np.mean((rows.north - truth.north) ** 2 + (rows.east - truth.east) ** 2)))
 
 
 def one_seed_joint(args, seed: int, work: str) -> Dict[str, object]:
@@ -219,7 +219,7 @@ def markdown(scenario: str, results: Sequence[Dict[str, object]]) -> str:
     return "\n".join(lines)
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+def build_parser() -> wio.ArgumentParser:
     parser = wio.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", required=True)
     parser.add_argument("--seeds", type=int, default=10)
@@ -233,7 +233,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     parser.add_argument("--std-m", type=float, default=1.0, help="the known start's std [m]")
     parser.add_argument("--std-deg", type=float, default=1.0, help="... and heading's [deg]")
     parser.add_argument("--json", default=None)
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
     if args.seeds < 1:
         raise wio.UsageError("--seeds: at least 1")
     if args.joint and args.off_map:

@@ -5,7 +5,8 @@ The first half of the shipped Wheel-INS file (the paper's Seq. 1, `config/seq1.y
 it is: its output folder is the map. The second half is a later drive: its DR rows from the
 middle on, started from the first half's smoothed end pose plus an error (--start-error-m,
 --start-error-deg; the start's stds --start-std-m, --start-std-deg), run once in the map
-(`--prior-map`) and once alone from the same start. Without ground truth the judge is the map:
+(`--prior-map`), once jointly with the map (`--joint`: the first half smoothed again with it, the
+joint run's joint_map/1) and once alone from the same start. Without ground truth the judge is the map:
 for every smoothed pose of the second half, the distance to the nearest smoothed pose of the
 first half that heads the same way (within 30 deg), i.e. how well the later drive's laps lie on
 the map's; beside it each run's own lap consistency (evaluation/lap_consistency.py's measure).
@@ -91,24 +92,38 @@ def one_seed(exe: str, work: str, seed: int, dr: np.ndarray, first_rows: int,
                        "--set", f"input.initial_pose.north_std_m={std_m}",
                        "--set", f"input.initial_pose.east_std_m={std_m}",
                        "--set", f"input.initial_pose.heading_std_deg={std_deg}"])
+    joint = os.path.join(work, f"joint_{seed}")
+    wio.run_wheelslam(exe, ["run"] + common + ["--prior-map", first, "--joint", "--output", joint,
+                       "--set", f"input.initial_pose.north_std_m={std_m}",
+                       "--set", f"input.initial_pose.east_std_m={std_m}",
+                       "--set", f"input.initial_pose.heading_std_deg={std_deg}"])
     alone = os.path.join(work, f"alone_{seed}")
     wio.run_wheelslam(exe, ["run"] + common + ["--output", alone])
     first_laps = summary(metrics.lap_consistency(first_run).distance)
-    out: Dict[str, object] = {"seed": seed, "first_half_laps": first_laps}
-    for name, folder in (("in_map", in_map), ("alone", alone)):
+    joint_map = wio.read_map_rows(os.path.join(joint, "joint_map", "1"))
+    out: Dict[str, object] = {
+        "seed": seed, "first_half_laps": first_laps,
+        "joint_first_half_laps": summary(metrics.lap_consistency(joint_map).distance)}
+    for name, folder, reference in (("in_map", in_map, first_run), ("joint", joint, joint_map),
+                                    ("alone", alone, first_run)):
         smoothed = wio.read_run_trajectories(folder)["smoothed"]
-        out[name] = {"against_map": summary(cross_consistency(smoothed, first_run)),
+        out[name] = {"against_map": summary(cross_consistency(smoothed, reference)),
                      "own_laps": summary(metrics.lap_consistency(smoothed).distance)}
     return out
 
 
 def markdown(results: Sequence[Dict[str, object]]) -> str:
     lines = ["| seed | first half laps | in map: against the map | in map: own laps "
-             "| alone: against the map | alone: own laps |", "|---:|---:|---:|---:|---:|---:|"]
+             "| joint: first half laps | joint: against the joint map | joint: own laps "
+             "| alone: against the map | alone: own laps |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         lines.append(f"| {r['seed']} | {r['first_half_laps']['rms']:.3f} "
                      f"| {r['in_map']['against_map']['rms']:.3f} "
                      f"| {r['in_map']['own_laps']['rms']:.3f} "
+                     f"| {r['joint_first_half_laps']['rms']:.3f} "
+                     f"| {r['joint']['against_map']['rms']:.3f} "
+                     f"| {r['joint']['own_laps']['rms']:.3f} "
                      f"| {r['alone']['against_map']['rms']:.3f} "
                      f"| {r['alone']['own_laps']['rms']:.3f} |")
     lines.append("(RMS [m]; medians and 95th percentiles in the JSON)")

@@ -495,6 +495,16 @@ def read_run_trajectories(run_dir: str) -> Dict[str, Trajectory]:
     return result
 
 
+def read_map_rows(folder: str) -> Trajectory:
+    """A map folder's rows (map_rows.csv: a run's, or a joint run's joint_map/K) as a trajectory
+    of their smoothed poses."""
+    path = os.path.join(folder, "map_rows.csv")
+    if not os.path.exists(path):
+        raise DataFileError(f"{path}: not found (a run with the back-end writes it)")
+    table = read_csv_table(path, required=("row", "time", "north", "east", "heading"))
+    return _trajectory_from_table(table, "map")
+
+
 def read_loops(path: str) -> Optional[CsvTable]:
     """loops.csv (row,time,matched_row,matched_time,correlation,n_above,...), None when absent."""
     if not os.path.exists(path):

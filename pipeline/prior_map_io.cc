@@ -149,20 +149,23 @@ std::vector<std::string> SplitCsv(const std::string& text) {
   return fields;
 }
 
-std::vector<common::LoopClosure> ReadLoopsCsv(const std::string& path) {
+// The named columns of a CSV file with a header line: per line their values (`integer`: a row
+// number). `why` says who reads the file, for the error of a missing one.
+std::vector<std::vector<double>> ReadColumns(const std::string& path,
+                                             const std::vector<const char*>& names,
+                                             const std::vector<bool>& integer, const char* why) {
   std::ifstream in(path);
-  if (!in) Fail(path, 0, "missing: a joint solve (input.joint_prior_maps) reads each map's closures");
+  if (!in) Fail(path, 0, std::string("missing: ") + why);
   std::string text;
   if (!std::getline(in, text)) Fail(path, 0, "empty");
   const std::vector<std::string> header = SplitCsv(text);
-  const auto column = [&](const char* name) {
+  std::vector<size_t> columns;
+  for (const char* name : names) {
     const auto it = std::find(header.begin(), header.end(), name);
     if (it == header.end()) Fail(path, 1, std::string("no column ") + name);
-    return static_cast<size_t>(it - header.begin());
-  };
-  const size_t row = column("row"), matched = column("matched_row"),
-               correlation = column("correlation"), n_above = column("n_above");
-  std::vector<common::LoopClosure> closures;
+    columns.push_back(static_cast<size_t>(it - header.begin()));
+  }
+  std::vector<std::vector<double>> out;
   long line = 1;
   while (std::getline(in, text)) {
     ++line;
@@ -172,23 +175,37 @@ std::vector<common::LoopClosure> ReadLoopsCsv(const std::string& path) {
       Fail(path, line, "expected " + std::to_string(header.size()) + " columns, found " +
                            std::to_string(f.size()));
     }
-    const auto number = [&](size_t k, bool integer) {
+    std::vector<double>& values = out.emplace_back();
+    for (size_t q = 0; q < columns.size(); ++q) {
+      const std::string& field = f[columns[q]];
       char* end = nullptr;
-      const double v = std::strtod(f[k].c_str(), &end);
-      if (f[k].empty() || *end != '\0' || !std::isfinite(v) ||
-          (integer && (v != std::floor(v) || std::abs(v) > 2e9))) {
-        Fail(path, line, "column " + header[k] + ": '" + f[k] + "' is not " +
-                             (integer ? "a row number" : "a finite number"));
+      const double v = std::strtod(field.c_str(), &end);
+      if (field.empty() || *end != '\0' || !std::isfinite(v) ||
+          (integer[q] && (v != std::floor(v) || std::abs(v) > 2e9))) {
+        Fail(path, line, std::string("column ") + names[q] + ": '" + field + "' is not " +
+                             (integer[q] ? "a row number" : "a finite number"));
       }
-      return v;
-    };
-    common::LoopClosure c;
-    c.row = static_cast<int>(number(row, true));
-    c.matched_row = static_cast<int>(number(matched, true));
-    c.correlation = number(correlation, false);
-    c.n_above = static_cast<int>(number(n_above, true));
+      values.push_back(v);
+    }
+  }
+  return out;
+}
+
+constexpr const char* kJointReads = "a joint solve (input.joint_prior_maps) reads each map's";
+
+std::vector<common::LoopClosure> ReadLoopsCsv(const std::string& path) {
+  const std::string why = std::string(kJointReads) + " closures";
+  std::vector<common::LoopClosure> closures;
+  for (const std::vector<double>& v :
+       ReadColumns(path, {"row", "matched_row", "correlation", "n_above"},
+                   {true, true, false, true}, why.c_str())) {
+    const common::LoopClosure c{static_cast<int>(v[0]), static_cast<int>(v[1]), v[2],
+                                static_cast<int>(v[3])};
     if (c.row < 0) continue;  // a map drive's own closure in a joint run: that map's
-    if (c.matched_row >= c.row) Fail(path, line, "matched_row is not before row");
+    if (c.matched_row >= c.row) {
+      Fail(path, 0, "closure at row " + std::to_string(c.row) + ": matched_row " +
+                        std::to_string(c.matched_row) + " is not before it");
+    }
     closures.push_back(c);
   }
   std::stable_sort(closures.begin(), closures.end(),
@@ -198,15 +215,29 @@ std::vector<common::LoopClosure> ReadLoopsCsv(const std::string& path) {
   return closures;
 }
 
+std::vector<backend::JointMap::Lane> ReadRevisitLanes(const std::string& path) {
+  const std::string why = std::string(kJointReads) + " revisits' lanes";
+  std::vector<backend::JointMap::Lane> lanes;
+  for (const std::vector<double>& v :
+       ReadColumns(path, {"first_row", "last_row", "lane_offset_m"}, {true, true, false},
+                   why.c_str())) {
+    if (v[0] < 0) continue;  // as in loops.csv
+    lanes.push_back({static_cast<int>(v[0]), static_cast<int>(v[1]), v[2]});
+  }
+  return lanes;
+}
+
 }  // namespace
 
 MapHistory ReadMapHistory(const MapDrive& drive) {
   MapHistory history;
   history.closures = ReadLoopsCsv((std::filesystem::path(drive.folder) / "loops.csv").string());
+  history.lanes =
+      ReadRevisitLanes((std::filesystem::path(drive.folder) / "revisits.csv").string());
   const std::string config_path =
       (std::filesystem::path(drive.folder) / "config_effective.yaml").string();
   if (!std::filesystem::exists(config_path)) {
-    Fail(config_path, 0, "missing: a joint solve (input.joint_prior_maps) reads each map's start");
+    Fail(config_path, 0, std::string("missing: ") + kJointReads + " start");
   }
   common::Config config = common::Config::FromFile(config_path);
   const PipelineOptions options = ReadPipelineOptions(config);

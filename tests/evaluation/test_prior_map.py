@@ -16,6 +16,7 @@ import numpy as np
 import support  # noqa: F401  (sets sys.path to evaluation/)
 from support import trajectory, wio
 
+import prior_map_study
 import seq1_halves
 
 CONFIG = os.path.join(support.SOURCE_DIR, "config", "default.yaml")
@@ -73,6 +74,22 @@ class PriorMapRunTest(unittest.TestCase):
         self.assertLess(float(np.min(loops.get("matched_row"))), 0.0)
         self.assertEqual(len(wio.read_run_trajectories(path("in_map"))["smoothed"]),
                          wio.read_dr_file(path("sim2/dr.bin")).shape[0])
+
+    def test_joint_smoothing_corrects_the_map_and_the_drive_against_the_truth(self):
+        if not os.access(support.EXE, os.X_OK):
+            self.skipTest(f"{support.EXE} not built")
+        # Three drives of one world: the map, a drive in it (the map's second drive), and a third
+        # in both, held and with --joint (prior_map_study.py --joint, seed 1 of its table).
+        args = prior_map_study.build_parser().parse_args(
+            ["--scenario", "default", "--joint", "--exe", support.EXE])
+        r = prior_map_study.one_seed_joint(args, 1, self.dir)
+        held, joint = r["held"], r["joint"]
+        # Measured: the map drive 0.84 -> 0.51 m, the second 0.88 -> 0.76 m, the third (held in
+        # both) 1.04 -> 0.51 m.
+        for drive in range(3):
+            self.assertLess(joint[drive], 0.9 * held[drive], f"drive {drive + 1}: {r}")
+        self.assertLess(joint[2], 0.7 * held[2], r)
+        self.assertLess(joint[2], r["alone"][2], r)
 
 
 class Seq1HalvesTest(unittest.TestCase):

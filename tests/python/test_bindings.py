@@ -118,6 +118,15 @@ class BindingsTest(unittest.TestCase):
         self.assert_same_files(out, os.path.join(self.dir, "in_map_python"),
                                [n for n in RESULT_FILES if n != "config_effective.yaml"])
         self.assertLess(int(np.min(result.closures["matched_row"])), 0)  # against the map
+        # ... and jointly (input.joint_prior_maps): the new map the same too.
+        run_program(self.config, out + "_joint", *sets, "input.joint_prior_maps=true")
+        joint = wheelslam.run(wheelslam.Options(self.config, dict(
+            prior, **{"input.joint_prior_maps": True}, **dict(s.split("=", 1) for s in self.sets))))
+        joint.write(os.path.join(self.dir, "joint_python"))
+        new_map = [os.path.join("joint_map", "1", name)
+                   for name in ("map_rows.csv", "loops.csv", "revisits.csv", "config_effective.yaml")]
+        self.assert_same_files(out + "_joint", os.path.join(self.dir, "joint_python"),
+                               [n for n in RESULT_FILES if n != "config_effective.yaml"] + new_map)
 
     def test_rows_from_numpy_and_row_by_row(self):
         options = wheelslam.Options(self.config, self.sets)
