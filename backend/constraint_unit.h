@@ -36,9 +36,6 @@ struct ConstraintUnit {
   std::vector<bool> rejected;
   /// Cross-track offset of the lane this revisit is taken in (final solve, 0 or +-lane width).
   double lane_offset_m = 0.0;
-  /// The lane is given (a joint solve: a map drive's own revisit keeps its run's lane): the lane
-  /// stage neither widens nor chooses it.
-  bool lane_held = false;
   /// The newest row any of its constraints touches (-1: none): a windowed re-solve skips units
   /// wholly before its window without looking at their constraints.
   int max_row = -1;

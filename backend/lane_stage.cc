@@ -93,7 +93,7 @@ void ChooseLanes(const LaneChoice& choice, const StageResult& wide_stage, GraphS
       MembersOfUnits(wide_stage, stages->setup().units.size());
   for (size_t u = 0; u < of_unit.size(); ++u) {
     const std::vector<int>& own = of_unit[u];
-    if (own.empty() || stages->setup().units[u]->lane_held) continue;
+    if (own.empty()) continue;
     const double e = MeanCrossResidual(stages->window(), wide_stage, wide, own);
     if (std::abs(e) < 0.5 * choice.width()) continue;
     const LoopMember& middle = wide_stage.members[own[own.size() / 2]];
@@ -129,7 +129,7 @@ bool VerifyLanes(const LaneChoice& choice, const StageResult& stage, GraphStages
     ConstraintUnit& unit = *stages->units()[u];
     const double offset = unit.lane_offset_m;
     const std::vector<int>& own = of_solved[u];
-    if (offset == 0.0 || own.empty() || unit.lane_held) continue;
+    if (offset == 0.0 || own.empty()) continue;
     const double e = MeanCrossResidual(stages->window(), stage, solved, own);
     const double sigma = CrossStd(stage.members[own[own.size() / 2]]);
     const double variance = sigma * sigma;

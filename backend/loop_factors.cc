@@ -89,7 +89,7 @@ std::vector<LoopMember> SnapLoopMembers(const std::vector<ConstraintUnit*>& unit
         z.pose = c.measurement;
         z.pose.east += unit.lane_offset_m;
         z.covariance = SymmetricInverse(c.information);
-        if (wide && !unit.lane_held) {
+        if (wide) {
           const int share = unit.revisit.constraints[p].share;
           z.covariance(1, 1) += share * lane_width * lane_width;
         }

@@ -179,23 +179,6 @@ void Smoother::SetJointMap(JointMap joint) {
   joint_ = std::move(joint);
 }
 
-void Smoother::HoldMapLanes(const std::vector<common::LoopClosure>& closures) {
-  const std::vector<RevisitSpan>& spans = grouping_.spans();
-  for (const JointMap::Lane& lane : joint_->lanes) {
-    // The spans in row order by their first closure: the one that starts at the lane's row.
-    const auto it = std::lower_bound(spans.begin(), spans.end(), lane.first_row,
-                                     [&](const RevisitSpan& span, int row) {
-                                       return closures[span.first()].row < row;
-                                     });
-    for (auto s = it; s != spans.end() && closures[s->first()].row == lane.first_row; ++s) {
-      if (closures[s->last()].row != lane.last_row) continue;
-      ConstraintUnit& unit = *units_[s - spans.begin()];
-      unit.lane_offset_m = lane.lane_offset_m;
-      unit.lane_held = true;
-    }
-  }
-}
-
 bool Smoother::SameDrive(int a, int b) const {
   const std::vector<int>& starts = options_.revisit.prior_map_starts;
   return std::upper_bound(starts.begin(), starts.end(), a) ==
@@ -483,11 +466,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   // 2. The loop units: regrouped and re-estimated only where the closure list changed.
   SyncUnits(closures, keep, final);
   unchanged_since_solve_ = closures.size();
-  for (ConstraintUnit* unit : units_) {
-    unit->lane_offset_m = 0.0;
-    unit->lane_held = false;
-  }
-  if (JointSolve(final)) HoldMapLanes(closures);
+  for (ConstraintUnit* unit : units_) unit->lane_offset_m = 0.0;
   // 3. The window: the nodes this solve frees (all of them, or the newest ones of a re-solve).
   const int spacing = final ? options_.final_keyframe_spacing_rows : options_.keyframe_spacing_rows;
   //    A joint map's final solve frees every drive's rows: from the first map drive's row 0, a
@@ -520,7 +499,9 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   for (int r : window.node_rows()) initial.push_back(WarmStart(r));
   const LaneOptions lanes{options_.revisit.lane_width_m, options_.revisit.lane_change_probability,
                           options_.revisit.verify_lanes};
-  const StageResult result = final && RevisitModel() && lanes.lane_width_m > 0.0
+  // (A joint solve of several drives takes every revisit in its own lane: re-choosing them, or
+  // keeping the map runs' choices, measured worse against the truth; docs/experiments/prior-map.md.)
+  const StageResult result = final && RevisitModel() && lanes.lane_width_m > 0.0 && !joint
                                  ? SolveWithLanes(lanes, initial, &stages)
                                  : stages.Run(false, initial, {});
   // 7. Store the solution: the warm start of the next solve.

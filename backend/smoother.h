@@ -255,14 +255,6 @@ struct JointMap {
   /// prior on its first node; a zero covariance holds the node there. The first map drive's first
   /// node is held at its map pose: the gauge, so the outputs stay in the map's frame.
   std::vector<UncertainPose2> starts;
-  /// The lanes the map drives' own final solves took their revisits in (revisits.csv): a revisit
-  /// of the joint solve over the same closures (its first and last closure's rows, in the
-  /// smoother's rows) keeps its lane; the lane stage chooses for the others.
-  struct Lane {
-    int first_row = 0, last_row = 0;
-    double lane_offset_m = 0.0;
-  };
-  std::vector<Lane> lanes;
 };
 
 /// What a run drives: a program gets its Smoother from the dynamically loaded solver module
@@ -325,7 +317,8 @@ class SmootherInterface {
   /// closures, `joint.closures`; no odometry between drives; a heading-rate bias state per
   /// drive), so that the drive's closures against the map correct the map too; poses() then
   /// holds the map drives' new poses in their rows. The re-solves during the run keep the map
-  /// held. Throws std::invalid_argument for bad sizes or rows.
+  /// held, and the final solve has no lane stage (every revisit in its own lane). Throws
+  /// std::invalid_argument for bad sizes or rows.
   virtual void SetJointMap(JointMap joint) = 0;
   /// The graph of the final solve (valid after Finish()).
   virtual const FinalGraph& final_graph() const = 0;
@@ -434,9 +427,6 @@ class Smoother final : public SmootherInterface {
 
   /// The rows a prior map holds (SetPriorMap): the drive's row 0.
   int HeldPrefix() const { return static_cast<int>(prior_poses_.size()); }
-  /// A joint solve: the map drives' revisits over the same closures as in their own runs keep
-  /// those runs' lanes (JointMap::lanes).
-  void HoldMapLanes(const std::vector<common::LoopClosure>& closures);
   /// Whether two rows lie in one drive (a prior map's drives and this one; without a map: yes).
   bool SameDrive(int a, int b) const;
   /// The final solve of a joint map (SetJointMap): every drive free.

@@ -168,11 +168,6 @@ void Pipeline::ReadJointMap() {
       c.matched_row = matched;
       joint_closures_.push_back(c);
     }
-    for (backend::JointMap::Lane lane : history.lanes) {
-      lane.first_row += first[k];
-      lane.last_row += first[k];
-      joint_lanes_.push_back(lane);
-    }
     if (k > 0) joint_starts_.push_back(StartPrior(history.start, history.start_stds));
   }
 }
@@ -268,11 +263,6 @@ void Pipeline::StartSmootherInMaps(const common::DrRow& row0, int leading_rows) 
       c.matched_row += leading_rows;
     }
     joint.starts = joint_starts_;
-    joint.lanes = joint_lanes_;
-    for (backend::JointMap::Lane& lane : joint.lanes) {
-      lane.first_row += leading_rows;
-      lane.last_row += leading_rows;
-    }
     smoother_->SetJointMap(std::move(joint));
   }
   if (expected_rows_ > 0) smoother_->Reserve(first_row + expected_rows_);

@@ -149,11 +149,9 @@ class Pipeline {
   std::function<void(const frontend::LoopEvaluation&)> observer_;
   std::vector<MapDrive> maps_;  ///< input.prior_maps, read
   /// input.joint_prior_maps: the maps' closures in the maps' rows in turn (from 0, before the
-  /// leading rows), their drives' starts (from the second), their revisits' lanes, and each one's
-  /// maps in the new map.
+  /// leading rows), their drives' starts (from the second), and each one's maps in the new map.
   std::vector<common::LoopClosure> joint_closures_;
   std::vector<backend::UncertainPose2> joint_starts_;
-  std::vector<backend::JointMap::Lane> joint_lanes_;
   std::vector<std::vector<std::string>> joint_map_folders_;  // JointMapDrive::maps
   int joint_left_out_ = 0;
   /// Reads the maps' histories for a joint solve (input.joint_prior_maps).

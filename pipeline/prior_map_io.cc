@@ -215,25 +215,11 @@ std::vector<common::LoopClosure> ReadLoopsCsv(const std::string& path) {
   return closures;
 }
 
-std::vector<backend::JointMap::Lane> ReadRevisitLanes(const std::string& path) {
-  const std::string why = std::string(kJointReads) + " revisits' lanes";
-  std::vector<backend::JointMap::Lane> lanes;
-  for (const std::vector<double>& v :
-       ReadColumns(path, {"first_row", "last_row", "lane_offset_m"}, {true, true, false},
-                   why.c_str())) {
-    if (v[0] < 0) continue;  // as in loops.csv
-    lanes.push_back({static_cast<int>(v[0]), static_cast<int>(v[1]), v[2]});
-  }
-  return lanes;
-}
-
 }  // namespace
 
 MapHistory ReadMapHistory(const MapDrive& drive) {
   MapHistory history;
   history.closures = ReadLoopsCsv((std::filesystem::path(drive.folder) / "loops.csv").string());
-  history.lanes =
-      ReadRevisitLanes((std::filesystem::path(drive.folder) / "revisits.csv").string());
   const std::string config_path =
       (std::filesystem::path(drive.folder) / "config_effective.yaml").string();
   if (!std::filesystem::exists(config_path)) {

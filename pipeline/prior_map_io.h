@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "backend/smoother.h"
 #include "common/dr_types.h"
 #include "common/loop_closure.h"
 #include "common/pose2.h"
@@ -57,12 +56,9 @@ struct MapHistory {
   std::vector<std::string> maps;  ///< its input.prior_maps, in order
   common::Pose2 start;            ///< its start: input.initial_pose and its initial heading
   frontend::StartOptions start_stds;  ///< ... and how well its run was told it (0: exactly)
-  /// The lane its run's final solve took each of its revisits in (revisits.csv: first_row,
-  /// last_row, lane_offset_m; its own rows).
-  std::vector<backend::JointMap::Lane> lanes;
 };
 
-/// Reads `drive.folder`'s loops.csv, revisits.csv and config_effective.yaml. Throws common::DataError naming
+/// Reads `drive.folder`'s loops.csv and config_effective.yaml. Throws common::DataError naming
 /// the file (and the line) for a missing file, a header without row, matched_row, correlation
 /// and n_above, or a value that is not a number; common::ConfigError for a bad config.
 MapHistory ReadMapHistory(const MapDrive& drive);

@@ -147,14 +147,12 @@ void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrR
   if (result.has_smoothed) WriteMapRows(out->Open("map_rows.csv"), rows, result.smoothed);
   for (size_t k = 0; k < result.joint_map.size(); ++k) {
     // The new map of a joint solve: each prior map's drive again, a map folder of its own (its
-    // closures, revisits and config as its run wrote them, its maps the new map's folders of them).
+    // closures and config as its run wrote them, its maps the new map's folders of them).
     const PipelineResult::JointMapDrive& drive = result.joint_map[k];
     const std::string folder = JointMapFolder(k + 1);
     WriteMapRows(out->Open(folder + "/map_rows.csv"), drive.rows, drive.smoothed);
-    for (const char* name : {"loops.csv", "revisits.csv"}) {
-      std::ifstream in((std::filesystem::path(drive.folder) / name).string());
-      out->Open(folder + "/" + name) << in.rdbuf();
-    }
+    std::ifstream loops((std::filesystem::path(drive.folder) / "loops.csv").string());
+    out->Open(folder + "/loops.csv") << loops.rdbuf();
     std::vector<std::string> maps;
     for (const std::string& m : drive.maps) {
       maps.push_back(std::filesystem::path(m).is_relative()

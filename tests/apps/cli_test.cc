@@ -258,7 +258,6 @@ TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
   };
   EXPECT_EQ(dr_columns(new_map), dr_columns(map_rows));
   EXPECT_EQ(Slurp(Path("joint/joint_map/1/loops.csv")), Slurp(Path("map/loops.csv")));
-  EXPECT_EQ(Slurp(Path("joint/joint_map/1/revisits.csv")), Slurp(Path("map/revisits.csv")));
   EXPECT_NE(Slurp(Path("joint/config_effective.yaml")).find("joint_prior_maps: true"),
             std::string::npos);
   // The new map is a map again, jointly too: the later drive localized in joint_map/1.
@@ -279,7 +278,6 @@ TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
     fs::create_directories(dir_ / name);
     fs::copy_file(dir_ / "map" / "map_rows.csv", dir_ / name / "map_rows.csv");
     fs::copy_file(dir_ / "map" / "config_effective.yaml", dir_ / name / "config_effective.yaml");
-    fs::copy_file(dir_ / "map" / "revisits.csv", dir_ / name / "revisits.csv");
     if (!loops.empty()) Write(name + "/loops.csv", loops);
     return Run(Path("good.bin")) + " --joint --prior-map " + Path(name);
   };
@@ -297,11 +295,6 @@ TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
                  3, "nan_loops/loops.csv: line 2: column matched_row");
   ExpectRejected(bad_history("no_column", "row,time\n1,2\n"), 3,
                  "no_column/loops.csv: line 1: no column matched_row");
-  Write("no_column/loops.csv", loops);
-  fs::remove(dir_ / "no_column" / "revisits.csv");
-  ExpectRejected(Run(Path("good.bin")) + " --joint --prior-map " + Path("no_column"), 3,
-                 "no_column/revisits.csv: missing");
-  fs::copy_file(dir_ / "map" / "revisits.csv", dir_ / "no_column" / "revisits.csv");
   fs::remove(dir_ / "no_column" / "config_effective.yaml");
   Write("no_column/loops.csv", loops);
   ExpectRejected(Run(Path("good.bin")) + " --joint --prior-map " + Path("no_column"), 3,

@@ -124,7 +124,7 @@ class BindingsTest(unittest.TestCase):
             prior, **{"input.joint_prior_maps": True}, **dict(s.split("=", 1) for s in self.sets))))
         joint.write(os.path.join(self.dir, "joint_python"))
         new_map = [os.path.join("joint_map", "1", name)
-                   for name in ("map_rows.csv", "loops.csv", "revisits.csv", "config_effective.yaml")]
+                   for name in ("map_rows.csv", "loops.csv", "config_effective.yaml")]
         self.assert_same_files(out + "_joint", os.path.join(self.dir, "joint_python"),
                                [n for n in RESULT_FILES if n != "config_effective.yaml"] + new_map)
 
