@@ -530,10 +530,13 @@ struct MapAndDrive {
   std::vector<common::Pose2> truth;  ///< the drive's
   int map_start = 0;                 ///< the map drive's first row
   int first_row = 0;
+  std::vector<common::LoopClosure> map_closures;  ///< the map drive's own (between its laps)
+  std::vector<common::Pose2> map_truth;
 };
 
-MapAndDrive MakeMapAndDrive() {
-  const SyntheticCircuit map_world(1, 11), drive_world(2, 12);
+// `map_laps` of the map drive, held at the truth or (`map_at_truth` false) at its dead reckoning.
+MapAndDrive MakeMapAndDrive(int map_laps = 1, bool map_at_truth = true) {
+  const SyntheticCircuit map_world(map_laps, 11), drive_world(2, 12);
   MapAndDrive m;
   const int map_rows = static_cast<int>(map_world.rows.size());
   const int pad = (80 - map_rows % 80) % 80;
@@ -542,7 +545,10 @@ MapAndDrive MakeMapAndDrive() {
   m.rows.insert(m.rows.end(), map_world.rows.begin(), map_world.rows.end());
   m.rows[pad].heading_increment = 0.0;
   m.map_start = pad;
-  m.held.insert(m.held.end(), map_world.truth.begin(), map_world.truth.end());
+  const std::vector<common::Pose2> map_poses =
+      map_at_truth ? map_world.truth
+                   : DeadReckon(map_world.rows, map_rows, map_world.initial_heading);
+  m.held.insert(m.held.end(), map_poses.begin(), map_poses.end());
   m.first_row = static_cast<int>(m.rows.size());
   m.rows.insert(m.rows.end(), drive_world.rows.begin(), drive_world.rows.end());
   m.rows[m.first_row].heading_increment = 0.0;
@@ -551,15 +557,25 @@ MapAndDrive MakeMapAndDrive() {
   const double step = 0.5;
   for (int i = 100; i < static_cast<int>(drive_world.rows.size()); i += 10) {
     const int k = static_cast<int>(std::round(std::fmod(i * step, map_world.lap_length_m) / step));
-    if (k >= 99 && k < map_rows) m.closures.push_back({m.first_row + i, pad + k, 0.8, 4});
+    if (k >= 99 && k < map_world.rows_per_lap + 1) {
+      m.closures.push_back({m.first_row + i, pad + k, 0.8, 4});
+    }
   }
+  for (common::LoopClosure c : map_world.closures) {
+    c.row += pad;
+    c.matched_row += pad;
+    m.map_closures.push_back(c);
+  }
+  m.map_truth = map_world.truth;
   return m;
 }
 
-Smoother RunInMap(const MapAndDrive& m, const UncertainPose2& start) {
+// `joint`: SetJointMap with the map drive's closures.
+Smoother RunInMap(const MapAndDrive& m, const UncertainPose2& start, bool joint = false) {
   const int n = static_cast<int>(m.rows.size());
   Smoother smoother(ClosureModel(), m.rows, n, 0.0, 0.0, 0.0);
   smoother.SetPriorMap(m.first_row, m.held, start, {m.map_start});
+  if (joint) smoother.SetJointMap({m.map_closures, {}});
   std::vector<common::LoopClosure> lineage;
   size_t next = 0;
   for (int row = m.first_row; row < n; ++row) {
@@ -650,76 +666,19 @@ TEST(SmootherPriorMapTest, TheMapComesFirstOnTheKeyframeGrid) {
 // its dead reckoning, several metres off), with its own closures between its laps; the drive
 // closes against its first lap. Held, the map misleads the drive; joint, the map's own closures
 // and the drive's straighten both.
-struct JointWorld {
-  MapAndDrive m;
-  std::vector<common::LoopClosure> map_closures;
-  std::vector<common::Pose2> map_truth;
-};
-
-JointWorld MakeJointWorld() {
-  const SyntheticCircuit map_world(2, 11), drive_world(2, 12);
-  JointWorld w;
-  MapAndDrive& m = w.m;
-  const int map_rows = static_cast<int>(map_world.rows.size());
-  const int pad = (80 - map_rows % 80) % 80;
-  m.rows.assign(pad, {0.0, 0.0, 0.0, 0.0});
-  m.held.assign(pad, map_world.truth[0]);
-  m.rows.insert(m.rows.end(), map_world.rows.begin(), map_world.rows.end());
-  m.rows[pad].heading_increment = 0.0;
-  m.map_start = pad;
-  const std::vector<common::Pose2> map_dr =
-      DeadReckon(map_world.rows, map_rows, map_world.initial_heading);
-  m.held.insert(m.held.end(), map_dr.begin(), map_dr.end());
-  m.first_row = static_cast<int>(m.rows.size());
-  m.rows.insert(m.rows.end(), drive_world.rows.begin(), drive_world.rows.end());
-  m.rows[m.first_row].heading_increment = 0.0;
-  m.truth = drive_world.truth;
-  const double step = 0.5;
-  for (int i = 100; i < static_cast<int>(drive_world.rows.size()); i += 10) {
-    const int k = static_cast<int>(std::round(std::fmod(i * step, map_world.lap_length_m) / step));
-    if (k >= 99 && k < map_world.rows_per_lap) m.closures.push_back({m.first_row + i, pad + k, 0.8, 4});
-  }
-  for (common::LoopClosure c : map_world.closures) {
-    c.row += pad;
-    c.matched_row += pad;
-    w.map_closures.push_back(c);
-  }
-  w.map_truth = map_world.truth;
-  return w;
-}
-
-Smoother RunJoint(const JointWorld& w, const UncertainPose2& start, bool joint) {
-  const MapAndDrive& m = w.m;
-  const int n = static_cast<int>(m.rows.size());
-  Smoother smoother(ClosureModel(), m.rows, n, 0.0, 0.0, 0.0);
-  smoother.SetPriorMap(m.first_row, m.held, start, {m.map_start});
-  if (joint) smoother.SetJointMap({w.map_closures, {}});
-  std::vector<common::LoopClosure> lineage;
-  size_t next = 0;
-  for (int row = m.first_row; row < n; ++row) {
-    while (next < m.closures.size() && m.closures[next].row <= row) {
-      lineage.push_back(m.closures[next++]);
-    }
-    smoother.Update(row, lineage);
-  }
-  smoother.Finish(lineage);
-  return smoother;
-}
-
 TEST(SmootherJointMapTest, TheMapsOwnClosuresAndTheDrivesCorrectTheMapAndTheDrive) {
-  const JointWorld w = MakeJointWorld();
-  const MapAndDrive& m = w.m;
+  const MapAndDrive m = MakeMapAndDrive(2, /*map_at_truth=*/false);
   UncertainPose2 start;
   start.pose = m.truth[0];
   start.covariance.diagonal() << 1.0, 1.0, std::pow(common::DegToRad(1.0), 2);
-  const Smoother held = RunJoint(w, start, false);
-  const Smoother joint = RunJoint(w, start, true);
+  const Smoother held = RunInMap(m, start);
+  const Smoother joint = RunInMap(m, start, /*joint=*/true);
   const auto map_rows = [&](const Smoother& s) {
     return std::vector<common::Pose2>(s.poses().begin() + m.map_start,
                                       s.poses().begin() + m.first_row);
   };
-  const double map_held = CompareTrajectories(map_rows(held), w.map_truth).position_rmse;
-  const double map_joint = CompareTrajectories(map_rows(joint), w.map_truth).position_rmse;
+  const double map_held = CompareTrajectories(map_rows(held), m.map_truth).position_rmse;
+  const double map_joint = CompareTrajectories(map_rows(joint), m.map_truth).position_rmse;
   const double drive_held =
       CompareTrajectories(DriveRows(held.poses(), m.first_row), m.truth).position_rmse;
   const double drive_joint =
@@ -743,15 +702,14 @@ TEST(SmootherJointMapTest, TheMapsOwnClosuresAndTheDrivesCorrectTheMapAndTheDriv
 }
 
 TEST(SmootherJointMapTest, BadArguments) {
-  const JointWorld w = MakeJointWorld();
-  const MapAndDrive& m = w.m;
+  const MapAndDrive m = MakeMapAndDrive(2, /*map_at_truth=*/false);
   const int n = static_cast<int>(m.rows.size());
   Smoother without_map(ClosureModel(), m.rows, n, 0.0, 0.0, 0.0);
-  EXPECT_THROW(without_map.SetJointMap({w.map_closures, {}}), std::invalid_argument);
+  EXPECT_THROW(without_map.SetJointMap({m.map_closures, {}}), std::invalid_argument);
   Smoother smoother(ClosureModel(), m.rows, n, 0.0, 0.0, 0.0);
   smoother.SetPriorMap(m.first_row, m.held, {m.truth[0], Eigen::Matrix3d::Zero()}, {m.map_start});
-  EXPECT_THROW(smoother.SetJointMap({w.map_closures, {UncertainPose2()}}), std::invalid_argument);
-  std::vector<common::LoopClosure> into_the_drive = w.map_closures;
+  EXPECT_THROW(smoother.SetJointMap({m.map_closures, {UncertainPose2()}}), std::invalid_argument);
+  std::vector<common::LoopClosure> into_the_drive = m.map_closures;
   into_the_drive.back().row = m.first_row + 1;
   EXPECT_THROW(smoother.SetJointMap({into_the_drive, {}}), std::invalid_argument);
 }
