@@ -87,7 +87,7 @@ double HeadingReadoutVariance(const std::vector<common::DrRow>& rows, int r0, in
 // The two passes' profiles compared at offset D over rows [j0, j1] of the new pass.
 struct Profiles {
   const std::vector<common::DrRow>* rows;
-  std::vector<double> curvature;  // smoothed heading increment per row, index r - base
+  std::vector<double> curvature;  // smoothed heading increment per row, index at(r)
   std::vector<double> heading;    // DR heading relative to row base (cumulative), same index
   std::vector<double> raw_curvature;  // the smoothed heading increments before the clamp
   double readout_variance = 0.0;      // of the white noise on the recorded heading [rad^2]
@@ -95,8 +95,16 @@ struct Profiles {
   int base = 0;
   int j0 = 0, j1 = 0;
   bool comparable = false;  // long enough and a search of more than one offset
+  // The old pass in another drive (a prior map's, rows far before): the rows [base, old_end]
+  // then [new_base, j1], each with its own cumulative heading (only differences along a pass
+  // and their variation are read); else one span from base (new_base = old_end + 1).
+  int old_end = 0, new_base = 0;
 
-  double kappa(int r) const { return curvature[r - base]; }
+  // The index of row r: in [base, old_end] or [new_base, j1].
+  int at(int r) const { return r <= old_end ? r - base : r - new_base + (old_end - base + 1); }
+  // Whether row r has an entry.
+  bool has(int r) const { return r >= base && r <= j1 && (r <= old_end || r >= new_base); }
+  double kappa(int r) const { return curvature[at(r)]; }
   double roll(int r) const { return (*rows)[r].roll; }
   int n() const { return j1 - j0 + 1; }
 
@@ -167,11 +175,11 @@ struct Profiles {
   // between the passes is nearly constant over a few metres, a different line is not.
   double LocalHeadingVariation(int s, int d, int w) const {
     if (w <= 0 || s < j0 || s > j1) return 0.0;
-    const double at = heading[s - base] - heading[s - d - base];
+    const double here = heading[at(s)] - heading[at(s - d)];
     double sum = 0.0;
     int count = 0;
     for (int j = std::max(s - w, j0); j <= std::min(s + w, j1); ++j) {
-      const double y = heading[j - base] - heading[j - d - base] - at;
+      const double y = heading[at(j)] - heading[at(j - d)] - here;
       sum += y * y;
       ++count;
     }
@@ -183,7 +191,7 @@ struct Profiles {
   // bends there (0 on a straight road, whatever the drift), less the white read-out noise of the
   // recorded heading (which alone reads as a bend of its own std).
   double BendRms() const {
-    const double ss = DetrendedSumOfSquares([&](int j) { return heading[j - base]; }) / n();
+    const double ss = DetrendedSumOfSquares([&](int j) { return heading[at(j)]; }) / n();
     return std::sqrt(std::max(ss - readout_variance, 0.0));
   }
   void Series(int d, std::vector<double>* roll_diff, std::vector<double>* curv_diff) const {
@@ -233,8 +241,29 @@ SearchWindow Search(const RevisitModelOptions& options, double center_rows, int 
 
 // Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
 // increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
+// One span [first, last] of the profiles from `first` (cumulative heading; the box filter reads
+// rows up to `last` and from `first`, clamped to row 1) appended to p's arrays.
+void AppendProfileSpan(const std::vector<common::DrRow>& rows, int first, int last,
+                       const RevisitModelOptions& options, Profiles* p) {
+  const int h = p->smoothing_rows / 2;
+  std::vector<double> prefix(last - first + 2, 0.0);  // prefix[r - first + 1] = sum up to r
+  for (int r = first; r <= last; ++r) {
+    prefix[r - first + 1] = prefix[r - first] + (r >= 1 ? rows[r].heading_increment : 0.0);
+  }
+  for (int r = first; r <= last; ++r) p->heading.push_back(prefix[r - first + 1]);
+  for (int r = first; r <= last; ++r) {
+    const int lo = std::max({r - h, first, 1}), hi = std::min(r + h, last);
+    // Clamped: a tight turn (a robot's U-turn turns tens of degrees per row, and differently
+    // on every lap) must not outweigh the rest of the profile; its start and end still show.
+    const double raw = hi >= lo ? (prefix[hi - first + 1] - prefix[lo - first]) / (hi - lo + 1) : 0.0;
+    p->raw_curvature.push_back(raw);
+    p->curvature.push_back(std::clamp(raw, -options.curvature_clamp_rad, options.curvature_clamp_rad));
+  }
+}
+
+// `split`: the old pass lies in another drive (Profiles::old_end).
 Profiles MakeProfiles(const std::vector<common::DrRow>& rows, int i0, int i1,
-                      const SearchWindow& w, const RevisitModelOptions& options) {
+                      const SearchWindow& w, const RevisitModelOptions& options, bool split) {
   Profiles p;
   p.readout_variance =
       HeadingReadoutVariance(rows, std::max(i0 - options.profile_margin_rows, 0), i1);
@@ -246,23 +275,22 @@ Profiles MakeProfiles(const std::vector<common::DrRow>& rows, int i0, int i1,
   p.comparable = p.j0 + 8 <= p.j1 && w.d_min < w.d_max;
   if (!p.comparable) return p;
   p.base = p.j0 - w.d_max - h;
-  const int top = i1;
-  std::vector<double> prefix(top - p.base + 2, 0.0);  // prefix[r - base + 1] = sum up to r
-  for (int r = p.base; r <= top; ++r) {
-    prefix[r - p.base + 1] = prefix[r - p.base] + (r >= 1 ? rows[r].heading_increment : 0.0);
-  }
-  p.curvature.resize(top - p.base + 1);
-  p.heading.resize(top - p.base + 1);
-  p.raw_curvature.resize(top - p.base + 1);
-  for (int r = p.base; r <= top; ++r) p.heading[r - p.base] = prefix[r - p.base + 1];
-  for (int r = p.base; r <= top; ++r) {
-    const int lo = std::max({r - h, p.base, 1}), hi = std::min(r + h, top);
-    // Clamped: a tight turn (a robot's U-turn turns tens of degrees per row, and differently
-    // on every lap) must not outweigh the rest of the profile; its start and end still show.
-    p.raw_curvature[r - p.base] =
-        hi >= lo ? (prefix[hi - p.base + 1] - prefix[lo - p.base]) / (hi - lo + 1) : 0.0;
-    p.curvature[r - p.base] = std::clamp(p.raw_curvature[r - p.base],
-                                         -options.curvature_clamp_rad, options.curvature_clamp_rad);
+  // The old pass's rows the search reads (a match's next row, ConstraintRows and AddConstraints,
+  // included), its box filter's rows after them; the new pass's from its box filter's first.
+  const int old_last = p.j1 - w.d_min + 2;
+  if (split && old_last + h + 1 < p.j0 - h) {
+    p.old_end = old_last;
+    p.new_base = p.j0 - h;
+    AppendProfileSpan(rows, p.base, old_last + h, options, &p);
+    // (The box filter's rows after old_last have no entry: they are not read.)
+    p.heading.resize(old_last - p.base + 1);
+    p.raw_curvature.resize(old_last - p.base + 1);
+    p.curvature.resize(old_last - p.base + 1);
+    AppendProfileSpan(rows, p.new_base, i1, options, &p);
+  } else {
+    p.old_end = i1;
+    p.new_base = i1 + 1;
+    AppendProfileSpan(rows, p.base, i1, options, &p);
   }
   return p;
 }
@@ -389,8 +417,8 @@ std::vector<int> ConstraintRows(const Profiles& p, int i0, int i1, double offset
     if (!p.comparable) return 0.0;
     const double m = s - offset_rows;
     const int b = static_cast<int>(std::floor(m)) + 1;
-    if (s > i1 || s < p.base || b < p.base) return 0.0;
-    return std::max(std::abs(p.raw_curvature[s - p.base]), std::abs(p.raw_curvature[b - p.base]));
+    if (!p.has(s) || !p.has(b)) return 0.0;
+    return std::max(std::abs(p.raw_curvature[p.at(s)]), std::abs(p.raw_curvature[p.at(b)]));
   };
   std::vector<int> valid;
   for (int s : samples) {
@@ -443,7 +471,7 @@ void AddConstraints(const std::vector<int>& samples, const Profiles& p, const Se
                                  f * dphi};
     // Curvature of the old pass at the match [rad/m]: an along error there is a heading error.
     double kappa = 0.0;
-    if (p.comparable && b + 1 >= p.base && b + 1 - p.base < static_cast<int>(p.curvature.size())) {
+    if (p.comparable && p.has(b + 1)) {
       kappa = p.kappa(b + 1) / step;
     } else if (d > 0.0) {
       kappa = dphi / d;
@@ -601,7 +629,9 @@ RevisitEstimate Estimate(const std::vector<common::LoopClosure>& closures, const
           ? half_width_rows
           : static_cast<int>(std::lround(SearchHalfWidthRows(options, std::lround(center))));
   const SearchWindow window = Search(options, center, half_width, step);
-  const Profiles p = MakeProfiles(rows, i0, i1, window, options);
+  const Profiles p = MakeProfiles(rows, i0, i1, window, options,
+                                  DriveOf(options, closures[span.first()].matched_row) !=
+                                      DriveOf(options, i0));
   out.compared = p.comparable;
   if (p.comparable) {
     const Likelihood likelihood = ProfileLikelihood(p, window);
@@ -658,7 +688,9 @@ std::vector<double> OffsetLikelihood(const std::vector<common::LoopClosure>& clo
                                      MeanRowStep(rows, i0, i1));
   // Offsets below 1 (the old pass would be the new one) are outside every window.
   if (window.d_min != window.d0 - half_width_rows) return {};
-  const Profiles p = MakeProfiles(rows, i0, i1, window, options);
+  const Profiles p = MakeProfiles(rows, i0, i1, window, options,
+                                  DriveOf(options, closures[span.first()].matched_row) !=
+                                      DriveOf(options, i0));
   if (!p.comparable) return {};
   return ProfileLikelihood(p, window).cost;
 }

@@ -21,6 +21,10 @@ seed), timed the same way, and the whole run's wall and CPU time are printed as 
 its. The machine may be shared: the CPU columns (user + system time of the run) are the figures
 that other processes' load does not inflate. The targets: 32 laps whole run at most 4x the
 front-end alone (issue 23), peak RSS <= 1 GiB, last/first tenth <= 2.
+With --prior-map-laps M every run (the front-end alone too) is localized in the map of the same
+world driven M laps (that drive's run, made once in --work: for M = 32 a 125 km map), its start
+known: the issue's "localization in a 125 km map at most the cost of plain Wheel-SLAM on the same
+drive (plus loading the map)" is this table against the one without the option.
 Simulations are cached in --work (default a temporary folder). 32 laps take about 20-30 s to
 run and as long to simulate.
 """
@@ -89,6 +93,8 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=3, help="simulation and filter seed")
     parser.add_argument("--work", type=Path, help="folder for simulations and runs (kept)")
     parser.add_argument("--set", action="append", default=[], help="extra KEY=VALUE for the run")
+    parser.add_argument("--prior-map-laps", type=int, default=0,
+                        help="run every drive in the map of this many laps (0: no map)")
     parser.add_argument("--check-batch", action="store_true",
                         help="also solve once from DR over the final closures and compare")
     args = parser.parse_args()
@@ -105,6 +111,21 @@ def main() -> int:
         work.mkdir(parents=True, exist_ok=True)
     scenario = ROOT / "config" / "scenarios" / "campus.yaml"
     sets = [x for kv in args.set for x in ("--set", kv)]
+
+    def simulated(n: int) -> Path:
+        sim = work / f"campus_{n}_seed{args.seed}"
+        if not (sim / "dr.bin").exists():
+            run([str(args.exe), "simulate", "--scenario", str(scenario), "--output", str(sim),
+                 "--seed", str(args.seed), "--set", f"plan.laps={n}"])
+        return sim
+
+    if args.prior_map_laps > 0:
+        prior = work / f"map_{args.prior_map_laps}"
+        if not (prior / "map_rows.csv").exists():
+            run([str(args.exe), "run", "--config", str(args.config), "--input",
+                 str(simulated(args.prior_map_laps) / "dr.bin"), "--output", str(prior), "--seed",
+                 str(args.seed), "--quiet", *sets])
+        sets += ["--prior-map", str(prior)]
     header = ("| laps | km | rows | front-end [s] | back-end [s] | solves | median re-solve first / "
               "last tenth [ms] | last/first | final solve [s] | whole run [s] | CPU [s] | peak RSS [MiB] "
               "| front-end alone [s] | its CPU [s] | whole / alone, wall | CPU |")
@@ -114,10 +135,7 @@ def main() -> int:
     print(header)
     print("|" + "---:|" * (header.count("|") - 1))
     for n in laps:
-        sim = work / f"campus_{n}_seed{args.seed}"
-        if not (sim / "dr.bin").exists():
-            run([str(args.exe), "simulate", "--scenario", str(scenario), "--output", str(sim),
-                 "--seed", str(args.seed), "--set", f"plan.laps={n}"])
+        sim = simulated(n)
         out = work / f"run_{n}"
         wall, peak, cpu = run([str(args.exe), "run", "--config", str(args.config), "--input",
                           str(sim / "dr.bin"), "--output", str(out), "--seed", str(args.seed),
