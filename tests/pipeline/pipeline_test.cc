@@ -236,6 +236,27 @@ TEST_F(PipelineTest, RowByRowEqualsTheBatchAndTheLinkedBackend) {
   EXPECT_NE(std::memcmp(&live_smoothed.back(), &live_dr.back(), sizeof live_dr[0]), 0);
 }
 
+// input.initial_pose's stds are north's and east's whatever the start's heading (51 deg here):
+// the smoother's start prior is in the start's own frame (pipeline.cc's StartPrior turns them).
+// The drive in its own run's map from a start 2 m north and 2 m east of its true one, north
+// known to 1 cm and east to 5 m: its smoothed start keeps its north, and its east moves.
+TEST_F(PipelineTest, AStartPriorsStdsAreNorthAndEastWhateverItsHeading) {
+  PipelineOptions options = Options();
+  options.input.prior_maps = {(*dir_ / "run").string()};
+  frontend::StartOptions& start = options.frontend.start;
+  start.north_m = 2.0;
+  start.east_m = 2.0;
+  start.north_std_m = 0.01;
+  start.east_std_m = 5.0;
+  const common::DrSequence dr = common::ReadDrFile(options.input.path);
+  ASSERT_GT(std::abs(std::sin(2.0 * dr.rows[0].heading_increment)), 0.5) << "a heading off the axes";
+  const common::Pose2 smoothed = RunPipeline(options, dr).smoothed.poses[0];
+  // Measured: north 1.998 m, east 2 -> 0.06 m; without the turn into the start's frame north
+  // 1.42 m and east 2.46 m.
+  EXPECT_NEAR(smoothed.north, 2.0, 0.05) << smoothed.east;
+  EXPECT_LT(smoothed.east, 1.5) << smoothed.north;
+}
+
 TEST_F(PipelineTest, FrontEndOnlyAndRowLimits) {
   PipelineOptions options = Options();
   options.backend.enabled = false;
