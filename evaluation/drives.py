@@ -9,7 +9,9 @@ Usage: drives.py --sim SIM_DIR --run RUN_1 [RUN_2 ...] [--json FILE] [--force]
 RUN_k is the run folder of drive k (`wheelslam run` on SIM_DIR/drive_k/dr.bin, started at
 drives.csv's start pose where the run takes one); fewer runs than drives evaluate the first ones.
 Each ground truth must belong to its run (ground_truth.json against the run's summary.json, as
-evaluate.py checks; --force skips the check). The joint map's evaluation is not here.
+evaluate.py checks; --force skips the check). A joint run's new map is evaluated the same way: its
+folders joint_map/K are runs of drive K (their rows' poses the smoothed trajectory), e.g.
+`drives.py --sim W --run OUT/joint_map/1 OUT/joint_map/2 OUT` for drive 3's joint run OUT.
 """
 
 from __future__ import annotations

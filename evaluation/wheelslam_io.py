@@ -489,9 +489,14 @@ def read_run_trajectories(run_dir: str) -> Dict[str, Trajectory]:
             tum_path = os.path.join(run_dir, f"trajectory_{name}.tum")
             if os.path.exists(tum_path):
                 result[name] = read_tum(tum_path, name)
+    if not result and os.path.exists(os.path.join(run_dir, "map_rows.csv")):
+        # A map folder alone (a joint run's joint_map/K): its rows' poses are its smoothed ones.
+        smoothed = read_map_rows(run_dir)
+        smoothed.name = "smoothed"
+        result["smoothed"] = smoothed
     if not result:
-        raise DataFileError(f"{run_dir}: no trajectories found (expected trajectories.csv or "
-                            f"trajectory_{{dr,filter,best,smoothed}}.tum)")
+        raise DataFileError(f"{run_dir}: no trajectories found (expected trajectories.csv, "
+                            f"trajectory_{{dr,filter,best,smoothed}}.tum or map_rows.csv)")
     return result
 
 

@@ -95,6 +95,22 @@ class ReaderTest(TempDirTest):
             wio.read_run_trajectories(self.path("run"))
         self.assertIn("missing column 'time'", str(caught.exception))
 
+    def test_a_map_folder_alone_is_a_run_of_its_smoothed_rows(self):
+        # A joint run's joint_map/K holds map_rows.csv only: its poses are the smoothed trajectory.
+        os.makedirs(self.path("map"))
+        write_csv(self.path("map", "map_rows.csv"),
+                  ["row", "time", "distance", "heading_increment", "roll", "north", "east",
+                   "heading"], [[0, 0.0, 0.0, 0.5, 0.01, 3.0, 4.0, 0.5],
+                                [1, 0.1, 0.5, 0.0, 0.02, 3.4, 4.3, 0.5]])
+        runs = wio.read_run_trajectories(self.path("map"))
+        self.assertEqual(list(runs), ["smoothed"])
+        np.testing.assert_array_equal(runs["smoothed"].north, [3.0, 3.4])
+        np.testing.assert_array_equal(runs["smoothed"].east, [4.0, 4.3])
+        write_csv(self.path("map", "map_rows.csv"), ["row", "time", "north"], [[0, 0.0, 1.0]])
+        with self.assertRaises(wio.DataFileError) as caught:
+            wio.read_run_trajectories(self.path("map"))
+        self.assertIn("map_rows.csv", str(caught.exception))
+
     def test_empty_run_folder(self):
         os.makedirs(self.path("run"))
         with self.assertRaises(wio.DataFileError) as caught:
