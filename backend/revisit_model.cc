@@ -574,8 +574,9 @@ std::vector<int> RevisitGrouping::OpenSpans(const RevisitModelOptions& options) 
 }
 
 // A revisit against a prior map (RevisitModelOptions::prior_map_starts) ends after this many rows
-// (100 m): at the distance scales of two Wheel-INS drives 1 % apart its offset moves by 0.5 m
-// from its middle to its ends, about the along std of a located offset.
+// (100 m): two Wheel-INS drives' distance scales differ (about 1 % in the simulator), so a long
+// revisit's offset drifts along it, while a short one locates its offset from less profile
+// (100 to 600 rows and no end measured: docs/experiments/prior-map.md).
 constexpr int kPriorMapRevisitRows = 200;
 
 int RevisitGrouping::JoinedSpan(int row, int offset, const RevisitModelOptions& options,
