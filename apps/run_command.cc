@@ -271,6 +271,13 @@ std::function<void(const frontend::LoopEvaluation&)> TraceObserver(common::Outpu
 double WriteOutputs(const RunSetup& setup, const RunInput& input,
                     const pipeline::PipelineResult& result, common::OutputSet* out) {
   const auto t_write = Clock::now();
+  if (result.joint_left_out > 0) {
+    std::fprintf(stderr,
+                 "wheelslam run: warning: %d closures of the prior maps against their own maps "
+                 "left out of the joint solve: give those maps before them (summary.json "
+                 "joint_map)\n",
+                 result.joint_left_out);
+  }
   pipeline::WriteRunOutputs(result, input.dr.rows, out);
   if (setup.options.input.origin) {
     pipeline::WriteGeoOutputs(result, *setup.options.input.origin,

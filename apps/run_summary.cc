@@ -109,6 +109,24 @@ nlohmann::json RunSummary(const RunRecord& run) {
                        " rows with weights summing to zero or overflowing");
   }
   if (result.has_smoothed) AddBackendSummary(result, &summary, &warnings);
+  if (!result.prior_maps.empty()) {
+    // The drives the run was localized in (prior_maps.csv) and, joint, the maps' own closures.
+    nlohmann::json maps = nlohmann::json::array();
+    for (const pipeline::MapIdentity& m : result.prior_maps) {
+      maps.push_back({{"folder", m.folder}, {"rows", m.rows}, {"dr_sha256", m.dr_sha256}});
+    }
+    summary["prior_maps"] = maps;
+  }
+  if (!result.joint_map.empty()) {
+    summary["joint_map"] = {{"drives", result.joint_map.size()},
+                            {"map_closures", result.joint_closures},
+                            {"map_closures_left_out", result.joint_left_out}};
+    if (result.joint_left_out > 0) {
+      warnings.push_back(std::to_string(result.joint_left_out) +
+                         " closures of the maps against their own maps left out of the joint "
+                         "solve: those maps were not given before them");
+    }
+  }
   summary["warnings"] = warnings;
   summary["final_neff"] = result.final_neff;
   summary["best_particle"] = {{"index", result.best_particle},

@@ -27,10 +27,15 @@ void SetAlongShare(ConstraintUnit* unit, int along_share) {
 
 // The units `include(u)` admits grouped into pass pairs, in the order of their first closure
 // (indices into `units`): a revisit joins the latest pair it continues (ContinuesPassPair), by
-// `offset(revisit)` (its estimate, or the particle's own).
+// `offset(revisit)` (its estimate, or the particle's own), in the same drive (`drive_starts`:
+// each later drive's first row, ascending; a joint solve's).
 template <typename Include, typename Offset>
 std::vector<std::vector<int>> GroupPassPairs(const std::vector<ConstraintUnit*>& units,
-                                             Include include, Offset offset) {
+                                             const std::vector<int>& drive_starts, Include include,
+                                             Offset offset) {
+  const auto drive = [&drive_starts](int row) {
+    return std::upper_bound(drive_starts.begin(), drive_starts.end(), row) - drive_starts.begin();
+  };
   struct Pair {
     int last_row;
     double offset;
@@ -41,8 +46,9 @@ std::vector<std::vector<int>> GroupPassPairs(const std::vector<ConstraintUnit*>&
     if (!include(u)) continue;
     const RevisitEstimate& r = units[u]->revisit;
     const double d = offset(r);
-    const auto joins = [&r, d](const Pair& p) {
-      return ContinuesPassPair(r.first_row, d, p.last_row, p.offset);
+    const auto joins = [&](const Pair& p) {
+      return ContinuesPassPair(r.first_row, d, p.last_row, p.offset) &&
+             drive(r.first_row) == drive(p.last_row);
     };
     auto it = std::find_if(pairs.rbegin(), pairs.rend(), joins);
     if (it == pairs.rend()) {
@@ -65,9 +71,11 @@ bool ContinuesPassPair(int row, double offset_rows, int pair_last_row, double pa
          std::abs(offset_rows - pair_offset_rows) <= std::max(12.0, 0.02 * pair_offset_rows);
 }
 
-int ShareFallbackAlongErrors(const std::vector<ConstraintUnit*>& units) {
+int ShareFallbackAlongErrors(const std::vector<ConstraintUnit*>& units,
+                             const std::vector<int>& drive_starts) {
   const std::vector<std::vector<int>> pairs = GroupPassPairs(
-      units, [&units](int u) { return units[u] != nullptr && !units[u]->constraints.empty(); },
+      units, drive_starts,
+      [&units](int u) { return units[u] != nullptr && !units[u]->constraints.empty(); },
       [](const RevisitEstimate& r) { return r.offset_rows; });
   for (const std::vector<int>& members : pairs) {
     int unlocated = 0;
@@ -113,7 +121,7 @@ int SearchPassPairs(const std::vector<common::LoopClosure>& closures,
                     const RevisitModelOptions& options, const std::vector<ConstraintUnit*>& units) {
   // The pass pairs of the revisits that were compared, by the closures' (the particle's) offsets.
   const std::vector<std::vector<int>> pairs = GroupPassPairs(
-      units,
+      units, options.prior_map_starts,
       [&](int u) {
         return u < static_cast<int>(spans.size()) && units[u] != nullptr &&
                units[u]->revisit.compared;

@@ -29,8 +29,10 @@ bool ContinuesPassPair(int row, double offset_rows, int pair_last_row, double pa
 /// instead of their own revisit's (ConstraintUnit::along_share; a located revisit's offset is
 /// its own measurement and keeps its own count): a pass pair's fallbacks weigh as one along-track
 /// measurement however many revisits they were split into. Units whose share changes have their
-/// snapped forms dropped. Returns the number of pass pairs.
-int ShareFallbackAlongErrors(const std::vector<ConstraintUnit*>& units);
+/// snapped forms dropped. `drive_starts` (RevisitModelOptions::prior_map_starts): a pass pair
+/// never spans two drives. Returns the number of pass pairs.
+int ShareFallbackAlongErrors(const std::vector<ConstraintUnit*>& units,
+                             const std::vector<int>& drive_starts = {});
 
 /// Final solve: the revisits of one pass pair were found by one particle, whose along-track
 /// misplacement between the two passes (the closures' offset against the true one) they share.

@@ -255,9 +255,11 @@ void AppendProfileSpan(const std::vector<common::DrRow>& rows, int first, int la
     const int lo = std::max({r - h, first, 1}), hi = std::min(r + h, last);
     // Clamped: a tight turn (a robot's U-turn turns tens of degrees per row, and differently
     // on every lap) must not outweigh the rest of the profile; its start and end still show.
-    const double raw = hi >= lo ? (prefix[hi - first + 1] - prefix[lo - first]) / (hi - lo + 1) : 0.0;
+    const double raw =
+        hi >= lo ? (prefix[hi - first + 1] - prefix[lo - first]) / (hi - lo + 1) : 0.0;
+    const double clamp = options.curvature_clamp_rad;
     p->raw_curvature.push_back(raw);
-    p->curvature.push_back(std::clamp(raw, -options.curvature_clamp_rad, options.curvature_clamp_rad));
+    p->curvature.push_back(std::clamp(raw, -clamp, clamp));
   }
 }
 

@@ -155,8 +155,9 @@ void Smoother::SetJointMap(JointMap joint) {
   if (has_update_) throw std::invalid_argument("Smoother::SetJointMap after an update");
   const std::vector<int>& starts = options_.revisit.prior_map_starts;  // with the drive's row 0
   if (HeldPrefix() == 0 || joint.starts.size() + 2 != starts.size()) {
-    throw std::invalid_argument("Smoother::SetJointMap: needs a prior map (SetPriorMap) and a start "
-                                "per map drive after the first");
+    throw std::invalid_argument(
+        "Smoother::SetJointMap: needs a prior map (SetPriorMap) and a start per map drive after "
+        "the first");
   }
   for (size_t j = 0; j < joint.closures.size(); ++j) {
     const common::LoopClosure& c = joint.closures[j];
@@ -484,7 +485,7 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   }
   if (first_row == held && RevisitModel()) {
     CalibrateHeadingNoise(final);
-    ShareFallbackAlongErrors(units_);
+    ShareFallbackAlongErrors(units_, options_.revisit.prior_map_starts);
   }
   SolveWindow window(first_row, last_row, spacing, increments_, held,
                      joint ? std::vector<int>(map_starts.begin() + 1, map_starts.end())
@@ -500,7 +501,8 @@ void Smoother::Solve(int last_row, const std::vector<common::LoopClosure>& closu
   const LaneOptions lanes{options_.revisit.lane_width_m, options_.revisit.lane_change_probability,
                           options_.revisit.verify_lanes};
   // (A joint solve of several drives takes every revisit in its own lane: re-choosing them, or
-  // keeping the map runs' choices, measured worse against the truth; docs/experiments/prior-map.md.)
+  // keeping the map runs' choices, measured worse against the truth:
+  // docs/experiments/prior-map.md.)
   const StageResult result = final && RevisitModel() && lanes.lane_width_m > 0.0 && !joint
                                  ? SolveWithLanes(lanes, initial, &stages)
                                  : stages.Run(false, initial, {});
@@ -641,7 +643,8 @@ StageSetup Smoother::StageSetupOf(const SolveWindow& window, bool final) {
     setup.node_priors.push_back({window.WindowNodeIndex(HeldPrefix()), *start_prior_});
   } else if (JointSolve(final)) {
     // A start known exactly holds the drive's first node (a joint solve has node 0 elsewhere).
-    setup.node_priors.push_back({window.WindowNodeIndex(HeldPrefix()), {WarmStart(HeldPrefix()), Eigen::Matrix3d::Zero()}});
+    const UncertainPose2 held{WarmStart(HeldPrefix()), Eigen::Matrix3d::Zero()};
+    setup.node_priors.push_back({window.WindowNodeIndex(HeldPrefix()), held});
   }
   if (JointSolve(final)) {
     const std::vector<int>& starts = options_.revisit.prior_map_starts;
@@ -935,8 +938,8 @@ void Smoother::RecoverRows(const std::vector<int>& node_rows,
       poses_[r] = r == r1 ? nodes[j + 1] : Interpolate(r0, nodes[j], r1, nodes[j + 1], r);
       if (node_covariances != nullptr) {
         // (A drive's first row, after another drive's last: its own node's.)
-        const bool nearer_start = travelled_[r] - travelled_[r0] <= travelled_[r1] - travelled_[r] &&
-                                  SameDrive(r0, r1);
+        const bool nearer_start =
+            travelled_[r] - travelled_[r0] <= travelled_[r1] - travelled_[r] && SameDrive(r0, r1);
         const size_t n = nearer_start ? j : j + 1;
         const UncertainPose2 node{nodes[n], (*node_covariances)[n]};
         covariances_[r] =

@@ -208,8 +208,9 @@ def smoothing_checks(gt_path: str, run_dir: str, truth: wio.Trajectory,
                 out["position_nees"] = {"mean": float(np.mean(nees)),
                                         "median": float(np.median(nees)), "rows": int(nees.size)}
         loops = wio.read_loops(os.path.join(run_dir, "loops.csv"))
-        if loops is not None and loops.get("row").size and "dr" in trajectories:
-            first = int(np.min(loops.get("row")))
+        own = loops.get("row")[loops.get("row") >= 0] if loops is not None else np.array([])
+        if own.size and "dr" in trajectories:  # (rows below 0: a joint run's maps' own)
+            first = int(np.min(own))
             dr = trajectories["dr"]
             before = rows < first
             if np.count_nonzero(before) > 1:
@@ -228,9 +229,14 @@ def closure_metrics(truth: wio.Trajectory, loops: Optional[wio.CsvTable]) -> Opt
     count = int(loops.get("time").size)
     stats: Dict[str, object] = {"count": count, "tolerance_m": CLOSURE_TOLERANCE_M}
     fate = closure_fates(loops)
-    on_map = loops.get("matched_row") < 0  # against a prior map: another drive's truth
+    # Against a prior map (matched row below 0): another drive's truth; a joint run's maps' own
+    # closures (their row below 0 too) are left out as well.
+    on_map = loops.get("matched_row") < 0
+    maps_own = loops.get("row") < 0
     if np.any(on_map):
-        stats["against_prior_map"] = int(np.count_nonzero(on_map))
+        stats["against_prior_map"] = int(np.count_nonzero(on_map & ~maps_own))
+        if np.any(maps_own):
+            stats["prior_maps_own"] = int(np.count_nonzero(maps_own))
         loops, fate = loops.select(~on_map), fate[~on_map]
         count = int(loops.get("time").size)
     if count == 0:

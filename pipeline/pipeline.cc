@@ -86,7 +86,15 @@ Pipeline::Pipeline(const PipelineOptions& options, std::string source,
     : options_(options), source_(std::move(source)), smoother_factory_(std::move(smoother_factory)) {
   options_.frontend.Validate();
   if (options_.backend.enabled) options_.backend.Validate();
-  for (const std::string& folder : options_.input.prior_maps) maps_.push_back(ReadMapFolder(folder));
+  for (const std::string& folder : options_.input.prior_maps) {
+    maps_.push_back(ReadMapFolder(folder));
+    for (size_t j = 0; j + 1 < maps_.size(); ++j) {
+      if (maps_[j].dr_sha256 == maps_.back().dr_sha256) {
+        throw common::ConfigError("input.prior_maps: " + maps_[j].folder + " and " + folder +
+                                  " hold the same drive (the same DR rows): give it once");
+      }
+    }
+  }
   if (options_.input.joint_prior_maps) ReadJointMap();
   if (!options_.replay_normals.empty()) {
     draws_ = std::make_shared<frontend::ReplayDrawSource>(
@@ -96,20 +104,10 @@ Pipeline::Pipeline(const PipelineOptions& options, std::string source,
 
 Pipeline::~Pipeline() = default;
 
-int Pipeline::GivenBefore(const std::string& folder, size_t k) const {
-  const auto begin = options_.input.prior_maps.begin();
-  const auto it = std::find(begin, begin + static_cast<long>(k), folder);
-  if (it != begin + static_cast<long>(k)) return static_cast<int>(it - begin);
-  // Another folder of the same drive (a joint run's joint_map/K of it): the same DR rows.
-  if (!std::filesystem::exists(std::filesystem::path(folder) / "map_rows.csv")) return -1;
-  const MapDrive other = ReadMapFolder(folder);
-  const auto same_row = [](const common::DrRow& a, const common::DrRow& b) {
-    return a.time == b.time && a.distance == b.distance &&
-           a.heading_increment == b.heading_increment && a.roll == b.roll;
-  };
+int Pipeline::GivenBefore(const MapIdentity& map, size_t k) const {
   for (size_t j = 0; j < k; ++j) {
-    if (std::equal(other.rows.begin(), other.rows.end(), maps_[j].rows.begin(),
-                   maps_[j].rows.end(), same_row)) {
+    if (map.dr_sha256.empty() ? maps_[j].folder == map.folder
+                              : maps_[j].dr_sha256 == map.dr_sha256) {
       return static_cast<int>(j);
     }
   }
@@ -129,17 +127,21 @@ void Pipeline::ReadJointMap() {
   }
   for (size_t k = 0; k < maps_.size(); ++k) {
     const MapHistory history = ReadMapHistory(maps_[k]);
-    std::vector<int> maps_of;
-    std::vector<std::string>& new_folders = joint_map_folders_.emplace_back();
-    for (const std::string& folder : history.maps) {
-      maps_of.push_back(GivenBefore(folder, k));
-      new_folders.push_back(maps_of.back() >= 0 ? JointMapFolder(maps_of.back() + 1) : folder);
+    // Its own maps: where each is among the maps given before it, and their rows (-1: unknown).
+    std::vector<int> maps_of, rows_of;
+    std::vector<MapIdentity>& new_maps = joint_map_folders_.emplace_back();
+    bool lengths_known = true;
+    for (const MapIdentity& m : history.maps) {
+      maps_of.push_back(GivenBefore(m, k));
+      const int given = maps_of.back();
+      rows_of.push_back(given >= 0 ? static_cast<int>(maps_[given].rows.size()) : m.rows);
+      lengths_known = lengths_known && rows_of.back() > 0;
+      new_maps.push_back(given >= 0 ? MapIdentity{JointMapFolder(given + 1), rows_of.back(),
+                                                  maps_[given].dr_sha256}
+                                    : m);
     }
     // Its run's rows below 0: its maps' rows in turn, the last one at -1.
-    int own_maps_rows = 0;
-    for (size_t j = 0; j < history.maps.size(); ++j) {
-      own_maps_rows += maps_of[j] >= 0 ? static_cast<int>(maps_[maps_of[j]].rows.size()) : -1;
-    }
+    const int own_maps_rows = std::accumulate(rows_of.begin(), rows_of.end(), 0);
     for (common::LoopClosure c : history.closures) {
       if (c.row >= static_cast<int>(maps_[k].rows.size())) {
         throw common::DataError(maps_[k].folder + "/loops.csv: row " + std::to_string(c.row) +
@@ -149,15 +151,15 @@ void Pipeline::ReadJointMap() {
       int matched = -1;
       if (c.matched_row >= 0) {
         matched = first[k] + c.matched_row;
-      } else if (own_maps_rows >= 0) {  // (its maps all given: their lengths are known)
+      } else if (lengths_known) {
+        // The map it lies in; left out where that one was not given before this one.
         int offset = c.matched_row + own_maps_rows;
-        for (size_t j = 0; j < history.maps.size() && offset >= 0; ++j) {
-          const int rows = static_cast<int>(maps_[maps_of[j]].rows.size());
-          if (offset < rows) {
-            matched = first[maps_of[j]] + offset;
+        for (size_t j = 0; j < rows_of.size() && offset >= 0; ++j) {
+          if (offset < rows_of[j]) {
+            if (maps_of[j] >= 0) matched = first[maps_of[j]] + offset;
             break;
           }
-          offset -= rows;
+          offset -= rows_of[j];
         }
       }
       if (matched < 0) {
@@ -394,6 +396,7 @@ PipelineResult Pipeline::Finish() {
       drive.maps = joint_map_folders_[k];
     }
   }
+  for (const MapDrive& m : maps_) result.prior_maps.push_back(IdentityOf(m));
   result.joint_closures = static_cast<int>(joint_closures_.size());
   result.joint_left_out = joint_left_out_;
   if (!maps_.empty()) CountFromTheDrive(&result);

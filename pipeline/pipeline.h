@@ -45,6 +45,7 @@ struct PipelineResult {
   /// rows are the rows below it: row r < 0 is row r + map_times.size() of the maps' rows in turn.
   std::vector<common::LoopClosure> closures;
   std::vector<double> map_times;  ///< the time of each of the prior maps' rows, in turn
+  std::vector<MapIdentity> prior_maps;  ///< input.prior_maps: which drives (prior_maps.csv)
   /// The best particle's terrain map (averaged bank angles), the prior maps' cells included.
   std::vector<frontend::TerrainCellRecord> terrain;
   /// With the back-end: each closure and what became of it, each revisit, each loop constraint
@@ -63,7 +64,7 @@ struct PipelineResult {
     std::string folder;                ///< the prior map's
     std::vector<common::DrRow> rows;   ///< its rows as read
     common::Trajectory smoothed;
-    std::vector<std::string> maps;
+    std::vector<MapIdentity> maps;
   };
   std::vector<JointMapDrive> joint_map;
   /// ... the maps' own closures in the joint solve, and those left out: against a map drive's
@@ -152,13 +153,13 @@ class Pipeline {
   /// leading rows), their drives' starts (from the second), and each one's maps in the new map.
   std::vector<common::LoopClosure> joint_closures_;
   std::vector<backend::UncertainPose2> joint_starts_;
-  std::vector<std::vector<std::string>> joint_map_folders_;  // JointMapDrive::maps
+  std::vector<std::vector<MapIdentity>> joint_map_folders_;  // JointMapDrive::maps
   int joint_left_out_ = 0;
   /// Reads the maps' histories for a joint solve (input.joint_prior_maps).
   void ReadJointMap();
-  /// The index of the map given before map k that is `folder`, or holds the same drive (its
-  /// DR rows equal: e.g. a joint run's joint_map/K of it); -1 if none.
-  int GivenBefore(const std::string& folder, size_t k) const;
+  /// The index of the map given before map k that is the drive `map` names (its DR rows' hash
+  /// where known, else its folder); -1 if none.
+  int GivenBefore(const MapIdentity& map, size_t k) const;
   std::unique_ptr<frontend::ParticleFilter> particle_filter_;
   std::unique_ptr<backend::SmootherInterface> smoother_;
   int expected_rows_ = 0;

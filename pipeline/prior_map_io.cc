@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -13,6 +15,7 @@
 #include "common/angles.h"
 #include "common/config.h"
 #include "common/error.h"
+#include "common/sha256.h"
 #include "pipeline/pipeline_options.h"
 
 namespace wheelslam::pipeline {
@@ -120,7 +123,30 @@ MapDrive ReadMapRows(std::istream& in, const std::string& path) {
     drive.poses.push_back({v[5], v[6], v[7]});
   }
   if (drive.rows.size() < 2) Fail(path, 0, "fewer than 2 rows");
+  common::Sha256 hash;
+  for (const common::DrRow& r : drive.rows) {
+    for (const double v : {r.time, r.distance, r.heading_increment, r.roll}) {
+      uint64_t bits = 0;
+      std::memcpy(&bits, &v, sizeof bits);
+      unsigned char bytes[8];
+      for (int b = 0; b < 8; ++b) bytes[b] = static_cast<unsigned char>(bits >> (8 * b));
+      hash.Update(bytes, sizeof bytes);
+    }
+  }
+  drive.dr_sha256 = hash.HexDigest();
   return drive;
+}
+
+MapIdentity IdentityOf(const MapDrive& drive) {
+  return {drive.folder, static_cast<int>(drive.rows.size()), drive.dr_sha256};
+}
+
+void WritePriorMaps(std::ostream& out, const std::vector<MapIdentity>& maps) {
+  out << kPriorMapsHeader << "\n";
+  for (size_t k = 0; k < maps.size(); ++k) {
+    out << k + 1 << "," << maps[k].folder << "," << maps[k].rows << "," << maps[k].dr_sha256
+        << "\n";
+  }
 }
 
 frontend::PriorMap PriorMapOf(const std::vector<MapDrive>& drives) {
@@ -227,7 +253,39 @@ MapHistory ReadMapHistory(const MapDrive& drive) {
   }
   common::Config config = common::Config::FromFile(config_path);
   const PipelineOptions options = ReadPipelineOptions(config);
-  history.maps = options.input.prior_maps;
+  const std::string identities = (std::filesystem::path(drive.folder) / "prior_maps.csv").string();
+  if (std::filesystem::exists(identities)) {
+    std::ifstream in(identities);
+    std::string text;
+    long line = 0;
+    if (!std::getline(in, text) || (++line, text != kPriorMapsHeader)) {
+      Fail(identities, 1, std::string("expected the header ") + kPriorMapsHeader);
+    }
+    while (std::getline(in, text)) {
+      ++line;
+      if (in.eof()) Fail(identities, line, "truncated (the last line has no newline)");
+      // The folder may hold commas: the first field is the map, the last two the rows and hash.
+      const size_t hash_at = text.rfind(','), rows_at = text.rfind(',', hash_at - 1);
+      const size_t folder_at = text.find(',');
+      if (hash_at == std::string::npos || rows_at == std::string::npos || rows_at <= folder_at) {
+        Fail(identities, line, "expected 4 columns (" + std::string(kPriorMapsHeader) + ")");
+      }
+      MapIdentity m;
+      m.folder = text.substr(folder_at + 1, rows_at - folder_at - 1);
+      char* end = nullptr;
+      const std::string rows = text.substr(rows_at + 1, hash_at - rows_at - 1);
+      const long n = std::strtol(rows.c_str(), &end, 10);
+      m.dr_sha256 = text.substr(hash_at + 1);
+      if (!m.dr_sha256.empty() && m.dr_sha256.back() == '\r') m.dr_sha256.pop_back();
+      if (rows.empty() || *end != '\0' || n < 2 || n > 2000000000 || m.dr_sha256.size() != 64) {
+        Fail(identities, line, "expected a row count and a SHA-256");
+      }
+      m.rows = static_cast<int>(n);
+      history.maps.push_back(m);
+    }
+  } else {
+    for (const std::string& folder : options.input.prior_maps) history.maps.push_back({folder});
+  }
   const frontend::StartOptions& s = options.frontend.start;
   history.start_stds = s;
   history.start = {s.north_m, s.east_m,
@@ -239,12 +297,12 @@ MapHistory ReadMapHistory(const MapDrive& drive) {
 
 std::string JointMapFolder(size_t k) { return "joint_map/" + std::to_string(k); }
 
-std::string ConfigWithMaps(const std::string& folder, const std::vector<std::string>& maps) {
+std::string ConfigWithMaps(const std::string& folder, const std::vector<MapIdentity>& maps) {
   const std::string path = (std::filesystem::path(folder) / "config_effective.yaml").string();
   YAML::Node config = YAML::LoadFile(path);
   YAML::Node list(YAML::NodeType::Sequence);
   list.SetStyle(YAML::EmitterStyle::Flow);
-  for (const std::string& m : maps) list.push_back(m);
+  for (const MapIdentity& m : maps) list.push_back(m.folder);
   config["input"]["prior_maps"] = list;
   YAML::Emitter out;
   out << config;

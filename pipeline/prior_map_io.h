@@ -24,7 +24,27 @@ struct MapDrive {
   std::string folder;                ///< the run folder it was read from
   std::vector<common::DrRow> rows;   ///< as the run read them (row 0's heading column as given)
   std::vector<common::Pose2> poses;  ///< smoothed, one per row, in the map's frame
+  /// The drive's identity: SHA-256 of its DR rows (the four values' bits, little-endian), the same
+  /// in every folder that holds it (a joint run's joint_map/K of it).
+  std::string dr_sha256;
 };
+
+/// A prior map as a run names it (prior_maps.csv: `map,folder,rows,dr_sha256`, written by a run
+/// in prior maps): which drive each of its maps was, wherever its folder is now.
+struct MapIdentity {
+  std::string folder;
+  int rows = -1;          ///< -1: unknown (a run that named its maps only in its config)
+  std::string dr_sha256;  ///< "" where unknown
+};
+
+/// The header of prior_maps.csv.
+inline constexpr const char* kPriorMapsHeader = "map,folder,rows,dr_sha256";
+
+/// prior_maps.csv: one line per map, in order (1, 2, ...).
+void WritePriorMaps(std::ostream& out, const std::vector<MapIdentity>& maps);
+
+/// The identity of a map drive as read.
+MapIdentity IdentityOf(const MapDrive& drive);
 
 /// The header of map_rows.csv.
 inline constexpr const char* kMapRowsHeader =
@@ -53,22 +73,25 @@ struct MapHistory {
   /// The closures of its final lineage on its own rows (loops.csv's rows >= 0); a matched row
   /// below 0 lies in its own prior maps (`maps`), counted as its run counted them.
   std::vector<common::LoopClosure> closures;
-  std::vector<std::string> maps;  ///< its input.prior_maps, in order
+  /// The maps it was localized in, in order: its prior_maps.csv, or without one its
+  /// input.prior_maps (folders only).
+  std::vector<MapIdentity> maps;
   common::Pose2 start;            ///< its start: input.initial_pose and its initial heading
   frontend::StartOptions start_stds;  ///< ... and how well its run was told it (0: exactly)
 };
 
-/// Reads `drive.folder`'s loops.csv and config_effective.yaml. Throws common::DataError naming
-/// the file (and the line) for a missing file, a header without row, matched_row, correlation
-/// and n_above, or a value that is not a number; common::ConfigError for a bad config.
+/// Reads `drive.folder`'s loops.csv, config_effective.yaml and (where it was localized in maps and
+/// the run wrote one) prior_maps.csv. Throws common::DataError naming the file (and the line) for
+/// a missing file, a header without the columns it reads, or a value that is not a number;
+/// common::ConfigError for a bad config.
 MapHistory ReadMapHistory(const MapDrive& drive);
 
 /// The folder names a joint run gives the new map's drives (PipelineResult::joint_map): the
 /// prior map k (1, 2, ... in the order given) in joint_map/K.
 std::string JointMapFolder(size_t k);
 
-/// FOLDER/config_effective.yaml with input.prior_maps replaced by `maps` (the new map's folders
-/// of the drives it was localized in).
-std::string ConfigWithMaps(const std::string& folder, const std::vector<std::string>& maps);
+/// FOLDER/config_effective.yaml with input.prior_maps replaced by `maps`' folders (the new map's
+/// folders of the drives it was localized in).
+std::string ConfigWithMaps(const std::string& folder, const std::vector<MapIdentity>& maps);
 
 }  // namespace wheelslam::pipeline

@@ -90,10 +90,22 @@ void WriteFinalGraph(std::ostream& out, const PipelineResult& result) {
     ++loops;
     marked += std::string(backend::LoopStatus(g.results[k])) != "used" ? 1 : 0;
   }
+  // Fixed: vertex 0 (the gauge), or in a prior map its held rows and the start priors' anchors
+  // (a start prior: an edge from an anchor at its node's own row).
+  std::string fixed;
+  int fixed_count = 0, priors = 0;
+  for (size_t v = 0; v < g.graph.fixed.size(); ++v) {
+    if (!g.graph.fixed[v]) continue;
+    fixed += (fixed_count++ == 0 ? "" : ", ") + std::to_string(v);
+  }
+  for (const common::RelativePoseConstraint& e : g.graph.edges) {
+    priors += !e.is_loop && g.node_rows[e.from] == g.node_rows[e.to] ? 1 : 0;
+  }
   out << "# wheelslam run: the back-end's final pose graph, " << g.graph.ids.size()
-      << " vertices (the solution; vertex 0 fixed), " << g.graph.edges.size() - loops
-      << " odometry edges, " << loops << " loop factors (" << marked
-      << " rejected or down-weighted, marked LOOP_STATUS)\n";
+      << " vertices (the solution; " << (fixed_count == 1 ? "vertex " : "vertices ") << fixed
+      << " fixed), " << g.graph.edges.size() - loops - priors << " odometry edges, "
+      << (priors > 0 ? std::to_string(priors) + " start-prior edges, " : std::string()) << loops
+      << " loop factors (" << marked << " rejected or down-weighted, marked LOOP_STATUS)\n";
   out << "# frame: g2o's right-handed plane, x = east [m], y = north [m], theta counter-clockwise "
          "from east [rad] (= pi/2 - heading), as the TUM files\n";
   out << "# VERTEX_ROWS";
@@ -145,6 +157,7 @@ void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrR
     backend::WriteLoopsCsv(out->Open("loops.csv"), result.closures, time);
   }
   if (result.has_smoothed) WriteMapRows(out->Open("map_rows.csv"), rows, result.smoothed);
+  if (!result.prior_maps.empty()) WritePriorMaps(out->Open("prior_maps.csv"), result.prior_maps);
   for (size_t k = 0; k < result.joint_map.size(); ++k) {
     // The new map of a joint solve: each prior map's drive again, a map folder of its own (its
     // closures and config as its run wrote them, its maps the new map's folders of them).
@@ -153,13 +166,14 @@ void WriteRunOutputs(const PipelineResult& result, const std::vector<common::DrR
     WriteMapRows(out->Open(folder + "/map_rows.csv"), drive.rows, drive.smoothed);
     std::ifstream loops((std::filesystem::path(drive.folder) / "loops.csv").string());
     out->Open(folder + "/loops.csv") << loops.rdbuf();
-    std::vector<std::string> maps;
-    for (const std::string& m : drive.maps) {
-      maps.push_back(std::filesystem::path(m).is_relative()
-                         ? (std::filesystem::absolute(out->dir()) / m).lexically_normal().string()
-                         : m);
+    std::vector<MapIdentity> maps = drive.maps;
+    for (MapIdentity& m : maps) {
+      if (std::filesystem::path(m.folder).is_relative()) {
+        m.folder = (std::filesystem::absolute(out->dir()) / m.folder).lexically_normal().string();
+      }
     }
     out->Write(folder + "/config_effective.yaml", ConfigWithMaps(drive.folder, maps));
+    if (!maps.empty()) WritePriorMaps(out->Open(folder + "/prior_maps.csv"), maps);
   }
   if (result.has_smoothed && !result.covariances.empty()) {
     out->Write("covariance_smoothed.csv", CovarianceCsv(result.filter.times, result.covariances));

@@ -302,6 +302,14 @@ PYBIND11_MODULE(_core, m) {
         if (!r.result.has_smoothed) return py::none();
         return TrajectoryArray(r.result.smoothed);
       })
+      .def_property_readonly("joint_map",
+                             [](const Result& r) {
+                               py::list maps;
+                               for (const auto& m : r.result.joint_map) {
+                                 maps.append(TrajectoryArray(m.smoothed));
+                               }
+                               return maps;
+                             })
       .def_property_readonly("closures", &Closures)
       .def_property_readonly("terrain", &Terrain)
       .def_property_readonly("counts", &Counts)

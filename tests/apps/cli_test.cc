@@ -232,13 +232,21 @@ TEST_F(CliTest, ARunFolderIsAPriorMapAndABadOneIsExitThree) {
 }
 
 // --joint: the map's drive is smoothed again with the later drive; the new map goes to
-// joint_map/1 (a map folder of its own: loadable again, the chain resolved), the map folder is
-// only read; a map without its closures or config, or with a bad loops.csv, is exit 3, and
-// --joint without a map or the back-end exit 2.
+// joint_map/1 (a map folder of its own: loadable again, the chain resolved by the drives' DR
+// rows, wherever their folders are), the map folder is only read; a map without its closures or
+// config, or with a bad loops.csv, is exit 3; --joint without a map or the back-end, and one drive
+// given twice, exit 2; closures of a map against a map not given before it are left out, said.
 TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
+  // Later drives: the same road, their own rows (later times).
+  for (const auto& [name, dt] : {std::pair<const char*, double>{"later.bin", 1000.0},
+                                 std::pair<const char*, double>{"third.bin", 2000.0}}) {
+    std::vector<common::DrRow> rows = good_rows_;
+    for (common::DrRow& r : rows) r.time += dt;
+    Write(name, common::EncodeDrBinary(rows));
+  }
   ASSERT_EQ(RunCli(Run(Path("good.bin")) + " --output " + Path("map")).exit_code, 0);
   const std::string map_rows = Slurp(Path("map/map_rows.csv"));
-  const Result joint = RunCli(Run(Path("good.bin")) + " --joint --prior-map " + Path("map") +
+  const Result joint = RunCli(Run(Path("later.bin")) + " --joint --prior-map " + Path("map") +
                               " --output " + Path("joint"));
   ASSERT_EQ(joint.exit_code, 0) << joint.err;
   EXPECT_EQ(Slurp(Path("map/map_rows.csv")), map_rows);
@@ -251,7 +259,9 @@ TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
     std::istringstream in(csv);
     for (std::string line; std::getline(in, line);) {
       size_t cut = 0;
-      for (int comma = 0; comma < 5 && cut != std::string::npos; ++comma) cut = line.find(',', cut + 1);
+      for (int comma = 0; comma < 5 && cut != std::string::npos; ++comma) {
+        cut = line.find(',', cut + 1);
+      }
       out += line.substr(0, cut) + "\n";
     }
     return out;
@@ -260,16 +270,32 @@ TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
   EXPECT_EQ(Slurp(Path("joint/joint_map/1/loops.csv")), Slurp(Path("map/loops.csv")));
   EXPECT_NE(Slurp(Path("joint/config_effective.yaml")).find("joint_prior_maps: true"),
             std::string::npos);
-  // The new map is a map again, jointly too: the later drive localized in joint_map/1.
-  const Result again = RunCli(Run(Path("good.bin")) + " --joint --prior-map " +
-                              Path("joint/joint_map/1") + " --prior-map " + Path("joint") +
-                              " --output " + Path("again"));
+  // The new map is a map again, jointly too: a third drive in joint_map/1 and joint/, whose map
+  // (map/, moved away) is joint_map/1 by its DR rows (prior_maps.csv).
+  fs::rename(dir_ / "map", dir_ / "map_moved");
+  const Result again =
+      RunCli(Run(Path("third.bin")) + " --joint --prior-map " + Path("joint/joint_map/1") +
+             " --prior-map " + Path("joint") + " --output " + Path("again"));
   ASSERT_EQ(again.exit_code, 0) << again.err;
-  EXPECT_TRUE(fs::exists(dir_ / "again" / "joint_map" / "2" / "map_rows.csv"));
-  // joint/'s map (map/) is joint/joint_map/1 here (the same drive): again/joint_map/2's.
-  EXPECT_NE(Slurp(Path("again/joint_map/2/config_effective.yaml"))
-                .find(fs::absolute(dir_ / "again" / "joint_map" / "1").lexically_normal().string()),
+  EXPECT_EQ(again.err, "");  // none of joint/'s closures against its map left out
+  EXPECT_NE(Slurp(Path("again/summary.json")).find("\"map_closures_left_out\": 0"),
             std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_ / "again" / "joint_map" / "2" / "map_rows.csv"));
+  const std::string again_map =
+      fs::absolute(dir_ / "again" / "joint_map" / "1").lexically_normal().string();
+  EXPECT_NE(Slurp(Path("again/joint_map/2/config_effective.yaml")).find(again_map),
+            std::string::npos);
+  EXPECT_NE(Slurp(Path("again/joint_map/2/prior_maps.csv")).find("1," + again_map + ",600,"),
+            std::string::npos);
+  fs::rename(dir_ / "map_moved", dir_ / "map");
+  // The maps in the other order: joint/'s closures against map/ have no map before them.
+  const Result reversed = RunCli(Run(Path("third.bin")) + " --joint --prior-map " + Path("joint") +
+                                 " --prior-map " + Path("map") + " --output " + Path("reversed"));
+  ASSERT_EQ(reversed.exit_code, 0) << reversed.err;
+  EXPECT_NE(reversed.err.find("left out of the joint solve"), std::string::npos) << reversed.err;
+  ExpectRejected(Run(Path("third.bin")) + " --prior-map " + Path("map") + " --prior-map " +
+                     Path("joint/joint_map/1"),
+                 2, "hold the same drive");
   ExpectRejected(Run(Path("good.bin")) + " --joint", 2, "input.joint_prior_maps");
   ExpectRejected(Run(Path("good.bin")) + " --joint --set backend.enabled=false --prior-map " +
                      Path("map"),

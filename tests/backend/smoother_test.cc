@@ -701,6 +701,85 @@ TEST(SmootherJointMapTest, TheMapsOwnClosuresAndTheDrivesCorrectTheMapAndTheDriv
   }
 }
 
+// Two map drives, each its own heading-rate bias (one twice the other's) and its own closures,
+// the second held at its start (a zero start covariance); the drive closes against the first.
+// (Finish alone: the joint final solve.)
+TEST(SmootherJointMapTest, EachMapDriveHasItsOwnBiasStateAndStart) {
+  const SyntheticCircuit a(2, 11), b(2, 13, 4e-4), drive_world(2, 12);
+  const int na = static_cast<int>(a.rows.size()), nb = static_cast<int>(b.rows.size());
+  const int pad = (80 - (na + nb) % 80) % 80;
+  std::vector<common::DrRow> rows(pad, {0.0, 0.0, 0.0, 0.0});
+  std::vector<common::Pose2> held(pad, a.truth[0]);
+  std::vector<common::LoopClosure> map_closures;
+  for (const SyntheticCircuit* m : {&a, &b}) {
+    const int start = static_cast<int>(rows.size());
+    rows.insert(rows.end(), m->rows.begin(), m->rows.end());
+    rows[start].heading_increment = 0.0;
+    const std::vector<common::Pose2> dr =
+        DeadReckon(m->rows, static_cast<int>(m->rows.size()), m->initial_heading);
+    held.insert(held.end(), dr.begin(), dr.end());
+    for (common::LoopClosure c : m->closures) {
+      c.row += start;
+      c.matched_row += start;
+      map_closures.push_back(c);
+    }
+  }
+  const int first_row = static_cast<int>(rows.size());
+  rows.insert(rows.end(), drive_world.rows.begin(), drive_world.rows.end());
+  rows[first_row].heading_increment = 0.0;
+  std::vector<common::LoopClosure> lineage;
+  for (int i = 100; i < static_cast<int>(drive_world.rows.size()); i += 10) {
+    const int k = static_cast<int>(std::round(std::fmod(i * 0.5, a.lap_length_m) / 0.5));
+    if (k >= 99 && k <= a.rows_per_lap) lineage.push_back({first_row + i, pad + k, 0.8, 4});
+  }
+  const int n = static_cast<int>(rows.size());
+  Smoother smoother(ClosureModel(), rows, n, 0.0, 0.0, 0.0);
+  UncertainPose2 start{drive_world.truth[0], Eigen::Matrix3d::Zero()};
+  start.covariance.diagonal() << 1.0, 1.0, std::pow(common::DegToRad(1.0), 2);
+  smoother.SetPriorMap(first_row, held, start, {pad, pad + na});
+  smoother.SetJointMap({map_closures, {{b.truth[0], Eigen::Matrix3d::Zero()}}});
+  smoother.Finish(lineage);
+  const auto rmse = [&](int begin, int count, const std::vector<common::Pose2>& truth,
+                        const std::vector<common::Pose2>& poses) {
+    return CompareTrajectories({poses.begin() + begin, poses.begin() + begin + count}, truth)
+        .position_rmse;
+  };
+  for (const auto& [begin, m] : {std::pair<int, const SyntheticCircuit*>{pad, &a},
+                                 std::pair<int, const SyntheticCircuit*>{pad + na, &b}}) {
+    const double before = rmse(begin, static_cast<int>(m->rows.size()), m->truth, held);
+    const double after = rmse(begin, static_cast<int>(m->rows.size()), m->truth, smoother.poses());
+    EXPECT_GT(before, 3.0) << "row " << begin << ": the test needs a map drive off the truth";
+    EXPECT_LT(after, 0.2 * before) << "row " << begin << ": " << after << " m against " << before;
+  }
+  // The second map drive's start is held; the first's row 0 is the gauge.
+  EXPECT_EQ(smoother.poses()[pad + na].north, b.truth[0].north);
+  EXPECT_EQ(smoother.poses()[pad + na].heading, b.truth[0].heading);
+  EXPECT_EQ(smoother.poses()[pad].east, held[pad].east);
+  EXPECT_EQ(nb, static_cast<int>(b.truth.size()));
+  // Each map drive's own heading-rate bias, read off the exported odometry edges (their heading
+  // is the rows' heading increments less c times the distance): a's and b's differ.
+  const FinalGraph& graph = smoother.final_graph();
+  std::vector<double> drift_a, drift_b;
+  for (const common::RelativePoseConstraint& e : graph.graph.edges) {
+    const int r0 = graph.node_rows[e.from], r1 = graph.node_rows[e.to];
+    if (e.is_loop || r1 != r0 + 20 || r1 >= first_row) continue;
+    double heading = 0.0, distance = 0.0;
+    for (int r = r0 + 1; r <= r1; ++r) {
+      heading += rows[r].heading_increment;
+      distance += rows[r].distance;
+    }
+    (r0 < pad + na ? drift_a : drift_b).push_back((heading - e.measurement.heading) / distance);
+  }
+  ASSERT_FALSE(drift_a.empty());
+  ASSERT_FALSE(drift_b.empty());
+  EXPECT_NEAR(drift_a.front(), drift_a.back(), 1e-12);
+  EXPECT_NEAR(drift_b.front(), drift_b.back(), 1e-12);
+  // Measured: 2.06e-4 and 4.13e-4 rad/m (the gyro biases 4e-4 and 8e-4 rad/m, halved by the
+  // bias prior); one state for both: the same value.
+  EXPECT_GT(drift_a.front(), 0.0);
+  EXPECT_NEAR(drift_b.front() / drift_a.front(), 2.0, 0.4);
+}
+
 TEST(SmootherJointMapTest, BadArguments) {
   const MapAndDrive m = MakeMapAndDrive(2, /*map_at_truth=*/false);
   const int n = static_cast<int>(m.rows.size());

@@ -249,7 +249,8 @@ TEST_F(PipelineTest, AStartPriorsStdsAreNorthAndEastWhateverItsHeading) {
   start.north_std_m = 0.01;
   start.east_std_m = 5.0;
   const common::DrSequence dr = common::ReadDrFile(options.input.path);
-  ASSERT_GT(std::abs(std::sin(2.0 * dr.rows[0].heading_increment)), 0.5) << "a heading off the axes";
+  ASSERT_GT(std::abs(std::sin(2.0 * dr.rows[0].heading_increment)), 0.5)
+      << "a heading off the axes";
   const common::Pose2 smoothed = RunPipeline(options, dr).smoothed.poses[0];
   // Measured: north 1.998 m, east 2 -> 0.06 m; without the turn into the start's frame north
   // 1.42 m and east 2.46 m.

@@ -123,6 +123,11 @@ class BindingsTest(unittest.TestCase):
         joint = wheelslam.run(wheelslam.Options(self.config, dict(
             prior, **{"input.joint_prior_maps": True}, **dict(s.split("=", 1) for s in self.sets))))
         joint.write(os.path.join(self.dir, "joint_python"))
+        self.assertEqual(len(joint.joint_map), 1)
+        new_map = np.genfromtxt(os.path.join(out + "_joint", "joint_map", "1", "map_rows.csv"),
+                                delimiter=",", skip_header=1)
+        np.testing.assert_allclose(joint.joint_map[0].north, new_map[:, 5], atol=1e-9)
+        self.assertEqual(len(result.joint_map), 0)
         new_map = [os.path.join("joint_map", "1", name)
                    for name in ("map_rows.csv", "loops.csv", "config_effective.yaml")]
         self.assert_same_files(out + "_joint", os.path.join(self.dir, "joint_python"),

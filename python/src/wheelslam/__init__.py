@@ -22,7 +22,7 @@ import math
 import os
 import pathlib
 import warnings
-from typing import Any, Dict, Iterable, Iterator, Mapping, Optional, Tuple, Union
+from typing import Any, Dict, Iterable, Iterator, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -300,6 +300,12 @@ class Result:
         """The pose graph's solution; None with ``backend.enabled: false``."""
         array = self._core.smoothed
         return None if array is None else Trajectory(array)
+
+    @property
+    def joint_map(self) -> List[Trajectory]:
+        """With ``input.joint_prior_maps``: each prior map's drive with its poses from the joint
+        solve, in the order given (``write()`` puts them in joint_map/1, 2, ...); else empty."""
+        return [Trajectory(array) for array in self._core.joint_map]
 
     @property
     def closures(self) -> np.recarray:
