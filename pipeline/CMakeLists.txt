@@ -5,6 +5,7 @@
 add_library(wheelslam_pipeline
   backend_config.cc
   frontend_config.cc
+  map_history.cc
   pipeline.cc
   prior_map_io.cc
   run_outputs.cc
