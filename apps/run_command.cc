@@ -279,9 +279,8 @@ double WriteOutputs(const RunSetup& setup, const RunInput& input,
                  result.joint_left_out);
   }
   pipeline::WriteRunOutputs(result, input.dr.rows, out);
-  if (setup.options.input.origin) {
-    pipeline::WriteGeoOutputs(result, *setup.options.input.origin,
-                              setup.options.frontend.cell_size_m, out);
+  if (result.geo_origin) {
+    pipeline::WriteGeoOutputs(result, *result.geo_origin, setup.options.frontend.cell_size_m, out);
   }
   out->Write("config_effective.yaml", setup.config.EffectiveYaml());
   if (input.ins) {  // what Wheel-INS made of the raw IMU

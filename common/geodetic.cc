@@ -63,4 +63,11 @@ Eigen::Vector3d LocalTangentPlane::ToEnu(const Geodetic& g) const {
   return R_ecef_enu_.transpose() * (GeodeticToEcef(g) - origin_ecef_);
 }
 
+Eigen::Vector2d LocalTangentPlane::ToLocal(const Geodetic& g) const {
+  const Eigen::Vector3d enu = ToEnu(g);
+  // east = n sin(a) + e cos(a), north = n cos(a) - e sin(a), solved for (n, e).
+  return {enu.y() * cos_heading_ + enu.x() * sin_heading_,
+          -enu.y() * sin_heading_ + enu.x() * cos_heading_};
+}
+
 }  // namespace wheelslam::common

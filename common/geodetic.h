@@ -43,6 +43,8 @@ class LocalTangentPlane {
   Geodetic FromLocal(double north_m, double east_m) const;
   /// ENU metres of a geodetic point.
   Eigen::Vector3d ToEnu(const Geodetic& g) const;
+  /// The local frame's (north, east) [m] of a geodetic point (FromLocal's inverse on the plane).
+  Eigen::Vector2d ToLocal(const Geodetic& g) const;
 
  private:
   GeoOrigin origin_;

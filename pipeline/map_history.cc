@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -156,6 +157,24 @@ MapHistory ReadMapHistory(const MapDrive& drive) {
                                          ? drive.rows[0].heading_increment
                                          : options.frontend.initial_heading)};
   return history;
+}
+
+std::optional<common::GeoOrigin> MapFrameOrigin(const std::string& folder) {
+  const std::filesystem::path dir(folder);
+  const std::string config_path = (dir / "config_effective.yaml").string();
+  if (!std::filesystem::exists(config_path)) {
+    Fail(config_path, 0, "missing: input.origin with prior maps reads each map's origin");
+  }
+  common::Config config = common::Config::FromFile(config_path);
+  const PipelineOptions options = ReadPipelineOptions(config);
+  if (options.input.prior_maps.empty()) return options.input.origin;
+  // Its rows are in its first map's frame.
+  const std::string first = options.input.prior_maps.front();
+  if (!std::filesystem::exists(std::filesystem::path(first) / "map_rows.csv")) {
+    Fail(config_path, 0, "its first prior map " + first +
+                             " is gone: the frame of its rows has no known origin");
+  }
+  return MapFrameOrigin(first);
 }
 
 std::string ConfigWithMaps(const std::string& folder, const std::vector<MapIdentity>& maps) {

@@ -96,6 +96,7 @@ Pipeline::Pipeline(const PipelineOptions& options, std::string source,
     }
   }
   if (options_.input.joint_prior_maps) ReadJointMap();
+  if (!maps_.empty() && options_.input.origin) StartFromTheOrigins();
   if (!options_.replay_normals.empty()) {
     draws_ = std::make_shared<frontend::ReplayDrawSource>(
         options_.replay_normals, options_.replay_uniforms, options_.frontend.particles);
@@ -112,6 +113,30 @@ int Pipeline::GivenBefore(const MapIdentity& map, size_t k) const {
     }
   }
   return -1;
+}
+
+void Pipeline::StartFromTheOrigins() {
+  // A geo-referenced drive in a geo-referenced map: its start is where its origin lies in the
+  // map's frame, its heading turned by the two frames' north axes.
+  const std::optional<common::GeoOrigin> map = MapFrameOrigin(maps_[0].folder);
+  if (!map) {
+    throw common::ConfigError("input.origin: the prior map " + maps_[0].folder +
+                              " is not geo-referenced (its run had no input.origin): the drive's "
+                              "place in it is input.initial_pose's");
+  }
+  frontend::StartOptions& start = options_.frontend.start;
+  if (start.north_m != 0.0 || start.east_m != 0.0) {
+    throw common::ConfigError("input.initial_pose.north_m, east_m: with input.origin in a "
+                              "geo-referenced map the start is the origin's place in it; leave "
+                              "them out");
+  }
+  const common::GeoOrigin& own = *options_.input.origin;
+  const Eigen::Vector2d at = common::LocalTangentPlane(*map).ToLocal(
+      {own.latitude_deg, own.longitude_deg, own.height_m});
+  start.north_m = at.x();
+  start.east_m = at.y();
+  heading_from_origins_ = common::DegToRad(own.heading_deg - map->heading_deg);
+  geo_origin_ = *map;
 }
 
 void Pipeline::ReadJointMap() {
@@ -194,6 +219,7 @@ void Pipeline::SetEvaluationObserver(std::function<void(const frontend::LoopEval
 
 void Pipeline::Start(const common::DrRow& row0) {
   if (options_.input.heading_from_file) options_.frontend.initial_heading = row0.heading_increment;
+  options_.frontend.initial_heading += heading_from_origins_;
   particle_filter_ = std::make_unique<frontend::ParticleFilter>(options_.frontend, draws_);
   int leading_rows = 0;
   if (!maps_.empty()) {
@@ -397,6 +423,7 @@ PipelineResult Pipeline::Finish() {
     }
   }
   for (const MapDrive& m : maps_) result.prior_maps.push_back(IdentityOf(m));
+  result.geo_origin = geo_origin_ ? geo_origin_ : options_.input.origin;
   result.joint_closures = static_cast<int>(joint_closures_.size());
   result.joint_left_out = joint_left_out_;
   if (!maps_.empty()) CountFromTheDrive(&result);

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,9 @@ struct PipelineResult {
   std::vector<common::LoopClosure> closures;
   std::vector<double> map_times;  ///< the time of each of the prior maps' rows, in turn
   std::vector<MapIdentity> prior_maps;  ///< input.prior_maps: which drives (prior_maps.csv)
+  /// Where the results' frame sits on the earth (the KML / GeoJSON outputs): input.origin, or for
+  /// a drive with one in a geo-referenced map the map's origin (its frame is the map's).
+  std::optional<common::GeoOrigin> geo_origin;
   /// The best particle's terrain map (averaged bank angles), the prior maps' cells included.
   std::vector<frontend::TerrainCellRecord> terrain;
   /// With the back-end: each closure and what became of it, each revisit, each loop constraint
@@ -155,8 +159,12 @@ class Pipeline {
   std::vector<backend::UncertainPose2> joint_starts_;
   std::vector<std::vector<MapIdentity>> joint_map_folders_;  // JointMapDrive::maps
   int joint_left_out_ = 0;
+  double heading_from_origins_ = 0.0;  // [rad]: the drive's frame's north axis in the map's
+  std::optional<common::GeoOrigin> geo_origin_;  // the map's, where StartFromTheOrigins applies
   /// Reads the maps' histories for a joint solve (input.joint_prior_maps).
   void ReadJointMap();
+  /// input.origin in a geo-referenced map: the start from the two origins (geo_origin_).
+  void StartFromTheOrigins();
   /// The index of the map given before map k that is the drive `map` names (its DR rows' hash
   /// where known, else its folder); -1 if none.
   int GivenBefore(const MapIdentity& map, size_t k) const;

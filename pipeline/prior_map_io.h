@@ -6,11 +6,13 @@
 #pragma once
 
 #include <istream>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
 
 #include "common/dr_types.h"
+#include "common/geodetic.h"
 #include "common/loop_closure.h"
 #include "common/pose2.h"
 #include "common/trajectory_io.h"
@@ -85,6 +87,11 @@ struct MapHistory {
 /// a missing file, a header without the columns it reads, or a value that is not a number;
 /// common::ConfigError for a bad config.
 MapHistory ReadMapHistory(const MapDrive& drive);
+
+/// Where a map folder's frame sits on the earth, if its run was geo-referenced: its run's
+/// input.origin (config_effective.yaml), or for a run localized in maps (prior_maps.csv) its first
+/// map's, whose frame its rows are in. Throws common::DataError where that map's folder is gone.
+std::optional<common::GeoOrigin> MapFrameOrigin(const std::string& folder);
 
 /// The folder names a joint run gives the new map's drives (PipelineResult::joint_map): the
 /// prior map k (1, 2, ... in the order given) in joint_map/K.

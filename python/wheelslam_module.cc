@@ -196,8 +196,8 @@ void WriteOutputs(const Result& r, const std::string& directory, const std::stri
   common::OutputSet out(directory, "run", "directory");
   pipeline::WriteRunOutputs(r.result, r.rows, &out);
   const pipeline::PipelineOptions& options = r.options->options;
-  if (options.input.origin) {
-    pipeline::WriteGeoOutputs(r.result, *options.input.origin, options.frontend.cell_size_m, &out);
+  if (r.result.geo_origin) {
+    pipeline::WriteGeoOutputs(r.result, *r.result.geo_origin, options.frontend.cell_size_m, &out);
   }
   out.Write("config_effective.yaml", r.options->config.EffectiveYaml());
   if (r.result.has_smoothed) backend::WriteSolvesCsv(out.Open("solves.csv"), r.result.solves);

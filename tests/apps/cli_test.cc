@@ -19,6 +19,7 @@
 #include "tests/common/read_csv.h"
 
 #include "common/dr_io.h"
+#include "common/geodetic.h"
 
 namespace wheelslam {
 namespace {
@@ -325,6 +326,52 @@ TEST_F(CliTest, AJointRunWritesTheNewMapAndABadMapHistoryIsExitThree) {
   Write("no_column/loops.csv", loops);
   ExpectRejected(Run(Path("good.bin")) + " --joint --prior-map " + Path("no_column"), 3,
                  "no_column/config_effective.yaml: missing");
+}
+
+// input.origin in a geo-referenced map: the drive starts where its origin lies in the map's
+// frame (its heading turned by the two frames' north axes), and its KML is placed by the map's
+// origin, so its start is its own origin on the earth; initial_pose's place with it, or a map
+// without an origin, is exit 2.
+TEST_F(CliTest, AGeoReferencedDriveStartsAtItsOriginInAGeoReferencedMap) {
+  const common::GeoOrigin map_origin{30.5, 114.3, 20.0, 0.0};
+  const std::string map_sets = " --set input.origin.latitude_deg=30.5"
+                               " --set input.origin.longitude_deg=114.3"
+                               " --set input.origin.height_m=20";
+  ASSERT_EQ(RunCli(Run(Path("good.bin")) + map_sets + " --output " + Path("geomap")).exit_code, 0);
+  ASSERT_EQ(RunCli(Run(Path("good.bin")) + " --output " + Path("plainmap")).exit_code, 0);
+  std::vector<common::DrRow> later = good_rows_;
+  for (common::DrRow& r : later) r.time += 1000.0;
+  Write("geolater.bin", common::EncodeDrBinary(later));
+  // The later drive's origin 12 m north and 5 m east of the map's, its north axis turned 10 deg.
+  const common::Geodetic at = common::LocalTangentPlane(map_origin).FromLocal(12.0, 5.0);
+  char sets[400];
+  std::snprintf(sets, sizeof sets,
+                " --set input.origin.latitude_deg=%.12f --set input.origin.longitude_deg=%.12f"
+                " --set input.origin.height_m=%.6f --set input.origin.heading_deg=10",
+                at.latitude_deg, at.longitude_deg, at.height_m);
+  const Result run = RunCli(Run(Path("geolater.bin")) + sets + " --prior-map " + Path("geomap") +
+                            " --output " + Path("geolater"));
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const std::vector<std::vector<std::string>> rows =
+      wheelslam::testing::ReadCsv(Path("geolater/trajectories.csv"));
+  ASSERT_FALSE(rows.empty());
+  EXPECT_NEAR(std::stod(rows[0][2]), 12.0, 1e-6);  // dr_north of row 0
+  EXPECT_NEAR(std::stod(rows[0][3]), 5.0, 1e-6);   // dr_east
+  // The heading: row 0's heading column (the frame's own) plus 10 deg.
+  EXPECT_NEAR(std::remainder(std::stod(rows[0][4]) - good_rows_[0].heading_increment -
+                                 10.0 * M_PI / 180.0,
+                             2.0 * M_PI),
+              0.0, 1e-9);
+  // Its KML places its start at its own origin.
+  char origin_text[64];
+  std::snprintf(origin_text, sizeof origin_text, "%.6f,%.6f", at.longitude_deg, at.latitude_deg);
+  const std::string kml = Slurp(Path("geolater/trajectories.kml"));
+  EXPECT_NE(kml.find(std::string(origin_text).substr(0, 9)), std::string::npos) << origin_text;
+  ExpectRejected(Run(Path("geolater.bin")) + sets + " --prior-map " + Path("geomap") +
+                     " --set input.initial_pose.north_m=3",
+                 2, "input.initial_pose.north_m");
+  ExpectRejected(Run(Path("geolater.bin")) + sets + " --prior-map " + Path("plainmap"), 2,
+                 "is not geo-referenced");
 }
 
 // Text DR files are read by their header names: swapped columns, another separator, a .tsv name,

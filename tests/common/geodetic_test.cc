@@ -74,6 +74,16 @@ TEST(GeodeticTest, RoundTripsAndTheCurvatureAFlatConversionMisses) {
   EXPECT_NEAR(a.longitude_deg, b.longitude_deg, 1e-12);
 }
 
+// ToLocal is FromLocal's inverse in a frame turned from true north (to 1e-6 m at 3 km).
+TEST(GeodeticTest, ToLocalInvertsFromLocalInATurnedFrame) {
+  const LocalTangentPlane plane(GeoOrigin{30.5, 114.3, 20.0, 25.0});
+  for (const auto& [n, e] : {std::pair<double, double>{12.0, 5.0}, {-3000.0, 1500.0}, {0.0, 0.0}}) {
+    const Eigen::Vector2d back = plane.ToLocal(plane.FromLocal(n, e));
+    EXPECT_NEAR(back.x(), n, 1e-6);
+    EXPECT_NEAR(back.y(), e, 1e-6);
+  }
+}
+
 TEST(GeoExportTest, CoordinatesAreLonLatHeight) {
   const GeoOrigin origin{30.5, 114.3, 20.0, 0.0};
   Trajectory t{{0.0, 1.0}, {{0.0, 0.0, 0.0}, {100.0, 50.0, 0.0}}};
