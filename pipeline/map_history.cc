@@ -156,7 +156,23 @@ MapHistory ReadMapHistory(const MapDrive& drive) {
                    common::WrapAngle(options.input.heading_from_file
                                          ? drive.rows[0].heading_increment
                                          : options.frontend.initial_heading)};
+  if (options.input.origin && !options.input.prior_maps.empty()) {
+    // A geo-referenced drive in a geo-referenced map started at its origin's place there.
+    const std::optional<common::GeoOrigin> map = MapFrameOrigin(options.input.prior_maps.front());
+    if (map) {
+      const common::Pose2 start = StartOfOrigin(*options.input.origin, *map);
+      history.start.north = start.north;
+      history.start.east = start.east;
+      history.start.heading = common::WrapAngle(history.start.heading + start.heading);
+    }
+  }
   return history;
+}
+
+common::Pose2 StartOfOrigin(const common::GeoOrigin& own, const common::GeoOrigin& map) {
+  const Eigen::Vector2d at = common::LocalTangentPlane(map).ToLocal(
+      {own.latitude_deg, own.longitude_deg, own.height_m});
+  return {at.x(), at.y(), common::DegToRad(own.heading_deg - map.heading_deg)};
 }
 
 std::optional<common::GeoOrigin> MapFrameOrigin(const std::string& folder) {

@@ -130,12 +130,10 @@ void Pipeline::StartFromTheOrigins() {
                               "geo-referenced map the start is the origin's place in it; leave "
                               "them out");
   }
-  const common::GeoOrigin& own = *options_.input.origin;
-  const Eigen::Vector2d at = common::LocalTangentPlane(*map).ToLocal(
-      {own.latitude_deg, own.longitude_deg, own.height_m});
-  start.north_m = at.x();
-  start.east_m = at.y();
-  heading_from_origins_ = common::DegToRad(own.heading_deg - map->heading_deg);
+  const common::Pose2 at = StartOfOrigin(*options_.input.origin, *map);
+  start.north_m = at.north;
+  start.east_m = at.east;
+  heading_from_origins_ = at.heading;
   geo_origin_ = *map;
 }
 

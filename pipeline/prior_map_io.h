@@ -93,6 +93,11 @@ MapHistory ReadMapHistory(const MapDrive& drive);
 /// map's, whose frame its rows are in. Throws common::DataError where that map's folder is gone.
 std::optional<common::GeoOrigin> MapFrameOrigin(const std::string& folder);
 
+/// A drive's start in a geo-referenced map's frame from the two origins: where its origin lies
+/// (north, east), and the turn of its frame's north axis in the map's (heading, to add to its
+/// initial heading).
+common::Pose2 StartOfOrigin(const common::GeoOrigin& own, const common::GeoOrigin& map);
+
 /// The folder names a joint run gives the new map's drives (PipelineResult::joint_map): the
 /// prior map k (1, 2, ... in the order given) in joint_map/K.
 std::string JointMapFolder(size_t k);

@@ -349,8 +349,10 @@ TEST_F(CliTest, AGeoReferencedDriveStartsAtItsOriginInAGeoReferencedMap) {
                 " --set input.origin.latitude_deg=%.12f --set input.origin.longitude_deg=%.12f"
                 " --set input.origin.height_m=%.6f --set input.origin.heading_deg=10",
                 at.latitude_deg, at.longitude_deg, at.height_m);
-  const Result run = RunCli(Run(Path("geolater.bin")) + sets + " --prior-map " + Path("geomap") +
-                            " --output " + Path("geolater"));
+  const std::string stds = " --set input.initial_pose.north_std_m=1"
+                           " --set input.initial_pose.east_std_m=1";
+  const Result run = RunCli(Run(Path("geolater.bin")) + sets + stds + " --prior-map " +
+                            Path("geomap") + " --output " + Path("geolater"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const std::vector<std::vector<std::string>> rows =
       wheelslam::testing::ReadCsv(Path("geolater/trajectories.csv"));
@@ -367,6 +369,18 @@ TEST_F(CliTest, AGeoReferencedDriveStartsAtItsOriginInAGeoReferencedMap) {
   std::snprintf(origin_text, sizeof origin_text, "%.6f,%.6f", at.longitude_deg, at.latitude_deg);
   const std::string kml = Slurp(Path("geolater/trajectories.kml"));
   EXPECT_NE(kml.find(std::string(origin_text).substr(0, 9)), std::string::npos) << origin_text;
+  // As a map drive of a joint solve, its start prior is its run's (read from its origin).
+  for (common::DrRow& r : later) r.time += 1000.0;
+  Write("geothird.bin", common::EncodeDrBinary(later));
+  const Result joint = RunCli(Run(Path("geothird.bin")) + " --joint --prior-map " +
+                              Path("geomap") + " --prior-map " + Path("geolater") + " --output " +
+                              Path("geojoint"));
+  ASSERT_EQ(joint.exit_code, 0) << joint.err;
+  const std::vector<std::vector<std::string>> second =
+      wheelslam::testing::ReadCsv(Path("geojoint/joint_map/2/map_rows.csv"));
+  ASSERT_FALSE(second.empty());
+  EXPECT_NEAR(std::stod(second[0][5]), 12.0, 1.0);  // its start prior: 1 m
+  EXPECT_NEAR(std::stod(second[0][6]), 5.0, 1.0);
   ExpectRejected(Run(Path("geolater.bin")) + sets + " --prior-map " + Path("geomap") +
                      " --set input.initial_pose.north_m=3",
                  2, "input.initial_pose.north_m");
