@@ -33,9 +33,6 @@ template <typename Include, typename Offset>
 std::vector<std::vector<int>> GroupPassPairs(const std::vector<ConstraintUnit*>& units,
                                              const std::vector<int>& drive_starts, Include include,
                                              Offset offset) {
-  const auto drive = [&drive_starts](int row) {
-    return std::upper_bound(drive_starts.begin(), drive_starts.end(), row) - drive_starts.begin();
-  };
   struct Pair {
     int last_row;
     double offset;
@@ -48,7 +45,7 @@ std::vector<std::vector<int>> GroupPassPairs(const std::vector<ConstraintUnit*>&
     const double d = offset(r);
     const auto joins = [&](const Pair& p) {
       return ContinuesPassPair(r.first_row, d, p.last_row, p.offset) &&
-             drive(r.first_row) == drive(p.last_row);
+             DriveIndex(drive_starts, r.first_row) == DriveIndex(drive_starts, p.last_row);
     };
     auto it = std::find_if(pairs.rbegin(), pairs.rend(), joins);
     if (it == pairs.rend()) {

@@ -239,8 +239,6 @@ SearchWindow Search(const RevisitModelOptions& options, double center_rows, int 
   return w;
 }
 
-// Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
-// increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
 // One span [first, last] of the profiles from `first` (cumulative heading; the box filter reads
 // rows up to `last` and from `first`, clamped to row 1) appended to p's arrays.
 void AppendProfileSpan(const std::vector<common::DrRow>& rows, int first, int last,
@@ -263,6 +261,8 @@ void AppendProfileSpan(const std::vector<common::DrRow>& rows, int first, int la
   }
 }
 
+// Profiles: rows [j0, i1] of the new pass against [j0 - D, i1 - D] of the old one. Heading
+// increments exist from row 1 on (row 0 holds the absolute heading); smoothing reaches h rows.
 // `split`: the old pass lies in another drive (Profiles::old_end).
 Profiles MakeProfiles(const std::vector<common::DrRow>& rows, int i0, int i1,
                       const SearchWindow& w, const RevisitModelOptions& options, bool split) {
@@ -393,8 +393,6 @@ void CheckConsistency(const Profiles& p, int d, const RevisitModelOptions& optio
   }
 }
 
-// The rows of the new pass that get a constraint: every sample_spacing_rows along the revisit
-// [i0, i1] (anchored at its first closure), and its last row if far enough from the last.
 // The rows [begin, end) of the drive that holds `row`: with prior maps (RevisitModelOptions::
 // prior_map_starts) one map drive, the rows before the first, or this drive; else every row.
 std::pair<int, int> DriveOf(const RevisitModelOptions& options, int row) {
@@ -405,6 +403,8 @@ std::pair<int, int> DriveOf(const RevisitModelOptions& options, int row) {
   return {begin, end};
 }
 
+// The rows of the new pass that get a constraint: every sample_spacing_rows along the revisit
+// [i0, i1] (anchored at its first closure), and its last row if far enough from the last.
 std::vector<int> ConstraintRows(const Profiles& p, int i0, int i1, double offset_rows,
                                 const RevisitModelOptions& options,
                                 const std::pair<int, int>& old_drive) {

@@ -46,6 +46,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -130,6 +131,13 @@ struct RevisitModelOptions {
   /// A revisit whose curvature residual at its offset is above this is inconsistent [rad/row].
   double max_curvature_rms_rad = common::DegToRad(0.5);
 };
+
+/// The drive that holds `row` among drives starting at `drive_starts` (ascending; e.g.
+/// RevisitModelOptions::prior_map_starts): 0 before the first start, k after the k-th.
+inline int DriveIndex(const std::vector<int>& drive_starts, int row) {
+  return static_cast<int>(std::upper_bound(drive_starts.begin(), drive_starts.end(), row) -
+                          drive_starts.begin());
+}
 
 /// The closures (indices into a lineage's list, ordered by row) that form one revisit.
 struct RevisitSpan {

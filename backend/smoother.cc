@@ -182,8 +182,7 @@ void Smoother::SetJointMap(JointMap joint) {
 
 bool Smoother::SameDrive(int a, int b) const {
   const std::vector<int>& starts = options_.revisit.prior_map_starts;
-  return std::upper_bound(starts.begin(), starts.end(), a) ==
-         std::upper_bound(starts.begin(), starts.end(), b);
+  return DriveIndex(starts, a) == DriveIndex(starts, b);
 }
 
 void Smoother::Reserve(int rows) {
